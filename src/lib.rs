@@ -1,0 +1,8 @@
+//! runup: a 3D SPH simulator of tsunamis running up real coastlines.
+//!
+//! This crate is the wiring: scene loading and validation ([`scene`]) and the threaded
+//! pipeline that joins the stages with bounded channels ([`pipeline`]). The physics lives in
+//! the `stages/` crates.
+
+pub mod pipeline;
+pub mod scene;

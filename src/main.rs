@@ -1,0 +1,143 @@
+//! The `runup` command line: `runup run [SCENE]`, `runup check SCENE`.
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use runup::pipeline::{self, RunOptions};
+use runup::scene::{self, Prepared, Source};
+use runup_state::Kind;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "runup", version, about = "3D SPH simulator of tsunamis running up real coastlines")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene (the built-in default scene if none is given).
+    Run {
+        /// Scene file (TOML).
+        scene: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Stop at this simulated time [s].
+        #[arg(long)]
+        until: Option<f64>,
+        /// Solver threads (0: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Override a scene key, e.g. --set solver.cfl=0.2 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
+    /// Validate a scene and print particle counts, memory, first dt and projected steps.
+    Check {
+        /// Scene file (TOML); the built-in default scene if omitted.
+        scene: Option<PathBuf>,
+        /// Override a scene key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
+}
+
+fn source(scene: Option<PathBuf>) -> Source {
+    scene.map_or(Source::Builtin, Source::File)
+}
+
+/// Resident bytes per particle of the solver's arrays (state, rates, packed copy, cell list).
+const BYTES_PER_PARTICLE: usize = 4 + 1 + 24 + 24 + 8 + 8 + 8 + 24 + 8 + 72 + 40 + 8;
+
+fn check(p: &Prepared) {
+    let g = &p.generated;
+    let n = g.particles.len();
+    let d = p.derived;
+    println!("scene: {}", p.name);
+    println!(
+        "particles: {} fluid, {} boundary, {} piston ({} total)",
+        g.particles.count(Kind::Fluid),
+        g.particles.count(Kind::Boundary),
+        g.particles.count(Kind::Piston),
+        n
+    );
+    println!(
+        "spacing: fluid {} m, boundary {} m; h = {:.4} m; r0 = {:.4} m",
+        g.fluid_spacing, g.boundary_spacing, d.h, d.r0
+    );
+    println!(
+        "V = {:.3} m/s, c_s = {:.3} m/s, boundary strength D = {:.4e} m²/s²",
+        d.velocity, d.sound_speed, d.strength
+    );
+    let mem = n * BYTES_PER_PARTICLE;
+    println!("memory estimate: {:.1} MiB ({} B/particle)", mem as f64 / 1048576.0, BYTES_PER_PARTICLE);
+    let solver = runup_solver::Solver::new(&p.scene.solver, g.clone());
+    let st = solver.state();
+    let end = p.scene.run.end_time;
+    println!("first dt: {:.4e} s (limited by {})", st.dt, st.dt_limit.as_str());
+    println!(
+        "projected steps to {end} s: {:.0} (at the first dt); neighbours per fluid particle: {:.1}",
+        (end / st.dt).ceil(),
+        solver.neighbours_mean()
+    );
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    match main_inner(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn main_inner(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Check { scene, sets } => {
+            let p = scene::prepare(&source(scene), &sets)?;
+            check(&p);
+        }
+        Command::Run {
+            scene,
+            out,
+            until,
+            threads,
+            sets,
+        } => {
+            let p = scene::prepare(&source(scene), &sets)?;
+            tracing::info!(
+                "{}: {} fluid + {} other particles, to t = {} s, output in {}",
+                p.name,
+                p.generated.particles.count(Kind::Fluid),
+                p.generated.particles.len() - p.generated.particles.count(Kind::Fluid),
+                until.unwrap_or(p.scene.run.end_time),
+                out.display()
+            );
+            let mut opts = RunOptions::new(&out);
+            opts.until = until;
+            opts.threads = threads;
+            opts.progress = std::io::stderr().is_terminal();
+            let s = pipeline::run(p, opts)?;
+            println!(
+                "done: {} steps to t = {:.3} s in {:.1} s wall ({:.3e} particle-steps/s, {:.1} neighbours), \
+                 {} frames written, {} skipped, {} particles lost",
+                s.steps, s.sim_time, s.wall_s, s.particle_steps_per_s, s.neighbours_per_particle,
+                s.frames_written, s.frames_skipped, s.particles_lost
+            );
+            println!("outputs: {0}/diagnostics.csv {0}/run.mcap {0}/summary.json", out.display());
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,402 @@
+//! The pipeline: which thread runs which stage, the channels between them, and what happens
+//! under back-pressure.
+//!
+//! ```text
+//!  solver thread ──(Arc<Snapshot>, bounded, blocking)──▶ diagnostics thread ──(records)──▶ writer thread
+//!        └────────(Arc<Snapshot>, bounded, try_send: skipped when full)─────────────────────▶ writer thread
+//! ```
+//! - The solver owns the particles. At each diagnostics instant it sends a snapshot that is
+//!   never dropped (the send blocks only if the diagnostics stage is `DIAG_QUEUE` snapshots
+//!   behind; the time spent waiting is reported). At each frame instant it offers a snapshot
+//!   to the writer with `try_send`: if the writer is behind, the frame is skipped and counted.
+//! - The diagnostics thread turns snapshots into records; the writer thread writes records to
+//!   every sink (CSV, MCAP, extras) and frames to the sinks that take frames.
+//! - Shutdown: the solver drops its senders when done; each stage drains and ends; the first
+//!   error of any stage ends the run with that error.
+
+use crate::scene::Prepared;
+use anyhow::{anyhow, Context, Result};
+use crossbeam_channel::{bounded, select, Receiver, TrySendError};
+use runup_diagnostics::Diagnostics;
+use runup_solver::Solver;
+use runup_state::{DiagnosticsRecord, Kind, Snapshot};
+use runup_writers::{DiagnosticsCsv, McapLog, McapOptions, OutputSink};
+use serde::Serialize;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Snapshots the diagnostics stage may fall behind before the solver waits.
+const DIAG_QUEUE: usize = 64;
+/// Records queued for the writer.
+const RECORD_QUEUE: usize = 4096;
+
+/// How to run.
+pub struct RunOptions {
+    /// Output folder (created).
+    pub out_dir: PathBuf,
+    /// Stop at this simulated time instead of the scene's end time.
+    pub until: Option<f64>,
+    /// Solver threads (0: all cores).
+    pub threads: usize,
+    /// Show a progress bar (else log a line every 10 s).
+    pub progress: bool,
+    /// Extra sinks fed by the writer thread (post-processors, tests).
+    pub extra_sinks: Vec<Box<dyn OutputSink>>,
+    /// Frames that may wait for the writer before new ones are skipped.
+    pub frame_queue: usize,
+}
+
+impl RunOptions {
+    /// Defaults: `out/`, the scene's end time, all cores, no progress bar, no extra sinks.
+    pub fn new(out_dir: impl Into<PathBuf>) -> Self {
+        Self {
+            out_dir: out_dir.into(),
+            until: None,
+            threads: 0,
+            progress: false,
+            extra_sinks: Vec::new(),
+            frame_queue: 2,
+        }
+    }
+}
+
+/// Particle counts at the start.
+#[derive(Debug, Clone, Serialize)]
+pub struct Counts {
+    /// Fluid particles.
+    pub fluid: usize,
+    /// Fixed boundary particles.
+    pub boundary: usize,
+    /// Wave-maker particles.
+    pub piston: usize,
+}
+
+/// `summary.json`: what the run did and where its time went.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// FNV-1a hash of the scene text (after overrides), hex.
+    pub scene_hash: String,
+    /// runup version.
+    pub code_version: String,
+    /// Particles at the start.
+    pub particles: Counts,
+    /// Fluid particles at the end.
+    pub fluid_particles_final: usize,
+    /// Particles removed because they left the domain.
+    pub particles_lost: u64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time reached [s].
+    pub sim_time: f64,
+    /// Wall-clock time of the stepping loop [s].
+    pub wall_s: f64,
+    /// CPU time of the process (all threads) [s].
+    pub cpu_s: f64,
+    /// Solver threads.
+    pub threads: usize,
+    /// Mean neighbours per fluid particle (within 2h, fluid and boundary), last step.
+    pub neighbours_per_particle: f64,
+    /// Fluid particle-steps per wall second.
+    pub particle_steps_per_s: f64,
+    /// Particle frames written.
+    pub frames_written: u64,
+    /// Particle frames skipped because the writer was behind.
+    pub frames_skipped: u64,
+    /// Diagnostics rows written.
+    pub diagnostics_rows: u64,
+    /// Seconds the solver waited on downstream stages (should be ~0).
+    pub solver_wait_s: f64,
+    /// Seconds the writer thread spent writing.
+    pub writer_busy_s: f64,
+    /// FNV-1a hash of the bits of the final particle state, hex.
+    pub final_state_hash: String,
+    /// Why the run ended: "completed" (scene end time) or "until" (--until).
+    pub exit_reason: String,
+}
+
+/// Process CPU time (user + system, all threads) [s].
+pub fn cpu_time() -> f64 {
+    // SAFETY: getrusage writes into the struct we pass; RUSAGE_SELF is always valid.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+        return 0.0;
+    }
+    let t = |tv: libc::timeval| tv.tv_sec as f64 + tv.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
+}
+
+/// Progress shared between the solver thread and the main thread.
+#[derive(Default)]
+struct Progress {
+    time_us: AtomicU64,
+    steps: AtomicU64,
+    done: AtomicBool,
+}
+
+/// What the solver thread hands back.
+struct SolverOutcome {
+    steps: u64,
+    time: f64,
+    lost: u64,
+    fluid: usize,
+    hash: u64,
+    neighbours: f64,
+    skipped: u64,
+    wait: Duration,
+    wall: Duration,
+}
+
+/// Runs a prepared scene to the end (or `--until`) and writes `diagnostics.csv`, `run.mcap`
+/// and `summary.json` into the output folder.
+pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
+    let out = opts.out_dir.clone();
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create output folder {}", out.display()))?;
+    let scene = prepared.scene.clone();
+    let end = opts.until.map_or(scene.run.end_time, |u| u.min(scene.run.end_time));
+    let exit_reason = if end < scene.run.end_time { "until" } else { "completed" };
+    let diag_dt = scene.run.diagnostics_interval();
+    let frame_dt = scene.run.frame_interval();
+    let p0 = &prepared.generated.particles;
+    let counts = Counts {
+        fluid: p0.count(Kind::Fluid),
+        boundary: p0.count(Kind::Boundary),
+        piston: p0.count(Kind::Piston),
+    };
+    let diagnostics = Diagnostics::new(p0, scene.solver.gravity, prepared.generated.rho0);
+
+    let mut sinks: Vec<Box<dyn OutputSink>> = vec![
+        Box::new(DiagnosticsCsv::create(out.join("diagnostics.csv"))?),
+        Box::new(McapLog::create(
+            out.join("run.mcap"),
+            &McapOptions {
+                scene_text: prepared.text.clone(),
+                code_version: env!("CARGO_PKG_VERSION").to_string(),
+                chunk_size: None,
+            },
+        )?),
+    ];
+    sinks.append(&mut opts.extra_sinks);
+
+    let threads = if opts.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { opts.threads };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("runup-solver-{i}"))
+        .build()?;
+
+    let (diag_tx, diag_rx) = bounded::<Arc<Snapshot>>(DIAG_QUEUE);
+    let (rec_tx, rec_rx) = bounded::<DiagnosticsRecord>(RECORD_QUEUE);
+    let (frame_tx, frame_rx) = bounded::<Arc<Snapshot>>(opts.frame_queue.max(1));
+    let progress = Arc::new(Progress::default());
+    let cpu0 = cpu_time();
+
+    let diag_thread = std::thread::Builder::new().name("runup-diagnostics".into()).spawn(move || {
+        for snap in diag_rx {
+            if rec_tx.send(diagnostics.record(&snap)).is_err() {
+                break; // the writer failed; its error is reported
+            }
+        }
+    })?;
+    let writer_thread = std::thread::Builder::new()
+        .name("runup-writer".into())
+        .spawn(move || writer(sinks, rec_rx, frame_rx))?;
+
+    let prog = Arc::clone(&progress);
+    let generated = prepared.generated;
+    let solver_cfg = scene.solver.clone();
+    let solver_thread = std::thread::Builder::new().name("runup-stepper".into()).spawn(move || {
+        pool.install(|| {
+            let mut solver = Solver::new(&solver_cfg, generated);
+            let t0 = Instant::now();
+            let mut wait = Duration::ZERO;
+            let mut skipped = 0u64;
+            let mut next_diag = 0.0;
+            let mut next_frame = 0.0;
+            loop {
+                let t = solver.state().time;
+                let last = t >= end;
+                let diag_due = t >= next_diag - 1e-12 || last;
+                let frame_due = frame_dt > 0.0 && (t >= next_frame - 1e-12 || last);
+                if diag_due || frame_due {
+                    let snap = Arc::new(solver.snapshot());
+                    if diag_due {
+                        let w = Instant::now();
+                        if diag_tx.send(Arc::clone(&snap)).is_err() {
+                            break;
+                        }
+                        wait += w.elapsed();
+                        while next_diag <= t + 1e-12 {
+                            next_diag += diag_dt;
+                        }
+                    }
+                    if frame_due {
+                        if last {
+                            let w = Instant::now();
+                            let _ = frame_tx.send(snap);
+                            wait += w.elapsed();
+                        } else {
+                            match frame_tx.try_send(snap) {
+                                Ok(()) => {}
+                                Err(TrySendError::Full(_)) => skipped += 1,
+                                Err(TrySendError::Disconnected(_)) => break,
+                            }
+                        }
+                        while next_frame <= t + 1e-12 {
+                            next_frame += frame_dt;
+                        }
+                    }
+                }
+                if last {
+                    break;
+                }
+                solver.step(end);
+                prog.time_us.store((solver.state().time * 1e6) as u64, Ordering::Relaxed);
+                prog.steps.store(solver.state().step, Ordering::Relaxed);
+            }
+            prog.done.store(true, Ordering::Relaxed);
+            let st = solver.state();
+            SolverOutcome {
+                steps: st.step,
+                time: st.time,
+                lost: st.lost,
+                fluid: solver.particles().count(Kind::Fluid),
+                hash: solver.particles().state_hash(),
+                neighbours: solver.neighbours_mean(),
+                skipped,
+                wait,
+                wall: t0.elapsed(),
+            }
+        })
+    })?;
+
+    report_progress(&progress, end, counts.fluid, opts.progress);
+    let outcome = solver_thread.join().map_err(|_| anyhow!("the solver thread panicked"))?;
+    diag_thread.join().map_err(|_| anyhow!("the diagnostics thread panicked"))?;
+    let written = writer_thread.join().map_err(|_| anyhow!("the writer thread panicked"))??;
+    let wall = outcome.wall.as_secs_f64();
+    let summary = Summary {
+        scene: prepared.name,
+        scene_hash: format!("{:016x}", prepared.hash),
+        code_version: env!("CARGO_PKG_VERSION").to_string(),
+        particles: counts,
+        fluid_particles_final: outcome.fluid,
+        particles_lost: outcome.lost,
+        steps: outcome.steps,
+        sim_time: outcome.time,
+        wall_s: wall,
+        cpu_s: cpu_time() - cpu0,
+        threads,
+        neighbours_per_particle: outcome.neighbours,
+        particle_steps_per_s: if wall > 0.0 { outcome.fluid as f64 * outcome.steps as f64 / wall } else { 0.0 },
+        frames_written: written.frames,
+        frames_skipped: outcome.skipped,
+        diagnostics_rows: written.records,
+        solver_wait_s: outcome.wait.as_secs_f64(),
+        writer_busy_s: written.busy.as_secs_f64(),
+        final_state_hash: format!("{:016x}", outcome.hash),
+        exit_reason: exit_reason.to_string(),
+    };
+    runup_writers::write_summary(out.join("summary.json"), &summary)?;
+    Ok(summary)
+}
+
+/// What the writer thread did.
+struct Written {
+    frames: u64,
+    records: u64,
+    busy: Duration,
+}
+
+/// The writer thread: records to every sink, frames to every sink, until both channels close.
+fn writer(
+    mut sinks: Vec<Box<dyn OutputSink>>,
+    records: Receiver<DiagnosticsRecord>,
+    frames: Receiver<Arc<Snapshot>>,
+) -> Result<Written> {
+    let mut w = Written {
+        frames: 0,
+        records: 0,
+        busy: Duration::ZERO,
+    };
+    let (mut rec_open, mut frame_open) = (true, true);
+    while rec_open || frame_open {
+        // Records first: they are never skipped, so drain them before a (slow) frame.
+        if let Ok(rec) = records.try_recv() {
+            let t = Instant::now();
+            for s in sinks.iter_mut() {
+                s.record(&rec)?;
+            }
+            w.records += 1;
+            w.busy += t.elapsed();
+            continue;
+        }
+        let never = crossbeam_channel::never();
+        let rr = if rec_open { &records } else { &never };
+        let nf = crossbeam_channel::never();
+        let fr = if frame_open { &frames } else { &nf };
+        select! {
+            recv(rr) -> msg => match msg {
+                Ok(rec) => {
+                    let t = Instant::now();
+                    for s in sinks.iter_mut() {
+                        s.record(&rec)?;
+                    }
+                    w.records += 1;
+                    w.busy += t.elapsed();
+                }
+                Err(_) => rec_open = false,
+            },
+            recv(fr) -> msg => match msg {
+                Ok(snap) => {
+                    let t = Instant::now();
+                    for s in sinks.iter_mut() {
+                        s.frame(&snap)?;
+                    }
+                    w.frames += 1;
+                    w.busy += t.elapsed();
+                }
+                Err(_) => frame_open = false,
+            },
+        }
+    }
+    for s in sinks.iter_mut() {
+        s.finish()?;
+    }
+    Ok(w)
+}
+
+/// Shows progress until the solver is done: a bar on a terminal, else a log line every 10 s.
+fn report_progress(p: &Progress, end: f64, fluid: usize, bar: bool) {
+    let t0 = Instant::now();
+    let pb = bar.then(|| {
+        let pb = indicatif::ProgressBar::new((end * 1000.0).ceil() as u64);
+        pb.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {msg} ETA {eta}")
+                .expect("valid template"),
+        );
+        pb
+    });
+    let mut last_log = Instant::now();
+    while !p.done.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(200));
+        let t = p.time_us.load(Ordering::Relaxed) as f64 * 1e-6;
+        let steps = p.steps.load(Ordering::Relaxed);
+        let rate = steps as f64 / t0.elapsed().as_secs_f64().max(1e-9);
+        if let Some(pb) = &pb {
+            pb.set_position((t * 1000.0) as u64);
+            pb.set_message(format!("t = {t:.2}/{end} s, {steps} steps, {rate:.0} steps/s"));
+        } else if last_log.elapsed() > Duration::from_secs(10) {
+            last_log = Instant::now();
+            tracing::info!(
+                "t = {t:.3}/{end} s, {steps} steps, {rate:.1} steps/s, {:.3e} particle-steps/s",
+                rate * fluid as f64
+            );
+        }
+    }
+    if let Some(pb) = pb {
+        pb.finish_and_clear();
+    }
+}

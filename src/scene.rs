@@ -1,0 +1,221 @@
+//! Scene files: TOML, one section per stage, unknown keys and out-of-range values rejected
+//! with the key's path. `--set key=value` overrides are applied before validation.
+
+use anyhow::{anyhow, bail, Context, Result};
+use runup_dem::{Dem, DemConfig};
+use runup_particles::{Generated, ParticlesConfig, WavemakerConfig};
+use runup_solver::{Derived, SolverConfig};
+use runup_state::Fnv64;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The built-in default scene (the paper's setting on the project's synthetic coast).
+pub const DEFAULT_SCENE: &str = include_str!("../configs/default.toml");
+/// The default scene's DEM, made by `tools/make-coast-dem`.
+pub const DEFAULT_DEM: &str = include_str!("../configs/coast_default.asc");
+const DEFAULT_DEM_NAME: &str = "coast_default.asc";
+
+/// `[run]`: what to simulate for how long, and how often to sample.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// Simulated time to reach [s] (paper: 200).
+    pub end_time: f64,
+    /// Interval between diagnostics rows [s]. Default end_time / 400.
+    #[serde(default)]
+    pub diagnostics_interval: Option<f64>,
+    /// Interval between particle frames in the MCAP log [s]; 0 writes none. Default
+    /// end_time / 100.
+    #[serde(default)]
+    pub frame_interval: Option<f64>,
+}
+
+/// A whole scene file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// `[run]`.
+    pub run: RunConfig,
+    /// `[dem]` (coasts only), owned by the DEM stage.
+    #[serde(default)]
+    pub dem: Option<DemConfig>,
+    /// `[particles]`, owned by the particle stage.
+    pub particles: ParticlesConfig,
+    /// `[wavemaker]` (optional), owned by the particle stage; its motion is the solver's.
+    #[serde(default)]
+    pub wavemaker: Option<WavemakerConfig>,
+    /// `[solver]`, owned by the solver.
+    #[serde(default)]
+    pub solver: SolverConfig,
+}
+
+impl RunConfig {
+    /// Diagnostics interval in force.
+    pub fn diagnostics_interval(&self) -> f64 {
+        self.diagnostics_interval.unwrap_or(self.end_time / 400.0)
+    }
+    /// Frame interval in force.
+    pub fn frame_interval(&self) -> f64 {
+        self.frame_interval.unwrap_or(self.end_time / 100.0)
+    }
+    fn validate(&self) -> Result<(), String> {
+        if !(self.end_time.is_finite() && self.end_time > 0.0) {
+            return Err(format!("run.end_time = {}: must be a positive number of seconds", self.end_time));
+        }
+        let d = self.diagnostics_interval();
+        if !(d.is_finite() && d > 0.0 && d <= self.end_time) {
+            return Err(format!("run.diagnostics_interval = {d}: allowed range is (0, end_time = {}]", self.end_time));
+        }
+        let f = self.frame_interval();
+        if !(f.is_finite() && f >= 0.0) {
+            return Err(format!("run.frame_interval = {f}: must be ≥ 0 (0 writes no frames)"));
+        }
+        Ok(())
+    }
+}
+
+/// Where a scene came from.
+#[derive(Debug, Clone)]
+pub enum Source {
+    /// The built-in default scene.
+    Builtin,
+    /// A scene file.
+    File(PathBuf),
+}
+
+/// A loaded, validated scene with everything generated: what `check` prints and `run` runs.
+pub struct Prepared {
+    /// The scene (after overrides).
+    pub scene: Scene,
+    /// The scene as TOML text (after overrides), stored in the MCAP metadata.
+    pub text: String,
+    /// FNV-1a hash of `text`.
+    pub hash: u64,
+    /// Name for messages.
+    pub name: String,
+    /// The DEM, for coasts.
+    pub dem: Option<Dem>,
+    /// Generated particles and domain.
+    pub generated: Generated,
+    /// Derived solver constants.
+    pub derived: Derived,
+}
+
+/// Parses `value` of a `--set key=value` as TOML (number, bool, array, quoted string), or as a
+/// bare string if it is not valid TOML.
+fn parse_value(value: &str) -> toml::Value {
+    toml::from_str::<toml::Table>(&format!("v = {value}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(value.to_string()))
+}
+
+/// Applies `key.path=value` overrides to a TOML table.
+pub fn apply_overrides(table: &mut toml::Table, sets: &[String]) -> Result<()> {
+    for set in sets {
+        let (key, value) = set
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--set {set}: expected key=value, e.g. --set solver.cfl=0.2"))?;
+        let parts: Vec<&str> = key.trim().split('.').collect();
+        let mut t = &mut *table;
+        for part in &parts[..parts.len() - 1] {
+            t = t
+                .entry(part.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                .as_table_mut()
+                .ok_or_else(|| anyhow!("--set {set}: `{part}` is a value, not a section"))?;
+        }
+        t.insert(parts[parts.len() - 1].to_string(), parse_value(value.trim()));
+    }
+    Ok(())
+}
+
+/// Parses and validates a scene text; errors name `name`, the key's path and the fix.
+pub fn parse(text: &str, name: &str, sets: &[String]) -> Result<(Scene, String)> {
+    let mut table: toml::Table = toml::from_str(text).map_err(|e| anyhow!("{name}: {e}"))?;
+    apply_overrides(&mut table, sets)?;
+    let canonical = toml::to_string(&table)?;
+    let de = toml::Deserializer::parse(&canonical).map_err(|e| anyhow!("{name}: {e}"))?;
+    let scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let msg = inner.message().to_string();
+        if path == "." || path.is_empty() {
+            anyhow!("{name}: {msg}")
+        } else {
+            anyhow!("{name}: key `{path}`: {msg}")
+        }
+    })?;
+    let checks = [
+        scene.run.validate(),
+        scene.particles.validate(),
+        scene.wavemaker.as_ref().map_or(Ok(()), |w| w.validate()),
+        scene.solver.validate(),
+        scene.dem.as_ref().map_or(Ok(()), |d| d.validate()),
+    ];
+    for c in checks {
+        c.map_err(|e| anyhow!("{name}: {e}"))?;
+    }
+    if scene.particles.setup == runup_particles::Setup::Coast && scene.dem.is_none() {
+        bail!("{name}: particles.setup = \"coast\" needs a [dem] section with the terrain's path");
+    }
+    let r0 = scene.particles.repulsion_radius();
+    let support = 2.0 * scene.solver.h_over_dp * scene.particles.fluid_spacing;
+    if r0 > support {
+        bail!(
+            "{name}: particles.repulsion_radius = {r0} exceeds the kernel support 2h = {support}; \
+             lower it or raise solver.h_over_dp"
+        );
+    }
+    Ok((scene, canonical))
+}
+
+/// Loads a scene (file or built-in), applies overrides, reads the DEM and generates particles.
+pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
+    let (text, name, dir) = match source {
+        Source::Builtin => (DEFAULT_SCENE.to_string(), "built-in default scene".to_string(), None),
+        Source::File(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("cannot read scene file {}", p.display()))?;
+            (text, p.display().to_string(), Some(p.parent().unwrap_or(Path::new(".")).to_path_buf()))
+        }
+    };
+    let (scene, canonical) = parse(&text, &name, sets)?;
+    let dem = match &scene.dem {
+        None => None,
+        Some(cfg) => {
+            let raw = if dir.is_none() && cfg.path == Path::new(DEFAULT_DEM_NAME) {
+                runup_dem::parse_esri_ascii(DEFAULT_DEM, DEFAULT_DEM_NAME)?
+            } else {
+                let path = match &dir {
+                    Some(d) if cfg.path.is_relative() => d.join(&cfg.path),
+                    _ => cfg.path.clone(),
+                };
+                runup_dem::read_esri_ascii(&path)?
+            };
+            Some(runup_dem::apply(raw, cfg))
+        }
+    };
+    let generated = generate(&scene, dem.as_ref()).map_err(|e| anyhow!("{name}: {e}"))?;
+    let derived = runup_solver::derive(&scene.solver, &generated);
+    Ok(Prepared {
+        hash: Fnv64::of(canonical.as_bytes()),
+        text: canonical,
+        name,
+        dem,
+        generated,
+        derived,
+        scene,
+    })
+}
+
+/// Generates the particles, with the initial density hydrostatic under the solver's EOS.
+fn generate(scene: &Scene, dem: Option<&Dem>) -> Result<Generated, runup_particles::GenerateError> {
+    let s = &scene.solver;
+    let pc = &scene.particles;
+    let h = s.h_over_dp * pc.fluid_spacing;
+    let depth = runup_particles::water_depth(pc, dem);
+    let v_piston = scene.wavemaker.as_ref().map_or(0.0, |w| w.v_max);
+    let c = runup_solver::sound_speed(s, depth, v_piston);
+    let hydro = |d: f64| runup_solver::hydrostatic_density(s, pc.rho0, c, d);
+    runup_particles::generate(pc, scene.wavemaker.as_ref(), dem, &hydro, 2.0 * h)
+}

@@ -1,0 +1,188 @@
+//! The terrain height field and its queries.
+
+/// Terrain height field in a local metric frame. Nodes are cell centres.
+///
+/// Node `(col, row)` lies at local `(x0 + col·cell, y0 + row·cell)`: columns run east, rows run
+/// north from the south row. Grids read from a file (and those made by [`Dem::from_fn`]) have
+/// `x0 = y0 = cell/2`, so the grid's lower-left corner is the local origin.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dem {
+    /// Number of node columns (west to east).
+    pub ncols: usize,
+    /// Number of node rows (south to north).
+    pub nrows: usize,
+    /// Node spacing \[m\].
+    pub cell: f64,
+    /// Local x of node (col 0, row 0), the south-west node \[m\].
+    pub x0: f64,
+    /// Local y of node (col 0, row 0), the south-west node \[m\].
+    pub y0: f64,
+    /// Map coordinates of the local frame's origin (the grid's lower-left corner), kept for
+    /// writing results back in map coordinates.
+    pub origin: (f64, f64),
+    /// Elevation \[m, + up\], row-major from the south row: `z[row * ncols + col]`;
+    /// `f64::NAN` where the file had NODATA.
+    pub z: Vec<f64>,
+}
+
+impl Dem {
+    /// Elevation of node `(col, row)` (row counted from the south); NaN where NODATA.
+    ///
+    /// # Panics
+    /// If `col >= ncols` or `row >= nrows`.
+    pub fn node(&self, col: usize, row: usize) -> f64 {
+        assert!(
+            col < self.ncols && row < self.nrows,
+            "node ({col}, {row}) outside a {}×{} grid",
+            self.ncols,
+            self.nrows
+        );
+        self.z[row * self.ncols + col]
+    }
+
+    /// Local coordinates of node `(col, row)` \[m\]. Defined for any indices (no bounds check).
+    pub fn node_xy(&self, col: usize, row: usize) -> (f64, f64) {
+        (
+            self.x0 + col as f64 * self.cell,
+            self.y0 + row as f64 * self.cell,
+        )
+    }
+
+    /// Bilinear interpolation between the 4 nodes surrounding local `(x, y)`.
+    ///
+    /// `None` outside the node hull (see [`Dem::extent`]; its edges are inside), for non-finite
+    /// coordinates, or if any of the 4 nodes is NODATA.
+    pub fn height_at(&self, x: f64, y: f64) -> Option<f64> {
+        let (i0, i1, tx) = bracket((x - self.x0) / self.cell, self.ncols)?;
+        let (j0, j1, ty) = bracket((y - self.y0) / self.cell, self.nrows)?;
+        let at = |i: usize, j: usize| self.z[j * self.ncols + i];
+        let (z00, z10, z01, z11) = (at(i0, j0), at(i1, j0), at(i0, j1), at(i1, j1));
+        if [z00, z10, z01, z11].iter().any(|z| z.is_nan()) {
+            return None;
+        }
+        let south = z00 + tx * (z10 - z00);
+        let north = z01 + tx * (z11 - z01);
+        Some(south + ty * (north - south))
+    }
+
+    /// `(xmin, xmax, ymin, ymax)` of the nodes, local \[m\].
+    pub fn extent(&self) -> (f64, f64, f64, f64) {
+        let (xmax, ymax) = self.node_xy(self.ncols.saturating_sub(1), self.nrows.saturating_sub(1));
+        (self.x0, xmax, self.y0, ymax)
+    }
+
+    /// `(min, max)` elevation over the non-NaN nodes; `(NaN, NaN)` if there are none.
+    pub fn z_range(&self) -> (f64, f64) {
+        let (lo, hi) = self
+            .z
+            .iter()
+            .filter(|z| !z.is_nan())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &z| {
+                (lo.min(z), hi.max(z))
+            });
+        if lo > hi {
+            (f64::NAN, f64::NAN)
+        } else {
+            (lo, hi)
+        }
+    }
+
+    /// A synthetic DEM with `z = f(x, y)` at every node, for tests and tools.
+    ///
+    /// `x0 = y0 = cell/2` (the lower-left corner is local `(0, 0)`) and `origin = (0, 0)`.
+    pub fn from_fn(ncols: usize, nrows: usize, cell: f64, f: impl Fn(f64, f64) -> f64) -> Dem {
+        let half = cell / 2.0;
+        let z = (0..nrows)
+            .flat_map(|row| (0..ncols).map(move |col| (col, row)))
+            .map(|(col, row)| f(half + col as f64 * cell, half + row as f64 * cell))
+            .collect();
+        Dem {
+            ncols,
+            nrows,
+            cell,
+            x0: half,
+            y0: half,
+            origin: (0.0, 0.0),
+            z,
+        }
+    }
+}
+
+/// Index pair and weight for fractional node coordinate `f` along an axis of `n` nodes:
+/// `(i0, i1, t)` with `i1 = i0 + 1` inside the axis (the last node pairs with itself).
+fn bracket(f: f64, n: usize) -> Option<(usize, usize, f64)> {
+    let last = n.checked_sub(1)?;
+    // Written so that NaN fails the test.
+    if !(f >= 0.0 && f <= last as f64) {
+        return None;
+    }
+    let i0 = (f.floor() as usize).min(last);
+    Some((i0, (i0 + 1).min(last), f - i0 as f64))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plane(x: f64, y: f64) -> f64 {
+        3.0 + 0.25 * x - 0.5 * y
+    }
+
+    #[test]
+    fn from_fn_places_nodes_at_cell_centres() {
+        let dem = Dem::from_fn(4, 3, 10.0, plane);
+        assert_eq!((dem.ncols, dem.nrows, dem.z.len()), (4, 3, 12));
+        assert_eq!(dem.node_xy(0, 0), (5.0, 5.0));
+        assert_eq!(dem.node_xy(3, 2), (35.0, 25.0));
+        assert_eq!(dem.extent(), (5.0, 35.0, 5.0, 25.0));
+        assert_eq!(dem.node(3, 2), plane(35.0, 25.0));
+        assert_eq!(dem.z[2 * 4 + 3], dem.node(3, 2));
+    }
+
+    #[test]
+    fn height_at_is_exact_on_a_plane() {
+        let dem = Dem::from_fn(5, 4, 2.0, plane);
+        let (xmin, xmax, ymin, ymax) = dem.extent();
+        for i in 0..=20 {
+            for j in 0..=20 {
+                let x = xmin + (xmax - xmin) * i as f64 / 20.0;
+                let y = ymin + (ymax - ymin) * j as f64 / 20.0;
+                let z = dem.height_at(x, y).expect("inside the hull");
+                assert!((z - plane(x, y)).abs() < 1e-12, "({x}, {y}): {z}");
+            }
+        }
+    }
+
+    #[test]
+    fn height_at_is_none_outside_the_hull_or_near_nodata() {
+        let mut dem = Dem::from_fn(3, 3, 1.0, plane);
+        let (xmin, xmax, ymin, ymax) = dem.extent();
+        assert!(dem.height_at(xmin - 1e-9, ymin).is_none());
+        assert!(dem.height_at(xmax + 1e-9, ymin).is_none());
+        assert!(dem.height_at(xmin, ymax + 1e-9).is_none());
+        assert!(dem.height_at(f64::NAN, 1.0).is_none());
+        assert!(dem.height_at(xmax, ymax).is_some());
+        dem.z[8] = f64::NAN; // north-east node (2, 2)
+        assert!(dem.height_at(2.0, 2.0).is_none()); // in the cell it corners
+        assert!(dem.height_at(xmax, ymax).is_none()); // on it
+        assert!(dem.height_at(1.0, 2.4).is_some()); // in the next cell west
+    }
+
+    #[test]
+    fn single_node_grid_answers_only_at_its_node() {
+        let dem = Dem::from_fn(1, 1, 4.0, |_, _| 7.0);
+        assert_eq!(dem.height_at(2.0, 2.0), Some(7.0));
+        assert_eq!(dem.height_at(2.1, 2.0), None);
+        assert_eq!(dem.extent(), (2.0, 2.0, 2.0, 2.0));
+    }
+
+    #[test]
+    fn z_range_skips_nan() {
+        let mut dem = Dem::from_fn(3, 1, 1.0, |x, _| x);
+        dem.z[2] = f64::NAN;
+        assert_eq!(dem.z_range(), (0.5, 1.5));
+        dem.z.fill(f64::NAN);
+        let (lo, hi) = dem.z_range();
+        assert!(lo.is_nan() && hi.is_nan());
+    }
+}

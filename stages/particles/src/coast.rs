@@ -1,0 +1,161 @@
+//! Coasts: boundary particles on a DEM surface, walls on its sides, the ocean as a fluid lattice.
+
+use crate::lattice::{centred, nodes, Clearance};
+use crate::{stroke_normal, Domain, GenerateError, Generated, ParticlesConfig};
+use crate::{Wavemaker, WavemakerConfig};
+use runup_dem::Dem;
+use runup_state::{Kind, Particles, Vec3};
+
+pub(crate) fn generate(
+    cfg: &ParticlesConfig,
+    wavemaker: Option<&WavemakerConfig>,
+    dem: &Dem,
+    hydrostatic: &dyn Fn(f64) -> f64,
+    support: f64,
+) -> Result<Generated, GenerateError> {
+    let dp = cfg.fluid_spacing;
+    let bs = cfg.boundary_spacing();
+    let r0 = cfg.repulsion_radius();
+    let sea = cfg.sea_level;
+    let bmass = cfg.rho0 * bs.powi(3);
+    let (xmin, xmax, ymin, ymax) = dem.extent();
+    let (zmin, zmax) = dem.z_range();
+    let mut p = Particles::default();
+
+    // Terrain surface sampled at the boundary spacing (bilinear), stacked one kernel support
+    // deep (so fluid on the seabed has a full support) and deeper under steep cells so no
+    // hole wider than the spacing opens between neighbouring columns.
+    let xs: Vec<f64> = nodes(xmin, xmax, bs).collect();
+    let ys: Vec<f64> = nodes(ymin, ymax, bs).collect();
+    let nx = xs.len();
+    let heights: Vec<Option<f64>> = ys
+        .iter()
+        .flat_map(|&y| xs.iter().map(move |&x| (x, y)))
+        .map(|(x, y)| dem.height_at(x, y))
+        .collect();
+    for (j, &y) in ys.iter().enumerate() {
+        for (i, &x) in xs.iter().enumerate() {
+            let Some(z) = heights[j * nx + i] else { continue };
+            p.push(Kind::Boundary, Vec3::new(x, y, z), Vec3::zeros(), cfg.rho0, bmass);
+            let mut lowest = z;
+            let neighbours = [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)];
+            for (di, dj) in neighbours {
+                let (ii, jj) = (i as i64 + di, j as i64 + dj);
+                if ii >= 0 && jj >= 0 && (ii as usize) < nx && (jj as usize) < ys.len() {
+                    if let Some(zn) = heights[jj as usize * nx + ii as usize] {
+                        lowest = lowest.min(zn);
+                    }
+                }
+            }
+            let mut zf = z - bs;
+            // Full-support layers only where water can reach (below the walls' top).
+            let reach = sea + cfg.walls.height;
+            let floor = if z <= reach { (lowest + 0.5 * bs).min(z - support) } else { lowest + 0.5 * bs };
+            while zf > floor {
+                p.push(Kind::Boundary, Vec3::new(x, y, zf), Vec3::zeros(), cfg.rho0, bmass);
+                zf -= bs;
+            }
+        }
+    }
+
+    // Walls on the four sides, from the terrain up to sea level + walls.height.
+    if cfg.walls.enabled {
+        let top = sea + cfg.walls.height;
+        let mut wall = |i: usize, j: usize| {
+            if let Some(z) = heights[j * nx + i] {
+                let mut zw = z + bs;
+                while zw <= top {
+                    p.push(Kind::Boundary, Vec3::new(xs[i], ys[j], zw), Vec3::zeros(), cfg.rho0, bmass);
+                    zw += bs;
+                }
+            }
+        };
+        for i in 0..nx {
+            wall(i, 0);
+            wall(i, ys.len() - 1);
+        }
+        for j in 1..ys.len() - 1 {
+            wall(0, j);
+            wall(nx - 1, j);
+        }
+    }
+
+    // The piston: a vertical sheet on its line, from below the seabed to sea level + top.
+    let piston = match wavemaker {
+        Some(w) => {
+            let normal = stroke_normal(w)?;
+            let a = Vec3::new(w.start[0], w.start[1], 0.0);
+            let b = Vec3::new(w.end[0], w.end[1], 0.0);
+            let len = (b - a).norm();
+            let along: Vec<Vec3> = nodes(0.0, len, bs).map(|s| a + (b - a) * (s / len)).collect();
+            let bottom = along
+                .iter()
+                .filter_map(|q| dem.height_at(q.x, q.y))
+                .fold(f64::INFINITY, f64::min)
+                .min(sea)
+                - bs;
+            for q in &along {
+                for l in 0..((support / bs - 1e-9).ceil().max(1.0) as usize) {
+                    let back = normal * (-(l as f64) * bs);
+                    for z in nodes(bottom, sea + w.top, bs) {
+                        let b = Vec3::new(q.x, q.y, z) + back;
+                        p.push(Kind::Piston, b, Vec3::zeros(), cfg.rho0, bmass);
+                    }
+                }
+            }
+            Some((a, normal, w.clone()))
+        }
+        None => None,
+    };
+
+    // The ocean: lattice nodes below sea level and above the terrain, on the stroke side of the
+    // piston, no closer than r0 to any boundary particle.
+    let clearance = Clearance::new(&p.pos, r0);
+    let mass = cfg.rho0 * dp.powi(3);
+    let mut deepest = sea;
+    let zs: Vec<f64> = centred(zmin.min(sea), sea, dp).collect();
+    for y in centred(ymin, ymax, dp) {
+        for x in centred(xmin, xmax, dp) {
+            let Some(t) = dem.height_at(x, y) else { continue };
+            if t >= sea {
+                continue;
+            }
+            for &z in zs.iter().rev() {
+                if z <= t {
+                    break;
+                }
+                let q = Vec3::new(x, y, z);
+                if piston.as_ref().is_some_and(|(a, n, _)| (q - a).dot(n) < 0.0) {
+                    continue;
+                }
+                if clearance.is_clear(&q) {
+                    p.push(Kind::Fluid, q, Vec3::zeros(), hydrostatic(sea - z), mass);
+                    deepest = deepest.min(t);
+                }
+            }
+        }
+    }
+    if p.count(Kind::Fluid) == 0 {
+        return Err(GenerateError::NoFluid(format!(
+            "no DEM cell lies below particles.sea_level = {sea} m on the wave-maker's stroke \
+             side deeper than r0 = {r0} m; check sea_level and the DEM's elevation sign"
+        )));
+    }
+    let top = zmax.max(sea + wavemaker.map_or(0.0, |w| w.top));
+    let depth = crate::water_depth(cfg, Some(dem));
+    debug_assert!(sea - deepest <= depth + 1e-9);
+    let headroom = cfg.headroom.unwrap_or(4.0 * depth);
+    Ok(Generated {
+        particles: p,
+        domain: Domain {
+            min: Vec3::new(xmin - r0, ymin - r0, zmin.min(sea - depth) - support - 2.0 * bs),
+            max: Vec3::new(xmax + r0, ymax + r0, top + headroom),
+        },
+        fluid_spacing: dp,
+        boundary_spacing: bs,
+        repulsion_radius: r0,
+        rho0: cfg.rho0,
+        water_depth: depth,
+        wavemaker: piston.map(|(_, normal, config)| Wavemaker { normal, config }),
+    })
+}

@@ -1,0 +1,279 @@
+//! The `[particles]` and `[wavemaker]` scene sections.
+
+use serde::{Deserialize, Serialize};
+
+/// Scene section `[particles]`: resolution and the kind of set-up.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticlesConfig {
+    /// Fluid lattice spacing dp [m] (paper: 13 m). Particle mass is ρ0·dp³.
+    pub fluid_spacing: f64,
+    /// Boundary particle spacing [m] (paper: 10 m). Default: dp/2 in a tank, dp·10/13 on a coast.
+    #[serde(default)]
+    pub boundary_spacing: Option<f64>,
+    /// Reference density ρ0 [kg/m³]. Default 1000.
+    #[serde(default = "default_rho0")]
+    pub rho0: f64,
+    /// Boundary repulsion radius r0 [m]: boundary particles push fluid closer than this, and
+    /// fluid is placed no closer. Default max(dp/2, boundary spacing), which leaves no gap
+    /// between neighbouring boundary particles for fluid to slip through.
+    #[serde(default)]
+    pub repulsion_radius: Option<f64>,
+    /// Extra height above the highest water or terrain that fluid may reach before it is
+    /// counted as lost [m]. Default: 4× the water depth.
+    #[serde(default)]
+    pub headroom: Option<f64>,
+    /// The set-up: `"coast"` (ocean on the scene's DEM) or `"tank"` (needs `[particles.tank]`).
+    pub setup: Setup,
+    /// Still-water level of the ocean on a coast [m, same datum as the DEM]. Default 0.
+    #[serde(default)]
+    pub sea_level: f64,
+    /// The tank, for `setup = "tank"`.
+    #[serde(default)]
+    pub tank: Option<TankConfig>,
+    /// Walls closing a coast's open sides (`[particles.walls]`).
+    #[serde(default)]
+    pub walls: WallsConfig,
+}
+
+fn default_rho0() -> f64 {
+    1000.0
+}
+
+/// What the particles fill.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Setup {
+    /// Ocean below `sea_level` on a DEM (scene `[dem]`), closed by walls, with the wave-maker.
+    Coast,
+    /// A rectangular tank with fluid boxes (`[particles.tank]`).
+    Tank,
+}
+
+/// A rectangular tank [0, Lx] × [0, Ly] × [0, Lz] with a floor and four walls.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TankConfig {
+    /// Tank size [Lx, Ly, Lz] [m].
+    pub size: [f64; 3],
+    /// Blocks of water; each is at hydrostatic density below its own top.
+    pub fluid: Vec<FluidBox>,
+}
+
+/// An axis-aligned block of water.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FluidBox {
+    /// Lower corner [m].
+    pub min: [f64; 3],
+    /// Upper corner [m].
+    pub max: [f64; 3],
+}
+
+/// Scene section `[particles.walls]` for coasts: vertical walls closing the DEM's sides.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WallsConfig {
+    /// Generate the walls. Default true.
+    pub enabled: bool,
+    /// Walls rise to sea level plus this height [m] (or the terrain, if higher). Default 100 m.
+    pub height: f64,
+}
+
+impl Default for WallsConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            height: 100.0,
+        }
+    }
+}
+
+/// Scene section `[wavemaker]`: a vertical piston on a line, moving by eq. (7) of the paper,
+/// v = v_max·sin(π f t / 2) until `stop_time`, along the left-hand normal of start → end.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WavemakerConfig {
+    /// First end of the piston line, local [x, y] [m].
+    pub start: [f64; 2],
+    /// Second end of the piston line, local [x, y] [m]. The piston moves to the left of
+    /// start → end.
+    pub end: [f64; 2],
+    /// The piston spans from below the lowest seabed on its line up to this height above the
+    /// water surface [m]. Default 100 m.
+    #[serde(default = "default_piston_top")]
+    pub top: f64,
+    /// Peak piston speed v_max [m/s] (paper: 180).
+    pub v_max: f64,
+    /// Frequency parameter f of eq. (7) (paper: 0.2).
+    pub f: f64,
+    /// The piston stops at this time [s] (paper: 10).
+    #[serde(default = "default_stop_time")]
+    pub stop_time: f64,
+}
+
+fn default_piston_top() -> f64 {
+    100.0
+}
+
+fn default_stop_time() -> f64 {
+    10.0
+}
+
+fn positive(key: &str, v: f64) -> Result<(), String> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(format!("{key} = {v}: must be a positive, finite number"))
+    }
+}
+
+impl ParticlesConfig {
+    /// Boundary spacing in force (the default depends on the set-up).
+    pub fn boundary_spacing(&self) -> f64 {
+        self.boundary_spacing.unwrap_or(match self.setup {
+            Setup::Tank => 0.5 * self.fluid_spacing,
+            Setup::Coast => self.fluid_spacing * 10.0 / 13.0,
+        })
+    }
+
+    /// Repulsion radius r0 in force.
+    pub fn repulsion_radius(&self) -> f64 {
+        self.repulsion_radius
+            .unwrap_or_else(|| (0.5 * self.fluid_spacing).max(self.boundary_spacing()))
+    }
+
+    /// Checks ranges; the message names the key and the allowed range.
+    pub fn validate(&self) -> Result<(), String> {
+        positive("particles.fluid_spacing", self.fluid_spacing)?;
+        positive("particles.rho0", self.rho0)?;
+        let bs = self.boundary_spacing();
+        positive("particles.boundary_spacing", bs)?;
+        if bs > 1.5 * self.fluid_spacing {
+            return Err(format!(
+                "particles.boundary_spacing = {bs}: must be at most 1.5 × fluid_spacing ({}) or \
+                 fluid leaks between boundary particles",
+                1.5 * self.fluid_spacing
+            ));
+        }
+        let r0 = self.repulsion_radius();
+        positive("particles.repulsion_radius", r0)?;
+        if r0 < bs / std::f64::consts::SQRT_2 || r0 > 2.0 * self.fluid_spacing {
+            return Err(format!(
+                "particles.repulsion_radius = {r0}: allowed range is [{:.4}, {:.4}] \
+                 (≥ boundary_spacing/√2 so there are no gaps, ≤ 2·fluid_spacing)",
+                bs / std::f64::consts::SQRT_2,
+                2.0 * self.fluid_spacing
+            ));
+        }
+        if let Some(h) = self.headroom {
+            positive("particles.headroom", h)?;
+        }
+        self.walls.validate()?;
+        if !self.sea_level.is_finite() {
+            return Err("particles.sea_level: must be finite".into());
+        }
+        if self.setup == Setup::Tank && self.tank.is_none() {
+            return Err("particles.setup = \"tank\" needs a [particles.tank] section".into());
+        }
+        if let Some(t) = &self.tank {
+            for (c, &s) in t.size.iter().enumerate() {
+                positive(&format!("particles.tank.size[{c}]"), s)?;
+            }
+            if t.fluid.is_empty() {
+                return Err("particles.tank.fluid: give at least one fluid box".into());
+            }
+            for (i, b) in t.fluid.iter().enumerate() {
+                for c in 0..3 {
+                    if !(b.min[c] < b.max[c]) || b.min[c] < 0.0 || b.max[c] > t.size[c] {
+                        return Err(format!(
+                            "particles.tank.fluid[{i}]: min[{c}] = {} and max[{c}] = {} must \
+                             satisfy 0 ≤ min < max ≤ tank size {}",
+                            b.min[c], b.max[c], t.size[c]
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl WallsConfig {
+    /// Checks ranges.
+    pub fn validate(&self) -> Result<(), String> {
+        positive("walls.height", self.height)
+    }
+}
+
+impl WavemakerConfig {
+    /// Checks ranges; the message names the key and the allowed range.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.start == self.end {
+            return Err("wavemaker.start and wavemaker.end must differ".into());
+        }
+        for v in self.start.iter().chain(self.end.iter()) {
+            if !v.is_finite() {
+                return Err("wavemaker.start/end: coordinates must be finite".into());
+            }
+        }
+        positive("wavemaker.top", self.top)?;
+        if !(self.v_max.is_finite() && self.v_max >= 0.0) {
+            return Err(format!("wavemaker.v_max = {}: must be ≥ 0", self.v_max));
+        }
+        positive("wavemaker.f", self.f)?;
+        if !(self.stop_time.is_finite() && self.stop_time >= 0.0) {
+            return Err(format!("wavemaker.stop_time = {}: must be ≥ 0", self.stop_time));
+        }
+        Ok(())
+    }
+
+    /// Piston displacement along its normal at time t, eq. (7) integrated:
+    /// x(t) = (v_max/ω)(1 − cos ωt), ω = π f / 2, frozen after `stop_time`.
+    pub fn displacement(&self, t: f64) -> f64 {
+        let omega = 0.5 * std::f64::consts::PI * self.f;
+        let t = t.min(self.stop_time);
+        self.v_max / omega * (1.0 - (omega * t).cos())
+    }
+
+    /// Piston velocity along its normal at time t: v_max·sin(π f t / 2), zero after `stop_time`.
+    pub fn velocity(&self, t: f64) -> f64 {
+        if t > self.stop_time {
+            return 0.0;
+        }
+        self.v_max * (0.5 * std::f64::consts::PI * self.f * t).sin()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_piston() {
+        let w = WavemakerConfig {
+            start: [0.0, 0.0],
+            end: [1.0, 0.0],
+            top: 10.0,
+            v_max: 180.0,
+            f: 0.2,
+            stop_time: 10.0,
+        };
+        // Peaks at 5 s (paper: "reaches a maximum of 180 m/s 5 seconds into the simulation").
+        assert!((w.velocity(5.0) - 180.0).abs() < 1e-12);
+        assert!(w.velocity(10.0).abs() < 1e-10);
+        assert_eq!(w.velocity(10.5), 0.0);
+        // Stroke = 2 v_max / ω = 1145.9 m.
+        let stroke = 2.0 * 180.0 / (0.5 * std::f64::consts::PI * 0.2);
+        assert!((w.displacement(10.0) - stroke).abs() < 1e-9);
+        assert_eq!(w.displacement(50.0), w.displacement(10.0));
+        // Displacement is the integral of velocity (Simpson, 2000 intervals).
+        let n = 2000;
+        let dt = 7.3 / n as f64;
+        let mut s = w.velocity(0.0) + w.velocity(7.3);
+        for i in 1..n {
+            s += if i % 2 == 1 { 4.0 } else { 2.0 } * w.velocity(i as f64 * dt);
+        }
+        assert!((s * dt / 3.0 - w.displacement(7.3)).abs() < 1e-8);
+    }
+}

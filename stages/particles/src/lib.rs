@@ -1,0 +1,120 @@
+//! Particle generation: boundary particles on the terrain surface (or a tank), a fluid lattice
+//! filling the water at hydrostatic density, domain walls and a piston wave-maker.
+//!
+//! The stage owns the scene's `[particles]` and `[wavemaker]` sections.
+
+mod config;
+mod coast;
+mod lattice;
+mod tank;
+
+pub use config::{ParticlesConfig, Setup, TankConfig, FluidBox, WallsConfig, WavemakerConfig};
+pub use lattice::Clearance;
+
+use runup_dem::Dem;
+use runup_state::{Particles, Vec3};
+
+/// Axis-aligned box of the simulated domain; fluid particles leaving it are removed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Domain {
+    /// Lower corner [m].
+    pub min: Vec3,
+    /// Upper corner [m].
+    pub max: Vec3,
+}
+
+impl Domain {
+    /// Whether `p` lies inside the box.
+    pub fn contains(&self, p: &Vec3) -> bool {
+        (0..3).all(|c| p[c] >= self.min[c] && p[c] <= self.max[c])
+    }
+}
+
+/// Geometry of the generated wave-maker: its particles move along `normal` (horizontal, unit).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Wavemaker {
+    /// Direction of the piston's stroke, into the fluid (unit, horizontal).
+    pub normal: Vec3,
+    /// The scene's wave-maker section (motion parameters).
+    pub config: WavemakerConfig,
+}
+
+/// Everything the solver needs to start: particles, the domain, spacings and the wave-maker.
+#[derive(Debug, Clone)]
+pub struct Generated {
+    /// All particles (fluid, boundary, piston).
+    pub particles: Particles,
+    /// Simulation domain.
+    pub domain: Domain,
+    /// Fluid lattice spacing dp [m].
+    pub fluid_spacing: f64,
+    /// Boundary particle spacing [m].
+    pub boundary_spacing: f64,
+    /// Distance r0 at which boundary particles start to repel fluid [m].
+    pub repulsion_radius: f64,
+    /// Reference density ρ0 [kg/m³].
+    pub rho0: f64,
+    /// Height of the water column (largest depth below the initial free surface) [m].
+    pub water_depth: f64,
+    /// The wave-maker, if the scene has one.
+    pub wavemaker: Option<Wavemaker>,
+}
+
+/// Errors from particle generation.
+#[derive(Debug, thiserror::Error)]
+pub enum GenerateError {
+    /// A `coast` setup was given no DEM.
+    #[error("particles.setup = \"coast\" needs a [dem] section naming the terrain file")]
+    MissingDem,
+    /// The generated scene would have no fluid.
+    #[error("no fluid particles were generated: {0}")]
+    NoFluid(String),
+    /// The wave-maker line is degenerate.
+    #[error("wavemaker.start and wavemaker.end must differ (they define the piston's line)")]
+    DegenerateWavemaker,
+}
+
+/// Generates the particles of a scene. `dem` is required for [`Setup::Coast`].
+///
+/// `hydrostatic` maps a depth below the free surface [m] to the initial density (the solver's
+/// equation of state inverted at ρ0·g·depth), so this stage does not depend on the solver.
+/// `support` is the kernel's support radius 2h [m]: walls, seabed and piston are stacked that
+/// deep so fluid next to them has a full kernel support.
+pub fn generate(
+    cfg: &ParticlesConfig,
+    wavemaker: Option<&WavemakerConfig>,
+    dem: Option<&Dem>,
+    hydrostatic: &dyn Fn(f64) -> f64,
+    support: f64,
+) -> Result<Generated, GenerateError> {
+    match (cfg.setup, &cfg.tank) {
+        (Setup::Coast, _) => {
+            let dem = dem.ok_or(GenerateError::MissingDem)?;
+            coast::generate(cfg, wavemaker, dem, hydrostatic, support)
+        }
+        (Setup::Tank, Some(tank)) => tank::generate(cfg, tank, wavemaker, hydrostatic, support),
+        (Setup::Tank, None) => Err(GenerateError::NoFluid(
+            "particles.setup = \"tank\" needs a [particles.tank] section".into(),
+        )),
+    }
+}
+
+/// Height of the water column the scene starts with [m]: for a coast, sea level above the
+/// lowest terrain; for a tank, the highest fluid box top. [`Generated::water_depth`] holds it.
+pub fn water_depth(cfg: &ParticlesConfig, dem: Option<&Dem>) -> f64 {
+    match (cfg.setup, &cfg.tank, dem) {
+        (Setup::Tank, Some(t), _) => t.fluid.iter().map(|b| b.max[2]).fold(0.0, f64::max),
+        (Setup::Coast, _, Some(d)) => (cfg.sea_level - d.z_range().0).max(0.0),
+        _ => 0.0,
+    }
+}
+
+/// The left-hand horizontal normal of the line start → end (the piston's stroke direction).
+pub(crate) fn stroke_normal(w: &WavemakerConfig) -> Result<Vec3, GenerateError> {
+    let d = Vec3::new(w.end[0] - w.start[0], w.end[1] - w.start[1], 0.0);
+    let n = d.norm();
+    if !(n > 0.0) {
+        return Err(GenerateError::DegenerateWavemaker);
+    }
+    Ok(Vec3::new(-d.y / n, d.x / n, 0.0))
+}

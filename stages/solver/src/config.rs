@@ -1,0 +1,148 @@
+//! The `[solver]` scene section.
+
+use serde::{Deserialize, Serialize};
+
+/// Scene section `[solver]`: the paper's WCSPH model and its time-step control.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverConfig {
+    /// Smoothing length over fluid spacing, h/dp. Default 1.3 (kernel support 2h = 2.6 dp,
+    /// about 57 fluid neighbours in 3D).
+    pub h_over_dp: f64,
+    /// Tait exponent γ. Default 7 (paper, after Monaghan 1994).
+    pub gamma: f64,
+    /// Characteristic (maximum) fluid velocity V [m/s] of eq. (6). Default: the larger of the
+    /// wave-maker's v_max and sqrt(2·g·H) for the water depth H.
+    pub characteristic_velocity: Option<f64>,
+    /// c_s = sound_speed_factor · V. Default 10 (eq. 6: c_s² = 100 V²).
+    pub sound_speed_factor: f64,
+    /// Gravity [m/s²], acting along −z. Default 9.81.
+    pub gravity: f64,
+    /// Acoustic CFL number: dt ≤ cfl · h / (c_s + |v|max). Default 0.3.
+    pub cfl: f64,
+    /// Force condition: dt ≤ force_factor · sqrt(h / |a|max). Default 0.25.
+    pub force_factor: f64,
+    /// Viscous condition: dt ≤ viscous_factor · h² / ν. Default 0.125.
+    pub viscous_factor: f64,
+    /// Largest allowed step [s]. Default: none.
+    pub max_dt: Option<f64>,
+    /// Cleary's viscosity term of eq. (4).
+    pub viscosity: ViscosityConfig,
+    /// Monaghan's repulsive boundary particles.
+    pub boundary: BoundaryConfig,
+}
+
+impl Default for SolverConfig {
+    fn default() -> Self {
+        Self {
+            h_over_dp: 1.3,
+            gamma: 7.0,
+            characteristic_velocity: None,
+            sound_speed_factor: 10.0,
+            gravity: 9.81,
+            cfl: 0.3,
+            force_factor: 0.25,
+            viscous_factor: 0.125,
+            max_dt: None,
+            viscosity: ViscosityConfig::default(),
+            boundary: BoundaryConfig::default(),
+        }
+    }
+}
+
+/// `[solver.viscosity]`: ξ/(ρa ρb) · 4 μa μb/(μa + μb) · (v_ab·r_ab)/(r_ab² + η²) in eq. (4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ViscosityConfig {
+    /// Dynamic viscosity μ [Pa·s], the same for every fluid particle. Default 1.0e-3 (water).
+    /// Coarse runs need an effective viscosity many orders larger: give `alpha` instead.
+    pub mu: f64,
+    /// If set, μ = ρ0·α·h·c_s/10: the effective viscosity of Monaghan's artificial viscosity
+    /// with parameter α in 3D (ν = α h c_s / (2(d+2)), Monaghan 2005, Rep. Prog. Phys. 68).
+    /// Overrides `mu`. Typical 0.01–0.1.
+    pub alpha: Option<f64>,
+    /// Cleary's factor ξ. Default 4.96333, the value Cleary (1996, SPH Technical Note 8) fitted
+    /// to Couette flow for the cubic spline and quoted by Cleary & Monaghan (1999, J. Comput.
+    /// Phys. 148) for the analogous conduction term.
+    pub xi: f64,
+    /// η² as a fraction of h² (the singularity guard). Default 0.01 (η = 0.1 h, Monaghan 1992).
+    pub eta2: f64,
+}
+
+impl Default for ViscosityConfig {
+    fn default() -> Self {
+        Self {
+            mu: 1.0e-3,
+            alpha: None,
+            xi: 4.96333,
+            eta2: 0.01,
+        }
+    }
+}
+
+/// `[solver.boundary]`: the repulsive force D[(r0/r)^p1 − (r0/r)^p2]·r/r² for r < r0
+/// (Monaghan 1994, J. Comput. Phys. 110, §3), with r0 from `[particles]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BoundaryConfig {
+    /// Strength D [m²/s²]. Default V² (Monaghan: of the order of the largest velocity squared).
+    pub strength: Option<f64>,
+    /// Exponent p1. Default 12.
+    pub p1: i32,
+    /// Exponent p2. Default 4.
+    pub p2: i32,
+}
+
+impl Default for BoundaryConfig {
+    fn default() -> Self {
+        Self {
+            strength: None,
+            p1: 12,
+            p2: 4,
+        }
+    }
+}
+
+fn in_range(key: &str, v: f64, lo: f64, hi: f64, why: &str) -> Result<(), String> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(format!("{key} = {v}: allowed range is [{lo}, {hi}] ({why})"))
+    }
+}
+
+impl SolverConfig {
+    /// Checks ranges; the message names the key, the allowed range and why.
+    pub fn validate(&self) -> Result<(), String> {
+        in_range("solver.h_over_dp", self.h_over_dp, 1.0, 3.0, "h below dp leaves too few neighbours")?;
+        in_range("solver.gamma", self.gamma, 1.0, 10.0, "Tait exponent")?;
+        if let Some(v) = self.characteristic_velocity {
+            in_range("solver.characteristic_velocity", v, 1e-6, 1e5, "m/s")?;
+        }
+        in_range("solver.sound_speed_factor", self.sound_speed_factor, 1.0, 100.0,
+            "below ~10 the density varies more than 1% (Mach > 0.1)")?;
+        in_range("solver.gravity", self.gravity, 0.0, 1000.0, "m/s²")?;
+        in_range("solver.cfl", self.cfl, 1e-3, 1.0, "acoustic Courant number")?;
+        in_range("solver.force_factor", self.force_factor, 1e-3, 1.0, "force condition")?;
+        in_range("solver.viscous_factor", self.viscous_factor, 1e-3, 1.0, "viscous condition")?;
+        if let Some(d) = self.max_dt {
+            in_range("solver.max_dt", d, 1e-12, 1e3, "s")?;
+        }
+        in_range("solver.viscosity.mu", self.viscosity.mu, 0.0, 1e12, "Pa·s")?;
+        if let Some(a) = self.viscosity.alpha {
+            in_range("solver.viscosity.alpha", a, 0.0, 1.0, "artificial-viscosity equivalent")?;
+        }
+        in_range("solver.viscosity.xi", self.viscosity.xi, 0.0, 100.0, "Cleary's factor")?;
+        in_range("solver.viscosity.eta2", self.viscosity.eta2, 1e-6, 1.0, "fraction of h²")?;
+        if let Some(d) = self.boundary.strength {
+            in_range("solver.boundary.strength", d, 0.0, 1e12, "m²/s²")?;
+        }
+        if !(self.boundary.p1 > self.boundary.p2 && self.boundary.p2 >= 1 && self.boundary.p1 <= 24) {
+            return Err(format!(
+                "solver.boundary.p1 = {}, p2 = {}: need 1 ≤ p2 < p1 ≤ 24 (Monaghan: 12 and 4)",
+                self.boundary.p1, self.boundary.p2
+            ));
+        }
+        Ok(())
+    }
+}

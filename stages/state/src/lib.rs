@@ -1,0 +1,15 @@
+//! Particle state and the messages passed between runup's pipeline stages.
+//!
+//! Every stage depends on this crate and on nothing downstream of it. Positions and time are
+//! `f64` (km-scale domains); SI units; x east, y north, z up.
+
+mod hash;
+mod messages;
+mod particles;
+
+pub use hash::Fnv64;
+pub use messages::{DiagnosticsRecord, DtLimit, Snapshot};
+pub use particles::{Kind, Particles};
+
+/// Three-component `f64` vector used for positions, velocities and accelerations.
+pub type Vec3 = nalgebra::Vector3<f64>;

@@ -1,0 +1,88 @@
+//! Messages that flow between the pipeline stages.
+
+use crate::Particles;
+use serde::{Deserialize, Serialize};
+
+/// Which stability condition limited the time step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DtLimit {
+    /// Acoustic CFL condition dt = C·h/(c_s + |v|max).
+    Cfl,
+    /// Force condition dt = C·sqrt(h/|a|max).
+    Force,
+    /// Viscous condition dt = C·h²/ν.
+    Viscous,
+    /// The user's maximum step, or an output instant.
+    Cap,
+}
+
+impl DtLimit {
+    /// Lower-case name as written in CSV and JSON.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DtLimit::Cfl => "cfl",
+            DtLimit::Force => "force",
+            DtLimit::Viscous => "viscous",
+            DtLimit::Cap => "cap",
+        }
+    }
+}
+
+/// A copy of the solver's state at one instant, handed downstream without blocking the solver.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// Step number (steps completed).
+    pub step: u64,
+    /// Simulated time [s].
+    pub time: f64,
+    /// Last time step [s].
+    pub dt: f64,
+    /// Condition that limited `dt`.
+    pub dt_limit: DtLimit,
+    /// Particles that have left the domain so far (removed).
+    pub lost: u64,
+    /// Wave-maker displacement along its normal [m].
+    pub piston_displacement: f64,
+    /// Wave-maker velocity along its normal [m/s].
+    pub piston_velocity: f64,
+    /// The particle arrays.
+    pub particles: Particles,
+}
+
+/// One row of scalar diagnostics (the paper's Fig. 4 and 5 and the health of the run).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DiagnosticsRecord {
+    /// Simulated time [s].
+    pub sim_time: f64,
+    /// Steps completed.
+    pub step: u64,
+    /// Last time step [s].
+    pub dt: f64,
+    /// Condition that limited `dt`.
+    pub dt_limit: DtLimit,
+    /// Fluid kinetic energy Σ ½ m v² [J].
+    pub kinetic_energy: f64,
+    /// Fluid potential energy Σ m g z relative to the initial state [J] (as in the paper's Fig. 4).
+    pub potential_energy: f64,
+    /// Kinetic plus potential energy [J].
+    pub total_energy: f64,
+    /// Average wave speed sqrt(2·KE/M) [m/s] (the paper's Fig. 5).
+    pub wave_speed: f64,
+    /// Largest fluid speed [m/s].
+    pub max_speed: f64,
+    /// Largest |ρ − ρ0|/ρ0 over fluid particles.
+    pub density_dev_max: f64,
+    /// Mean |ρ − ρ0|/ρ0 over fluid particles.
+    pub density_dev_mean: f64,
+    /// Fluid particles in the domain.
+    pub fluid_particles: u64,
+    /// Boundary (terrain, wall and piston) particles.
+    pub boundary_particles: u64,
+    /// Particles removed because they left the domain, so far.
+    pub lost_particles: u64,
+    /// Wave-maker displacement [m].
+    pub piston_displacement: f64,
+    /// Wave-maker velocity [m/s].
+    pub piston_velocity: f64,
+}

@@ -1,0 +1,54 @@
+//! Output writers for runup: the diagnostics CSV, the run's MCAP log and the run summary.
+//!
+//! This crate is one of the pipeline's edges: it is the only stage (with `dem`) that touches the
+//! file system. Every writer is synchronous and owns its file; the binary runs them on its writer
+//! thread through [`OutputSink`]. Every I/O error is returned as a [`WriteError`] that names the
+//! file, never a panic.
+//!
+//! - [`DiagnosticsCsv`]: one row per [`DiagnosticsRecord`], with
+//!   floats printed so that they parse back bit for bit.
+//! - [`McapLog`]: chunked, zstd-compressed, indexed MCAP with particles and terrain as
+//!   `foxglove.PointCloud` and diagnostics as JSON messages, log time = simulated time.
+//! - [`write_summary`]: the run summary as pretty JSON, written atomically.
+
+mod columns;
+mod csv;
+mod error;
+mod mcap_log;
+mod summary;
+
+pub use crate::csv::DiagnosticsCsv;
+pub use error::WriteError;
+pub use mcap_log::{
+    sim_time_nanos, McapLog, McapOptions, McapStats, DIAGNOSTICS_SCHEMA_NAME, FRAME_ID,
+    METADATA_NAME, POINT_STRIDE, TOPIC_BOUNDARY, TOPIC_DIAGNOSTICS, TOPIC_PARTICLES,
+};
+pub use summary::write_summary;
+
+use runup_state::{DiagnosticsRecord, Snapshot};
+
+/// A destination for the pipeline's outputs, driven by the writer thread.
+///
+/// `frame` receives particle snapshots (which the pipeline may skip under back-pressure) and
+/// `record` every scalar diagnostics record (never skipped). Both default to doing nothing, so a
+/// sink implements only what it writes.
+///
+/// `finish` completes the output (summary sections, flushes, fsync). It is idempotent: a second
+/// call does nothing and returns `Ok(())`. Calling `frame` or `record` on a finished sink that
+/// writes them returns [`WriteError::Finished`].
+pub trait OutputSink: Send {
+    /// Writes one particle snapshot.
+    fn frame(&mut self, snap: &Snapshot) -> Result<(), WriteError> {
+        let _ = snap;
+        Ok(())
+    }
+
+    /// Writes one diagnostics record.
+    fn record(&mut self, rec: &DiagnosticsRecord) -> Result<(), WriteError> {
+        let _ = rec;
+        Ok(())
+    }
+
+    /// Completes the output; idempotent.
+    fn finish(&mut self) -> Result<(), WriteError>;
+}

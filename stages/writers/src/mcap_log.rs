@@ -1,0 +1,544 @@
+//! The run's MCAP log: particles and terrain as `foxglove.PointCloud`, diagnostics as JSON.
+
+use crate::columns::{ColumnType, COLUMNS, DT_LIMITS};
+use crate::{OutputSink, WriteError};
+use foxglove::bytes::{BufMut, Bytes, BytesMut};
+use foxglove::messages::packed_element_field::NumericType;
+use foxglove::messages::{PackedElementField, PointCloud, Pose, Quaternion, Timestamp, Vector3};
+use foxglove::Encode;
+use mcap::records::{MessageHeader, Metadata};
+use runup_state::{DiagnosticsRecord, Kind, Snapshot};
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+/// Topic of the moving particles (fluid and piston), one `foxglove.PointCloud` per frame.
+pub const TOPIC_PARTICLES: &str = "/particles";
+/// Topic of the static boundary particles (terrain, walls), one `foxglove.PointCloud`.
+pub const TOPIC_BOUNDARY: &str = "/boundary";
+/// Topic of the diagnostics records, JSON.
+pub const TOPIC_DIAGNOSTICS: &str = "/diagnostics";
+/// Name of the JSON schema of the `/diagnostics` messages.
+pub const DIAGNOSTICS_SCHEMA_NAME: &str = "runup.Diagnostics";
+/// Frame of reference of the point clouds (the scene's local metric frame).
+pub const FRAME_ID: &str = "world";
+/// Name of the metadata record holding the scene and the code version.
+pub const METADATA_NAME: &str = "runup";
+
+/// Bytes per point in the point clouds, unpadded:
+///
+/// | offset | field      | type    | meaning                            |
+/// |-------:|------------|---------|------------------------------------|
+/// |      0 | `x`        | FLOAT32 | position (m) in the local frame    |
+/// |      4 | `y`        | FLOAT32 |                                    |
+/// |      8 | `z`        | FLOAT32 |                                    |
+/// |     12 | `speed`    | FLOAT32 | \|v\| (m/s)                        |
+/// |     16 | `pressure` | FLOAT32 | pressure (Pa)                      |
+/// |     20 | `density`  | FLOAT32 | density (kg/m³)                    |
+/// |     24 | `kind`     | UINT8   | 0 fluid, 1 boundary, 2 piston      |
+///
+/// All little-endian. The stride is 25, not padded to 28: readers decode fields by byte offset
+/// and need no alignment, and the files are 11 % smaller.
+pub const POINT_STRIDE: u32 = 25;
+
+const POINT_FIELDS: [(&str, u32, NumericType); 7] = [
+    ("x", 0, NumericType::Float32),
+    ("y", 4, NumericType::Float32),
+    ("z", 8, NumericType::Float32),
+    ("speed", 12, NumericType::Float32),
+    ("pressure", 16, NumericType::Float32),
+    ("density", 20, NumericType::Float32),
+    ("kind", 24, NumericType::Uint8),
+];
+
+/// Simulated time in seconds as MCAP nanoseconds: `round(time · 1e9)`. Negative times and NaN
+/// give 0; times beyond ~584 years saturate.
+pub fn sim_time_nanos(time: f64) -> u64 {
+    // `as` saturates and maps NaN to 0, which is what we want here.
+    (time * 1e9).round() as u64
+}
+
+/// How to open an [`McapLog`].
+#[derive(Debug, Clone, Default)]
+pub struct McapOptions {
+    /// The scene file's TOML text, stored in the `runup` metadata record under `scene`.
+    pub scene_text: String,
+    /// The program's version (e.g. crate version and git revision), stored under `code_version`.
+    pub code_version: String,
+    /// Target uncompressed chunk size in bytes; `None` uses the mcap crate's default (1 MiB).
+    pub chunk_size: Option<u64>,
+}
+
+/// Counts of what an [`McapLog`] wrote.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct McapStats {
+    /// `/particles` messages written.
+    pub frames: u64,
+    /// `/diagnostics` messages written.
+    pub diagnostics: u64,
+    /// Size of the finished file in bytes (0 until finished).
+    pub bytes: u64,
+}
+
+/// A channel id and the sequence number of its next message.
+#[derive(Debug, Clone, Copy)]
+struct Channel {
+    id: u16,
+    next_sequence: u32,
+}
+
+impl Channel {
+    /// Registers a channel without channel metadata.
+    fn add<W: std::io::Write + std::io::Seek>(
+        writer: &mut mcap::Writer<W>,
+        schema_id: u16,
+        topic: &str,
+        message_encoding: &str,
+    ) -> mcap::McapResult<Self> {
+        let id = writer.add_channel(schema_id, topic, message_encoding, &BTreeMap::new())?;
+        Ok(Self {
+            id,
+            next_sequence: 0,
+        })
+    }
+
+    /// Header of the next message at `time`: log time = publish time = simulated time in ns.
+    /// Sequence numbers count from 0 per channel.
+    fn next_header(&mut self, time: f64) -> MessageHeader {
+        let ns = sim_time_nanos(time);
+        let sequence = self.next_sequence;
+        self.next_sequence = self.next_sequence.wrapping_add(1);
+        MessageHeader {
+            channel_id: self.id,
+            sequence,
+            log_time: ns,
+            publish_time: ns,
+        }
+    }
+}
+
+/// The run's MCAP log, written as the run goes.
+///
+/// Chunked, zstd-compressed, with message, chunk and metadata indexes and statistics in the
+/// summary (the mcap crate's defaults). Topics: [`TOPIC_PARTICLES`] and [`TOPIC_BOUNDARY`]
+/// (`foxglove.PointCloud`, protobuf, frame [`FRAME_ID`], layout [`POINT_STRIDE`]) and
+/// [`TOPIC_DIAGNOSTICS`] (JSON with a JSON schema named [`DIAGNOSTICS_SCHEMA_NAME`]). Every
+/// message has log time = publish time = [`sim_time_nanos`] of its simulated time and a sequence
+/// number counted per channel from 0. A metadata record named [`METADATA_NAME`] holds the scene
+/// text and code version.
+///
+/// Chunks are compressed as they are written, on the caller's thread (zstd's own worker threads
+/// are off so the writer does not compete with the solver for cores), and streamed to the file:
+/// memory use is one chunk plus one frame, not the log.
+///
+/// Call [`finish`](Self::finish) (or [`OutputSink::finish`]) to write the summary and footer
+/// and see errors. If the log is dropped unfinished, the mcap writer still writes the summary
+/// and footer on drop, ignoring errors; if the process dies instead, the file holds every chunk
+/// completed before the death, which streaming readers (e.g. [`mcap::MessageStream`]) read
+/// before reporting the truncation. [`flush`](Self::flush) closes the current chunk early.
+pub struct McapLog {
+    path: PathBuf,
+    /// `None` once finished through [`OutputSink::finish`].
+    writer: Option<mcap::Writer<BufWriter<File>>>,
+    particles: Channel,
+    boundary: Channel,
+    diagnostics: Channel,
+    boundary_written: bool,
+    /// Message template: fields, frame and pose set once; timestamp and data per frame.
+    cloud: PointCloud,
+    /// Packed points, reused across frames (its allocation is reclaimed once `cloud.data`, the
+    /// frozen view of it, is dropped).
+    points: BytesMut,
+    /// Encoded message, reused across messages.
+    encoded: Vec<u8>,
+    stats: McapStats,
+}
+
+impl std::fmt::Debug for McapLog {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("McapLog")
+            .field("path", &self.path)
+            .field("finished", &self.writer.is_none())
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
+}
+
+impl McapLog {
+    /// Creates (or truncates) the log at `path`, registers its schemas and channels and writes
+    /// the `runup` metadata record.
+    pub fn create(path: impl AsRef<Path>, opts: &McapOptions) -> Result<Self, WriteError> {
+        let path = path.as_ref().to_path_buf();
+        let mcap_err = |source| WriteError::Mcap {
+            path: path.clone(),
+            source,
+        };
+        let file = File::create(&path).map_err(|e| WriteError::io(&path, e))?;
+        let write_options = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .compression_threads(0)
+            .chunk_size(Some(
+                opts.chunk_size
+                    .unwrap_or(mcap::WriteOptions::DEFAULT_CHUNK_SIZE),
+            ));
+        let mut writer = write_options
+            .create(BufWriter::new(file))
+            .map_err(mcap_err)?;
+
+        let cloud_schema =
+            PointCloud::get_schema().expect("foxglove.PointCloud has a protobuf schema");
+        let cloud_schema_id = writer
+            .add_schema(
+                &cloud_schema.name,
+                &cloud_schema.encoding,
+                &cloud_schema.data,
+            )
+            .map_err(mcap_err)?;
+        let encoding = PointCloud::get_message_encoding();
+        let particles = Channel::add(&mut writer, cloud_schema_id, TOPIC_PARTICLES, &encoding)
+            .map_err(mcap_err)?;
+        let boundary = Channel::add(&mut writer, cloud_schema_id, TOPIC_BOUNDARY, &encoding)
+            .map_err(mcap_err)?;
+        let schema = diagnostics_json_schema().to_string();
+        let diagnostics_schema_id = writer
+            .add_schema(DIAGNOSTICS_SCHEMA_NAME, "jsonschema", schema.as_bytes())
+            .map_err(mcap_err)?;
+        let diagnostics = Channel::add(
+            &mut writer,
+            diagnostics_schema_id,
+            TOPIC_DIAGNOSTICS,
+            "json",
+        )
+        .map_err(mcap_err)?;
+
+        writer
+            .write_metadata(&Metadata {
+                name: METADATA_NAME.to_string(),
+                metadata: BTreeMap::from([
+                    ("scene".to_string(), opts.scene_text.clone()),
+                    ("code_version".to_string(), opts.code_version.clone()),
+                ]),
+            })
+            .map_err(mcap_err)?;
+
+        Ok(Self {
+            path,
+            writer: Some(writer),
+            particles,
+            boundary,
+            diagnostics,
+            boundary_written: false,
+            cloud: cloud_template(),
+            points: BytesMut::new(),
+            encoded: Vec::new(),
+            stats: McapStats::default(),
+        })
+    }
+
+    /// Writes the snapshot's [`Kind::Boundary`] particles (static terrain and walls) to
+    /// [`TOPIC_BOUNDARY`], at the snapshot's time. Meant to be called once, before the first
+    /// frame; [`OutputSink::frame`] does so itself.
+    pub fn write_boundary(&mut self, snap: &Snapshot) -> Result<(), WriteError> {
+        let mut channel = self.boundary;
+        self.write_cloud(&mut channel, snap, |k| k == Kind::Boundary)?;
+        self.boundary = channel;
+        self.boundary_written = true;
+        Ok(())
+    }
+
+    /// Writes the snapshot's fluid and piston particles to [`TOPIC_PARTICLES`].
+    pub fn write_frame(&mut self, snap: &Snapshot) -> Result<(), WriteError> {
+        let mut channel = self.particles;
+        self.write_cloud(&mut channel, snap, |k| k != Kind::Boundary)?;
+        self.particles = channel;
+        self.stats.frames += 1;
+        Ok(())
+    }
+
+    /// Writes one diagnostics record to [`TOPIC_DIAGNOSTICS`] as JSON, at its `sim_time`.
+    pub fn write_diagnostics(&mut self, rec: &DiagnosticsRecord) -> Result<(), WriteError> {
+        self.encoded.clear();
+        serde_json::to_writer(&mut self.encoded, rec).map_err(|source| WriteError::Json {
+            path: self.path.clone(),
+            source,
+        })?;
+        let header = self.diagnostics.next_header(rec.sim_time);
+        self.write_message(&header)?;
+        self.stats.diagnostics += 1;
+        Ok(())
+    }
+
+    /// Ends the current chunk and flushes it to the OS, so that a crash after this loses
+    /// nothing written before it. Chunks end on their own at the chunk size; call this only
+    /// where that matters (e.g. at a checkpoint), as small chunks compress worse.
+    pub fn flush(&mut self) -> Result<(), WriteError> {
+        let path = &self.path;
+        let writer = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| WriteError::Finished { path: path.clone() })?;
+        writer.flush().map_err(|source| WriteError::Mcap {
+            path: path.clone(),
+            source,
+        })
+    }
+
+    /// Writes the summary section and footer, flushes and fsyncs the file, and returns what was
+    /// written.
+    pub fn finish(mut self) -> Result<McapStats, WriteError> {
+        self.finish_in_place()?;
+        Ok(self.stats)
+    }
+
+    /// What was written so far; `bytes` is set once finished.
+    pub fn stats(&self) -> McapStats {
+        self.stats
+    }
+
+    /// The file being written.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn finish_in_place(&mut self) -> Result<(), WriteError> {
+        let Some(mut writer) = self.writer.take() else {
+            return Ok(());
+        };
+        let path = &self.path;
+        writer.finish().map_err(|source| WriteError::Mcap {
+            path: path.clone(),
+            source,
+        })?;
+        let file = writer
+            .into_inner()
+            .into_inner()
+            .map_err(|e| WriteError::io(path, e.into_error()))?;
+        file.sync_all().map_err(|e| WriteError::io(path, e))?;
+        let len = file.metadata().map_err(|e| WriteError::io(path, e))?.len();
+        self.stats.bytes = len;
+        Ok(())
+    }
+
+    /// Packs the particles whose kind passes `keep` into a point cloud at the snapshot's time and
+    /// writes it to `channel`.
+    fn write_cloud(
+        &mut self,
+        channel: &mut Channel,
+        snap: &Snapshot,
+        keep: impl Fn(Kind) -> bool,
+    ) -> Result<(), WriteError> {
+        let p = &snap.particles;
+        let n = p.kind.iter().filter(|&&k| keep(k)).count();
+        // Reclaims the previous frame's allocation (its `Bytes` view was dropped below).
+        self.points.reserve(n * POINT_STRIDE as usize);
+        for i in (0..p.len()).filter(|&i| keep(p.kind[i])) {
+            let (pos, vel) = (&p.pos[i], &p.vel[i]);
+            self.points.put_f32_le(pos.x as f32);
+            self.points.put_f32_le(pos.y as f32);
+            self.points.put_f32_le(pos.z as f32);
+            self.points.put_f32_le(vel.norm() as f32);
+            self.points.put_f32_le(p.pressure[i] as f32);
+            self.points.put_f32_le(p.rho[i] as f32);
+            self.points.put_u8(p.kind[i] as u8);
+        }
+        debug_assert_eq!(self.points.len(), n * POINT_STRIDE as usize);
+
+        let ns = sim_time_nanos(snap.time);
+        self.cloud.timestamp = Some(timestamp(ns));
+        self.cloud.data = self.points.split().freeze();
+        self.encoded.clear();
+        let encoded = self.cloud.encode(&mut self.encoded);
+        // Drop the view so the next `reserve` can take the buffer back.
+        self.cloud.data = Bytes::new();
+        encoded.map_err(|source| WriteError::Protobuf {
+            path: self.path.clone(),
+            source,
+        })?;
+        let header = channel.next_header(snap.time);
+        self.write_message(&header)
+    }
+
+    /// Writes `self.encoded` as one message.
+    fn write_message(&mut self, header: &MessageHeader) -> Result<(), WriteError> {
+        let path = &self.path;
+        let writer = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| WriteError::Finished { path: path.clone() })?;
+        writer
+            .write_to_known_channel(header, &self.encoded)
+            .map_err(|source| WriteError::Mcap {
+                path: path.clone(),
+                source,
+            })
+    }
+}
+
+/// `frame` writes `/boundary` from the first snapshot, then every snapshot to `/particles`;
+/// `record` writes `/diagnostics`. `finish` is idempotent and leaves the counts in
+/// [`McapLog::stats`].
+impl OutputSink for McapLog {
+    fn frame(&mut self, snap: &Snapshot) -> Result<(), WriteError> {
+        if !self.boundary_written {
+            self.write_boundary(snap)?;
+        }
+        self.write_frame(snap)
+    }
+
+    fn record(&mut self, rec: &DiagnosticsRecord) -> Result<(), WriteError> {
+        self.write_diagnostics(rec)
+    }
+
+    fn finish(&mut self) -> Result<(), WriteError> {
+        self.finish_in_place()
+    }
+}
+
+/// A timestamp of `ns` nanoseconds after time zero (saturating past year 2106).
+fn timestamp(ns: u64) -> Timestamp {
+    const NS: u64 = 1_000_000_000;
+    let sec = u32::try_from(ns / NS).unwrap_or(u32::MAX);
+    // The remainder is below 1e9, so it fits and needs no normalising.
+    Timestamp::new(sec, (ns % NS) as u32)
+}
+
+/// The point cloud message with everything but timestamp and data filled in.
+fn cloud_template() -> PointCloud {
+    PointCloud {
+        timestamp: None,
+        frame_id: FRAME_ID.to_string(),
+        pose: Some(Pose {
+            position: Some(Vector3 {
+                x: 0.0,
+                y: 0.0,
+                z: 0.0,
+            }),
+            orientation: Some(Quaternion {
+                x: 0.0,
+                y: 0.0,
+                z: 0.0,
+                w: 1.0,
+            }),
+        }),
+        point_stride: POINT_STRIDE,
+        fields: POINT_FIELDS
+            .iter()
+            .map(|&(name, offset, ty)| PackedElementField {
+                name: name.to_string(),
+                offset,
+                r#type: ty as i32,
+            })
+            .collect(),
+        data: Bytes::new(),
+    }
+}
+
+/// JSON Schema (draft 2020-12) of a serialized [`DiagnosticsRecord`]: an object with every
+/// field required and typed.
+///
+/// serde_json writes non-finite floats as `null`; such a record does not match the schema (kept
+/// `number` so that plotting tools accept it).
+fn diagnostics_json_schema() -> serde_json::Value {
+    let properties: serde_json::Map<String, serde_json::Value> = COLUMNS
+        .iter()
+        .map(|c| {
+            let ty = match c.ty {
+                ColumnType::Number => serde_json::json!({ "type": "number" }),
+                ColumnType::Integer => serde_json::json!({ "type": "integer", "minimum": 0 }),
+                ColumnType::DtLimit => serde_json::json!({
+                    "type": "string",
+                    "enum": DT_LIMITS.map(|l| l.as_str()),
+                }),
+            };
+            let mut ty = ty;
+            ty["description"] = c.description.into();
+            (c.name.to_string(), ty)
+        })
+        .collect();
+    serde_json::json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": DIAGNOSTICS_SCHEMA_NAME,
+        "description": "Scalar diagnostics of a runup run at one instant",
+        "type": "object",
+        "properties": properties,
+        "required": COLUMNS.map(|c| c.name),
+        "additionalProperties": false,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use runup_state::{DtLimit, Particles, Vec3};
+
+    fn snapshot(n: usize, time: f64) -> Snapshot {
+        let mut particles = Particles::default();
+        for i in 0..n {
+            let kind = [Kind::Fluid, Kind::Boundary, Kind::Piston][i % 3];
+            let x = i as f64;
+            particles.push(kind, Vec3::new(x, 0.0, 0.0), Vec3::zeros(), 1000.0, 1.0);
+        }
+        Snapshot {
+            step: 0,
+            time,
+            dt: 1e-3,
+            dt_limit: DtLimit::Cap,
+            lost: 0,
+            piston_displacement: 0.0,
+            piston_velocity: 0.0,
+            particles,
+        }
+    }
+
+    #[test]
+    fn frames_reuse_the_point_and_message_buffers() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut log = McapLog::create(dir.path().join("r.mcap"), &McapOptions::default()).unwrap();
+        // Times 1..=5 s encode to the same message length (a timestamp of 0 s would be 2 bytes
+        // shorter, and the message buffer would then grow once).
+        log.write_frame(&snapshot(3000, 1.0)).unwrap();
+        let points = log.points.as_ptr();
+        let encoded = (log.encoded.as_ptr(), log.encoded.capacity());
+        for i in 2..=5 {
+            log.write_frame(&snapshot(3000, f64::from(i))).unwrap();
+            assert_eq!(log.points.as_ptr(), points, "point buffer reallocated");
+            assert_eq!((log.encoded.as_ptr(), log.encoded.capacity()), encoded);
+        }
+        // A smaller frame fits in the same buffer too.
+        log.write_frame(&snapshot(30, 6.0)).unwrap();
+        assert_eq!(log.encoded.as_ptr(), encoded.0);
+        assert_eq!(log.finish().unwrap().frames, 6);
+    }
+
+    #[test]
+    fn nanoseconds_round_and_saturate() {
+        assert_eq!(sim_time_nanos(0.0), 0);
+        assert_eq!(sim_time_nanos(1.5), 1_500_000_000);
+        assert_eq!(sim_time_nanos(1e-9 * 0.6), 1);
+        assert_eq!(sim_time_nanos(-1.0), 0);
+        assert_eq!(sim_time_nanos(f64::NAN), 0);
+        assert_eq!(sim_time_nanos(f64::INFINITY), u64::MAX);
+        let t = timestamp(sim_time_nanos(12.345_678_901));
+        assert_eq!((t.sec(), t.nsec()), (12, 345_678_901));
+        assert_eq!(timestamp(u64::MAX).sec(), u32::MAX);
+    }
+
+    #[test]
+    fn schema_lists_every_column_as_required() {
+        let schema = diagnostics_json_schema();
+        let required = schema["required"].as_array().unwrap();
+        assert_eq!(required.len(), COLUMNS.len());
+        for c in &COLUMNS {
+            assert!(required.contains(&c.name.into()));
+            let p = &schema["properties"][c.name];
+            assert!(p["description"].is_string());
+            let expected = match c.ty {
+                ColumnType::Number => "number",
+                ColumnType::Integer => "integer",
+                ColumnType::DtLimit => "string",
+            };
+            assert_eq!(p["type"], expected, "{}", c.name);
+        }
+    }
+}
