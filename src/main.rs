@@ -10,7 +10,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "runup", version, about = "3D SPH simulator of tsunamis running up real coastlines")]
+#[command(
+    name = "runup",
+    version,
+    about = "3D SPH simulator of tsunamis running up real coastlines"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -73,11 +77,19 @@ fn check(p: &Prepared) {
         d.velocity, d.sound_speed, d.strength
     );
     let mem = n * BYTES_PER_PARTICLE;
-    println!("memory estimate: {:.1} MiB ({} B/particle)", mem as f64 / 1048576.0, BYTES_PER_PARTICLE);
+    println!(
+        "memory estimate: {:.1} MiB ({} B/particle)",
+        mem as f64 / 1048576.0,
+        BYTES_PER_PARTICLE
+    );
     let solver = runup_solver::Solver::new(&p.scene.solver, g.clone());
     let st = solver.state();
     let end = p.scene.run.end_time;
-    println!("first dt: {:.4e} s (limited by {})", st.dt, st.dt_limit.as_str());
+    println!(
+        "first dt: {:.4e} s (limited by {})",
+        st.dt,
+        st.dt_limit.as_str()
+    );
     println!(
         "projected steps to {end} s: {:.0} (at the first dt); neighbours per fluid particle: {:.1}",
         (end / st.dt).ceil(),
@@ -136,7 +148,10 @@ fn main_inner(cli: Cli) -> Result<()> {
                 s.steps, s.sim_time, s.wall_s, s.particle_steps_per_s, s.neighbours_per_particle,
                 s.frames_written, s.frames_skipped, s.particles_lost
             );
-            println!("outputs: {0}/diagnostics.csv {0}/run.mcap {0}/summary.json", out.display());
+            println!(
+                "outputs: {0}/diagnostics.csv {0}/run.mcap {0}/summary.json",
+                out.display()
+            );
         }
     }
     Ok(())

@@ -154,10 +154,17 @@ struct SolverOutcome {
 /// and `summary.json` into the output folder.
 pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let out = opts.out_dir.clone();
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create output folder {}", out.display()))?;
+    std::fs::create_dir_all(&out)
+        .with_context(|| format!("cannot create output folder {}", out.display()))?;
     let scene = prepared.scene.clone();
-    let end = opts.until.map_or(scene.run.end_time, |u| u.min(scene.run.end_time));
-    let exit_reason = if end < scene.run.end_time { "until" } else { "completed" };
+    let end = opts
+        .until
+        .map_or(scene.run.end_time, |u| u.min(scene.run.end_time));
+    let exit_reason = if end < scene.run.end_time {
+        "until"
+    } else {
+        "completed"
+    };
     let diag_dt = scene.run.diagnostics_interval();
     let frame_dt = scene.run.frame_interval();
     let p0 = &prepared.generated.particles;
@@ -181,7 +188,11 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     ];
     sinks.append(&mut opts.extra_sinks);
 
-    let threads = if opts.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { opts.threads };
+    let threads = if opts.threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        opts.threads
+    };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .thread_name(|i| format!("runup-solver-{i}"))
@@ -193,13 +204,15 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let progress = Arc::new(Progress::default());
     let cpu0 = cpu_time();
 
-    let diag_thread = std::thread::Builder::new().name("runup-diagnostics".into()).spawn(move || {
-        for snap in diag_rx {
-            if rec_tx.send(diagnostics.record(&snap)).is_err() {
-                break; // the writer failed; its error is reported
+    let diag_thread = std::thread::Builder::new()
+        .name("runup-diagnostics".into())
+        .spawn(move || {
+            for snap in diag_rx {
+                if rec_tx.send(diagnostics.record(&snap)).is_err() {
+                    break; // the writer failed; its error is reported
+                }
             }
-        }
-    })?;
+        })?;
     let writer_thread = std::thread::Builder::new()
         .name("runup-writer".into())
         .spawn(move || writer(sinks, rec_rx, frame_rx))?;
@@ -207,75 +220,84 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let prog = Arc::clone(&progress);
     let generated = prepared.generated;
     let solver_cfg = scene.solver.clone();
-    let solver_thread = std::thread::Builder::new().name("runup-stepper".into()).spawn(move || {
-        pool.install(|| {
-            let mut solver = Solver::new(&solver_cfg, generated);
-            let t0 = Instant::now();
-            let mut wait = Duration::ZERO;
-            let mut skipped = 0u64;
-            let mut next_diag = 0.0;
-            let mut next_frame = 0.0;
-            loop {
-                let t = solver.state().time;
-                let last = t >= end;
-                let diag_due = t >= next_diag - 1e-12 || last;
-                let frame_due = frame_dt > 0.0 && (t >= next_frame - 1e-12 || last);
-                if diag_due || frame_due {
-                    let snap = Arc::new(solver.snapshot());
-                    if diag_due {
-                        let w = Instant::now();
-                        if diag_tx.send(Arc::clone(&snap)).is_err() {
-                            break;
-                        }
-                        wait += w.elapsed();
-                        while next_diag <= t + 1e-12 {
-                            next_diag += diag_dt;
-                        }
-                    }
-                    if frame_due {
-                        if last {
+    let solver_thread = std::thread::Builder::new()
+        .name("runup-stepper".into())
+        .spawn(move || {
+            pool.install(|| {
+                let mut solver = Solver::new(&solver_cfg, generated);
+                let t0 = Instant::now();
+                let mut wait = Duration::ZERO;
+                let mut skipped = 0u64;
+                let mut next_diag = 0.0;
+                let mut next_frame = 0.0;
+                loop {
+                    let t = solver.state().time;
+                    let last = t >= end;
+                    let diag_due = t >= next_diag - 1e-12 || last;
+                    let frame_due = frame_dt > 0.0 && (t >= next_frame - 1e-12 || last);
+                    if diag_due || frame_due {
+                        let snap = Arc::new(solver.snapshot());
+                        if diag_due {
                             let w = Instant::now();
-                            let _ = frame_tx.send(snap);
+                            if diag_tx.send(Arc::clone(&snap)).is_err() {
+                                break;
+                            }
                             wait += w.elapsed();
-                        } else {
-                            match frame_tx.try_send(snap) {
-                                Ok(()) => {}
-                                Err(TrySendError::Full(_)) => skipped += 1,
-                                Err(TrySendError::Disconnected(_)) => break,
+                            while next_diag <= t + 1e-12 {
+                                next_diag += diag_dt;
                             }
                         }
-                        while next_frame <= t + 1e-12 {
-                            next_frame += frame_dt;
+                        if frame_due {
+                            if last {
+                                let w = Instant::now();
+                                let _ = frame_tx.send(snap);
+                                wait += w.elapsed();
+                            } else {
+                                match frame_tx.try_send(snap) {
+                                    Ok(()) => {}
+                                    Err(TrySendError::Full(_)) => skipped += 1,
+                                    Err(TrySendError::Disconnected(_)) => break,
+                                }
+                            }
+                            while next_frame <= t + 1e-12 {
+                                next_frame += frame_dt;
+                            }
                         }
                     }
+                    if last {
+                        break;
+                    }
+                    solver.step(end);
+                    prog.time_us
+                        .store((solver.state().time * 1e6) as u64, Ordering::Relaxed);
+                    prog.steps.store(solver.state().step, Ordering::Relaxed);
                 }
-                if last {
-                    break;
+                prog.done.store(true, Ordering::Relaxed);
+                let st = solver.state();
+                SolverOutcome {
+                    steps: st.step,
+                    time: st.time,
+                    lost: st.lost,
+                    fluid: solver.particles().count(Kind::Fluid),
+                    hash: solver.particles().state_hash(),
+                    neighbours: solver.neighbours_mean(),
+                    skipped,
+                    wait,
+                    wall: t0.elapsed(),
                 }
-                solver.step(end);
-                prog.time_us.store((solver.state().time * 1e6) as u64, Ordering::Relaxed);
-                prog.steps.store(solver.state().step, Ordering::Relaxed);
-            }
-            prog.done.store(true, Ordering::Relaxed);
-            let st = solver.state();
-            SolverOutcome {
-                steps: st.step,
-                time: st.time,
-                lost: st.lost,
-                fluid: solver.particles().count(Kind::Fluid),
-                hash: solver.particles().state_hash(),
-                neighbours: solver.neighbours_mean(),
-                skipped,
-                wait,
-                wall: t0.elapsed(),
-            }
-        })
-    })?;
+            })
+        })?;
 
     report_progress(&progress, end, counts.fluid, opts.progress);
-    let outcome = solver_thread.join().map_err(|_| anyhow!("the solver thread panicked"))?;
-    diag_thread.join().map_err(|_| anyhow!("the diagnostics thread panicked"))?;
-    let written = writer_thread.join().map_err(|_| anyhow!("the writer thread panicked"))??;
+    let outcome = solver_thread
+        .join()
+        .map_err(|_| anyhow!("the solver thread panicked"))?;
+    diag_thread
+        .join()
+        .map_err(|_| anyhow!("the diagnostics thread panicked"))?;
+    let written = writer_thread
+        .join()
+        .map_err(|_| anyhow!("the writer thread panicked"))??;
     let wall = outcome.wall.as_secs_f64();
     let summary = Summary {
         scene: prepared.name,
@@ -290,7 +312,11 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         cpu_s: cpu_time() - cpu0,
         threads,
         neighbours_per_particle: outcome.neighbours,
-        particle_steps_per_s: if wall > 0.0 { outcome.fluid as f64 * outcome.steps as f64 / wall } else { 0.0 },
+        particle_steps_per_s: if wall > 0.0 {
+            outcome.fluid as f64 * outcome.steps as f64 / wall
+        } else {
+            0.0
+        },
         frames_written: written.frames,
         frames_skipped: outcome.skipped,
         diagnostics_rows: written.records,
@@ -387,7 +413,9 @@ fn report_progress(p: &Progress, end: f64, fluid: usize, bar: bool) {
         let rate = steps as f64 / t0.elapsed().as_secs_f64().max(1e-9);
         if let Some(pb) = &pb {
             pb.set_position((t * 1000.0) as u64);
-            pb.set_message(format!("t = {t:.2}/{end} s, {steps} steps, {rate:.0} steps/s"));
+            pb.set_message(format!(
+                "t = {t:.2}/{end} s, {steps} steps, {rate:.0} steps/s"
+            ));
         } else if last_log.elapsed() > Duration::from_secs(10) {
             last_log = Instant::now();
             tracing::info!(

@@ -60,15 +60,23 @@ impl RunConfig {
     }
     fn validate(&self) -> Result<(), String> {
         if !(self.end_time.is_finite() && self.end_time > 0.0) {
-            return Err(format!("run.end_time = {}: must be a positive number of seconds", self.end_time));
+            return Err(format!(
+                "run.end_time = {}: must be a positive number of seconds",
+                self.end_time
+            ));
         }
         let d = self.diagnostics_interval();
         if !(d.is_finite() && d > 0.0 && d <= self.end_time) {
-            return Err(format!("run.diagnostics_interval = {d}: allowed range is (0, end_time = {}]", self.end_time));
+            return Err(format!(
+                "run.diagnostics_interval = {d}: allowed range is (0, end_time = {}]",
+                self.end_time
+            ));
         }
         let f = self.frame_interval();
         if !(f.is_finite() && f >= 0.0) {
-            return Err(format!("run.frame_interval = {f}: must be ≥ 0 (0 writes no frames)"));
+            return Err(format!(
+                "run.frame_interval = {f}: must be ≥ 0 (0 writes no frames)"
+            ));
         }
         Ok(())
     }
@@ -81,6 +89,13 @@ pub enum Source {
     Builtin,
     /// A scene file.
     File(PathBuf),
+    /// Scene text given directly (relative DEM paths resolve from the current folder).
+    Text {
+        /// The TOML text.
+        text: String,
+        /// Name used in messages.
+        name: String,
+    },
 }
 
 /// A loaded, validated scene with everything generated: what `check` prints and `run` runs.
@@ -125,7 +140,10 @@ pub fn apply_overrides(table: &mut toml::Table, sets: &[String]) -> Result<()> {
                 .as_table_mut()
                 .ok_or_else(|| anyhow!("--set {set}: `{part}` is a value, not a section"))?;
         }
-        t.insert(parts[parts.len() - 1].to_string(), parse_value(value.trim()));
+        t.insert(
+            parts[parts.len() - 1].to_string(),
+            parse_value(value.trim()),
+        );
     }
     Ok(())
 }
@@ -173,11 +191,21 @@ pub fn parse(text: &str, name: &str, sets: &[String]) -> Result<(Scene, String)>
 /// Loads a scene (file or built-in), applies overrides, reads the DEM and generates particles.
 pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
     let (text, name, dir) = match source {
-        Source::Builtin => (DEFAULT_SCENE.to_string(), "built-in default scene".to_string(), None),
+        Source::Builtin => (
+            DEFAULT_SCENE.to_string(),
+            "built-in default scene".to_string(),
+            None,
+        ),
         Source::File(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("cannot read scene file {}", p.display()))?;
-            (text, p.display().to_string(), Some(p.parent().unwrap_or(Path::new(".")).to_path_buf()))
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read scene file {}", p.display()))?;
+            (
+                text,
+                p.display().to_string(),
+                Some(p.parent().unwrap_or(Path::new(".")).to_path_buf()),
+            )
         }
+        Source::Text { text, name } => (text.clone(), name.clone(), Some(PathBuf::from("."))),
     };
     let (scene, canonical) = parse(&text, &name, sets)?;
     let dem = match &scene.dem {

@@ -93,10 +93,18 @@ impl Diagnostics {
             kinetic_energy: e.kinetic,
             potential_energy: potential,
             total_energy: e.kinetic + potential,
-            wave_speed: if e.mass > 0.0 { (2.0 * e.kinetic / e.mass).sqrt() } else { 0.0 },
+            wave_speed: if e.mass > 0.0 {
+                (2.0 * e.kinetic / e.mass).sqrt()
+            } else {
+                0.0
+            },
             max_speed: max_speed2.sqrt(),
             density_dev_max: dev_max,
-            density_dev_mean: if fluid > 0 { dev_sum / fluid as f64 } else { 0.0 },
+            density_dev_mean: if fluid > 0 {
+                dev_sum / fluid as f64
+            } else {
+                0.0
+            },
             fluid_particles: fluid,
             boundary_particles: p.len() as u64 - fluid,
             lost_particles: s.lost,
@@ -114,9 +122,27 @@ mod tests {
     #[test]
     fn energies_and_wave_speed() {
         let mut p = Particles::default();
-        p.push(Kind::Fluid, Vec3::new(0.0, 0.0, 1.0), Vec3::zeros(), 1000.0, 2.0);
-        p.push(Kind::Fluid, Vec3::new(1.0, 0.0, 3.0), Vec3::zeros(), 1010.0, 2.0);
-        p.push(Kind::Boundary, Vec3::new(0.0, 0.0, 0.0), Vec3::new(9.0, 9.0, 9.0), 1000.0, 5.0);
+        p.push(
+            Kind::Fluid,
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::zeros(),
+            1000.0,
+            2.0,
+        );
+        p.push(
+            Kind::Fluid,
+            Vec3::new(1.0, 0.0, 3.0),
+            Vec3::zeros(),
+            1010.0,
+            2.0,
+        );
+        p.push(
+            Kind::Boundary,
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(9.0, 9.0, 9.0),
+            1000.0,
+            5.0,
+        );
         let d = Diagnostics::new(&p, 10.0, 1000.0);
         assert_eq!(d.initial_potential(), 2.0 * 10.0 * 1.0 + 2.0 * 10.0 * 3.0);
         p.vel[0] = Vec3::new(3.0, 4.0, 0.0); // |v| = 5
@@ -139,6 +165,9 @@ mod tests {
         assert_eq!(r.max_speed, 5.0);
         assert!((r.density_dev_max - 0.01).abs() < 1e-15);
         assert!((r.density_dev_mean - 0.005).abs() < 1e-15);
-        assert_eq!((r.fluid_particles, r.boundary_particles, r.lost_particles), (2, 1, 1));
+        assert_eq!(
+            (r.fluid_particles, r.boundary_particles, r.lost_particles),
+            (2, 1, 1)
+        );
     }
 }

@@ -35,8 +35,16 @@ pub(crate) fn generate(
         .collect();
     for (j, &y) in ys.iter().enumerate() {
         for (i, &x) in xs.iter().enumerate() {
-            let Some(z) = heights[j * nx + i] else { continue };
-            p.push(Kind::Boundary, Vec3::new(x, y, z), Vec3::zeros(), cfg.rho0, bmass);
+            let Some(z) = heights[j * nx + i] else {
+                continue;
+            };
+            p.push(
+                Kind::Boundary,
+                Vec3::new(x, y, z),
+                Vec3::zeros(),
+                cfg.rho0,
+                bmass,
+            );
             let mut lowest = z;
             let neighbours = [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)];
             for (di, dj) in neighbours {
@@ -50,9 +58,19 @@ pub(crate) fn generate(
             let mut zf = z - bs;
             // Full-support layers only where water can reach (below the walls' top).
             let reach = sea + cfg.walls.height;
-            let floor = if z <= reach { (lowest + 0.5 * bs).min(z - support) } else { lowest + 0.5 * bs };
+            let floor = if z <= reach {
+                (lowest + 0.5 * bs).min(z - support)
+            } else {
+                lowest + 0.5 * bs
+            };
             while zf > floor {
-                p.push(Kind::Boundary, Vec3::new(x, y, zf), Vec3::zeros(), cfg.rho0, bmass);
+                p.push(
+                    Kind::Boundary,
+                    Vec3::new(x, y, zf),
+                    Vec3::zeros(),
+                    cfg.rho0,
+                    bmass,
+                );
                 zf -= bs;
             }
         }
@@ -65,7 +83,13 @@ pub(crate) fn generate(
             if let Some(z) = heights[j * nx + i] {
                 let mut zw = z + bs;
                 while zw <= top {
-                    p.push(Kind::Boundary, Vec3::new(xs[i], ys[j], zw), Vec3::zeros(), cfg.rho0, bmass);
+                    p.push(
+                        Kind::Boundary,
+                        Vec3::new(xs[i], ys[j], zw),
+                        Vec3::zeros(),
+                        cfg.rho0,
+                        bmass,
+                    );
                     zw += bs;
                 }
             }
@@ -87,7 +111,9 @@ pub(crate) fn generate(
             let a = Vec3::new(w.start[0], w.start[1], 0.0);
             let b = Vec3::new(w.end[0], w.end[1], 0.0);
             let len = (b - a).norm();
-            let along: Vec<Vec3> = nodes(0.0, len, bs).map(|s| a + (b - a) * (s / len)).collect();
+            let along: Vec<Vec3> = nodes(0.0, len, bs)
+                .map(|s| a + (b - a) * (s / len))
+                .collect();
             let bottom = along
                 .iter()
                 .filter_map(|q| dem.height_at(q.x, q.y))
@@ -116,7 +142,9 @@ pub(crate) fn generate(
     let zs: Vec<f64> = centred(zmin.min(sea), sea, dp).collect();
     for y in centred(ymin, ymax, dp) {
         for x in centred(xmin, xmax, dp) {
-            let Some(t) = dem.height_at(x, y) else { continue };
+            let Some(t) = dem.height_at(x, y) else {
+                continue;
+            };
             if t >= sea {
                 continue;
             }
@@ -125,7 +153,10 @@ pub(crate) fn generate(
                     break;
                 }
                 let q = Vec3::new(x, y, z);
-                if piston.as_ref().is_some_and(|(a, n, _)| (q - a).dot(n) < 0.0) {
+                if piston
+                    .as_ref()
+                    .is_some_and(|(a, n, _)| (q - a).dot(n) < 0.0)
+                {
                     continue;
                 }
                 if clearance.is_clear(&q) {
@@ -148,7 +179,11 @@ pub(crate) fn generate(
     Ok(Generated {
         particles: p,
         domain: Domain {
-            min: Vec3::new(xmin - r0, ymin - r0, zmin.min(sea - depth) - support - 2.0 * bs),
+            min: Vec3::new(
+                xmin - r0,
+                ymin - r0,
+                zmin.min(sea - depth) - support - 2.0 * bs,
+            ),
             max: Vec3::new(xmax + r0, ymax + r0, top + headroom),
         },
         fluid_spacing: dp,

@@ -185,7 +185,7 @@ impl ParticlesConfig {
             }
             for (i, b) in t.fluid.iter().enumerate() {
                 for c in 0..3 {
-                    if !(b.min[c] < b.max[c]) || b.min[c] < 0.0 || b.max[c] > t.size[c] {
+                    if b.min[c] >= b.max[c] || b.min[c].is_nan() || b.min[c] < 0.0 || b.max[c] > t.size[c] {
                         return Err(format!(
                             "particles.tank.fluid[{i}]: min[{c}] = {} and max[{c}] = {} must \
                              satisfy 0 ≤ min < max ≤ tank size {}",
@@ -223,7 +223,10 @@ impl WavemakerConfig {
         }
         positive("wavemaker.f", self.f)?;
         if !(self.stop_time.is_finite() && self.stop_time >= 0.0) {
-            return Err(format!("wavemaker.stop_time = {}: must be ≥ 0", self.stop_time));
+            return Err(format!(
+                "wavemaker.stop_time = {}: must be ≥ 0",
+                self.stop_time
+            ));
         }
         Ok(())
     }

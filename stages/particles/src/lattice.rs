@@ -74,7 +74,10 @@ impl Clearance {
                 let row = self.dims[0] * (j + self.dims[1] * k);
                 let a = self.start[row + lo[0]] as usize;
                 let b = self.start[row + hi[0] + 1] as usize;
-                if self.points[a..b].iter().any(|q| (q - p).norm_squared() < r2) {
+                if self.points[a..b]
+                    .iter()
+                    .any(|q| (q - p).norm_squared() < r2)
+                {
                     return false;
                 }
             }

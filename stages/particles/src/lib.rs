@@ -3,12 +3,12 @@
 //!
 //! The stage owns the scene's `[particles]` and `[wavemaker]` sections.
 
-mod config;
 mod coast;
+mod config;
 mod lattice;
 mod tank;
 
-pub use config::{ParticlesConfig, Setup, TankConfig, FluidBox, WallsConfig, WavemakerConfig};
+pub use config::{FluidBox, ParticlesConfig, Setup, TankConfig, WallsConfig, WavemakerConfig};
 pub use lattice::Clearance;
 
 use runup_dem::Dem;
@@ -113,7 +113,7 @@ pub fn water_depth(cfg: &ParticlesConfig, dem: Option<&Dem>) -> f64 {
 pub(crate) fn stroke_normal(w: &WavemakerConfig) -> Result<Vec3, GenerateError> {
     let d = Vec3::new(w.end[0] - w.start[0], w.end[1] - w.start[1], 0.0);
     let n = d.norm();
-    if !(n > 0.0) {
+    if n.is_nan() || n <= 0.0 {
         return Err(GenerateError::DegenerateWavemaker);
     }
     Ok(Vec3::new(-d.y / n, d.x / n, 0.0))

@@ -39,7 +39,13 @@ pub(crate) fn generate(
             for &x in &xs {
                 let inside = x > eps && x < lx - eps && y > eps && y < ly - eps && z > eps;
                 if !inside {
-                    p.push(Kind::Boundary, Vec3::new(x, y, z), Vec3::zeros(), cfg.rho0, bmass);
+                    p.push(
+                        Kind::Boundary,
+                        Vec3::new(x, y, z),
+                        Vec3::zeros(),
+                        cfg.rho0,
+                        bmass,
+                    );
                 }
             }
         }
@@ -75,7 +81,9 @@ pub(crate) fn generate(
             for y in centred(b.min[1], b.max[1], dp) {
                 for x in centred(b.min[0], b.max[0], dp) {
                     let q = Vec3::new(x, y, z);
-                    let behind = piston.as_ref().is_some_and(|(a, n, _)| (q - a).dot(n) < 0.0);
+                    let behind = piston
+                        .as_ref()
+                        .is_some_and(|(a, n, _)| (q - a).dot(n) < 0.0);
                     if !behind && clearance.is_clear(&q) {
                         p.push(Kind::Fluid, q, Vec3::zeros(), rho, mass);
                     }
@@ -94,7 +102,8 @@ pub(crate) fn generate(
         particles: p,
         domain: Domain {
             min: Vec3::new(-r0, -r0, -r0) - Vec3::repeat(layers as f64 * bs),
-            max: Vec3::new(lx + r0, ly + r0, lz + headroom) + Vec3::new(1.0, 1.0, 0.0) * (layers as f64 * bs),
+            max: Vec3::new(lx + r0, ly + r0, lz + headroom)
+                + Vec3::new(1.0, 1.0, 0.0) * (layers as f64 * bs),
         },
         fluid_spacing: dp,
         boundary_spacing: bs,

@@ -107,37 +107,81 @@ fn in_range(key: &str, v: f64, lo: f64, hi: f64, why: &str) -> Result<(), String
     if v.is_finite() && v >= lo && v <= hi {
         Ok(())
     } else {
-        Err(format!("{key} = {v}: allowed range is [{lo}, {hi}] ({why})"))
+        Err(format!(
+            "{key} = {v}: allowed range is [{lo}, {hi}] ({why})"
+        ))
     }
 }
 
 impl SolverConfig {
     /// Checks ranges; the message names the key, the allowed range and why.
     pub fn validate(&self) -> Result<(), String> {
-        in_range("solver.h_over_dp", self.h_over_dp, 1.0, 3.0, "h below dp leaves too few neighbours")?;
+        in_range(
+            "solver.h_over_dp",
+            self.h_over_dp,
+            1.0,
+            3.0,
+            "h below dp leaves too few neighbours",
+        )?;
         in_range("solver.gamma", self.gamma, 1.0, 10.0, "Tait exponent")?;
         if let Some(v) = self.characteristic_velocity {
             in_range("solver.characteristic_velocity", v, 1e-6, 1e5, "m/s")?;
         }
-        in_range("solver.sound_speed_factor", self.sound_speed_factor, 1.0, 100.0,
-            "below ~10 the density varies more than 1% (Mach > 0.1)")?;
+        in_range(
+            "solver.sound_speed_factor",
+            self.sound_speed_factor,
+            1.0,
+            100.0,
+            "below ~10 the density varies more than 1% (Mach > 0.1)",
+        )?;
         in_range("solver.gravity", self.gravity, 0.0, 1000.0, "m/s²")?;
         in_range("solver.cfl", self.cfl, 1e-3, 1.0, "acoustic Courant number")?;
-        in_range("solver.force_factor", self.force_factor, 1e-3, 1.0, "force condition")?;
-        in_range("solver.viscous_factor", self.viscous_factor, 1e-3, 1.0, "viscous condition")?;
+        in_range(
+            "solver.force_factor",
+            self.force_factor,
+            1e-3,
+            1.0,
+            "force condition",
+        )?;
+        in_range(
+            "solver.viscous_factor",
+            self.viscous_factor,
+            1e-3,
+            1.0,
+            "viscous condition",
+        )?;
         if let Some(d) = self.max_dt {
             in_range("solver.max_dt", d, 1e-12, 1e3, "s")?;
         }
         in_range("solver.viscosity.mu", self.viscosity.mu, 0.0, 1e12, "Pa·s")?;
         if let Some(a) = self.viscosity.alpha {
-            in_range("solver.viscosity.alpha", a, 0.0, 1.0, "artificial-viscosity equivalent")?;
+            in_range(
+                "solver.viscosity.alpha",
+                a,
+                0.0,
+                1.0,
+                "artificial-viscosity equivalent",
+            )?;
         }
-        in_range("solver.viscosity.xi", self.viscosity.xi, 0.0, 100.0, "Cleary's factor")?;
-        in_range("solver.viscosity.eta2", self.viscosity.eta2, 1e-6, 1.0, "fraction of h²")?;
+        in_range(
+            "solver.viscosity.xi",
+            self.viscosity.xi,
+            0.0,
+            100.0,
+            "Cleary's factor",
+        )?;
+        in_range(
+            "solver.viscosity.eta2",
+            self.viscosity.eta2,
+            1e-6,
+            1.0,
+            "fraction of h²",
+        )?;
         if let Some(d) = self.boundary.strength {
             in_range("solver.boundary.strength", d, 0.0, 1e12, "m²/s²")?;
         }
-        if !(self.boundary.p1 > self.boundary.p2 && self.boundary.p2 >= 1 && self.boundary.p1 <= 24) {
+        if !(self.boundary.p1 > self.boundary.p2 && self.boundary.p2 >= 1 && self.boundary.p1 <= 24)
+        {
             return Err(format!(
                 "solver.boundary.p1 = {}, p2 = {}: need 1 ≤ p2 < p1 ≤ 24 (Monaghan: 12 and 4)",
                 self.boundary.p1, self.boundary.p2

@@ -4,7 +4,7 @@
 use crate::grid::CellGrid;
 use crate::kernel::CubicSpline;
 use rayon::prelude::*;
-use runup_state::{Kind, Vec3};
+use runup_state::{Particles, Vec3};
 
 /// One particle's state as the pair loop reads it, packed in cell order for locality.
 #[derive(Debug, Clone, Copy)]
@@ -81,22 +81,25 @@ fn for_each_pair(
 /// kernel support. Also counts neighbours.
 pub(crate) fn continuity(model: &PairModel, grid: &CellGrid, packed: &[Packed], out: &mut [Rates]) {
     let support2 = model.kernel.support().powi(2);
-    out.par_iter_mut().with_min_len(256).enumerate().for_each(|(s, o)| {
-        let a = &packed[s];
-        o.drho = 0.0;
-        o.neighbours = 0;
-        if !a.fluid {
-            return;
-        }
-        let (mut drho, mut n) = (0.0, 0u32);
-        for_each_pair(grid, packed, s, support2, |b, r_ab, r2| {
-            let f = model.kernel.grad_factor(r2.sqrt());
-            drho += b.mass * (a.vel - b.vel).dot(&r_ab) * f;
-            n += 1;
+    out.par_iter_mut()
+        .with_min_len(256)
+        .enumerate()
+        .for_each(|(s, o)| {
+            let a = &packed[s];
+            o.drho = 0.0;
+            o.neighbours = 0;
+            if !a.fluid {
+                return;
+            }
+            let (mut drho, mut n) = (0.0, 0u32);
+            for_each_pair(grid, packed, s, support2, |b, r_ab, r2| {
+                let f = model.kernel.grad_factor(r2.sqrt());
+                drho += b.mass * (a.vel - b.vel).dot(&r_ab) * f;
+                n += 1;
+            });
+            o.drho = drho;
+            o.neighbours = n;
         });
-        o.drho = drho;
-        o.neighbours = n;
-    });
 }
 
 /// Momentum, eq. (4) with Cleary's viscosity, plus gravity and Monaghan's repulsive boundary
@@ -106,53 +109,53 @@ pub(crate) fn momentum(model: &PairModel, grid: &CellGrid, packed: &[Packed], ou
     let support2 = model.kernel.support().powi(2);
     let r02 = model.r0 * model.r0;
     let g = Vec3::new(0.0, 0.0, -model.gravity);
-    out.par_iter_mut().with_min_len(256).enumerate().for_each(|(s, o)| {
-        let a = &packed[s];
-        if !a.fluid {
-            o.acc = Vec3::zeros();
-            return;
-        }
-        let mut acc = Vec3::zeros();
-        for_each_pair(grid, packed, s, support2, |b, r_ab, r2| {
-            let f = model.kernel.grad_factor(r2.sqrt());
-            let vdotr = (a.vel - b.vel).dot(&r_ab);
-            if b.fluid {
-                let visc = model.visc * vdotr / (a.rho * b.rho * (r2 + model.eta2));
-                acc -= r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2 - visc) * f);
-            } else {
-                let visc = model.visc * vdotr / (a.rho * a.rho * (r2 + model.eta2));
-                acc -= r_ab * (b.mass * (a.p_over_rho2 - visc) * f);
-                if r2 < r02 {
-                    acc += model.repulsion(&r_ab, r2);
-                }
+    out.par_iter_mut()
+        .with_min_len(256)
+        .enumerate()
+        .for_each(|(s, o)| {
+            let a = &packed[s];
+            if !a.fluid {
+                o.acc = Vec3::zeros();
+                return;
             }
+            let mut acc = Vec3::zeros();
+            for_each_pair(grid, packed, s, support2, |b, r_ab, r2| {
+                let f = model.kernel.grad_factor(r2.sqrt());
+                let vdotr = (a.vel - b.vel).dot(&r_ab);
+                if b.fluid {
+                    let visc = model.visc * vdotr / (a.rho * b.rho * (r2 + model.eta2));
+                    acc -= r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2 - visc) * f);
+                } else {
+                    let visc = model.visc * vdotr / (a.rho * a.rho * (r2 + model.eta2));
+                    acc -= r_ab * (b.mass * (a.p_over_rho2 - visc) * f);
+                    if r2 < r02 {
+                        acc += model.repulsion(&r_ab, r2);
+                    }
+                }
+            });
+            o.acc = acc + g;
         });
-        o.acc = acc + g;
-    });
 }
 
 /// Packs the state in cell order (positions, velocities, densities, P/ρ², masses).
 pub(crate) fn pack(
     grid: &CellGrid,
-    kind: &[Kind],
-    pos: &[Vec3],
-    vel: &[Vec3],
-    rho: &[f64],
-    mass: &[f64],
+    p: &Particles,
     pressure: impl Fn(f64) -> f64 + Sync,
     packed: &mut Vec<Packed>,
 ) {
     packed.clear();
     packed.par_extend(grid.order.par_iter().map(|&i| {
         let i = i as usize;
-        let fluid = kind[i].is_fluid();
-        let p = if fluid { pressure(rho[i]) } else { 0.0 };
+        let fluid = p.kind[i].is_fluid();
+        let rho = p.rho[i];
+        let pr = if fluid { pressure(rho) } else { 0.0 };
         Packed {
-            pos: pos[i],
-            vel: vel[i],
-            rho: rho[i],
-            p_over_rho2: p / (rho[i] * rho[i]),
-            mass: mass[i],
+            pos: p.pos[i],
+            vel: p.vel[i],
+            rho,
+            p_over_rho2: pr / (rho * rho),
+            mass: p.mass[i],
             fluid,
         }
     }));

@@ -112,7 +112,11 @@ mod tests {
         let pts: Vec<Vec3> = (0..400)
             .map(|i| {
                 let t = i as f64;
-                Vec3::new((t * 0.618).fract() * 5.0, (t * 0.414).fract() * 3.0, (t * 0.732).fract() * 2.0)
+                Vec3::new(
+                    (t * 0.618).fract() * 5.0,
+                    (t * 0.414).fract() * 3.0,
+                    (t * 0.732).fract() * 2.0,
+                )
             })
             .collect();
         let r = 0.7;
@@ -128,7 +132,9 @@ mod tests {
                 }
             });
             found.sort_unstable();
-            let brute: Vec<usize> = (0..pts.len()).filter(|&b| (pts[b] - p).norm() < r).collect();
+            let brute: Vec<usize> = (0..pts.len())
+                .filter(|&b| (pts[b] - p).norm() < r)
+                .collect();
             assert_eq!(found, brute, "particle {a}");
         }
     }

@@ -85,7 +85,10 @@ mod tests {
             let e = 1e-6;
             let numeric = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
             let analytic = k.grad_factor(r) * r;
-            assert!((numeric - analytic).abs() < 1e-6, "r={r} {numeric} {analytic}");
+            assert!(
+                (numeric - analytic).abs() < 1e-6,
+                "r={r} {numeric} {analytic}"
+            );
         }
         assert_eq!(k.w(2.6), 0.0);
         assert_eq!(k.grad_factor(2.6), 0.0);

@@ -20,7 +20,7 @@ pub use eos::Tait;
 pub use grid::CellGrid;
 pub use kernel::CubicSpline;
 
-use forces::{PairModel, Packed, Rates};
+use forces::{Packed, PairModel, Rates};
 use rayon::prelude::*;
 use runup_particles::{Domain, Generated, WavemakerConfig};
 use runup_state::{DtLimit, Kind, Particles, Snapshot, Vec3};
@@ -46,7 +46,9 @@ pub struct Derived {
 /// v_max and the free-fall speed sqrt(2 g H) of the water depth H.
 pub fn characteristic_velocity(cfg: &SolverConfig, water_depth: f64, v_piston: f64) -> f64 {
     let v_fall = (2.0 * cfg.gravity * water_depth).sqrt();
-    cfg.characteristic_velocity.unwrap_or(v_fall.max(v_piston)).max(1e-6)
+    cfg.characteristic_velocity
+        .unwrap_or(v_fall.max(v_piston))
+        .max(1e-6)
 }
 
 /// Speed of sound c_s = sound_speed_factor · V (eq. 6: c_s² = 100 V² for the default 10).
@@ -312,7 +314,9 @@ impl Solver {
         let p = &self.p;
         let escaped = |i: usize| {
             p.kind[i].is_fluid()
-                && !(domain.contains(&p.pos[i]) && p.vel[i].iter().all(|c| c.is_finite()) && p.rho[i].is_finite())
+                && !(domain.contains(&p.pos[i])
+                    && p.vel[i].iter().all(|c| c.is_finite())
+                    && p.rho[i].is_finite())
         };
         let keep: Vec<bool> = (0..p.len()).map(|i| !escaped(i)).collect();
         let removed = keep.iter().filter(|&&k| !k).count() as u64;
@@ -339,16 +343,7 @@ impl Solver {
     fn evaluate(&mut self, dt: f64, half_dt: f64) {
         self.grid.build(&self.p.pos);
         let eos = self.eos;
-        forces::pack(
-            &self.grid,
-            &self.p.kind,
-            &self.p.pos,
-            &self.p.vel,
-            &self.p.rho,
-            &self.p.mass,
-            move |r| eos.pressure(r),
-            &mut self.packed,
-        );
+        forces::pack(&self.grid, &self.p, move |r| eos.pressure(r), &mut self.packed);
         self.rates.resize(self.packed.len(), Rates::default());
         forces::continuity(&self.model, &self.grid, &self.packed, &mut self.rates);
         // New density (and pressure) and predicted velocity into the packed state.
@@ -380,7 +375,11 @@ impl Solver {
                 fluid += 1;
             }
         }
-        self.neighbours_mean = if fluid > 0 { pairs as f64 / fluid as f64 } else { 0.0 };
+        self.neighbours_mean = if fluid > 0 {
+            pairs as f64 / fluid as f64
+        } else {
+            0.0
+        };
     }
 
     /// The next time step and the condition that limits it.
@@ -396,7 +395,10 @@ impl Solver {
                 Kind::Boundary => (0.0, 0.0),
             })
             .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
-        let mut best = (self.cfg.cfl * h / (self.derived.sound_speed + vmax2.sqrt()), DtLimit::Cfl);
+        let mut best = (
+            self.cfg.cfl * h / (self.derived.sound_speed + vmax2.sqrt()),
+            DtLimit::Cfl,
+        );
         if amax2 > 0.0 {
             let dt_f = self.cfg.force_factor * (h / amax2.sqrt()).sqrt();
             if dt_f < best.0 {

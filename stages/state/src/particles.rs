@@ -69,7 +69,13 @@ impl Particles {
     /// Appends all particles of `other`, renumbering their ids after ours.
     pub fn extend(&mut self, other: &Particles) {
         for i in 0..other.len() {
-            self.push(other.kind[i], other.pos[i], other.vel[i], other.rho[i], other.mass[i]);
+            self.push(
+                other.kind[i],
+                other.pos[i],
+                other.vel[i],
+                other.rho[i],
+                other.mass[i],
+            );
             *self.pressure.last_mut().expect("just pushed") = other.pressure[i];
         }
     }
@@ -127,8 +133,18 @@ mod tests {
     fn retain_and_hash() {
         let mut p = Particles::default();
         for i in 0..5 {
-            let kind = if i % 2 == 0 { Kind::Fluid } else { Kind::Boundary };
-            p.push(kind, Vec3::new(i as f64, 0.0, 0.0), Vec3::zeros(), 1000.0, 1.0);
+            let kind = if i % 2 == 0 {
+                Kind::Fluid
+            } else {
+                Kind::Boundary
+            };
+            p.push(
+                kind,
+                Vec3::new(i as f64, 0.0, 0.0),
+                Vec3::zeros(),
+                1000.0,
+                1.0,
+            );
         }
         let h0 = p.state_hash();
         assert_eq!(p.count(Kind::Fluid), 3);

@@ -1,0 +1,91 @@
+//! Bad input gives an error that names the file and line (or the key), a non-zero exit code,
+//! and no panic.
+
+use std::path::Path;
+use std::process::Command;
+
+fn runup_check(scene: &Path) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_runup"))
+        .arg("check")
+        .arg(scene)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!stderr.contains("panicked"), "panic: {stderr}");
+    (out.status.code().unwrap_or(-1), stderr)
+}
+
+const COAST: &str = r#"
+[run]
+end_time = 1.0
+[dem]
+path = "terrain.asc"
+[particles]
+setup = "coast"
+fluid_spacing = 10.0
+"#;
+
+fn with_dem(dem: &str) -> (i32, String) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("terrain.asc"), dem).unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(&scene, COAST).unwrap();
+    runup_check(&scene)
+}
+
+const HEADER: &str =
+    "ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 10\nNODATA_value -9999\n";
+
+#[test]
+fn short_row() {
+    let (code, err) = with_dem(&format!("{HEADER}-5 -5 -5\n-5 -5\n"));
+    assert_ne!(code, 0);
+    assert!(err.contains("terrain.asc") && err.contains(":8"), "{err}");
+}
+
+#[test]
+fn bad_header() {
+    let (code, err) =
+        with_dem("ncols three\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 10\n1 2 3\n4 5 6\n");
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("terrain.asc:1") && err.contains("three"),
+        "{err}"
+    );
+}
+
+#[test]
+fn all_nodata() {
+    let (code, err) = with_dem(&format!("{HEADER}-9999 -9999 -9999\n-9999 -9999 -9999\n"));
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("terrain.asc") && err.to_lowercase().contains("no elevation data"),
+        "{err}"
+    );
+}
+
+#[test]
+fn unknown_key_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(&scene, format!("{COAST}\n[solver.viscosity]\nmuu = 3.0\n")).unwrap();
+    let (code, err) = runup_check(&scene);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("scene.toml") && err.contains("solver.viscosity") && err.contains("muu"),
+        "{err}"
+    );
+}
+
+#[test]
+fn out_of_range_value_is_named_with_its_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(&scene, format!("{COAST}\n[solver]\ncfl = 3.0\n")).unwrap();
+    let (code, err) = runup_check(&scene);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("solver.cfl") && err.contains("allowed range"),
+        "{err}"
+    );
+}
