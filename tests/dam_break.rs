@@ -5,31 +5,29 @@ mod common;
 use runup_solver::Solver;
 use runup_state::Kind;
 
-/// Martin & Moyce (1952), surge front of a column with height H = 2W: (t·sqrt(g/H), x/W).
-/// 10-point digitisation by the TrixiParticles.jl authors (MIT), as in
-/// `../shared/data/dam_break/martin_moyce_1952_surge_front.csv`.
-const MARTIN_MOYCE: [(f64, f64); 10] = [
-    (0.43012, 1.10782),
-    (0.61418, 1.218),
-    (0.79556, 1.43732),
-    (0.97016, 1.67128),
-    (1.13698, 1.89286),
-    (1.29153, 2.10882),
-    (1.44156, 2.33378),
-    (1.62065, 2.56436),
-    (1.75728, 2.78708),
-    (1.92861, 3.00078),
+/// Martin & Moyce (1952), Fig. 3, n² = 2 (column height 2a), a = 2.25 in: surge front
+/// (T = t·sqrt(2g/a), Z = x/a), digitised by the PySPH authors (pypr/pysph,
+/// `pysph/examples/db_exp_data.py`, BSD-3), as in
+/// `../shared/data/dam_break/martin_moyce_1952_a225in.txt`; the points before the front
+/// reaches x = 5a.
+const MARTIN_MOYCE: [(f64, f64); 6] = [
+    (0.832, 1.217),
+    (1.219, 1.474),
+    (1.997, 2.292),
+    (2.547, 2.995),
+    (3.345, 4.134),
+    (4.034, 4.944),
 ];
 
-/// A 3D slab (4 dp wide between side walls), a = 0.1 m, dp = a/16.
+/// A 3D slab (4 dp wide between side walls), a = 0.1 m, dp = a/16, in a tank 6a long.
 ///
 /// Bounds, and why:
-/// - the mean front speed between the first and last measured instants is within 20% of
-///   Martin & Moyce's. Their column was released by lifting a gate, which delays the start;
-///   SPH releases the column at once, so its front leads by a roughly constant offset (measured
-///   here: +0.15 W at T = 0.43, +0.46 W at T = 1.93) and the speed is what the physics sets.
-/// - the RMS of (x_SPH − x_exp)/W over the 10 instants is below 0.5 W (measured 0.40 W at
-///   dp = a/16; this catches a wrong front speed, a stuck column or a blow-up).
+/// - at every measured instant the front (the largest x of any fluid particle) is within 20%
+///   of Martin & Moyce, and the RMS of the relative error is below 15% (measured: a lead of
+///   8–16%, RMS 12.8%, at dp = a/16). WCSPH is known to run ahead of this experiment: the
+///   column here is released at once while theirs was freed by lifting a gate, and the walls
+///   here are nearly free-slip. A wrong front speed (e.g. Ritter's 2·sqrt(gH), a lead of
+///   >40% by T = 4) or a stuck column fails.
 /// - energy: kinetic + potential energy never exceeds its initial value by more than 1% of
 ///   m g a. The only store that could feed it is the column's initial elastic energy, which is
 ///   ~(ΔP/ρ c_s)² smaller than that scale, so no energy may be injected.
@@ -38,7 +36,7 @@ fn surge_front_matches_martin_moyce_and_energy_does_not_rise() {
     let a = 0.1;
     let dp = a / 16.0;
     let text = common::tank(
-        [5.0 * a, 4.0 * dp, 3.0 * a],
+        [6.0 * a, 4.0 * dp, 3.0 * a],
         [[0.0, 0.0, 0.0], [a, 4.0 * dp, 2.0 * a]],
         dp,
         10.0,
@@ -63,9 +61,8 @@ fn surge_front_matches_martin_moyce_and_energy_does_not_rise() {
     };
     let e0 = energy(&s);
     let tol = 0.01 * mass * 9.81 * a;
-    let scale = (9.81 / (2.0 * a)).sqrt();
+    let scale = (2.0 * 9.81 / a).sqrt();
     let mut sq = 0.0;
-    let mut fronts = Vec::new();
     for &(tn, xn) in &MARTIN_MOYCE {
         let t = tn / scale;
         while s.state().time < t {
@@ -82,27 +79,25 @@ fn surge_front_matches_martin_moyce_and_energy_does_not_rise() {
             .filter(|&i| q.kind[i] == Kind::Fluid)
             .map(|i| q.pos[i].x)
             .fold(0.0, f64::max);
+        let rel = (front / a - xn) / xn;
         println!(
-            "T = {tn:.3}: front {:.3} W, Martin & Moyce {xn:.3} W",
+            "T = {tn:.3}: front {:.3} a, Martin & Moyce {xn:.3} a ({:+.1}%)",
+            front / a,
+            100.0 * rel
+        );
+        assert!(
+            rel.abs() < 0.20,
+            "front {} a vs {xn} a at T = {tn}",
             front / a
         );
-        sq += (front / a - xn).powi(2);
-        fronts.push(front / a);
+        sq += rel * rel;
     }
     let rms = (sq / MARTIN_MOYCE.len() as f64).sqrt();
     println!(
-        "RMS front error {rms:.3} W; energy {:.4e} → {:.4e} J",
+        "relative RMS front error {rms:.3}; energy {:.4e} → {:.4e} J",
         e0,
         energy(&s)
     );
-    let (first, last) = (MARTIN_MOYCE[0], MARTIN_MOYCE[9]);
-    let exp_speed = (last.1 - first.1) / (last.0 - first.0);
-    let sph_speed = (fronts[9] - fronts[0]) / (last.0 - first.0);
-    println!("front speed {sph_speed:.3} vs Martin & Moyce {exp_speed:.3} (W per unit T)");
-    assert!(
-        (sph_speed - exp_speed).abs() < 0.2 * exp_speed,
-        "front speed {sph_speed} vs {exp_speed}"
-    );
-    assert!(rms < 0.5, "RMS front error {rms} W");
+    assert!(rms < 0.15, "relative RMS front error {rms}");
     assert_eq!(s.state().lost, 0);
 }

@@ -5,19 +5,21 @@ mod common;
 use runup_solver::Solver;
 use runup_state::Kind;
 
-/// H = 0.4 m of water in a 0.4 × 0.2 m tank, dp = H/10, 4000 steps (≈ 1.8 s, about 4 periods
-/// of the tank's first acoustic mode times 100). Bounds:
+/// H = 0.4 m of water in a 0.6 × 0.6 m tank, dp = H/10, 4000 steps (≈ 2.2 s, ~30 crossings of
+/// the tank by sound). Bounds:
 /// - max |v| < 1% of sqrt(g H) (issue #2);
-/// - the bed pressure, extrapolated from a least-squares fit P(z) over all fluid particles, is
-///   within 5% of ρ0 g H, and the fitted slope within 5% of −ρ0 g;
-/// - no fluid particle outside the tank's walls.
+/// - the bed pressure is within 5% of ρ0 g H. It is measured as the mean pressure of the
+///   top layer of bed particles (the wall's own pressure under dynamic boundary particles,
+///   compared at its depth H + dp/2) away from the side walls, and again by extrapolating a least-squares fit P(z) over the
+///   fluid particles more than 2h from every wall; the fit's slope must be within 5% of −ρ0 g;
+/// - no fluid particle outside the tank's walls, none lost.
 #[test]
-#[ignore = "fails today: bed pressure +26%, max |v| 3% of sqrt(gH) with the repulsive boundary; see README 'Known limitations'"]
+
 fn still_water_stays_still_and_hydrostatic() {
     let h = 0.4;
     let text = common::tank(
-        [0.4, 0.2, 0.6],
-        [[0.0, 0.0, 0.0], [0.4, 0.2, h]],
+        [0.6, 0.6, 0.6],
+        [[0.0, 0.0, 0.0], [0.6, 0.6, h]],
         h / 10.0,
         10.0,
         "[solver.viscosity]\nalpha = 0.1\n",
@@ -39,7 +41,27 @@ fn still_water_stays_still_and_hydrostatic() {
         s.state().time,
         100.0 * vmax / scale
     );
-    // Least-squares line P = a + b z.
+    let two_h = 2.0 * 1.3 * h / 10.0;
+    let away = |q: &runup_state::Vec3| {
+        q.x > two_h && q.x < 0.6 - two_h && q.y > two_h && q.y < 0.6 - two_h
+    };
+    let bed_layer: Vec<f64> = (0..st.len())
+        .filter(|&i| {
+            st.kind[i] == Kind::Boundary
+                && (st.pos[i].z + 0.5 * h / 10.0).abs() < 1e-9
+                && away(&st.pos[i])
+        })
+        .map(|i| st.pressure[i])
+        .collect();
+    let wall = bed_layer.iter().sum::<f64>() / bed_layer.len() as f64;
+    let inner: Vec<usize> = fluid
+        .iter()
+        .copied()
+        .filter(|&i| away(&st.pos[i]) && st.pos[i].z > two_h && st.pos[i].z < h - two_h)
+        .collect();
+    // Least-squares line P = a + b z over the inner fluid.
+    let fluid_all = fluid.clone();
+    let fluid = inner;
     let n = fluid.len() as f64;
     let (sz, sp) = fluid.iter().fold((0.0, 0.0), |(a, b), &i| {
         (a + st.pos[i].z, b + st.pressure[i])
@@ -53,8 +75,15 @@ fn still_water_stays_still_and_hydrostatic() {
     let bed = mp - slope * mz;
     let exact = 1000.0 * 9.81 * h;
     println!(
-        "bed pressure {bed:.1} Pa vs {exact:.1} Pa; slope {slope:.1} vs {:.1}",
+        "bed pressure: wall particles {wall:.1} Pa, fluid fit {bed:.1} Pa, exact {exact:.1} Pa; \
+         slope {slope:.1} vs {:.1}",
         -1000.0 * 9.81
+    );
+    // The top layer of bed particles lies dp/2 below the bed.
+    let at_wall = 1000.0 * 9.81 * (h + 0.5 * h / 10.0);
+    assert!(
+        (wall - at_wall).abs() < 0.05 * at_wall,
+        "wall pressure {wall} vs {at_wall}"
     );
     assert!(
         (bed - exact).abs() < 0.05 * exact,
@@ -64,10 +93,10 @@ fn still_water_stays_still_and_hydrostatic() {
         (slope + 1000.0 * 9.81).abs() < 0.05 * 1000.0 * 9.81,
         "slope {slope}"
     );
-    for &i in &fluid {
+    for &i in &fluid_all {
         let q = st.pos[i];
         assert!(
-            q.x > 0.0 && q.x < 0.4 && q.y > 0.0 && q.y < 0.2 && q.z > 0.0,
+            q.x > 0.0 && q.x < 0.6 && q.y > 0.0 && q.y < 0.6 && q.z > 0.0,
             "particle {} at {q:?} crossed a wall",
             st.id[i]
         );

@@ -8,15 +8,15 @@ use serde::{Deserialize, Serialize};
 pub struct ParticlesConfig {
     /// Fluid lattice spacing dp [m] (paper: 13 m). Particle mass is ρ0·dp³.
     pub fluid_spacing: f64,
-    /// Boundary particle spacing [m] (paper: 10 m). Default: dp/2 in a tank, dp·10/13 on a coast.
+    /// Boundary particle spacing [m] (paper: 10 m). Default: dp in a tank, dp·10/13 on a coast.
     #[serde(default)]
     pub boundary_spacing: Option<f64>,
     /// Reference density ρ0 [kg/m³]. Default 1000.
     #[serde(default = "default_rho0")]
     pub rho0: f64,
     /// Boundary repulsion radius r0 [m]: boundary particles push fluid closer than this, and
-    /// fluid is placed no closer. Default max(dp/2, boundary spacing), which leaves no gap
-    /// between neighbouring boundary particles for fluid to slip through.
+    /// fluid is placed no closer. Default 0.75·max(dp, boundary spacing); in
+    /// [boundary spacing/2, 2·dp].
     #[serde(default)]
     pub repulsion_radius: Option<f64>,
     /// Extra height above the highest water or terrain that fluid may reach before it is
@@ -132,7 +132,7 @@ impl ParticlesConfig {
     /// Boundary spacing in force (the default depends on the set-up).
     pub fn boundary_spacing(&self) -> f64 {
         self.boundary_spacing.unwrap_or(match self.setup {
-            Setup::Tank => 0.5 * self.fluid_spacing,
+            Setup::Tank => self.fluid_spacing,
             Setup::Coast => self.fluid_spacing * 10.0 / 13.0,
         })
     }
@@ -140,7 +140,7 @@ impl ParticlesConfig {
     /// Repulsion radius r0 in force.
     pub fn repulsion_radius(&self) -> f64 {
         self.repulsion_radius
-            .unwrap_or_else(|| (0.5 * self.fluid_spacing).max(self.boundary_spacing()))
+            .unwrap_or_else(|| 0.75 * self.fluid_spacing.max(self.boundary_spacing()))
     }
 
     /// Checks ranges; the message names the key and the allowed range.
@@ -158,11 +158,11 @@ impl ParticlesConfig {
         }
         let r0 = self.repulsion_radius();
         positive("particles.repulsion_radius", r0)?;
-        if r0 < bs / std::f64::consts::SQRT_2 || r0 > 2.0 * self.fluid_spacing {
+        if r0 < 0.5 * bs || r0 > 2.0 * self.fluid_spacing {
             return Err(format!(
                 "particles.repulsion_radius = {r0}: allowed range is [{:.4}, {:.4}] \
-                 (≥ boundary_spacing/√2 so there are no gaps, ≤ 2·fluid_spacing)",
-                bs / std::f64::consts::SQRT_2,
+                 (≥ boundary_spacing/2, ≤ 2·fluid_spacing)",
+                0.5 * bs,
                 2.0 * self.fluid_spacing
             ));
         }
@@ -185,7 +185,11 @@ impl ParticlesConfig {
             }
             for (i, b) in t.fluid.iter().enumerate() {
                 for c in 0..3 {
-                    if b.min[c] >= b.max[c] || b.min[c].is_nan() || b.min[c] < 0.0 || b.max[c] > t.size[c] {
+                    if b.min[c] >= b.max[c]
+                        || b.min[c].is_nan()
+                        || b.min[c] < 0.0
+                        || b.max[c] > t.size[c]
+                    {
                         return Err(format!(
                             "particles.tank.fluid[{i}]: min[{c}] = {} and max[{c}] = {} must \
                              satisfy 0 ≤ min < max ≤ tank size {}",

@@ -19,25 +19,22 @@ pub(crate) fn generate(
     let mut p = Particles::default();
     let bmass = cfg.rho0 * bs.powi(3);
 
-    // Floor and four walls, open at the top: box lattice nodes on and outside the tank's
-    // faces, `layers` deep so a fluid particle at a wall has a full kernel support.
-    let layers = (support / bs - 1e-9).ceil().max(1.0) as usize;
-    let outward = |v: Vec<f64>| -> Vec<f64> {
-        let step = v[1] - v[0];
-        let (lo, hi) = (v[0], v[v.len() - 1]);
-        let mut out: Vec<f64> = (1..=layers).rev().map(|k| lo - k as f64 * step).collect();
-        out.extend(v);
-        out.extend((1..=layers).map(|k| hi + k as f64 * step));
-        out
+    // Floor and four walls, open at the top: a cell-centred lattice continuing outside the
+    // tank's faces, `layers` deep, so a fluid particle at a wall has a full kernel support and
+    // (when the spacings are equal) the boundary lattice continues the fluid's.
+    let layers = (support / bs - 1e-9).ceil().max(1.0) as i64;
+    let axis = |len: f64| -> Vec<f64> {
+        let n = (len / bs).round().max(1.0) as i64;
+        let step = len / n as f64;
+        (-layers..n + layers)
+            .map(|i| (i as f64 + 0.5) * step)
+            .collect()
     };
-    let xs = outward(nodes(0.0, lx, bs).collect());
-    let ys = outward(nodes(0.0, ly, bs).collect());
-    let zs: Vec<f64> = outward(nodes(0.0, lz, bs).collect());
-    let eps = 1e-9 * bs;
-    for &z in zs.iter().filter(|&&z| z <= lz + eps) {
+    let (xs, ys, zs) = (axis(lx), axis(ly), axis(lz));
+    for &z in zs.iter().filter(|&&z| z < lz) {
         for &y in &ys {
             for &x in &xs {
-                let inside = x > eps && x < lx - eps && y > eps && y < ly - eps && z > eps;
+                let inside = x > 0.0 && x < lx && y > 0.0 && y < ly && z > 0.0;
                 if !inside {
                     p.push(
                         Kind::Boundary,
@@ -50,6 +47,7 @@ pub(crate) fn generate(
             }
         }
     }
+    let layers = layers as usize;
 
     let water_top = tank.fluid.iter().map(|b| b.max[2]).fold(0.0, f64::max);
     let piston = match wavemaker {
@@ -58,11 +56,12 @@ pub(crate) fn generate(
             let a = Vec3::new(w.start[0], w.start[1], 0.0);
             let b = Vec3::new(w.end[0], w.end[1], 0.0);
             let len = (b - a).norm();
-            // The piston is `layers` sheets thick, behind its face.
+            // The piston is `layers` sheets thick, behind its face (half a spacing back, like
+            // the walls).
             for l in 0..layers {
-                let back = normal * (-(l as f64) * bs);
+                let back = normal * (-(l as f64 + 0.5) * bs);
                 for s in nodes(0.0, len, bs) {
-                    for z in nodes(0.0, water_top + w.top, bs) {
+                    for z in centred(0.0, water_top + w.top, bs) {
                         let q = a + (b - a) * (s / len) + Vec3::new(0.0, 0.0, z) + back;
                         p.push(Kind::Piston, q, Vec3::zeros(), cfg.rho0, bmass);
                     }

@@ -1,5 +1,12 @@
-//! The right-hand side: continuity (3), momentum (4) with Cleary's viscosity, and Monaghan's
-//! repulsive boundary force, as one gather pass over each fluid particle's neighbours.
+//! The right-hand side: continuity (3), then momentum (4) with Cleary's viscosity and the
+//! boundary forces, each a gather pass over a particle's neighbours in cell order.
+//!
+//! Boundary particles are dynamic boundary particles (Crespo, Gómez-Gesteira & Dalrymple
+//! 2007, the DualSPHysics default): their density follows the continuity equation from the
+//! fluid around them (never below ρ0), their pressure the equation of state, and they enter
+//! the fluid's sums like fluid particles that do not move by forces. On top, Monaghan's (1994)
+//! repulsive force, the paper's boundary model, acts closer than r0 so no fluid crosses a wall.
+//! Boundary particles with no fluid in the 27 cells around them do no work.
 
 use crate::grid::CellGrid;
 use crate::kernel::CubicSpline;
@@ -76,9 +83,9 @@ fn for_each_pair(
     });
 }
 
-/// Continuity, eq. (3): dρ_a/dt = Σ_b m_b (v_a − v_b)·∇_a W_ab, for every fluid slot.
-/// Boundary particles take part with their own mass and the wall's velocity, completing the
-/// kernel support. Also counts neighbours.
+/// Continuity, eq. (3): dρ_a/dt = Σ_b m_b (v_a − v_b)·∇_a W_ab. Fluid particles sum over all
+/// neighbours; boundary particles over fluid neighbours only, and only when fluid is near.
+/// Also counts each fluid particle's neighbours.
 pub(crate) fn continuity(model: &PairModel, grid: &CellGrid, packed: &[Packed], out: &mut [Rates]) {
     let support2 = model.kernel.support().powi(2);
     out.par_iter_mut()
@@ -88,23 +95,29 @@ pub(crate) fn continuity(model: &PairModel, grid: &CellGrid, packed: &[Packed], 
             let a = &packed[s];
             o.drho = 0.0;
             o.neighbours = 0;
-            if !a.fluid {
-                return;
-            }
             let (mut drho, mut n) = (0.0, 0u32);
-            for_each_pair(grid, packed, s, support2, |b, r_ab, r2| {
-                let f = model.kernel.grad_factor(r2.sqrt());
-                drho += b.mass * (a.vel - b.vel).dot(&r_ab) * f;
-                n += 1;
-            });
+            if a.fluid {
+                for_each_pair(grid, packed, s, support2, |b, r_ab, r2| {
+                    let f = model.kernel.grad_factor(r2.sqrt());
+                    drho += b.mass * (a.vel - b.vel).dot(&r_ab) * f;
+                    n += 1;
+                });
+            } else if grid.fluid_near(grid.coords(&a.pos)) {
+                for_each_pair(grid, packed, s, support2, |b, r_ab, r2| {
+                    if b.fluid {
+                        let f = model.kernel.grad_factor(r2.sqrt());
+                        drho += b.mass * (a.vel - b.vel).dot(&r_ab) * f;
+                    }
+                });
+            }
             o.drho = drho;
             o.neighbours = n;
         });
 }
 
-/// Momentum, eq. (4) with Cleary's viscosity, plus gravity and Monaghan's repulsive boundary
-/// force. A boundary neighbour enters the pressure and viscous terms with the fluid particle's
-/// own pressure and density (mirrored) and the wall's velocity, and repels closer than r0.
+/// Momentum, eq. (4) with Cleary's viscosity, plus gravity, for every fluid slot. Boundary
+/// neighbours enter with their own pressure and density and the wall's velocity, and repel
+/// closer than r0.
 pub(crate) fn momentum(model: &PairModel, grid: &CellGrid, packed: &[Packed], out: &mut [Rates]) {
     let support2 = model.kernel.support().powi(2);
     let r02 = model.r0 * model.r0;
@@ -122,15 +135,10 @@ pub(crate) fn momentum(model: &PairModel, grid: &CellGrid, packed: &[Packed], ou
             for_each_pair(grid, packed, s, support2, |b, r_ab, r2| {
                 let f = model.kernel.grad_factor(r2.sqrt());
                 let vdotr = (a.vel - b.vel).dot(&r_ab);
-                if b.fluid {
-                    let visc = model.visc * vdotr / (a.rho * b.rho * (r2 + model.eta2));
-                    acc -= r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2 - visc) * f);
-                } else {
-                    let visc = model.visc * vdotr / (a.rho * a.rho * (r2 + model.eta2));
-                    acc -= r_ab * (b.mass * (a.p_over_rho2 - visc) * f);
-                    if r2 < r02 {
-                        acc += model.repulsion(&r_ab, r2);
-                    }
+                let visc = model.visc * vdotr / (a.rho * b.rho * (r2 + model.eta2));
+                acc -= r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2 - visc) * f);
+                if !b.fluid && r2 < r02 {
+                    acc += model.repulsion(&r_ab, r2);
                 }
             });
             o.acc = acc + g;
@@ -149,7 +157,7 @@ pub(crate) fn pack(
         let i = i as usize;
         let fluid = p.kind[i].is_fluid();
         let rho = p.rho[i];
-        let pr = if fluid { pressure(rho) } else { 0.0 };
+        let pr = pressure(rho);
         Packed {
             pos: p.pos[i],
             vel: p.vel[i],

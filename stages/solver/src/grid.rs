@@ -17,6 +17,9 @@ pub struct CellGrid {
     pub cell_start: Vec<u32>,
     /// Particle slots in cell order.
     pub order: Vec<u32>,
+    /// Prefix count of fluid particles over cells: fluid in cells [a, b) is
+    /// `fluid_start[b] − fluid_start[a]`.
+    fluid_start: Vec<u32>,
     cell_of: Vec<u32>,
 }
 
@@ -37,6 +40,7 @@ impl CellGrid {
             dims,
             cell_start: vec![0; ncell + 1],
             order: Vec::new(),
+            fluid_start: vec![0; ncell + 1],
             cell_of: Vec::new(),
         }
     }
@@ -61,8 +65,9 @@ impl CellGrid {
         i[0] + self.dims[0] * (i[1] + self.dims[1] * i[2])
     }
 
-    /// Sorts the particle slots by cell (counting sort, O(N + cells)).
-    pub fn build(&mut self, pos: &[Vec3]) {
+    /// Sorts the particle slots by cell (counting sort, O(N + cells)) and counts the fluid
+    /// particles (`is_fluid(slot)`) per cell.
+    pub fn build(&mut self, pos: &[Vec3], is_fluid: impl Fn(usize) -> bool) {
         let mut cell_of = std::mem::take(&mut self.cell_of);
         cell_of.clear();
         cell_of.extend(pos.iter().map(|p| self.index(self.coords(p)) as u32));
@@ -85,6 +90,32 @@ impl CellGrid {
             self.cell_start[c] = self.cell_start[c - 1];
         }
         self.cell_start[0] = 0;
+        self.fluid_start.fill(0);
+        for (slot, &c) in self.cell_of.iter().enumerate() {
+            if is_fluid(slot) {
+                self.fluid_start[c as usize + 1] += 1;
+            }
+        }
+        for c in 1..self.fluid_start.len() {
+            self.fluid_start[c] += self.fluid_start[c - 1];
+        }
+    }
+
+    /// Whether any fluid particle lies in the 27 cells around cell `i`.
+    #[inline]
+    pub fn fluid_near(&self, i: [usize; 3]) -> bool {
+        let x0 = i[0].saturating_sub(1);
+        let x1 = (i[0] + 1).min(self.dims[0] - 1);
+        for z in i[2].saturating_sub(1)..=(i[2] + 1).min(self.dims[2] - 1) {
+            for y in i[1].saturating_sub(1)..=(i[1] + 1).min(self.dims[1] - 1) {
+                let a = self.fluid_start[self.index([x0, y, z])];
+                let b = self.fluid_start[self.index([x1, y, z]) + 1];
+                if b > a {
+                    return true;
+                }
+            }
+        }
+        false
     }
 
     /// Calls `f(range)` for the 9 contiguous ranges of sorted positions around cell `i`.
@@ -121,7 +152,7 @@ mod tests {
             .collect();
         let r = 0.7;
         let mut g = CellGrid::new(Vec3::zeros(), Vec3::new(5.0, 3.0, 2.0), r);
-        g.build(&pts);
+        g.build(&pts, |i| i % 3 == 0);
         for (a, p) in pts.iter().enumerate() {
             let mut found = Vec::new();
             g.for_each_neighbour_range(g.coords(p), |lo, hi| {
@@ -132,6 +163,10 @@ mod tests {
                 }
             });
             found.sort_unstable();
+            let near = found.iter().any(|&b| b % 3 == 0);
+            if near {
+                assert!(g.fluid_near(g.coords(p)));
+            }
             let brute: Vec<usize> = (0..pts.len())
                 .filter(|&b| (pts[b] - p).norm() < r)
                 .collect();

@@ -161,9 +161,7 @@ impl Solver {
         }
         p = sorted;
         for i in 0..n {
-            if p.kind[i].is_fluid() {
-                p.pressure[i] = eos.pressure(p.rho[i]);
-            }
+            p.pressure[i] = eos.pressure(p.rho[i]);
         }
         let piston_slots: Vec<usize> = (0..n).filter(|&i| p.kind[i] == Kind::Piston).collect();
         let piston_base = piston_slots.iter().map(|&i| p.pos[i]).collect();
@@ -194,6 +192,7 @@ impl Solver {
             neighbours_mean: 0.0,
         };
         s.remove_escaped();
+        s.init_boundary_density();
         s.evaluate(0.0, 0.0);
         let (dt, limit) = s.next_dt();
         s.state.dt = dt;
@@ -337,18 +336,75 @@ impl Solver {
         removed
     }
 
+    /// Starts boundary particles at the pressure of the fluid around them, extrapolated
+    /// hydrostatically (Adami, Hu & Adams 2012, eq. 27 at rest), so a still scene starts in
+    /// equilibrium instead of settling onto walls at ρ0.
+    fn init_boundary_density(&mut self) {
+        let kind = &self.p.kind;
+        self.grid.build(&self.p.pos, |i| kind[i].is_fluid());
+        let eos = self.eos;
+        forces::pack(
+            &self.grid,
+            &self.p,
+            move |r| eos.pressure(r),
+            &mut self.packed,
+        );
+        let (grid, packed, kernel) = (&self.grid, &self.packed, self.model.kernel);
+        let g = self.cfg.gravity;
+        let support2 = kernel.support().powi(2);
+        let rho: Vec<f64> = (0..packed.len())
+            .into_par_iter()
+            .map(|s| {
+                let a = &packed[s];
+                if a.fluid || !grid.fluid_near(grid.coords(&a.pos)) {
+                    return a.rho;
+                }
+                let (mut num, mut den) = (0.0, 0.0);
+                grid.for_each_neighbour_range(grid.coords(&a.pos), |lo, hi| {
+                    for b in packed[lo..hi].iter().filter(|b| b.fluid) {
+                        let r2 = (a.pos - b.pos).norm_squared();
+                        if r2 < support2 {
+                            let w = kernel.w(r2.sqrt());
+                            let pb = b.p_over_rho2 * b.rho * b.rho;
+                            num += (pb + b.rho * g * (b.pos.z - a.pos.z)) * w;
+                            den += w;
+                        }
+                    }
+                });
+                if den > 0.0 {
+                    eos.density((num / den).max(0.0))
+                } else {
+                    a.rho
+                }
+            })
+            .collect();
+        for (s, &i) in self.grid.order.iter().enumerate() {
+            let i = i as usize;
+            self.p.rho[i] = rho[s];
+            self.p.pressure[i] = eos.pressure(rho[s]);
+        }
+    }
+
     /// Builds the cell list, advances density by `dt` with the continuity equation at the
     /// current positions and velocities, then evaluates accelerations with velocities
     /// predicted `half_dt` ahead (for the viscous term).
     fn evaluate(&mut self, dt: f64, half_dt: f64) {
-        self.grid.build(&self.p.pos);
+        let kind = &self.p.kind;
+        self.grid.build(&self.p.pos, |i| kind[i].is_fluid());
         let eos = self.eos;
-        forces::pack(&self.grid, &self.p, move |r| eos.pressure(r), &mut self.packed);
+        forces::pack(
+            &self.grid,
+            &self.p,
+            move |r| eos.pressure(r),
+            &mut self.packed,
+        );
         self.rates.resize(self.packed.len(), Rates::default());
         forces::continuity(&self.model, &self.grid, &self.packed, &mut self.rates);
-        // New density (and pressure) and predicted velocity into the packed state.
+        // New density (and pressure) and predicted velocity into the packed state. Boundary
+        // density never falls below ρ0 (no suction holding fluid to walls).
         let order = &self.grid.order;
         let acc = &self.acc;
+        let rho0 = eos.rho0;
         self.packed
             .par_iter_mut()
             .zip(self.rates.par_iter())
@@ -356,9 +412,11 @@ impl Solver {
             .for_each(|((b, r), &i)| {
                 if b.fluid {
                     b.rho += dt * r.drho;
-                    b.p_over_rho2 = eos.pressure(b.rho) / (b.rho * b.rho);
                     b.vel += acc[i as usize] * half_dt;
+                } else {
+                    b.rho = (b.rho + dt * r.drho).max(rho0);
                 }
+                b.p_over_rho2 = eos.pressure(b.rho) / (b.rho * b.rho);
             });
         forces::momentum(&self.model, &self.grid, &self.packed, &mut self.rates);
         let mut pairs = 0u64;
@@ -368,9 +426,9 @@ impl Solver {
             let i = i as usize;
             self.acc[i] = r.acc;
             self.drho[i] = r.drho;
+            self.p.rho[i] = b.rho;
+            self.p.pressure[i] = eos.pressure(b.rho);
             if b.fluid {
-                self.p.rho[i] = b.rho;
-                self.p.pressure[i] = eos.pressure(b.rho);
                 pairs += u64::from(r.neighbours);
                 fluid += 1;
             }

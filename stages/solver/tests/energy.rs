@@ -2,7 +2,7 @@
 //! velocity field keeps kinetic + internal (Tait) energy constant.
 
 use runup_particles::{Domain, Generated};
-use runup_solver::{SolverConfig, Solver, Tait};
+use runup_solver::{Solver, SolverConfig, Tait};
 use runup_state::{Kind, Particles, Vec3};
 
 /// 12³ particles, |v| ≈ 0.1 m/s, c_s = 10 m/s, inviscid, 1500 steps (≈ 2.9 s, ~40 acoustic
@@ -28,7 +28,10 @@ fn free_block_conserves_energy() {
     }
     let gen = Generated {
         particles: p,
-        domain: Domain { min: Vec3::repeat(-5.0), max: Vec3::repeat(5.0) },
+        domain: Domain {
+            min: Vec3::repeat(-5.0),
+            max: Vec3::repeat(5.0),
+        },
         fluid_spacing: dp,
         boundary_spacing: dp,
         repulsion_radius: dp,
@@ -60,6 +63,9 @@ fn free_block_conserves_energy() {
         s.step(f64::INFINITY);
     }
     let e1 = energy(&s);
-    println!("E0 = {e0:.6e} J, E = {e1:.6e} J, relative change {:.3e}", (e1 - e0) / e0);
+    println!(
+        "E0 = {e0:.6e} J, E = {e1:.6e} J, relative change {:.3e}",
+        (e1 - e0) / e0
+    );
     assert!(((e1 - e0) / e0).abs() < 0.01);
 }
