@@ -98,6 +98,12 @@ fn check(p: &Prepared) {
 }
 
 fn main() -> ExitCode {
+    // Die quietly on a closed pipe (`runup check | head`), like other Unix tools, instead of
+    // panicking in println!.
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     tracing_subscriber::fmt()
         .with_env_filter(

@@ -9,9 +9,10 @@
 //! rounded to 0.01 m. Sea level is z = 0. From south to north, with the wavy shoreline
 //! `y_shore(x) = 2300 + 40·sin(2πx/1500)` m:
 //!
-//! - **Wave-maker strip**, y < 100 m: flat seabed at z = −100 m (the wave-maker starts at y = 100).
-//! - **Seabed**, 100 m ≤ y < y_shore: depth falls linearly from 100 m at y = 100 to 0 at the
-//!   shoreline (about 3.3·10⁸ m³ of water north of y = 100).
+//! - **Wave-maker strip**, y < 100 m: flat seabed at z = −125 m (the wave-maker starts at y = 100).
+//! - **Seabed**, 100 m ≤ y < y_shore: depth falls linearly from 125 m at y = 100 to 0 at the
+//!   shoreline (about 4.1·10⁸ m³ of water north of y = 100; ~137,000 fluid particles at 13 m
+//!   spacing once the fluid keeps its distance r0 from the seabed).
 //! - **Beach**, the next 300 m: rises linearly to +4 m.
 //! - **Coastal plain**, the next 500 m: rises linearly from +4 to +15 m.
 //! - **Mountains**, the rest: rise smoothly (slope continuous with the plain, then quadratic) to
@@ -40,7 +41,7 @@ const NROWS: usize = 420;
 /// North edge of the grid \[m\].
 const Y_NORTH: f64 = NROWS as f64 * CELL;
 /// Seabed depth offshore \[m\].
-const DEPTH: f64 = 100.0;
+const DEPTH: f64 = 125.0;
 /// South end of the sloping seabed, where the wave-maker starts \[m\].
 const Y_WAVE_MAKER: f64 = 100.0;
 /// Beach width \[m\] and height at its top \[m\].
@@ -208,8 +209,8 @@ mod tests {
     fn profile_meets_its_landmarks() {
         for x in [0.0, 375.0, 1500.0, 2999.0] {
             let s = y_shore(x);
-            assert_eq!(coast_height(x, 50.0), -100.0);
-            assert_eq!(coast_height(x, 100.0), -100.0);
+            assert_eq!(coast_height(x, 50.0), -DEPTH);
+            assert_eq!(coast_height(x, 100.0), -DEPTH);
             assert!(coast_height(x, s).abs() < 1e-9);
             assert!((coast_height(x, s + 300.0) - 4.0).abs() < 1e-9);
             assert!((coast_height(x, s + 800.0) - 15.0).abs() < 1e-9);

@@ -8,7 +8,7 @@
 //! repulsive force, the paper's boundary model, acts closer than r0 so no fluid crosses a wall.
 //! Boundary particles with no fluid in the 27 cells around them do no work.
 
-use crate::grid::CellGrid;
+use crate::grid::{CellGrid, CellList};
 use crate::kernel::CubicSpline;
 use rayon::prelude::*;
 use runup_state::{Particles, Vec3};
@@ -22,15 +22,26 @@ pub(crate) struct Packed {
     /// P/ρ².
     pub p_over_rho2: f64,
     pub mass: f64,
-    pub fluid: bool,
 }
 
-/// What the pair loop produces for one particle.
+/// What the pair loops produce for one fluid particle.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct Rates {
     pub acc: Vec3,
     pub drho: f64,
     pub neighbours: u32,
+}
+
+/// Marks a boundary neighbour in [`Neighbour::index`].
+pub(crate) const SOLID: u32 = 1 << 31;
+
+/// A neighbour found by the continuity pass, reused by the momentum pass (same positions).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Neighbour {
+    /// Index into the packed fluid array, or into the packed boundary array if `SOLID` is set.
+    pub index: u32,
+    /// F(r) = (dW/dr)/r.
+    pub f: f64,
 }
 
 /// Constants of the pair terms.
@@ -59,112 +70,147 @@ impl PairModel {
     }
 }
 
-/// Visits every neighbour b ≠ a within the support of sorted slot `s`, in a fixed order.
+/// Visits every particle b of `list` (packed in its cell order) within the support of `a`,
+/// skipping slot `skip` of that list (the particle itself), in a fixed order.
 #[inline(always)]
-fn for_each_pair(
+fn for_each_in(
     grid: &CellGrid,
+    list: &CellList,
     packed: &[Packed],
-    s: usize,
+    a: &Packed,
+    skip: usize,
     support2: f64,
-    mut f: impl FnMut(&Packed, Vec3, f64),
+    mut f: impl FnMut(usize, &Packed, Vec3, f64),
 ) {
-    let a = &packed[s];
-    grid.for_each_neighbour_range(grid.coords(&a.pos), |lo, hi| {
+    grid.for_each_range(list, grid.coords(&a.pos), |lo, hi| {
         for (k, b) in packed[lo..hi].iter().enumerate() {
-            if lo + k == s {
+            if lo + k == skip {
                 continue;
             }
             let r_ab = a.pos - b.pos;
             let r2 = r_ab.norm_squared();
             if r2 < support2 {
-                f(b, r_ab, r2);
+                f(lo + k, b, r_ab, r2);
             }
         }
     });
 }
 
-/// Continuity, eq. (3): dρ_a/dt = Σ_b m_b (v_a − v_b)·∇_a W_ab. Fluid particles sum over all
-/// neighbours; boundary particles over fluid neighbours only, and only when fluid is near.
-/// Also counts each fluid particle's neighbours.
-pub(crate) fn continuity(model: &PairModel, grid: &CellGrid, packed: &[Packed], out: &mut [Rates]) {
+/// Continuity, eq. (3): dρ_a/dt = Σ_b m_b (v_a − v_b)·∇_a W_ab for every fluid particle
+/// (over fluid and boundary neighbours; also counts them) and every boundary particle with
+/// fluid near (over fluid neighbours). `fluid`/`solid` are packed in their lists' cell order.
+pub(crate) fn continuity(
+    model: &PairModel,
+    grid: &CellGrid,
+    fluid: &[Packed],
+    solid: &[Packed],
+    out_fluid: &mut [Rates],
+    out_solid: &mut [f64],
+    lists: &mut [Vec<Neighbour>],
+) {
     let support2 = model.kernel.support().powi(2);
-    out.par_iter_mut()
-        .with_min_len(256)
+    let k = model.kernel;
+    out_fluid
+        .par_iter_mut()
+        .zip(lists.par_iter_mut())
+        .with_min_len(128)
         .enumerate()
-        .for_each(|(s, o)| {
-            let a = &packed[s];
-            o.drho = 0.0;
-            o.neighbours = 0;
-            let (mut drho, mut n) = (0.0, 0u32);
-            if a.fluid {
-                for_each_pair(grid, packed, s, support2, |b, r_ab, r2| {
-                    let f = model.kernel.grad_factor(r2.sqrt());
+        .for_each(|(s, (o, list))| {
+            let a = &fluid[s];
+            let mut drho = 0.0;
+            list.clear();
+            for (kind, l, packed, skip) in [
+                (0u32, &grid.fluid, fluid, s),
+                (SOLID, &grid.solid, solid, usize::MAX),
+            ] {
+                for_each_in(grid, l, packed, a, skip, support2, |j, b, r_ab, r2| {
+                    let f = k.grad_factor(r2.sqrt());
                     drho += b.mass * (a.vel - b.vel).dot(&r_ab) * f;
-                    n += 1;
-                });
-            } else if grid.fluid_near(grid.coords(&a.pos)) {
-                for_each_pair(grid, packed, s, support2, |b, r_ab, r2| {
-                    if b.fluid {
-                        let f = model.kernel.grad_factor(r2.sqrt());
-                        drho += b.mass * (a.vel - b.vel).dot(&r_ab) * f;
-                    }
+                    list.push(Neighbour {
+                        index: j as u32 | kind,
+                        f,
+                    });
                 });
             }
             o.drho = drho;
-            o.neighbours = n;
+            o.neighbours = list.len() as u32;
         });
-}
-
-/// Momentum, eq. (4) with Cleary's viscosity, plus gravity, for every fluid slot. Boundary
-/// neighbours enter with their own pressure and density and the wall's velocity, and repel
-/// closer than r0.
-pub(crate) fn momentum(model: &PairModel, grid: &CellGrid, packed: &[Packed], out: &mut [Rates]) {
-    let support2 = model.kernel.support().powi(2);
-    let r02 = model.r0 * model.r0;
-    let g = Vec3::new(0.0, 0.0, -model.gravity);
-    out.par_iter_mut()
+    out_solid
+        .par_iter_mut()
         .with_min_len(256)
         .enumerate()
         .for_each(|(s, o)| {
-            let a = &packed[s];
-            if !a.fluid {
-                o.acc = Vec3::zeros();
-                return;
-            }
+            let a = &solid[s];
+            let mut drho = 0.0;
+            for_each_in(
+                grid,
+                &grid.fluid,
+                fluid,
+                a,
+                usize::MAX,
+                support2,
+                |_, b, r_ab, r2| {
+                    drho += b.mass * (a.vel - b.vel).dot(&r_ab) * k.grad_factor(r2.sqrt());
+                },
+            );
+            *o = drho;
+        });
+}
+
+/// Momentum, eq. (4) with Cleary's viscosity, plus gravity, for every fluid particle.
+/// Boundary neighbours enter with their own pressure and density and the wall's velocity,
+/// and repel closer than r0.
+pub(crate) fn momentum(
+    model: &PairModel,
+    fluid: &[Packed],
+    solid: &[Packed],
+    lists: &[Vec<Neighbour>],
+    out: &mut [Rates],
+) {
+    let r02 = model.r0 * model.r0;
+    let g = Vec3::new(0.0, 0.0, -model.gravity);
+    out.par_iter_mut()
+        .zip(lists.par_iter())
+        .with_min_len(128)
+        .enumerate()
+        .for_each(|(s, (o, list))| {
+            let a = &fluid[s];
             let mut acc = Vec3::zeros();
-            for_each_pair(grid, packed, s, support2, |b, r_ab, r2| {
-                let f = model.kernel.grad_factor(r2.sqrt());
+            for nb in list {
+                let is_solid = nb.index & SOLID != 0;
+                let j = (nb.index & !SOLID) as usize;
+                let b = if is_solid { &solid[j] } else { &fluid[j] };
+                let r_ab = a.pos - b.pos;
+                let r2 = r_ab.norm_squared();
                 let vdotr = (a.vel - b.vel).dot(&r_ab);
                 let visc = model.visc * vdotr / (a.rho * b.rho * (r2 + model.eta2));
-                acc -= r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2 - visc) * f);
-                if !b.fluid && r2 < r02 {
+                acc -= r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2 - visc) * nb.f);
+                if is_solid && r2 < r02 {
                     acc += model.repulsion(&r_ab, r2);
                 }
-            });
+            }
             o.acc = acc + g;
         });
 }
 
-/// Packs the state in cell order (positions, velocities, densities, P/ρ², masses).
+/// Packs the particles of `list` in its cell order (positions, velocities, densities, P/ρ²,
+/// masses).
 pub(crate) fn pack(
-    grid: &CellGrid,
+    list: &CellList,
     p: &Particles,
     pressure: impl Fn(f64) -> f64 + Sync,
     packed: &mut Vec<Packed>,
 ) {
     packed.clear();
-    packed.par_extend(grid.order.par_iter().map(|&i| {
+    packed.par_extend(list.order.par_iter().map(|&i| {
         let i = i as usize;
-        let fluid = p.kind[i].is_fluid();
         let rho = p.rho[i];
-        let pr = pressure(rho);
         Packed {
             pos: p.pos[i],
             vel: p.vel[i],
             rho,
-            p_over_rho2: pr / (rho * rho),
+            p_over_rho2: pressure(rho) / (rho * rho),
             mass: p.mass[i],
-            fluid,
         }
     }));
 }

@@ -20,7 +20,7 @@ pub use eos::Tait;
 pub use grid::CellGrid;
 pub use kernel::CubicSpline;
 
-use forces::{Packed, PairModel, Rates};
+use forces::{Neighbour, Packed, PairModel, Rates};
 use rayon::prelude::*;
 use runup_particles::{Domain, Generated, WavemakerConfig};
 use runup_state::{DtLimit, Kind, Particles, Snapshot, Vec3};
@@ -122,8 +122,11 @@ pub struct Solver {
     piston_slots: Vec<usize>,
     piston_base: Vec<Vec3>,
     grid: CellGrid,
-    packed: Vec<Packed>,
+    packed_fluid: Vec<Packed>,
+    packed_solid: Vec<Packed>,
     rates: Vec<Rates>,
+    drho_solid: Vec<f64>,
+    neighbours: Vec<Vec<Neighbour>>,
     state: IntegratorState,
     neighbours_mean: f64,
 }
@@ -180,8 +183,11 @@ impl Solver {
             piston_slots,
             piston_base,
             grid,
-            packed: Vec::new(),
+            packed_fluid: Vec::new(),
+            packed_solid: Vec::new(),
             rates: Vec::new(),
+            drho_solid: Vec::new(),
+            neighbours: Vec::new(),
             state: IntegratorState {
                 time: 0.0,
                 step: 0,
@@ -340,28 +346,18 @@ impl Solver {
     /// hydrostatically (Adami, Hu & Adams 2012, eq. 27 at rest), so a still scene starts in
     /// equilibrium instead of settling onto walls at ρ0.
     fn init_boundary_density(&mut self) {
-        let kind = &self.p.kind;
-        self.grid.build(&self.p.pos, |i| kind[i].is_fluid());
+        self.pack();
+        let (grid, fluid, kernel) = (&self.grid, &self.packed_fluid, self.model.kernel);
         let eos = self.eos;
-        forces::pack(
-            &self.grid,
-            &self.p,
-            move |r| eos.pressure(r),
-            &mut self.packed,
-        );
-        let (grid, packed, kernel) = (&self.grid, &self.packed, self.model.kernel);
         let g = self.cfg.gravity;
         let support2 = kernel.support().powi(2);
-        let rho: Vec<f64> = (0..packed.len())
-            .into_par_iter()
-            .map(|s| {
-                let a = &packed[s];
-                if a.fluid || !grid.fluid_near(grid.coords(&a.pos)) {
-                    return a.rho;
-                }
+        let rho: Vec<f64> = self
+            .packed_solid
+            .par_iter()
+            .map(|a| {
                 let (mut num, mut den) = (0.0, 0.0);
-                grid.for_each_neighbour_range(grid.coords(&a.pos), |lo, hi| {
-                    for b in packed[lo..hi].iter().filter(|b| b.fluid) {
+                grid.for_each_range(&grid.fluid, grid.coords(&a.pos), |lo, hi| {
+                    for b in &fluid[lo..hi] {
                         let r2 = (a.pos - b.pos).norm_squared();
                         if r2 < support2 {
                             let w = kernel.w(r2.sqrt());
@@ -378,61 +374,99 @@ impl Solver {
                 }
             })
             .collect();
-        for (s, &i) in self.grid.order.iter().enumerate() {
+        for (s, &i) in self.grid.solid.order.iter().enumerate() {
             let i = i as usize;
             self.p.rho[i] = rho[s];
             self.p.pressure[i] = eos.pressure(rho[s]);
         }
     }
 
-    /// Builds the cell list, advances density by `dt` with the continuity equation at the
-    /// current positions and velocities, then evaluates accelerations with velocities
-    /// predicted `half_dt` ahead (for the viscous term).
-    fn evaluate(&mut self, dt: f64, half_dt: f64) {
+    /// Builds the cell lists and packs both kinds in cell order.
+    fn pack(&mut self) {
         let kind = &self.p.kind;
         self.grid.build(&self.p.pos, |i| kind[i].is_fluid());
         let eos = self.eos;
         forces::pack(
-            &self.grid,
+            &self.grid.fluid,
             &self.p,
             move |r| eos.pressure(r),
-            &mut self.packed,
+            &mut self.packed_fluid,
         );
-        self.rates.resize(self.packed.len(), Rates::default());
-        forces::continuity(&self.model, &self.grid, &self.packed, &mut self.rates);
+        forces::pack(
+            &self.grid.solid,
+            &self.p,
+            move |r| eos.pressure(r),
+            &mut self.packed_solid,
+        );
+    }
+
+    /// Builds the cell lists, advances density by `dt` with the continuity equation at the
+    /// current positions and velocities, then evaluates accelerations with velocities
+    /// predicted `half_dt` ahead (for the viscous term).
+    fn evaluate(&mut self, dt: f64, half_dt: f64) {
+        self.pack();
+        let eos = self.eos;
+        self.rates.resize(self.packed_fluid.len(), Rates::default());
+        self.drho_solid.resize(self.packed_solid.len(), 0.0);
+        self.neighbours
+            .resize_with(self.packed_fluid.len(), Vec::new);
+        forces::continuity(
+            &self.model,
+            &self.grid,
+            &self.packed_fluid,
+            &self.packed_solid,
+            &mut self.rates,
+            &mut self.drho_solid,
+            &mut self.neighbours,
+        );
         // New density (and pressure) and predicted velocity into the packed state. Boundary
         // density never falls below ρ0 (no suction holding fluid to walls).
-        let order = &self.grid.order;
         let acc = &self.acc;
-        let rho0 = eos.rho0;
-        self.packed
+        let order = &self.grid.fluid.order;
+        self.packed_fluid
             .par_iter_mut()
             .zip(self.rates.par_iter())
             .zip(order.par_iter())
             .for_each(|((b, r), &i)| {
-                if b.fluid {
-                    b.rho += dt * r.drho;
-                    b.vel += acc[i as usize] * half_dt;
-                } else {
-                    b.rho = (b.rho + dt * r.drho).max(rho0);
-                }
+                b.rho += dt * r.drho;
+                b.vel += acc[i as usize] * half_dt;
                 b.p_over_rho2 = eos.pressure(b.rho) / (b.rho * b.rho);
             });
-        forces::momentum(&self.model, &self.grid, &self.packed, &mut self.rates);
+        let rho0 = eos.rho0;
+        self.packed_solid
+            .par_iter_mut()
+            .zip(self.drho_solid.par_iter())
+            .for_each(|(b, &d)| {
+                if d != 0.0 {
+                    b.rho = (b.rho + dt * d).max(rho0);
+                    b.p_over_rho2 = eos.pressure(b.rho) / (b.rho * b.rho);
+                }
+            });
+        forces::momentum(
+            &self.model,
+            &self.packed_fluid,
+            &self.packed_solid,
+            &self.neighbours,
+            &mut self.rates,
+        );
         let mut pairs = 0u64;
-        let mut fluid = 0u64;
-        for (s, &i) in self.grid.order.iter().enumerate() {
-            let (r, b) = (&self.rates[s], &self.packed[s]);
+        for (s, &i) in self.grid.fluid.order.iter().enumerate() {
+            let (r, b) = (&self.rates[s], &self.packed_fluid[s]);
             let i = i as usize;
             self.acc[i] = r.acc;
             self.drho[i] = r.drho;
             self.p.rho[i] = b.rho;
             self.p.pressure[i] = eos.pressure(b.rho);
-            if b.fluid {
-                pairs += u64::from(r.neighbours);
-                fluid += 1;
+            pairs += u64::from(r.neighbours);
+        }
+        for (s, &i) in self.grid.solid.order.iter().enumerate() {
+            if self.drho_solid[s] != 0.0 {
+                let i = i as usize;
+                self.p.rho[i] = self.packed_solid[s].rho;
+                self.p.pressure[i] = eos.pressure(self.p.rho[i]);
             }
         }
+        let fluid = self.grid.fluid.order.len();
         self.neighbours_mean = if fluid > 0 {
             pairs as f64 / fluid as f64
         } else {
