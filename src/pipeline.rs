@@ -336,7 +336,14 @@ struct Written {
     busy: Duration,
 }
 
+/// What arrives at the writer thread.
+enum Item {
+    Record(DiagnosticsRecord),
+    Frame(Arc<Snapshot>),
+}
+
 /// The writer thread: records to every sink, frames to every sink, until both channels close.
+/// Queued records go first: they are never skipped, so they are not held behind a slow frame.
 fn writer(
     mut sinks: Vec<Box<dyn OutputSink>>,
     records: Receiver<DiagnosticsRecord>,
@@ -348,45 +355,42 @@ fn writer(
         busy: Duration::ZERO,
     };
     let (mut rec_open, mut frame_open) = (true, true);
+    let never_r = crossbeam_channel::never();
+    let never_f = crossbeam_channel::never();
     while rec_open || frame_open {
-        // Records first: they are never skipped, so drain them before a (slow) frame.
-        if let Ok(rec) = records.try_recv() {
-            let t = Instant::now();
-            for s in sinks.iter_mut() {
-                s.record(&rec)?;
+        let item = match records.try_recv() {
+            Ok(rec) => Item::Record(rec),
+            Err(_) => {
+                let rr = if rec_open { &records } else { &never_r };
+                let fr = if frame_open { &frames } else { &never_f };
+                select! {
+                    recv(rr) -> msg => match msg {
+                        Ok(rec) => Item::Record(rec),
+                        Err(_) => { rec_open = false; continue; }
+                    },
+                    recv(fr) -> msg => match msg {
+                        Ok(snap) => Item::Frame(snap),
+                        Err(_) => { frame_open = false; continue; }
+                    },
+                }
             }
-            w.records += 1;
-            w.busy += t.elapsed();
-            continue;
-        }
-        let never = crossbeam_channel::never();
-        let rr = if rec_open { &records } else { &never };
-        let nf = crossbeam_channel::never();
-        let fr = if frame_open { &frames } else { &nf };
-        select! {
-            recv(rr) -> msg => match msg {
-                Ok(rec) => {
-                    let t = Instant::now();
-                    for s in sinks.iter_mut() {
-                        s.record(&rec)?;
-                    }
-                    w.records += 1;
-                    w.busy += t.elapsed();
+        };
+        let t = Instant::now();
+        match item {
+            Item::Record(rec) => {
+                for s in sinks.iter_mut() {
+                    s.record(&rec)?;
                 }
-                Err(_) => rec_open = false,
-            },
-            recv(fr) -> msg => match msg {
-                Ok(snap) => {
-                    let t = Instant::now();
-                    for s in sinks.iter_mut() {
-                        s.frame(&snap)?;
-                    }
-                    w.frames += 1;
-                    w.busy += t.elapsed();
+                w.records += 1;
+            }
+            Item::Frame(snap) => {
+                for s in sinks.iter_mut() {
+                    s.frame(&snap)?;
                 }
-                Err(_) => frame_open = false,
-            },
+                w.frames += 1;
+            }
         }
+        w.busy += t.elapsed();
     }
     for s in sinks.iter_mut() {
         s.finish()?;

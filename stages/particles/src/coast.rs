@@ -155,7 +155,7 @@ pub(crate) fn generate(
                 let q = Vec3::new(x, y, z);
                 if piston
                     .as_ref()
-                    .is_some_and(|(a, n, _)| (q - a).dot(n) < 0.0)
+                    .is_some_and(|(a, n, w)| crate::shadowed(w, a, n, &q))
                 {
                     continue;
                 }

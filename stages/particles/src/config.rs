@@ -110,6 +110,11 @@ pub struct WavemakerConfig {
     /// The piston stops at this time [s] (paper: 10).
     #[serde(default = "default_stop_time")]
     pub stop_time: f64,
+    /// Fill the water behind the piston too (a wave-maker standing in open water, as the
+    /// paper's "line in the ocean"); otherwise the piston's back side is dry within its span.
+    /// Default false.
+    #[serde(default)]
+    pub water_behind: bool,
 }
 
 fn default_piston_top() -> f64 {
@@ -265,6 +270,7 @@ mod tests {
             v_max: 180.0,
             f: 0.2,
             stop_time: 10.0,
+            water_behind: false,
         };
         // Peaks at 5 s (paper: "reaches a maximum of 180 m/s 5 seconds into the simulation").
         assert!((w.velocity(5.0) - 180.0).abs() < 1e-12);

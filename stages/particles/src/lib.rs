@@ -109,6 +109,19 @@ pub fn water_depth(cfg: &ParticlesConfig, dem: Option<&Dem>) -> f64 {
     }
 }
 
+/// Whether `q` lies behind the piston's face: on the back side of its line and within its
+/// span, unless the scene keeps water behind it (`wavemaker.water_behind`).
+pub(crate) fn shadowed(w: &WavemakerConfig, start: &Vec3, normal: &Vec3, q: &Vec3) -> bool {
+    if w.water_behind {
+        return false;
+    }
+    let d = q - start;
+    let along = Vec3::new(normal.y, -normal.x, 0.0);
+    let len = ((w.end[0] - w.start[0]).powi(2) + (w.end[1] - w.start[1]).powi(2)).sqrt();
+    let s = d.dot(&along);
+    d.dot(normal) < 0.0 && (0.0..=len).contains(&s)
+}
+
 /// The left-hand horizontal normal of the line start → end (the piston's stroke direction).
 pub(crate) fn stroke_normal(w: &WavemakerConfig) -> Result<Vec3, GenerateError> {
     let d = Vec3::new(w.end[0] - w.start[0], w.end[1] - w.start[1], 0.0);

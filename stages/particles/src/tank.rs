@@ -82,7 +82,7 @@ pub(crate) fn generate(
                     let q = Vec3::new(x, y, z);
                     let behind = piston
                         .as_ref()
-                        .is_some_and(|(a, n, _)| (q - a).dot(n) < 0.0);
+                        .is_some_and(|(a, n, w)| crate::shadowed(w, a, n, &q));
                     if !behind && clearance.is_clear(&q) {
                         p.push(Kind::Fluid, q, Vec3::zeros(), rho, mass);
                     }
@@ -111,4 +111,62 @@ pub(crate) fn generate(
         water_depth: water_top,
         wavemaker: piston.map(|(_, normal, config)| Wavemaker { normal, config }),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{
+        generate, FluidBox, ParticlesConfig, Setup, TankConfig, WallsConfig, WavemakerConfig,
+    };
+    use runup_state::Kind;
+
+    fn scene(water_behind: bool) -> runup_state::Particles {
+        let cfg = ParticlesConfig {
+            fluid_spacing: 0.05,
+            boundary_spacing: None,
+            rho0: 1000.0,
+            repulsion_radius: None,
+            headroom: None,
+            setup: Setup::Tank,
+            sea_level: 0.0,
+            tank: Some(TankConfig {
+                size: [1.0, 0.4, 0.5],
+                fluid: vec![FluidBox {
+                    min: [0.0; 3],
+                    max: [1.0, 0.4, 0.3],
+                }],
+            }),
+            walls: WallsConfig::default(),
+        };
+        // A piston across the middle half of the tank's width at x = 0.5, moving +x.
+        let w = WavemakerConfig {
+            start: [0.5, 0.3],
+            end: [0.5, 0.1],
+            top: 0.1,
+            v_max: 1.0,
+            f: 1.0,
+            stop_time: 1.0,
+            water_behind,
+        };
+        generate(&cfg, Some(&w), None, &|_| 1000.0, 0.13)
+            .unwrap()
+            .particles
+    }
+
+    /// Without `water_behind` the piston's back side is dry within its span only; with it,
+    /// water fills both sides. The piston itself is no closer than r0 to any fluid.
+    #[test]
+    fn water_behind_the_piston() {
+        for behind in [false, true] {
+            let p = scene(behind);
+            let shadow = (0..p.len()).filter(|&i| {
+                let q = p.pos[i];
+                p.kind[i] == Kind::Fluid && q.x < 0.5 && q.y > 0.1 && q.y < 0.3
+            });
+            let around = (0..p.len())
+                .filter(|&i| p.kind[i] == Kind::Fluid && p.pos[i].x < 0.5 && p.pos[i].y < 0.1);
+            assert_eq!(shadow.count() > 0, behind);
+            assert!(around.count() > 0, "water beyond the piston's ends is kept");
+        }
+    }
 }
