@@ -39,6 +39,32 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
+    /// Continue a run from a checkpoint (it carries its scene); outputs continue in --out.
+    Resume {
+        /// Checkpoint file (`checkpoint-STEP.runup`).
+        checkpoint: PathBuf,
+        /// Output folder: the diagnostics CSV there is continued, the MCAP log of this part
+        /// is `run-from-STEP.mcap`. Default: the checkpoint's folder.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Stop at this simulated time [s].
+        #[arg(long)]
+        until: Option<f64>,
+        /// Solver threads (0: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Resume a checkpoint written by another runup version (its format must still match).
+        #[arg(long)]
+        force: bool,
+        /// The scene the run was started from: refused unless it is the checkpoint's scene.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+    },
+    /// Inspect checkpoints.
+    Checkpoint {
+        #[command(subcommand)]
+        command: CheckpointCommand,
+    },
     /// Validate a scene and print particle counts, memory, first dt and projected steps.
     Check {
         /// Scene file (TOML); the built-in default scene if omitted.
@@ -46,6 +72,15 @@ enum Command {
         /// Override a scene key (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+    },
+}
+
+#[derive(Subcommand)]
+enum CheckpointCommand {
+    /// Print a checkpoint's header and particle counts, verifying its checksum.
+    Info {
+        /// Checkpoint file.
+        file: PathBuf,
     },
 }
 
@@ -157,6 +192,109 @@ fn main_inner(cli: Cli) -> Result<()> {
             println!(
                 "outputs: {0}/diagnostics.csv {0}/run.mcap {0}/summary.json",
                 out.display()
+            );
+        }
+        Command::Resume {
+            checkpoint,
+            out,
+            until,
+            threads,
+            force,
+            scene,
+        } => {
+            let ck = runup_writers::read_checkpoint(&checkpoint)?;
+            if let Some(path) = &scene {
+                let given = scene::prepare(&Source::File(path.clone()), &[])?;
+                if given.hash != ck.scene_hash {
+                    anyhow::bail!(
+                        "{} was written by a run of another scene (hash {:016x}), not of {} \
+                         (hash {:016x}); resume it without --scene, or pass the scene it came from",
+                        checkpoint.display(),
+                        ck.scene_hash,
+                        path.display(),
+                        given.hash
+                    );
+                }
+            }
+            let here = env!("CARGO_PKG_VERSION");
+            if ck.code_version != here && !force {
+                anyhow::bail!(
+                    "{}: written by runup {}, this is runup {here}; a different version may step \
+                     differently, so the run would not continue bit for bit. Pass --force to \
+                     resume anyway (safe when the checkpoint format version matches, which was \
+                     checked)",
+                    checkpoint.display(),
+                    ck.code_version
+                );
+            }
+            let src = Source::Text {
+                text: ck.scene_text.clone(),
+                name: format!("scene stored in {}", checkpoint.display()),
+            };
+            let p = scene::prepare(&src, &[])?;
+            if p.hash != ck.scene_hash {
+                anyhow::bail!(
+                    "{}: the stored scene hashes to {:016x} here but {:016x} when written; \
+                     refusing to resume a different scene",
+                    checkpoint.display(),
+                    p.hash,
+                    ck.scene_hash
+                );
+            }
+            let out = out.unwrap_or_else(|| {
+                checkpoint
+                    .parent()
+                    .map_or(PathBuf::from("."), PathBuf::from)
+            });
+            tracing::info!(
+                "resuming {} at t = {} s (step {}) into {}",
+                checkpoint.display(),
+                ck.time,
+                ck.step,
+                out.display()
+            );
+            let mut opts = RunOptions::new(&out);
+            opts.until = until;
+            opts.threads = threads;
+            opts.progress = std::io::stderr().is_terminal();
+            opts.resume = Some(ck);
+            let s = pipeline::run(p, opts)?;
+            println!(
+                "done: step {} at t = {:.3} s, {:.1} s wall, {} particles lost, final state {}",
+                s.steps, s.sim_time, s.wall_s, s.particles_lost, s.final_state_hash
+            );
+        }
+        Command::Checkpoint {
+            command: CheckpointCommand::Info { file },
+        } => {
+            let bytes = std::fs::metadata(&file).map(|m| m.len()).unwrap_or(0);
+            let ck = runup_writers::read_checkpoint(&file)?;
+            let p = &ck.particles;
+            println!(
+                "checkpoint: {} ({bytes} bytes, format {}, checksum ok)",
+                file.display(),
+                runup_writers::FORMAT_VERSION
+            );
+            println!("written by: runup {}", ck.code_version);
+            println!("scene hash: {:016x}", ck.scene_hash);
+            println!(
+                "step {}, t = {} s, next dt = {:.6e} s ({})",
+                ck.step,
+                ck.time,
+                ck.dt,
+                ck.dt_limit.as_str()
+            );
+            println!(
+                "particles: {} fluid, {} boundary, {} piston; {} lost so far",
+                p.count(Kind::Fluid),
+                p.count(Kind::Boundary),
+                p.count(Kind::Piston),
+                ck.lost
+            );
+            println!("state hash: {:016x}", p.state_hash());
+            println!(
+                "{:.1} bytes per particle",
+                bytes as f64 / p.len().max(1) as f64
             );
         }
     }

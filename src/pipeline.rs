@@ -18,9 +18,9 @@ use crate::scene::Prepared;
 use anyhow::{anyhow, Context, Result};
 use crossbeam_channel::{bounded, select, Receiver, TrySendError};
 use runup_diagnostics::Diagnostics;
-use runup_solver::Solver;
-use runup_state::{DiagnosticsRecord, Kind, Snapshot};
-use runup_writers::{DiagnosticsCsv, McapLog, McapOptions, OutputSink};
+use runup_solver::{IntegratorState, Solver};
+use runup_state::{Checkpoint, DiagnosticsRecord, Kind, Snapshot};
+use runup_writers::{CheckpointWriter, DiagnosticsCsv, McapLog, McapOptions, OutputSink};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -46,6 +46,8 @@ pub struct RunOptions {
     pub extra_sinks: Vec<Box<dyn OutputSink>>,
     /// Frames that may wait for the writer before new ones are skipped.
     pub frame_queue: usize,
+    /// Continue from this checkpoint (of the same scene) instead of the initial state.
+    pub resume: Option<Checkpoint>,
 }
 
 impl RunOptions {
@@ -58,6 +60,7 @@ impl RunOptions {
             progress: false,
             extra_sinks: Vec::new(),
             frame_queue: 2,
+            resume: None,
         }
     }
 }
@@ -114,6 +117,12 @@ pub struct Summary {
     pub writer_busy_s: f64,
     /// FNV-1a hash of the bits of the final particle state, hex.
     pub final_state_hash: String,
+    /// Checkpoints written by this run.
+    pub checkpoints_written: u64,
+    /// Bytes of checkpoint files written.
+    pub checkpoint_bytes: u64,
+    /// Seconds the checkpoint thread spent compressing and writing.
+    pub checkpoint_busy_s: f64,
     /// Why the run ended: "completed" (scene end time) or "until" (--until).
     pub exit_reason: String,
 }
@@ -148,37 +157,50 @@ struct SolverOutcome {
     skipped: u64,
     wait: Duration,
     wall: Duration,
+    steps_run: u64,
 }
 
 /// Runs a prepared scene to the end (or `--until`) and writes `diagnostics.csv`, `run.mcap`
-/// and `summary.json` into the output folder.
+/// (`run-from-STEP.mcap` when resuming), checkpoints and `summary.json` into the output folder.
 pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let out = opts.out_dir.clone();
     std::fs::create_dir_all(&out)
         .with_context(|| format!("cannot create output folder {}", out.display()))?;
     let scene = prepared.scene.clone();
-    let end = opts
-        .until
-        .map_or(scene.run.end_time, |u| u.min(scene.run.end_time));
-    let exit_reason = if end < scene.run.end_time {
-        "until"
-    } else {
-        "completed"
-    };
+    let end = scene.run.end_time;
+    // `--until` stops at the first step that reaches it without shortening that step, so a
+    // run stopped there and resumed is bitwise the run that never stopped.
+    let stop = opts.until.map_or(end, |u| u.min(end));
     let diag_dt = scene.run.diagnostics_interval();
     let frame_dt = scene.run.frame_interval();
+    let ck_cfg = scene.checkpoint.clone();
     let p0 = &prepared.generated.particles;
     let counts = Counts {
         fluid: p0.count(Kind::Fluid),
         boundary: p0.count(Kind::Boundary),
         piston: p0.count(Kind::Piston),
     };
-    let diagnostics = Diagnostics::new(p0, scene.solver.gravity, prepared.generated.rho0);
-
+    let resume = opts.resume.take();
+    let (g, rho0) = (scene.solver.gravity, prepared.generated.rho0);
+    let diagnostics = match &resume {
+        Some(c) => Diagnostics::with_initial_potential(g, rho0, c.initial_potential),
+        None => Diagnostics::new(p0, g, rho0),
+    };
+    let initial_potential = diagnostics.initial_potential();
+    let (csv, mcap_name) = match &resume {
+        Some(c) => (
+            DiagnosticsCsv::resume(out.join("diagnostics.csv"), c.time)?,
+            format!("run-from-{}.mcap", c.step),
+        ),
+        None => (
+            DiagnosticsCsv::create(out.join("diagnostics.csv"))?,
+            "run.mcap".to_string(),
+        ),
+    };
     let mut sinks: Vec<Box<dyn OutputSink>> = vec![
-        Box::new(DiagnosticsCsv::create(out.join("diagnostics.csv"))?),
+        Box::new(csv),
         Box::new(McapLog::create(
-            out.join("run.mcap"),
+            out.join(mcap_name),
             &McapOptions {
                 scene_text: prepared.text.clone(),
                 code_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -201,6 +223,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let (diag_tx, diag_rx) = bounded::<Arc<Snapshot>>(DIAG_QUEUE);
     let (rec_tx, rec_rx) = bounded::<DiagnosticsRecord>(RECORD_QUEUE);
     let (frame_tx, frame_rx) = bounded::<Arc<Snapshot>>(opts.frame_queue.max(1));
+    let (ck_tx, ck_rx) = bounded::<Checkpoint>(1);
     let progress = Arc::new(Progress::default());
     let cpu0 = cpu_time();
 
@@ -216,23 +239,72 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let writer_thread = std::thread::Builder::new()
         .name("runup-writer".into())
         .spawn(move || writer(sinks, rec_rx, frame_rx))?;
+    let mut ck_writer = CheckpointWriter::new(&out, ck_cfg.keep, ck_cfg.level);
+    let ck_thread = std::thread::Builder::new()
+        .name("runup-checkpoint".into())
+        .spawn(move || -> Result<(usize, u64, Duration)> {
+            let mut busy = Duration::ZERO;
+            for c in ck_rx {
+                let t = Instant::now();
+                let path = ck_writer.write(&c)?;
+                busy += t.elapsed();
+                tracing::debug!("checkpoint {} at t = {} s", path.display(), c.time);
+            }
+            Ok((ck_writer.count(), ck_writer.bytes(), busy))
+        })?;
 
     let prog = Arc::clone(&progress);
     let generated = prepared.generated;
     let solver_cfg = scene.solver.clone();
+    let (scene_text, scene_hash) = (prepared.text.clone(), prepared.hash);
     let solver_thread = std::thread::Builder::new()
         .name("runup-stepper".into())
-        .spawn(move || {
+        .spawn(move || -> Result<SolverOutcome> {
             pool.install(|| {
-                let mut solver = Solver::new(&solver_cfg, generated);
+                let (mut solver, mut next_diag, mut next_frame) = match resume {
+                    None => (Solver::new(&solver_cfg, generated), 0.0, 0.0),
+                    Some(c) => {
+                        let state = IntegratorState {
+                            time: c.time,
+                            step: c.step,
+                            dt: c.dt,
+                            dt_limit: c.dt_limit,
+                            lost: c.lost,
+                        };
+                        let s = Solver::restore(&solver_cfg, generated, c.particles, c.acc, state)
+                            .map_err(|e| anyhow!("cannot resume: {e}"))?;
+                        (s, c.next_diagnostics, c.next_frame)
+                    }
+                };
+                let ck_interval = ck_cfg.interval.unwrap_or(f64::INFINITY);
+                let t_start = solver.state().time;
+                let start_step = solver.state().step;
+                let mut next_ck = ((t_start / ck_interval).floor() + 1.0) * ck_interval;
+                let mut last_ck_wall = Instant::now();
                 let t0 = Instant::now();
                 let mut wait = Duration::ZERO;
-                let mut skipped = 0u64;
-                let mut next_diag = 0.0;
-                let mut next_frame = 0.0;
+                let (mut skipped, mut deferred) = (0u64, 0u64);
+                let checkpoint = |solver: &Solver, next_diag: f64, next_frame: f64| {
+                    let st = solver.state();
+                    Checkpoint {
+                        scene_hash,
+                        scene_text: scene_text.clone(),
+                        code_version: env!("CARGO_PKG_VERSION").to_string(),
+                        step: st.step,
+                        time: st.time,
+                        dt: st.dt,
+                        dt_limit: st.dt_limit,
+                        lost: st.lost,
+                        next_diagnostics: next_diag,
+                        next_frame,
+                        initial_potential,
+                        particles: solver.particles().clone(),
+                        acc: solver.accelerations().to_vec(),
+                    }
+                };
                 loop {
                     let t = solver.state().time;
-                    let last = t >= end;
+                    let last = t >= stop;
                     let diag_due = t >= next_diag - 1e-12 || last;
                     let frame_due = frame_dt > 0.0 && (t >= next_frame - 1e-12 || last);
                     if diag_due || frame_due {
@@ -265,7 +337,33 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                         }
                     }
                     if last {
+                        if ck_cfg.at_end {
+                            let w = Instant::now();
+                            let _ = ck_tx.send(checkpoint(&solver, next_diag, next_frame));
+                            wait += w.elapsed();
+                        }
                         break;
+                    }
+                    let wall_due = ck_cfg
+                        .wall_interval
+                        .is_some_and(|w| last_ck_wall.elapsed().as_secs_f64() >= w);
+                    if t >= next_ck - 1e-12 || wall_due {
+                        // Never wait for the checkpoint writer: if it is still busy with the
+                        // previous one, try again after the next step.
+                        if ck_tx.is_full() {
+                            deferred += 1;
+                        } else {
+                            if ck_tx
+                                .send(checkpoint(&solver, next_diag, next_frame))
+                                .is_err()
+                            {
+                                break;
+                            }
+                            while next_ck <= t + 1e-12 {
+                                next_ck += ck_interval;
+                            }
+                            last_ck_wall = Instant::now();
+                        }
                     }
                     solver.step(end);
                     prog.time_us
@@ -273,8 +371,11 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                     prog.steps.store(solver.state().step, Ordering::Relaxed);
                 }
                 prog.done.store(true, Ordering::Relaxed);
+                if deferred > 0 {
+                    tracing::info!("{deferred} checkpoint instants were deferred by a busy writer");
+                }
                 let st = solver.state();
-                SolverOutcome {
+                Ok(SolverOutcome {
                     steps: st.step,
                     time: st.time,
                     lost: st.lost,
@@ -284,14 +385,18 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                     skipped,
                     wait,
                     wall: t0.elapsed(),
-                }
+                    steps_run: st.step - start_step,
+                })
             })
         })?;
 
-    report_progress(&progress, end, counts.fluid, opts.progress);
+    report_progress(&progress, stop, counts.fluid, opts.progress);
     let outcome = solver_thread
         .join()
-        .map_err(|_| anyhow!("the solver thread panicked"))?;
+        .map_err(|_| anyhow!("the solver thread panicked"))??;
+    let (checkpoints, checkpoint_bytes, checkpoint_busy) = ck_thread
+        .join()
+        .map_err(|_| anyhow!("the checkpoint thread panicked"))??;
     diag_thread
         .join()
         .map_err(|_| anyhow!("the diagnostics thread panicked"))?;
@@ -313,7 +418,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         threads,
         neighbours_per_particle: outcome.neighbours,
         particle_steps_per_s: if wall > 0.0 {
-            outcome.fluid as f64 * outcome.steps as f64 / wall
+            outcome.fluid as f64 * outcome.steps_run as f64 / wall
         } else {
             0.0
         },
@@ -323,7 +428,15 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         solver_wait_s: outcome.wait.as_secs_f64(),
         writer_busy_s: written.busy.as_secs_f64(),
         final_state_hash: format!("{:016x}", outcome.hash),
-        exit_reason: exit_reason.to_string(),
+        checkpoints_written: checkpoints as u64,
+        checkpoint_bytes,
+        checkpoint_busy_s: checkpoint_busy.as_secs_f64(),
+        exit_reason: if outcome.time >= end {
+            "completed"
+        } else {
+            "until"
+        }
+        .to_string(),
     };
     runup_writers::write_summary(out.join("summary.json"), &summary)?;
     Ok(summary)

@@ -47,6 +47,9 @@ pub struct Scene {
     /// `[solver]`, owned by the solver.
     #[serde(default)]
     pub solver: SolverConfig,
+    /// `[checkpoint]`, owned by the writers.
+    #[serde(default)]
+    pub checkpoint: runup_writers::CheckpointConfig,
 }
 
 impl RunConfig {
@@ -170,6 +173,7 @@ pub fn parse(text: &str, name: &str, sets: &[String]) -> Result<(Scene, String)>
         scene.wavemaker.as_ref().map_or(Ok(()), |w| w.validate()),
         scene.solver.validate(),
         scene.dem.as_ref().map_or(Ok(()), |d| d.validate()),
+        scene.checkpoint.validate(),
     ];
     for c in checks {
         c.map_err(|e| anyhow!("{name}: {e}"))?;

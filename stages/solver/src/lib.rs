@@ -206,6 +206,43 @@ impl Solver {
         s
     }
 
+    /// Continues a run from a checkpoint's arrays and integrator state. `gen` must be the
+    /// generation of the same scene (it supplies the domain, the wave-maker and the piston's
+    /// rest positions); boundary particles must match it slot for slot.
+    pub fn restore(
+        cfg: &SolverConfig,
+        gen: Generated,
+        particles: Particles,
+        acc: Vec<Vec3>,
+        state: IntegratorState,
+    ) -> Result<Self, String> {
+        let mut s = Self::new(cfg, gen);
+        let solid = s.p.kind.iter().take_while(|k| !k.is_fluid()).count();
+        if particles.len() < solid
+            || acc.len() != particles.len()
+            || particles.id[..solid] != s.p.id[..solid]
+            || particles.kind[..solid] != s.p.kind[..solid]
+            || particles.kind[solid..].iter().any(|k| !k.is_fluid())
+        {
+            return Err(format!(
+                "the checkpoint's particles do not fit this scene ({} particles, {} boundary \
+                 expected)",
+                particles.len(),
+                solid
+            ));
+        }
+        s.drho = vec![0.0; particles.len()];
+        s.p = particles;
+        s.acc = acc;
+        s.state = state;
+        Ok(s)
+    }
+
+    /// Accelerations from the last evaluation (what a checkpoint stores besides the particles).
+    pub fn accelerations(&self) -> &[Vec3] {
+        &self.acc
+    }
+
     /// Derived constants (h, V, c_s, D, r0).
     pub fn derived(&self) -> Derived {
         self.derived

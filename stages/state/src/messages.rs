@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 /// Which stability condition limited the time step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[repr(u8)]
 pub enum DtLimit {
     /// Acoustic CFL condition dt = C·h/(c_s + |v|max).
     Cfl,
@@ -18,6 +19,18 @@ pub enum DtLimit {
 }
 
 impl DtLimit {
+    /// The code of this limit in checkpoints.
+    pub fn code(self) -> u8 {
+        self as u8
+    }
+
+    /// The limit with a checkpoint code.
+    pub fn from_code(c: u8) -> Option<Self> {
+        [DtLimit::Cfl, DtLimit::Force, DtLimit::Viscous, DtLimit::Cap]
+            .get(c as usize)
+            .copied()
+    }
+
     /// Lower-case name as written in CSV and JSON.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -85,4 +98,36 @@ pub struct DiagnosticsRecord {
     pub piston_displacement: f64,
     /// Wave-maker velocity [m/s].
     pub piston_velocity: f64,
+}
+
+/// Everything needed to continue a run bit for bit: handed by the solver thread to the
+/// checkpoint writer, and read back by `runup resume`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checkpoint {
+    /// FNV-1a hash of the scene text.
+    pub scene_hash: u64,
+    /// The scene text (after overrides): a checkpoint is self-contained.
+    pub scene_text: String,
+    /// Version of the code that wrote it.
+    pub code_version: String,
+    /// Steps completed.
+    pub step: u64,
+    /// Simulated time [s].
+    pub time: f64,
+    /// The next time step [s].
+    pub dt: f64,
+    /// Condition that limited it.
+    pub dt_limit: DtLimit,
+    /// Particles removed so far.
+    pub lost: u64,
+    /// Next diagnostics instant [s].
+    pub next_diagnostics: f64,
+    /// Next frame instant [s].
+    pub next_frame: f64,
+    /// Zero of the potential energy (diagnostics accumulator) [J].
+    pub initial_potential: f64,
+    /// The particle arrays, in the solver's slot order.
+    pub particles: Particles,
+    /// Acceleration of each particle from the last evaluation (the leapfrog's first kick).
+    pub acc: Vec<crate::Vec3>,
 }

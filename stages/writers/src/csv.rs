@@ -38,6 +38,41 @@ impl DiagnosticsCsv {
         Ok(csv)
     }
 
+    /// Continues the CSV of an interrupted run: keeps the header and the rows with
+    /// `sim_time ≤ time` (those the checkpoint at `time` had seen), drops later ones, and
+    /// appends from there. A missing file is created as by [`DiagnosticsCsv::create`].
+    pub fn resume(path: impl AsRef<Path>, time: f64) -> Result<Self, WriteError> {
+        let path = path.as_ref().to_path_buf();
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Self::create(&path),
+            Err(e) => return Err(WriteError::io(&path, e)),
+        };
+        let mut kept = String::with_capacity(text.len());
+        let mut rows = 0;
+        for (i, line) in text.lines().enumerate() {
+            let t: Option<f64> = line.split(',').next().and_then(|c| c.parse().ok());
+            // A partial last line (crash mid-write) does not parse as a full row: drop it.
+            let complete = line.split(',').count() == COLUMNS.len();
+            if i == 0 || (complete && t.is_some_and(|t| t <= time)) {
+                kept.push_str(line);
+                kept.push('\n');
+                rows += u64::from(i > 0);
+            }
+        }
+        crate::write_atomic(&path, kept.as_bytes())?;
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .map_err(|e| WriteError::io(&path, e))?;
+        Ok(Self {
+            path,
+            out: Some(BufWriter::new(file)),
+            line: String::with_capacity(512),
+            rows,
+        })
+    }
+
     /// Appends one row and flushes it.
     pub fn write(&mut self, rec: &DiagnosticsRecord) -> Result<(), WriteError> {
         use std::fmt::Write as _;

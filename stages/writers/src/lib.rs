@@ -10,7 +10,10 @@
 //! - [`McapLog`]: chunked, zstd-compressed, indexed MCAP with particles and terrain as
 //!   `foxglove.PointCloud` and diagnostics as JSON messages, log time = simulated time.
 //! - [`write_summary`]: the run summary as pretty JSON, written atomically.
+//! - [`CheckpointWriter`], [`read_checkpoint`]: versioned, checksummed, zstd-compressed
+//!   checkpoint files written atomically, and their reader.
 
+mod checkpoint;
 mod columns;
 mod csv;
 mod error;
@@ -18,6 +21,10 @@ mod mcap_log;
 mod summary;
 
 pub use crate::csv::DiagnosticsCsv;
+pub use checkpoint::{
+    decode_checkpoint, encode_checkpoint, newest_checkpoint, read_checkpoint, write_atomic,
+    CheckpointConfig, CheckpointError, CheckpointWriter, FORMAT_VERSION, MAGIC,
+};
 pub use error::WriteError;
 pub use mcap_log::{
     sim_time_nanos, McapLog, McapOptions, McapStats, DIAGNOSTICS_SCHEMA_NAME, FRAME_ID,

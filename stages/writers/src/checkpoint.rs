@@ -1,0 +1,516 @@
+//! Checkpoint files: versioned, checksummed, zstd-compressed, written atomically.
+//!
+//! Layout (format version 1), all integers little-endian:
+//!
+//! | bytes | field |
+//! |---|---|
+//! | 8 | magic `RUNUPCKP` |
+//! | 4 | format version (u32) |
+//! | 8 | length of the uncompressed body (u64) |
+//! | 8 | FNV-1a 64 checksum of the uncompressed body (u64) |
+//! | rest | zstd frame of the body |
+//!
+//! Body: scene hash (u64); scene text and code version (u64 length + UTF-8 bytes each); step
+//! (u64); time, dt (f64); dt limit (u8); particles lost (u64); next diagnostics and next frame
+//! instants, initial potential energy (f64); particle count n (u64); then the arrays as
+//! blocks: id (u32 × n), kind (u8 × n), position (f64 × 3n, xyz interleaved), velocity
+//! (f64 × 3n), density, pressure, mass (f64 × n each), acceleration (f64 × 3n).
+//!
+//! Writing goes to `NAME.tmp` in the same folder, is fsynced, renamed over `NAME`, and the
+//! folder is fsynced, so a crash at any instant leaves every earlier checkpoint intact.
+
+use crate::WriteError;
+use runup_state::{Checkpoint, DtLimit, Fnv64, Kind, Particles, Vec3};
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// First bytes of every checkpoint file.
+pub const MAGIC: &[u8; 8] = b"RUNUPCKP";
+/// The format version this code writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+const HEADER: usize = 8 + 4 + 8 + 8;
+
+/// Why a checkpoint could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    /// The file could not be read.
+    #[error("cannot read checkpoint {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Not a runup checkpoint.
+    #[error("{0}: not a runup checkpoint (wrong magic bytes); pass a file written by `runup run`")]
+    Magic(PathBuf),
+    /// Written by another format version.
+    #[error("{path}: checkpoint format version {found}, this runup reads version {FORMAT_VERSION}; resume it with the runup version that wrote it")]
+    Version {
+        /// The file.
+        path: PathBuf,
+        /// Its version.
+        found: u32,
+    },
+    /// Cut short, or damaged.
+    #[error("{path}: checkpoint is damaged ({what}); use an earlier checkpoint")]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        what: String,
+    },
+}
+
+struct Out(Vec<u8>);
+
+impl Out {
+    fn u8(&mut self, v: u8) {
+        self.0.push(v);
+    }
+    fn u32(&mut self, v: u32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u64(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f64(&mut self, v: f64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn str(&mut self, s: &str) {
+        self.u64(s.len() as u64);
+        self.0.extend_from_slice(s.as_bytes());
+    }
+    fn vecs(&mut self, v: &[Vec3]) {
+        for p in v {
+            for c in 0..3 {
+                self.f64(p[c]);
+            }
+        }
+    }
+}
+
+/// Serialises a checkpoint to the bytes of a file (header + compressed body).
+pub fn encode_checkpoint(c: &Checkpoint, level: i32) -> Result<Vec<u8>, std::io::Error> {
+    let mut b = Out(Vec::new());
+    b.u64(c.scene_hash);
+    b.str(&c.scene_text);
+    b.str(&c.code_version);
+    b.u64(c.step);
+    b.f64(c.time);
+    b.f64(c.dt);
+    b.u8(c.dt_limit.code());
+    b.u64(c.lost);
+    b.f64(c.next_diagnostics);
+    b.f64(c.next_frame);
+    b.f64(c.initial_potential);
+    let p = &c.particles;
+    b.u64(p.len() as u64);
+    p.id.iter().for_each(|&v| b.u32(v));
+    p.kind.iter().for_each(|&k| b.u8(k as u8));
+    b.vecs(&p.pos);
+    b.vecs(&p.vel);
+    p.rho.iter().for_each(|&v| b.f64(v));
+    p.pressure.iter().for_each(|&v| b.f64(v));
+    p.mass.iter().for_each(|&v| b.f64(v));
+    b.vecs(&c.acc);
+    let body = b.0;
+    let mut out = Vec::with_capacity(HEADER + body.len() / 2);
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&(body.len() as u64).to_le_bytes());
+    out.extend_from_slice(&Fnv64::of(&body).to_le_bytes());
+    // Single-threaded zstd: compression runs on the checkpoint thread, not the solver's cores.
+    out.extend_from_slice(&zstd::bulk::compress(&body, level)?);
+    Ok(out)
+}
+
+struct In<'a> {
+    b: &'a [u8],
+    at: usize,
+}
+
+impl<'a> In<'a> {
+    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
+        let s = self.b.get(self.at..self.at.checked_add(n)?)?;
+        self.at += n;
+        Some(s)
+    }
+    fn u8(&mut self) -> Option<u8> {
+        Some(self.take(1)?[0])
+    }
+    fn u32(&mut self) -> Option<u32> {
+        Some(u32::from_le_bytes(self.take(4)?.try_into().ok()?))
+    }
+    fn u64(&mut self) -> Option<u64> {
+        Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
+    }
+    fn f64(&mut self) -> Option<f64> {
+        Some(f64::from_le_bytes(self.take(8)?.try_into().ok()?))
+    }
+    fn str(&mut self) -> Option<String> {
+        let n = usize::try_from(self.u64()?).ok()?;
+        String::from_utf8(self.take(n)?.to_vec()).ok()
+    }
+    fn vecs(&mut self, n: usize) -> Option<Vec<Vec3>> {
+        (0..n)
+            .map(|_| Some(Vec3::new(self.f64()?, self.f64()?, self.f64()?)))
+            .collect()
+    }
+}
+
+fn decode_body(body: &[u8]) -> Option<Checkpoint> {
+    let mut r = In { b: body, at: 0 };
+    let scene_hash = r.u64()?;
+    let scene_text = r.str()?;
+    let code_version = r.str()?;
+    let step = r.u64()?;
+    let time = r.f64()?;
+    let dt = r.f64()?;
+    let dt_limit = DtLimit::from_code(r.u8()?)?;
+    let lost = r.u64()?;
+    let next_diagnostics = r.f64()?;
+    let next_frame = r.f64()?;
+    let initial_potential = r.f64()?;
+    let n = usize::try_from(r.u64()?).ok()?;
+    // Every particle takes 97 bytes; refuse counts the body cannot hold before allocating.
+    if n.checked_mul(97)? > body.len() {
+        return None;
+    }
+    let id = (0..n).map(|_| r.u32()).collect::<Option<Vec<_>>>()?;
+    let kind = (0..n)
+        .map(|_| match r.u8()? {
+            0 => Some(Kind::Fluid),
+            1 => Some(Kind::Boundary),
+            2 => Some(Kind::Piston),
+            _ => None,
+        })
+        .collect::<Option<Vec<_>>>()?;
+    let pos = r.vecs(n)?;
+    let vel = r.vecs(n)?;
+    let rho = (0..n).map(|_| r.f64()).collect::<Option<Vec<_>>>()?;
+    let pressure = (0..n).map(|_| r.f64()).collect::<Option<Vec<_>>>()?;
+    let mass = (0..n).map(|_| r.f64()).collect::<Option<Vec<_>>>()?;
+    let acc = r.vecs(n)?;
+    if r.at != body.len() {
+        return None;
+    }
+    Some(Checkpoint {
+        scene_hash,
+        scene_text,
+        code_version,
+        step,
+        time,
+        dt,
+        dt_limit,
+        lost,
+        next_diagnostics,
+        next_frame,
+        initial_potential,
+        particles: Particles {
+            id,
+            kind,
+            pos,
+            vel,
+            rho,
+            pressure,
+            mass,
+        },
+        acc,
+    })
+}
+
+/// Parses the bytes of a checkpoint file, verifying magic, version, length and checksum.
+pub fn decode_checkpoint(bytes: &[u8], path: &Path) -> Result<Checkpoint, CheckpointError> {
+    let corrupt = |what: String| CheckpointError::Corrupt {
+        path: path.to_path_buf(),
+        what,
+    };
+    if bytes.len() < 8 || &bytes[..8] != MAGIC {
+        return Err(CheckpointError::Magic(path.to_path_buf()));
+    }
+    if bytes.len() < HEADER {
+        return Err(corrupt(format!(
+            "only {} bytes, shorter than the header",
+            bytes.len()
+        )));
+    }
+    let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+    if version != FORMAT_VERSION {
+        return Err(CheckpointError::Version {
+            path: path.to_path_buf(),
+            found: version,
+        });
+    }
+    let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
+    let sum = u64::from_le_bytes(bytes[20..28].try_into().expect("8 bytes"));
+    let len = usize::try_from(len).map_err(|_| corrupt("impossible body length".into()))?;
+    if len > 64 * bytes.len().max(1 << 20) {
+        return Err(corrupt(format!("header claims a {len}-byte body")));
+    }
+    let body = zstd::bulk::decompress(&bytes[HEADER..], len)
+        .map_err(|e| corrupt(format!("compressed body does not decode: {e}; truncated?")))?;
+    if body.len() != len {
+        return Err(corrupt(format!(
+            "body is {} bytes, header says {len}",
+            body.len()
+        )));
+    }
+    if Fnv64::of(&body) != sum {
+        return Err(corrupt("checksum mismatch".into()));
+    }
+    decode_body(&body).ok_or_else(|| corrupt("body layout does not parse".into()))
+}
+
+/// Reads and verifies a checkpoint file.
+pub fn read_checkpoint(path: &Path) -> Result<Checkpoint, CheckpointError> {
+    let bytes = std::fs::read(path).map_err(|source| CheckpointError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    decode_checkpoint(&bytes, path)
+}
+
+/// Writes `bytes` to `path` atomically: temp file in the same folder, fsync, rename, fsync
+/// the folder.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| WriteError::Io { path, source }
+    };
+    let tmp = path.with_extension("tmp");
+    let mut f = File::create(&tmp).map_err(io(&tmp))?;
+    f.write_all(bytes).map_err(io(&tmp))?;
+    f.sync_all().map_err(io(&tmp))?;
+    drop(f);
+    std::fs::rename(&tmp, path).map_err(io(path))?;
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    File::open(dir)
+        .and_then(|d| d.sync_all())
+        .map_err(io(dir))?;
+    Ok(())
+}
+
+/// Scene section `[checkpoint]`: when to write checkpoints and how many to keep.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CheckpointConfig {
+    /// Write one every this much simulated time [s]. Default: none (only at the end).
+    pub interval: Option<f64>,
+    /// Write one every this much wall-clock time [s]. Default: none.
+    pub wall_interval: Option<f64>,
+    /// Checkpoints kept on disk (oldest removed). Default 2.
+    pub keep: usize,
+    /// zstd level, 1–19. Default 3.
+    pub level: i32,
+    /// Write a checkpoint when the run ends. Default true.
+    pub at_end: bool,
+}
+
+impl Default for CheckpointConfig {
+    fn default() -> Self {
+        Self {
+            interval: None,
+            wall_interval: None,
+            keep: 2,
+            level: 3,
+            at_end: true,
+        }
+    }
+}
+
+impl CheckpointConfig {
+    /// Checks ranges; the message names the key and the allowed range.
+    pub fn validate(&self) -> Result<(), String> {
+        for (key, v) in [
+            ("checkpoint.interval", self.interval),
+            ("checkpoint.wall_interval", self.wall_interval),
+        ] {
+            if let Some(v) = v {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(format!("{key} = {v}: must be a positive number of seconds"));
+                }
+            }
+        }
+        if self.keep == 0 {
+            return Err("checkpoint.keep = 0: allowed range is 1 or more".into());
+        }
+        if !(1..=19).contains(&self.level) {
+            return Err(format!(
+                "checkpoint.level = {}: allowed range is [1, 19]",
+                self.level
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Writes numbered checkpoints `checkpoint-<step>.runup` into a folder and keeps the newest
+/// `keep` of them.
+#[derive(Debug)]
+pub struct CheckpointWriter {
+    dir: PathBuf,
+    keep: usize,
+    level: i32,
+    written: Vec<PathBuf>,
+    count: usize,
+    bytes: u64,
+}
+
+impl CheckpointWriter {
+    /// A writer into `dir` keeping `keep` (≥ 1) files, compressing at zstd `level`.
+    pub fn new(dir: impl Into<PathBuf>, keep: usize, level: i32) -> Self {
+        Self {
+            dir: dir.into(),
+            keep: keep.max(1),
+            level,
+            written: Vec::new(),
+            count: 0,
+            bytes: 0,
+        }
+    }
+
+    /// Encodes and writes one checkpoint, then removes the oldest beyond `keep`. Returns the
+    /// file's path.
+    pub fn write(&mut self, c: &Checkpoint) -> Result<PathBuf, WriteError> {
+        let path = self.dir.join(format!("checkpoint-{:012}.runup", c.step));
+        let bytes = encode_checkpoint(c, self.level).map_err(|source| WriteError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        write_atomic(&path, &bytes)?;
+        self.bytes += bytes.len() as u64;
+        self.count += 1;
+        self.written.push(path.clone());
+        while self.written.len() > self.keep {
+            let old = self.written.remove(0);
+            // The newer ones are complete on disk, so losing the old one is safe.
+            let _ = std::fs::remove_file(old);
+        }
+        Ok(path)
+    }
+
+    /// Checkpoints written so far (including those since removed).
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Bytes written so far.
+    pub fn bytes(&self) -> u64 {
+        self.bytes
+    }
+}
+
+/// The newest complete checkpoint in a folder (by step number in the name), if any.
+pub fn newest_checkpoint(dir: &Path) -> Option<PathBuf> {
+    let mut best: Option<PathBuf> = None;
+    for e in std::fs::read_dir(dir).ok()?.flatten() {
+        let p = e.path();
+        let name = p.file_name()?.to_str()?.to_string();
+        if name.starts_with("checkpoint-")
+            && name.ends_with(".runup")
+            && best.as_ref().is_none_or(|b| p > *b)
+        {
+            best = Some(p);
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Checkpoint {
+        let mut p = Particles::default();
+        for i in 0..50 {
+            let kind = [Kind::Fluid, Kind::Boundary, Kind::Piston][i % 3];
+            let x = i as f64;
+            p.push(
+                kind,
+                Vec3::new(x, -x, 0.1 * x),
+                Vec3::new(0.5, 1e-300, -0.0),
+                1000.0 + x,
+                2.5,
+            );
+        }
+        Checkpoint {
+            scene_hash: 0xdead_beef,
+            scene_text: "[run]\nend_time = 1.0\n".into(),
+            code_version: "0.1.0".into(),
+            step: 77,
+            time: 0.123,
+            dt: 1e-4,
+            dt_limit: DtLimit::Force,
+            lost: 3,
+            next_diagnostics: 0.13,
+            next_frame: 0.2,
+            initial_potential: -12.5,
+            acc: (0..50)
+                .map(|i| Vec3::new(i as f64, 1.0 / 3.0, f64::MIN_POSITIVE))
+                .collect(),
+            particles: p,
+        }
+    }
+
+    #[test]
+    fn round_trip_is_bit_exact() {
+        let c = sample();
+        let bytes = encode_checkpoint(&c, 3).unwrap();
+        let back = decode_checkpoint(&bytes, Path::new("x")).unwrap();
+        assert_eq!(back, c);
+        assert_eq!(back.particles.state_hash(), c.particles.state_hash());
+    }
+
+    #[test]
+    fn damage_is_detected() {
+        let bytes = encode_checkpoint(&sample(), 3).unwrap();
+        let p = Path::new("ck.runup");
+        let msg = |b: &[u8]| decode_checkpoint(b, p).unwrap_err().to_string();
+        assert!(msg(&bytes[..bytes.len() - 10]).contains("damaged"));
+        let mut flipped = bytes.clone();
+        let last = flipped.len() - 20;
+        flipped[last] ^= 0x40;
+        assert!(msg(&flipped).contains("damaged"));
+        let mut magic = bytes.clone();
+        magic[0] = b'X';
+        assert!(msg(&magic).contains("not a runup checkpoint"));
+        let mut version = bytes.clone();
+        version[8] = 9;
+        assert!(msg(&version).contains("format version 9"));
+        assert!(msg(&bytes[..5]).contains("not a runup checkpoint"));
+        // Every truncation is an error, never a panic.
+        for n in 0..bytes.len() {
+            assert!(decode_checkpoint(&bytes[..n], p).is_err());
+        }
+    }
+
+    #[test]
+    fn writer_keeps_the_newest() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut w = CheckpointWriter::new(dir.path(), 2, 3);
+        let mut c = sample();
+        for step in [10, 20, 30] {
+            c.step = step;
+            w.write(&c).unwrap();
+        }
+        let mut names: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        names.sort();
+        assert_eq!(
+            names,
+            [
+                "checkpoint-000000000020.runup",
+                "checkpoint-000000000030.runup"
+            ]
+        );
+        let newest = newest_checkpoint(dir.path()).unwrap();
+        assert_eq!(read_checkpoint(&newest).unwrap().step, 30);
+    }
+}

@@ -1,0 +1,255 @@
+//! Checkpoints and restart: bitwise continuation (also with the piston still moving and
+//! across thread counts), kill -9 at random instants, and damaged or foreign checkpoints.
+
+mod common;
+
+use runup::pipeline::{run, RunOptions};
+use runup_writers::{newest_checkpoint, read_checkpoint};
+use std::path::Path;
+use std::process::Command;
+
+/// A tank with a piston that is still moving at the checkpoint instants (stop_time 0.15 s of
+/// a 0.2 s run), checkpoints every 0.05 s.
+fn piston_scene() -> String {
+    common::tank(
+        [0.6, 0.05, 0.3],
+        [[0.05, 0.0, 0.0], [0.6, 0.05, 0.15]],
+        0.0125,
+        0.2,
+        "[solver.viscosity]\nalpha = 0.02\n\n[checkpoint]\ninterval = 0.05\nkeep = 10\n\n\
+         [wavemaker]\nstart = [0.03, 0.05]\nend = [0.03, 0.0]\nv_max = 0.5\nf = 3.0\n\
+         stop_time = 0.15\ntop = 0.1\n",
+    )
+}
+
+fn csv_rows_after(dir: &Path, t: f64) -> Vec<String> {
+    std::fs::read_to_string(dir.join("diagnostics.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').next().unwrap().parse::<f64>().unwrap() > t)
+        .map(String::from)
+        .collect()
+}
+
+#[test]
+fn resume_continues_bit_for_bit_with_the_piston_moving_and_across_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let straight = dir.path().join("straight");
+    let mut o = RunOptions::new(&straight);
+    o.threads = 1;
+    let full = run(common::scene(&piston_scene()), o).unwrap();
+    assert!(
+        full.checkpoints_written >= 4,
+        "{} checkpoints",
+        full.checkpoints_written
+    );
+    // The checkpoint near t = 0.1 s: the piston is moving (v = 0.5 sin(1.5π·0.1) ≠ 0).
+    let mut cks: Vec<_> = std::fs::read_dir(&straight)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "runup"))
+        .collect();
+    cks.sort();
+    let ck = cks
+        .iter()
+        .map(|p| read_checkpoint(p).unwrap())
+        .find(|c| c.time > 0.09 && c.time < 0.12)
+        .unwrap();
+    let t_ck = ck.time;
+    for threads in [1, 2] {
+        let resumed = dir.path().join(format!("resumed{threads}"));
+        std::fs::create_dir_all(&resumed).unwrap();
+        // The resumed run continues the CSV of the interrupted one.
+        std::fs::copy(
+            straight.join("diagnostics.csv"),
+            resumed.join("diagnostics.csv"),
+        )
+        .unwrap();
+        let mut o = RunOptions::new(&resumed);
+        o.threads = threads;
+        o.resume = Some(ck.clone());
+        let s = run(common::scene(&piston_scene()), o).unwrap();
+        assert_eq!(
+            s.final_state_hash, full.final_state_hash,
+            "{threads} threads"
+        );
+        assert_eq!(s.steps, full.steps);
+        assert_eq!(
+            csv_rows_after(&resumed, t_ck),
+            csv_rows_after(&straight, t_ck)
+        );
+        assert_eq!(
+            std::fs::read_to_string(resumed.join("diagnostics.csv")).unwrap(),
+            std::fs::read_to_string(straight.join("diagnostics.csv")).unwrap()
+        );
+    }
+}
+
+#[test]
+fn until_then_resume_equals_the_straight_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = run(
+        common::scene(&piston_scene()),
+        RunOptions::new(dir.path().join("a")),
+    )
+    .unwrap();
+    let mut o = RunOptions::new(dir.path().join("b"));
+    o.until = Some(0.1);
+    let half = run(common::scene(&piston_scene()), o).unwrap();
+    assert_eq!(half.exit_reason, "until");
+    let ck = read_checkpoint(&newest_checkpoint(&dir.path().join("b")).unwrap()).unwrap();
+    assert_eq!(ck.step, half.steps);
+    let mut o = RunOptions::new(dir.path().join("b"));
+    o.resume = Some(ck);
+    let rest = run(common::scene(&piston_scene()), o).unwrap();
+    assert_eq!(rest.final_state_hash, full.final_state_hash);
+    assert_eq!(rest.exit_reason, "completed");
+}
+
+fn runup(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_runup"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// kill -9 at three instants while checkpoints are being written (every ~4 steps); each time
+/// the newest complete checkpoint resumes and matches the uninterrupted run bit for bit.
+#[test]
+fn kill_minus_nine_leaves_a_resumable_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(
+        &scene,
+        piston_scene().replace("interval = 0.05", "interval = 0.0005"),
+    )
+    .unwrap();
+    let s = scene.to_str().unwrap();
+    let reference = dir.path().join("ref");
+    let out = runup(&[
+        "run",
+        s,
+        "--out",
+        reference.to_str().unwrap(),
+        "--threads",
+        "1",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let want: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(reference.join("summary.json")).unwrap())
+            .unwrap();
+    // Kill instants from a fixed pseudo-random sequence (reproducible), 0.3–2.3 s in.
+    let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut resumed = 0;
+    for k in 0..3 {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        let delay = 0.3 + (x % 2000) as f64 / 1000.0;
+        let run_dir = dir.path().join(format!("kill{k}"));
+        let mut child = Command::new(env!("CARGO_BIN_EXE_runup"))
+            .args([
+                "run",
+                s,
+                "--out",
+                run_dir.to_str().unwrap(),
+                "--threads",
+                "1",
+            ])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_secs_f64(delay));
+        let _ = child.kill(); // SIGKILL
+        let _ = child.wait();
+        let Some(ck) = newest_checkpoint(&run_dir) else {
+            continue; // killed before the first checkpoint
+        };
+        let out = runup(&["resume", ck.to_str().unwrap(), "--threads", "2"]);
+        assert!(
+            out.status.success(),
+            "resume {}: {}",
+            ck.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let got: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(
+            got["final_state_hash"], want["final_state_hash"],
+            "after kill at {delay} s"
+        );
+        resumed += 1;
+    }
+    assert!(resumed >= 2, "only {resumed} kills left a checkpoint");
+}
+
+#[test]
+fn damaged_and_foreign_checkpoints_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(&scene, piston_scene()).unwrap();
+    let out = runup(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--until",
+        "0.02",
+    ]);
+    assert!(out.status.success());
+    let ck = newest_checkpoint(dir.path()).unwrap();
+    let info = runup(&["checkpoint", "info", ck.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&info.stdout);
+    assert!(
+        info.status.success() && text.contains("checksum ok") && text.contains("fluid"),
+        "{text}"
+    );
+    let bytes = std::fs::read(&ck).unwrap();
+    let bad = |name: &str, data: &[u8], want: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, data).unwrap();
+        for cmd in [
+            vec!["resume", p.to_str().unwrap()],
+            vec!["checkpoint", "info", p.to_str().unwrap()],
+        ] {
+            let o = runup(&cmd);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(!o.status.success(), "{name}: accepted");
+            assert!(!err.contains("panicked"), "{name}: {err}");
+            assert!(err.contains(name) && err.contains(want), "{name}: {err}");
+        }
+    };
+    bad("truncated.runup", &bytes[..bytes.len() / 2], "damaged");
+    let mut flipped = bytes.clone();
+    let mid = flipped.len() / 2;
+    flipped[mid] ^= 0x01;
+    bad("flipped.runup", &flipped, "damaged");
+    let mut magic = bytes.clone();
+    magic[..8].copy_from_slice(b"NOTRUNUP");
+    bad("magic.runup", &magic, "not a runup checkpoint");
+    // A checkpoint of this scene offered as the continuation of another scene.
+    let other = dir.path().join("other.toml");
+    std::fs::write(
+        &other,
+        piston_scene().replace("alpha = 0.02", "alpha = 0.03"),
+    )
+    .unwrap();
+    let o = runup(&[
+        "resume",
+        ck.to_str().unwrap(),
+        "--scene",
+        other.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("another scene"),
+        "{err}"
+    );
+}
