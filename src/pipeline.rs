@@ -27,6 +27,24 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+/// Set by SIGINT/SIGTERM: the solver finishes its step, writes the final outputs and a
+/// checkpoint, and the run ends with exit reason "interrupted".
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_signal(_: libc::c_int) {
+    // Only an atomic store: async-signal-safe.
+    INTERRUPTED.store(true, Ordering::SeqCst);
+}
+
+/// Makes SIGINT (Ctrl-C) and SIGTERM stop the run cleanly instead of killing it.
+pub fn install_signal_handlers() {
+    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+    unsafe {
+        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
+        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+    }
+}
+
 /// Snapshots the diagnostics stage may fall behind before the solver waits.
 const DIAG_QUEUE: usize = 64;
 /// Records queued for the writer.
@@ -123,7 +141,8 @@ pub struct Summary {
     pub checkpoint_bytes: u64,
     /// Seconds the checkpoint thread spent compressing and writing.
     pub checkpoint_busy_s: f64,
-    /// Why the run ended: "completed" (scene end time) or "until" (--until).
+    /// Why the run ended: "completed" (scene end time), "until" (--until) or "interrupted"
+    /// (SIGINT/SIGTERM).
     pub exit_reason: String,
 }
 
@@ -304,7 +323,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                 };
                 loop {
                     let t = solver.state().time;
-                    let last = t >= stop;
+                    let last = t >= stop || INTERRUPTED.load(Ordering::Relaxed);
                     let diag_due = t >= next_diag - 1e-12 || last;
                     let frame_due = frame_dt > 0.0 && (t >= next_frame - 1e-12 || last);
                     if diag_due || frame_due {
@@ -433,8 +452,10 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         checkpoint_busy_s: checkpoint_busy.as_secs_f64(),
         exit_reason: if outcome.time >= end {
             "completed"
-        } else {
+        } else if outcome.time >= stop {
             "until"
+        } else {
+            "interrupted"
         }
         .to_string(),
     };

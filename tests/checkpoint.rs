@@ -190,6 +190,55 @@ fn kill_minus_nine_leaves_a_resumable_checkpoint() {
     assert!(resumed >= 2, "only {resumed} kills left a checkpoint");
 }
 
+/// SIGTERM (as Ctrl-C's SIGINT) finishes the step, writes outputs and a checkpoint, exits 0
+/// with exit reason "interrupted"; resuming that checkpoint reaches the uninterrupted state.
+#[test]
+fn sigterm_stops_cleanly_with_a_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(
+        &scene,
+        piston_scene().replace("0.2\ndiagnostics", "0.4\ndiagnostics"),
+    )
+    .unwrap();
+    let s = scene.to_str().unwrap();
+    let reference = dir.path().join("ref");
+    assert!(runup(&["run", s, "--out", reference.to_str().unwrap()])
+        .status
+        .success());
+    let run_dir = dir.path().join("int");
+    let child = Command::new(env!("CARGO_BIN_EXE_runup"))
+        .args(["run", s, "--out", run_dir.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // SAFETY: sending a signal to our own child process.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
+    }
+    let status = child.wait_with_output().unwrap().status;
+    assert!(status.success(), "{status:?}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["exit_reason"], "interrupted");
+    let ck = newest_checkpoint(&run_dir).unwrap();
+    assert_eq!(
+        read_checkpoint(&ck).unwrap().step,
+        summary["steps"].as_u64().unwrap()
+    );
+    assert!(runup(&["resume", ck.to_str().unwrap()]).status.success());
+    let want: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(reference.join("summary.json")).unwrap())
+            .unwrap();
+    let got: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(got["final_state_hash"], want["final_state_hash"]);
+}
+
 #[test]
 fn damaged_and_foreign_checkpoints_are_refused() {
     let dir = tempfile::tempdir().unwrap();
