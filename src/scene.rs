@@ -151,10 +151,50 @@ pub fn apply_overrides(table: &mut toml::Table, sets: &[String]) -> Result<()> {
     Ok(())
 }
 
+/// Prefix of `dem.path` naming a DEM built into the binary.
+pub const BUILTIN_PREFIX: &str = "builtin:";
+
+/// Makes `dem.path` independent of the current folder, so the scene text stored in outputs
+/// and checkpoints names the same file wherever it is resumed: relative paths are joined to
+/// `base` (the scene file's folder), or to the built-in DEM for the built-in scene.
+fn anchor_dem_path(table: &mut toml::Table, base: Option<&Path>) {
+    let Some(path) = table
+        .get_mut("dem")
+        .and_then(|d| d.as_table_mut())
+        .and_then(|d| d.get_mut("path"))
+    else {
+        return;
+    };
+    let Some(p) = path.as_str().map(str::to_string) else {
+        return;
+    };
+    if p.starts_with(BUILTIN_PREFIX) || Path::new(&p).is_absolute() {
+        return;
+    }
+    let anchored = match base {
+        None => format!("{BUILTIN_PREFIX}{p}"),
+        Some(dir) => {
+            let joined = dir.join(&p);
+            let abs = std::fs::canonicalize(&joined)
+                .or_else(|_| std::path::absolute(&joined))
+                .unwrap_or(joined);
+            abs.display().to_string()
+        }
+    };
+    *path = toml::Value::String(anchored);
+}
+
 /// Parses and validates a scene text; errors name `name`, the key's path and the fix.
-pub fn parse(text: &str, name: &str, sets: &[String]) -> Result<(Scene, String)> {
+/// Relative DEM paths are anchored at `base` (None: the built-in DEM).
+pub fn parse(
+    text: &str,
+    name: &str,
+    sets: &[String],
+    base: Option<&Path>,
+) -> Result<(Scene, String)> {
     let mut table: toml::Table = toml::from_str(text).map_err(|e| anyhow!("{name}: {e}"))?;
     apply_overrides(&mut table, sets)?;
+    anchor_dem_path(&mut table, base);
     let canonical = toml::to_string(&table)?;
     let de = toml::Deserializer::parse(&canonical).map_err(|e| anyhow!("{name}: {e}"))?;
     let scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| {
@@ -211,18 +251,20 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
         }
         Source::Text { text, name } => (text.clone(), name.clone(), Some(PathBuf::from("."))),
     };
-    let (scene, canonical) = parse(&text, &name, sets)?;
+    let (scene, canonical) = parse(&text, &name, sets, dir.as_deref())?;
     let dem = match &scene.dem {
         None => None,
         Some(cfg) => {
-            let raw = if dir.is_none() && cfg.path == Path::new(DEFAULT_DEM_NAME) {
-                runup_dem::parse_esri_ascii(DEFAULT_DEM, DEFAULT_DEM_NAME)?
-            } else {
-                let path = match &dir {
-                    Some(d) if cfg.path.is_relative() => d.join(&cfg.path),
-                    _ => cfg.path.clone(),
-                };
-                runup_dem::read_esri_ascii(&path)?
+            let path = cfg.path.to_string_lossy();
+            let raw = match path.strip_prefix(BUILTIN_PREFIX) {
+                Some(DEFAULT_DEM_NAME) => {
+                    runup_dem::parse_esri_ascii(DEFAULT_DEM, DEFAULT_DEM_NAME)?
+                }
+                Some(other) => bail!(
+                    "{name}: dem.path = \"{path}\": no built-in DEM named {other:?}; the built-in \
+                     one is \"{BUILTIN_PREFIX}{DEFAULT_DEM_NAME}\""
+                ),
+                None => runup_dem::read_esri_ascii(&cfg.path)?,
             };
             Some(runup_dem::apply(raw, cfg))
         }

@@ -302,3 +302,44 @@ fn damaged_and_foreign_checkpoints_are_refused() {
         "{err}"
     );
 }
+
+/// The built-in default scene (coast DEM, paddle moving at t = 0.5 s): run to 1 s straight, or
+/// stop at 0.5 s and resume; the final states are bitwise equal.
+#[test]
+fn default_scene_resumes_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let set = [
+        "--set",
+        "run.end_time=1.0",
+        "--set",
+        "run.frame_interval=0.5",
+    ];
+    let straight = runup(&[&["run", "--out", &d("a")][..], &set].concat());
+    assert!(
+        straight.status.success(),
+        "{}",
+        String::from_utf8_lossy(&straight.stderr)
+    );
+    let half = runup(&[&["run", "--out", &d("b"), "--until", "0.5"][..], &set].concat());
+    assert!(half.status.success());
+    let ck = newest_checkpoint(&dir.path().join("b")).unwrap();
+    let rest = runup(&["resume", ck.to_str().unwrap(), "--threads", "1"]);
+    assert!(
+        rest.status.success(),
+        "{}",
+        String::from_utf8_lossy(&rest.stderr)
+    );
+    let hash = |n: &str| {
+        let v: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join(n).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        v["final_state_hash"].as_str().unwrap().to_string()
+    };
+    assert_eq!(hash("a"), hash("b"));
+    let t_ck = read_checkpoint(&ck).unwrap().time;
+    let after_a = csv_rows_after(&dir.path().join("a"), t_ck);
+    assert!(!after_a.is_empty());
+    assert_eq!(after_a, csv_rows_after(&dir.path().join("b"), t_ck));
+}
