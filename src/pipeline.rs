@@ -279,6 +279,14 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let solver_thread = std::thread::Builder::new()
         .name("runup-stepper".into())
         .spawn(move || -> Result<SolverOutcome> {
+            /// Marks the run done for the progress reporter on every way out, errors included.
+            struct Done(Arc<Progress>);
+            impl Drop for Done {
+                fn drop(&mut self) {
+                    self.0.done.store(true, Ordering::Relaxed);
+                }
+            }
+            let _done = Done(Arc::clone(&prog));
             pool.install(|| {
                 let (mut solver, mut next_diag, mut next_frame) = match resume {
                     None => (Solver::new(&solver_cfg, generated), 0.0, 0.0),
@@ -389,7 +397,6 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                         .store((solver.state().time * 1e6) as u64, Ordering::Relaxed);
                     prog.steps.store(solver.state().step, Ordering::Relaxed);
                 }
-                prog.done.store(true, Ordering::Relaxed);
                 if deferred > 0 {
                     tracing::info!("{deferred} checkpoint instants were deferred by a busy writer");
                 }

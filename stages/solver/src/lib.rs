@@ -2,9 +2,11 @@
 //!
 //! Cubic spline kernel (support 2h), continuity equation (3), momentum equation (4) with
 //! Cleary's viscosity, Tait equation of state (5) with c_s from (6), gravity, the piston
-//! wave-maker (7), and Monaghan's (1994) repulsive boundary particles. Time integration is
-//! kick-drift-kick leapfrog with one right-hand-side evaluation per step and an adaptive dt
-//! from the CFL, force and viscous conditions.
+//! wave-maker (7). Boundary particles are dynamic boundary particles (Crespo et al. 2007)
+//! that also exert Monaghan's (1994) repulsive force, the paper's boundary model, at close
+//! range. Time integration is kick-drift-kick leapfrog with density advanced with the
+//! positions (a continuity pass, then a momentum pass over the same neighbour list) and an
+//! adaptive dt from the CFL, force and viscous conditions.
 //!
 //! The solver is pure compute: no I/O, no logging. Every sum is a gather over one particle's
 //! neighbours in a fixed (cell-sorted) order, so results do not depend on the thread count.
