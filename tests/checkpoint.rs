@@ -343,3 +343,22 @@ fn default_scene_resumes_bit_for_bit() {
     assert!(!after_a.is_empty());
     assert_eq!(after_a, csv_rows_after(&dir.path().join("b"), t_ck));
 }
+
+/// A checkpoint whose particles do not fit the scene is an error (the run does not start and
+/// nothing hangs).
+#[test]
+fn checkpoint_that_does_not_fit_the_scene_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut o = RunOptions::new(dir.path());
+    o.until = Some(0.01);
+    run(common::scene(&piston_scene()), o).unwrap();
+    let mut ck = read_checkpoint(&newest_checkpoint(dir.path()).unwrap()).unwrap();
+    ck.particles.retain(|i| i != 0); // drop a boundary particle
+    ck.acc.remove(0);
+    let mut o = RunOptions::new(dir.path().join("r"));
+    o.resume = Some(ck);
+    let err = run(common::scene(&piston_scene()), o)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("do not fit"), "{err}");
+}
