@@ -119,7 +119,6 @@ pub struct Solver {
     domain: Domain,
     p: Particles,
     acc: Vec<Vec3>,
-    drho: Vec<f64>,
     wavemaker: Option<(Vec3, WavemakerConfig)>,
     piston_slots: Vec<usize>,
     piston_base: Vec<Vec3>,
@@ -179,7 +178,6 @@ impl Solver {
             model,
             domain: gen.domain,
             acc: vec![Vec3::zeros(); n],
-            drho: vec![0.0; n],
             p,
             wavemaker: gen.wavemaker.map(|w| (w.normal, w.config)),
             piston_slots,
@@ -233,7 +231,6 @@ impl Solver {
                 solid
             ));
         }
-        s.drho = vec![0.0; particles.len()];
         s.p = particles;
         s.acc = acc;
         s.state = state;
@@ -370,12 +367,10 @@ impl Solver {
             for (i, &k) in keep.iter().enumerate() {
                 if k {
                     self.acc[j] = self.acc[i];
-                    self.drho[j] = self.drho[i];
                     j += 1;
                 }
             }
             self.acc.truncate(j);
-            self.drho.truncate(j);
             self.state.lost += removed;
         }
         removed
@@ -493,7 +488,6 @@ impl Solver {
             let (r, b) = (&self.rates[s], &self.packed_fluid[s]);
             let i = i as usize;
             self.acc[i] = r.acc;
-            self.drho[i] = r.drho;
             self.p.rho[i] = b.rho;
             self.p.pressure[i] = eos.pressure(b.rho);
             pairs += u64::from(r.neighbours);
