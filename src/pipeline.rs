@@ -133,6 +133,8 @@ pub struct Summary {
     pub solver_wait_s: f64,
     /// Seconds the writer thread spent writing.
     pub writer_busy_s: f64,
+    /// Seconds the diagnostics thread spent computing records.
+    pub diagnostics_busy_s: f64,
     /// FNV-1a hash of the bits of the final particle state, hex.
     pub final_state_hash: String,
     /// Checkpoints written by this run.
@@ -249,11 +251,16 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let diag_thread = std::thread::Builder::new()
         .name("runup-diagnostics".into())
         .spawn(move || {
+            let mut busy = Duration::ZERO;
             for snap in diag_rx {
-                if rec_tx.send(diagnostics.record(&snap)).is_err() {
+                let t = Instant::now();
+                let rec = diagnostics.record(&snap);
+                busy += t.elapsed();
+                if rec_tx.send(rec).is_err() {
                     break; // the writer failed; its error is reported
                 }
             }
+            busy
         })?;
     let writer_thread = std::thread::Builder::new()
         .name("runup-writer".into())
@@ -423,7 +430,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let (checkpoints, checkpoint_bytes, checkpoint_busy) = ck_thread
         .join()
         .map_err(|_| anyhow!("the checkpoint thread panicked"))??;
-    diag_thread
+    let diagnostics_busy = diag_thread
         .join()
         .map_err(|_| anyhow!("the diagnostics thread panicked"))?;
     let written = writer_thread
@@ -453,6 +460,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         diagnostics_rows: written.records,
         solver_wait_s: outcome.wait.as_secs_f64(),
         writer_busy_s: written.busy.as_secs_f64(),
+        diagnostics_busy_s: diagnostics_busy.as_secs_f64(),
         final_state_hash: format!("{:016x}", outcome.hash),
         checkpoints_written: checkpoints as u64,
         checkpoint_bytes,
