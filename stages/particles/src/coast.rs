@@ -1,7 +1,7 @@
 //! Coasts: boundary particles on a DEM surface, walls on its sides, the ocean as a fluid lattice.
 
 use crate::lattice::{centred, nodes, Clearance};
-use crate::{stroke_normal, Domain, GenerateError, Generated, ParticlesConfig};
+use crate::{push_wall, stroke_normal, Domain, GenerateError, Generated, ParticlesConfig};
 use crate::{Wavemaker, WavemakerConfig};
 use runup_dem::Dem;
 use runup_state::{Kind, Particles, Vec3};
@@ -17,7 +17,6 @@ pub(crate) fn generate(
     let bs = cfg.boundary_spacing();
     let r0 = cfg.repulsion_radius();
     let sea = cfg.sea_level;
-    let bmass = cfg.rho0 * bs.powi(3);
     let (xmin, xmax, ymin, ymax) = dem.extent();
     let (zmin, zmax) = dem.z_range();
     let mut p = Particles::default();
@@ -38,13 +37,7 @@ pub(crate) fn generate(
             let Some(z) = heights[j * nx + i] else {
                 continue;
             };
-            p.push(
-                Kind::Boundary,
-                Vec3::new(x, y, z),
-                Vec3::zeros(),
-                cfg.rho0,
-                bmass,
-            );
+            push_wall(&mut p, Kind::Boundary, Vec3::new(x, y, z), cfg);
             let mut lowest = z;
             let neighbours = [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)];
             for (di, dj) in neighbours {
@@ -64,13 +57,7 @@ pub(crate) fn generate(
                 lowest + 0.5 * bs
             };
             while zf > floor {
-                p.push(
-                    Kind::Boundary,
-                    Vec3::new(x, y, zf),
-                    Vec3::zeros(),
-                    cfg.rho0,
-                    bmass,
-                );
+                push_wall(&mut p, Kind::Boundary, Vec3::new(x, y, zf), cfg);
                 zf -= bs;
             }
         }
@@ -83,13 +70,7 @@ pub(crate) fn generate(
             if let Some(z) = heights[j * nx + i] {
                 let mut zw = z + bs;
                 while zw <= top {
-                    p.push(
-                        Kind::Boundary,
-                        Vec3::new(xs[i], ys[j], zw),
-                        Vec3::zeros(),
-                        cfg.rho0,
-                        bmass,
-                    );
+                    push_wall(&mut p, Kind::Boundary, Vec3::new(xs[i], ys[j], zw), cfg);
                     zw += bs;
                 }
             }
@@ -125,7 +106,7 @@ pub(crate) fn generate(
                     let back = normal * (-(l as f64) * bs);
                     for z in nodes(bottom, sea + w.top, bs) {
                         let b = Vec3::new(q.x, q.y, z) + back;
-                        p.push(Kind::Piston, b, Vec3::zeros(), cfg.rho0, bmass);
+                        push_wall(&mut p, Kind::Piston, b, cfg);
                     }
                 }
             }

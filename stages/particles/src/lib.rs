@@ -12,7 +12,7 @@ pub use config::{FluidBox, ParticlesConfig, Setup, TankConfig, WallsConfig, Wave
 pub use lattice::Clearance;
 
 use runup_dem::Dem;
-use runup_state::{Particles, Vec3};
+use runup_state::{Kind, Particles, Vec3};
 
 /// Axis-aligned box of the simulated domain; fluid particles leaving it are removed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -97,6 +97,12 @@ pub fn generate(
             "particles.setup = \"tank\" needs a [particles.tank] section".into(),
         )),
     }
+}
+
+/// Appends a boundary or piston particle at rest at `q`, at density ρ0 and mass ρ0·bs³.
+pub(crate) fn push_wall(p: &mut Particles, kind: Kind, q: Vec3, cfg: &ParticlesConfig) {
+    let mass = cfg.rho0 * cfg.boundary_spacing().powi(3);
+    p.push(kind, q, Vec3::zeros(), cfg.rho0, mass);
 }
 
 /// Height of the water column the scene starts with [m]: for a coast, sea level above the

@@ -1,7 +1,9 @@
 //! Rectangular tanks (dam breaks, still water, flumes).
 
 use crate::lattice::{centred, nodes, Clearance};
-use crate::{stroke_normal, Domain, GenerateError, Generated, ParticlesConfig, TankConfig};
+use crate::{
+    push_wall, stroke_normal, Domain, GenerateError, Generated, ParticlesConfig, TankConfig,
+};
 use crate::{Wavemaker, WavemakerConfig};
 use runup_state::{Kind, Particles, Vec3};
 
@@ -17,7 +19,6 @@ pub(crate) fn generate(
     let r0 = cfg.repulsion_radius();
     let [lx, ly, lz] = tank.size;
     let mut p = Particles::default();
-    let bmass = cfg.rho0 * bs.powi(3);
 
     // Floor and four walls, open at the top: a cell-centred lattice continuing outside the
     // tank's faces, `layers` deep, so a fluid particle at a wall has a full kernel support and
@@ -36,13 +37,7 @@ pub(crate) fn generate(
             for &x in &xs {
                 let inside = x > 0.0 && x < lx && y > 0.0 && y < ly && z > 0.0;
                 if !inside {
-                    p.push(
-                        Kind::Boundary,
-                        Vec3::new(x, y, z),
-                        Vec3::zeros(),
-                        cfg.rho0,
-                        bmass,
-                    );
+                    push_wall(&mut p, Kind::Boundary, Vec3::new(x, y, z), cfg);
                 }
             }
         }
@@ -63,7 +58,7 @@ pub(crate) fn generate(
                 for s in nodes(0.0, len, bs) {
                     for z in centred(0.0, water_top + w.top, bs) {
                         let q = a + (b - a) * (s / len) + Vec3::new(0.0, 0.0, z) + back;
-                        p.push(Kind::Piston, q, Vec3::zeros(), cfg.rho0, bmass);
+                        push_wall(&mut p, Kind::Piston, q, cfg);
                     }
                 }
             }

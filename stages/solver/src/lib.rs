@@ -359,9 +359,13 @@ impl Solver {
                     && p.vel[i].iter().all(|c| c.is_finite())
                     && p.rho[i].is_finite())
         };
+        // Checked in parallel without allocating; the mask is built only when a particle left.
+        if !(0..p.len()).into_par_iter().any(escaped) {
+            return 0;
+        }
         let keep: Vec<bool> = (0..p.len()).map(|i| !escaped(i)).collect();
         let removed = keep.iter().filter(|&&k| !k).count() as u64;
-        if removed > 0 {
+        {
             self.p.retain(|i| keep[i]);
             let mut j = 0;
             for (i, &k) in keep.iter().enumerate() {
