@@ -10,6 +10,7 @@
 //! - [`McapLog`]: chunked, zstd-compressed, indexed MCAP with particles and terrain as
 //!   `foxglove.PointCloud` and diagnostics as JSON messages, log time = simulated time.
 //! - [`write_summary`]: the run summary as pretty JSON, written atomically.
+//! - [`plot`]: PNG figures with an embedded font (headless, no system fonts).
 //! - [`CheckpointWriter`], [`read_checkpoint`]: versioned, checksummed, zstd-compressed
 //!   checkpoint files written atomically, and their reader.
 
@@ -18,6 +19,7 @@ mod columns;
 mod csv;
 mod error;
 mod mcap_log;
+pub mod plot;
 mod summary;
 
 pub use crate::csv::DiagnosticsCsv;

@@ -1,0 +1,168 @@
+//! PNG figures without a display or system fonts: plotters' bitmap backend with an embedded
+//! font (DejaVu Sans Mono, Bitstream Vera licence, `fonts/DejaVu-LICENSE.txt`).
+//!
+//! Call [`register_fonts`] (idempotent) before drawing text, or use [`line_chart`], which does.
+//! Every figure names the font family [`FONT`].
+
+use crate::WriteError;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+/// Font family name registered by [`register_fonts`].
+pub const FONT: &str = "sans-serif";
+
+static FONT_BYTES: &[u8] = include_bytes!("../fonts/DejaVuSansMono.ttf");
+static REGISTER: Once = Once::new();
+
+/// Registers the embedded font under [`FONT`] for every style plotters asks for.
+pub fn register_fonts() {
+    REGISTER.call_once(|| {
+        for style in [
+            FontStyle::Normal,
+            FontStyle::Bold,
+            FontStyle::Italic,
+            FontStyle::Oblique,
+        ] {
+            // The embedded file is a valid TrueType font; a failure here is a build defect.
+            if plotters::style::register_font(FONT, style, FONT_BYTES).is_err() {
+                panic!("the embedded DejaVu font does not parse");
+            }
+        }
+    });
+}
+
+/// One line of a [`line_chart`].
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// (x, y) points in order.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Writes a PNG line chart (`width`×`height` pixels) of `series` with axis labels and a
+/// legend. Non-finite points are skipped. Ranges are fitted to the data with a 5% margin.
+pub fn line_chart(
+    path: &Path,
+    (width, height): (u32, u32),
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<(), WriteError> {
+    register_fonts();
+    let err = |e: String| WriteError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e),
+    };
+    let finite = || {
+        series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+    };
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, y) in finite() {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if x0 > x1 {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    let pad = |a: f64, b: f64| {
+        let d = if b > a {
+            0.05 * (b - a)
+        } else {
+            0.5 * a.abs().max(1.0)
+        };
+        (a - d, b + d)
+    };
+    let ((x0, x1), (y0, y1)) = (pad(x0, x1), pad(y0, y1));
+    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FONT, 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style((FONT, 13))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    for (k, s) in series.iter().enumerate() {
+        let color = Palette99::pick(k).to_rgba();
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .copied()
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .collect();
+        chart
+            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+            .map_err(|e| err(e.to_string()))?
+            .label(s.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font((FONT, 13))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    root.present().map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_chart_writes_a_png_of_the_asked_size() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("sine.png");
+        let pts = (0..100)
+            .map(|i| {
+                let x = i as f64 * 0.1;
+                (x, x.sin())
+            })
+            .collect();
+        line_chart(
+            &path,
+            (640, 400),
+            "sine",
+            "x [rad]",
+            "sin x",
+            &[Series {
+                label: "sin".into(),
+                points: pts,
+            }],
+        )
+        .unwrap();
+        if let Ok(dir) = std::env::var("RUNUP_KEEP_PLOT") {
+            std::fs::copy(&path, std::path::Path::new(&dir).join("sine.png")).unwrap();
+        }
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "PNG signature");
+        // IHDR: width and height, big-endian, at bytes 16..24.
+        let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+        let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+        assert_eq!((w, h), (640, 400));
+        // Not blank: the drawn image is not a single colour (PNG of pure white compresses to
+        // a few hundred bytes).
+        assert!(
+            bytes.len() > 5000,
+            "PNG has content ({} bytes)",
+            bytes.len()
+        );
+    }
+}
