@@ -304,6 +304,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                             dt: c.dt,
                             dt_limit: c.dt_limit,
                             lost: c.lost,
+                            energy: c.energy,
                         };
                         let s = Solver::restore(&solver_cfg, generated, c.particles, c.acc, state)
                             .map_err(|e| anyhow!("cannot resume: {e}"))?;
@@ -332,6 +333,8 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                         next_diagnostics: next_diag,
                         next_frame,
                         initial_potential,
+                        energy: st.energy,
+                        sections: Vec::new(),
                         particles: solver.particles().clone(),
                         acc: solver.accelerations().to_vec(),
                     }

@@ -60,3 +60,71 @@ fn piston_follows_equation_7_and_stops() {
     }
     assert!(checked_after_stop);
 }
+
+/// The solver's energy ledger closes the budget of a piston pushing water in a tank:
+/// E(t) − E(0) = paddle work − viscous dissipation, with E the fluid's kinetic + potential +
+/// Tait internal energy plus the internal energy of the dynamic boundary particles.
+#[test]
+fn paddle_work_and_dissipation_close_the_energy_budget() {
+    let text = common::tank(
+        [1.0, 0.1, 0.4],
+        [[0.1, 0.0, 0.0], [1.0, 0.1, 0.2]],
+        0.025,
+        1.0,
+        "[wavemaker]\nstart = [0.05, 0.1]\nend = [0.05, 0.0]\nv_max = 0.4\nf = 2.5\nstop_time = 0.4\ntop = 0.1\n",
+    );
+    let p = common::scene(&text);
+    let cfg = p.scene.solver.clone();
+    let g = cfg.gravity;
+    let mut s = Solver::new(&cfg, p.generated);
+    let d = s.derived();
+    let eos = runup_solver::Tait::new(1000.0, cfg.gamma, d.sound_speed);
+    let energy = |s: &Solver| {
+        let q = s.particles();
+        let (mut fluid, mut solid) = (0.0, 0.0);
+        for i in 0..q.len() {
+            let e = q.mass[i] * eos.internal_energy(q.rho[i]);
+            if q.kind[i] == Kind::Fluid {
+                fluid += q.mass[i] * (0.5 * q.vel[i].norm_squared() + g * q.pos[i].z) + e;
+            } else {
+                solid += e;
+            }
+        }
+        (fluid, solid)
+    };
+    let (f0, s0) = energy(&s);
+    let mut worst: f64 = 0.0;
+    while s.state().time < 0.6 {
+        s.step(0.6);
+        let (f, b) = energy(&s);
+        let led = s.state().energy;
+        let residual = (f + b - f0 - s0) - (led.paddle_work - led.viscous_dissipation);
+        worst = worst.max(residual.abs());
+        if s.state().step % 200 == 0 {
+            println!(
+                "t={:.3} dE_fluid={:.4e} dE_solid={:.4e} W={:.4e} D={:.4e} residual={:.3e}",
+                s.state().time,
+                f - f0,
+                b - s0,
+                led.paddle_work,
+                led.viscous_dissipation,
+                residual
+            );
+        }
+    }
+    let led = s.state().energy;
+    let worst = worst / led.paddle_work;
+    println!(
+        "worst residual / paddle work = {worst:.3e}; W = {:.4e} J, D = {:.4e} J",
+        led.paddle_work, led.viscous_dissipation
+    );
+    // Measured: 2.4% (0.068 J of 2.87 J). The remainder is energy the budget does not hold:
+    // the repulsive force's potential and the dynamic boundary's density floor (ρ ≥ ρ0),
+    // which removes energy at every wall contact; it grows after the paddle stops. Bound 5%.
+    assert!(led.paddle_work > 0.0, "the piston pushes the water");
+    assert!(led.viscous_dissipation > 0.0);
+    assert!(
+        worst < 0.05,
+        "budget residual {worst:.3e} of the paddle work"
+    );
+}

@@ -155,6 +155,7 @@ mod tests {
             lost: 1,
             piston_displacement: 0.0,
             piston_velocity: 0.0,
+            energy: Default::default(),
             particles: p,
         };
         let r = d.record(&s);

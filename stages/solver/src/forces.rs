@@ -30,6 +30,11 @@ pub(crate) struct Rates {
     pub acc: Vec3,
     pub drho: f64,
     pub neighbours: u32,
+    /// Power per unit mass of a delivered by moving boundary neighbours: Σ_b a_ab · v_b.
+    pub boundary_power: f64,
+    /// Viscous power per unit mass of a (≤ 0): ½Σ_fluid a_visc,ab · v_ab + Σ_solid a_visc,ab · v_ab
+    /// (the ½ because the fluid pair is visited from both sides).
+    pub visc_power: f64,
 }
 
 /// Marks a boundary neighbour in [`Neighbour::index`].
@@ -176,6 +181,7 @@ pub(crate) fn momentum(
         .for_each(|(s, (o, list))| {
             let a = &fluid[s];
             let mut acc = Vec3::zeros();
+            let (mut boundary_power, mut visc_power) = (0.0, 0.0);
             for nb in list {
                 let is_solid = nb.index & SOLID != 0;
                 let j = (nb.index & !SOLID) as usize;
@@ -184,12 +190,23 @@ pub(crate) fn momentum(
                 let r2 = r_ab.norm_squared();
                 let vdotr = (a.vel - b.vel).dot(&r_ab);
                 let visc = model.visc * vdotr / (a.rho * b.rho * (r2 + model.eta2));
-                acc -= r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2 - visc) * nb.f);
-                if is_solid && r2 < r02 {
-                    acc += model.repulsion(&r_ab, r2);
+                let mut pair = -r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2 - visc) * nb.f);
+                // Power of the viscous pair force along the relative velocity (≤ 0).
+                let pv = b.mass * visc * nb.f * vdotr;
+                if is_solid {
+                    if r2 < r02 {
+                        pair += model.repulsion(&r_ab, r2);
+                    }
+                    boundary_power += pair.dot(&b.vel);
+                    visc_power += pv;
+                } else {
+                    visc_power += 0.5 * pv;
                 }
+                acc += pair;
             }
             o.acc = acc + g;
+            o.boundary_power = boundary_power;
+            o.visc_power = visc_power;
         });
 }
 

@@ -25,7 +25,7 @@ pub use kernel::CubicSpline;
 use forces::{Neighbour, Packed, PairModel, Rates};
 use rayon::prelude::*;
 use runup_particles::{Domain, Generated, WavemakerConfig};
-use runup_state::{DtLimit, Kind, Particles, Snapshot, Vec3};
+use runup_state::{DtLimit, EnergyLedger, Kind, Particles, Snapshot, Vec3};
 
 /// Constants derived from the scene that the run reports (what `runup check` prints).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,6 +107,8 @@ pub struct IntegratorState {
     pub dt_limit: DtLimit,
     /// Particles removed so far.
     pub lost: u64,
+    /// Paddle work and viscous dissipation integrated so far.
+    pub energy: EnergyLedger,
 }
 
 /// The SPH stepper. Owns the particles; fluid particles are kept after all boundary and piston
@@ -194,6 +196,7 @@ impl Solver {
                 dt: 0.0,
                 dt_limit: DtLimit::Cfl,
                 lost: 0,
+                energy: EnergyLedger::default(),
             },
             neighbours_mean: 0.0,
         };
@@ -280,6 +283,7 @@ impl Solver {
             lost: self.state.lost,
             piston_displacement: d,
             piston_velocity: v,
+            energy: self.state.energy,
             particles: self.p.clone(),
         }
     }
@@ -488,6 +492,7 @@ impl Solver {
             &mut self.rates,
         );
         let mut pairs = 0u64;
+        let (mut paddle_power, mut visc_power) = (0.0, 0.0);
         for (s, &i) in self.grid.fluid.order.iter().enumerate() {
             let (r, b) = (&self.rates[s], &self.packed_fluid[s]);
             let i = i as usize;
@@ -495,7 +500,15 @@ impl Solver {
             self.p.rho[i] = b.rho;
             self.p.pressure[i] = eos.pressure(b.rho);
             pairs += u64::from(r.neighbours);
+            paddle_power += b.mass * r.boundary_power;
+            visc_power += b.mass * r.visc_power;
         }
+        // Trapezoidal rule over the step just taken (dt = 0 at the initial evaluation).
+        let e = &mut self.state.energy;
+        e.paddle_work += 0.5 * dt * (e.paddle_power + paddle_power);
+        e.viscous_dissipation += 0.5 * dt * (e.dissipation_rate - visc_power);
+        e.paddle_power = paddle_power;
+        e.dissipation_rate = -visc_power;
         for (s, &i) in self.grid.solid.order.iter().enumerate() {
             if self.drho_solid[s] != 0.0 {
                 let i = i as usize;

@@ -8,7 +8,7 @@ mod messages;
 mod particles;
 
 pub use hash::Fnv64;
-pub use messages::{Checkpoint, DiagnosticsRecord, DtLimit, Snapshot};
+pub use messages::{Checkpoint, DiagnosticsRecord, DtLimit, EnergyLedger, Snapshot};
 pub use particles::{Kind, Particles};
 
 /// Three-component `f64` vector used for positions, velocities and accelerations.

@@ -59,6 +59,8 @@ pub struct Snapshot {
     pub piston_displacement: f64,
     /// Wave-maker velocity along its normal [m/s].
     pub piston_velocity: f64,
+    /// Work and dissipation integrated so far.
+    pub energy: EnergyLedger,
     /// The particle arrays.
     pub particles: Particles,
 }
@@ -100,6 +102,22 @@ pub struct DiagnosticsRecord {
     pub piston_velocity: f64,
 }
 
+/// Work and dissipation integrated by the solver, so a run's energy budget can be closed:
+/// initial + paddle work − viscous dissipation ≈ current mechanical + internal energy.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct EnergyLedger {
+    /// Work done on the fluid by moving boundary particles (the wave-maker) so far [J]:
+    /// ∫ Σ F_boundary→fluid · v_boundary dt (trapezoidal in time).
+    pub paddle_work: f64,
+    /// Energy dissipated by viscosity so far [J]: ∫ −Σ m_a a_visc,a · v_a dt over fluid pairs
+    /// and relative velocity at the boundary.
+    pub viscous_dissipation: f64,
+    /// Paddle power at the last evaluation [W].
+    pub paddle_power: f64,
+    /// Viscous dissipation rate at the last evaluation [W].
+    pub dissipation_rate: f64,
+}
+
 /// Everything needed to continue a run bit for bit: handed by the solver thread to the
 /// checkpoint writer, and read back by `runup resume`.
 #[derive(Debug, Clone, PartialEq)]
@@ -126,6 +144,11 @@ pub struct Checkpoint {
     pub next_frame: f64,
     /// Zero of the potential energy (diagnostics accumulator) [J].
     pub initial_potential: f64,
+    /// Work and dissipation integrated so far.
+    pub energy: EnergyLedger,
+    /// Named state of downstream accumulators (e.g. inundation grids), opaque to the format:
+    /// each stage encodes and decodes its own section.
+    pub sections: Vec<(String, Vec<u8>)>,
     /// The particle arrays, in the solver's slot order.
     pub particles: Particles,
     /// Acceleration of each particle from the last evaluation (the leapfrog's first kick).

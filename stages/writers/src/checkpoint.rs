@@ -1,6 +1,6 @@
 //! Checkpoint files: versioned, checksummed, zstd-compressed, written atomically.
 //!
-//! Layout (format version 1), all integers little-endian:
+//! Layout (format version 2), all integers little-endian:
 //!
 //! | bytes | field |
 //! |---|---|
@@ -12,15 +12,18 @@
 //!
 //! Body: scene hash (u64); scene text and code version (u64 length + UTF-8 bytes each); step
 //! (u64); time, dt (f64); dt limit (u8); particles lost (u64); next diagnostics and next frame
-//! instants, initial potential energy (f64); particle count n (u64); then the arrays as
-//! blocks: id (u32 × n), kind (u8 × n), position (f64 × 3n, xyz interleaved), velocity
-//! (f64 × 3n), density, pressure, mass (f64 × n each), acceleration (f64 × 3n).
+//! instants, initial potential energy (f64); the energy ledger: paddle work, viscous
+//! dissipation, paddle power, dissipation rate (f64 each); particle count n (u64); then the
+//! arrays as blocks: id (u32 × n), kind (u8 × n), position (f64 × 3n, xyz interleaved),
+//! velocity (f64 × 3n), density, pressure, mass (f64 × n each), acceleration (f64 × 3n);
+//! then the number of named sections (u64) and each section's name and bytes (u64 length +
+//! bytes each). Version 1 (no ledger, no sections) is refused with a clear error.
 //!
 //! Writing goes to `NAME.tmp` in the same folder, is fsynced, renamed over `NAME`, and the
 //! folder is fsynced, so a crash at any instant leaves every earlier checkpoint intact.
 
 use crate::WriteError;
-use runup_state::{Checkpoint, DtLimit, Fnv64, Kind, Particles, Vec3};
+use runup_state::{Checkpoint, DtLimit, EnergyLedger, Fnv64, Kind, Particles, Vec3};
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -28,7 +31,7 @@ use std::path::{Path, PathBuf};
 /// First bytes of every checkpoint file.
 pub const MAGIC: &[u8; 8] = b"RUNUPCKP";
 /// The format version this code writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 const HEADER: usize = 8 + 4 + 8 + 8;
 
 /// Why a checkpoint could not be read.
@@ -105,6 +108,15 @@ pub fn encode_checkpoint(c: &Checkpoint, level: i32) -> Result<Vec<u8>, std::io:
     b.f64(c.next_diagnostics);
     b.f64(c.next_frame);
     b.f64(c.initial_potential);
+    let e = &c.energy;
+    for v in [
+        e.paddle_work,
+        e.viscous_dissipation,
+        e.paddle_power,
+        e.dissipation_rate,
+    ] {
+        b.f64(v);
+    }
     let p = &c.particles;
     b.u64(p.len() as u64);
     p.id.iter().for_each(|&v| b.u32(v));
@@ -115,6 +127,12 @@ pub fn encode_checkpoint(c: &Checkpoint, level: i32) -> Result<Vec<u8>, std::io:
     p.pressure.iter().for_each(|&v| b.f64(v));
     p.mass.iter().for_each(|&v| b.f64(v));
     b.vecs(&c.acc);
+    b.u64(c.sections.len() as u64);
+    for (name, bytes) in &c.sections {
+        b.str(name);
+        b.u64(bytes.len() as u64);
+        b.0.extend_from_slice(bytes);
+    }
     let body = b.0;
     let mut out = Vec::with_capacity(HEADER + body.len() / 2);
     out.extend_from_slice(MAGIC);
@@ -173,6 +191,12 @@ fn decode_body(body: &[u8]) -> Option<Checkpoint> {
     let next_diagnostics = r.f64()?;
     let next_frame = r.f64()?;
     let initial_potential = r.f64()?;
+    let energy = EnergyLedger {
+        paddle_work: r.f64()?,
+        viscous_dissipation: r.f64()?,
+        paddle_power: r.f64()?,
+        dissipation_rate: r.f64()?,
+    };
     let n = usize::try_from(r.u64()?).ok()?;
     // Every particle takes 97 bytes; refuse counts the body cannot hold before allocating.
     if n.checked_mul(97)? > body.len() {
@@ -193,6 +217,16 @@ fn decode_body(body: &[u8]) -> Option<Checkpoint> {
     let pressure = (0..n).map(|_| r.f64()).collect::<Option<Vec<_>>>()?;
     let mass = (0..n).map(|_| r.f64()).collect::<Option<Vec<_>>>()?;
     let acc = r.vecs(n)?;
+    let count = usize::try_from(r.u64()?).ok()?;
+    if count > body.len() {
+        return None;
+    }
+    let mut sections = Vec::with_capacity(count);
+    for _ in 0..count {
+        let name = r.str()?;
+        let len = usize::try_from(r.u64()?).ok()?;
+        sections.push((name, r.take(len)?.to_vec()));
+    }
     if r.at != body.len() {
         return None;
     }
@@ -208,6 +242,8 @@ fn decode_body(body: &[u8]) -> Option<Checkpoint> {
         next_diagnostics,
         next_frame,
         initial_potential,
+        energy,
+        sections,
         particles: Particles {
             id,
             kind,
@@ -450,6 +486,16 @@ mod tests {
             next_diagnostics: 0.13,
             next_frame: 0.2,
             initial_potential: -12.5,
+            energy: runup_state::EnergyLedger {
+                paddle_work: 1.5e9,
+                viscous_dissipation: 2.0e3,
+                paddle_power: -7.0,
+                dissipation_rate: 1.0 / 3.0,
+            },
+            sections: vec![
+                ("inundation".into(), vec![1, 2, 3, 255]),
+                ("empty".into(), Vec::new()),
+            ],
             acc: (0..50)
                 .map(|i| Vec3::new(i as f64, 1.0 / 3.0, f64::MIN_POSITIVE))
                 .collect(),

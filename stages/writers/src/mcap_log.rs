@@ -487,6 +487,7 @@ mod tests {
             lost: 0,
             piston_displacement: 0.0,
             piston_velocity: 0.0,
+            energy: Default::default(),
             particles,
         }
     }

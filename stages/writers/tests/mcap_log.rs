@@ -47,6 +47,7 @@ fn snapshot(frame: usize) -> Snapshot {
         lost: 0,
         piston_displacement: 0.0,
         piston_velocity: 0.0,
+        energy: Default::default(),
         particles,
     }
 }
