@@ -83,6 +83,20 @@ pub fn hydrostatic_density(cfg: &SolverConfig, rho0: f64, sound_speed: f64, dept
     eos.density(rho0 * cfg.gravity * depth.max(0.0))
 }
 
+/// Wall time spent in each phase of the steps taken so far (for benchmarks; the solver does
+/// not log). Reading the clock costs ~50 ns a phase, nothing next to a step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Profile {
+    /// Steps profiled.
+    pub steps: u64,
+    /// Cell lists: binning, counting sort, packing particles in cell order [s].
+    pub search: f64,
+    /// Pair loops: continuity and momentum passes (neighbour candidates, kernel maths) [s].
+    pub interactions: f64,
+    /// Everything else in a step: kicks, drift, wave-maker, escape check, dt [s].
+    pub integration: f64,
+}
+
 /// What one step did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepInfo {
@@ -132,6 +146,8 @@ pub struct Solver {
     neighbours: Vec<Vec<Neighbour>>,
     state: IntegratorState,
     neighbours_mean: f64,
+    pairs: u64,
+    profile: Profile,
 }
 
 impl Solver {
@@ -199,6 +215,8 @@ impl Solver {
                 energy: EnergyLedger::default(),
             },
             neighbours_mean: 0.0,
+            pairs: 0,
+            profile: Profile::default(),
         };
         s.remove_escaped();
         s.init_boundary_density();
@@ -260,6 +278,17 @@ impl Solver {
         &self.state
     }
 
+    /// Time spent per phase over the steps taken so far (see [`Profile`]).
+    pub fn profile(&self) -> Profile {
+        self.profile
+    }
+
+    /// Ordered pairs (a fluid particle and a fluid or boundary neighbour within the support)
+    /// evaluated by the last right-hand side: the benchmark's "interactions".
+    pub fn pairs(&self) -> u64 {
+        self.pairs
+    }
+
     /// Mean number of neighbours (fluid and boundary within 2h) per fluid particle, last pass.
     pub fn neighbours_mean(&self) -> f64 {
         self.neighbours_mean
@@ -296,6 +325,8 @@ impl Solver {
     /// The acoustic (ρ ↔ v) coupling is then a leapfrog too, stable up to the CFL limit; a
     /// predictor–corrector on (ρ, v) together amplifies the shortest acoustic modes.
     pub fn step(&mut self, t_end: f64) -> StepInfo {
+        let t0 = std::time::Instant::now();
+        let (search0, inter0) = (self.profile.search, self.profile.interactions);
         let mut dt = self.state.dt;
         let mut capped = false;
         if self.state.time + dt > t_end {
@@ -335,6 +366,10 @@ impl Solver {
         let (next, limit) = self.next_dt();
         self.state.dt = next;
         self.state.dt_limit = if capped { DtLimit::Cap } else { limit };
+        let pr = &mut self.profile;
+        pr.steps += 1;
+        pr.integration +=
+            t0.elapsed().as_secs_f64() - (pr.search - search0) - (pr.interactions - inter0);
         StepInfo {
             dt,
             time: self.state.time,
@@ -446,7 +481,10 @@ impl Solver {
     /// current positions and velocities, then evaluates accelerations with velocities
     /// predicted `half_dt` ahead (for the viscous term).
     fn evaluate(&mut self, dt: f64, half_dt: f64) {
+        let t0 = std::time::Instant::now();
         self.pack();
+        let t1 = std::time::Instant::now();
+        self.profile.search += (t1 - t0).as_secs_f64();
         let eos = self.eos;
         self.rates.resize(self.packed_fluid.len(), Rates::default());
         self.drho_solid.resize(self.packed_solid.len(), 0.0);
@@ -491,6 +529,7 @@ impl Solver {
             &self.neighbours,
             &mut self.rates,
         );
+        self.profile.interactions += t1.elapsed().as_secs_f64();
         let mut pairs = 0u64;
         let (mut paddle_power, mut visc_power) = (0.0, 0.0);
         for (s, &i) in self.grid.fluid.order.iter().enumerate() {
@@ -516,6 +555,7 @@ impl Solver {
                 self.p.pressure[i] = eos.pressure(self.p.rho[i]);
             }
         }
+        self.pairs = pairs;
         let fluid = self.grid.fluid.order.len();
         self.neighbours_mean = if fluid > 0 {
             pairs as f64 / fluid as f64
