@@ -156,7 +156,7 @@ mod tests {
             })
             .collect();
         let r = 0.7;
-        let fluid = |i: usize| i % 3 == 0;
+        let fluid = |i: usize| i.is_multiple_of(3);
         let mut g = CellGrid::new(Vec3::zeros(), Vec3::new(5.0, 3.0, 2.0), r);
         g.build(&pts, fluid);
         assert_eq!(g.fluid.order.len() + g.solid.order.len(), pts.len());

@@ -11,9 +11,11 @@ use runup_state::{Kind, Particles, Vec3};
 /// grew energy ×40 over the same run.
 #[test]
 fn free_block_conserves_energy() {
-    let mut cfg = SolverConfig::default();
-    cfg.gravity = 0.0;
-    cfg.characteristic_velocity = Some(1.0);
+    let mut cfg = SolverConfig {
+        gravity: 0.0,
+        characteristic_velocity: Some(1.0),
+        ..SolverConfig::default()
+    };
     cfg.viscosity.mu = 0.0;
     let dp = 0.05;
     let mut p = Particles::default();
