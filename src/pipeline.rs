@@ -18,7 +18,7 @@ use crate::scene::Prepared;
 use anyhow::{anyhow, Context, Result};
 use crossbeam_channel::{bounded, select, Receiver, TrySendError};
 use runup_diagnostics::Diagnostics;
-use runup_solver::{IntegratorState, Solver};
+use runup_solver::{IntegratorState, SlotRates, Solver};
 use runup_state::{Checkpoint, DiagnosticsRecord, Kind, Snapshot};
 use runup_writers::{CheckpointWriter, DiagnosticsCsv, McapLog, McapOptions, OutputSink};
 use serde::Serialize;
@@ -306,7 +306,12 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                             lost: c.lost,
                             energy: c.energy,
                         };
-                        let s = Solver::restore(&solver_cfg, generated, c.particles, c.acc, state)
+                        let rates = SlotRates {
+                            acc: c.acc,
+                            drho: c.drho,
+                            drift: c.drift,
+                        };
+                        let s = Solver::restore(&solver_cfg, generated, c.particles, rates, state)
                             .map_err(|e| anyhow!("cannot resume: {e}"))?;
                         (s, c.next_diagnostics, c.next_frame)
                     }
@@ -321,6 +326,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                 let (mut skipped, mut deferred) = (0u64, 0u64);
                 let checkpoint = |solver: &Solver, next_diag: f64, next_frame: f64| {
                     let st = solver.state();
+                    let rates = solver.slot_rates();
                     Checkpoint {
                         scene_hash,
                         scene_text: scene_text.clone(),
@@ -336,7 +342,9 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                         energy: st.energy,
                         sections: Vec::new(),
                         particles: solver.particles().clone(),
-                        acc: solver.accelerations().to_vec(),
+                        acc: rates.acc,
+                        drho: rates.drho,
+                        drift: rates.drift,
                     }
                 };
                 loop {

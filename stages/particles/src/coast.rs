@@ -172,6 +172,7 @@ pub(crate) fn generate(
         repulsion_radius: r0,
         rho0: cfg.rho0,
         water_depth: depth,
+        dimensions: 3,
         wavemaker: piston.map(|(_, normal, config)| Wavemaker { normal, config }),
     })
 }

@@ -34,6 +34,14 @@ pub struct ParticlesConfig {
     /// Walls closing a coast's open sides (`[particles.walls]`).
     #[serde(default)]
     pub walls: WallsConfig,
+    /// Spatial dimensions: 3 (default), or 2 for a tank in the x–z plane (one particle
+    /// layer at y = 0, masses per metre of width, a 2D kernel): a 2D flume costs 2D.
+    #[serde(default = "default_dimensions")]
+    pub dimensions: u8,
+}
+
+fn default_dimensions() -> u8 {
+    3
 }
 
 fn default_rho0() -> f64 {
@@ -177,6 +185,17 @@ impl ParticlesConfig {
         self.walls.validate()?;
         if !self.sea_level.is_finite() {
             return Err("particles.sea_level: must be finite".into());
+        }
+        match (self.dimensions, self.setup) {
+            (3, _) | (2, Setup::Tank) => {}
+            (2, Setup::Coast) => {
+                return Err(
+                    "particles.dimensions = 2 needs setup = \"tank\" (a coast is 3D)".into(),
+                )
+            }
+            (d, _) => {
+                return Err(format!("particles.dimensions = {d}: must be 2 or 3"));
+            }
         }
         if self.setup == Setup::Tank && self.tank.is_none() {
             return Err("particles.setup = \"tank\" needs a [particles.tank] section".into());

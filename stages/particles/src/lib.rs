@@ -56,6 +56,8 @@ pub struct Generated {
     pub rho0: f64,
     /// Height of the water column (largest depth below the initial free surface) [m].
     pub water_depth: f64,
+    /// Spatial dimensions: 3, or 2 for a flume in the x–z plane (one particle layer at y = 0).
+    pub dimensions: u8,
     /// The wave-maker, if the scene has one.
     pub wavemaker: Option<Wavemaker>,
 }
@@ -101,7 +103,7 @@ pub fn generate(
 
 /// Appends a boundary or piston particle at rest at `q`, at density ρ0 and mass ρ0·bs³.
 pub(crate) fn push_wall(p: &mut Particles, kind: Kind, q: Vec3, cfg: &ParticlesConfig) {
-    let mass = cfg.rho0 * cfg.boundary_spacing().powi(3);
+    let mass = cfg.rho0 * cfg.boundary_spacing().powi(i32::from(cfg.dimensions));
     p.push(kind, q, Vec3::zeros(), cfg.rho0, mass);
 }
 

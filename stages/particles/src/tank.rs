@@ -31,11 +31,21 @@ pub(crate) fn generate(
             .map(|i| (i as f64 + 0.5) * step)
             .collect()
     };
-    let (xs, ys, zs) = (axis(lx), axis(ly), axis(lz));
+    // 2D: one layer at y = 0, walls in x and z only.
+    let two_d = cfg.dimensions == 2;
+    let (xs, zs) = (axis(lx), axis(lz));
+    let ys = if two_d { vec![0.0] } else { axis(ly) };
+    let fluid_ys = |b: &crate::FluidBox| {
+        if two_d {
+            vec![0.0]
+        } else {
+            centred(b.min[1], b.max[1], dp).collect()
+        }
+    };
     for &z in zs.iter().filter(|&&z| z < lz) {
         for &y in &ys {
             for &x in &xs {
-                let inside = x > 0.0 && x < lx && y > 0.0 && y < ly && z > 0.0;
+                let inside = x > 0.0 && x < lx && (two_d || (y > 0.0 && y < ly)) && z > 0.0;
                 if !inside {
                     push_wall(&mut p, Kind::Boundary, Vec3::new(x, y, z), cfg);
                 }
@@ -51,13 +61,29 @@ pub(crate) fn generate(
             let a = Vec3::new(w.start[0], w.start[1], 0.0);
             let b = Vec3::new(w.end[0], w.end[1], 0.0);
             let len = (b - a).norm();
+            if two_d && normal.y.abs() > 1e-9 {
+                return Err(GenerateError::NoFluid(
+                    "in 2D the wave-maker line must run along y (start and end with the same x) \
+                     so that it moves along x"
+                        .into(),
+                ));
+            }
+            let a = if two_d { Vec3::new(a.x, 0.0, 0.0) } else { a };
+            let along = if two_d {
+                vec![0.0]
+            } else {
+                nodes(0.0, len, bs).collect()
+            };
             // The piston is `layers` sheets thick, behind its face (half a spacing back, like
             // the walls).
             for l in 0..layers {
                 let back = normal * (-(l as f64 + 0.5) * bs);
-                for s in nodes(0.0, len, bs) {
+                for &s in &along {
                     for z in centred(0.0, water_top + w.top, bs) {
-                        let q = a + (b - a) * (s / len) + Vec3::new(0.0, 0.0, z) + back;
+                        let q = a
+                            + (b - a) * (s / len) * f64::from(u8::from(!two_d))
+                            + Vec3::new(0.0, 0.0, z)
+                            + back;
                         push_wall(&mut p, Kind::Piston, q, cfg);
                     }
                 }
@@ -68,11 +94,11 @@ pub(crate) fn generate(
     };
 
     let clearance = Clearance::new(&p.pos, r0);
-    let mass = cfg.rho0 * dp.powi(3);
+    let mass = cfg.rho0 * dp.powi(i32::from(cfg.dimensions));
     for b in &tank.fluid {
         for z in centred(b.min[2], b.max[2], dp) {
             let rho = hydrostatic(b.max[2] - z);
-            for y in centred(b.min[1], b.max[1], dp) {
+            for y in fluid_ys(b) {
                 for x in centred(b.min[0], b.max[0], dp) {
                     let q = Vec3::new(x, y, z);
                     let behind = piston
@@ -94,16 +120,26 @@ pub(crate) fn generate(
     let headroom = cfg.headroom.unwrap_or(lz.max(water_top));
     Ok(Generated {
         particles: p,
-        domain: Domain {
-            min: Vec3::new(-r0, -r0, -r0) - Vec3::repeat(layers as f64 * bs),
-            max: Vec3::new(lx + r0, ly + r0, lz + headroom)
-                + Vec3::new(1.0, 1.0, 0.0) * (layers as f64 * bs),
+        domain: if two_d {
+            // One cell across y: the neighbour search visits 9 cells, not 27.
+            let pad = layers as f64 * bs + r0;
+            Domain {
+                min: Vec3::new(-pad, -0.5 * dp, -pad),
+                max: Vec3::new(lx + pad, 0.5 * dp, lz + headroom),
+            }
+        } else {
+            Domain {
+                min: Vec3::new(-r0, -r0, -r0) - Vec3::repeat(layers as f64 * bs),
+                max: Vec3::new(lx + r0, ly + r0, lz + headroom)
+                    + Vec3::new(1.0, 1.0, 0.0) * (layers as f64 * bs),
+            }
         },
         fluid_spacing: dp,
         boundary_spacing: bs,
         repulsion_radius: r0,
         rho0: cfg.rho0,
         water_depth: water_top,
+        dimensions: cfg.dimensions,
         wavemaker: piston.map(|(_, normal, config)| Wavemaker { normal, config }),
     })
 }
@@ -132,6 +168,7 @@ mod tests {
                 }],
             }),
             walls: WallsConfig::default(),
+            dimensions: 3,
         };
         // A piston across the middle half of the tank's width at x = 0.5, moving +x.
         let w = WavemakerConfig {

@@ -1,5 +1,9 @@
 //! The `[solver]` scene section.
 
+use crate::effects::{
+    BoundaryModel, DensityDiffusionConfig, DiffusionModel, Integrator, KernelChoice,
+    ShiftingConfig, ViscosityModel, XsphConfig,
+};
 use serde::{Deserialize, Serialize};
 
 /// Scene section `[solver]`: the paper's WCSPH model and its time-step control.
@@ -26,10 +30,20 @@ pub struct SolverConfig {
     pub viscous_factor: f64,
     /// Largest allowed step [s]. Default: none.
     pub max_dt: Option<f64>,
-    /// Cleary's viscosity term of eq. (4).
+    /// Smoothing kernel: `cubic_spline` (the paper) or `wendland_c2`.
+    pub kernel: KernelChoice,
+    /// Time integrator: `leapfrog` (default), `symplectic` or `predictor_corrector`.
+    pub integrator: Integrator,
+    /// The viscosity term (Cleary's of eq. (4) by default).
     pub viscosity: ViscosityConfig,
-    /// Monaghan's repulsive boundary particles.
+    /// The boundary model and Monaghan's repulsive force.
     pub boundary: BoundaryConfig,
+    /// Density diffusion (none by default).
+    pub density_diffusion: DensityDiffusionConfig,
+    /// XSPH velocity correction (off unless the section is given).
+    pub xsph: Option<XsphConfig>,
+    /// Particle shifting (off unless the section is given).
+    pub shifting: Option<ShiftingConfig>,
 }
 
 impl Default for SolverConfig {
@@ -44,8 +58,13 @@ impl Default for SolverConfig {
             force_factor: 0.25,
             viscous_factor: 0.125,
             max_dt: None,
+            kernel: KernelChoice::default(),
+            integrator: Integrator::default(),
             viscosity: ViscosityConfig::default(),
             boundary: BoundaryConfig::default(),
+            density_diffusion: DensityDiffusionConfig::default(),
+            xsph: None,
+            shifting: None,
         }
     }
 }
@@ -54,6 +73,8 @@ impl Default for SolverConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ViscosityConfig {
+    /// `cleary` (the paper, default), `artificial` (Monaghan's α) or `laminar`.
+    pub model: ViscosityModel,
     /// Dynamic viscosity μ [Pa·s], the same for every fluid particle. Default 1.0e-3 (water).
     /// Coarse runs need an effective viscosity many orders larger: give `alpha` instead.
     pub mu: f64,
@@ -72,6 +93,7 @@ pub struct ViscosityConfig {
 impl Default for ViscosityConfig {
     fn default() -> Self {
         Self {
+            model: ViscosityModel::default(),
             mu: 1.0e-3,
             alpha: None,
             xi: 4.96333,
@@ -85,6 +107,8 @@ impl Default for ViscosityConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BoundaryConfig {
+    /// `dynamic_repulsive` (default), `dynamic` or `repulsive`.
+    pub model: BoundaryModel,
     /// Strength D [m²/s²]. Default V² (Monaghan: of the order of the largest velocity squared).
     pub strength: Option<f64>,
     /// Exponent p1. Default 12.
@@ -96,6 +120,7 @@ pub struct BoundaryConfig {
 impl Default for BoundaryConfig {
     fn default() -> Self {
         Self {
+            model: BoundaryModel::default(),
             strength: None,
             p1: 12,
             p2: 4,
@@ -186,6 +211,63 @@ impl SolverConfig {
                 "solver.boundary.p1 = {}, p2 = {}: need 1 ≤ p2 < p1 ≤ 24 (Monaghan: 12 and 4)",
                 self.boundary.p1, self.boundary.p2
             ));
+        }
+        if self.viscosity.model == ViscosityModel::Artificial && self.viscosity.alpha.is_none() {
+            return Err(
+                "solver.viscosity.model = \"artificial\" needs solver.viscosity.alpha (Monaghan's α, \
+                 typically 0.01–0.1)"
+                    .into(),
+            );
+        }
+        let dd = &self.density_diffusion;
+        if let Some(d) = dd.delta {
+            if dd.model == DiffusionModel::None {
+                return Err(format!(
+                    "solver.density_diffusion.delta = {d} is set but model = \"none\": name the \
+                     model (\"molteni\" or \"fourtakas\") or drop delta"
+                ));
+            }
+            in_range(
+                "solver.density_diffusion.delta",
+                d,
+                0.0,
+                1.0,
+                "δ, usually 0.1",
+            )?;
+        }
+        if let Some(x) = &self.xsph {
+            in_range(
+                "solver.xsph.epsilon",
+                x.epsilon,
+                1e-6,
+                1.0,
+                "XSPH ε, usually 0.5",
+            )?;
+        }
+        if let Some(s) = &self.shifting {
+            in_range(
+                "solver.shifting.coefficient",
+                s.coefficient,
+                0.0,
+                10.0,
+                "Skillen's A = 2",
+            )?;
+            if let Some(t) = s.surface_threshold {
+                in_range(
+                    "solver.shifting.surface_threshold",
+                    t,
+                    0.0,
+                    3.0,
+                    "∇·r: 3 in the bulk (3D)",
+                )?;
+            }
+        }
+        if self.boundary.model == BoundaryModel::Dynamic && self.boundary.strength.is_some() {
+            return Err(
+                "solver.boundary.strength is set but model = \"dynamic\" has no repulsive force: \
+                 use model = \"dynamic_repulsive\" or \"repulsive\", or drop strength"
+                    .into(),
+            );
         }
         Ok(())
     }

@@ -1,6 +1,20 @@
-//! The cubic spline kernel (Monaghan 1992) in three dimensions, support radius 2h.
+//! Smoothing kernels with support radius 2h, in two or three dimensions: the cubic spline
+//! (Monaghan 1992, the paper's) and Wendland C2 (Wendland 1995).
 
-/// Cubic spline kernel W(r, h) with compact support 2h, normalised in 3D (σ = 1/(π h³)).
+use std::f64::consts::PI;
+
+/// A smoothing kernel: the pair loops are generic over it (monomorphised per kernel).
+pub trait Kernel: Copy + Send + Sync + 'static {
+    /// W(r).
+    fn w(&self, r: f64) -> f64;
+    /// F(r) = (dW/dr)/r, so that ∇_a W_ab = r_ab · F(|r_ab|). Finite at r → 0.
+    fn grad_factor(&self, r: f64) -> f64;
+    /// Support radius (2h).
+    fn support(&self) -> f64;
+}
+
+/// Cubic spline kernel W(r, h) with compact support 2h, normalised in 3D (σ = 1/(π h³)) or
+/// 2D (σ = 10/(7π h²)).
 #[derive(Debug, Clone, Copy)]
 pub struct CubicSpline {
     h: f64,
@@ -9,12 +23,22 @@ pub struct CubicSpline {
 }
 
 impl CubicSpline {
-    /// Kernel of smoothing length `h` [m].
+    /// 3D kernel of smoothing length `h` [m].
     pub fn new(h: f64) -> Self {
+        Self::with_dimensions(h, 3)
+    }
+
+    /// Kernel of smoothing length `h` [m] normalised in `dim` (2 or 3) dimensions.
+    pub fn with_dimensions(h: f64, dim: u8) -> Self {
+        let sigma = if dim == 2 {
+            10.0 / (7.0 * PI * h * h)
+        } else {
+            1.0 / (PI * h * h * h)
+        };
         Self {
             h,
             inv_h: 1.0 / h,
-            sigma: 1.0 / (std::f64::consts::PI * h * h * h),
+            sigma,
         }
     }
 
@@ -57,6 +81,75 @@ impl CubicSpline {
     }
 }
 
+impl Kernel for CubicSpline {
+    #[inline(always)]
+    fn w(&self, r: f64) -> f64 {
+        CubicSpline::w(self, r)
+    }
+    #[inline(always)]
+    fn grad_factor(&self, r: f64) -> f64 {
+        CubicSpline::grad_factor(self, r)
+    }
+    #[inline(always)]
+    fn support(&self) -> f64 {
+        2.0 * self.h
+    }
+}
+
+/// Wendland C2 kernel with support 2h: W = σ (1 − q/2)⁴ (2q + 1), q = r/h, with
+/// σ = 21/(16π h³) in 3D and 7/(4π h²) in 2D.
+#[derive(Debug, Clone, Copy)]
+pub struct WendlandC2 {
+    h: f64,
+    inv_h: f64,
+    sigma: f64,
+}
+
+impl WendlandC2 {
+    /// Kernel of smoothing length `h` [m] normalised in `dim` (2 or 3) dimensions.
+    pub fn with_dimensions(h: f64, dim: u8) -> Self {
+        let sigma = if dim == 2 {
+            7.0 / (4.0 * PI * h * h)
+        } else {
+            21.0 / (16.0 * PI * h * h * h)
+        };
+        Self {
+            h,
+            inv_h: 1.0 / h,
+            sigma,
+        }
+    }
+}
+
+impl Kernel for WendlandC2 {
+    #[inline(always)]
+    fn w(&self, r: f64) -> f64 {
+        let q = r * self.inv_h;
+        if q < 2.0 {
+            let t = 1.0 - 0.5 * q;
+            let t2 = t * t;
+            self.sigma * t2 * t2 * (2.0 * q + 1.0)
+        } else {
+            0.0
+        }
+    }
+    /// dW/dr = −5σ q (1 − q/2)³ / h, so F = −5σ (1 − q/2)³ / h².
+    #[inline(always)]
+    fn grad_factor(&self, r: f64) -> f64 {
+        let q = r * self.inv_h;
+        if q < 2.0 {
+            let t = 1.0 - 0.5 * q;
+            -5.0 * self.sigma * self.inv_h * self.inv_h * t * t * t
+        } else {
+            0.0
+        }
+    }
+    #[inline(always)]
+    fn support(&self) -> f64 {
+        2.0 * self.h
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -92,5 +185,36 @@ mod tests {
         }
         assert_eq!(k.w(2.6), 0.0);
         assert_eq!(k.grad_factor(2.6), 0.0);
+    }
+
+    /// Both kernels integrate to 1 in 2D and 3D, and F·r matches dW/dr.
+    #[test]
+    fn both_kernels_normalised_in_2d_and_3d() {
+        fn check<K: Kernel>(k: K, dim: u8) {
+            let n = 20_000;
+            let dr = k.support() / n as f64;
+            let integral: f64 = (0..n)
+                .map(|i| {
+                    let r = (i as f64 + 0.5) * dr;
+                    let shell = if dim == 2 {
+                        2.0 * PI * r
+                    } else {
+                        4.0 * PI * r * r
+                    };
+                    shell * k.w(r) * dr
+                })
+                .sum();
+            assert!((integral - 1.0).abs() < 1e-6, "{dim}D: ∫W = {integral}");
+            for i in 1..100 {
+                let r = i as f64 * k.support() / 100.0;
+                let e = 1e-6;
+                let numeric = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
+                assert!((numeric - k.grad_factor(r) * r).abs() < 1e-5 * k.w(0.0));
+            }
+        }
+        for dim in [2, 3] {
+            check(CubicSpline::with_dimensions(0.7, dim), dim);
+            check(WendlandC2::with_dimensions(0.7, dim), dim);
+        }
     }
 }

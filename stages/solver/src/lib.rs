@@ -12,17 +12,25 @@
 //! neighbours in a fixed (cell-sorted) order, so results do not depend on the thread count.
 
 mod config;
+mod effects;
 mod eos;
 mod forces;
 mod grid;
 mod kernel;
 
 pub use config::{BoundaryConfig, SolverConfig, ViscosityConfig};
+pub use effects::{
+    BoundaryModel, DensityDiffusionConfig, DiffusionModel, Integrator, KernelChoice,
+    ShiftingConfig, ViscosityModel, XsphConfig,
+};
 pub use eos::Tait;
 pub use grid::CellGrid;
-pub use kernel::CubicSpline;
+pub use kernel::{CubicSpline, Kernel, WendlandC2};
 
-use forces::{Neighbour, Packed, PairModel, Rates};
+use forces::{
+    Artificial, Aux, Cleary, ContinuityIn, Diffusion, Fourtakas, Laminar, Molteni, Neighbour,
+    NoDiffusion, Packed, PairModel, Rates, Viscosity,
+};
 use rayon::prelude::*;
 use runup_particles::{Domain, Generated, WavemakerConfig};
 use runup_state::{DtLimit, EnergyLedger, Kind, Particles, Snapshot, Vec3};
@@ -70,11 +78,43 @@ pub fn derive(cfg: &SolverConfig, gen: &Generated) -> Derived {
         sound_speed,
         strength: cfg.boundary.strength.unwrap_or(velocity * velocity),
         r0: gen.repulsion_radius,
-        mu: cfg
-            .viscosity
-            .alpha
-            .map_or(cfg.viscosity.mu, |a| gen.rho0 * a * h * sound_speed / 10.0),
+        mu: cfg.viscosity.alpha.map_or(cfg.viscosity.mu, |a| {
+            // ν = α h c_s / (2(d+2)) (Monaghan 2005): /10 in 3D, /8 in 2D.
+            let d = f64::from(gen.dimensions);
+            gen.rho0 * a * h * sound_speed / (2.0 * (d + 2.0))
+        }),
     }
+}
+
+/// The effects in force for a scene, in words (what `runup check` prints).
+pub fn effects_in_force(cfg: &SolverConfig, dimensions: u8, has_wavemaker: bool) -> Vec<String> {
+    let mut v = vec![
+        format!("{dimensions}D"),
+        format!("kernel: {:?}", cfg.kernel).to_lowercase(),
+        format!("viscosity: {:?}", cfg.viscosity.model).to_lowercase(),
+        format!("boundary: {:?}", cfg.boundary.model).to_lowercase(),
+        format!("integrator: {:?}", cfg.integrator).to_lowercase(),
+    ];
+    if cfg.density_diffusion.model != DiffusionModel::None {
+        v.push(
+            format!(
+                "density diffusion: {:?} (δ = {})",
+                cfg.density_diffusion.model,
+                cfg.density_diffusion.delta.unwrap_or(0.1)
+            )
+            .to_lowercase(),
+        );
+    }
+    if let Some(x) = &cfg.xsph {
+        v.push(format!("xsph (ε = {})", x.epsilon));
+    }
+    if let Some(sh) = &cfg.shifting {
+        v.push(format!("shifting (A = {})", sh.coefficient));
+    }
+    if has_wavemaker {
+        v.push("wave-maker".into());
+    }
+    v
 }
 
 /// Density at a depth below the free surface for which the Tait pressure is hydrostatic.
@@ -125,6 +165,39 @@ pub struct IntegratorState {
     pub energy: EnergyLedger,
 }
 
+/// The kernel in force.
+#[derive(Debug, Clone, Copy)]
+enum KernelImpl {
+    Cubic(CubicSpline),
+    Wendland(WendlandC2),
+}
+
+/// The density diffusion term in force.
+#[derive(Debug, Clone, Copy)]
+enum DiffusionImpl {
+    None,
+    Molteni(Molteni),
+    Fourtakas(Fourtakas),
+}
+
+/// The viscosity term in force.
+#[derive(Debug, Clone, Copy)]
+enum ViscosityImpl {
+    Cleary(Cleary),
+    Artificial(Artificial),
+    Laminar(Laminar),
+}
+
+/// Calls `$body` with `$k` bound to the concrete kernel.
+macro_rules! with_kernel {
+    ($kernel:expr, $k:ident => $body:expr) => {
+        match $kernel {
+            KernelImpl::Cubic($k) => $body,
+            KernelImpl::Wendland($k) => $body,
+        }
+    };
+}
+
 /// The SPH stepper. Owns the particles; fluid particles are kept after all boundary and piston
 /// particles so that removing escaped fluid never moves a boundary slot.
 pub struct Solver {
@@ -132,9 +205,18 @@ pub struct Solver {
     derived: Derived,
     eos: Tait,
     model: PairModel,
+    kernel: KernelImpl,
+    diffusion: DiffusionImpl,
+    viscosity: ViscosityImpl,
+    dimensions: u8,
     domain: Domain,
     p: Particles,
     acc: Vec<Vec3>,
+    /// Dρ/dt of every slot from the last evaluation (the symplectic and predictor–corrector
+    /// integrators' predictor uses it).
+    drho: Vec<f64>,
+    /// Extra drift velocity of every slot from the last evaluation (XSPH + shifting).
+    drift: Vec<Vec3>,
     wavemaker: Option<(Vec3, WavemakerConfig)>,
     piston_slots: Vec<usize>,
     piston_base: Vec<Vec3>,
@@ -142,8 +224,11 @@ pub struct Solver {
     packed_fluid: Vec<Packed>,
     packed_solid: Vec<Packed>,
     rates: Vec<Rates>,
+    aux: Vec<Aux>,
     drho_solid: Vec<f64>,
     neighbours: Vec<Vec<Neighbour>>,
+    /// State at the start of a step (symplectic and predictor–corrector).
+    saved: Option<Particles>,
     state: IntegratorState,
     neighbours_mean: f64,
     pairs: u64,
@@ -154,12 +239,40 @@ impl Solver {
     /// Sets up the solver on generated particles and evaluates the initial rates and dt.
     pub fn new(cfg: &SolverConfig, gen: Generated) -> Self {
         let derived = derive(cfg, &gen);
+        let dim = gen.dimensions;
         let eos = Tait::new(gen.rho0, cfg.gamma, derived.sound_speed);
-        let kernel = CubicSpline::new(derived.h);
+        let h = derived.h;
+        let kernel = match cfg.kernel {
+            KernelChoice::CubicSpline => KernelImpl::Cubic(CubicSpline::with_dimensions(h, dim)),
+            KernelChoice::WendlandC2 => KernelImpl::Wendland(WendlandC2::with_dimensions(h, dim)),
+        };
+        let eta2 = cfg.viscosity.eta2 * h * h;
+        let delta = cfg.density_diffusion.delta.unwrap_or(0.1);
+        let coef = 2.0 * delta * h * derived.sound_speed;
+        let diffusion = match cfg.density_diffusion.model {
+            DiffusionModel::None => DiffusionImpl::None,
+            DiffusionModel::Molteni => DiffusionImpl::Molteni(Molteni { coef, eta2 }),
+            DiffusionModel::Fourtakas => DiffusionImpl::Fourtakas(Fourtakas {
+                coef,
+                eta2,
+                hydro: gen.rho0 * cfg.gravity / (derived.sound_speed * derived.sound_speed),
+            }),
+        };
+        let viscosity = match cfg.viscosity.model {
+            ViscosityModel::Cleary => ViscosityImpl::Cleary(Cleary {
+                k: cfg.viscosity.xi * 2.0 * derived.mu,
+                eta2,
+            }),
+            ViscosityModel::Artificial => ViscosityImpl::Artificial(Artificial {
+                ach: cfg.viscosity.alpha.unwrap_or(0.0) * derived.sound_speed * h,
+                eta2,
+            }),
+            ViscosityModel::Laminar => ViscosityImpl::Laminar(Laminar {
+                four_nu: 4.0 * derived.mu / gen.rho0,
+                eta2,
+            }),
+        };
         let model = PairModel {
-            kernel,
-            visc: cfg.viscosity.xi * 2.0 * derived.mu,
-            eta2: cfg.viscosity.eta2 * derived.h * derived.h,
             r0: derived.r0,
             strength: derived.strength,
             p1: cfg.boundary.p1,
@@ -187,15 +300,21 @@ impl Solver {
         }
         let piston_slots: Vec<usize> = (0..n).filter(|&i| p.kind[i] == Kind::Piston).collect();
         let piston_base = piston_slots.iter().map(|&i| p.pos[i]).collect();
-        let cell = kernel.support().max(derived.r0);
+        let cell = (2.0 * h).max(derived.r0);
         let grid = CellGrid::new(gen.domain.min, gen.domain.max, cell);
         let mut s = Self {
             cfg: cfg.clone(),
             derived,
             eos,
             model,
+            kernel,
+            diffusion,
+            viscosity,
+            dimensions: dim,
             domain: gen.domain,
             acc: vec![Vec3::zeros(); n],
+            drho: vec![0.0; n],
+            drift: vec![Vec3::zeros(); n],
             p,
             wavemaker: gen.wavemaker.map(|w| (w.normal, w.config)),
             piston_slots,
@@ -204,8 +323,10 @@ impl Solver {
             packed_fluid: Vec::new(),
             packed_solid: Vec::new(),
             rates: Vec::new(),
+            aux: Vec::new(),
             drho_solid: Vec::new(),
             neighbours: Vec::new(),
+            saved: None,
             state: IntegratorState {
                 time: 0.0,
                 step: 0,
@@ -219,8 +340,12 @@ impl Solver {
             profile: Profile::default(),
         };
         s.remove_escaped();
-        s.init_boundary_density();
-        s.evaluate(0.0, 0.0);
+        if s.sph_solid() {
+            s.init_boundary_density();
+        }
+        let (pp, vp) = s.evaluate(0.0, 0.0);
+        s.state.energy.paddle_power = pp;
+        s.state.energy.dissipation_rate = -vp;
         let (dt, limit) = s.next_dt();
         s.state.dt = dt;
         s.state.dt_limit = limit;
@@ -229,18 +354,22 @@ impl Solver {
 
     /// Continues a run from a checkpoint's arrays and integrator state. `gen` must be the
     /// generation of the same scene (it supplies the domain, the wave-maker and the piston's
-    /// rest positions); boundary particles must match it slot for slot.
+    /// rest positions); boundary particles must match it slot for slot. `rates` holds the
+    /// last evaluation's accelerations, density rates and extra drift velocities per slot.
     pub fn restore(
         cfg: &SolverConfig,
         gen: Generated,
         particles: Particles,
-        acc: Vec<Vec3>,
+        rates: SlotRates,
         state: IntegratorState,
     ) -> Result<Self, String> {
         let mut s = Self::new(cfg, gen);
         let solid = s.p.kind.iter().take_while(|k| !k.is_fluid()).count();
-        if particles.len() < solid
-            || acc.len() != particles.len()
+        let n = particles.len();
+        if n < solid
+            || rates.acc.len() != n
+            || rates.drho.len() != n
+            || rates.drift.len() != n
             || particles.id[..solid] != s.p.id[..solid]
             || particles.kind[..solid] != s.p.kind[..solid]
             || particles.kind[solid..].iter().any(|k| !k.is_fluid())
@@ -253,7 +382,9 @@ impl Solver {
             ));
         }
         s.p = particles;
-        s.acc = acc;
+        s.acc = rates.acc;
+        s.drho = rates.drho;
+        s.drift = rates.drift;
         s.state = state;
         Ok(s)
     }
@@ -261,6 +392,15 @@ impl Solver {
     /// Accelerations from the last evaluation (what a checkpoint stores besides the particles).
     pub fn accelerations(&self) -> &[Vec3] {
         &self.acc
+    }
+
+    /// Per-slot rates of the last evaluation (what a checkpoint stores besides the particles).
+    pub fn slot_rates(&self) -> SlotRates {
+        SlotRates {
+            acc: self.acc.clone(),
+            drho: self.drho.clone(),
+            drift: self.drift.clone(),
+        }
     }
 
     /// Derived constants (h, V, c_s, D, r0).
@@ -294,6 +434,11 @@ impl Solver {
         self.neighbours_mean
     }
 
+    /// Spatial dimensions of the run (2 or 3).
+    pub fn dimensions(&self) -> u8 {
+        self.dimensions
+    }
+
     /// Wave-maker displacement and velocity along its normal at the current time.
     pub fn piston(&self) -> (f64, f64) {
         self.wavemaker.as_ref().map_or((0.0, 0.0), |(_, w)| {
@@ -317,13 +462,16 @@ impl Solver {
         }
     }
 
-    /// Advances one step, not past `t_end` (the last step is shortened to land on it).
-    ///
-    /// Kick-drift-kick leapfrog in which density is advanced with the positions:
-    /// v½ = vⁿ + ½dt·aⁿ; xⁿ⁺¹ = xⁿ + dt·v½; ρⁿ⁺¹ = ρⁿ + dt·Dρ(xⁿ⁺¹, v½);
-    /// aⁿ⁺¹ = a(xⁿ⁺¹, ρⁿ⁺¹, v½ + ½dt·aⁿ); vⁿ⁺¹ = v½ + ½dt·aⁿ⁺¹.
-    /// The acoustic (ρ ↔ v) coupling is then a leapfrog too, stable up to the CFL limit; a
-    /// predictor–corrector on (ρ, v) together amplifies the shortest acoustic modes.
+    fn sph_solid(&self) -> bool {
+        self.cfg.boundary.model != BoundaryModel::Repulsive
+    }
+
+    fn aux_on(&self) -> bool {
+        self.cfg.xsph.is_some() || self.cfg.shifting.is_some()
+    }
+
+    /// Advances one step, not past `t_end` (the last step is shortened to land on it), with
+    /// the scene's integrator (see [`Integrator`]).
     pub fn step(&mut self, t_end: f64) -> StepInfo {
         let t0 = std::time::Instant::now();
         let (search0, inter0) = (self.profile.search, self.profile.interactions);
@@ -333,35 +481,12 @@ impl Solver {
             dt = (t_end - self.state.time).max(0.0);
             capped = true;
         }
-        let half = 0.5 * dt;
-        let acc = &self.acc;
-        let p = &mut self.p;
-        p.vel
-            .par_iter_mut()
-            .zip(p.pos.par_iter_mut())
-            .zip(p.kind.par_iter())
-            .enumerate()
-            .for_each(|(i, ((v, x), k))| {
-                if k.is_fluid() {
-                    *v += acc[i] * half;
-                    *x += *v * dt;
-                }
-            });
-        self.state.time = if capped { t_end } else { self.state.time + dt };
-        self.move_piston();
-        let lost = self.remove_escaped();
-        self.evaluate(dt, half);
-        let acc = &self.acc;
-        let p = &mut self.p;
-        p.vel
-            .par_iter_mut()
-            .zip(p.kind.par_iter())
-            .enumerate()
-            .for_each(|(i, (v, k))| {
-                if k.is_fluid() {
-                    *v += acc[i] * half;
-                }
-            });
+        let lost = match self.cfg.integrator {
+            Integrator::Leapfrog => self.step_leapfrog(dt, capped, t_end),
+            Integrator::Symplectic | Integrator::PredictorCorrector => {
+                self.step_midpoint(dt, capped, t_end)
+            }
+        };
         self.state.step += 1;
         let (next, limit) = self.next_dt();
         self.state.dt = next;
@@ -377,10 +502,133 @@ impl Solver {
         }
     }
 
-    fn move_piston(&mut self) {
+    /// Kick-drift-kick leapfrog in which density is advanced with the positions:
+    /// v½ = vⁿ + ½dt·aⁿ; xⁿ⁺¹ = xⁿ + dt·(v½ + δv); ρⁿ⁺¹ = ρⁿ + dt·Dρ(xⁿ⁺¹, v½);
+    /// aⁿ⁺¹ = a(xⁿ⁺¹, ρⁿ⁺¹, v½ + ½dt·aⁿ); vⁿ⁺¹ = v½ + ½dt·aⁿ⁺¹ (δv: XSPH and shifting).
+    /// The acoustic (ρ ↔ v) coupling is then a leapfrog too, stable up to the CFL limit.
+    fn step_leapfrog(&mut self, dt: f64, capped: bool, t_end: f64) -> u64 {
+        let half = 0.5 * dt;
+        let (acc, drift) = (&self.acc, &self.drift);
+        let p = &mut self.p;
+        p.vel
+            .par_iter_mut()
+            .zip(p.pos.par_iter_mut())
+            .zip(p.kind.par_iter())
+            .enumerate()
+            .for_each(|(i, ((v, x), k))| {
+                if k.is_fluid() {
+                    *v += acc[i] * half;
+                    *x += (*v + drift[i]) * dt;
+                }
+            });
+        self.state.time = if capped { t_end } else { self.state.time + dt };
+        self.move_piston(self.state.time);
+        let lost = self.remove_escaped();
+        let (pp, vp) = self.evaluate(dt, half);
+        self.ledger_trapezoid(dt, pp, vp);
+        let acc = &self.acc;
+        let p = &mut self.p;
+        p.vel
+            .par_iter_mut()
+            .zip(p.kind.par_iter())
+            .enumerate()
+            .for_each(|(i, (v, k))| {
+                if k.is_fluid() {
+                    *v += acc[i] * half;
+                }
+            });
+        lost
+    }
+
+    /// The symplectic and predictor–corrector schemes: predict to the half step with the last
+    /// rates (x, v, ρ), evaluate there once, then
+    /// vⁿ⁺¹ = vⁿ + dt·a½, xⁿ⁺¹ = xⁿ + dt·(vⁿ + vⁿ⁺¹)/2 + dt·δv, and
+    /// ρⁿ⁺¹ = ρⁿ(2−ε)/(2+ε) with ε = −(Dρ½/ρ½)dt (symplectic) or ρⁿ + dt·Dρ½
+    /// (predictor–corrector). Boundary densities follow the same rule (floored at ρ0).
+    fn step_midpoint(&mut self, dt: f64, capped: bool, t_end: f64) -> u64 {
+        let half = 0.5 * dt;
+        let saved = self.saved.get_or_insert_with(Particles::default);
+        saved.clone_from(&self.p);
+        let rho0 = self.eos.rho0;
+        let (acc, drho, drift) = (&self.acc, &self.drho, &self.drift);
+        let p = &mut self.p;
+        p.vel
+            .par_iter_mut()
+            .zip(p.pos.par_iter_mut())
+            .zip(p.rho.par_iter_mut())
+            .zip(p.kind.par_iter())
+            .enumerate()
+            .for_each(|(i, (((v, x), r), k))| {
+                if k.is_fluid() {
+                    *x += (*v + drift[i]) * half;
+                    *v += acc[i] * half;
+                    *r += drho[i] * half;
+                } else if drho[i] != 0.0 {
+                    *r = (*r + drho[i] * half).max(rho0);
+                }
+            });
+        let t_half = self.state.time + half;
+        self.move_piston(t_half);
+        let (pp, vp) = self.evaluate(0.0, 0.0);
+        // Midpoint rule for the ledger.
+        let e = &mut self.state.energy;
+        e.paddle_work += dt * pp;
+        e.viscous_dissipation -= dt * vp;
+        e.paddle_power = pp;
+        e.dissipation_rate = -vp;
+        let symplectic = self.cfg.integrator == Integrator::Symplectic;
+        let saved = self.saved.as_ref().expect("saved above");
+        let (acc, drho, drift) = (&self.acc, &self.drho, &self.drift);
+        let eos = self.eos;
+        let p = &mut self.p;
+        p.vel
+            .par_iter_mut()
+            .zip(p.pos.par_iter_mut())
+            .zip(p.rho.par_iter_mut())
+            .zip(p.pressure.par_iter_mut())
+            .zip(p.kind.par_iter())
+            .enumerate()
+            .for_each(|(i, ((((v, x), r), pr), k))| {
+                let r_n = saved.rho[i];
+                let new_rho = |r_half: f64| {
+                    if symplectic {
+                        let eps = -drho[i] / r_half * dt;
+                        r_n * (2.0 - eps) / (2.0 + eps)
+                    } else {
+                        r_n + dt * drho[i]
+                    }
+                };
+                if k.is_fluid() {
+                    let v_n = saved.vel[i];
+                    *v = v_n + acc[i] * dt;
+                    *x = saved.pos[i] + (v_n + *v) * half + drift[i] * dt;
+                    *r = new_rho(*r);
+                    *pr = eos.pressure(*r);
+                } else if drho[i] != 0.0 {
+                    *r = new_rho(*r).max(rho0);
+                    *pr = eos.pressure(*r);
+                } else if *r != r_n {
+                    *r = r_n;
+                    *pr = eos.pressure(r_n);
+                }
+            });
+        self.state.time = if capped { t_end } else { self.state.time + dt };
+        self.move_piston(self.state.time);
+        self.remove_escaped()
+    }
+
+    fn ledger_trapezoid(&mut self, dt: f64, paddle_power: f64, visc_power: f64) {
+        let e = &mut self.state.energy;
+        e.paddle_work += 0.5 * dt * (e.paddle_power + paddle_power);
+        e.viscous_dissipation += 0.5 * dt * (e.dissipation_rate - visc_power);
+        e.paddle_power = paddle_power;
+        e.dissipation_rate = -visc_power;
+    }
+
+    fn move_piston(&mut self, t: f64) {
         if let Some((n, w)) = &self.wavemaker {
-            let d = w.displacement(self.state.time);
-            let v = *n * w.velocity(self.state.time);
+            let d = w.displacement(t);
+            let v = *n * w.velocity(t);
             for (&i, base) in self.piston_slots.iter().zip(&self.piston_base) {
                 self.p.pos[i] = base + n * d;
                 self.p.vel[i] = v;
@@ -404,18 +652,20 @@ impl Solver {
         }
         let keep: Vec<bool> = (0..p.len()).map(|i| !escaped(i)).collect();
         let removed = keep.iter().filter(|&&k| !k).count() as u64;
-        {
-            self.p.retain(|i| keep[i]);
-            let mut j = 0;
-            for (i, &k) in keep.iter().enumerate() {
-                if k {
-                    self.acc[j] = self.acc[i];
-                    j += 1;
-                }
+        self.p.retain(|i| keep[i]);
+        let mut j = 0;
+        for (i, &k) in keep.iter().enumerate() {
+            if k {
+                self.acc[j] = self.acc[i];
+                self.drho[j] = self.drho[i];
+                self.drift[j] = self.drift[i];
+                j += 1;
             }
-            self.acc.truncate(j);
-            self.state.lost += removed;
         }
+        self.acc.truncate(j);
+        self.drho.truncate(j);
+        self.drift.truncate(j);
+        self.state.lost += removed;
         removed
     }
 
@@ -424,12 +674,21 @@ impl Solver {
     /// equilibrium instead of settling onto walls at ρ0.
     fn init_boundary_density(&mut self) {
         self.pack();
-        let (grid, fluid, kernel) = (&self.grid, &self.packed_fluid, self.model.kernel);
+        let rho = with_kernel!(self.kernel, k => self.boundary_density(k));
+        let eos = self.eos;
+        for (s, &i) in self.grid.solid.order.iter().enumerate() {
+            let i = i as usize;
+            self.p.rho[i] = rho[s];
+            self.p.pressure[i] = eos.pressure(rho[s]);
+        }
+    }
+
+    fn boundary_density<K: Kernel>(&self, kernel: K) -> Vec<f64> {
+        let (grid, fluid) = (&self.grid, &self.packed_fluid);
         let eos = self.eos;
         let g = self.cfg.gravity;
         let support2 = kernel.support().powi(2);
-        let rho: Vec<f64> = self
-            .packed_solid
+        self.packed_solid
             .par_iter()
             .map(|a| {
                 let (mut num, mut den) = (0.0, 0.0);
@@ -450,12 +709,7 @@ impl Solver {
                     a.rho
                 }
             })
-            .collect();
-        for (s, &i) in self.grid.solid.order.iter().enumerate() {
-            let i = i as usize;
-            self.p.rho[i] = rho[s];
-            self.p.pressure[i] = eos.pressure(rho[s]);
-        }
+            .collect()
     }
 
     /// Builds the cell lists and packs both kinds in cell order.
@@ -477,28 +731,95 @@ impl Solver {
         );
     }
 
+    /// The continuity pass with the scene's kernel, diffusion and boundary model.
+    fn continuity(&mut self) {
+        with_kernel!(self.kernel, k => match self.diffusion {
+            DiffusionImpl::None => self.continuity_kd(k, NoDiffusion),
+            DiffusionImpl::Molteni(d) => self.continuity_kd(k, d),
+            DiffusionImpl::Fourtakas(d) => self.continuity_kd(k, d),
+        })
+    }
+
+    fn continuity_kd<K: Kernel, D: Diffusion>(&mut self, kernel: K, diffusion: D) {
+        let inp = ContinuityIn {
+            kernel,
+            diffusion,
+            grid: &self.grid,
+            fluid: &self.packed_fluid,
+            solid: &self.packed_solid,
+            r02: self.model.r0 * self.model.r0,
+        };
+        let (rates, solid, aux, lists) = (
+            &mut self.rates,
+            &mut self.drho_solid,
+            &mut self.aux,
+            &mut self.neighbours,
+        );
+        let sph = self.cfg.boundary.model != BoundaryModel::Repulsive;
+        let aux_on = self.cfg.xsph.is_some() || self.cfg.shifting.is_some();
+        match (sph, aux_on) {
+            (true, false) => {
+                forces::continuity::<K, D, true, false>(&inp, rates, solid, aux, lists)
+            }
+            (true, true) => forces::continuity::<K, D, true, true>(&inp, rates, solid, aux, lists),
+            (false, false) => {
+                forces::continuity::<K, D, false, false>(&inp, rates, solid, aux, lists)
+            }
+            (false, true) => {
+                forces::continuity::<K, D, false, true>(&inp, rates, solid, aux, lists)
+            }
+        }
+    }
+
+    /// The momentum pass with the scene's viscosity and boundary model.
+    fn momentum(&mut self) {
+        match self.viscosity {
+            ViscosityImpl::Cleary(v) => self.momentum_v(v),
+            ViscosityImpl::Artificial(v) => self.momentum_v(v),
+            ViscosityImpl::Laminar(v) => self.momentum_v(v),
+        }
+    }
+
+    fn momentum_v<V: Viscosity>(&mut self, visc: V) {
+        let args = (
+            &self.model,
+            visc,
+            &self.packed_fluid[..],
+            &self.packed_solid[..],
+            &self.neighbours[..],
+        );
+        let out = &mut self.rates;
+        match self.cfg.boundary.model {
+            BoundaryModel::DynamicRepulsive => {
+                forces::momentum::<V, true, true>(args.0, args.1, args.2, args.3, args.4, out)
+            }
+            BoundaryModel::Dynamic => {
+                forces::momentum::<V, true, false>(args.0, args.1, args.2, args.3, args.4, out)
+            }
+            BoundaryModel::Repulsive => {
+                forces::momentum::<V, false, true>(args.0, args.1, args.2, args.3, args.4, out)
+            }
+        }
+    }
+
     /// Builds the cell lists, advances density by `dt` with the continuity equation at the
     /// current positions and velocities, then evaluates accelerations with velocities
-    /// predicted `half_dt` ahead (for the viscous term).
-    fn evaluate(&mut self, dt: f64, half_dt: f64) {
+    /// predicted `half_dt` ahead (for the viscous term). Returns the paddle power and the
+    /// viscous power (≤ 0) of this evaluation [W].
+    fn evaluate(&mut self, dt: f64, half_dt: f64) -> (f64, f64) {
         let t0 = std::time::Instant::now();
         self.pack();
         let t1 = std::time::Instant::now();
         self.profile.search += (t1 - t0).as_secs_f64();
         let eos = self.eos;
-        self.rates.resize(self.packed_fluid.len(), Rates::default());
+        let nf = self.packed_fluid.len();
+        self.rates.resize(nf, Rates::default());
+        if self.aux_on() {
+            self.aux.resize(nf, Aux::default());
+        }
         self.drho_solid.resize(self.packed_solid.len(), 0.0);
-        self.neighbours
-            .resize_with(self.packed_fluid.len(), Vec::new);
-        forces::continuity(
-            &self.model,
-            &self.grid,
-            &self.packed_fluid,
-            &self.packed_solid,
-            &mut self.rates,
-            &mut self.drho_solid,
-            &mut self.neighbours,
-        );
+        self.neighbours.resize_with(nf, Vec::new);
+        self.continuity();
         // New density (and pressure) and predicted velocity into the packed state. Boundary
         // density never falls below ρ0 (no suction holding fluid to walls).
         let acc = &self.acc;
@@ -513,22 +834,18 @@ impl Solver {
                 b.p_over_rho2 = eos.pressure(b.rho) / (b.rho * b.rho);
             });
         let rho0 = eos.rho0;
-        self.packed_solid
-            .par_iter_mut()
-            .zip(self.drho_solid.par_iter())
-            .for_each(|(b, &d)| {
-                if d != 0.0 {
-                    b.rho = (b.rho + dt * d).max(rho0);
-                    b.p_over_rho2 = eos.pressure(b.rho) / (b.rho * b.rho);
-                }
-            });
-        forces::momentum(
-            &self.model,
-            &self.packed_fluid,
-            &self.packed_solid,
-            &self.neighbours,
-            &mut self.rates,
-        );
+        if dt != 0.0 {
+            self.packed_solid
+                .par_iter_mut()
+                .zip(self.drho_solid.par_iter())
+                .for_each(|(b, &d)| {
+                    if d != 0.0 {
+                        b.rho = (b.rho + dt * d).max(rho0);
+                        b.p_over_rho2 = eos.pressure(b.rho) / (b.rho * b.rho);
+                    }
+                });
+        }
+        self.momentum();
         self.profile.interactions += t1.elapsed().as_secs_f64();
         let mut pairs = 0u64;
         let (mut paddle_power, mut visc_power) = (0.0, 0.0);
@@ -536,24 +853,26 @@ impl Solver {
             let (r, b) = (&self.rates[s], &self.packed_fluid[s]);
             let i = i as usize;
             self.acc[i] = r.acc;
+            self.drho[i] = r.drho;
             self.p.rho[i] = b.rho;
             self.p.pressure[i] = eos.pressure(b.rho);
             pairs += u64::from(r.neighbours);
             paddle_power += b.mass * r.boundary_power;
             visc_power += b.mass * r.visc_power;
         }
-        // Trapezoidal rule over the step just taken (dt = 0 at the initial evaluation).
-        let e = &mut self.state.energy;
-        e.paddle_work += 0.5 * dt * (e.paddle_power + paddle_power);
-        e.viscous_dissipation += 0.5 * dt * (e.dissipation_rate - visc_power);
-        e.paddle_power = paddle_power;
-        e.dissipation_rate = -visc_power;
-        for (s, &i) in self.grid.solid.order.iter().enumerate() {
-            if self.drho_solid[s] != 0.0 {
+        if self.sph_solid() {
+            for (s, &i) in self.grid.solid.order.iter().enumerate() {
                 let i = i as usize;
-                self.p.rho[i] = self.packed_solid[s].rho;
-                self.p.pressure[i] = eos.pressure(self.p.rho[i]);
+                let d = self.drho_solid[s];
+                self.drho[i] = d;
+                if d != 0.0 && dt != 0.0 {
+                    self.p.rho[i] = self.packed_solid[s].rho;
+                    self.p.pressure[i] = eos.pressure(self.p.rho[i]);
+                }
             }
+        }
+        if self.aux_on() {
+            self.update_drift();
         }
         self.pairs = pairs;
         let fluid = self.grid.fluid.order.len();
@@ -562,6 +881,28 @@ impl Solver {
         } else {
             0.0
         };
+        (paddle_power, visc_power)
+    }
+
+    /// Extra drift velocity of each fluid particle from XSPH (ε Σ ...) and shifting
+    /// (−A h |v| ∇C, zero on the free surface where ∇·r is below the threshold).
+    fn update_drift(&mut self) {
+        let eps = self.cfg.xsph.as_ref().map_or(0.0, |x| x.epsilon);
+        let (a_shift, tfs) = self.cfg.shifting.as_ref().map_or((0.0, 0.0), |s| {
+            let default = if self.dimensions == 2 { 1.5 } else { 2.75 };
+            (s.coefficient, s.surface_threshold.unwrap_or(default))
+        });
+        let h = self.derived.h;
+        let (order, aux, packed) = (&self.grid.fluid.order, &self.aux, &self.packed_fluid);
+        let drift = &mut self.drift;
+        for (s, &i) in order.iter().enumerate() {
+            let x = &aux[s];
+            let mut d = x.xsph * eps;
+            if a_shift > 0.0 && x.div_r >= tfs {
+                d -= x.grad_c * (a_shift * h * packed[s].vel.norm());
+            }
+            drift[i as usize] = d;
+        }
     }
 
     /// The next time step and the condition that limits it.
@@ -587,7 +928,14 @@ impl Solver {
                 best = (dt_f, DtLimit::Force);
             }
         }
-        let nu = self.derived.mu / self.eos.rho0;
+        let nu = match self.cfg.viscosity.model {
+            // Artificial viscosity's effective ν = α h c_s/(2(d+2)).
+            ViscosityModel::Artificial => {
+                self.cfg.viscosity.alpha.unwrap_or(0.0) * h * self.derived.sound_speed
+                    / (2.0 * (f64::from(self.dimensions) + 2.0))
+            }
+            _ => self.derived.mu / self.eos.rho0,
+        };
         if nu > 0.0 {
             let dt_v = self.cfg.viscous_factor * h * h / nu;
             if dt_v < best.0 {
@@ -601,4 +949,15 @@ impl Solver {
         }
         best
     }
+}
+
+/// The per-slot rates of the last evaluation that a restart needs.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SlotRates {
+    /// Accelerations [m/s²].
+    pub acc: Vec<Vec3>,
+    /// Density rates Dρ/dt [kg/m³/s].
+    pub drho: Vec<f64>,
+    /// Extra drift velocities (XSPH and shifting) [m/s].
+    pub drift: Vec<Vec3>,
 }

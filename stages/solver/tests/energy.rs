@@ -39,6 +39,7 @@ fn free_block_conserves_energy() {
         repulsion_radius: dp,
         rho0: 1000.0,
         water_depth: 1.0,
+        dimensions: 3,
         wavemaker: None,
     };
     let mut s = Solver::new(&cfg, gen);

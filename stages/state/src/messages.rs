@@ -153,4 +153,8 @@ pub struct Checkpoint {
     pub particles: Particles,
     /// Acceleration of each particle from the last evaluation (the leapfrog's first kick).
     pub acc: Vec<crate::Vec3>,
+    /// Density rate Dρ/dt of each particle from the last evaluation (the predictors' input).
+    pub drho: Vec<f64>,
+    /// Extra drift velocity (XSPH + shifting) of each particle from the last evaluation.
+    pub drift: Vec<crate::Vec3>,
 }

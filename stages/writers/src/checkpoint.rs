@@ -15,7 +15,8 @@
 //! instants, initial potential energy (f64); the energy ledger: paddle work, viscous
 //! dissipation, paddle power, dissipation rate (f64 each); particle count n (u64); then the
 //! arrays as blocks: id (u32 × n), kind (u8 × n), position (f64 × 3n, xyz interleaved),
-//! velocity (f64 × 3n), density, pressure, mass (f64 × n each), acceleration (f64 × 3n);
+//! velocity (f64 × 3n), density, pressure, mass (f64 × n each), acceleration (f64 × 3n),
+//! density rate (f64 × n), extra drift velocity (f64 × 3n);
 //! then the number of named sections (u64) and each section's name and bytes (u64 length +
 //! bytes each). Version 1 (no ledger, no sections) is refused with a clear error.
 //!
@@ -127,6 +128,8 @@ pub fn encode_checkpoint(c: &Checkpoint, level: i32) -> Result<Vec<u8>, std::io:
     p.pressure.iter().for_each(|&v| b.f64(v));
     p.mass.iter().for_each(|&v| b.f64(v));
     b.vecs(&c.acc);
+    c.drho.iter().for_each(|&v| b.f64(v));
+    b.vecs(&c.drift);
     b.u64(c.sections.len() as u64);
     for (name, bytes) in &c.sections {
         b.str(name);
@@ -198,8 +201,8 @@ fn decode_body(body: &[u8]) -> Option<Checkpoint> {
         dissipation_rate: r.f64()?,
     };
     let n = usize::try_from(r.u64()?).ok()?;
-    // Every particle takes 97 bytes; refuse counts the body cannot hold before allocating.
-    if n.checked_mul(97)? > body.len() {
+    // Every particle takes 129 bytes; refuse counts the body cannot hold before allocating.
+    if n.checked_mul(129)? > body.len() {
         return None;
     }
     let id = (0..n).map(|_| r.u32()).collect::<Option<Vec<_>>>()?;
@@ -217,6 +220,8 @@ fn decode_body(body: &[u8]) -> Option<Checkpoint> {
     let pressure = (0..n).map(|_| r.f64()).collect::<Option<Vec<_>>>()?;
     let mass = (0..n).map(|_| r.f64()).collect::<Option<Vec<_>>>()?;
     let acc = r.vecs(n)?;
+    let drho = (0..n).map(|_| r.f64()).collect::<Option<Vec<_>>>()?;
+    let drift = r.vecs(n)?;
     let count = usize::try_from(r.u64()?).ok()?;
     if count > body.len() {
         return None;
@@ -254,6 +259,8 @@ fn decode_body(body: &[u8]) -> Option<Checkpoint> {
             mass,
         },
         acc,
+        drho,
+        drift,
     })
 }
 
@@ -498,6 +505,10 @@ mod tests {
             ],
             acc: (0..50)
                 .map(|i| Vec3::new(i as f64, 1.0 / 3.0, f64::MIN_POSITIVE))
+                .collect(),
+            drho: (0..50).map(|i| -0.5 * i as f64).collect(),
+            drift: (0..50)
+                .map(|i| Vec3::new(0.0, 1e-9 * i as f64, -0.0))
                 .collect(),
             particles: p,
         }

@@ -1,0 +1,118 @@
+//! The effects a scene may name beyond the paper's model, each with its parameters and a
+//! default. What a scene does not name is not computed: the pair loops are generic over the
+//! enabled terms and monomorphised per combination (see `forces.rs`), so a disabled term
+//! leaves no branch in the loop.
+
+use serde::{Deserialize, Serialize};
+
+/// `solver.kernel`: the smoothing kernel (support 2h for both).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KernelChoice {
+    /// Cubic B-spline (Monaghan 1992): the paper's kernel.
+    #[default]
+    CubicSpline,
+    /// Wendland C2 (Wendland 1995): no pairing instability, smoother pressure fields; the
+    /// DualSPHysics default.
+    WendlandC2,
+}
+
+/// `solver.viscosity.model`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ViscosityModel {
+    /// Cleary's term of eq. (4): ξ/(ρaρb)·4μaμb/(μa+μb)·(v_ab·r_ab)/(r_ab²+η²), with μ from
+    /// `mu` or `alpha`.
+    #[default]
+    Cleary,
+    /// Monaghan's artificial viscosity Π_ab = −α c_s h (v_ab·r_ab)/((r_ab²+η²) ρ̄_ab) for
+    /// approaching pairs, with α = `alpha` (DualSPHysics' "Artificial", typical 0.01–0.1).
+    Artificial,
+    /// Laminar viscosity (Lo & Shao 2002): 4ν (r_ab·∇W)/((ρa+ρb)(r_ab²+η²)) v_ab with
+    /// ν = μ/ρ0 from `mu` (or `alpha` as for Cleary).
+    Laminar,
+}
+
+/// `[solver.density_diffusion]`: a diffusive term in the continuity equation that removes
+/// the pressure noise of weakly compressible SPH. Fluid–fluid pairs only.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DensityDiffusionConfig {
+    /// `none` (the paper), `molteni` (Molteni & Colagrossi 2009, δ-SPH) or `fourtakas`
+    /// (Fourtakas et al. 2019: the same term on the dynamic density, ρ minus its
+    /// hydrostatic part, so it does not drive a still column away from hydrostatics).
+    pub model: DiffusionModel,
+    /// δ. Default 0.1 (the usual value).
+    pub delta: Option<f64>,
+}
+
+/// The density diffusion term.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DiffusionModel {
+    /// No diffusion (the paper).
+    #[default]
+    None,
+    /// Molteni & Colagrossi (2009): 2δhc_s Σ (m_b/ρ_b)(ρ_b−ρ_a) r_ab·∇W/(r²+η²).
+    Molteni,
+    /// Fourtakas, Domínguez, Vacondio & Rogers (2019): as Molteni on ρ − ρ_hydrostatic.
+    Fourtakas,
+}
+
+/// `solver.boundary.model`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundaryModel {
+    /// Dynamic boundary particles (Crespo et al. 2007) plus Monaghan's repulsion closer than
+    /// r0: the default, no fluid crosses a wall.
+    #[default]
+    DynamicRepulsive,
+    /// Dynamic boundary particles only (DualSPHysics' DBC).
+    Dynamic,
+    /// Monaghan's (1994) repulsive boundary particles only: boundary particles take no part
+    /// in the SPH sums and push fluid away closer than r0.
+    Repulsive,
+}
+
+/// `solver.integrator`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Integrator {
+    /// Kick–drift–kick leapfrog with density advanced with the positions (default).
+    #[default]
+    Leapfrog,
+    /// DualSPHysics' symplectic position-Verlet: half-step predictor, one evaluation at the
+    /// midpoint, density corrected by ρ(2−ε)/(2+ε), ε = −(Dρ/ρ)·dt.
+    Symplectic,
+    /// Monaghan's predictor–corrector (SPHysics): predict to the half step with the last
+    /// rates, evaluate there, correct, extrapolate to the full step.
+    PredictorCorrector,
+}
+
+/// `[solver.xsph]`: XSPH velocity correction (Monaghan 1989): particles move with
+/// v + ε Σ_b 2m_b/(ρa+ρb) (v_b − v_a) W_ab (fluid neighbours).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct XsphConfig {
+    /// ε. Typical 0.5 (Monaghan), range (0, 1].
+    pub epsilon: f64,
+}
+
+/// `[solver.shifting]`: particle shifting (Skillen et al. 2013, as in DualSPHysics): each
+/// step a fluid particle moves by δr = −A h |v| dt ∇C, ∇C = Σ_b (m_b/ρ_b) ∇W_ab, which keeps
+/// the particle distribution regular. Free surface: no shift where ∇·r < `surface_threshold`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShiftingConfig {
+    /// A. Default 2 (Skillen et al.).
+    #[serde(default = "default_shift_a")]
+    pub coefficient: f64,
+    /// ∇·r below which a particle counts as on the free surface and is not shifted. Default
+    /// 2.75 in 3D and 1.5 in 2D (bulk values 3 and 2; DualSPHysics' ShiftTFS).
+    #[serde(default)]
+    pub surface_threshold: Option<f64>,
+}
+
+fn default_shift_a() -> f64 {
+    2.0
+}
