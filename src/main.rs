@@ -111,6 +111,11 @@ fn check(p: &Prepared) {
         "V = {:.3} m/s, c_s = {:.3} m/s, boundary strength D = {:.4e} m²/s²",
         d.velocity, d.sound_speed, d.strength
     );
+    println!(
+        "effects in force: {}",
+        runup_solver::effects_in_force(&p.scene.solver, g.dimensions, g.wavemaker.is_some())
+            .join(", ")
+    );
     let mem = n * BYTES_PER_PARTICLE;
     println!(
         "memory estimate: {:.1} MiB ({} B/particle)",

@@ -5,19 +5,7 @@ mod common;
 use runup_solver::Solver;
 use runup_state::Kind;
 
-/// Martin & Moyce (1952), Fig. 3, n² = 2 (column height 2a), a = 2.25 in: surge front
-/// (T = t·sqrt(2g/a), Z = x/a), digitised by the PySPH authors (pypr/pysph,
-/// `pysph/examples/db_exp_data.py`, BSD-3), as in
-/// `../shared/data/dam_break/martin_moyce_1952_a225in.txt`; the points before the front
-/// reaches x = 5a.
-const MARTIN_MOYCE: [(f64, f64); 6] = [
-    (0.832, 1.217),
-    (1.219, 1.474),
-    (1.997, 2.292),
-    (2.547, 2.995),
-    (3.345, 4.134),
-    (4.034, 4.944),
-];
+use common::MARTIN_MOYCE;
 
 /// A 3D slab (4 dp wide between side walls), a = 0.1 m, dp = a/16, in a tank 6a long.
 ///

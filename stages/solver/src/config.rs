@@ -82,10 +82,11 @@ pub struct ViscosityConfig {
     /// with parameter α in 3D (ν = α h c_s / (2(d+2)), Monaghan 2005, Rep. Prog. Phys. 68).
     /// Overrides `mu`. Typical 0.01–0.1.
     pub alpha: Option<f64>,
-    /// Cleary's factor ξ. Default 4.96333, the value Cleary (1996, SPH Technical Note 8) fitted
-    /// to Couette flow for the cubic spline and quoted by Cleary & Monaghan (1999, J. Comput.
-    /// Phys. 148) for the analogous conduction term.
-    pub xi: f64,
+    /// Cleary's factor ξ. Default 4.96333 in 3D, the value Cleary (1996, SPH Technical Note
+    /// 8) fitted to Couette flow for the cubic spline and quoted by Cleary & Monaghan (1999,
+    /// J. Comput. Phys. 148) for the analogous conduction term; 4 in 2D (the projected form's
+    /// effective viscosity is ξμ/(ρ(d+2)), so ξ ≈ d + 2 gives ν = μ/ρ).
+    pub xi: Option<f64>,
     /// η² as a fraction of h² (the singularity guard). Default 0.01 (η = 0.1 h, Monaghan 1992).
     pub eta2: f64,
 }
@@ -96,7 +97,7 @@ impl Default for ViscosityConfig {
             model: ViscosityModel::default(),
             mu: 1.0e-3,
             alpha: None,
-            xi: 4.96333,
+            xi: None,
             eta2: 0.01,
         }
     }
@@ -135,6 +136,14 @@ fn in_range(key: &str, v: f64, lo: f64, hi: f64, why: &str) -> Result<(), String
         Err(format!(
             "{key} = {v}: allowed range is [{lo}, {hi}] ({why})"
         ))
+    }
+}
+
+impl ViscosityConfig {
+    /// Cleary's ξ in force for `dimensions`.
+    pub fn xi(&self, dimensions: u8) -> f64 {
+        self.xi
+            .unwrap_or(if dimensions == 2 { 4.0 } else { 4.96333 })
     }
 }
 
@@ -188,13 +197,9 @@ impl SolverConfig {
                 "artificial-viscosity equivalent",
             )?;
         }
-        in_range(
-            "solver.viscosity.xi",
-            self.viscosity.xi,
-            0.0,
-            100.0,
-            "Cleary's factor",
-        )?;
+        if let Some(xi) = self.viscosity.xi {
+            in_range("solver.viscosity.xi", xi, 0.0, 100.0, "Cleary's factor")?;
+        }
         in_range(
             "solver.viscosity.eta2",
             self.viscosity.eta2,

@@ -116,3 +116,58 @@ pub struct ShiftingConfig {
 fn default_shift_a() -> f64 {
     2.0
 }
+
+/// The scene-file name of an effect choice (as `runup check` prints it).
+pub trait EffectName {
+    /// The name the scene file uses.
+    fn name(&self) -> &'static str;
+}
+
+impl EffectName for KernelChoice {
+    fn name(&self) -> &'static str {
+        match self {
+            Self::CubicSpline => "cubic_spline",
+            Self::WendlandC2 => "wendland_c2",
+        }
+    }
+}
+
+impl EffectName for ViscosityModel {
+    fn name(&self) -> &'static str {
+        match self {
+            Self::Cleary => "cleary",
+            Self::Artificial => "artificial",
+            Self::Laminar => "laminar",
+        }
+    }
+}
+
+impl EffectName for DiffusionModel {
+    fn name(&self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Molteni => "molteni",
+            Self::Fourtakas => "fourtakas",
+        }
+    }
+}
+
+impl EffectName for BoundaryModel {
+    fn name(&self) -> &'static str {
+        match self {
+            Self::DynamicRepulsive => "dynamic_repulsive",
+            Self::Dynamic => "dynamic",
+            Self::Repulsive => "repulsive",
+        }
+    }
+}
+
+impl EffectName for Integrator {
+    fn name(&self) -> &'static str {
+        match self {
+            Self::Leapfrog => "leapfrog",
+            Self::Symplectic => "symplectic",
+            Self::PredictorCorrector => "predictor_corrector",
+        }
+    }
+}

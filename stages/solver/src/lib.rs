@@ -20,7 +20,7 @@ mod kernel;
 
 pub use config::{BoundaryConfig, SolverConfig, ViscosityConfig};
 pub use effects::{
-    BoundaryModel, DensityDiffusionConfig, DiffusionModel, Integrator, KernelChoice,
+    BoundaryModel, DensityDiffusionConfig, DiffusionModel, EffectName, Integrator, KernelChoice,
     ShiftingConfig, ViscosityModel, XsphConfig,
 };
 pub use eos::Tait;
@@ -90,20 +90,18 @@ pub fn derive(cfg: &SolverConfig, gen: &Generated) -> Derived {
 pub fn effects_in_force(cfg: &SolverConfig, dimensions: u8, has_wavemaker: bool) -> Vec<String> {
     let mut v = vec![
         format!("{dimensions}D"),
-        format!("kernel: {:?}", cfg.kernel).to_lowercase(),
-        format!("viscosity: {:?}", cfg.viscosity.model).to_lowercase(),
-        format!("boundary: {:?}", cfg.boundary.model).to_lowercase(),
-        format!("integrator: {:?}", cfg.integrator).to_lowercase(),
+        format!("kernel {}", cfg.kernel.name()),
+        format!("viscosity {}", cfg.viscosity.model.name()),
+        format!("boundary {}", cfg.boundary.model.name()),
+        format!("integrator {}", cfg.integrator.name()),
     ];
-    if cfg.density_diffusion.model != DiffusionModel::None {
-        v.push(
-            format!(
-                "density diffusion: {:?} (δ = {})",
-                cfg.density_diffusion.model,
-                cfg.density_diffusion.delta.unwrap_or(0.1)
-            )
-            .to_lowercase(),
-        );
+    let dd = &cfg.density_diffusion;
+    if dd.model != DiffusionModel::None {
+        v.push(format!(
+            "density diffusion {} (δ = {})",
+            dd.model.name(),
+            dd.delta.unwrap_or(0.1)
+        ));
     }
     if let Some(x) = &cfg.xsph {
         v.push(format!("xsph (ε = {})", x.epsilon));
@@ -260,7 +258,7 @@ impl Solver {
         };
         let viscosity = match cfg.viscosity.model {
             ViscosityModel::Cleary => ViscosityImpl::Cleary(Cleary {
-                k: cfg.viscosity.xi * 2.0 * derived.mu,
+                k: cfg.viscosity.xi(dim) * 2.0 * derived.mu,
                 eta2,
             }),
             ViscosityModel::Artificial => ViscosityImpl::Artificial(Artificial {
@@ -540,13 +538,22 @@ impl Solver {
         lost
     }
 
-    /// The symplectic and predictor–corrector schemes: predict to the half step with the last
-    /// rates (x, v, ρ), evaluate there once, then
-    /// vⁿ⁺¹ = vⁿ + dt·a½, xⁿ⁺¹ = xⁿ + dt·(vⁿ + vⁿ⁺¹)/2 + dt·δv, and
-    /// ρⁿ⁺¹ = ρⁿ(2−ε)/(2+ε) with ε = −(Dρ½/ρ½)dt (symplectic) or ρⁿ + dt·Dρ½
-    /// (predictor–corrector). Boundary densities follow the same rule (floored at ρ0).
+    /// The symplectic and predictor–corrector schemes (two evaluations per step): evaluate at
+    /// the start of the step, predict to the half step, x½ = xⁿ + ½dt·vⁿ, v½ = vⁿ + ½dt·aⁿ,
+    /// ρ½ = ρⁿ + ½dt·Dρⁿ, evaluate there, then vⁿ⁺¹ = vⁿ + dt·a½,
+    /// xⁿ⁺¹ = xⁿ + dt·(vⁿ + vⁿ⁺¹)/2 + dt·δv, and
+    /// - symplectic (DualSPHysics' `ComputeSymplecticCorr`): ρⁿ⁺¹ = ρⁿ(2−ε)/(2+ε) with
+    ///   ε = −(Dρ½/ρ½)dt;
+    /// - predictor–corrector (SPHysics): ρⁿ⁺¹ = ρⁿ + dt·Dρ½.
+    ///
+    /// Boundary densities follow the same density rule (floored at ρ0).
     fn step_midpoint(&mut self, dt: f64, capped: bool, t_end: f64) -> u64 {
         let half = 0.5 * dt;
+        // Rates at the start of the step (a second evaluation per step: reusing the previous
+        // midpoint's rates instead makes both schemes unstable to acoustic modes).
+        if self.state.step > 0 {
+            self.evaluate(0.0, 0.0);
+        }
         let saved = self.saved.get_or_insert_with(Particles::default);
         saved.clone_from(&self.p);
         let rho0 = self.eos.rho0;

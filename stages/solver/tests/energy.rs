@@ -2,7 +2,7 @@
 //! velocity field keeps kinetic + internal (Tait) energy constant.
 
 use runup_particles::{Domain, Generated};
-use runup_solver::{Solver, SolverConfig, Tait};
+use runup_solver::{EffectName, Integrator, Solver, SolverConfig, Tait};
 use runup_state::{Kind, Particles, Vec3};
 
 /// 12³ particles, |v| ≈ 0.1 m/s, c_s = 10 m/s, inviscid, 1500 steps (≈ 2.9 s, ~40 acoustic
@@ -11,11 +11,40 @@ use runup_state::{Kind, Particles, Vec3};
 /// grew energy ×40 over the same run.
 #[test]
 fn free_block_conserves_energy() {
-    let mut cfg = SolverConfig {
+    let cfg = SolverConfig {
         gravity: 0.0,
         characteristic_velocity: Some(1.0),
         ..SolverConfig::default()
     };
+    let d = run(cfg);
+    assert!(d.abs() < 0.01, "leapfrog: relative energy change {d}");
+}
+
+/// The same free block with the other integrators (two evaluations per step each). Measured:
+/// |ΔE|/E0 = 4.6e-3 for both after 1500 steps at CFL 0.3; bound 2%. (Predicting with the
+/// previous step's midpoint rates instead of fresh ones grew the energy ×800: the second
+/// evaluation is what makes these schemes stable.)
+#[test]
+fn free_block_energy_with_each_integrator() {
+    for integrator in [Integrator::Symplectic, Integrator::PredictorCorrector] {
+        let cfg = SolverConfig {
+            gravity: 0.0,
+            characteristic_velocity: Some(1.0),
+            integrator,
+            ..SolverConfig::default()
+        };
+        let d = run(cfg);
+        println!("{}: relative energy change {d:.3e}", integrator.name());
+        assert!(
+            d.abs() < 0.02,
+            "{}: relative energy change {d}",
+            integrator.name()
+        );
+    }
+}
+
+/// Runs the block for 1500 steps; returns (E − E0)/E0.
+fn run(mut cfg: SolverConfig) -> f64 {
     cfg.viscosity.mu = 0.0;
     let dp = 0.05;
     let mut p = Particles::default();
@@ -70,5 +99,5 @@ fn free_block_conserves_energy() {
         "E0 = {e0:.6e} J, E = {e1:.6e} J, relative change {:.3e}",
         (e1 - e0) / e0
     );
-    assert!(((e1 - e0) / e0).abs() < 0.01);
+    (e1 - e0) / e0
 }
