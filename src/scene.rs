@@ -154,38 +154,42 @@ pub fn apply_overrides(table: &mut toml::Table, sets: &[String]) -> Result<()> {
 /// Prefix of `dem.path` naming a DEM built into the binary.
 pub const BUILTIN_PREFIX: &str = "builtin:";
 
-/// Makes `dem.path` independent of the current folder, so the scene text stored in outputs
-/// and checkpoints names the same file wherever it is resumed: relative paths are joined to
-/// `base` (the scene file's folder), or to the built-in DEM for the built-in scene.
-fn anchor_dem_path(table: &mut toml::Table, base: Option<&Path>) {
-    let Some(path) = table
-        .get_mut("dem")
-        .and_then(|d| d.as_table_mut())
-        .and_then(|d| d.get_mut("path"))
-    else {
-        return;
-    };
-    let Some(p) = path.as_str().map(str::to_string) else {
-        return;
-    };
-    if p.starts_with(BUILTIN_PREFIX) || Path::new(&p).is_absolute() {
-        return;
-    }
-    let anchored = match base {
-        None => format!("{BUILTIN_PREFIX}{p}"),
-        Some(dir) => {
-            let joined = dir.join(&p);
-            let abs = std::fs::canonicalize(&joined)
-                .or_else(|_| std::path::absolute(&joined))
-                .unwrap_or(joined);
-            abs.display().to_string()
+/// Makes `dem.path` and `wavemaker.series` independent of the current folder, so the scene
+/// text stored in outputs and checkpoints names the same files wherever it is resumed:
+/// relative paths are joined to `base` (the scene file's folder). For the built-in scene
+/// (`base` None) a relative DEM path names a built-in DEM and a series resolves from the
+/// current folder.
+fn anchor_paths(table: &mut toml::Table, base: Option<&Path>) {
+    for (section, key) in [("dem", "path"), ("wavemaker", "series")] {
+        let Some(path) = table
+            .get_mut(section)
+            .and_then(|d| d.as_table_mut())
+            .and_then(|d| d.get_mut(key))
+        else {
+            continue;
+        };
+        let Some(p) = path.as_str().map(str::to_string) else {
+            continue;
+        };
+        if p.starts_with(BUILTIN_PREFIX) || Path::new(&p).is_absolute() {
+            continue;
         }
-    };
-    *path = toml::Value::String(anchored);
+        let anchored = match (base, section) {
+            (None, "dem") => format!("{BUILTIN_PREFIX}{p}"),
+            (base, _) => {
+                let joined = base.unwrap_or(Path::new(".")).join(&p);
+                let abs = std::fs::canonicalize(&joined)
+                    .or_else(|_| std::path::absolute(&joined))
+                    .unwrap_or(joined);
+                abs.display().to_string()
+            }
+        };
+        *path = toml::Value::String(anchored);
+    }
 }
 
 /// Parses and validates a scene text; errors name `name`, the key's path and the fix.
-/// Relative DEM paths are anchored at `base` (None: the built-in DEM).
+/// Relative DEM and series paths are anchored at `base` (None: the built-in DEM).
 pub fn parse(
     text: &str,
     name: &str,
@@ -194,7 +198,7 @@ pub fn parse(
 ) -> Result<(Scene, String)> {
     let mut table: toml::Table = toml::from_str(text).map_err(|e| anyhow!("{name}: {e}"))?;
     apply_overrides(&mut table, sets)?;
-    anchor_dem_path(&mut table, base);
+    anchor_paths(&mut table, base);
     let canonical = toml::to_string(&table)?;
     let de = toml::Deserializer::parse(&canonical).map_err(|e| anyhow!("{name}: {e}"))?;
     let scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| {
@@ -282,14 +286,20 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
     })
 }
 
-/// Generates the particles, with the initial density hydrostatic under the solver's EOS.
+/// Generates the particles, with the initial density hydrostatic under the solver's EOS (whose
+/// sound speed depends on the wave-maker's peak speed, so its motion is built first).
 fn generate(scene: &Scene, dem: Option<&Dem>) -> Result<Generated, runup_particles::GenerateError> {
     let s = &scene.solver;
     let pc = &scene.particles;
     let h = s.h_over_dp * pc.fluid_spacing;
     let depth = runup_particles::water_depth(pc, dem);
-    let v_piston = scene.wavemaker.as_ref().map_or(0.0, |w| w.v_max);
+    let wavemaker = match &scene.wavemaker {
+        Some(w) => Some((w, runup_particles::motion(pc, w, dem, s.gravity)?)),
+        None => None,
+    };
+    let v_piston = wavemaker.as_ref().map_or(0.0, |(_, m)| m.peak_speed());
     let c = runup_solver::sound_speed(s, depth, v_piston);
     let hydro = |d: f64| runup_solver::hydrostatic_density(s, pc.rho0, c, d);
-    runup_particles::generate(pc, scene.wavemaker.as_ref(), dem, &hydro, 2.0 * h)
+    let wm = wavemaker.as_ref().map(|(w, m)| (*w, m));
+    runup_particles::generate(pc, wm, dem, &hydro, 2.0 * h)
 }

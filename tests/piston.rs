@@ -26,16 +26,17 @@ fn piston_follows_equation_7_and_stops() {
             .collect()
     };
     // The start → end line runs south, so the stroke is along +x (left-hand normal).
-    let omega = 0.5 * std::f64::consts::PI * w.f;
+    let (v_max, f, stop) = (w.v_max.unwrap(), w.f.unwrap(), w.stop_time());
+    let omega = 0.5 * std::f64::consts::PI * f;
     let mut checked_after_stop = false;
     while s.state().time < 0.6 {
         s.step(0.6);
         let t = s.state().time;
-        let exact_d = w.v_max / omega * (1.0 - (omega * t.min(w.stop_time)).cos());
-        let exact_v = if t > w.stop_time {
+        let exact_d = v_max / omega * (1.0 - (omega * t.min(stop)).cos());
+        let exact_v = if t > stop {
             0.0
         } else {
-            w.v_max * (omega * t).sin()
+            v_max * (omega * t).sin()
         };
         let q = s.particles();
         for &(i, b) in &base {
@@ -53,7 +54,7 @@ fn piston_follows_equation_7_and_stops() {
                 q.vel[i].x
             );
         }
-        if t > w.stop_time {
+        if t > stop {
             checked_after_stop = true;
             assert!(q.vel[base[0].0].norm() == 0.0);
         }

@@ -2,13 +2,14 @@
 
 use crate::lattice::{centred, nodes, Clearance};
 use crate::{push_wall, stroke_normal, Domain, GenerateError, Generated, ParticlesConfig};
-use crate::{Wavemaker, WavemakerConfig};
+use crate::{Motion, Wavemaker, WavemakerConfig};
 use runup_dem::Dem;
 use runup_state::{Kind, Particles, Vec3};
 
 pub(crate) fn generate(
     cfg: &ParticlesConfig,
     wavemaker: Option<&WavemakerConfig>,
+    motion: Option<&Motion>,
     dem: &Dem,
     hydrostatic: &dyn Fn(f64) -> f64,
     support: f64,
@@ -172,6 +173,12 @@ pub(crate) fn generate(
         repulsion_radius: r0,
         rho0: cfg.rho0,
         water_depth: depth,
-        wavemaker: piston.map(|(_, normal, config)| Wavemaker { normal, config }),
+        wavemaker: piston
+            .zip(motion)
+            .map(|((_, normal, config), m)| Wavemaker {
+                normal,
+                config,
+                motion: m.clone(),
+            }),
     })
 }

@@ -1,6 +1,8 @@
 //! The `[particles]` and `[wavemaker]` scene sections.
 
+use crate::MotionKind;
 use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
 
 /// Scene section `[particles]`: resolution and the kind of set-up.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -89,8 +91,9 @@ impl Default for WallsConfig {
     }
 }
 
-/// Scene section `[wavemaker]`: a vertical piston on a line, moving by eq. (7) of the paper,
-/// v = v_max·sin(π f t / 2) until `stop_time`, along the left-hand normal of start → end.
+/// Scene section `[wavemaker]`: a vertical paddle on a line, moving along the left-hand normal
+/// of start → end by the law `motion` (default eq. (7) of the paper, v = v_max·sin(π f t / 2)
+/// until `stop_time`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WavemakerConfig {
@@ -103,13 +106,40 @@ pub struct WavemakerConfig {
     /// water surface [m]. Default 100 m.
     #[serde(default = "default_piston_top")]
     pub top: f64,
-    /// Peak piston speed v_max [m/s] (paper: 180).
-    pub v_max: f64,
-    /// Frequency parameter f of eq. (7) (paper: 0.2).
-    pub f: f64,
-    /// The piston stops at this time [s] (paper: 10).
-    #[serde(default = "default_stop_time")]
-    pub stop_time: f64,
+    /// The motion law: `"sinusoidal"` (eq. 7, the default), `"series"`, `"solitary"` or
+    /// `"flap"` (see [`crate::Motion`]). Each uses only its own keys below.
+    #[serde(default)]
+    pub motion: MotionKind,
+    /// Sinusoidal: peak piston speed v_max [m/s] (paper: 180). Required for that motion.
+    #[serde(default)]
+    pub v_max: Option<f64>,
+    /// Sinusoidal: frequency parameter f of eq. (7) (paper: 0.2). Required for that motion.
+    #[serde(default)]
+    pub f: Option<f64>,
+    /// The motion is frozen at this time [s] (position held, at rest after it). Default 10 s
+    /// (the paper) for sinusoidal and flap; none for series and solitary.
+    #[serde(default)]
+    pub stop_time: Option<f64>,
+    /// Series: file of piston displacement [m] against time [s] (two columns). A relative
+    /// path is resolved from the scene file's folder and stored absolute.
+    #[serde(default)]
+    pub series: Option<PathBuf>,
+    /// Solitary: wave height H [m]. Required for that motion.
+    #[serde(default)]
+    pub height: Option<f64>,
+    /// Solitary: still-water depth d [m]. Default: the water depth at the paddle.
+    #[serde(default)]
+    pub depth: Option<f64>,
+    /// Flap: depth of the hinge line below the still water [m]. Default: the water depth at
+    /// the paddle (hinged on the bed).
+    #[serde(default)]
+    pub hinge_depth: Option<f64>,
+    /// Flap: angle amplitude θ_max [rad], in (0, π/2). Required for that motion.
+    #[serde(default)]
+    pub amplitude: Option<f64>,
+    /// Flap: period of θ(t) = θ_max sin(2π t / period) [s]. Required for that motion.
+    #[serde(default)]
+    pub period: Option<f64>,
     /// Fill the water behind the piston too (a wave-maker standing in open water, as the
     /// paper's "line in the ocean"); otherwise the piston's back side is dry within its span.
     /// Default false.
@@ -119,10 +149,6 @@ pub struct WavemakerConfig {
 
 fn default_piston_top() -> f64 {
     100.0
-}
-
-fn default_stop_time() -> f64 {
-    10.0
 }
 
 fn positive(key: &str, v: f64) -> Result<(), String> {
@@ -227,66 +253,15 @@ impl WavemakerConfig {
             }
         }
         positive("wavemaker.top", self.top)?;
-        if !(self.v_max.is_finite() && self.v_max >= 0.0) {
-            return Err(format!("wavemaker.v_max = {}: must be ≥ 0", self.v_max));
-        }
-        positive("wavemaker.f", self.f)?;
-        if !(self.stop_time.is_finite() && self.stop_time >= 0.0) {
-            return Err(format!(
-                "wavemaker.stop_time = {}: must be ≥ 0",
-                self.stop_time
-            ));
-        }
-        Ok(())
+        crate::wavemaker::validate(self)
     }
 
-    /// Piston displacement along its normal at time t, eq. (7) integrated:
-    /// x(t) = (v_max/ω)(1 − cos ωt), ω = π f / 2, frozen after `stop_time`.
-    pub fn displacement(&self, t: f64) -> f64 {
-        let omega = 0.5 * std::f64::consts::PI * self.f;
-        let t = t.min(self.stop_time);
-        self.v_max / omega * (1.0 - (omega * t).cos())
-    }
-
-    /// Piston velocity along its normal at time t: v_max·sin(π f t / 2), zero after `stop_time`.
-    pub fn velocity(&self, t: f64) -> f64 {
-        if t > self.stop_time {
-            return 0.0;
-        }
-        self.v_max * (0.5 * std::f64::consts::PI * self.f * t).sin()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn paper_piston() {
-        let w = WavemakerConfig {
-            start: [0.0, 0.0],
-            end: [1.0, 0.0],
-            top: 10.0,
-            v_max: 180.0,
-            f: 0.2,
-            stop_time: 10.0,
-            water_behind: false,
-        };
-        // Peaks at 5 s (paper: "reaches a maximum of 180 m/s 5 seconds into the simulation").
-        assert!((w.velocity(5.0) - 180.0).abs() < 1e-12);
-        assert!(w.velocity(10.0).abs() < 1e-10);
-        assert_eq!(w.velocity(10.5), 0.0);
-        // Stroke = 2 v_max / ω = 1145.9 m.
-        let stroke = 2.0 * 180.0 / (0.5 * std::f64::consts::PI * 0.2);
-        assert!((w.displacement(10.0) - stroke).abs() < 1e-9);
-        assert_eq!(w.displacement(50.0), w.displacement(10.0));
-        // Displacement is the integral of velocity (Simpson, 2000 intervals).
-        let n = 2000;
-        let dt = 7.3 / n as f64;
-        let mut s = w.velocity(0.0) + w.velocity(7.3);
-        for i in 1..n {
-            s += if i % 2 == 1 { 4.0 } else { 2.0 } * w.velocity(i as f64 * dt);
-        }
-        assert!((s * dt / 3.0 - w.displacement(7.3)).abs() < 1e-8);
+    /// `stop_time` in force: the key, or 10 s (the paper) for sinusoidal and flap, or never
+    /// (∞) for series and solitary.
+    pub fn stop_time(&self) -> f64 {
+        self.stop_time.unwrap_or(match self.motion {
+            MotionKind::Sinusoidal | MotionKind::Flap => 10.0,
+            MotionKind::Series | MotionKind::Solitary => f64::INFINITY,
+        })
     }
 }

@@ -7,9 +7,13 @@ mod coast;
 mod config;
 mod lattice;
 mod tank;
+mod wavemaker;
 
 pub use config::{FluidBox, ParticlesConfig, Setup, TankConfig, WallsConfig, WavemakerConfig};
 pub use lattice::Clearance;
+pub use wavemaker::{
+    Flap, Law, Motion, MotionKind, Paddle, Pose, Series, Solitary, WavemakerError,
+};
 
 use runup_dem::Dem;
 use runup_state::{Kind, Particles, Vec3};
@@ -30,13 +34,15 @@ impl Domain {
     }
 }
 
-/// Geometry of the generated wave-maker: its particles move along `normal` (horizontal, unit).
+/// The generated wave-maker: its particles move by `motion` from their rest positions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Wavemaker {
     /// Direction of the piston's stroke, into the fluid (unit, horizontal).
     pub normal: Vec3,
     /// The scene's wave-maker section (motion parameters).
     pub config: WavemakerConfig,
+    /// The motion law, built by [`motion`].
+    pub motion: Motion,
 }
 
 /// Everything the solver needs to start: particles, the domain, spacings and the wave-maker.
@@ -72,9 +78,13 @@ pub enum GenerateError {
     /// The wave-maker line is degenerate.
     #[error("wavemaker.start and wavemaker.end must differ (they define the piston's line)")]
     DegenerateWavemaker,
+    /// The wave-maker's motion cannot be built (series file, parameters).
+    #[error(transparent)]
+    Wavemaker(#[from] WavemakerError),
 }
 
-/// Generates the particles of a scene. `dem` is required for [`Setup::Coast`].
+/// Generates the particles of a scene. `dem` is required for [`Setup::Coast`]; `wavemaker`
+/// is the scene's section with its motion (from [`motion`]).
 ///
 /// `hydrostatic` maps a depth below the free surface [m] to the initial density (the solver's
 /// equation of state inverted at ρ0·g·depth), so this stage does not depend on the solver.
@@ -82,21 +92,88 @@ pub enum GenerateError {
 /// deep so fluid next to them has a full kernel support.
 pub fn generate(
     cfg: &ParticlesConfig,
-    wavemaker: Option<&WavemakerConfig>,
+    wavemaker: Option<(&WavemakerConfig, &Motion)>,
     dem: Option<&Dem>,
     hydrostatic: &dyn Fn(f64) -> f64,
     support: f64,
 ) -> Result<Generated, GenerateError> {
+    let (w, m) = (wavemaker.map(|x| x.0), wavemaker.map(|x| x.1));
     match (cfg.setup, &cfg.tank) {
         (Setup::Coast, _) => {
             let dem = dem.ok_or(GenerateError::MissingDem)?;
-            coast::generate(cfg, wavemaker, dem, hydrostatic, support)
+            coast::generate(cfg, w, m, dem, hydrostatic, support)
         }
-        (Setup::Tank, Some(tank)) => tank::generate(cfg, tank, wavemaker, hydrostatic, support),
+        (Setup::Tank, Some(tank)) => tank::generate(cfg, tank, w, m, hydrostatic, support),
         (Setup::Tank, None) => Err(GenerateError::NoFluid(
             "particles.setup = \"tank\" needs a [particles.tank] section".into(),
         )),
     }
+}
+
+/// Where the paddle of `w` stands: a point of its line at the still-water level, its stroke
+/// normal and the still-water depth in front of it. Tank: the level is the top of the fluid box
+/// under the line's midpoint (else the highest box top) over the floor z = 0. Coast: the level
+/// is `particles.sea_level` and the depth the mean of sea level − terrain over the line's nodes
+/// (at the boundary spacing) that lie under water.
+pub fn paddle(
+    cfg: &ParticlesConfig,
+    w: &WavemakerConfig,
+    dem: Option<&Dem>,
+) -> Result<Paddle, GenerateError> {
+    let normal = stroke_normal(w)?;
+    let a = Vec3::new(w.start[0], w.start[1], 0.0);
+    let b = Vec3::new(w.end[0], w.end[1], 0.0);
+    let mid = (a + b) * 0.5;
+    let (level, depth) = match (cfg.setup, &cfg.tank, dem) {
+        (Setup::Tank, Some(t), _) => {
+            let under = t
+                .fluid
+                .iter()
+                .filter(|f| (0..2).all(|c| f.min[c] <= mid[c] && mid[c] <= f.max[c]))
+                .map(|f| f.max[2])
+                .fold(f64::NEG_INFINITY, f64::max);
+            let level = if under.is_finite() {
+                under
+            } else {
+                water_depth(cfg, dem)
+            };
+            (level, level)
+        }
+        (Setup::Coast, _, Some(d)) => {
+            let sea = cfg.sea_level;
+            let len = (b - a).norm();
+            let wet: Vec<f64> = lattice::nodes(0.0, len, cfg.boundary_spacing())
+                .map(|s| a + (b - a) * (s / len))
+                .filter_map(|q| d.height_at(q.x, q.y))
+                .filter(|&z| z < sea)
+                .map(|z| sea - z)
+                .collect();
+            let depth = if wet.is_empty() {
+                0.0
+            } else {
+                wet.iter().sum::<f64>() / wet.len() as f64
+            };
+            (sea, depth)
+        }
+        _ => (0.0, 0.0),
+    };
+    Ok(Paddle {
+        origin: Vec3::new(a.x, a.y, level),
+        normal,
+        depth,
+    })
+}
+
+/// The motion of the scene's wave-maker `w` (reads the series file of `motion = "series"`);
+/// `gravity` [m/s²] is the solver's.
+pub fn motion(
+    cfg: &ParticlesConfig,
+    w: &WavemakerConfig,
+    dem: Option<&Dem>,
+    gravity: f64,
+) -> Result<Motion, GenerateError> {
+    let paddle = paddle(cfg, w, dem)?;
+    Ok(Motion::new(w, &paddle, gravity)?)
 }
 
 /// Appends a boundary or piston particle at rest at `q`, at density ρ0 and mass ρ0·bs³.

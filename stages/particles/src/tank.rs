@@ -4,13 +4,14 @@ use crate::lattice::{centred, nodes, Clearance};
 use crate::{
     push_wall, stroke_normal, Domain, GenerateError, Generated, ParticlesConfig, TankConfig,
 };
-use crate::{Wavemaker, WavemakerConfig};
+use crate::{Motion, Wavemaker, WavemakerConfig};
 use runup_state::{Kind, Particles, Vec3};
 
 pub(crate) fn generate(
     cfg: &ParticlesConfig,
     tank: &TankConfig,
     wavemaker: Option<&WavemakerConfig>,
+    motion: Option<&Motion>,
     hydrostatic: &dyn Fn(f64) -> f64,
     support: f64,
 ) -> Result<Generated, GenerateError> {
@@ -104,14 +105,21 @@ pub(crate) fn generate(
         repulsion_radius: r0,
         rho0: cfg.rho0,
         water_depth: water_top,
-        wavemaker: piston.map(|(_, normal, config)| Wavemaker { normal, config }),
+        wavemaker: piston
+            .zip(motion)
+            .map(|((_, normal, config), m)| Wavemaker {
+                normal,
+                config,
+                motion: m.clone(),
+            }),
     })
 }
 
 #[cfg(test)]
 mod tests {
     use crate::{
-        generate, FluidBox, ParticlesConfig, Setup, TankConfig, WallsConfig, WavemakerConfig,
+        generate, FluidBox, MotionKind, ParticlesConfig, Setup, TankConfig, WallsConfig,
+        WavemakerConfig,
     };
     use runup_state::Kind;
 
@@ -138,12 +146,20 @@ mod tests {
             start: [0.5, 0.3],
             end: [0.5, 0.1],
             top: 0.1,
-            v_max: 1.0,
-            f: 1.0,
-            stop_time: 1.0,
+            motion: MotionKind::Sinusoidal,
+            v_max: Some(1.0),
+            f: Some(1.0),
+            stop_time: Some(1.0),
+            series: None,
+            height: None,
+            depth: None,
+            hinge_depth: None,
+            amplitude: None,
+            period: None,
             water_behind,
         };
-        generate(&cfg, Some(&w), None, &|_| 1000.0, 0.13)
+        let m = crate::motion(&cfg, &w, None, 9.81).unwrap();
+        generate(&cfg, Some((&w, &m)), None, &|_| 1000.0, 0.13)
             .unwrap()
             .particles
     }

@@ -1,5 +1,6 @@
 //! The `[solver]` scene section.
 
+use crate::damping::DampingZone;
 use serde::{Deserialize, Serialize};
 
 /// Scene section `[solver]`: the paper's WCSPH model and its time-step control.
@@ -30,6 +31,8 @@ pub struct SolverConfig {
     pub viscosity: ViscosityConfig,
     /// Monaghan's repulsive boundary particles.
     pub boundary: BoundaryConfig,
+    /// Damping zones (`[[solver.damping]]`), applied after each step. Default: none.
+    pub damping: Vec<DampingZone>,
 }
 
 impl Default for SolverConfig {
@@ -46,6 +49,7 @@ impl Default for SolverConfig {
             max_dt: None,
             viscosity: ViscosityConfig::default(),
             boundary: BoundaryConfig::default(),
+            damping: Vec::new(),
         }
     }
 }

@@ -12,19 +12,21 @@
 //! neighbours in a fixed (cell-sorted) order, so results do not depend on the thread count.
 
 mod config;
+pub mod damping;
 mod eos;
 mod forces;
 mod grid;
 mod kernel;
 
 pub use config::{BoundaryConfig, SolverConfig, ViscosityConfig};
+pub use damping::{DampingConfig, DampingZone};
 pub use eos::Tait;
 pub use grid::CellGrid;
 pub use kernel::CubicSpline;
 
 use forces::{Neighbour, Packed, PairModel, Rates};
 use rayon::prelude::*;
-use runup_particles::{Domain, Generated, WavemakerConfig};
+use runup_particles::{Domain, Generated, Motion};
 use runup_state::{DtLimit, EnergyLedger, Kind, Particles, Snapshot, Vec3};
 
 /// Constants derived from the scene that the run reports (what `runup check` prints).
@@ -44,8 +46,9 @@ pub struct Derived {
     pub mu: f64,
 }
 
-/// Characteristic velocity V of eq. (6): the scene's value, or the larger of the piston's
-/// v_max and the free-fall speed sqrt(2 g H) of the water depth H.
+/// Characteristic velocity V of eq. (6): the scene's value, or the larger of the wave-maker's
+/// peak speed (the piston's v_max for eq. 7) and the free-fall speed sqrt(2 g H) of the water
+/// depth H.
 pub fn characteristic_velocity(cfg: &SolverConfig, water_depth: f64, v_piston: f64) -> f64 {
     let v_fall = (2.0 * cfg.gravity * water_depth).sqrt();
     cfg.characteristic_velocity
@@ -61,7 +64,10 @@ pub fn sound_speed(cfg: &SolverConfig, water_depth: f64, v_piston: f64) -> f64 {
 /// Derives h, V, c_s and D for a generated scene.
 pub fn derive(cfg: &SolverConfig, gen: &Generated) -> Derived {
     let h = cfg.h_over_dp * gen.fluid_spacing;
-    let v_piston = gen.wavemaker.as_ref().map_or(0.0, |w| w.config.v_max);
+    let v_piston = gen
+        .wavemaker
+        .as_ref()
+        .map_or(0.0, |w| w.motion.peak_speed());
     let velocity = characteristic_velocity(cfg, gen.water_depth, v_piston);
     let sound_speed = cfg.sound_speed_factor * velocity;
     Derived {
@@ -135,7 +141,7 @@ pub struct Solver {
     domain: Domain,
     p: Particles,
     acc: Vec<Vec3>,
-    wavemaker: Option<(Vec3, WavemakerConfig)>,
+    wavemaker: Option<(Vec3, Motion)>,
     piston_slots: Vec<usize>,
     piston_base: Vec<Vec3>,
     grid: CellGrid,
@@ -197,7 +203,7 @@ impl Solver {
             domain: gen.domain,
             acc: vec![Vec3::zeros(); n],
             p,
-            wavemaker: gen.wavemaker.map(|w| (w.normal, w.config)),
+            wavemaker: gen.wavemaker.map(|w| (w.normal, w.motion)),
             piston_slots,
             piston_base,
             grid,
@@ -294,10 +300,11 @@ impl Solver {
         self.neighbours_mean
     }
 
-    /// Wave-maker displacement and velocity along its normal at the current time.
+    /// Wave-maker displacement and velocity along its normal at the current time (a flap's:
+    /// those of its top).
     pub fn piston(&self) -> (f64, f64) {
-        self.wavemaker.as_ref().map_or((0.0, 0.0), |(_, w)| {
-            (w.displacement(self.state.time), w.velocity(self.state.time))
+        self.wavemaker.as_ref().map_or((0.0, 0.0), |(_, m)| {
+            (m.displacement(self.state.time), m.velocity(self.state.time))
         })
     }
 
@@ -362,6 +369,13 @@ impl Solver {
                     *v += acc[i] * half;
                 }
             });
+        damping::apply(
+            &self.cfg.damping,
+            &p.pos,
+            &mut p.vel,
+            |i| p.kind[i].is_fluid(),
+            dt,
+        );
         self.state.step += 1;
         let (next, limit) = self.next_dt();
         self.state.dt = next;
@@ -377,13 +391,13 @@ impl Solver {
         }
     }
 
+    /// Places the paddle particles by the wave-maker's motion law at the current time, from
+    /// their rest positions (one pose a step, applied to each particle).
     fn move_piston(&mut self) {
-        if let Some((n, w)) = &self.wavemaker {
-            let d = w.displacement(self.state.time);
-            let v = *n * w.velocity(self.state.time);
+        if let Some((n, m)) = &self.wavemaker {
+            let pose = m.pose(self.state.time, *n);
             for (&i, base) in self.piston_slots.iter().zip(&self.piston_base) {
-                self.p.pos[i] = base + n * d;
-                self.p.vel[i] = v;
+                (self.p.pos[i], self.p.vel[i]) = pose.place(*base);
             }
         }
     }
