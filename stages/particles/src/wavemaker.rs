@@ -258,6 +258,15 @@ impl Motion {
         }
     }
 
+    /// The solitary-wave law's parameters and target wave, if this is one (for checks of the
+    /// generated wave's height and celerity).
+    pub fn solitary(&self) -> Option<&Solitary> {
+        match &self.law {
+            Law::Solitary(s) => Some(s),
+            _ => None,
+        }
+    }
+
     /// Largest paddle speed of the law [m/s] (flap: of the top), for the characteristic
     /// velocity V of eq. (6).
     pub fn peak_speed(&self) -> f64 {
@@ -524,6 +533,12 @@ impl Solitary {
         }
         let eta = self.height / self.phase(t).cosh().powi(2);
         self.c * eta / (self.depth + eta)
+    }
+
+    /// Where the target wave's crest is at time `t`: its distance from the paddle's rest
+    /// position along the stroke [m] (it moves at c, and passes the paddle at `crest_time`).
+    pub fn crest_position(&self, t: f64) -> f64 {
+        self.c * t + self.phi0 / self.k - self.x_start
     }
 
     /// The target surface elevation η(x, t) [m] at distance `x` from the paddle's mean rest
@@ -835,6 +850,16 @@ mod tests {
         assert!((m.displacement(tc) - 0.5 * stroke).abs() < 1e-12 * stroke);
         assert!((m.velocity(tc) - c * h / (d + h)).abs() < 1e-12);
         assert!((m.peak_speed() - c * h / (d + h)).abs() < 1e-15);
+        // The target wave: its crest (η = H) is at the paddle at the crest time and moves at c.
+        let sol = m.solitary().unwrap();
+        assert!((sol.elevation(sol.crest_position(tc), tc) - h).abs() < 1e-15);
+        assert!((sol.crest_position(tc) - m.displacement(tc)).abs() < 1e-12);
+        assert!((sol.crest_position(tc + 2.0) - sol.crest_position(tc) - 2.0 * c).abs() < 1e-12);
+        assert!(
+            (sol.elevation(sol.crest_position(3.0) + 1.0 / k, 3.0) / h - 1.0 / 1f64.cosh().powi(2))
+                .abs()
+                < 1e-12
+        );
         // Goring's duration estimate 2(3.8 + H/d)/(kc) is a little shorter (3.8 < s_a).
         assert!(tt > 2.0 * (3.8 + h / d) / (k * c) && s.s_a > 4.14 && s.s_a < 4.15);
         // RK4 on the ODE, η from the closed-form elevation at the paddle's position.
