@@ -209,6 +209,14 @@ fn bad_wavemaker_keys_are_named() {
         e.contains("/nonexistent/p.csv") && e.contains("cannot read"),
         "{e}"
     );
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.txt");
+    std::fs::write(&bad, "# t x\n0 0\n0.5 0.1\n0.5 0.2\n").unwrap();
+    let e = check_error(&format!(
+        "{w}motion = \"series\"\nseries = \"{}\"\n",
+        bad.display()
+    ));
+    assert!(e.contains("bad.txt:4:") && e.contains("increas"), "{e}");
     let e = check_error(&format!("{w}motion = \"solitary\"\nheight = 0.5\n"));
     assert!(
         e.contains("wavemaker.height = 0.5") && e.contains("breaks"),

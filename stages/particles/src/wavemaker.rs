@@ -928,6 +928,61 @@ mod tests {
         assert!((m.peak_speed() - 1.5 * 0.2 * PI).abs() < 1e-15);
     }
 
+    /// Every law starts at its rest position and is continuous across its stop time, after
+    /// which it is at rest.
+    #[test]
+    fn every_law_starts_at_rest_place_and_stops_continuously() {
+        let series = "0 0\n0.4 0.02\n1.0 0.05\n2.0 0.06\n";
+        let dir = std::env::temp_dir().join(format!("runup-wm-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("p.txt");
+        std::fs::write(&path, series).unwrap();
+        let stop = Some(0.7);
+        let laws = [
+            WavemakerConfig {
+                v_max: Some(0.3),
+                f: Some(0.9),
+                stop_time: stop,
+                ..cfg(MotionKind::Sinusoidal)
+            },
+            WavemakerConfig {
+                series: Some(path.clone()),
+                stop_time: stop,
+                ..cfg(MotionKind::Series)
+            },
+            WavemakerConfig {
+                height: Some(0.2),
+                stop_time: stop,
+                ..cfg(MotionKind::Solitary)
+            },
+            WavemakerConfig {
+                amplitude: Some(0.1),
+                period: Some(1.3),
+                stop_time: stop,
+                ..cfg(MotionKind::Flap)
+            },
+        ];
+        let rest = Vec3::new(-0.02, -0.4, 0.6);
+        for w in &laws {
+            let m = Motion::new(w, &PADDLE, 9.81).unwrap();
+            let n = PADDLE.normal;
+            assert_eq!(m.displacement(0.0), 0.0, "{:?}", w.motion);
+            assert!(
+                (m.place(0.0, n, rest).0 - rest).norm() < 1e-15,
+                "{:?}",
+                w.motion
+            );
+            let (before, after) = (m.place(0.7 - 1e-9, n, rest), m.place(0.7 + 1e-9, n, rest));
+            assert!((before.0 - after.0).norm() < 1e-8, "{:?}", w.motion);
+            assert_eq!(after.1, Vec3::zeros());
+            assert_eq!(m.place(5.0, n, rest), after);
+            assert!((m.displacement(0.7 - 1e-9) - m.displacement(5.0)).abs() < 1e-8);
+            assert_eq!(m.velocity(0.7 + 1e-9), 0.0);
+            assert!(m.velocity(0.35).abs() > 0.0, "{:?} moves", w.motion);
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
     #[test]
     fn keys_are_checked_per_motion() {
         let e = |w: WavemakerConfig| validate(&w).unwrap_err();
