@@ -111,6 +111,12 @@ fn check(p: &Prepared) {
         "V = {:.3} m/s, c_s = {:.3} m/s, boundary strength D = {:.4e} m²/s²",
         d.velocity, d.sound_speed, d.strength
     );
+    if let Some(w) = &g.wavemaker {
+        println!("wave-maker: {}", w.motion);
+    }
+    if !p.scene.solver.damping.is_empty() {
+        println!("damping zones: {}", p.scene.solver.damping.len());
+    }
     let mem = n * BYTES_PER_PARTICLE;
     println!(
         "memory estimate: {:.1} MiB ({} B/particle)",

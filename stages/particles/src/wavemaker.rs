@@ -279,6 +279,51 @@ impl Motion {
     }
 }
 
+/// One line for `runup check`: the law, its parameters and what they imply.
+impl std::fmt::Display for Motion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.law {
+            Law::Sinusoidal { v_max, omega } => write!(
+                f,
+                "sinusoidal piston (eq. 7), v_max = {v_max} m/s, f = {:.4}",
+                omega * 2.0 / PI
+            )?,
+            Law::Series(s) => write!(
+                f,
+                "series piston, {} rows over [{}, {}] s, final displacement {:.4} m, peak {:.4} m/s",
+                s.t.len(),
+                s.t[0],
+                s.t[s.t.len() - 1],
+                s.x[s.x.len() - 1],
+                s.peak_speed()
+            )?,
+            Law::Solitary(s) => write!(
+                f,
+                "solitary piston (Goring 1978), H = {} m in d = {} m: c = {:.4} m/s, stroke \
+                 {:.4} m over {:.4} s, crest leaves the paddle at {:.4} s",
+                s.height,
+                s.depth,
+                s.c,
+                s.stroke(),
+                s.duration(),
+                s.crest_time()
+            )?,
+            Law::Flap(fl) => write!(
+                f,
+                "flap, θ_max = {} rad, period {:.4} s, hinge at z = {:.4} m, top speed {:.4} m/s",
+                fl.amplitude,
+                2.0 * PI / fl.omega,
+                fl.hinge.z,
+                self.peak_speed()
+            )?,
+        }
+        if self.stop_time.is_finite() {
+            write!(f, "; stops at {} s", self.stop_time)?;
+        }
+        Ok(())
+    }
+}
+
 /// A piston displacement time series: linear interpolation between rows, velocity = slope of
 /// the current segment, held at the first value before the first time and at the last value
 /// (at rest) from the last time on.
@@ -850,6 +895,9 @@ mod tests {
         assert!((m.displacement(tc) - 0.5 * stroke).abs() < 1e-12 * stroke);
         assert!((m.velocity(tc) - c * h / (d + h)).abs() < 1e-12);
         assert!((m.peak_speed() - c * h / (d + h)).abs() < 1e-15);
+        let line = m.to_string();
+        assert!(line.starts_with("solitary piston (Goring 1978), H = 0.1 m in d = 0.5 m"));
+        assert!(!line.contains("stops at"), "{line}");
         // The target wave: its crest (η = H) is at the paddle at the crest time and moves at c.
         let sol = m.solitary().unwrap();
         assert!((sol.elevation(sol.crest_position(tc), tc) - h).abs() < 1e-15);
