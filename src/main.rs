@@ -116,6 +116,12 @@ fn check(p: &Prepared) {
         runup_solver::effects_in_force(&p.scene.solver, g.dimensions, g.wavemaker.is_some())
             .join(", ")
     );
+    if let Some(w) = &g.wavemaker {
+        println!("wave-maker: {}", w.motion);
+    }
+    if !p.scene.solver.damping.is_empty() {
+        println!("damping zones: {}", p.scene.solver.damping.len());
+    }
     let mem = n * BYTES_PER_PARTICLE;
     println!(
         "memory estimate: {:.1} MiB ({} B/particle)",

@@ -1,5 +1,6 @@
 //! The `[solver]` scene section.
 
+use crate::damping::DampingZone;
 use crate::effects::{
     BoundaryModel, DensityDiffusionConfig, DiffusionModel, Integrator, KernelChoice,
     ShiftingConfig, ViscosityModel, XsphConfig,
@@ -44,6 +45,8 @@ pub struct SolverConfig {
     pub xsph: Option<XsphConfig>,
     /// Particle shifting (off unless the section is given).
     pub shifting: Option<ShiftingConfig>,
+    /// Damping zones (`[[solver.damping]]`), applied after each step. Default: none.
+    pub damping: Vec<DampingZone>,
 }
 
 impl Default for SolverConfig {
@@ -65,6 +68,7 @@ impl Default for SolverConfig {
             density_diffusion: DensityDiffusionConfig::default(),
             xsph: None,
             shifting: None,
+            damping: Vec::new(),
         }
     }
 }
