@@ -256,17 +256,17 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
         None => None,
         Some(cfg) => {
             let path = cfg.path.to_string_lossy();
-            let raw = match path.strip_prefix(BUILTIN_PREFIX) {
+            Some(match path.strip_prefix(BUILTIN_PREFIX) {
                 Some(DEFAULT_DEM_NAME) => {
-                    runup_dem::parse_esri_ascii(DEFAULT_DEM, DEFAULT_DEM_NAME)?
+                    let raw = runup_dem::parse_esri_ascii(DEFAULT_DEM, DEFAULT_DEM_NAME)?;
+                    runup_dem::prepare(runup_dem::MapGrid::from_dem(raw), cfg)?
                 }
                 Some(other) => bail!(
                     "{name}: dem.path = \"{path}\": no built-in DEM named {other:?}; the built-in \
                      one is \"{BUILTIN_PREFIX}{DEFAULT_DEM_NAME}\""
                 ),
-                None => runup_dem::read_esri_ascii(&cfg.path)?,
-            };
-            Some(runup_dem::apply(raw, cfg))
+                None => runup_dem::load(cfg)?,
+            })
         }
     };
     let generated = generate(&scene, dem.as_ref()).map_err(|e| anyhow!("{name}: {e}"))?;

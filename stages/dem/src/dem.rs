@@ -1,5 +1,7 @@
 //! The terrain height field and its queries.
 
+use crate::TransverseMercator;
+
 /// Terrain height field in a local metric frame. Nodes are cell centres.
 ///
 /// Node `(col, row)` lies at local `(x0 + col·cell, y0 + row·cell)`: columns run east, rows run
@@ -23,6 +25,10 @@ pub struct Dem {
     /// Elevation \[m, + up\], row-major from the south row: `z[row * ncols + col]`;
     /// `f64::NAN` where the file had NODATA.
     pub z: Vec<f64>,
+    /// For DEMs read in longitude/latitude: the projection whose easting/northing
+    /// [`Dem::origin`] is in (map coordinates are then lon/lat through it). `None` for
+    /// projected DEMs, whose map coordinates are `origin + local`.
+    pub projection: Option<TransverseMercator>,
 }
 
 impl Dem {
@@ -104,13 +110,59 @@ impl Dem {
             y0: half,
             origin: (0.0, 0.0),
             z,
+            projection: None,
         }
+    }
+
+    /// Local `(x, y)` \[m\] of a point in the DEM's map coordinates (lon/lat degrees for
+    /// geographic DEMs, see [`Dem::projection`]).
+    pub fn map_to_local(&self, x: f64, y: f64) -> (f64, f64) {
+        let (e, n) = match &self.projection {
+            Some(tm) => tm.forward(x, y),
+            None => (x, y),
+        };
+        (e - self.origin.0, n - self.origin.1)
+    }
+
+    /// Map coordinates of local `(x, y)` \[m\]: the inverse of [`Dem::map_to_local`].
+    pub fn local_to_map(&self, x: f64, y: f64) -> (f64, f64) {
+        let (e, n) = (x + self.origin.0, y + self.origin.1);
+        match &self.projection {
+            Some(tm) => tm.inverse(e, n),
+            None => (e, n),
+        }
+    }
+
+    /// Keeps the nodes inside local `x ∈ [x0, x1]`, `y ∈ [y0, y1]` (edges included), moving
+    /// the local origin so that the kept grid's lower-left corner is `(0, 0)` again. `None` if
+    /// no node is inside.
+    pub fn crop(&self, x: (f64, f64), y: (f64, f64)) -> Option<Dem> {
+        let half = self.cell / 2.0;
+        let cols = crate::grid::index_range(x.0, x.1, self.x0, self.cell, self.ncols)?;
+        let rows = crate::grid::index_range(y.0, y.1, self.y0, self.cell, self.nrows)?;
+        let z = rows
+            .clone()
+            .flat_map(|r| &self.z[r * self.ncols + cols.start..r * self.ncols + cols.end])
+            .copied()
+            .collect();
+        let (west, south) = self.node_xy(cols.start, rows.start);
+        let (lx, ly) = (west - half, south - half);
+        Some(Dem {
+            ncols: cols.len(),
+            nrows: rows.len(),
+            cell: self.cell,
+            x0: half,
+            y0: half,
+            origin: (self.origin.0 + lx, self.origin.1 + ly),
+            z,
+            projection: self.projection,
+        })
     }
 }
 
 /// Index pair and weight for fractional node coordinate `f` along an axis of `n` nodes:
 /// `(i0, i1, t)` with `i1 = i0 + 1` inside the axis (the last node pairs with itself).
-fn bracket(f: f64, n: usize) -> Option<(usize, usize, f64)> {
+pub(crate) fn bracket(f: f64, n: usize) -> Option<(usize, usize, f64)> {
     let last = n.checked_sub(1)?;
     // Written so that NaN fails the test.
     if !(f >= 0.0 && f <= last as f64) {

@@ -1,6 +1,6 @@
 //! What can go wrong reading a DEM, said so that the user can fix it.
 
-/// An error reading or parsing an ESRI ASCII grid.
+/// An error reading or parsing a DEM, or applying the scene's `[dem]` section to it.
 ///
 /// Every message starts with `FILE:LINE:` (or `FILE:` where no single line is at fault; lines are
 /// 1-based), quotes the offending token where there is one, and says how to fix the file.
@@ -237,5 +237,46 @@ pub enum DemError {
         count: usize,
         /// The NODATA_value as written.
         nodata: String,
+    },
+
+    /// A line of a text DEM (XYZ, GeoClaw) is malformed or does not fit the grid.
+    #[error("{file}:{line}: {what}")]
+    Malformed {
+        /// File name.
+        file: String,
+        /// Line at fault (1-based).
+        line: usize,
+        /// What is wrong and how to fix it.
+        what: String,
+    },
+
+    /// A DEM file without lines (GeoTIFF, SRTM) is malformed, or a file holds no data.
+    #[error("{file}: {what}")]
+    Invalid {
+        /// File name.
+        file: String,
+        /// What is wrong and how to fix it.
+        what: String,
+    },
+
+    /// The format cannot be told from the file name.
+    #[error(
+        "{file}: cannot tell the DEM format from the file name; set `dem.format` to one of \
+         asc, xyz, tt1, tt2, tt3, hgt, tif"
+    )]
+    UnknownFormat {
+        /// File name.
+        file: String,
+    },
+
+    /// A `[dem]` scene key cannot be applied to this DEM.
+    #[error("{file}: {key}: {what}")]
+    Config {
+        /// File name.
+        file: String,
+        /// The scene key, e.g. `dem.crop`.
+        key: &'static str,
+        /// What is wrong and how to fix it.
+        what: String,
     },
 }

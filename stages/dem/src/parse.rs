@@ -38,6 +38,7 @@ pub fn parse_esri_ascii(text: &str, source: &str) -> Result<Dem, DemError> {
         y0: half,
         origin: grid.origin,
         z,
+        projection: None,
     })
 }
 
@@ -116,13 +117,13 @@ struct Header {
 }
 
 /// What the header means once validated.
-struct Grid {
-    ncols: usize,
-    nrows: usize,
-    cell: f64,
-    origin: (f64, f64),
-    nodata: f64,
-    nodata_text: String,
+pub(crate) struct Grid {
+    pub(crate) ncols: usize,
+    pub(crate) nrows: usize,
+    pub(crate) cell: f64,
+    pub(crate) origin: (f64, f64),
+    pub(crate) nodata: f64,
+    pub(crate) nodata_text: String,
 }
 
 impl Header {
@@ -327,8 +328,9 @@ fn bad_value(e: &Entry, file: &str, expected: &'static str) -> DemError {
     }
 }
 
-/// Reads the `ncols × nrows` values that follow the header and reorders them from the south row.
-fn read_values<'a>(
+/// Reads the `ncols × nrows` values that follow the header (north row first, any line
+/// wrapping) and reorders them from the south row.
+pub(crate) fn read_values<'a>(
     lines: impl Iterator<Item = (usize, &'a str)>,
     grid: &Grid,
     file: &str,
@@ -416,13 +418,14 @@ fn read_values<'a>(
         });
     }
 
-    // The file is north row first; `Dem::z` is south row first.
-    Ok(file_order
-        .chunks_exact(grid.ncols)
-        .rev()
-        .flatten()
-        .copied()
-        .collect())
+    // The file is north row first; `Dem::z` is south row first: swap rows in place (no second
+    // grid-sized buffer).
+    let n = grid.ncols;
+    for r in 0..grid.nrows / 2 {
+        let (head, tail) = file_order.split_at_mut((grid.nrows - 1 - r) * n);
+        head[r * n..(r + 1) * n].swap_with_slice(&mut tail[..n]);
+    }
+    Ok(file_order)
 }
 
 #[cfg(test)]

@@ -1,0 +1,92 @@
+//! DEM file formats and picking one by name.
+
+mod geoclaw;
+mod geotiff;
+mod hgt;
+mod prj;
+mod xyz;
+
+pub use geoclaw::parse_geoclaw;
+pub use geotiff::parse_geotiff;
+pub use hgt::parse_hgt;
+pub use prj::crs_of_prj;
+pub use xyz::parse_xyz;
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::{parse_esri_ascii, DemError, MapGrid};
+
+/// A DEM file format (scene key `dem.format`; by default told from the file's extension).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    /// ESRI ASCII grid, `.asc` (+ optional `.prj`).
+    Asc,
+    /// XYZ point grid, `.xyz` (also `.txt`, `.csv`): `x y z` per line, any row order.
+    Xyz,
+    /// GeoClaw topotype 1, `.tt1`: an XYZ grid.
+    Tt1,
+    /// GeoClaw topotype 2, `.tt2`: header, one value per line.
+    Tt2,
+    /// GeoClaw topotype 3, `.tt3`: header, one row per line.
+    Tt3,
+    /// SRTM tile, `.hgt`.
+    Hgt,
+    /// GeoTIFF, `.tif` / `.tiff`.
+    #[serde(alias = "tiff", alias = "geotiff")]
+    Tif,
+}
+
+impl Format {
+    /// The format a file name's extension names (case-insensitive), if any.
+    pub fn of_path(path: &Path) -> Option<Format> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        Some(match ext.as_str() {
+            "asc" => Format::Asc,
+            "xyz" | "txt" | "csv" => Format::Xyz,
+            "tt1" => Format::Tt1,
+            "tt2" | "topo" => Format::Tt2,
+            "tt3" => Format::Tt3,
+            "hgt" => Format::Hgt,
+            "tif" | "tiff" => Format::Tif,
+            _ => return None,
+        })
+    }
+}
+
+/// Reads the grid at `path` in `format` (or the one its extension names) in its own map
+/// coordinates. `nodata` overrides the file's NODATA value for text point formats (XYZ, tt1).
+/// A `.prj` next to the file, if present, sets [`MapGrid::crs`] and [`MapGrid::crs_text`].
+pub fn read_grid(
+    path: &Path,
+    format: Option<Format>,
+    nodata: Option<f64>,
+) -> Result<MapGrid, DemError> {
+    let file = path.display().to_string();
+    let format = format
+        .or_else(|| Format::of_path(path))
+        .ok_or_else(|| DemError::UnknownFormat { file: file.clone() })?;
+    let bytes = std::fs::read(path).map_err(|err| DemError::Io {
+        file: file.clone(),
+        err,
+    })?;
+    let text = || String::from_utf8_lossy(&bytes);
+    let mut grid = match format {
+        Format::Asc => MapGrid::from_dem(parse_esri_ascii(&text(), &file)?),
+        Format::Xyz | Format::Tt1 => parse_xyz(&text(), &file, nodata)?,
+        Format::Tt2 | Format::Tt3 => parse_geoclaw(&text(), &file)?,
+        Format::Hgt => parse_hgt(&bytes, &file)?,
+        Format::Tif => parse_geotiff(&bytes, &file)?,
+    };
+    drop(bytes);
+    let prj = path.with_extension("prj");
+    if let Ok(text) = std::fs::read_to_string(&prj) {
+        if let Some(crs) = crs_of_prj(&text) {
+            grid.crs = Some(crs);
+        }
+        grid.crs_text = Some(text.trim().to_string());
+    }
+    Ok(grid)
+}

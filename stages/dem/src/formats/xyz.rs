@@ -1,0 +1,286 @@
+//! XYZ point grids (`x y z` per line), also GeoClaw topotype 1.
+//!
+//! One point per line, separated by spaces, tabs or commas; blank lines and lines starting with
+//! `#` are skipped. The points must be the nodes of a regular grid, each node once, in any order
+//! (rows north or south first, x or y varying fastest). The spacing is found from the data and
+//! every point is checked against it, so a point off the grid, a duplicate or a hole is
+//! reported with its line.
+
+use crate::{DemError, MapGrid};
+
+/// Distinct coordinates closer than this fraction of the typical spacing are one grid line
+/// (files print coordinates rounded, e.g. to 1e-7 degrees).
+const MERGE: f64 = 0.05;
+/// A point may sit this fraction of the spacing off its node (rounding in the file).
+const OFF_GRID: f64 = 0.02;
+
+/// Parses XYZ text; `source` names the file in errors, `nodata` (if any) marks missing values
+/// (NaN always does).
+pub fn parse_xyz(text: &str, source: &str, nodata: Option<f64>) -> Result<MapGrid, DemError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut pts: Vec<[f64; 3]> = Vec::new();
+    let mut lines: Vec<usize> = Vec::new();
+    let mut last_line = 1;
+    for (i, line) in text.lines().enumerate() {
+        let line_no = i + 1;
+        last_line = line_no;
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let tokens: Vec<&str> = t
+            .split(|c: char| c.is_whitespace() || c == ',')
+            .filter(|s| !s.is_empty())
+            .collect();
+        if tokens.len() != 3 {
+            return Err(DemError::Malformed {
+                file: source.into(),
+                line: line_no,
+                what: format!(
+                    "expected 3 values `x y z`, found {}{}; every line holds one grid node",
+                    tokens.len(),
+                    if tokens.len() < 3 {
+                        " (is the file truncated?)"
+                    } else {
+                        ""
+                    }
+                ),
+            });
+        }
+        let mut v = [0.0f64; 3];
+        for (k, tok) in tokens.iter().enumerate() {
+            v[k] = tok.parse().map_err(|_| DemError::NonNumeric {
+                file: source.into(),
+                line: line_no,
+                token: (*tok).into(),
+            })?;
+        }
+        if !(v[0].is_finite() && v[1].is_finite()) {
+            return Err(DemError::Malformed {
+                file: source.into(),
+                line: line_no,
+                what: "x and y must be finite numbers".into(),
+            });
+        }
+        if v[2].is_nan() || nodata == Some(v[2]) {
+            v[2] = f64::NAN;
+        } else if !v[2].is_finite() {
+            return Err(DemError::NonFinite {
+                file: source.into(),
+                line: line_no,
+                token: tokens[2].into(),
+            });
+        }
+        pts.push(v);
+        lines.push(line_no);
+    }
+    if pts.len() < 4 {
+        return Err(DemError::Malformed {
+            file: source.into(),
+            line: last_line,
+            what: format!(
+                "the file ends after {} points; an XYZ grid needs at least 2 × 2 nodes",
+                pts.len()
+            ),
+        });
+    }
+    let line_of = |k: usize| lines[k];
+    let (x0, dx, nx) = fit_axis(&pts, 0, source, &line_of)?;
+    let (y0, dy, ny) = fit_axis(&pts, 1, source, &line_of)?;
+
+    const EMPTY: u32 = u32::MAX;
+    if nx.checked_mul(ny).is_none_or(|n| n >= EMPTY as usize) {
+        return Err(DemError::Invalid {
+            file: source.into(),
+            what: format!("a grid of {nx} × {ny} nodes is too large"),
+        });
+    }
+    // Which point fills each node.
+    let mut slot = vec![EMPTY; nx * ny];
+    for (k, p) in pts.iter().enumerate() {
+        let i = ((p[0] - x0) / dx).round() as usize;
+        let j = ((p[1] - y0) / dy).round() as usize;
+        let s = &mut slot[j * nx + i];
+        if *s != EMPTY {
+            return Err(DemError::Malformed {
+                file: source.into(),
+                line: line_of(k),
+                what: format!(
+                    "point ({}, {}) is the same grid node as the point on line {}; each node \
+                     must appear once",
+                    p[0],
+                    p[1],
+                    line_of(*s as usize)
+                ),
+            });
+        }
+        *s = k as u32;
+    }
+    if let Some(hole) = slot.iter().position(|&s| s == EMPTY) {
+        let missing = slot.iter().filter(|&&s| s == EMPTY).count();
+        let (i, j) = (hole % nx, hole / nx);
+        // Point at the line of a filled neighbour, so the user can find the hole.
+        let near = [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)]
+            .iter()
+            .filter_map(|&(di, dj)| {
+                let (a, b) = (i as i64 + di, j as i64 + dj);
+                (a >= 0 && b >= 0 && (a as usize) < nx && (b as usize) < ny)
+                    .then(|| slot[b as usize * nx + a as usize])
+            })
+            .find(|&s| s != EMPTY)
+            .map_or(last_line, |s| line_of(s as usize));
+        return Err(DemError::Malformed {
+            file: source.into(),
+            line: near,
+            what: format!(
+                "the points do not fill a regular grid: node ({}, {}) next to this line's point \
+                 is missing ({missing} of the {nx} × {ny} nodes are missing; the file may be \
+                 truncated); an XYZ DEM needs one point per node",
+                x0 + i as f64 * dx,
+                y0 + j as f64 * dy
+            ),
+        });
+    }
+    let z: Vec<f64> = slot.iter().map(|&s| pts[s as usize][2]).collect();
+    if z.iter().all(|v| v.is_nan()) {
+        return Err(DemError::NoData {
+            file: source.into(),
+            first_line: lines[0],
+            last_line: *lines.last().unwrap_or(&1),
+            count: z.len(),
+            nodata: nodata.map_or("NaN".into(), |v| v.to_string()),
+        });
+    }
+    Ok(MapGrid {
+        ncols: nx,
+        nrows: ny,
+        dx,
+        dy,
+        west: x0,
+        south: y0,
+        z,
+        crs: None,
+        crs_text: None,
+    })
+}
+
+/// The regular axis `(first, step, count)` of coordinate `c` of the points, or an error naming
+/// the line of a point that is off it.
+fn fit_axis(
+    pts: &[[f64; 3]],
+    c: usize,
+    source: &str,
+    line_of: &dyn Fn(usize) -> usize,
+) -> Result<(f64, f64, usize), DemError> {
+    let axis = if c == 0 { "x" } else { "y" };
+    let mut u: Vec<f64> = pts.iter().map(|p| p[c]).collect();
+    u.sort_by(f64::total_cmp);
+    u.dedup();
+    if u.len() < 2 {
+        return Err(DemError::Malformed {
+            file: source.into(),
+            line: line_of(0),
+            what: format!("all points have {axis} = {}; a grid needs 2 or more", u[0]),
+        });
+    }
+    // The widest gap between distinct values is at least one grid step; values much closer
+    // than it are the same grid line printed with rounding jitter.
+    let typical = u.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+    // Merge jittered values into grid lines.
+    let mut centres: Vec<(f64, usize)> = Vec::new(); // (sum, count)
+    let mut prev = f64::NEG_INFINITY;
+    for &v in &u {
+        if v - prev > MERGE * typical {
+            centres.push((0.0, 0));
+        }
+        let last = centres.last_mut().expect("pushed above");
+        last.0 += v;
+        last.1 += 1;
+        prev = v;
+    }
+    let lines: Vec<f64> = centres.iter().map(|&(s, n)| s / n as f64).collect();
+    let n = lines.len();
+    let first = lines[0];
+    let step = (lines[n - 1] - first) / (n - 1) as f64;
+    for &v in &u {
+        let k = ((v - first) / step).round();
+        let off = (v - (first + k * step)).abs();
+        if off > OFF_GRID * step {
+            let bad = pts.iter().position(|p| p[c] == v).expect("v came from pts");
+            return Err(DemError::Malformed {
+                file: source.into(),
+                line: line_of(bad),
+                what: format!(
+                    "{axis} = {v} is not on the regular grid {axis} = {first} + k·{step} \
+                     (off by {:.3} steps); an XYZ DEM must be a regular grid (resample it, \
+                     e.g. with `gdal_grid`)",
+                    off / step
+                ),
+            });
+        }
+    }
+    Ok((first, step, n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 3 × 2 grid, rows north first, x fastest.
+    const GRID: &str = "10 21 5\n11 21 6\n12 21 7\n10 20 1\n11 20 2\n12 20 3\n";
+
+    fn err(text: &str) -> String {
+        parse_xyz(text, "bad.xyz", None).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn any_row_order_gives_the_same_grid() {
+        let a = parse_xyz(GRID, "a.xyz", None).unwrap();
+        assert_eq!((a.ncols, a.nrows, a.dx, a.dy), (3, 2, 1.0, 1.0));
+        assert_eq!((a.west, a.south), (10.0, 20.0));
+        assert_eq!(a.z, vec![1.0, 2.0, 3.0, 5.0, 6.0, 7.0]);
+        // Columns first, south first, commas, a comment and a blank line.
+        let b = "# x,y,z\n10,20,1\n10,21,5\n\n11,20,2\n11,21,6\n12,20,3\n12,21,7\n";
+        assert_eq!(parse_xyz(b, "b.xyz", None).unwrap(), a);
+    }
+
+    #[test]
+    fn broken_files_name_the_line() {
+        let m = err("10 21 5\n11 21 6\n12 21 7\n10 20 1\n11 20 2\n12 20");
+        assert!(
+            m.starts_with("bad.xyz:6:") && m.contains("truncated"),
+            "{m}"
+        );
+        // Truncated at a line end: the hole is next to line 5's point.
+        let m = err("10 21 5\n11 21 6\n12 21 7\n10 20 1\n11 20 2\n");
+        assert!(
+            m.starts_with("bad.xyz:5:") && m.contains("1 of the 3 × 2"),
+            "{m}"
+        );
+        let m = err("10 21 5\n11 21 6\n12 21 7\n10 20 1\n11 20 x\n12 20 3\n");
+        assert!(m.starts_with("bad.xyz:5:") && m.contains("`x`"), "{m}");
+        // Non-regular: x = 11.4 is not on the 1 m grid.
+        let m = err("10 21 5\n11.4 21 6\n12 21 7\n10 20 1\n11.4 20 2\n12 20 3\n");
+        assert!(
+            m.starts_with("bad.xyz:2:") && m.contains("regular grid"),
+            "{m}"
+        );
+        let m = err("10 21 5\n11 21 6\n12 21 7\n10 20 1\n11 21 2\n12 20 3\n");
+        assert!(m.starts_with("bad.xyz:5:") && m.contains("line 2"), "{m}");
+        let m = err("10 21 nan\n11 21 nan\n10 20 nan\n11 20 nan\n");
+        assert!(
+            m.starts_with("bad.xyz:1:") && m.contains("no elevation data"),
+            "{m}"
+        );
+    }
+
+    #[test]
+    fn nodata_values_become_nan() {
+        let g = parse_xyz(
+            &GRID.replace("11 20 2", "11 20 -9999"),
+            "n.xyz",
+            Some(-9999.0),
+        );
+        assert!(g.unwrap().z[1].is_nan());
+    }
+}
