@@ -1,4 +1,5 @@
-//! Coasts: boundary particles on a DEM surface, walls on its sides, the ocean as a fluid lattice.
+//! Coasts: boundary particles on a DEM surface, walls on its sides, the ocean as a fluid lattice
+//! (only the water connected to the ocean seed: see [`crate::ocean`]).
 
 use crate::lattice::{centred, nodes, Clearance};
 use crate::{push_wall, stroke_normal, Domain, GenerateError, Generated, ParticlesConfig};
@@ -121,14 +122,22 @@ pub(crate) fn generate(
     let mass = cfg.rho0 * dp.powi(3);
     let mut deepest = sea;
     let zs: Vec<f64> = centred(zmin.min(sea), sea, dp).collect();
-    for y in centred(ymin, ymax, dp) {
-        for x in centred(xmin, xmax, dp) {
+    let cx: Vec<f64> = centred(xmin, xmax, dp).collect();
+    let cy: Vec<f64> = centred(ymin, ymax, dp).collect();
+    let stroke_side = |x: f64, y: f64| {
+        piston
+            .as_ref()
+            .is_none_or(|(a, n, w)| !crate::shadowed(w, a, n, &Vec3::new(x, y, sea)))
+    };
+    let ocean = crate::ocean::ocean_columns(dem, &cx, &cy, sea, cfg.ocean_seed, &stroke_side)?;
+    for (j, &y) in cy.iter().enumerate() {
+        for (i, &x) in cx.iter().enumerate() {
+            if !ocean[j * cx.len() + i] {
+                continue;
+            }
             let Some(t) = dem.height_at(x, y) else {
                 continue;
             };
-            if t >= sea {
-                continue;
-            }
             for &z in zs.iter().rev() {
                 if z <= t {
                     break;
@@ -149,8 +158,9 @@ pub(crate) fn generate(
     }
     if p.count(Kind::Fluid) == 0 {
         return Err(GenerateError::NoFluid(format!(
-            "no DEM cell lies below particles.sea_level = {sea} m on the wave-maker's stroke \
-             side deeper than r0 = {r0} m; check sea_level and the DEM's elevation sign"
+            "no DEM cell connected to the ocean seed lies below particles.sea_level = {sea} m \
+             on the wave-maker's stroke side deeper than r0 = {r0} m; check sea_level, \
+             particles.ocean_seed and the DEM's elevation sign"
         )));
     }
     let top = zmax.max(sea + wavemaker.map_or(0.0, |w| w.top));
@@ -174,4 +184,46 @@ pub(crate) fn generate(
         water_depth: depth,
         wavemaker: piston.map(|(_, normal, config)| Wavemaker { normal, config }),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{generate, ParticlesConfig};
+    use runup_dem::Dem;
+    use runup_state::Kind;
+
+    #[test]
+    fn the_fluid_fills_the_sea_but_not_the_inland_basin() {
+        let dem = Dem::from_fn(60, 50, 10.0, crate::ocean::tests::basin_coast);
+        let cfg: ParticlesConfig =
+            toml::from_str("setup = \"coast\"\nfluid_spacing = 10.0\n[walls]\nheight = 20.0")
+                .unwrap();
+        let g = generate(&cfg, None, Some(&dem), &|_| 1000.0, 26.0).unwrap();
+        let p = &g.particles;
+        let fluid: Vec<_> = (0..p.len()).filter(|&k| p.kind[k] == Kind::Fluid).collect();
+        assert!(fluid.len() > 1000, "{}", fluid.len());
+        for &k in &fluid {
+            let q = p.pos[k];
+            let r = ((q.x - 300.0).powi(2) + (q.y - 350.0).powi(2)).sqrt();
+            assert!(r > 60.0, "fluid in the basin at {q:?}");
+            // Ocean only south of the shoreline (y = 200), and above the terrain.
+            assert!(
+                q.y < 200.0 && q.z > dem.height_at(q.x, q.y).unwrap(),
+                "{q:?}"
+            );
+        }
+        // Seeded in the basin, the basin is what fills: it is deep enough to hold fluid.
+        let cfg = ParticlesConfig {
+            ocean_seed: Some([300.0, 350.0]),
+            ..cfg
+        };
+        let g = generate(&cfg, None, Some(&dem), &|_| 1000.0, 26.0).unwrap();
+        let p = &g.particles;
+        let inland = (0..p.len()).filter(|&k| p.kind[k] == Kind::Fluid);
+        assert!(inland.clone().count() > 20, "{}", inland.clone().count());
+        for k in inland {
+            let q = p.pos[k];
+            assert!(((q.x - 300.0).powi(2) + (q.y - 350.0).powi(2)).sqrt() < 60.0);
+        }
+    }
 }

@@ -28,6 +28,11 @@ pub struct ParticlesConfig {
     /// Still-water level of the ocean on a coast [m, same datum as the DEM]. Default 0.
     #[serde(default)]
     pub sea_level: f64,
+    /// A local `[x, y]` [m] in the sea: on a coast, fluid fills only the water connected to it
+    /// (inland basins below sea level stay dry). Default: the deepest water column on the
+    /// wave-maker's stroke side (or anywhere, without a wave-maker).
+    #[serde(default)]
+    pub ocean_seed: Option<[f64; 2]>,
     /// The tank, for `setup = "tank"`.
     #[serde(default)]
     pub tank: Option<TankConfig>,
@@ -175,6 +180,12 @@ impl ParticlesConfig {
             positive("particles.headroom", h)?;
         }
         self.walls.validate()?;
+        if self
+            .ocean_seed
+            .is_some_and(|s| !(s[0].is_finite() && s[1].is_finite()))
+        {
+            return Err("particles.ocean_seed: coordinates must be finite".into());
+        }
         if !self.sea_level.is_finite() {
             return Err("particles.sea_level: must be finite".into());
         }

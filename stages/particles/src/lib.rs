@@ -6,6 +6,7 @@
 mod coast;
 mod config;
 mod lattice;
+mod ocean;
 mod tank;
 
 pub use config::{FluidBox, ParticlesConfig, Setup, TankConfig, WallsConfig, WavemakerConfig};

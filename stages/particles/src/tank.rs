@@ -124,6 +124,7 @@ mod tests {
             headroom: None,
             setup: Setup::Tank,
             sea_level: 0.0,
+            ocean_seed: None,
             tank: Some(TankConfig {
                 size: [1.0, 0.4, 0.5],
                 fluid: vec![FluidBox {
