@@ -96,6 +96,9 @@ fn check(p: &Prepared) {
     let n = g.particles.len();
     let d = p.derived;
     println!("scene: {}", p.name);
+    if let Some(dem) = &p.dem {
+        println!("dem: {}", dem.describe());
+    }
     println!(
         "particles: {} fluid, {} boundary, {} piston ({} total)",
         g.particles.count(Kind::Fluid),

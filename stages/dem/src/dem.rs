@@ -114,6 +114,25 @@ impl Dem {
         }
     }
 
+    /// One line for `runup check`: grid size, spacing, local extent, elevations and how the
+    /// local frame sits in map coordinates.
+    pub fn describe(&self) -> String {
+        let (x0, x1, y0, y1) = self.extent();
+        let (z0, z1) = self.z_range();
+        let frame = match &self.projection {
+            Some(tm) => format!(
+                "lon/lat projected by transverse Mercator about ({:.6}°, {:.6}°)",
+                tm.lon0, tm.lat0
+            ),
+            None => format!("map = local + ({}, {})", self.origin.0, self.origin.1),
+        };
+        format!(
+            "{} × {} nodes at {:.3} m; local x ∈ [{x0:.1}, {x1:.1}] m, y ∈ [{y0:.1}, {y1:.1}] m; \
+             z ∈ [{z0:.2}, {z1:.2}] m; {frame}",
+            self.ncols, self.nrows, self.cell
+        )
+    }
+
     /// Local `(x, y)` \[m\] of a point in the DEM's map coordinates (lon/lat degrees for
     /// geographic DEMs, see [`Dem::projection`]).
     pub fn map_to_local(&self, x: f64, y: f64) -> (f64, f64) {

@@ -1,0 +1,87 @@
+//! The scenes on real coasts (`configs/okushiri_monai.toml`, `configs/kahului.toml`) load, and
+//! the Okushiri scene runs a few simulated seconds at its coarse spacing without losing fluid
+//! through the terrain. Needs the reference data: skipped when `RUNUP_REFERENCE_DATA` is unset.
+
+use std::path::{Path, PathBuf};
+
+use runup::scene::{prepare, Prepared, Source};
+use runup_solver::Solver;
+use runup_state::Kind;
+
+fn reference() -> Option<PathBuf> {
+    let dir = std::env::var_os("RUNUP_REFERENCE_DATA");
+    if dir.is_none() {
+        println!("skipped: RUNUP_REFERENCE_DATA not set");
+    }
+    dir.map(PathBuf::from)
+}
+
+/// The scene file, with its DEM taken from the reference data folder (wherever the checkout
+/// is) and `sets` applied.
+fn scene(file: &str, dem: &Path, sets: &[&str]) -> Prepared {
+    let mut all = vec![format!("dem.path={:?}", dem.display().to_string())];
+    all.extend(sets.iter().map(|s| s.to_string()));
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("configs")
+        .join(file);
+    prepare(&Source::File(path), &all).unwrap_or_else(|e| panic!("{file}: {e:#}"))
+}
+
+/// Fluid particles below the terrain surface (by more than `tol`), and the count in all.
+fn below_terrain(p: &Prepared, solver: &Solver, tol: f64) -> (usize, usize) {
+    let dem = p.dem.as_ref().expect("a coast scene has a DEM");
+    let st = solver.particles();
+    let fluid: Vec<usize> = (0..st.len())
+        .filter(|&i| st.kind[i] == Kind::Fluid)
+        .collect();
+    let below = fluid
+        .iter()
+        .filter(|&&i| {
+            let q = st.pos[i];
+            dem.height_at(q.x, q.y).is_some_and(|t| q.z < t - tol)
+        })
+        .count();
+    (below, fluid.len())
+}
+
+#[test]
+fn okushiri_monai_runs_without_losing_fluid_through_the_terrain() {
+    let Some(root) = reference() else {
+        return;
+    };
+    let dem = root.join("dem/okushiri/monai_coast_MO01.xyz");
+    let p = scene("okushiri_monai.toml", &dem, &[]);
+    let solver = Solver::new(&p.scene.solver, p.generated.clone());
+    let (below0, n0) = below_terrain(&p, &solver, 0.0);
+    assert_eq!(below0, 0, "fluid placed below the terrain");
+    assert!(n0 > 10_000, "{n0} fluid particles");
+    let mut solver = solver;
+    let end = 2.0;
+    while solver.state().time < end {
+        solver.step(end);
+    }
+    let (below, n) = below_terrain(&p, &solver, 0.0);
+    println!(
+        "t = {:.2} s: {n} of {n0} fluid particles, {below} below the terrain, {} lost",
+        solver.state().time,
+        solver.state().lost
+    );
+    assert_eq!(solver.state().lost, 0, "fluid left the domain");
+    assert_eq!(n, n0);
+    assert_eq!(below, 0, "fluid went through the terrain");
+}
+
+#[test]
+fn kahului_scene_generates_an_ocean() {
+    let Some(root) = reference() else {
+        return;
+    };
+    let dem = root.join("dem/kahului/kahului_1arcsec.tt2");
+    let p = scene("kahului.toml", &dem, &[]);
+    let (below, n) = below_terrain(&p, &Solver::new(&p.scene.solver, p.generated.clone()), 0.0);
+    assert_eq!(below, 0);
+    assert!(n > 10_000, "{n} fluid particles");
+    // The piston pushes south, into the harbour.
+    let w = p.generated.wavemaker.as_ref().expect("a wave-maker");
+    assert!((w.normal.y + 1.0).abs() < 1e-12, "{:?}", w.normal);
+}
