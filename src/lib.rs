@@ -5,4 +5,5 @@
 //! the `stages/` crates.
 
 pub mod pipeline;
+pub mod preview;
 pub mod scene;

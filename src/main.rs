@@ -72,6 +72,9 @@ enum Command {
         /// Override a scene key (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Also draw the set-up (shaded relief, sea level, fluid, wave-maker, walls) to this PNG.
+        #[arg(long, value_name = "OUT.png")]
+        preview: Option<PathBuf>,
     },
 }
 
@@ -162,9 +165,17 @@ fn main() -> ExitCode {
 
 fn main_inner(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Check { scene, sets } => {
+        Command::Check {
+            scene,
+            sets,
+            preview,
+        } => {
             let p = scene::prepare(&source(scene), &sets)?;
             check(&p);
+            if let Some(out) = preview {
+                runup::preview::write(&p, &out)?;
+                println!("preview: {}", out.display());
+            }
         }
         Command::Run {
             scene,
