@@ -279,7 +279,7 @@ where
             .map_err(|e| anyhow::anyhow!("{e}"))?;
     }
     if let Some(w) = &p.generated.wavemaker {
-        let (a, b) = (w.config.start, w.config.end);
+        let (a, b) = (w.line.start, w.line.end);
         let red = RGBColor(220, 20, 20);
         chart
             .draw_series(std::iter::once(PathElement::new(

@@ -13,7 +13,7 @@ fn preview_puts_wave_maker_fluid_and_land_where_they_are() {
     let v = render(&p).unwrap();
     assert_eq!(v.rgb.len(), (3 * v.width * v.height) as usize);
     // The wave-maker line's midpoint is drawn red.
-    let w = p.scene.wavemaker.as_ref().unwrap();
+    let w = p.generated.wavemaker.as_ref().unwrap().line;
     let mid = ((w.start[0] + w.end[0]) / 2.0, (w.start[1] + w.end[1]) / 2.0);
     let [r, g, b] = v.rgb_at(v.pixel_of(mid.0, mid.1));
     assert!(r > 180 && g < 80 && b < 80, "wave-maker pixel {r} {g} {b}");

@@ -85,3 +85,42 @@ fn kahului_scene_generates_an_ocean() {
     let w = p.generated.wavemaker.as_ref().expect("a wave-maker");
     assert!((w.normal.y + 1.0).abs() < 1e-12, "{:?}", w.normal);
 }
+
+#[test]
+fn okushiri_shoreline_faces_west_and_an_aimed_piston_pushes_onshore() {
+    let Some(root) = reference() else {
+        return;
+    };
+    let dem = root.join("dem/okushiri/monai_coast_MO01.xyz");
+    let p = scene("okushiri_monai.toml", &dem, &[]);
+    let d = p.dem.as_ref().unwrap();
+    // The Monai coast runs roughly north-south with the sea to the west (see the DEM: land in
+    // the east columns, sea in the west): the mean seaward normal points west.
+    let (_, n) = runup_particles::mean_shoreline(d, 0.0).unwrap();
+    assert!(n[0] < -0.8, "{n:?}");
+    // A scene aimed 20° off onshore: the piston's stroke is the onshore direction turned 20°.
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/okushiri_monai.toml"),
+    )
+    .unwrap();
+    let text = text
+        .replace("start = [100.0, 3700.0]", "")
+        .replace("end = [100.0, 150.0]", "")
+        .replace(
+            "[solver]\n",
+            "[wavemaker.aim]\nangle = 20.0\ndistance = 700.0\nlength = 2000.0\n\n[solver]\n",
+        );
+    let aimed = prepare(
+        &Source::Text {
+            text,
+            name: "aimed".into(),
+        },
+        &[format!("dem.path={:?}", dem.display().to_string())],
+    )
+    .unwrap_or_else(|e| panic!("{e:#}"));
+    let w = aimed.generated.wavemaker.as_ref().unwrap();
+    let (s, c) = 20f64.to_radians().sin_cos();
+    let want = [-(c * n[0] - s * n[1]), -(s * n[0] + c * n[1])];
+    assert!((w.normal.x - want[0]).abs() < 1e-9 && (w.normal.y - want[1]).abs() < 1e-9);
+    assert!(aimed.generated.particles.count(Kind::Fluid) > 5_000);
+}

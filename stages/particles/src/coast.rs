@@ -89,9 +89,10 @@ pub(crate) fn generate(
     // The piston: a vertical sheet on its line, from below the seabed to sea level + top.
     let piston = match wavemaker {
         Some(w) => {
-            let normal = stroke_normal(w)?;
-            let a = Vec3::new(w.start[0], w.start[1], 0.0);
-            let b = Vec3::new(w.end[0], w.end[1], 0.0);
+            let line = crate::placement::piston_line(w, Some(dem), sea)?;
+            let normal = stroke_normal(&line)?;
+            let a = Vec3::new(line.start[0], line.start[1], 0.0);
+            let b = Vec3::new(line.end[0], line.end[1], 0.0);
             let len = (b - a).norm();
             let along: Vec<Vec3> = nodes(0.0, len, bs)
                 .map(|s| a + (b - a) * (s / len))
@@ -111,7 +112,7 @@ pub(crate) fn generate(
                     }
                 }
             }
-            Some((a, normal, w.clone()))
+            Some((a, normal, w.clone(), line))
         }
         None => None,
     };
@@ -127,7 +128,7 @@ pub(crate) fn generate(
     let stroke_side = |x: f64, y: f64| {
         piston
             .as_ref()
-            .is_none_or(|(a, n, w)| !crate::shadowed(w, a, n, &Vec3::new(x, y, sea)))
+            .is_none_or(|(a, n, w, l)| !crate::shadowed(w, l, a, n, &Vec3::new(x, y, sea)))
     };
     let ocean = crate::ocean::ocean_columns(dem, &cx, &cy, sea, cfg.ocean_seed, &stroke_side)?;
     for (j, &y) in cy.iter().enumerate() {
@@ -145,7 +146,7 @@ pub(crate) fn generate(
                 let q = Vec3::new(x, y, z);
                 if piston
                     .as_ref()
-                    .is_some_and(|(a, n, w)| crate::shadowed(w, a, n, &q))
+                    .is_some_and(|(a, n, w, l)| crate::shadowed(w, l, a, n, &q))
                 {
                     continue;
                 }
@@ -182,7 +183,11 @@ pub(crate) fn generate(
         repulsion_radius: r0,
         rho0: cfg.rho0,
         water_depth: depth,
-        wavemaker: piston.map(|(_, normal, config)| Wavemaker { normal, config }),
+        wavemaker: piston.map(|(_, normal, config, line)| Wavemaker {
+            normal,
+            config,
+            line,
+        }),
     })
 }
 

@@ -99,11 +99,21 @@ impl Default for WallsConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WavemakerConfig {
-    /// First end of the piston line, local [x, y] [m].
-    pub start: [f64; 2],
-    /// Second end of the piston line, local [x, y] [m]. The piston moves to the left of
+    /// First end of the piston line, [x, y] in `frame`. Give `start` and `end`, or `aim`.
+    #[serde(default)]
+    pub start: Option<[f64; 2]>,
+    /// Second end of the piston line, [x, y] in `frame`. The piston moves to the left of
     /// start → end.
-    pub end: [f64; 2],
+    #[serde(default)]
+    pub end: Option<[f64; 2]>,
+    /// Coordinates of `start`/`end`: `"local"` metres (default) or `"map"`, the DEM file's own
+    /// coordinates (lon/lat degrees for geographic DEMs).
+    #[serde(default)]
+    pub frame: LineFrame,
+    /// Place the piston by its angle to the coast instead of by `start`/`end`
+    /// (`[wavemaker.aim]`).
+    #[serde(default)]
+    pub aim: Option<AimConfig>,
     /// The piston spans from below the lowest seabed on its line up to this height above the
     /// water surface [m]. Default 100 m.
     #[serde(default = "default_piston_top")]
@@ -120,6 +130,41 @@ pub struct WavemakerConfig {
     /// Default false.
     #[serde(default)]
     pub water_behind: bool,
+}
+
+/// Coordinates of `wavemaker.start`/`end`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LineFrame {
+    /// Local metres (x east, y north from the DEM's lower-left corner, or the tank's corner).
+    #[default]
+    Local,
+    /// The DEM file's coordinates (lon/lat for geographic DEMs); coasts only.
+    Map,
+}
+
+/// Scene section `[wavemaker.aim]`: a piston line placed relative to the coast's mean
+/// shoreline normal, so a scene can turn the incoming wave without touching the DEM.
+///
+/// The shoreline is every DEM node below sea level next to one at or above it; its mean
+/// seaward normal is the mean of the unit downhill gradients there. The wave travels towards
+/// the shore along that normal reversed, turned by `angle` (counter-clockwise seen from above);
+/// the piston line, `length` long, is perpendicular to the travel direction, `distance` offshore
+/// of the aim point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AimConfig {
+    /// Turn of the wave's travel direction from straight onshore [degrees, counter-clockwise].
+    /// Default 0.
+    #[serde(default)]
+    pub angle: f64,
+    /// Distance of the piston line from the aim point, offshore [m].
+    pub distance: f64,
+    /// Length of the piston line [m].
+    pub length: f64,
+    /// Local [x, y] the wave is aimed at [m]. Default: the mean position of the shoreline.
+    #[serde(default)]
+    pub target: Option<[f64; 2]>,
 }
 
 fn default_piston_top() -> f64 {
@@ -229,12 +274,43 @@ impl WallsConfig {
 impl WavemakerConfig {
     /// Checks ranges; the message names the key and the allowed range.
     pub fn validate(&self) -> Result<(), String> {
-        if self.start == self.end {
-            return Err("wavemaker.start and wavemaker.end must differ".into());
-        }
-        for v in self.start.iter().chain(self.end.iter()) {
-            if !v.is_finite() {
-                return Err("wavemaker.start/end: coordinates must be finite".into());
+        match (self.start, self.end, &self.aim) {
+            (Some(a), Some(b), None) => {
+                if a == b {
+                    return Err("wavemaker.start and wavemaker.end must differ".into());
+                }
+                if a.iter().chain(b.iter()).any(|v| !v.is_finite()) {
+                    return Err("wavemaker.start/end: coordinates must be finite".into());
+                }
+            }
+            (None, None, Some(aim)) => {
+                positive("wavemaker.aim.distance", aim.distance)?;
+                positive("wavemaker.aim.length", aim.length)?;
+                if !aim.angle.is_finite() || aim.angle.abs() >= 90.0 {
+                    return Err(format!(
+                        "wavemaker.aim.angle = {}: allowed range is (-90, 90) degrees from \
+                         straight onshore",
+                        aim.angle
+                    ));
+                }
+                if aim
+                    .target
+                    .is_some_and(|t| !(t[0].is_finite() && t[1].is_finite()))
+                {
+                    return Err("wavemaker.aim.target: coordinates must be finite".into());
+                }
+            }
+            (_, _, Some(_)) => {
+                return Err(
+                    "wavemaker: give either start and end, or [wavemaker.aim], not both".into(),
+                )
+            }
+            _ => {
+                return Err(
+                    "wavemaker: give both start and end (the piston line), or a \
+                            [wavemaker.aim] section"
+                        .into(),
+                )
             }
         }
         positive("wavemaker.top", self.top)?;
@@ -275,8 +351,10 @@ mod tests {
     #[test]
     fn paper_piston() {
         let w = WavemakerConfig {
-            start: [0.0, 0.0],
-            end: [1.0, 0.0],
+            start: Some([0.0, 0.0]),
+            end: Some([1.0, 0.0]),
+            frame: LineFrame::Local,
+            aim: None,
             top: 10.0,
             v_max: 180.0,
             f: 0.2,

@@ -7,10 +7,15 @@ mod coast;
 mod config;
 mod lattice;
 mod ocean;
+mod placement;
 mod tank;
 
-pub use config::{FluidBox, ParticlesConfig, Setup, TankConfig, WallsConfig, WavemakerConfig};
+pub use config::{
+    AimConfig, FluidBox, LineFrame, ParticlesConfig, Setup, TankConfig, WallsConfig,
+    WavemakerConfig,
+};
 pub use lattice::Clearance;
+pub use placement::{mean_shoreline, PistonLine};
 
 use runup_dem::Dem;
 use runup_state::{Kind, Particles, Vec3};
@@ -38,6 +43,8 @@ pub struct Wavemaker {
     pub normal: Vec3,
     /// The scene's wave-maker section (motion parameters).
     pub config: WavemakerConfig,
+    /// The piston's line in the local frame, as placed (see [`WavemakerConfig::aim`]).
+    pub line: PistonLine,
 }
 
 /// Everything the solver needs to start: particles, the domain, spacings and the wave-maker.
@@ -73,6 +80,9 @@ pub enum GenerateError {
     /// The wave-maker line is degenerate.
     #[error("wavemaker.start and wavemaker.end must differ (they define the piston's line)")]
     DegenerateWavemaker,
+    /// The wave-maker cannot be placed as the scene asks.
+    #[error("{0}")]
+    Placement(String),
 }
 
 /// Generates the particles of a scene. `dem` is required for [`Setup::Coast`].
@@ -118,20 +128,31 @@ pub fn water_depth(cfg: &ParticlesConfig, dem: Option<&Dem>) -> f64 {
 
 /// Whether `q` lies behind the piston's face: on the back side of its line and within its
 /// span, unless the scene keeps water behind it (`wavemaker.water_behind`).
-pub(crate) fn shadowed(w: &WavemakerConfig, start: &Vec3, normal: &Vec3, q: &Vec3) -> bool {
+pub(crate) fn shadowed(
+    w: &WavemakerConfig,
+    line: &PistonLine,
+    start: &Vec3,
+    normal: &Vec3,
+    q: &Vec3,
+) -> bool {
     if w.water_behind {
         return false;
     }
     let d = q - start;
     let along = Vec3::new(normal.y, -normal.x, 0.0);
-    let len = ((w.end[0] - w.start[0]).powi(2) + (w.end[1] - w.start[1]).powi(2)).sqrt();
+    let len =
+        ((line.end[0] - line.start[0]).powi(2) + (line.end[1] - line.start[1]).powi(2)).sqrt();
     let s = d.dot(&along);
     d.dot(normal) < 0.0 && (0.0..=len).contains(&s)
 }
 
 /// The left-hand horizontal normal of the line start → end (the piston's stroke direction).
-pub(crate) fn stroke_normal(w: &WavemakerConfig) -> Result<Vec3, GenerateError> {
-    let d = Vec3::new(w.end[0] - w.start[0], w.end[1] - w.start[1], 0.0);
+pub(crate) fn stroke_normal(line: &PistonLine) -> Result<Vec3, GenerateError> {
+    let d = Vec3::new(
+        line.end[0] - line.start[0],
+        line.end[1] - line.start[1],
+        0.0,
+    );
     let n = d.norm();
     if n.is_nan() || n <= 0.0 {
         return Err(GenerateError::DegenerateWavemaker);

@@ -47,9 +47,10 @@ pub(crate) fn generate(
     let water_top = tank.fluid.iter().map(|b| b.max[2]).fold(0.0, f64::max);
     let piston = match wavemaker {
         Some(w) => {
-            let normal = stroke_normal(w)?;
-            let a = Vec3::new(w.start[0], w.start[1], 0.0);
-            let b = Vec3::new(w.end[0], w.end[1], 0.0);
+            let line = crate::placement::piston_line(w, None, water_top)?;
+            let normal = stroke_normal(&line)?;
+            let a = Vec3::new(line.start[0], line.start[1], 0.0);
+            let b = Vec3::new(line.end[0], line.end[1], 0.0);
             let len = (b - a).norm();
             // The piston is `layers` sheets thick, behind its face (half a spacing back, like
             // the walls).
@@ -62,7 +63,7 @@ pub(crate) fn generate(
                     }
                 }
             }
-            Some((a, normal, w.clone()))
+            Some((a, normal, w.clone(), line))
         }
         None => None,
     };
@@ -77,7 +78,7 @@ pub(crate) fn generate(
                     let q = Vec3::new(x, y, z);
                     let behind = piston
                         .as_ref()
-                        .is_some_and(|(a, n, w)| crate::shadowed(w, a, n, &q));
+                        .is_some_and(|(a, n, w, l)| crate::shadowed(w, l, a, n, &q));
                     if !behind && clearance.is_clear(&q) {
                         p.push(Kind::Fluid, q, Vec3::zeros(), rho, mass);
                     }
@@ -104,7 +105,11 @@ pub(crate) fn generate(
         repulsion_radius: r0,
         rho0: cfg.rho0,
         water_depth: water_top,
-        wavemaker: piston.map(|(_, normal, config)| Wavemaker { normal, config }),
+        wavemaker: piston.map(|(_, normal, config, line)| Wavemaker {
+            normal,
+            config,
+            line,
+        }),
     })
 }
 
@@ -136,8 +141,10 @@ mod tests {
         };
         // A piston across the middle half of the tank's width at x = 0.5, moving +x.
         let w = WavemakerConfig {
-            start: [0.5, 0.3],
-            end: [0.5, 0.1],
+            start: Some([0.5, 0.3]),
+            end: Some([0.5, 0.1]),
+            frame: crate::LineFrame::Local,
+            aim: None,
             top: 0.1,
             v_max: 1.0,
             f: 1.0,
