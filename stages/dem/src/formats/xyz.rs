@@ -6,6 +6,8 @@
 //! every point is checked against it, so a point off the grid, a duplicate or a hole is
 //! reported with its line.
 
+use std::collections::BTreeMap;
+
 use crate::{DemError, MapGrid};
 
 /// Distinct coordinates closer than this fraction of the typical spacing are one grid line
@@ -16,77 +18,38 @@ const OFF_GRID: f64 = 0.02;
 
 /// Parses XYZ text; `source` names the file in errors, `nodata` (if any) marks missing values
 /// (NaN always does).
+///
+/// Two passes over the text keep memory near the grid's own size: the first checks every line
+/// and collects the distinct x and y values (with the first line of each), the second puts
+/// each value on its node.
 pub fn parse_xyz(text: &str, source: &str, nodata: Option<f64>) -> Result<MapGrid, DemError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut pts: Vec<[f64; 3]> = Vec::new();
-    let mut lines: Vec<usize> = Vec::new();
-    let mut last_line = 1;
-    for (i, line) in text.lines().enumerate() {
-        let line_no = i + 1;
-        last_line = line_no;
-        let t = line.trim();
-        if t.is_empty() || t.starts_with('#') {
-            continue;
+    let mut xs: BTreeMap<u64, usize> = BTreeMap::new();
+    let mut ys: BTreeMap<u64, usize> = BTreeMap::new();
+    let (mut count, mut last_line, mut first_line) = (0usize, 1usize, 0usize);
+    for point in points(text, source, nodata) {
+        let (line, v) = point?;
+        xs.entry(key(v[0])).or_insert(line);
+        ys.entry(key(v[1])).or_insert(line);
+        count += 1;
+        last_line = line;
+        if first_line == 0 {
+            first_line = line;
         }
-        let tokens: Vec<&str> = t
-            .split(|c: char| c.is_whitespace() || c == ',')
-            .filter(|s| !s.is_empty())
-            .collect();
-        if tokens.len() != 3 {
-            return Err(DemError::Malformed {
-                file: source.into(),
-                line: line_no,
-                what: format!(
-                    "expected 3 values `x y z`, found {}{}; every line holds one grid node",
-                    tokens.len(),
-                    if tokens.len() < 3 {
-                        " (is the file truncated?)"
-                    } else {
-                        ""
-                    }
-                ),
-            });
-        }
-        let mut v = [0.0f64; 3];
-        for (k, tok) in tokens.iter().enumerate() {
-            v[k] = tok.parse().map_err(|_| DemError::NonNumeric {
-                file: source.into(),
-                line: line_no,
-                token: (*tok).into(),
-            })?;
-        }
-        if !(v[0].is_finite() && v[1].is_finite()) {
-            return Err(DemError::Malformed {
-                file: source.into(),
-                line: line_no,
-                what: "x and y must be finite numbers".into(),
-            });
-        }
-        if v[2].is_nan() || nodata == Some(v[2]) {
-            v[2] = f64::NAN;
-        } else if !v[2].is_finite() {
-            return Err(DemError::NonFinite {
-                file: source.into(),
-                line: line_no,
-                token: tokens[2].into(),
-            });
-        }
-        pts.push(v);
-        lines.push(line_no);
     }
-    if pts.len() < 4 {
+    let last_line = last_line.max(text.lines().count());
+    if count < 4 {
         return Err(DemError::Malformed {
             file: source.into(),
             line: last_line,
             what: format!(
-                "the file ends after {} points; an XYZ grid needs at least 2 × 2 nodes",
-                pts.len()
+                "the file ends after {count} points; an XYZ grid needs at least 2 × 2 nodes"
             ),
         });
     }
-    let line_of = |k: usize| lines[k];
-    let (x0, dx, nx) = fit_axis(&pts, 0, source, &line_of)?;
-    let (y0, dy, ny) = fit_axis(&pts, 1, source, &line_of)?;
+    let (x0, dx, nx) = fit_axis(&xs, "x", source)?;
+    let (y0, dy, ny) = fit_axis(&ys, "y", source)?;
+    drop((xs, ys));
 
     const EMPTY: u32 = u32::MAX;
     if nx.checked_mul(ny).is_none_or(|n| n >= EMPTY as usize) {
@@ -95,26 +58,27 @@ pub fn parse_xyz(text: &str, source: &str, nodata: Option<f64>) -> Result<MapGri
             what: format!("a grid of {nx} × {ny} nodes is too large"),
         });
     }
-    // Which point fills each node.
+    // The line that filled each node, and its value.
     let mut slot = vec![EMPTY; nx * ny];
-    for (k, p) in pts.iter().enumerate() {
+    let mut z = vec![f64::NAN; nx * ny];
+    for point in points(text, source, nodata) {
+        let (line, p) = point?; // checked in the first pass
         let i = ((p[0] - x0) / dx).round() as usize;
         let j = ((p[1] - y0) / dy).round() as usize;
         let s = &mut slot[j * nx + i];
         if *s != EMPTY {
             return Err(DemError::Malformed {
                 file: source.into(),
-                line: line_of(k),
+                line,
                 what: format!(
                     "point ({}, {}) is the same grid node as the point on line {}; each node \
                      must appear once",
-                    p[0],
-                    p[1],
-                    line_of(*s as usize)
+                    p[0], p[1], *s
                 ),
             });
         }
-        *s = k as u32;
+        *s = line as u32;
+        z[j * nx + i] = p[2];
     }
     if let Some(hole) = slot.iter().position(|&s| s == EMPTY) {
         let missing = slot.iter().filter(|&&s| s == EMPTY).count();
@@ -128,7 +92,7 @@ pub fn parse_xyz(text: &str, source: &str, nodata: Option<f64>) -> Result<MapGri
                     .then(|| slot[b as usize * nx + a as usize])
             })
             .find(|&s| s != EMPTY)
-            .map_or(last_line, |s| line_of(s as usize));
+            .map_or(last_line, |s| s as usize);
         return Err(DemError::Malformed {
             file: source.into(),
             line: near,
@@ -141,12 +105,12 @@ pub fn parse_xyz(text: &str, source: &str, nodata: Option<f64>) -> Result<MapGri
             ),
         });
     }
-    let z: Vec<f64> = slot.iter().map(|&s| pts[s as usize][2]).collect();
+    drop(slot);
     if z.iter().all(|v| v.is_nan()) {
         return Err(DemError::NoData {
             file: source.into(),
-            first_line: lines[0],
-            last_line: *lines.last().unwrap_or(&1),
+            first_line,
+            last_line,
             count: z.len(),
             nodata: nodata.map_or("NaN".into(), |v| v.to_string()),
         });
@@ -164,32 +128,116 @@ pub fn parse_xyz(text: &str, source: &str, nodata: Option<f64>) -> Result<MapGri
     })
 }
 
-/// The regular axis `(first, step, count)` of coordinate `c` of the points, or an error naming
-/// the line of a point that is off it.
-fn fit_axis(
-    pts: &[[f64; 3]],
-    c: usize,
+/// A sort key for a finite f64 that orders like the numbers.
+fn key(v: f64) -> u64 {
+    let b = v.to_bits();
+    if b >> 63 == 1 {
+        !b
+    } else {
+        b | 1 << 63
+    }
+}
+
+fn unkey(k: u64) -> f64 {
+    f64::from_bits(if k >> 63 == 1 { k & !(1 << 63) } else { !k })
+}
+
+/// The points of the text: `(line, [x, y, z])`, z NaN where NODATA, or the first bad line.
+fn points<'a>(
+    text: &'a str,
+    source: &'a str,
+    nodata: Option<f64>,
+) -> impl Iterator<Item = Result<(usize, [f64; 3]), DemError>> + 'a {
+    text.lines().enumerate().filter_map(move |(i, line)| {
+        let line_no = i + 1;
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            return None;
+        }
+        Some(point(t, line_no, source, nodata))
+    })
+}
+
+fn point(
+    t: &str,
+    line_no: usize,
     source: &str,
-    line_of: &dyn Fn(usize) -> usize,
+    nodata: Option<f64>,
+) -> Result<(usize, [f64; 3]), DemError> {
+    let mut tokens = t
+        .split(|c: char| c.is_whitespace() || c == ',')
+        .filter(|s| !s.is_empty());
+    let mut v = [0.0f64; 3];
+    let mut n = 0;
+    let mut third = "";
+    for tok in tokens.by_ref().take(3) {
+        v[n] = tok.parse().map_err(|_| DemError::NonNumeric {
+            file: source.into(),
+            line: line_no,
+            token: tok.into(),
+        })?;
+        third = tok;
+        n += 1;
+    }
+    let extra = tokens.count();
+    if n != 3 || extra > 0 {
+        return Err(DemError::Malformed {
+            file: source.into(),
+            line: line_no,
+            what: format!(
+                "expected 3 values `x y z`, found {}{}; every line holds one grid node",
+                n + extra,
+                if n < 3 {
+                    " (is the file truncated?)"
+                } else {
+                    ""
+                }
+            ),
+        });
+    }
+    if !(v[0].is_finite() && v[1].is_finite()) {
+        return Err(DemError::Malformed {
+            file: source.into(),
+            line: line_no,
+            what: "x and y must be finite numbers".into(),
+        });
+    }
+    if v[2].is_nan() || nodata == Some(v[2]) {
+        v[2] = f64::NAN;
+    } else if !v[2].is_finite() {
+        return Err(DemError::NonFinite {
+            file: source.into(),
+            line: line_no,
+            token: third.into(),
+        });
+    }
+    Ok((line_no, v))
+}
+
+/// The regular axis `(first, step, count)` from the distinct values of one coordinate (with
+/// the first line of each), or an error naming the line of a value that is off it.
+fn fit_axis(
+    values: &BTreeMap<u64, usize>,
+    axis: &str,
+    source: &str,
 ) -> Result<(f64, f64, usize), DemError> {
-    let axis = if c == 0 { "x" } else { "y" };
-    let mut u: Vec<f64> = pts.iter().map(|p| p[c]).collect();
-    u.sort_by(f64::total_cmp);
-    u.dedup();
+    let u: Vec<(f64, usize)> = values.iter().map(|(&k, &l)| (unkey(k), l)).collect();
     if u.len() < 2 {
         return Err(DemError::Malformed {
             file: source.into(),
-            line: line_of(0),
-            what: format!("all points have {axis} = {}; a grid needs 2 or more", u[0]),
+            line: u[0].1,
+            what: format!(
+                "all points have {axis} = {}; a grid needs 2 or more",
+                u[0].0
+            ),
         });
     }
     // The widest gap between distinct values is at least one grid step; values much closer
     // than it are the same grid line printed with rounding jitter.
-    let typical = u.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
-    // Merge jittered values into grid lines.
+    let typical = u.windows(2).map(|w| w[1].0 - w[0].0).fold(0.0, f64::max);
     let mut centres: Vec<(f64, usize)> = Vec::new(); // (sum, count)
     let mut prev = f64::NEG_INFINITY;
-    for &v in &u {
+    for &(v, _) in &u {
         if v - prev > MERGE * typical {
             centres.push((0.0, 0));
         }
@@ -198,18 +246,17 @@ fn fit_axis(
         last.1 += 1;
         prev = v;
     }
-    let lines: Vec<f64> = centres.iter().map(|&(s, n)| s / n as f64).collect();
-    let n = lines.len();
-    let first = lines[0];
-    let step = (lines[n - 1] - first) / (n - 1) as f64;
-    for &v in &u {
+    let n = centres.len();
+    let first = centres[0].0 / centres[0].1 as f64;
+    let last = centres[n - 1].0 / centres[n - 1].1 as f64;
+    let step = (last - first) / (n - 1) as f64;
+    for &(v, line) in &u {
         let k = ((v - first) / step).round();
         let off = (v - (first + k * step)).abs();
         if off > OFF_GRID * step {
-            let bad = pts.iter().position(|p| p[c] == v).expect("v came from pts");
             return Err(DemError::Malformed {
                 file: source.into(),
-                line: line_of(bad),
+                line,
                 what: format!(
                     "{axis} = {v} is not on the regular grid {axis} = {first} + k·{step} \
                      (off by {:.3} steps); an XYZ DEM must be a regular grid (resample it, \
@@ -271,6 +318,23 @@ mod tests {
         assert!(
             m.starts_with("bad.xyz:1:") && m.contains("no elevation data"),
             "{m}"
+        );
+    }
+
+    #[test]
+    fn sort_keys_order_like_the_numbers() {
+        let v = [-125.5, -1.0, -0.0, 0.0, 1e-300, 3.25, 139.4];
+        for w in v.windows(2) {
+            assert!(key(w[0]) <= key(w[1]), "{w:?}");
+        }
+        for x in v {
+            assert_eq!(unkey(key(x)).to_bits(), x.to_bits());
+        }
+        // West longitudes, south first.
+        let g = parse_xyz("-2 -1 1\n-1 -1 2\n-2 0 3\n-1 0 4\n", "w.xyz", None).unwrap();
+        assert_eq!(
+            (g.west, g.south, g.z.clone()),
+            (-2.0, -1.0, vec![1.0, 2.0, 3.0, 4.0])
         );
     }
 
