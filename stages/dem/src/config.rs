@@ -191,12 +191,20 @@ pub fn prepare(mut grid: MapGrid, cfg: &DemConfig) -> Result<Dem, DemError> {
         grid.require_data(&file)?;
     }
     let local_crop = cfg.crop.as_ref().filter(|c| c.frame == Frame::Local);
-    let local_err = local_crop.map(crop_err);
     let mut dem = to_local(grid, crs, cfg.spacing, cfg.projection_centre, &file)?;
     if let Some(c) = local_crop {
+        let (a, b, e, d) = dem.extent();
         dem = dem
             .crop((c.x[0], c.x[1]), (c.y[0], c.y[1]))
-            .ok_or_else(|| local_err.expect("set with local_crop"))?;
+            .ok_or_else(|| DemError::Config {
+                file: file.clone(),
+                key: "dem.crop",
+                what: format!(
+                    "the box x = {:?}, y = {:?} (local frame) holds no DEM node; the DEM's \
+                     nodes span x ∈ [{a}, {b}], y ∈ [{e}, {d}] m in the local frame",
+                    c.x, c.y
+                ),
+            })?;
     }
     if dem.z.iter().all(|z| z.is_nan()) {
         return Err(DemError::Invalid {

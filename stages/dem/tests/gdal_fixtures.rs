@@ -105,6 +105,18 @@ fn geotiff_of_every_sample_type_reads_back() {
     );
     same(&want, &read_grid(&tif, None, None).unwrap(), |v| v, 0.0);
 
+    // All samples NODATA.
+    let flat = dir.path().join("flat.asc");
+    std::fs::write(
+        &flat,
+        SMALL.replace("1.5 -9999 3.25\n4 5 -6.5", "5 5 5\n5 5 5"),
+    )
+    .unwrap();
+    let tif = dir.path().join("flat.tif");
+    translate(&["-ot", "Int16", "-a_nodata", "5"], &flat, &tif);
+    let m = read_grid(&tif, None, None).unwrap_err().to_string();
+    assert!(m.contains("no elevation data"), "{m}");
+
     // Broken files: truncated, and not a TIFF at all.
     let bytes = std::fs::read(dir.path().join("small_Float32.tif")).unwrap();
     let cut = dir.path().join("cut.tif");

@@ -185,3 +185,25 @@ fn okushiri_local_frame_keeps_geodesic_distances() {
     let (lon, lat) = dem.local_to_map(x, y);
     assert!(close(lon, g.node_xy(45, 138).0, 1e-8) && close(lat, g.node_xy(45, 138).1, 1e-8));
 }
+
+/// `dem.format` overrides the extension; an unknown extension without it is an error naming
+/// the key.
+#[test]
+fn format_key_overrides_the_extension() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("grid.dat");
+    std::fs::write(
+        &path,
+        "3 ncols\n2 nrows\n0 xlower\n0 ylower\n10 cellsize\n-9999 nodata_value\n1 2 3\n4 5 6\n",
+    )
+    .unwrap();
+    let m = read_grid(&path, None, None).unwrap_err().to_string();
+    assert!(m.contains("dem.format"), "{m}");
+    let text = format!("path = {:?}\nformat = \"tt3\"", path.display().to_string());
+    let cfg: DemConfig = toml::from_str(&text).unwrap();
+    let dem = load(&cfg).unwrap();
+    // Node-registered: the south-west node at map (0, 0), so the corner is half a cell out.
+    assert_eq!((dem.ncols, dem.nrows, dem.cell), (3, 2, 10.0));
+    assert_eq!(dem.origin, (-5.0, -5.0));
+    assert_eq!(dem.node(0, 0), 4.0);
+}

@@ -24,9 +24,14 @@ pub fn parse_geotiff(bytes: &[u8], source: &str) -> Result<MapGrid, DemError> {
             "not a readable TIFF ({e}); the file may be truncated or damaged: re-export it"
         ))
     };
+    // A damaged header must not make the decoder allocate without bound: allow 64× the file's
+    // size (DEMs compress a few times, rarely more than 20×), at least 256 MiB.
+    let mut limits = Limits::default();
+    limits.decoding_buffer_size = bytes.len().saturating_mul(64).max(256 << 20);
+    limits.intermediate_buffer_size = limits.decoding_buffer_size;
     let mut dec = Decoder::new(Cursor::new(bytes))
         .map_err(tiff_err)?
-        .with_limits(Limits::unlimited());
+        .with_limits(limits);
     let (w, h) = dec.dimensions().map_err(tiff_err)?;
     let (w, h) = (w as usize, h as usize);
     match dec.colortype().map_err(tiff_err)? {
