@@ -72,7 +72,7 @@ fn okushiri_monai_runs_without_losing_fluid_through_the_terrain() {
 }
 
 #[test]
-fn kahului_scene_generates_an_ocean() {
+fn kahului_scene_generates_an_ocean_and_runs_coarse() {
     let Some(root) = reference() else {
         return;
     };
@@ -84,6 +84,17 @@ fn kahului_scene_generates_an_ocean() {
     // The piston pushes south, into the harbour.
     let w = p.generated.wavemaker.as_ref().expect("a wave-maker");
     assert!((w.normal.y + 1.0).abs() < 1e-12, "{:?}", w.normal);
+
+    // Coarse (8 m) for 1 s of simulated time: nothing lost, nothing through the terrain.
+    let p = scene("kahului.toml", &dem, &["particles.fluid_spacing=8"]);
+    let mut solver = Solver::new(&p.scene.solver, p.generated.clone());
+    let (_, n0) = below_terrain(&p, &solver, 0.0);
+    while solver.state().time < 1.0 {
+        solver.step(1.0);
+    }
+    let (below, n) = below_terrain(&p, &solver, 0.0);
+    println!("kahului 8 m, t = 1 s: {n} of {n0} fluid, {below} below the terrain");
+    assert_eq!((solver.state().lost, n, below), (0, n0, 0));
 }
 
 #[test]
