@@ -72,6 +72,9 @@ enum Command {
         /// Override a scene key (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Also draw the set-up (shaded relief, sea level, fluid, wave-maker, walls) to this PNG.
+        #[arg(long, value_name = "OUT.png")]
+        preview: Option<PathBuf>,
     },
 }
 
@@ -96,6 +99,9 @@ fn check(p: &Prepared) {
     let n = g.particles.len();
     let d = p.derived;
     println!("scene: {}", p.name);
+    if let Some(dem) = &p.dem {
+        println!("dem: {}", dem.describe());
+    }
     println!(
         "particles: {} fluid, {} boundary, {} piston ({} total)",
         g.particles.count(Kind::Fluid),
@@ -170,9 +176,17 @@ fn main() -> ExitCode {
 
 fn main_inner(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Check { scene, sets } => {
+        Command::Check {
+            scene,
+            sets,
+            preview,
+        } => {
             let p = scene::prepare(&source(scene), &sets)?;
             check(&p);
+            if let Some(out) = preview {
+                runup::preview::write(&p, &out)?;
+                println!("preview: {}", out.display());
+            }
         }
         Command::Run {
             scene,

@@ -6,11 +6,17 @@
 mod coast;
 mod config;
 mod lattice;
+mod ocean;
+mod placement;
 mod tank;
 mod wavemaker;
 
-pub use config::{FluidBox, ParticlesConfig, Setup, TankConfig, WallsConfig, WavemakerConfig};
+pub use config::{
+    AimConfig, FluidBox, LineFrame, ParticlesConfig, Setup, TankConfig, WallsConfig,
+    WavemakerConfig,
+};
 pub use lattice::Clearance;
+pub use placement::{mean_shoreline, PistonLine};
 pub use wavemaker::{
     Flap, Law, Motion, MotionKind, Paddle, Pose, Series, Solitary, WavemakerError,
 };
@@ -43,6 +49,8 @@ pub struct Wavemaker {
     pub config: WavemakerConfig,
     /// The motion law, built by [`motion`].
     pub motion: Motion,
+    /// The piston's line in the local frame, as placed (see [`WavemakerConfig::aim`]).
+    pub line: PistonLine,
 }
 
 /// Everything the solver needs to start: particles, the domain, spacings and the wave-maker.
@@ -83,6 +91,9 @@ pub enum GenerateError {
     /// The wave-maker's motion cannot be built (series file, parameters).
     #[error(transparent)]
     Wavemaker(#[from] WavemakerError),
+    /// The wave-maker cannot be placed as the scene asks.
+    #[error("{0}")]
+    Placement(String),
 }
 
 /// Generates the particles of a scene. `dem` is required for [`Setup::Coast`]; `wavemaker`
@@ -122,9 +133,13 @@ pub fn paddle(
     w: &WavemakerConfig,
     dem: Option<&Dem>,
 ) -> Result<Paddle, GenerateError> {
-    let normal = stroke_normal(w)?;
-    let a = Vec3::new(w.start[0], w.start[1], 0.0);
-    let b = Vec3::new(w.end[0], w.end[1], 0.0);
+    let line = match cfg.setup {
+        Setup::Coast => placement::piston_line(w, dem, cfg.sea_level)?,
+        Setup::Tank => placement::piston_line(w, None, water_depth(cfg, None))?,
+    };
+    let normal = stroke_normal(&line)?;
+    let a = Vec3::new(line.start[0], line.start[1], 0.0);
+    let b = Vec3::new(line.end[0], line.end[1], 0.0);
     let mid = (a + b) * 0.5;
     let (level, depth) = match (cfg.setup, &cfg.tank, dem) {
         (Setup::Tank, Some(t), _) => {
@@ -196,20 +211,31 @@ pub fn water_depth(cfg: &ParticlesConfig, dem: Option<&Dem>) -> f64 {
 
 /// Whether `q` lies behind the piston's face: on the back side of its line and within its
 /// span, unless the scene keeps water behind it (`wavemaker.water_behind`).
-pub(crate) fn shadowed(w: &WavemakerConfig, start: &Vec3, normal: &Vec3, q: &Vec3) -> bool {
+pub(crate) fn shadowed(
+    w: &WavemakerConfig,
+    line: &PistonLine,
+    start: &Vec3,
+    normal: &Vec3,
+    q: &Vec3,
+) -> bool {
     if w.water_behind {
         return false;
     }
     let d = q - start;
     let along = Vec3::new(normal.y, -normal.x, 0.0);
-    let len = ((w.end[0] - w.start[0]).powi(2) + (w.end[1] - w.start[1]).powi(2)).sqrt();
+    let len =
+        ((line.end[0] - line.start[0]).powi(2) + (line.end[1] - line.start[1]).powi(2)).sqrt();
     let s = d.dot(&along);
     d.dot(normal) < 0.0 && (0.0..=len).contains(&s)
 }
 
 /// The left-hand horizontal normal of the line start → end (the piston's stroke direction).
-pub(crate) fn stroke_normal(w: &WavemakerConfig) -> Result<Vec3, GenerateError> {
-    let d = Vec3::new(w.end[0] - w.start[0], w.end[1] - w.start[1], 0.0);
+pub(crate) fn stroke_normal(line: &PistonLine) -> Result<Vec3, GenerateError> {
+    let d = Vec3::new(
+        line.end[0] - line.start[0],
+        line.end[1] - line.start[1],
+        0.0,
+    );
     let n = d.norm();
     if n.is_nan() || n <= 0.0 {
         return Err(GenerateError::DegenerateWavemaker);

@@ -58,9 +58,10 @@ pub(crate) fn generate(
     let water_top = tank.fluid.iter().map(|b| b.max[2]).fold(0.0, f64::max);
     let piston = match wavemaker {
         Some(w) => {
-            let normal = stroke_normal(w)?;
-            let a = Vec3::new(w.start[0], w.start[1], 0.0);
-            let b = Vec3::new(w.end[0], w.end[1], 0.0);
+            let line = crate::placement::piston_line(w, None, water_top)?;
+            let normal = stroke_normal(&line)?;
+            let a = Vec3::new(line.start[0], line.start[1], 0.0);
+            let b = Vec3::new(line.end[0], line.end[1], 0.0);
             let len = (b - a).norm();
             if two_d && normal.y.abs() > 1e-9 {
                 return Err(GenerateError::NoFluid(
@@ -89,7 +90,7 @@ pub(crate) fn generate(
                     }
                 }
             }
-            Some((a, normal, w.clone()))
+            Some((a, normal, w.clone(), line))
         }
         None => None,
     };
@@ -104,7 +105,7 @@ pub(crate) fn generate(
                     let q = Vec3::new(x, y, z);
                     let behind = piston
                         .as_ref()
-                        .is_some_and(|(a, n, w)| crate::shadowed(w, a, n, &q));
+                        .is_some_and(|(a, n, w, l)| crate::shadowed(w, l, a, n, &q));
                     if !behind && clearance.is_clear(&q) {
                         p.push(Kind::Fluid, q, Vec3::zeros(), rho, mass);
                     }
@@ -143,9 +144,10 @@ pub(crate) fn generate(
         dimensions: cfg.dimensions,
         wavemaker: piston
             .zip(motion)
-            .map(|((_, normal, config), m)| Wavemaker {
+            .map(|((_, normal, config, line), m)| Wavemaker {
                 normal,
                 config,
+                line,
                 motion: m.clone(),
             }),
     })
@@ -168,6 +170,7 @@ mod tests {
             headroom: None,
             setup: Setup::Tank,
             sea_level: 0.0,
+            ocean_seed: None,
             tank: Some(TankConfig {
                 size: [1.0, 0.4, 0.5],
                 fluid: vec![FluidBox {
@@ -180,8 +183,10 @@ mod tests {
         };
         // A piston across the middle half of the tank's width at x = 0.5, moving +x.
         let w = WavemakerConfig {
-            start: [0.5, 0.3],
-            end: [0.5, 0.1],
+            start: Some([0.5, 0.3]),
+            end: Some([0.5, 0.1]),
+            frame: crate::LineFrame::Local,
+            aim: None,
             top: 0.1,
             motion: MotionKind::Sinusoidal,
             v_max: Some(1.0),

@@ -735,8 +735,10 @@ mod tests {
 
     fn cfg(motion: MotionKind) -> WavemakerConfig {
         WavemakerConfig {
-            start: [0.0, 0.0],
-            end: [0.0, -1.0],
+            start: Some([0.0, 0.0]),
+            end: Some([0.0, -1.0]),
+            frame: crate::LineFrame::Local,
+            aim: None,
             top: 0.5,
             motion,
             v_max: None,

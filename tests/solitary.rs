@@ -1,0 +1,115 @@
+//! A 2D flume with Goring's solitary-wave piston (issue #6): the wave's height and celerity
+//! match the target, and a damping zone at the far end absorbs it.
+
+mod common;
+
+use runup_solver::Solver;
+use runup_state::Kind;
+
+/// Target from `../shared/data/analytic/analytic_reference_values.txt` (first-order
+/// Boussinesq solitary wave): d = 0.15 m, H = 0.045 m (H/d = 0.3), c = sqrt(g(d+H)) =
+/// 1.383094 m/s.
+const D: f64 = 0.15;
+const H: f64 = 0.045;
+const C: f64 = 1.383094;
+
+/// Free-surface elevation at x: the highest fluid particle within dp/2 of x, plus dp/2 (a
+/// particle's centre lies half a spacing below the surface it represents), minus d.
+fn gauge(s: &Solver, x: f64, dp: f64) -> f64 {
+    let q = s.particles();
+    (0..q.len())
+        .filter(|&i| q.kind[i] == Kind::Fluid && (q.pos[i].x - x).abs() < 0.5 * dp)
+        .map(|i| q.pos[i].z)
+        .fold(f64::MIN, f64::max)
+        + 0.5 * dp
+        - D
+}
+
+/// Runs the flume (3.5 m, paddle at x = 0.1 m, dp = d/15) to t = 4.8 s, recording the two
+/// gauges at x = 1.0 and 2.0 m; `damping` adds a zone over the last 0.8 m.
+fn flume(damping: bool) -> (Vec<(f64, f64, f64)>, f64) {
+    let dp = D / 15.0;
+    let len = 3.5;
+    let extra = format!(
+        "[wavemaker]\nmotion = \"solitary\"\nstart = [0.1, 0.1]\nend = [0.1, 0.0]\n\
+         height = {H}\ntop = 0.1\n\
+         [solver.viscosity]\nalpha = 0.01\n\
+         [solver.density_diffusion]\nmodel = \"fourtakas\"\n{}",
+        if damping {
+            format!(
+                "[[solver.damping]]\nmin = [{}, -1.0, -1.0]\nmax = [{}, 1.0, 1.0]\n\
+                 direction = \"+x\"\nstrength = 20.0\n",
+                len - 0.8,
+                len + 1.0
+            )
+        } else {
+            String::new()
+        }
+    );
+    let text = common::tank(
+        [len, 0.1, 0.4],
+        [[0.0, 0.0, 0.0], [len, 0.1, D]],
+        dp,
+        5.0,
+        &extra,
+    )
+    .replace("setup = \"tank\"", "setup = \"tank\"\ndimensions = 2");
+    let p = common::scene(&text);
+    let mut s = Solver::new(&p.scene.solver, p.generated);
+    let mut rec = Vec::new();
+    let mut next = 0.0;
+    while s.state().time < 4.8 {
+        s.step(4.8);
+        if s.state().time >= next {
+            rec.push((s.state().time, gauge(&s, 1.0, dp), gauge(&s, 2.0, dp)));
+            next += 0.01;
+        }
+    }
+    assert_eq!(s.state().lost, 0);
+    (rec, dp)
+}
+
+/// Height: the peak at each gauge is within 15% of H (measured values printed; SPH at 15
+/// particles per depth loses some height to numerical dissipation). Celerity: the crest's
+/// travel time between the gauges gives c within 5% of sqrt(g(d+H)). Damping: without a
+/// zone the wave reflects off the end wall and returns to gauge 2 at ≥ 70% of its height;
+/// with the zone the returning wave is below 15% of H.
+#[test]
+fn solitary_wave_height_celerity_and_damping() {
+    let (rec, _) = flume(false);
+    // First passage: the peak before t = 3 s at each gauge.
+    let peak = |k: usize, t0: f64, t1: f64| {
+        rec.iter()
+            .filter(|r| r.0 >= t0 && r.0 < t1)
+            .map(|r| (if k == 1 { r.1 } else { r.2 }, r.0))
+            .fold((f64::MIN, 0.0), |a, b| if b.0 > a.0 { b } else { a })
+    };
+    let (h1, t1) = peak(1, 0.0, 3.0);
+    let (h2, t2) = peak(2, 0.0, 3.0);
+    let c = 1.0 / (t2 - t1);
+    println!(
+        "gauge 1: peak {h1:.4} m at {t1:.2} s; gauge 2: peak {h2:.4} m at {t2:.2} s; \
+         celerity {c:.3} m/s (target {C}), heights {:.1}% and {:.1}% of H",
+        100.0 * h1 / H,
+        100.0 * h2 / H
+    );
+    assert!((h1 - H).abs() < 0.15 * H, "gauge 1 height {h1} vs {H}");
+    assert!((h2 - H).abs() < 0.15 * H, "gauge 2 height {h2} vs {H}");
+    assert!((c - C).abs() < 0.05 * C, "celerity {c} vs {C}");
+    // The reflection returns to gauge 2 after travelling 2 × 1.5 m.
+    let back = t2 + 3.0 / C;
+    let (r_wall, _) = peak(2, back - 0.5, 4.8);
+    let (damped, _) = flume(true);
+    let r_damped = damped
+        .iter()
+        .filter(|r| r.0 >= back - 0.5)
+        .map(|r| r.2)
+        .fold(f64::MIN, f64::max);
+    println!(
+        "returning wave at gauge 2: {:.1}% of H without damping, {:.1}% with",
+        100.0 * r_wall / H,
+        100.0 * r_damped / H
+    );
+    assert!(r_wall > 0.7 * H, "the wall reflects: {r_wall}");
+    assert!(r_damped < 0.15 * H, "the damping zone absorbs: {r_damped}");
+}
