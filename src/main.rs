@@ -1,6 +1,7 @@
-//! The `runup` command line: `runup run [SCENE]`, `runup check SCENE`.
+//! The `runup` command line: `runup run [SCENE]`, `runup check SCENE`, `runup resume`,
+//! `runup checkpoint info`, `runup info LOG`, `runup export LOG`.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use runup::pipeline::{self, RunOptions};
 use runup::scene::{self, Prepared, Source};
@@ -38,6 +39,27 @@ enum Command {
         /// Override a scene key, e.g. --set solver.cfl=0.2 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Also stream the log's frames as MCAP (one chunk per frame) to this file or pipe;
+        /// `-` is stdout (messages then all go to stderr).
+        #[arg(long, value_name = "PATH|-")]
+        frames: Option<PathBuf>,
+    },
+    /// Print an MCAP log's topics, message counts, time range and sizes (also of a log cut
+    /// short by a crash, up to its last complete chunk).
+    Info {
+        /// MCAP log (`run.mcap`).
+        file: PathBuf,
+    },
+    /// Convert an MCAP log's particle frames to ParaView VTU files (+ .pvd index) or CSV.
+    Export {
+        /// MCAP log (`run.mcap`); a log cut short is exported up to its last complete chunk.
+        file: PathBuf,
+        /// Write `particles_NNNNNN.vtu`, `particles.pvd` and `boundary.vtu` here.
+        #[arg(long, value_name = "DIR")]
+        vtu: Option<PathBuf>,
+        /// Write `particles_NNNNNN.csv` and `boundary.csv` here.
+        #[arg(long, value_name = "DIR")]
+        csv: Option<PathBuf>,
     },
     /// Continue a run from a checkpoint (it carries its scene); outputs continue in --out.
     Resume {
@@ -130,6 +152,179 @@ fn check(p: &Prepared) {
         (end / st.dt).ceil(),
         solver.neighbours_mean()
     );
+    let (raw, packed) = log_size_estimate(p);
+    println!(
+        "MCAP log estimate: {:.1} MB uncompressed, ~{:.1} MB with zstd ({} frames of {} B/point; \
+         the ratio {ZSTD_RATIO} was measured on the default scene's log)",
+        raw as f64 / 1e6,
+        packed as f64 / 1e6,
+        frame_count(p),
+        p.scene.output.layout().stride()
+    );
+}
+
+/// Compressed / uncompressed size of the default scene's MCAP log (100 s run), measured.
+const ZSTD_RATIO: f64 = 0.6;
+
+/// Frames a full run writes.
+fn frame_count(p: &Prepared) -> u64 {
+    let (end, dt) = (p.scene.run.end_time, p.scene.run.frame_interval());
+    if dt <= 0.0 {
+        0
+    } else {
+        (end / dt + 1e-9).floor() as u64 + 1
+    }
+}
+
+/// Uncompressed and estimated compressed bytes of a full run's MCAP log.
+fn log_size_estimate(p: &Prepared) -> (u64, u64) {
+    let g = &p.generated.particles;
+    let o = runup::pipeline::mcap_options(p);
+    let stride = u64::from(o.layout.stride());
+    let frames = frame_count(p);
+    let moving = (g.len() - g.count(Kind::Boundary)) as u64;
+    // Point data plus ~150 B of message, index and header per frame.
+    let mut raw = frames * (moving * stride + 150);
+    if frames > 0 {
+        raw += g.count(Kind::Boundary) as u64 * stride;
+        if let Some(m) = &o.terrain {
+            // A Point3 and a Color per vertex (29 + 38 B encoded), 4 B per index.
+            raw += m.points.len() as u64 * 67 + m.indices.len() as u64 * 4;
+        }
+        if o.piston.is_some() {
+            raw += frames * 250;
+        }
+    }
+    let rows = (p.scene.run.end_time / p.scene.run.diagnostics_interval()).floor() as u64 + 1;
+    raw += rows * 600;
+    (raw, (raw as f64 * ZSTD_RATIO) as u64)
+}
+
+/// `runup info LOG`.
+fn info(file: &std::path::Path) -> Result<()> {
+    let bytes = std::fs::read(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let i = runup_writers::log_info(&bytes, file)?;
+    let s = |ns: u64| ns as f64 * 1e-9;
+    println!(
+        "log: {} ({} bytes, {})",
+        file.display(),
+        i.file_bytes,
+        if i.complete {
+            "complete: summary and footer present"
+        } else {
+            "INCOMPLETE: no summary/footer (cut short?)"
+        }
+    );
+    if let Some(v) = i.metadata.get("code_version") {
+        println!(
+            "written by: runup {v}, log format {}",
+            i.metadata.get("log_format").map_or("?", String::as_str)
+        );
+    }
+    println!(
+        "time: {:.3} s to {:.3} s (simulated); {} messages in {} chunks ({}, {} B compressed, \
+         {} B uncompressed)",
+        s(i.time_range.0),
+        s(i.time_range.1),
+        i.messages(),
+        i.chunks,
+        if i.compression.is_empty() {
+            "none"
+        } else {
+            &i.compression
+        },
+        i.chunk_bytes.0,
+        i.chunk_bytes.1
+    );
+    println!(
+        "{:<14} {:<22} {:>9} {:>14} {:>10} {:>10}",
+        "topic", "schema", "messages", "bytes", "first [s]", "last [s]"
+    );
+    for t in &i.topics {
+        println!(
+            "{:<14} {:<22} {:>9} {:>14} {:>10.3} {:>10.3}",
+            t.topic,
+            t.schema,
+            t.messages,
+            t.bytes,
+            s(t.time_range.0),
+            s(t.time_range.1)
+        );
+    }
+    if let Some(why) = &i.stopped {
+        println!(
+            "read up to the last complete chunk; then: {why}. `runup export` recovers the frames \
+             read here"
+        );
+    }
+    Ok(())
+}
+
+/// `runup export LOG --vtu DIR --csv DIR`.
+fn export(file: &std::path::Path, vtu: Option<PathBuf>, csv: Option<PathBuf>) -> Result<()> {
+    if vtu.is_none() && csv.is_none() {
+        anyhow::bail!(
+            "runup export {}: give --vtu DIR and/or --csv DIR",
+            file.display()
+        );
+    }
+    let bytes = std::fs::read(file).with_context(|| format!("cannot read {}", file.display()))?;
+    for d in vtu.iter().chain(csv.iter()) {
+        std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
+    }
+    let mut pvd = vtu
+        .as_ref()
+        .map(|d| runup_writers::PvdIndex::new(d.join("particles.pvd")));
+    let write = |frame: &runup_writers::PointFrame, stem: &str| -> Result<()> {
+        if let Some(d) = &vtu {
+            runup_writers::write_vtu(frame, &d.join(format!("{stem}.vtu")))?;
+        }
+        if let Some(d) = &csv {
+            runup_writers::write_csv(frame, &d.join(format!("{stem}.csv")))?;
+        }
+        Ok(())
+    };
+    let mut boundary = 0;
+    let end = runup_writers::read_frames(&bytes, file, runup_writers::TOPIC_BOUNDARY, |f| {
+        boundary += 1;
+        write(&f, "boundary")
+    })?;
+    let mut frames = 0usize;
+    let end = runup_writers::read_frames(&bytes, file, runup_writers::TOPIC_PARTICLES, |f| {
+        let name = runup_writers::vtu_name(frames);
+        let stem = name.trim_end_matches(".vtu");
+        write(&f, stem)?;
+        if let Some(p) = pvd.as_mut() {
+            p.add(f.time, &name)?;
+        }
+        frames += 1;
+        anyhow::Ok(())
+    })?
+    .or(end);
+    println!(
+        "exported {frames} frames{} from {}{}",
+        if boundary > 0 {
+            " and the boundary"
+        } else {
+            ""
+        },
+        file.display(),
+        [
+            vtu.as_ref()
+                .map(|d| format!(" to {} (VTU, particles.pvd)", d.display())),
+            csv.as_ref().map(|d| format!(" to {} (CSV)", d.display()))
+        ]
+        .into_iter()
+        .flatten()
+        .collect::<String>()
+    );
+    if let Some(why) = end {
+        eprintln!(
+            "warning: {} is cut short ({why}); exported every complete chunk",
+            file.display()
+        );
+    }
+    Ok(())
 }
 
 fn main() -> ExitCode {
@@ -169,6 +364,7 @@ fn main_inner(cli: Cli) -> Result<()> {
             until,
             threads,
             sets,
+            frames,
         } => {
             let p = scene::prepare(&source(scene), &sets)?;
             tracing::info!(
@@ -183,17 +379,48 @@ fn main_inner(cli: Cli) -> Result<()> {
             opts.until = until;
             opts.threads = threads;
             opts.progress = std::io::stderr().is_terminal();
+            let to_stdout = frames.as_deref() == Some(std::path::Path::new("-"));
+            opts.frames_stream = match &frames {
+                None => None,
+                Some(_) if to_stdout => Some((
+                    Box::new(std::io::stdout()) as Box<dyn std::io::Write + Send>,
+                    "<stdout>".to_string(),
+                )),
+                Some(path) => Some((
+                    Box::new(
+                        std::fs::File::create(path)
+                            .with_context(|| format!("cannot create {}", path.display()))?,
+                    ) as Box<dyn std::io::Write + Send>,
+                    path.display().to_string(),
+                )),
+            };
             let s = pipeline::run(p, opts)?;
-            println!(
-                "done: {} steps to t = {:.3} s in {:.1} s wall ({:.3e} particle-steps/s, {:.1} neighbours), \
-                 {} frames written, {} skipped, {} particles lost",
-                s.steps, s.sim_time, s.wall_s, s.particle_steps_per_s, s.neighbours_per_particle,
-                s.frames_written, s.frames_skipped, s.particles_lost
-            );
-            println!(
-                "outputs: {0}/diagnostics.csv {0}/run.mcap {0}/summary.json",
-                out.display()
-            );
+            let lines = [
+                format!(
+                    "done: {} steps to t = {:.3} s in {:.1} s wall ({:.3e} particle-steps/s, \
+                     {:.1} neighbours), {} frames written, {} skipped, {} particles lost",
+                    s.steps,
+                    s.sim_time,
+                    s.wall_s,
+                    s.particle_steps_per_s,
+                    s.neighbours_per_particle,
+                    s.frames_written,
+                    s.frames_skipped,
+                    s.particles_lost
+                ),
+                format!(
+                    "outputs: {0}/diagnostics.csv {0}/run.mcap {0}/summary.json",
+                    out.display()
+                ),
+            ];
+            for l in lines {
+                // With the frames on stdout, everything else goes to stderr.
+                if to_stdout {
+                    eprintln!("{l}");
+                } else {
+                    println!("{l}");
+                }
+            }
         }
         Command::Resume {
             checkpoint,
@@ -265,6 +492,8 @@ fn main_inner(cli: Cli) -> Result<()> {
                 s.steps, s.sim_time, s.wall_s, s.particles_lost, s.final_state_hash
             );
         }
+        Command::Info { file } => info(&file)?,
+        Command::Export { file, vtu, csv } => export(&file, vtu, csv)?,
         Command::Checkpoint {
             command: CheckpointCommand::Info { file },
         } => {

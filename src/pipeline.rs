@@ -20,7 +20,10 @@ use crossbeam_channel::{bounded, select, Receiver, TrySendError};
 use runup_diagnostics::Diagnostics;
 use runup_solver::{IntegratorState, Solver};
 use runup_state::{Checkpoint, DiagnosticsRecord, Kind, Snapshot};
-use runup_writers::{CheckpointWriter, DiagnosticsCsv, McapLog, McapOptions, OutputSink};
+use runup_writers::{
+    CheckpointWriter, DiagnosticsCsv, McapLog, McapOptions, OutputSink, PistonBox, TerrainMesh,
+    VtuSeries,
+};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -66,6 +69,9 @@ pub struct RunOptions {
     pub frame_queue: usize,
     /// Continue from this checkpoint (of the same scene) instead of the initial state.
     pub resume: Option<Checkpoint>,
+    /// Also write the log, as an MCAP stream closed chunk by chunk after every frame, here
+    /// (`runup run --frames -`: stdout), named by the string in errors.
+    pub frames_stream: Option<(Box<dyn std::io::Write + Send>, String)>,
 }
 
 impl RunOptions {
@@ -79,6 +85,7 @@ impl RunOptions {
             extra_sinks: Vec::new(),
             frame_queue: 2,
             resume: None,
+            frames_stream: None,
         }
     }
 }
@@ -125,6 +132,8 @@ pub struct Summary {
     pub particle_steps_per_s: f64,
     /// Particle frames written.
     pub frames_written: u64,
+    /// Bytes of the run's MCAP log.
+    pub mcap_bytes: u64,
     /// Particle frames skipped because the writer was behind.
     pub frames_skipped: u64,
     /// Diagnostics rows written.
@@ -218,17 +227,22 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
             "run.mcap".to_string(),
         ),
     };
+    let mcap_opts = mcap_options(&prepared);
+    let mcap_path = out.join(mcap_name);
     let mut sinks: Vec<Box<dyn OutputSink>> = vec![
         Box::new(csv),
-        Box::new(McapLog::create(
-            out.join(mcap_name),
-            &McapOptions {
-                scene_text: prepared.text.clone(),
-                code_version: env!("CARGO_PKG_VERSION").to_string(),
-                chunk_size: None,
-            },
-        )?),
+        Box::new(McapLog::create(&mcap_path, &mcap_opts)?),
     ];
+    if let Some((w, name)) = opts.frames_stream.take() {
+        sinks.push(Box::new(McapLog::stream(w, &name, &mcap_opts)?));
+    }
+    if scene.output.vtu_every > 0 {
+        sinks.push(Box::new(VtuSeries::create(
+            out.join("vtu"),
+            mcap_opts.layout.clone(),
+            scene.output.vtu_every,
+        )?));
+    }
     sinks.append(&mut opts.extra_sinks);
 
     let threads = if opts.threads == 0 {
@@ -456,6 +470,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
             0.0
         },
         frames_written: written.frames,
+        mcap_bytes: std::fs::metadata(&mcap_path).map_or(0, |m| m.len()),
         frames_skipped: outcome.skipped,
         diagnostics_rows: written.records,
         solver_wait_s: outcome.wait.as_secs_f64(),
@@ -476,6 +491,33 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     };
     runup_writers::write_summary(out.join("summary.json"), &summary)?;
     Ok(summary)
+}
+
+/// The MCAP log's options for a prepared scene: `[output]`'s fields and compression, the
+/// terrain mesh from the DEM (coasts), the wave-maker's box from its particles.
+pub fn mcap_options(prepared: &Prepared) -> McapOptions {
+    let o = &prepared.scene.output;
+    let g = &prepared.generated;
+    let terrain = match (&prepared.dem, o.terrain_triangles) {
+        (Some(dem), n) if n > 0 => {
+            TerrainMesh::from_dem(dem, n, prepared.scene.particles.sea_level)
+        }
+        _ => None,
+    };
+    let piston = g
+        .wavemaker
+        .as_ref()
+        .and_then(|w| PistonBox::from_particles(&g.particles, w.normal));
+    McapOptions {
+        scene_text: prepared.text.clone(),
+        code_version: env!("CARGO_PKG_VERSION").to_string(),
+        chunk_size: Some(o.chunk_size),
+        level: o.level,
+        compression_threads: o.compression_threads,
+        layout: o.layout(),
+        terrain,
+        piston,
+    }
 }
 
 /// What the writer thread did.

@@ -50,6 +50,9 @@ pub struct Scene {
     /// `[checkpoint]`, owned by the writers.
     #[serde(default)]
     pub checkpoint: runup_writers::CheckpointConfig,
+    /// `[output]`, owned by the writers: point fields, terrain mesh, compression, VTU.
+    #[serde(default)]
+    pub output: runup_writers::OutputConfig,
 }
 
 impl RunConfig {
@@ -214,6 +217,7 @@ pub fn parse(
         scene.solver.validate(),
         scene.dem.as_ref().map_or(Ok(()), |d| d.validate()),
         scene.checkpoint.validate(),
+        scene.output.validate(),
     ];
     for c in checks {
         c.map_err(|e| anyhow!("{name}: {e}"))?;

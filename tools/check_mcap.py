@@ -5,8 +5,14 @@ Usage: check_mcap.py RUN_DIR
 
 - reads every message with the official `mcap` reader, CRC validation on;
 - decodes every /particles and /boundary message into the official foxglove.PointCloud class
-  (`mcap-protobuf-support` + `foxglove-schemas-protobuf`) and checks stride and point count;
-- validates every /diagnostics message against the JSON Schema stored in the log;
+  (`mcap-protobuf-support` + `foxglove-schemas-protobuf`) and checks the stride against the
+  fields and the point count against the diagnostics' fluid count plus the piston particles;
+- decodes /terrain and /wavemaker into the official foxglove.SceneUpdate class: a valid
+  indexed triangle mesh, one box per frame;
+- validates every /diagnostics message against the JSON Schema stored in the log
+  (`jsonschema`, draft 2020-12), after checking the schema itself;
+- if RUN_DIR/vtu/particles.pvd exists, reads every VTU it lists with `meshio` and checks the
+  point count and the positions and density against the /particles message of that time;
 - compares the /diagnostics messages with RUN_DIR/diagnostics.csv row by row and the message
   counts with RUN_DIR/summary.json.
 Exits non-zero with a message on the first mismatch.
@@ -19,6 +25,22 @@ from pathlib import Path
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 from foxglove_schemas_protobuf.PointCloud_pb2 import PointCloud
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+import jsonschema
+import numpy as np
+import xml.etree.ElementTree as ET
+
+FIELD_SIZES = {1: 1, 2: 1, 3: 2, 4: 2, 5: 4, 6: 4, 7: 4, 8: 8}  # foxglove NumericType -> bytes
+NUMPY = {1: "u1", 2: "i1", 3: "<u2", 4: "<i2", 5: "<u4", 6: "<i4", 7: "<f4", 8: "<f8"}
+
+
+def cloud_columns(cloud):
+    """The cloud's fields as numpy arrays, by name."""
+    dtype = np.dtype({"names": [f.name for f in cloud.fields],
+                      "formats": [NUMPY[f.type] for f in cloud.fields],
+                      "offsets": [f.offset for f in cloud.fields],
+                      "itemsize": cloud.point_stride})
+    return np.frombuffer(cloud.data, dtype=dtype)
 
 
 def fail(msg):
@@ -45,7 +67,12 @@ def check_schema(value, schema, path="$"):
 
 def main():
     run = Path(sys.argv[1])
+    piston = 0
     summary = json.loads((run / "summary.json").read_text())
+    piston = summary["particles"]["piston"]
+    fluid_at = {}  # log_time -> fluid_particles, from /diagnostics
+    clouds = {}  # log_time -> PointCloud of /particles
+    scene_counts = {"/terrain": 0, "/wavemaker": 0}
     rows = list(csv.DictReader(open(run / "diagnostics.csv")))
     counts = {}
     diags = []
@@ -68,9 +95,42 @@ def main():
                 for want in ("x", "y", "z", "speed", "pressure", "density", "kind"):
                     if want not in names:
                         fail(f"{channel.topic}: field {want} missing from {names}")
+                end = max(fl.offset + FIELD_SIZES[fl.type] for fl in decoded.fields)
+                if end != decoded.point_stride or sum(FIELD_SIZES[fl.type] for fl in decoded.fields) != end:
+                    fail(f"{channel.topic}: stride {decoded.point_stride} does not match the packed fields (end {end})")
+                kinds = set(cloud_columns(decoded)["kind"].tolist())
+                want_kinds = {1} if channel.topic == "/boundary" else {0, 2}
+                if not kinds <= want_kinds:
+                    fail(f"{channel.topic}: kinds {kinds}, expected a subset of {want_kinds}")
+                if channel.topic == "/particles":
+                    clouds[message.log_time] = decoded
+            elif channel.topic in ("/terrain", "/wavemaker"):
+                update = SceneUpdate.FromString(message.data)
+                scene_counts[channel.topic] += 1
+                if len(update.entities) != 1:
+                    fail(f"{channel.topic}: {len(update.entities)} entities")
+                e = update.entities[0]
+                if e.frame_id != "world":
+                    fail(f"{channel.topic}: frame {e.frame_id}")
+                if channel.topic == "/terrain":
+                    (tri,) = e.triangles
+                    n = len(tri.points)
+                    if len(tri.indices) == 0 or len(tri.indices) % 3 or max(tri.indices) >= n:
+                        fail(f"/terrain: {len(tri.indices)} indices into {n} points")
+                    if len(tri.colors) != n:
+                        fail(f"/terrain: {len(tri.colors)} colours for {n} points")
+                elif len(e.cubes) != 1 or min(e.cubes[0].size.x, e.cubes[0].size.y, e.cubes[0].size.z) <= 0:
+                    fail(f"/wavemaker: expected one box of positive size, got {e.cubes}")
             elif channel.topic == "/diagnostics":
                 rec = json.loads(message.data)
-                check_schema(rec, json.loads(schema.data))
+                js = json.loads(schema.data)
+                jsonschema.Draft202012Validator.check_schema(js)
+                try:
+                    jsonschema.Draft202012Validator(js).validate(rec)
+                except jsonschema.ValidationError as e:
+                    fail(f"/diagnostics at {message.log_time}: {e.message}")
+                check_schema(rec, js)
+                fluid_at[message.log_time] = rec["fluid_particles"]
                 if abs(rec["sim_time"] * 1e9 - message.log_time) > 1.0:
                     fail(f"/diagnostics log_time {message.log_time} != sim_time {rec['sim_time']}")
                 diags.append(rec)
@@ -82,9 +142,40 @@ def main():
         for key in ("sim_time", "kinetic_energy", "potential_energy", "wave_speed"):
             if float(row[key]) != rec[key]:
                 fail(f"{key}: CSV {row[key]} != MCAP {rec[key]}")
+    matched = 0
+    for t, cloud in clouds.items():
+        n = len(cloud.data) // cloud.point_stride
+        if t in fluid_at:
+            matched += 1
+            if n != fluid_at[t] + piston:
+                fail(f"/particles at {t}: {n} points, diagnostics say {fluid_at[t]} fluid + {piston} piston")
+    if clouds and matched == 0:
+        fail("no /particles message shares a time with a /diagnostics record: point counts unchecked")
+    if counts.get("/wavemaker", 0) not in (0, counts.get("/particles", 0)):
+        fail(f"{counts.get('/wavemaker')} /wavemaker messages for {counts.get('/particles')} frames")
+    pvd = run / "vtu" / "particles.pvd"
+    vtus = 0
+    if pvd.exists():
+        import meshio
+        by_time = {round(t * 1e-9, 9): c for t, c in clouds.items()}
+        for ds in ET.parse(pvd).getroot().iter("DataSet"):
+            mesh = meshio.read(pvd.parent / ds.get("file"))
+            t = round(float(ds.get("timestep")), 9)
+            if t not in by_time:
+                fail(f"{ds.get('file')}: no /particles message at t = {t}")
+            cols = cloud_columns(by_time[t])
+            if len(mesh.points) != len(cols):
+                fail(f"{ds.get('file')}: meshio reads {len(mesh.points)} points, MCAP has {len(cols)}")
+            xyz = np.stack([cols["x"], cols["y"], cols["z"]], axis=1)
+            if not np.array_equal(mesh.points, xyz) or not np.array_equal(mesh.point_data["density"].reshape(-1), cols["density"]):
+                fail(f"{ds.get('file')}: positions or density differ from the MCAP")
+            vtus += 1
+        if vtus == 0:
+            fail(f"{pvd} lists no files")
     if stats.message_count != sum(counts.values()):
         fail(f"statistics say {stats.message_count} messages, read {sum(counts.values())}")
-    print(f"check_mcap: ok: {counts} (CRCs validated, PointClouds decoded, diagnostics schema-valid)")
+    print(f"check_mcap: ok: {counts} (CRCs validated, PointClouds and SceneUpdates decoded, "
+          f"{matched} point counts matched to diagnostics, diagnostics schema-valid, {vtus} VTU files read by meshio)")
 
 
 if __name__ == "__main__":

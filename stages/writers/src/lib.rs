@@ -7,8 +7,14 @@
 //!
 //! - [`DiagnosticsCsv`]: one row per [`DiagnosticsRecord`], with
 //!   floats printed so that they parse back bit for bit.
-//! - [`McapLog`]: chunked, zstd-compressed, indexed MCAP with particles and terrain as
-//!   `foxglove.PointCloud` and diagnostics as JSON messages, log time = simulated time.
+//! - [`McapLog`]: chunked, zstd-compressed, indexed MCAP with particles as
+//!   `foxglove.PointCloud`, terrain mesh and wave-maker as `foxglove.SceneUpdate` and
+//!   diagnostics as JSON messages, log time = simulated time; to a file or a stream.
+//! - [`OutputConfig`]: the scene's `[output]` section (point fields, terrain mesh size,
+//!   compression, VTU output).
+//! - [`VtuSeries`], [`write_vtu`], [`PvdIndex`]: ParaView files (VTU per frame, PVD index);
+//!   [`write_csv`]: a frame as CSV.
+//! - [`log_info`], [`read_frames`]: read a log back, also one cut short by a crash.
 //! - [`write_summary`]: the run summary as pretty JSON, written atomically.
 //! - [`CheckpointWriter`], [`read_checkpoint`]: versioned, checksummed, zstd-compressed
 //!   checkpoint files written atomically, and their reader.
@@ -18,7 +24,12 @@ mod columns;
 mod csv;
 mod error;
 mod mcap_log;
+mod mcap_read;
+mod output_config;
+mod points;
+mod scenery;
 mod summary;
+mod vtu;
 
 pub use crate::csv::DiagnosticsCsv;
 pub use checkpoint::{
@@ -28,9 +39,15 @@ pub use checkpoint::{
 pub use error::WriteError;
 pub use mcap_log::{
     sim_time_nanos, McapLog, McapOptions, McapStats, DIAGNOSTICS_SCHEMA_NAME, FRAME_ID,
-    METADATA_NAME, POINT_STRIDE, TOPIC_BOUNDARY, TOPIC_DIAGNOSTICS, TOPIC_PARTICLES,
+    LOG_FORMAT_VERSION, METADATA_NAME, POINT_STRIDE, TOPIC_BOUNDARY, TOPIC_DIAGNOSTICS,
+    TOPIC_PARTICLES, TOPIC_TERRAIN, TOPIC_WAVEMAKER,
 };
+pub use mcap_read::{log_info, read_frames, LogInfo, ReadError, TopicInfo};
+pub use output_config::OutputConfig;
+pub use points::{Column, PointField, PointFrame, PointLayout};
+pub use scenery::{PistonBox, TerrainMesh};
 pub use summary::write_summary;
+pub use vtu::{vtu_name, write_csv, write_vtu, PvdIndex, VtuSeries};
 
 use runup_state::{DiagnosticsRecord, Snapshot};
 

@@ -1,32 +1,46 @@
-//! The run's MCAP log: particles and terrain as `foxglove.PointCloud`, diagnostics as JSON.
+//! The run's MCAP log: particles as `foxglove.PointCloud`, terrain and wave-maker as
+//! `foxglove.SceneUpdate`, diagnostics as JSON; to a file or to a non-seekable stream.
 
 use crate::columns::{ColumnType, COLUMNS, DT_LIMITS};
+use crate::points::PointLayout;
+use crate::scenery::{PistonBox, TerrainMesh};
 use crate::{OutputSink, WriteError};
-use foxglove::bytes::{BufMut, Bytes, BytesMut};
-use foxglove::messages::packed_element_field::NumericType;
-use foxglove::messages::{PackedElementField, PointCloud, Pose, Quaternion, Timestamp, Vector3};
+use foxglove::bytes::{Bytes, BytesMut};
+use foxglove::messages::{
+    Color, CubePrimitive, KeyValuePair, Point3, PointCloud, Pose, Quaternion, SceneEntity,
+    SceneUpdate, Timestamp, TriangleListPrimitive, Vector3,
+};
 use foxglove::Encode;
 use mcap::records::{MessageHeader, Metadata};
+use mcap::write::NoSeek;
 use runup_state::{DiagnosticsRecord, Kind, Snapshot};
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 /// Topic of the moving particles (fluid and piston), one `foxglove.PointCloud` per frame.
 pub const TOPIC_PARTICLES: &str = "/particles";
-/// Topic of the static boundary particles (terrain, walls), one `foxglove.PointCloud`.
+/// Topic of the static boundary particles (terrain, walls), one `foxglove.PointCloud`, sent
+/// once with the first frame (they never move).
 pub const TOPIC_BOUNDARY: &str = "/boundary";
+/// Topic of the terrain mesh, one `foxglove.SceneUpdate` sent with the first frame.
+pub const TOPIC_TERRAIN: &str = "/terrain";
+/// Topic of the wave-maker, a `foxglove.SceneUpdate` with one box per frame.
+pub const TOPIC_WAVEMAKER: &str = "/wavemaker";
 /// Topic of the diagnostics records, JSON.
 pub const TOPIC_DIAGNOSTICS: &str = "/diagnostics";
 /// Name of the JSON schema of the `/diagnostics` messages.
 pub const DIAGNOSTICS_SCHEMA_NAME: &str = "runup.Diagnostics";
-/// Frame of reference of the point clouds (the scene's local metric frame).
+/// Frame of reference of every message (the scene's local metric frame).
 pub const FRAME_ID: &str = "world";
-/// Name of the metadata record holding the scene and the code version.
+/// Name of the metadata record holding the scene, the code version and the log format.
 pub const METADATA_NAME: &str = "runup";
+/// Version of runup's log layout (topics, schemas, point fields), in the metadata record under
+/// `log_format`. The frame stream (`runup run --frames -`) is the same layout.
+pub const LOG_FORMAT_VERSION: &str = "1";
 
-/// Bytes per point in the point clouds, unpadded:
+/// Bytes per point with the default fields ([`PointLayout::default`]), unpadded:
 ///
 /// | offset | field      | type    | meaning                            |
 /// |-------:|------------|---------|------------------------------------|
@@ -39,18 +53,8 @@ pub const METADATA_NAME: &str = "runup";
 /// |     24 | `kind`     | UINT8   | 0 fluid, 1 boundary, 2 piston      |
 ///
 /// All little-endian. The stride is 25, not padded to 28: readers decode fields by byte offset
-/// and need no alignment, and the files are 11 % smaller.
+/// and need no alignment, and the files are 11 % smaller. `output.fields` chooses others.
 pub const POINT_STRIDE: u32 = 25;
-
-const POINT_FIELDS: [(&str, u32, NumericType); 7] = [
-    ("x", 0, NumericType::Float32),
-    ("y", 4, NumericType::Float32),
-    ("z", 8, NumericType::Float32),
-    ("speed", 12, NumericType::Float32),
-    ("pressure", 16, NumericType::Float32),
-    ("density", 20, NumericType::Float32),
-    ("kind", 24, NumericType::Uint8),
-];
 
 /// Simulated time in seconds as MCAP nanoseconds: `round(time · 1e9)`. Negative times and NaN
 /// give 0; times beyond ~584 years saturate.
@@ -68,6 +72,16 @@ pub struct McapOptions {
     pub code_version: String,
     /// Target uncompressed chunk size in bytes; `None` uses the mcap crate's default (1 MiB).
     pub chunk_size: Option<u64>,
+    /// zstd level; 0 is zstd's default (3).
+    pub level: u32,
+    /// zstd worker threads; 0 compresses on the caller's thread.
+    pub compression_threads: u32,
+    /// Per-point fields of `/particles` and `/boundary`.
+    pub layout: PointLayout,
+    /// The terrain mesh for `/terrain` (none: no such topic).
+    pub terrain: Option<TerrainMesh>,
+    /// The wave-maker's box for `/wavemaker` (none: no such topic).
+    pub piston: Option<PistonBox>,
 }
 
 /// Counts of what an [`McapLog`] wrote.
@@ -77,7 +91,7 @@ pub struct McapStats {
     pub frames: u64,
     /// `/diagnostics` messages written.
     pub diagnostics: u64,
-    /// Size of the finished file in bytes (0 until finished).
+    /// Bytes of the finished log (0 until finished).
     pub bytes: u64,
 }
 
@@ -90,8 +104,8 @@ struct Channel {
 
 impl Channel {
     /// Registers a channel without channel metadata.
-    fn add<W: std::io::Write + std::io::Seek>(
-        writer: &mut mcap::Writer<W>,
+    fn add(
+        writer: &mut mcap::Writer<Out>,
         schema_id: u16,
         topic: &str,
         message_encoding: &str,
@@ -118,33 +132,85 @@ impl Channel {
     }
 }
 
+/// Where the log goes: a file (seekable) or a stream such as stdout (never seeked).
+enum Out {
+    File(BufWriter<File>),
+    Stream(NoSeek<BufWriter<Box<dyn Write + Send>>>),
+}
+
+impl Write for Out {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        match self {
+            Out::File(f) => f.write(buf),
+            Out::Stream(s) => s.write(buf),
+        }
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        match self {
+            Out::File(f) => f.flush(),
+            Out::Stream(s) => s.flush(),
+        }
+    }
+}
+
+impl Seek for Out {
+    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+        match self {
+            Out::File(f) => f.seek(pos),
+            Out::Stream(s) => s.seek(pos),
+        }
+    }
+}
+
+/// The channels of one log.
+#[derive(Debug, Clone, Copy)]
+struct Channels {
+    particles: Channel,
+    boundary: Channel,
+    diagnostics: Channel,
+    terrain: Option<Channel>,
+    wavemaker: Option<Channel>,
+}
+
 /// The run's MCAP log, written as the run goes.
 ///
 /// Chunked, zstd-compressed, with message, chunk and metadata indexes and statistics in the
-/// summary (the mcap crate's defaults). Topics: [`TOPIC_PARTICLES`] and [`TOPIC_BOUNDARY`]
-/// (`foxglove.PointCloud`, protobuf, frame [`FRAME_ID`], layout [`POINT_STRIDE`]) and
-/// [`TOPIC_DIAGNOSTICS`] (JSON with a JSON schema named [`DIAGNOSTICS_SCHEMA_NAME`]). Every
-/// message has log time = publish time = [`sim_time_nanos`] of its simulated time and a sequence
-/// number counted per channel from 0. A metadata record named [`METADATA_NAME`] holds the scene
-/// text and code version.
+/// summary (the mcap crate's defaults). Topics:
+/// - [`TOPIC_PARTICLES`]: `foxglove.PointCloud` (protobuf) of the fluid and piston particles,
+///   every frame; fields x, y, z and those of [`McapOptions::layout`].
+/// - [`TOPIC_BOUNDARY`]: the same for the fixed boundary particles, once (they never move).
+/// - [`TOPIC_TERRAIN`]: `foxglove.SceneUpdate` with the terrain as one
+///   `TriangleListPrimitive`, once, if [`McapOptions::terrain`] is set.
+/// - [`TOPIC_WAVEMAKER`]: `foxglove.SceneUpdate` with the piston as a `CubePrimitive` at its
+///   displacement, every frame, if [`McapOptions::piston`] is set.
+/// - [`TOPIC_DIAGNOSTICS`]: JSON with a JSON schema named [`DIAGNOSTICS_SCHEMA_NAME`].
 ///
-/// Chunks are compressed as they are written, on the caller's thread (zstd's own worker threads
-/// are off so the writer does not compete with the solver for cores), and streamed to the file:
-/// memory use is one chunk plus one frame, not the log.
+/// Every message is in frame [`FRAME_ID`] with log time = publish time = [`sim_time_nanos`] of
+/// its simulated time and a sequence number counted per channel from 0. A metadata record
+/// named [`METADATA_NAME`] holds the scene text, code version and [`LOG_FORMAT_VERSION`].
+///
+/// Chunks are compressed as they are written, on the caller's thread unless
+/// [`McapOptions::compression_threads`] says otherwise, and streamed out: memory use is one
+/// chunk plus one frame, not the log.
 ///
 /// Call [`finish`](Self::finish) (or [`OutputSink::finish`]) to write the summary and footer
 /// and see errors. If the log is dropped unfinished, the mcap writer still writes the summary
 /// and footer on drop, ignoring errors; if the process dies instead, the file holds every chunk
-/// completed before the death, which streaming readers (e.g. [`mcap::MessageStream`]) read
-/// before reporting the truncation. [`flush`](Self::flush) closes the current chunk early.
+/// completed before the death, which `runup info` and `runup export` read.
+/// [`flush`](Self::flush) closes the current chunk early. A stream log
+/// ([`McapLog::stream`]) closes a chunk after every frame, so a reader sees each frame as soon
+/// as it is made.
 pub struct McapLog {
     path: PathBuf,
     /// `None` once finished through [`OutputSink::finish`].
-    writer: Option<mcap::Writer<BufWriter<File>>>,
-    particles: Channel,
-    boundary: Channel,
-    diagnostics: Channel,
-    boundary_written: bool,
+    writer: Option<mcap::Writer<Out>>,
+    ch: Channels,
+    layout: PointLayout,
+    terrain: Option<TerrainMesh>,
+    piston: Option<PistonBox>,
+    first_frame_written: bool,
+    /// End a chunk after every frame (streams).
+    flush_frames: bool,
     /// Message template: fields, frame and pose set once; timestamp and data per frame.
     cloud: PointCloud,
     /// Packed points, reused across frames (its allocation is reclaimed once `cloud.data`, the
@@ -170,20 +236,51 @@ impl McapLog {
     /// the `runup` metadata record.
     pub fn create(path: impl AsRef<Path>, opts: &McapOptions) -> Result<Self, WriteError> {
         let path = path.as_ref().to_path_buf();
+        let file = File::create(&path).map_err(|e| WriteError::io(&path, e))?;
+        Self::open(path, Out::File(BufWriter::new(file)), false, opts)
+    }
+
+    /// Writes the log to a stream that cannot seek (stdout, a pipe, a socket): the same
+    /// records as a file log, with a chunk closed and flushed after every frame. `name` names
+    /// the stream in errors (e.g. `<stdout>`).
+    pub fn stream(
+        out: Box<dyn Write + Send>,
+        name: &str,
+        opts: &McapOptions,
+    ) -> Result<Self, WriteError> {
+        let out = Out::Stream(NoSeek::new(BufWriter::with_capacity(1 << 16, out)));
+        Self::open(PathBuf::from(name), out, true, opts)
+    }
+
+    fn open(path: PathBuf, out: Out, stream: bool, opts: &McapOptions) -> Result<Self, WriteError> {
         let mcap_err = |source| WriteError::Mcap {
             path: path.clone(),
             source,
         };
-        let file = File::create(&path).map_err(|e| WriteError::io(&path, e))?;
-        let write_options = mcap::WriteOptions::new()
+        let mut write_options = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
-            .compression_threads(0)
+            .compression_threads(opts.compression_threads)
+            .disable_seeking(stream)
+            .library(format!("runup {}", opts.code_version))
             .chunk_size(Some(
                 opts.chunk_size
                     .unwrap_or(mcap::WriteOptions::DEFAULT_CHUNK_SIZE),
             ));
-        let mut writer = write_options
-            .create(BufWriter::new(file))
+        if opts.level > 0 {
+            write_options = write_options.compression_level(opts.level);
+        }
+        let mut writer = write_options.create(out).map_err(mcap_err)?;
+        // Metadata first: a metadata record ends the open chunk, and schemas and channels go
+        // into chunks, so written later it would leave a chunk without messages.
+        writer
+            .write_metadata(&Metadata {
+                name: METADATA_NAME.to_string(),
+                metadata: BTreeMap::from([
+                    ("scene".to_string(), opts.scene_text.clone()),
+                    ("code_version".to_string(), opts.code_version.clone()),
+                    ("log_format".to_string(), LOG_FORMAT_VERSION.to_string()),
+                ]),
+            })
             .map_err(mcap_err)?;
 
         let cloud_schema =
@@ -200,6 +297,23 @@ impl McapLog {
             .map_err(mcap_err)?;
         let boundary = Channel::add(&mut writer, cloud_schema_id, TOPIC_BOUNDARY, &encoding)
             .map_err(mcap_err)?;
+        let (terrain, wavemaker) = if opts.terrain.is_some() || opts.piston.is_some() {
+            let s = SceneUpdate::get_schema().expect("foxglove.SceneUpdate has a schema");
+            let id = writer
+                .add_schema(&s.name, &s.encoding, &s.data)
+                .map_err(mcap_err)?;
+            let enc = SceneUpdate::get_message_encoding();
+            let mut add = |on: bool, topic| {
+                on.then(|| Channel::add(&mut writer, id, topic, &enc))
+                    .transpose()
+            };
+            (
+                add(opts.terrain.is_some(), TOPIC_TERRAIN).map_err(mcap_err)?,
+                add(opts.piston.is_some(), TOPIC_WAVEMAKER).map_err(mcap_err)?,
+            )
+        } else {
+            (None, None)
+        };
         let schema = diagnostics_json_schema().to_string();
         let diagnostics_schema_id = writer
             .add_schema(DIAGNOSTICS_SCHEMA_NAME, "jsonschema", schema.as_bytes())
@@ -212,24 +326,22 @@ impl McapLog {
         )
         .map_err(mcap_err)?;
 
-        writer
-            .write_metadata(&Metadata {
-                name: METADATA_NAME.to_string(),
-                metadata: BTreeMap::from([
-                    ("scene".to_string(), opts.scene_text.clone()),
-                    ("code_version".to_string(), opts.code_version.clone()),
-                ]),
-            })
-            .map_err(mcap_err)?;
-
         Ok(Self {
             path,
             writer: Some(writer),
-            particles,
-            boundary,
-            diagnostics,
-            boundary_written: false,
-            cloud: cloud_template(),
+            ch: Channels {
+                particles,
+                boundary,
+                diagnostics,
+                terrain,
+                wavemaker,
+            },
+            cloud: cloud_template(&opts.layout),
+            layout: opts.layout.clone(),
+            terrain: opts.terrain.clone(),
+            piston: opts.piston,
+            first_frame_written: false,
+            flush_frames: stream,
             points: BytesMut::new(),
             encoded: Vec::new(),
             stats: McapStats::default(),
@@ -240,18 +352,111 @@ impl McapLog {
     /// [`TOPIC_BOUNDARY`], at the snapshot's time. Meant to be called once, before the first
     /// frame; [`OutputSink::frame`] does so itself.
     pub fn write_boundary(&mut self, snap: &Snapshot) -> Result<(), WriteError> {
-        let mut channel = self.boundary;
+        let mut channel = self.ch.boundary;
         self.write_cloud(&mut channel, snap, |k| k == Kind::Boundary)?;
-        self.boundary = channel;
-        self.boundary_written = true;
+        self.ch.boundary = channel;
+        Ok(())
+    }
+
+    /// Writes the terrain mesh to [`TOPIC_TERRAIN`] at `time` (nothing without a mesh).
+    pub fn write_terrain(&mut self, time: f64) -> Result<(), WriteError> {
+        let (Some(mesh), Some(mut channel)) = (&self.terrain, self.ch.terrain) else {
+            return Ok(());
+        };
+        let tri = TriangleListPrimitive {
+            pose: Some(identity_pose()),
+            points: mesh
+                .points
+                .iter()
+                .map(|p| Point3 {
+                    x: p[0],
+                    y: p[1],
+                    z: p[2],
+                })
+                .collect(),
+            color: None,
+            colors: mesh
+                .colors
+                .iter()
+                .map(|c| Color {
+                    r: c[0],
+                    g: c[1],
+                    b: c[2],
+                    a: c[3],
+                })
+                .collect(),
+            indices: mesh.indices.clone(),
+        };
+        let mut entity = entity("terrain", time);
+        entity.metadata.push(KeyValuePair {
+            key: "dem_step".into(),
+            value: mesh.step.to_string(),
+        });
+        entity.triangles.push(tri);
+        self.encode_scene(entity)?;
+        let header = channel.next_header(time);
+        self.write_message(&header)?;
+        self.ch.terrain = Some(channel);
+        Ok(())
+    }
+
+    /// Writes the wave-maker box at the snapshot's piston displacement to [`TOPIC_WAVEMAKER`]
+    /// (nothing without a wave-maker).
+    pub fn write_wavemaker(&mut self, snap: &Snapshot) -> Result<(), WriteError> {
+        let (Some(b), Some(mut channel)) = (self.piston, self.ch.wavemaker) else {
+            return Ok(());
+        };
+        let c = b.centre_at(snap.piston_displacement);
+        let (s, w) = (0.5 * b.yaw()).sin_cos();
+        let mut e = entity("wavemaker", snap.time);
+        e.metadata = vec![
+            KeyValuePair {
+                key: "displacement_m".into(),
+                value: format!("{}", snap.piston_displacement),
+            },
+            KeyValuePair {
+                key: "velocity_m_s".into(),
+                value: format!("{}", snap.piston_velocity),
+            },
+        ];
+        e.cubes.push(CubePrimitive {
+            pose: Some(Pose {
+                position: Some(Vector3 {
+                    x: c[0],
+                    y: c[1],
+                    z: c[2],
+                }),
+                orientation: Some(Quaternion {
+                    x: 0.0,
+                    y: 0.0,
+                    z: s,
+                    w,
+                }),
+            }),
+            size: Some(Vector3 {
+                x: b.size[0],
+                y: b.size[1],
+                z: b.size[2],
+            }),
+            color: Some(Color {
+                r: 1.0,
+                g: 0.55,
+                b: 0.1,
+                a: 0.8,
+            }),
+        });
+        self.encode_scene(e)?;
+        let header = channel.next_header(snap.time);
+        self.write_message(&header)?;
+        self.ch.wavemaker = Some(channel);
         Ok(())
     }
 
     /// Writes the snapshot's fluid and piston particles to [`TOPIC_PARTICLES`].
     pub fn write_frame(&mut self, snap: &Snapshot) -> Result<(), WriteError> {
-        let mut channel = self.particles;
+        let mut channel = self.ch.particles;
         self.write_cloud(&mut channel, snap, |k| k != Kind::Boundary)?;
-        self.particles = channel;
+        self.ch.particles = channel;
         self.stats.frames += 1;
         Ok(())
     }
@@ -263,7 +468,7 @@ impl McapLog {
             path: self.path.clone(),
             source,
         })?;
-        let header = self.diagnostics.next_header(rec.sim_time);
+        let header = self.ch.diagnostics.next_header(rec.sim_time);
         self.write_message(&header)?;
         self.stats.diagnostics += 1;
         Ok(())
@@ -284,8 +489,8 @@ impl McapLog {
         })
     }
 
-    /// Writes the summary section and footer, flushes and fsyncs the file, and returns what was
-    /// written.
+    /// Writes the summary section and footer, flushes (and for files fsyncs) the output, and
+    /// returns what was written.
     pub fn finish(mut self) -> Result<McapStats, WriteError> {
         self.finish_in_place()?;
         Ok(self.stats)
@@ -296,7 +501,7 @@ impl McapLog {
         self.stats
     }
 
-    /// The file being written.
+    /// The file being written (or the stream's name).
     pub fn path(&self) -> &Path {
         &self.path
     }
@@ -310,13 +515,19 @@ impl McapLog {
             path: path.clone(),
             source,
         })?;
-        let file = writer
-            .into_inner()
-            .into_inner()
-            .map_err(|e| WriteError::io(path, e.into_error()))?;
-        file.sync_all().map_err(|e| WriteError::io(path, e))?;
-        let len = file.metadata().map_err(|e| WriteError::io(path, e))?.len();
-        self.stats.bytes = len;
+        match writer.into_inner() {
+            Out::File(f) => {
+                let file = f
+                    .into_inner()
+                    .map_err(|e| WriteError::io(path, e.into_error()))?;
+                file.sync_all().map_err(|e| WriteError::io(path, e))?;
+                self.stats.bytes = file.metadata().map_err(|e| WriteError::io(path, e))?.len();
+            }
+            Out::Stream(mut s) => {
+                s.flush().map_err(|e| WriteError::io(path, e))?;
+                self.stats.bytes = s.stream_position().map_err(|e| WriteError::io(path, e))?;
+            }
+        }
         Ok(())
     }
 
@@ -328,21 +539,9 @@ impl McapLog {
         snap: &Snapshot,
         keep: impl Fn(Kind) -> bool,
     ) -> Result<(), WriteError> {
-        let p = &snap.particles;
-        let n = p.kind.iter().filter(|&&k| keep(k)).count();
         // Reclaims the previous frame's allocation (its `Bytes` view was dropped below).
-        self.points.reserve(n * POINT_STRIDE as usize);
-        for i in (0..p.len()).filter(|&i| keep(p.kind[i])) {
-            let (pos, vel) = (&p.pos[i], &p.vel[i]);
-            self.points.put_f32_le(pos.x as f32);
-            self.points.put_f32_le(pos.y as f32);
-            self.points.put_f32_le(pos.z as f32);
-            self.points.put_f32_le(vel.norm() as f32);
-            self.points.put_f32_le(p.pressure[i] as f32);
-            self.points.put_f32_le(p.rho[i] as f32);
-            self.points.put_u8(p.kind[i] as u8);
-        }
-        debug_assert_eq!(self.points.len(), n * POINT_STRIDE as usize);
+        let n = self.layout.pack(snap, keep, &mut self.points);
+        debug_assert_eq!(self.points.len(), n * self.layout.stride() as usize);
 
         let ns = sim_time_nanos(snap.time);
         self.cloud.timestamp = Some(timestamp(ns));
@@ -357,6 +556,21 @@ impl McapLog {
         })?;
         let header = channel.next_header(snap.time);
         self.write_message(&header)
+    }
+
+    /// Encodes a scene update with one entity into `self.encoded`.
+    fn encode_scene(&mut self, entity: SceneEntity) -> Result<(), WriteError> {
+        let update = SceneUpdate {
+            deletions: Vec::new(),
+            entities: vec![entity],
+        };
+        self.encoded.clear();
+        update
+            .encode(&mut self.encoded)
+            .map_err(|source| WriteError::Protobuf {
+                path: self.path.clone(),
+                source,
+            })
     }
 
     /// Writes `self.encoded` as one message.
@@ -375,15 +589,22 @@ impl McapLog {
     }
 }
 
-/// `frame` writes `/boundary` from the first snapshot, then every snapshot to `/particles`;
-/// `record` writes `/diagnostics`. `finish` is idempotent and leaves the counts in
-/// [`McapLog::stats`].
+/// `frame` writes `/boundary` and `/terrain` with the first snapshot, then every snapshot to
+/// `/particles` and `/wavemaker`; `record` writes `/diagnostics`. `finish` is idempotent and
+/// leaves the counts in [`McapLog::stats`].
 impl OutputSink for McapLog {
     fn frame(&mut self, snap: &Snapshot) -> Result<(), WriteError> {
-        if !self.boundary_written {
+        if !self.first_frame_written {
+            self.write_terrain(snap.time)?;
             self.write_boundary(snap)?;
+            self.first_frame_written = true;
         }
-        self.write_frame(snap)
+        self.write_frame(snap)?;
+        self.write_wavemaker(snap)?;
+        if self.flush_frames {
+            self.flush()?;
+        }
+        Ok(())
     }
 
     fn record(&mut self, rec: &DiagnosticsRecord) -> Result<(), WriteError> {
@@ -403,33 +624,42 @@ fn timestamp(ns: u64) -> Timestamp {
     Timestamp::new(sec, (ns % NS) as u32)
 }
 
+fn identity_pose() -> Pose {
+    Pose {
+        position: Some(Vector3 {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+        }),
+        orientation: Some(Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }),
+    }
+}
+
+/// An empty scene entity `id` in [`FRAME_ID`] at `time`, shown until replaced (no lifetime).
+fn entity(id: &str, time: f64) -> SceneEntity {
+    SceneEntity {
+        timestamp: Some(timestamp(sim_time_nanos(time))),
+        frame_id: FRAME_ID.to_string(),
+        id: id.to_string(),
+        lifetime: None,
+        frame_locked: false,
+        ..Default::default()
+    }
+}
+
 /// The point cloud message with everything but timestamp and data filled in.
-fn cloud_template() -> PointCloud {
+fn cloud_template(layout: &PointLayout) -> PointCloud {
     PointCloud {
         timestamp: None,
         frame_id: FRAME_ID.to_string(),
-        pose: Some(Pose {
-            position: Some(Vector3 {
-                x: 0.0,
-                y: 0.0,
-                z: 0.0,
-            }),
-            orientation: Some(Quaternion {
-                x: 0.0,
-                y: 0.0,
-                z: 0.0,
-                w: 1.0,
-            }),
-        }),
-        point_stride: POINT_STRIDE,
-        fields: POINT_FIELDS
-            .iter()
-            .map(|&(name, offset, ty)| PackedElementField {
-                name: name.to_string(),
-                offset,
-                r#type: ty as i32,
-            })
-            .collect(),
+        pose: Some(identity_pose()),
+        point_stride: layout.stride(),
+        fields: layout.packed_fields(),
         data: Bytes::new(),
     }
 }

@@ -77,6 +77,7 @@ fn options(chunk_size: Option<u64>) -> McapOptions {
         scene_text: SCENE.to_string(),
         code_version: "runup 0.1.0 (test)".to_string(),
         chunk_size,
+        ..Default::default()
     }
 }
 
@@ -169,7 +170,8 @@ fn finished_log_has_channels_schemas_counts_and_metadata() {
     assert_eq!(meta.name, "runup");
     assert_eq!(meta.metadata["scene"], SCENE);
     assert_eq!(meta.metadata["code_version"], "runup 0.1.0 (test)");
-    assert_eq!(meta.metadata.len(), 2);
+    assert_eq!(meta.metadata["log_format"], "1");
+    assert_eq!(meta.metadata.len(), 3);
 }
 
 #[test]

@@ -1,0 +1,131 @@
+//! `runup run SCENE --frames -`: the README's Python consumer, fed the binary's stdout, reads
+//! the same positions as the run's MCAP log holds, frame for frame.
+//!
+//! Needs a Python with the `mcap` and `foxglove-schemas-protobuf` packages: `RUNUP_PYTHON`
+//! names it (CI sets it to its venv); without it the test tries `python3` and skips, with a
+//! note, if that lacks the packages.
+
+mod common;
+
+use foxglove::messages::PointCloud;
+use foxglove::Decode;
+use std::process::{Command, Stdio};
+
+/// The Python snippet between the README's `frames-consumer` markers.
+fn readme_snippet() -> String {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
+        .expect("README.md");
+    let start = readme
+        .find("<!-- frames-consumer: begin -->")
+        .expect("README has the frames-consumer begin marker");
+    let end = readme
+        .find("<!-- frames-consumer: end -->")
+        .expect("README has the end marker");
+    let block = &readme[start..end];
+    let code = block
+        .split("```python\n")
+        .nth(1)
+        .and_then(|b| b.split("```").next())
+        .expect("a ```python block between the markers");
+    code.to_string()
+}
+
+/// The Python to use, or `None` (skip) when no Python with the packages is there.
+fn python() -> Option<String> {
+    let (py, required) = match std::env::var("RUNUP_PYTHON") {
+        Ok(p) => (p, true),
+        Err(_) => ("python3".to_string(), false),
+    };
+    let ok = Command::new(&py)
+        .args(["-c", "import mcap, foxglove_schemas_protobuf"])
+        .status()
+        .is_ok_and(|s| s.success());
+    match (ok, required) {
+        (true, _) => Some(py),
+        (false, true) => panic!("RUNUP_PYTHON={py} lacks mcap or foxglove-schemas-protobuf"),
+        (false, false) => {
+            println!(
+                "skipped: no Python with mcap and foxglove-schemas-protobuf (set RUNUP_PYTHON)"
+            );
+            None
+        }
+    }
+}
+
+#[test]
+fn readme_consumer_reads_the_stdout_stream_as_the_mcap_holds_it() {
+    let Some(py) = python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("tank.toml");
+    let text = common::tank(
+        [0.4, 0.05, 0.25],
+        [[0.0, 0.0, 0.0], [0.1, 0.05, 0.2]],
+        0.0125,
+        0.05,
+        "[solver.viscosity]\nalpha = 0.02\n",
+    )
+    .replace("frame_interval = 0.0", "frame_interval = 0.005");
+    std::fs::write(&scene, text).unwrap();
+    let consumer = dir.path().join("consumer.py");
+    std::fs::write(&consumer, readme_snippet()).unwrap();
+
+    let out = dir.path().join("out");
+    let mut runup = Command::new(env!("CARGO_BIN_EXE_runup"))
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .args(["--frames", "-", "--threads", "1"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let reader = Command::new(&py)
+        .arg(&consumer)
+        .stdin(Stdio::from(runup.stdout.take().unwrap()))
+        .output()
+        .unwrap();
+    let run = runup.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("done:"),
+        "the summary line goes to stderr: {stderr}"
+    );
+    assert!(
+        reader.status.success(),
+        "{}",
+        String::from_utf8_lossy(&reader.stderr)
+    );
+
+    // One line per frame: log time [ns], point count, then x y z of every point.
+    let lines: Vec<Vec<f64>> = String::from_utf8(reader.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let bytes = std::fs::read(out.join("run.mcap")).unwrap();
+    let frames: Vec<(u64, PointCloud)> = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(Result::unwrap)
+        .filter(|m| m.channel.topic == "/particles")
+        .map(|m| (m.log_time, PointCloud::decode(&*m.data).unwrap()))
+        .collect();
+    assert_eq!(frames.len(), 11, "a frame every 5 ms for 50 ms");
+    assert_eq!(lines.len(), frames.len());
+    for (line, (t, cloud)) in lines.iter().zip(&frames) {
+        assert_eq!(line[0], *t as f64);
+        let n = cloud.data.len() / cloud.point_stride as usize;
+        assert_eq!(line[1], n as f64);
+        assert_eq!(line.len(), 2 + 3 * n);
+        for (i, p) in cloud.data.chunks(cloud.point_stride as usize).enumerate() {
+            for c in 0..3 {
+                let v = f32::from_le_bytes(p[4 * c..4 * c + 4].try_into().unwrap());
+                // Python prints the f32 widened to f64 exactly; parsing it back is exact.
+                assert_eq!(line[2 + 3 * i + c], f64::from(v), "frame {t}, point {i}");
+            }
+        }
+    }
+}
