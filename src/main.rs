@@ -380,6 +380,14 @@ fn main_inner(cli: Cli) -> Result<()> {
             opts.threads = threads;
             opts.progress = std::io::stderr().is_terminal();
             let to_stdout = frames.as_deref() == Some(std::path::Path::new("-"));
+            if frames.is_some() {
+                // A reader that quits early is a broken pipe the writer handles (streaming
+                // stops, the run goes on), not a signal that kills the run.
+                // SAFETY: setting a signal's disposition; no handler runs.
+                unsafe {
+                    libc::signal(libc::SIGPIPE, libc::SIG_IGN);
+                }
+            }
             opts.frames_stream = match &frames {
                 None => None,
                 Some(_) if to_stdout => Some((

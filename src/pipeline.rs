@@ -10,7 +10,10 @@
 //!   behind; the time spent waiting is reported). At each frame instant it offers a snapshot
 //!   to the writer with `try_send`: if the writer is behind, the frame is skipped and counted.
 //! - The diagnostics thread turns snapshots into records; the writer thread writes records to
-//!   every sink (CSV, MCAP, extras) and frames to the sinks that take frames.
+//!   every sink (CSV, MCAP, extras) and frames to the sinks that take frames (MCAP, the
+//!   `--frames` stream, VTU). Every sink gets the same frames: one skipped is skipped in all.
+//! - The `--frames` stream is detachable: if its reader goes away (broken pipe), streaming
+//!   stops with a warning and the run goes on.
 //! - Shutdown: the solver drops its senders when done; each stage drains and ends; the first
 //!   error of any stage ends the run with that error.
 
@@ -22,7 +25,7 @@ use runup_solver::{IntegratorState, Solver};
 use runup_state::{Checkpoint, DiagnosticsRecord, Kind, Snapshot};
 use runup_writers::{
     CheckpointWriter, DiagnosticsCsv, McapLog, McapOptions, OutputSink, PistonBox, TerrainMesh,
-    VtuSeries,
+    VtuSeries, WriteError,
 };
 use serde::Serialize;
 use std::path::PathBuf;
@@ -234,7 +237,11 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         Box::new(McapLog::create(&mcap_path, &mcap_opts)?),
     ];
     if let Some((w, name)) = opts.frames_stream.take() {
-        sinks.push(Box::new(McapLog::stream(w, &name, &mcap_opts)?));
+        let log = McapLog::stream(w, &name, &mcap_opts)?;
+        sinks.push(Box::new(Detachable {
+            sink: Some(Box::new(log)),
+            name,
+        }));
     }
     if scene.output.vtu_every > 0 {
         sinks.push(Box::new(VtuSeries::create(
@@ -517,6 +524,59 @@ pub fn mcap_options(prepared: &Prepared) -> McapOptions {
         layout: o.layout(),
         terrain,
         piston,
+    }
+}
+
+/// A sink that detaches itself when its reader goes away: a broken pipe ends it with a
+/// warning instead of ending the run. Other errors pass through.
+struct Detachable {
+    sink: Option<Box<dyn OutputSink>>,
+    name: String,
+}
+
+impl Detachable {
+    fn guard(&mut self, r: Result<(), WriteError>) -> Result<(), WriteError> {
+        match r {
+            Err(e) if broken_pipe(&e) => {
+                tracing::warn!(
+                    "{}: the reader went away; no more frames go there",
+                    self.name
+                );
+                // Dropping the sink would try to write its summary into the closed pipe.
+                std::mem::forget(self.sink.take());
+                Ok(())
+            }
+            r => r,
+        }
+    }
+}
+
+/// Whether `e` was caused by a broken pipe.
+fn broken_pipe(e: &WriteError) -> bool {
+    let mut cause: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(c) = cause {
+        if let Some(io) = c.downcast_ref::<std::io::Error>() {
+            if io.kind() == std::io::ErrorKind::BrokenPipe {
+                return true;
+            }
+        }
+        cause = c.source();
+    }
+    false
+}
+
+impl OutputSink for Detachable {
+    fn frame(&mut self, snap: &Snapshot) -> Result<(), WriteError> {
+        let r = self.sink.as_mut().map_or(Ok(()), |s| s.frame(snap));
+        self.guard(r)
+    }
+    fn record(&mut self, rec: &DiagnosticsRecord) -> Result<(), WriteError> {
+        let r = self.sink.as_mut().map_or(Ok(()), |s| s.record(rec));
+        self.guard(r)
+    }
+    fn finish(&mut self) -> Result<(), WriteError> {
+        let r = self.sink.as_mut().map_or(Ok(()), |s| s.finish());
+        self.guard(r)
     }
 }
 

@@ -52,13 +52,8 @@ fn python() -> Option<String> {
     }
 }
 
-#[test]
-fn readme_consumer_reads_the_stdout_stream_as_the_mcap_holds_it() {
-    let Some(py) = python() else {
-        return;
-    };
-    let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("tank.toml");
+fn tiny_scene(dir: &std::path::Path) -> std::path::PathBuf {
+    let scene = dir.join("tank.toml");
     let text = common::tank(
         [0.4, 0.05, 0.25],
         [[0.0, 0.0, 0.0], [0.1, 0.05, 0.2]],
@@ -68,6 +63,50 @@ fn readme_consumer_reads_the_stdout_stream_as_the_mcap_holds_it() {
     )
     .replace("frame_interval = 0.0", "frame_interval = 0.005");
     std::fs::write(&scene, text).unwrap();
+    scene
+}
+
+#[test]
+fn a_reader_that_quits_early_stops_the_stream_not_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = tiny_scene(dir.path());
+    let out = dir.path().join("out");
+    let mut runup = Command::new(env!("CARGO_BIN_EXE_runup"))
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .args(["--frames", "-", "--threads", "1"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Read the start of the stream, then hang up.
+    let mut head = [0u8; 8];
+    std::io::Read::read_exact(runup.stdout.as_mut().unwrap(), &mut head).unwrap();
+    assert_eq!(&head, b"\x89MCAP0\r\n");
+    drop(runup.stdout.take());
+    let run = runup.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(stderr.contains("the reader went away"), "{stderr}");
+    // The run's own log is whole.
+    let bytes = std::fs::read(out.join("run.mcap")).unwrap();
+    let n = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(Result::unwrap)
+        .filter(|m| m.channel.topic == "/particles")
+        .count();
+    assert_eq!(n, 11);
+}
+
+#[test]
+fn readme_consumer_reads_the_stdout_stream_as_the_mcap_holds_it() {
+    let Some(py) = python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let scene = tiny_scene(dir.path());
     let consumer = dir.path().join("consumer.py");
     std::fs::write(&consumer, readme_snippet()).unwrap();
 
