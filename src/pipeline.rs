@@ -194,7 +194,8 @@ struct SolverOutcome {
 }
 
 /// Runs a prepared scene to the end (or `--until`) and writes `diagnostics.csv`, `run.mcap`
-/// (`run-from-STEP.mcap` when resuming), checkpoints and `summary.json` into the output folder.
+/// (`run-from-STEP.mcap` when resuming), VTU files if asked in `vtu/` (`vtu-from-STEP/`),
+/// checkpoints and `summary.json` into the output folder.
 pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let out = opts.out_dir.clone();
     std::fs::create_dir_all(&out)
@@ -220,14 +221,16 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         None => Diagnostics::new(p0, g, rho0),
     };
     let initial_potential = diagnostics.initial_potential();
-    let (csv, mcap_name) = match &resume {
+    let (csv, mcap_name, vtu_name) = match &resume {
         Some(c) => (
             DiagnosticsCsv::resume(out.join("diagnostics.csv"), c.time)?,
             format!("run-from-{}.mcap", c.step),
+            format!("vtu-from-{}", c.step),
         ),
         None => (
             DiagnosticsCsv::create(out.join("diagnostics.csv"))?,
             "run.mcap".to_string(),
+            "vtu".to_string(),
         ),
     };
     let mcap_opts = mcap_options(&prepared);
@@ -245,7 +248,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     }
     if scene.output.vtu_every > 0 {
         sinks.push(Box::new(VtuSeries::create(
-            out.join("vtu"),
+            out.join(vtu_name),
             mcap_opts.layout.clone(),
             scene.output.vtu_every,
         )?));
