@@ -155,7 +155,7 @@ fn check(p: &Prepared) {
     let (raw, packed) = log_size_estimate(p);
     println!(
         "MCAP log estimate: {:.1} MB uncompressed, ~{:.1} MB with zstd ({} frames of {} B/point; \
-         the ratio {ZSTD_RATIO} was measured on the default scene's log)",
+         zstd ratio {ZSTD_RATIO} as measured on the default scene's log)",
         raw as f64 / 1e6,
         packed as f64 / 1e6,
         frame_count(p),
@@ -163,8 +163,9 @@ fn check(p: &Prepared) {
     );
 }
 
-/// Compressed / uncompressed size of the default scene's MCAP log (100 s run), measured.
-const ZSTD_RATIO: f64 = 0.6;
+/// Compressed / uncompressed size of the default scene's MCAP log, measured on its 100 s run
+/// (10.48 MB of chunks from 22.44 MB; README "Output cost").
+const ZSTD_RATIO: f64 = 0.47;
 
 /// Frames a full run writes.
 fn frame_count(p: &Prepared) -> u64 {
@@ -196,7 +197,8 @@ fn log_size_estimate(p: &Prepared) -> (u64, u64) {
         }
     }
     let rows = (p.scene.run.end_time / p.scene.run.diagnostics_interval()).floor() as u64 + 1;
-    raw += rows * 600;
+    // A diagnostics message is ~470 B of JSON.
+    raw += rows * 470;
     (raw, (raw as f64 * ZSTD_RATIO) as u64)
 }
 

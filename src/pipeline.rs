@@ -7,8 +7,9 @@
 //! ```
 //! - The solver owns the particles. At each diagnostics instant it sends a snapshot that is
 //!   never dropped (the send blocks only if the diagnostics stage is `DIAG_QUEUE` snapshots
-//!   behind; the time spent waiting is reported). At each frame instant it offers a snapshot
-//!   to the writer with `try_send`: if the writer is behind, the frame is skipped and counted.
+//!   behind; such waits are counted and timed in the summary). At each frame instant it
+//!   offers a snapshot to the writer with `try_send`: if the writer is behind, the frame is
+//!   skipped and counted.
 //! - The diagnostics thread turns snapshots into records; the writer thread writes records to
 //!   every sink (CSV, MCAP, extras) and frames to the sinks that take frames (MCAP, the
 //!   `--frames` stream, VTU). Every sink gets the same frames: one skipped is skipped in all.
@@ -141,8 +142,11 @@ pub struct Summary {
     pub frames_skipped: u64,
     /// Diagnostics rows written.
     pub diagnostics_rows: u64,
-    /// Seconds the solver waited on downstream stages (should be ~0).
+    /// Seconds the solver waited on downstream stages (should be ~0): time in the sends that
+    /// found their channel full (a diagnostics snapshot or the final frame or checkpoint).
     pub solver_wait_s: f64,
+    /// Sends that found their channel full and waited (should be 0).
+    pub solver_waits: u64,
     /// Seconds the writer thread spent writing.
     pub writer_busy_s: f64,
     /// Seconds the diagnostics thread spent computing records.
@@ -188,9 +192,34 @@ struct SolverOutcome {
     hash: u64,
     neighbours: f64,
     skipped: u64,
-    wait: Duration,
+    waits: Waits,
     wall: Duration,
     steps_run: u64,
+}
+
+/// Times the solver spent waiting on a full channel.
+#[derive(Debug, Default, Clone, Copy)]
+struct Waits {
+    count: u64,
+    time: Duration,
+}
+
+/// A blocking send from the solver thread (the only sender on each of its channels): if the
+/// channel has room it cannot block and is not timed (its time is the scheduler's, not a
+/// downstream stage's); if it is full, the wait for room is counted and timed.
+fn send<T>(
+    tx: &crossbeam_channel::Sender<T>,
+    item: T,
+    waits: &mut Waits,
+) -> Result<(), crossbeam_channel::SendError<T>> {
+    if !tx.is_full() {
+        return tx.send(item);
+    }
+    let w = Instant::now();
+    let r = tx.send(item);
+    waits.time += w.elapsed();
+    waits.count += 1;
+    r
 }
 
 /// Runs a prepared scene to the end (or `--until`) and writes `diagnostics.csv`, `run.mcap`
@@ -340,7 +369,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                 let mut next_ck = ((t_start / ck_interval).floor() + 1.0) * ck_interval;
                 let mut last_ck_wall = Instant::now();
                 let t0 = Instant::now();
-                let mut wait = Duration::ZERO;
+                let mut waits = Waits::default();
                 let (mut skipped, mut deferred) = (0u64, 0u64);
                 let checkpoint = |solver: &Solver, next_diag: f64, next_frame: f64| {
                     let st = solver.state();
@@ -368,20 +397,16 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                     if diag_due || frame_due {
                         let snap = Arc::new(solver.snapshot());
                         if diag_due {
-                            let w = Instant::now();
-                            if diag_tx.send(Arc::clone(&snap)).is_err() {
+                            if send(&diag_tx, Arc::clone(&snap), &mut waits).is_err() {
                                 break;
                             }
-                            wait += w.elapsed();
                             while next_diag <= t + 1e-12 {
                                 next_diag += diag_dt;
                             }
                         }
                         if frame_due {
                             if last {
-                                let w = Instant::now();
-                                let _ = frame_tx.send(snap);
-                                wait += w.elapsed();
+                                let _ = send(&frame_tx, snap, &mut waits);
                             } else {
                                 match frame_tx.try_send(snap) {
                                     Ok(()) => {}
@@ -396,9 +421,8 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                     }
                     if last {
                         if ck_cfg.at_end {
-                            let w = Instant::now();
-                            let _ = ck_tx.send(checkpoint(&solver, next_diag, next_frame));
-                            wait += w.elapsed();
+                            let c = checkpoint(&solver, next_diag, next_frame);
+                            let _ = send(&ck_tx, c, &mut waits);
                         }
                         break;
                     }
@@ -440,7 +464,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                     hash: solver.particles().state_hash(),
                     neighbours: solver.neighbours_mean(),
                     skipped,
-                    wait,
+                    waits,
                     wall: t0.elapsed(),
                     steps_run: st.step - start_step,
                 })
@@ -483,7 +507,8 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         mcap_bytes: std::fs::metadata(&mcap_path).map_or(0, |m| m.len()),
         frames_skipped: outcome.skipped,
         diagnostics_rows: written.records,
-        solver_wait_s: outcome.wait.as_secs_f64(),
+        solver_wait_s: outcome.waits.time.as_secs_f64(),
+        solver_waits: outcome.waits.count,
         writer_busy_s: written.busy.as_secs_f64(),
         diagnostics_busy_s: diagnostics_busy.as_secs_f64(),
         final_state_hash: format!("{:016x}", outcome.hash),

@@ -28,7 +28,7 @@ print(f"{label}: {moving} moving particles, {s['frames_written']} frames ({s['fr
       f"sim {s['sim_time']:.2f} s in {s['wall_s']:.1f} s wall; log {mb:.2f} MB "
       f"({mb / s['sim_time'] / (moving / 1e5):.2f} MB per simulated s per 100k moving particles); "
       f"writer busy {s['writer_busy_s']:.2f} s: {raw / 1e6 / busy:.0f} MB/s of messages in, "
-      f"{mb / busy:.0f} MB/s of log out; solver waited {s['solver_wait_s']:.4f} s")
+      f"{mb / busy:.0f} MB/s of log out; solver waited {s['solver_wait_s']:.4f} s in {s.get('solver_waits', '?')} sends that found a full channel")
 PY
 }
 
