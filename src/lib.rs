@@ -2,7 +2,9 @@
 //!
 //! This crate is the wiring: scene loading and validation ([`scene`]) and the threaded
 //! pipeline that joins the stages with bounded channels ([`pipeline`]). The physics lives in
-//! the `stages/` crates.
+//! the `stages/` crates. [`logs`] holds `runup info`, `runup export` and the log size
+//! estimate.
 
+pub mod logs;
 pub mod pipeline;
 pub mod scene;
