@@ -1,7 +1,9 @@
-//! The `runup` command line: `runup run [SCENE]`, `runup check SCENE`.
+//! The `runup` command line: `runup run [SCENE]`, `runup check SCENE`, `runup resume`,
+//! `runup checkpoint info`, `runup info LOG`, `runup export LOG`.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
+use runup::logs;
 use runup::pipeline::{self, RunOptions};
 use runup::scene::{self, Prepared, Source};
 use runup_state::Kind;
@@ -38,6 +40,27 @@ enum Command {
         /// Override a scene key, e.g. --set solver.cfl=0.2 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Also stream the log's frames as MCAP (one chunk per frame) to this file or pipe;
+        /// `-` is stdout (messages then all go to stderr).
+        #[arg(long, value_name = "PATH|-")]
+        frames: Option<PathBuf>,
+    },
+    /// Print an MCAP log's topics, message counts, time range and sizes (also of a log cut
+    /// short by a crash, up to its last complete chunk).
+    Info {
+        /// MCAP log (`run.mcap`).
+        file: PathBuf,
+    },
+    /// Convert an MCAP log's particle frames to ParaView VTU files (+ .pvd index) or CSV.
+    Export {
+        /// MCAP log (`run.mcap`); a log cut short is exported up to its last complete chunk.
+        file: PathBuf,
+        /// Write `particles_NNNNNN.vtu`, `particles.pvd` and `boundary.vtu` here.
+        #[arg(long, value_name = "DIR")]
+        vtu: Option<PathBuf>,
+        /// Write `particles_NNNNNN.csv` and `boundary.csv` here.
+        #[arg(long, value_name = "DIR")]
+        csv: Option<PathBuf>,
     },
     /// Continue a run from a checkpoint (it carries its scene); outputs continue in --out.
     Resume {
@@ -147,6 +170,16 @@ fn check(p: &Prepared) {
         (end / st.dt).ceil(),
         solver.neighbours_mean()
     );
+    let (raw, packed) = logs::log_size_estimate(p);
+    println!(
+        "MCAP log estimate: {:.1} MB uncompressed, ~{:.1} MB with zstd ({} frames of {} B/point; \
+         zstd ratio {} as measured on the default scene's log)",
+        raw as f64 / 1e6,
+        packed as f64 / 1e6,
+        logs::frame_count(p),
+        p.scene.output.layout().stride(),
+        logs::ZSTD_RATIO
+    );
 }
 
 fn main() -> ExitCode {
@@ -194,6 +227,7 @@ fn main_inner(cli: Cli) -> Result<()> {
             until,
             threads,
             sets,
+            frames,
         } => {
             let p = scene::prepare(&source(scene), &sets)?;
             tracing::info!(
@@ -208,17 +242,56 @@ fn main_inner(cli: Cli) -> Result<()> {
             opts.until = until;
             opts.threads = threads;
             opts.progress = std::io::stderr().is_terminal();
+            let to_stdout = frames.as_deref() == Some(std::path::Path::new("-"));
+            if frames.is_some() {
+                // A reader that quits early is a broken pipe the writer handles (streaming
+                // stops, the run goes on), not a signal that kills the run.
+                // SAFETY: setting a signal's disposition; no handler runs.
+                unsafe {
+                    libc::signal(libc::SIGPIPE, libc::SIG_IGN);
+                }
+            }
+            opts.frames_stream = match &frames {
+                None => None,
+                Some(_) if to_stdout => Some((
+                    Box::new(std::io::stdout()) as Box<dyn std::io::Write + Send>,
+                    "<stdout>".to_string(),
+                )),
+                Some(path) => Some((
+                    Box::new(
+                        std::fs::File::create(path)
+                            .with_context(|| format!("cannot create {}", path.display()))?,
+                    ) as Box<dyn std::io::Write + Send>,
+                    path.display().to_string(),
+                )),
+            };
             let s = pipeline::run(p, opts)?;
-            println!(
-                "done: {} steps to t = {:.3} s in {:.1} s wall ({:.3e} particle-steps/s, {:.1} neighbours), \
-                 {} frames written, {} skipped, {} particles lost",
-                s.steps, s.sim_time, s.wall_s, s.particle_steps_per_s, s.neighbours_per_particle,
-                s.frames_written, s.frames_skipped, s.particles_lost
-            );
-            println!(
-                "outputs: {0}/diagnostics.csv {0}/run.mcap {0}/summary.json",
-                out.display()
-            );
+            let lines = [
+                format!(
+                    "done: {} steps to t = {:.3} s in {:.1} s wall ({:.3e} particle-steps/s, \
+                     {:.1} neighbours), {} frames written, {} skipped, {} particles lost",
+                    s.steps,
+                    s.sim_time,
+                    s.wall_s,
+                    s.particle_steps_per_s,
+                    s.neighbours_per_particle,
+                    s.frames_written,
+                    s.frames_skipped,
+                    s.particles_lost
+                ),
+                format!(
+                    "outputs: {0}/diagnostics.csv {0}/run.mcap {0}/summary.json",
+                    out.display()
+                ),
+            ];
+            for l in lines {
+                // With the frames on stdout, everything else goes to stderr.
+                if to_stdout {
+                    eprintln!("{l}");
+                } else {
+                    println!("{l}");
+                }
+            }
         }
         Command::Resume {
             checkpoint,
@@ -290,6 +363,8 @@ fn main_inner(cli: Cli) -> Result<()> {
                 s.steps, s.sim_time, s.wall_s, s.particles_lost, s.final_state_hash
             );
         }
+        Command::Info { file } => logs::info(&file)?,
+        Command::Export { file, vtu, csv } => logs::export(&file, vtu, csv)?,
         Command::Checkpoint {
             command: CheckpointCommand::Info { file },
         } => {

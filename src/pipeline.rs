@@ -7,10 +7,14 @@
 //! ```
 //! - The solver owns the particles. At each diagnostics instant it sends a snapshot that is
 //!   never dropped (the send blocks only if the diagnostics stage is `DIAG_QUEUE` snapshots
-//!   behind; the time spent waiting is reported). At each frame instant it offers a snapshot
-//!   to the writer with `try_send`: if the writer is behind, the frame is skipped and counted.
+//!   behind; such waits are counted and timed in the summary). At each frame instant it
+//!   offers a snapshot to the writer with `try_send`: if the writer is behind, the frame is
+//!   skipped and counted.
 //! - The diagnostics thread turns snapshots into records; the writer thread writes records to
-//!   every sink (CSV, MCAP, extras) and frames to the sinks that take frames.
+//!   every sink (CSV, MCAP, extras) and frames to the sinks that take frames (MCAP, the
+//!   `--frames` stream, VTU). Every sink gets the same frames: one skipped is skipped in all.
+//! - The `--frames` stream is detachable: if its reader goes away (broken pipe), streaming
+//!   stops with a warning and the run goes on.
 //! - Shutdown: the solver drops its senders when done; each stage drains and ends; the first
 //!   error of any stage ends the run with that error.
 
@@ -20,7 +24,10 @@ use crossbeam_channel::{bounded, select, Receiver, TrySendError};
 use runup_diagnostics::Diagnostics;
 use runup_solver::{IntegratorState, SlotRates, Solver};
 use runup_state::{Checkpoint, DiagnosticsRecord, Kind, Snapshot};
-use runup_writers::{CheckpointWriter, DiagnosticsCsv, McapLog, McapOptions, OutputSink};
+use runup_writers::{
+    CheckpointWriter, DiagnosticsCsv, McapLog, McapOptions, OutputSink, PistonBox, TerrainMesh,
+    VtuSeries, WriteError,
+};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -66,6 +73,9 @@ pub struct RunOptions {
     pub frame_queue: usize,
     /// Continue from this checkpoint (of the same scene) instead of the initial state.
     pub resume: Option<Checkpoint>,
+    /// Also write the log, as an MCAP stream closed chunk by chunk after every frame, here
+    /// (`runup run --frames -`: stdout), named by the string in errors.
+    pub frames_stream: Option<(Box<dyn std::io::Write + Send>, String)>,
 }
 
 impl RunOptions {
@@ -79,6 +89,7 @@ impl RunOptions {
             extra_sinks: Vec::new(),
             frame_queue: 2,
             resume: None,
+            frames_stream: None,
         }
     }
 }
@@ -125,12 +136,17 @@ pub struct Summary {
     pub particle_steps_per_s: f64,
     /// Particle frames written.
     pub frames_written: u64,
+    /// Bytes of the run's MCAP log.
+    pub mcap_bytes: u64,
     /// Particle frames skipped because the writer was behind.
     pub frames_skipped: u64,
     /// Diagnostics rows written.
     pub diagnostics_rows: u64,
-    /// Seconds the solver waited on downstream stages (should be ~0).
+    /// Seconds the solver waited on downstream stages (should be ~0): time in the sends that
+    /// found their channel full (a diagnostics snapshot or the final frame or checkpoint).
     pub solver_wait_s: f64,
+    /// Sends that found their channel full and waited (should be 0).
+    pub solver_waits: u64,
     /// Seconds the writer thread spent writing.
     pub writer_busy_s: f64,
     /// Seconds the diagnostics thread spent computing records.
@@ -176,13 +192,39 @@ struct SolverOutcome {
     hash: u64,
     neighbours: f64,
     skipped: u64,
-    wait: Duration,
+    waits: Waits,
     wall: Duration,
     steps_run: u64,
 }
 
+/// Times the solver spent waiting on a full channel.
+#[derive(Debug, Default, Clone, Copy)]
+struct Waits {
+    count: u64,
+    time: Duration,
+}
+
+/// A blocking send from the solver thread (the only sender on each of its channels): if the
+/// channel has room it cannot block and is not timed (its time is the scheduler's, not a
+/// downstream stage's); if it is full, the wait for room is counted and timed.
+fn send<T>(
+    tx: &crossbeam_channel::Sender<T>,
+    item: T,
+    waits: &mut Waits,
+) -> Result<(), crossbeam_channel::SendError<T>> {
+    if !tx.is_full() {
+        return tx.send(item);
+    }
+    let w = Instant::now();
+    let r = tx.send(item);
+    waits.time += w.elapsed();
+    waits.count += 1;
+    r
+}
+
 /// Runs a prepared scene to the end (or `--until`) and writes `diagnostics.csv`, `run.mcap`
-/// (`run-from-STEP.mcap` when resuming), checkpoints and `summary.json` into the output folder.
+/// (`run-from-STEP.mcap` when resuming), VTU files if asked in `vtu/` (`vtu-from-STEP/`),
+/// checkpoints and `summary.json` into the output folder.
 pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let out = opts.out_dir.clone();
     std::fs::create_dir_all(&out)
@@ -208,27 +250,38 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         None => Diagnostics::new(p0, g, rho0),
     };
     let initial_potential = diagnostics.initial_potential();
-    let (csv, mcap_name) = match &resume {
+    let (csv, mcap_name, vtu_name) = match &resume {
         Some(c) => (
             DiagnosticsCsv::resume(out.join("diagnostics.csv"), c.time)?,
             format!("run-from-{}.mcap", c.step),
+            format!("vtu-from-{}", c.step),
         ),
         None => (
             DiagnosticsCsv::create(out.join("diagnostics.csv"))?,
             "run.mcap".to_string(),
+            "vtu".to_string(),
         ),
     };
+    let mcap_opts = mcap_options(&prepared);
+    let mcap_path = out.join(mcap_name);
     let mut sinks: Vec<Box<dyn OutputSink>> = vec![
         Box::new(csv),
-        Box::new(McapLog::create(
-            out.join(mcap_name),
-            &McapOptions {
-                scene_text: prepared.text.clone(),
-                code_version: env!("CARGO_PKG_VERSION").to_string(),
-                chunk_size: None,
-            },
-        )?),
+        Box::new(McapLog::create(&mcap_path, &mcap_opts)?),
     ];
+    if let Some((w, name)) = opts.frames_stream.take() {
+        let log = McapLog::stream(w, &name, &mcap_opts)?;
+        sinks.push(Box::new(Detachable {
+            sink: Some(Box::new(log)),
+            name,
+        }));
+    }
+    if scene.output.vtu_every > 0 {
+        sinks.push(Box::new(VtuSeries::create(
+            out.join(vtu_name),
+            mcap_opts.layout.clone(),
+            scene.output.vtu_every,
+        )?));
+    }
     sinks.append(&mut opts.extra_sinks);
 
     let threads = if opts.threads == 0 {
@@ -322,7 +375,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                 let mut next_ck = ((t_start / ck_interval).floor() + 1.0) * ck_interval;
                 let mut last_ck_wall = Instant::now();
                 let t0 = Instant::now();
-                let mut wait = Duration::ZERO;
+                let mut waits = Waits::default();
                 let (mut skipped, mut deferred) = (0u64, 0u64);
                 let checkpoint = |solver: &Solver, next_diag: f64, next_frame: f64| {
                     let st = solver.state();
@@ -355,20 +408,16 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                     if diag_due || frame_due {
                         let snap = Arc::new(solver.snapshot());
                         if diag_due {
-                            let w = Instant::now();
-                            if diag_tx.send(Arc::clone(&snap)).is_err() {
+                            if send(&diag_tx, Arc::clone(&snap), &mut waits).is_err() {
                                 break;
                             }
-                            wait += w.elapsed();
                             while next_diag <= t + 1e-12 {
                                 next_diag += diag_dt;
                             }
                         }
                         if frame_due {
                             if last {
-                                let w = Instant::now();
-                                let _ = frame_tx.send(snap);
-                                wait += w.elapsed();
+                                let _ = send(&frame_tx, snap, &mut waits);
                             } else {
                                 match frame_tx.try_send(snap) {
                                     Ok(()) => {}
@@ -383,9 +432,8 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                     }
                     if last {
                         if ck_cfg.at_end {
-                            let w = Instant::now();
-                            let _ = ck_tx.send(checkpoint(&solver, next_diag, next_frame));
-                            wait += w.elapsed();
+                            let c = checkpoint(&solver, next_diag, next_frame);
+                            let _ = send(&ck_tx, c, &mut waits);
                         }
                         break;
                     }
@@ -427,7 +475,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                     hash: solver.particles().state_hash(),
                     neighbours: solver.neighbours_mean(),
                     skipped,
-                    wait,
+                    waits,
                     wall: t0.elapsed(),
                     steps_run: st.step - start_step,
                 })
@@ -467,9 +515,11 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
             0.0
         },
         frames_written: written.frames,
+        mcap_bytes: std::fs::metadata(&mcap_path).map_or(0, |m| m.len()),
         frames_skipped: outcome.skipped,
         diagnostics_rows: written.records,
-        solver_wait_s: outcome.wait.as_secs_f64(),
+        solver_wait_s: outcome.waits.time.as_secs_f64(),
+        solver_waits: outcome.waits.count,
         writer_busy_s: written.busy.as_secs_f64(),
         diagnostics_busy_s: diagnostics_busy.as_secs_f64(),
         final_state_hash: format!("{:016x}", outcome.hash),
@@ -487,6 +537,86 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     };
     runup_writers::write_summary(out.join("summary.json"), &summary)?;
     Ok(summary)
+}
+
+/// The MCAP log's options for a prepared scene: `[output]`'s fields and compression, the
+/// terrain mesh from the DEM (coasts), the wave-maker's box from its particles.
+pub fn mcap_options(prepared: &Prepared) -> McapOptions {
+    let o = &prepared.scene.output;
+    let g = &prepared.generated;
+    let terrain = match (&prepared.dem, o.terrain_triangles) {
+        (Some(dem), n) if n > 0 => {
+            TerrainMesh::from_dem(dem, n, prepared.scene.particles.sea_level)
+        }
+        _ => None,
+    };
+    let piston = g
+        .wavemaker
+        .as_ref()
+        .and_then(|w| PistonBox::from_particles(&g.particles, w.normal));
+    McapOptions {
+        scene_text: prepared.text.clone(),
+        code_version: env!("CARGO_PKG_VERSION").to_string(),
+        chunk_size: Some(o.chunk_size),
+        level: o.level,
+        compression_threads: o.compression_threads,
+        layout: o.layout(),
+        terrain,
+        piston,
+    }
+}
+
+/// A sink that detaches itself when its reader goes away: a broken pipe ends it with a
+/// warning instead of ending the run. Other errors pass through.
+struct Detachable {
+    sink: Option<Box<dyn OutputSink>>,
+    name: String,
+}
+
+impl Detachable {
+    fn guard(&mut self, r: Result<(), WriteError>) -> Result<(), WriteError> {
+        match r {
+            Err(e) if broken_pipe(&e) => {
+                tracing::warn!(
+                    "{}: the reader went away; no more frames go there",
+                    self.name
+                );
+                // Dropping the sink would try to write its summary into the closed pipe.
+                std::mem::forget(self.sink.take());
+                Ok(())
+            }
+            r => r,
+        }
+    }
+}
+
+/// Whether `e` was caused by a broken pipe.
+fn broken_pipe(e: &WriteError) -> bool {
+    let mut cause: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(c) = cause {
+        if let Some(io) = c.downcast_ref::<std::io::Error>() {
+            if io.kind() == std::io::ErrorKind::BrokenPipe {
+                return true;
+            }
+        }
+        cause = c.source();
+    }
+    false
+}
+
+impl OutputSink for Detachable {
+    fn frame(&mut self, snap: &Snapshot) -> Result<(), WriteError> {
+        let r = self.sink.as_mut().map_or(Ok(()), |s| s.frame(snap));
+        self.guard(r)
+    }
+    fn record(&mut self, rec: &DiagnosticsRecord) -> Result<(), WriteError> {
+        let r = self.sink.as_mut().map_or(Ok(()), |s| s.record(rec));
+        self.guard(r)
+    }
+    fn finish(&mut self) -> Result<(), WriteError> {
+        let r = self.sink.as_mut().map_or(Ok(()), |s| s.finish());
+        self.guard(r)
+    }
 }
 
 /// What the writer thread did.
