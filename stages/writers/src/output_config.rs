@@ -78,8 +78,10 @@ mod tests {
         assert_eq!(c.layout().stride(), 25);
         let c: OutputConfig = toml_like(r#"{"fields": ["id", "velocity"]}"#);
         assert_eq!(c.layout().stride(), 12 + 12 + 4);
-        let mut bad = OutputConfig::default();
-        bad.level = 0;
+        let mut bad = OutputConfig {
+            level: 0,
+            ..Default::default()
+        };
         assert!(bad.validate().unwrap_err().contains("output.level"));
         bad = OutputConfig {
             fields: vec![PointField::Id, PointField::Id],
