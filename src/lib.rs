@@ -1,8 +1,9 @@
 //! runup: a 3D SPH simulator of tsunamis running up real coastlines.
 //!
 //! This crate is the wiring: scene loading and validation ([`scene`]) and the threaded
-//! pipeline that joins the stages with bounded channels ([`pipeline`]). The physics lives in
-//! the `stages/` crates.
+//! pipeline that joins the stages with bounded channels ([`pipeline`]), and the benchmark
+//! ([`bench`]). The physics lives in the `stages/` crates.
 
+pub mod bench;
 pub mod pipeline;
 pub mod scene;

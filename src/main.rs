@@ -1,4 +1,4 @@
-//! The `runup` command line: `runup run [SCENE]`, `runup check SCENE`.
+//! The `runup` command line: `runup run [SCENE]`, `runup check SCENE`, `runup bench`, ….
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -65,6 +65,8 @@ enum Command {
         #[command(subcommand)]
         command: CheckpointCommand,
     },
+    /// Time the solver on fixed cases (`runup bench --list`); a table, or JSON lines.
+    Bench(runup::bench::BenchArgs),
     /// Validate a scene and print particle counts, memory, first dt and projected steps.
     Check {
         /// Scene file (TOML); the built-in default scene if omitted.
@@ -159,6 +161,7 @@ fn main() -> ExitCode {
 
 fn main_inner(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Bench(args) => runup::bench::main(&args)?,
         Command::Check { scene, sets } => {
             let p = scene::prepare(&source(scene), &sets)?;
             check(&p);

@@ -1,0 +1,52 @@
+//! Build script of the `runup` binary: records the source tree's git revision as
+//! `RUNUP_GIT_REVISION` (short hash, "-dirty" if tracked files differ from it; "unknown"
+//! without git or a repository, e.g. from a source archive), which `runup bench` reports.
+
+use std::process::Command;
+
+fn git(args: &[&str]) -> Option<String> {
+    // --no-optional-locks: `status` must not rewrite the index, or this script would re-run
+    // on every build.
+    let out = Command::new("git")
+        .arg("--no-optional-locks")
+        .args(args)
+        .output()
+        .ok()?;
+    if !out.status.success() {
+        return None;
+    }
+    Some(String::from_utf8(out.stdout).ok()?.trim().to_string())
+}
+
+fn main() {
+    let revision = match git(&["rev-parse", "--short=12", "HEAD"]) {
+        Some(rev) => match git(&["status", "--porcelain", "--untracked-files=no"]) {
+            Some(s) if !s.is_empty() => format!("{rev}-dirty"),
+            _ => rev,
+        },
+        None => "unknown".to_string(),
+    };
+    println!("cargo:rustc-env=RUNUP_GIT_REVISION={revision}");
+    // Re-run when HEAD moves (checkout, commit) or the tree's files change (dirty state).
+    for p in ["HEAD", "index", "packed-refs"] {
+        if let Some(path) = git(&["rev-parse", "--git-path", p]) {
+            println!("cargo:rerun-if-changed={path}");
+        }
+    }
+    if let Some(r) = git(&["symbolic-ref", "-q", "HEAD"]) {
+        if let Some(path) = git(&["rev-parse", "--git-path", &r]) {
+            println!("cargo:rerun-if-changed={path}");
+        }
+    }
+    for p in [
+        "Cargo.toml",
+        "Cargo.lock",
+        "src",
+        "stages",
+        "configs",
+        "tests",
+        "tools",
+    ] {
+        println!("cargo:rerun-if-changed={p}");
+    }
+}

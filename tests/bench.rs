@@ -1,0 +1,197 @@
+//! `runup bench --json`: the report is valid JSON and its figures agree with each other (a
+//! check of the arithmetic and of the counters it reads, not a timed test).
+
+use serde_json::Value;
+use std::process::Command;
+
+fn bench(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_runup"))
+        .arg("bench")
+        .args(args)
+        .output()
+        .expect("runup runs")
+}
+
+fn num(v: &Value, key: &str) -> f64 {
+    let mut x = v;
+    for k in key.split('.') {
+        x = &x[k];
+    }
+    x.as_f64()
+        .unwrap_or_else(|| panic!("`{key}` is not a number in {v}"))
+}
+
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * a.abs().max(b.abs())
+}
+
+/// One still-water run of 3 steps at ~2,000 fluid particles on 2 threads. Asserts:
+/// - the size: 3 measured steps, 2 threads, fluid within 10% of the 2,000 asked for, and the
+///   particle counts add up;
+/// - particle_steps_per_s = fluid · steps / wall_s, per core = that / threads (1e-9: the same
+///   numbers, no particle is lost in still water);
+/// - interactions per step = neighbours per particle · fluid within 1% (the solver's pair
+///   counter against its neighbour mean), and interactions_per_s = that · steps / wall_s;
+/// - each phase fraction is in [0, 1] and together they cover 90–100% of the measured wall
+///   time (the profile brackets everything a step does; the loop around it adds ~µs);
+/// - CPU time is positive, RSS figures are ordered (baseline ≤ RSS ≤ peak) and bytes per
+///   particle is (RSS − baseline) / total particles; a revision and a machine are named.
+#[test]
+fn bench_json_is_self_consistent() {
+    let out = bench(&[
+        "--json",
+        "--steps",
+        "3",
+        "--case",
+        "still_water",
+        "--particles",
+        "2000",
+        "--threads",
+        "2",
+    ]);
+    assert!(
+        out.status.success(),
+        "runup bench failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).expect("UTF-8");
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 1, "one run, one JSON line: {text}");
+    let r: Value = serde_json::from_str(lines[0]).expect("valid JSON");
+    println!("{r:#}");
+
+    assert_eq!(r["case"], "still_water");
+    let steps = num(&r, "steps");
+    let threads = num(&r, "threads");
+    assert_eq!(steps, 3.0);
+    assert_eq!(threads, 2.0);
+    let fluid = num(&r, "particles.fluid");
+    let total = num(&r, "particles.total");
+    assert!(
+        (fluid - 2000.0).abs() <= 200.0,
+        "fluid {fluid} for 2000 asked"
+    );
+    assert_eq!(
+        num(&r, "particles.boundary") + num(&r, "particles.piston") + fluid,
+        total
+    );
+    assert_eq!(num(&r, "lost"), 0.0);
+
+    let wall = num(&r, "wall_s");
+    assert!(wall > 0.0);
+    assert!(close(
+        num(&r, "particle_steps_per_s"),
+        fluid * steps / wall,
+        1e-9
+    ));
+    assert!(close(
+        num(&r, "particle_steps_per_s_per_core"),
+        num(&r, "particle_steps_per_s") / threads,
+        1e-9
+    ));
+    assert!(close(num(&r, "time_per_step_s"), wall / steps, 1e-9));
+
+    let neighbours = num(&r, "neighbours_per_particle");
+    assert!(neighbours > 20.0, "neighbours {neighbours}");
+    let per_step = num(&r, "interactions_per_step");
+    assert!(
+        close(per_step, neighbours * fluid, 0.01),
+        "interactions per step {per_step} vs neighbours·fluid {}",
+        neighbours * fluid
+    );
+    assert!(close(
+        num(&r, "interactions_per_s"),
+        per_step * steps / wall,
+        1e-9
+    ));
+    assert!(close(
+        num(&r, "interactions_per_s_per_core"),
+        num(&r, "interactions_per_s") / threads,
+        1e-9
+    ));
+
+    let mut sum = 0.0;
+    for phase in ["search", "interactions", "integration"] {
+        let f = num(&r, &format!("fractions.{phase}"));
+        assert!((0.0..=1.0).contains(&f), "{phase} fraction {f}");
+        assert!(close(f, num(&r, &format!("phase_s.{phase}")) / wall, 1e-9));
+        sum += f;
+    }
+    assert!((0.9..=1.0 + 1e-9).contains(&sum), "fractions sum to {sum}");
+
+    let cpu = num(&r, "cpu_s");
+    assert!(cpu > 0.0);
+    assert!(close(
+        num(&r, "cpu_utilisation"),
+        cpu / wall / threads,
+        1e-9
+    ));
+    assert!(num(&r, "sim_time_s") > 0.0);
+    assert!(num(&r, "snapshot_s") > 0.0);
+
+    let (base, rss, peak) = (
+        num(&r, "baseline_rss_bytes"),
+        num(&r, "rss_bytes"),
+        num(&r, "peak_rss_bytes"),
+    );
+    if rss > 0.0 {
+        assert!(base <= rss && rss <= peak, "RSS {base} ≤ {rss} ≤ {peak}");
+        assert!(close(
+            num(&r, "bytes_per_particle"),
+            (rss - base) / total,
+            1e-9
+        ));
+    }
+    assert!(!r["git_revision"].as_str().unwrap_or("").is_empty());
+    assert!(num(&r, "machine.cores") >= 1.0);
+    assert!(!r["machine"]["cpu_model"].as_str().unwrap_or("").is_empty());
+}
+
+/// `--scaling` runs each size in its own process and reports one line per size, growing in N
+/// as asked (within 10%).
+#[test]
+fn scaling_reports_one_run_per_size() {
+    let out = bench(&[
+        "--json",
+        "--scaling",
+        "--case",
+        "still_water",
+        "--sizes",
+        "1000,4e3",
+        "--steps",
+        "1",
+        "--warmup",
+        "0",
+        "--threads",
+        "1",
+    ]);
+    assert!(
+        out.status.success(),
+        "runup bench --scaling failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).expect("UTF-8");
+    let runs: Vec<Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("valid JSON line"))
+        .collect();
+    assert_eq!(runs.len(), 2, "{text}");
+    for (r, n) in runs.iter().zip([1000.0, 4000.0]) {
+        let fluid = num(r, "particles.fluid");
+        assert!((fluid - n).abs() <= 0.1 * n, "fluid {fluid} for {n} asked");
+        assert_eq!(num(r, "steps"), 1.0);
+        assert_eq!(num(r, "warmup_steps"), 0.0);
+    }
+}
+
+/// An unknown case is refused with the names of the real ones.
+#[test]
+fn unknown_case_names_the_cases() {
+    let out = bench(&["--case", "nope", "--steps", "1"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--case nope") && err.contains("still_water") && err.contains("dam_break_h13"),
+        "{err}"
+    );
+}
