@@ -629,20 +629,32 @@ pub fn main(args: &BenchArgs) -> Result<()> {
             writeln!(out, "\ntime per step against N ({}):", cases[0].name)?;
             writeln!(
                 out,
-                "{:>9} {:>9} {:>10} {:>16} {:>16}",
-                "fluid", "total", "s/step", "ns/particle-step", "vs smallest (/N)"
+                "{:>9} {:>9} {:>7} {:>10} {:>13} {:>13} {:>11} {:>7} {:>8}",
+                "fluid",
+                "total",
+                "neigh",
+                "s/step",
+                "wall ns/p-st",
+                "CPU ns/p-st",
+                "CPU vs 1st",
+                "search",
+                "B/part"
             )?;
-            let unit = |r: &Report| r.time_per_step_s / r.particles.fluid.max(1) as f64;
-            let first = reports.first().map_or(1.0, unit);
+            let cpu_unit = |r: &Report| 1e9 / r.particle_steps_per_cpu_s.max(1e-300);
+            let first = reports.first().map_or(1.0, cpu_unit);
             for r in &reports {
                 writeln!(
                     out,
-                    "{:>9} {:>9} {:>10.4} {:>16.1} {:>16.2}",
+                    "{:>9} {:>9} {:>7.1} {:>10.4} {:>13.0} {:>13.0} {:>11.2} {:>6.1}% {:>8.0}",
                     r.particles.fluid,
                     r.particles.total,
+                    r.neighbours_per_particle,
                     r.time_per_step_s,
-                    1e9 * unit(r),
-                    unit(r) / first
+                    1e9 / r.particle_steps_per_s.max(1e-300),
+                    cpu_unit(r),
+                    cpu_unit(r) / first,
+                    100.0 * r.fractions.search,
+                    r.bytes_per_particle
                 )?;
             }
         }
