@@ -16,6 +16,8 @@
 //! - where it ran: git revision (recorded at build time by `src/build.rs`), CPU model and cores.
 //!
 //! `--scaling` runs one case at each of `--sizes` fluid particles (time per step against N).
+//! When several runs are asked for (no `--case`, or `--scaling`), each runs in a child
+//! `runup bench --json --case …` process, so its RSS starts clean.
 
 use crate::pipeline::cpu_time;
 use crate::scene::{self, Prepared, Source};

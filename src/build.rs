@@ -27,7 +27,8 @@ fn main() {
         None => "unknown".to_string(),
     };
     println!("cargo:rustc-env=RUNUP_GIT_REVISION={revision}");
-    // Re-run when HEAD moves (checkout, commit) or the tree's files change (dirty state).
+    // Re-run when HEAD moves (checkout, commit) or the code that is measured changes (the dirty
+    // flag); edits to tests/ or tools/ alone leave the flag as it was.
     for p in ["HEAD", "index", "packed-refs"] {
         if let Some(path) = git(&["rev-parse", "--git-path", p]) {
             println!("cargo:rerun-if-changed={path}");
@@ -38,15 +39,7 @@ fn main() {
             println!("cargo:rerun-if-changed={path}");
         }
     }
-    for p in [
-        "Cargo.toml",
-        "Cargo.lock",
-        "src",
-        "stages",
-        "configs",
-        "tests",
-        "tools",
-    ] {
+    for p in ["Cargo.toml", "Cargo.lock", "src", "stages", "configs"] {
         println!("cargo:rerun-if-changed={p}");
     }
 }
