@@ -4,7 +4,8 @@
 //! Each case in [`CASES`] is a scene text prepared like any scene
 //! ([`scene::prepare`](crate::scene::prepare)); `--particles N` rescales its spacings to reach
 //! about N fluid particles. A run builds the solver inside a rayon pool of `--threads` threads,
-//! takes `--warmup` steps, then times `--steps` steps. What it reports:
+//! takes `--warmup` steps, then times `--repeat` blocks of `--steps` steps and reports the
+//! fastest block. What it reports:
 //!
 //! - throughput: fluid particle-steps per second, and interactions per second, where an
 //!   interaction is an ordered pair (a fluid particle, a fluid or boundary neighbour within 2h)
@@ -139,8 +140,8 @@ pub struct BenchArgs {
     /// Case to run (see --list); all of them if omitted.
     #[arg(long)]
     pub case: Option<String>,
-    /// Rescale the case's spacings to reach about this many fluid particles.
-    #[arg(long)]
+    /// Rescale the case's spacings to reach about this many fluid particles (e.g. 3e5).
+    #[arg(long, value_parser = parse_count)]
     pub particles: Option<usize>,
     /// Threads of the solver's pool (0: all cores).
     #[arg(long, default_value_t = 0)]
@@ -151,6 +152,10 @@ pub struct BenchArgs {
     /// Warm-up steps before measuring.
     #[arg(long, default_value_t = 2)]
     pub warmup: u64,
+    /// Time this many blocks of --steps steps one after the other and report the fastest
+    /// (on a shared machine the fastest block is the one least disturbed by other programs).
+    #[arg(long, default_value_t = 1)]
+    pub repeat: u64,
     /// Time per step against N: run the case (default dam_break_h13) at each of --sizes.
     #[arg(long)]
     pub scaling: bool,
@@ -186,7 +191,7 @@ pub struct Counts {
     pub total: usize,
 }
 
-/// Seconds per phase over the measured steps ([`runup_solver::Profile`]).
+/// Seconds per phase over a block of measured steps ([`runup_solver::Profile`]).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct Phases {
     /// Cell lists: binning, counting sort, packing in cell order.
@@ -217,18 +222,22 @@ pub struct Report {
     pub fluid_spacing: f64,
     /// h / dp.
     pub h_over_dp: f64,
-    /// Mean over the measured steps of the solver's neighbours per fluid particle (fluid and
+    /// Mean over the reported block's steps of the solver's neighbours per fluid particle (fluid and
     /// boundary within 2h).
     pub neighbours_per_particle: f64,
     /// Warm-up steps (not measured).
     pub warmup_steps: u64,
-    /// Measured steps.
+    /// Measured steps (of the reported block).
     pub steps: u64,
-    /// Simulated time covered by the measured steps [s].
+    /// Blocks of `steps` steps timed; the figures are the fastest block's.
+    pub repeat: u64,
+    /// Wall time of every block, in order [s].
+    pub block_wall_s: Vec<f64>,
+    /// Simulated time covered by the reported block [s].
     pub sim_time_s: f64,
-    /// Wall time of the measured steps [s].
+    /// Wall time of the reported block [s].
     pub wall_s: f64,
-    /// CPU time (user + system, all threads) of the measured steps [s].
+    /// CPU time (user + system, all threads) of the reported block [s].
     pub cpu_s: f64,
     /// cpu_s / (wall_s · threads): how busy the pool's cores were.
     pub cpu_utilisation: f64,
@@ -241,7 +250,7 @@ pub struct Report {
     /// Fluid particle-steps per second of CPU time (less sensitive than the wall figures to
     /// other processes sharing the cores).
     pub particle_steps_per_cpu_s: f64,
-    /// Interactions (ordered pairs) per right-hand side, mean over the measured steps.
+    /// Interactions (ordered pairs) per right-hand side, mean over the reported block.
     pub interactions_per_step: f64,
     /// Interactions per second of wall time (one right-hand side per step).
     pub interactions_per_s: f64,
@@ -249,7 +258,7 @@ pub struct Report {
     pub interactions_per_s_per_core: f64,
     /// Interactions per second of CPU time.
     pub interactions_per_cpu_s: f64,
-    /// Wall seconds per phase over the measured steps.
+    /// Wall seconds per phase over the reported block.
     pub phase_s: Phases,
     /// phase_s / wall_s: the fraction of step time per phase.
     pub fractions: Phases,
@@ -257,7 +266,7 @@ pub struct Report {
     pub snapshot_s: f64,
     /// snapshot_s / time_per_step_s: what a snapshot every step would add.
     pub snapshot_per_step_fraction: f64,
-    /// Fluid particles lost during the measured steps.
+    /// Fluid particles lost during the reported block.
     pub lost: u64,
     /// RSS before the scene was generated [bytes].
     pub baseline_rss_bytes: u64,
@@ -396,17 +405,63 @@ fn sets_for(case: &Case, target: Option<usize>) -> Result<Vec<String>> {
     Ok(scaled_sets(case, &cfg, best.0))
 }
 
-/// Runs one case: generation, solver set-up, warm-up and measured steps, in a pool of
-/// `threads` threads (0: all cores).
+/// What one block of measured steps counted.
+struct Block {
+    wall: f64,
+    cpu: f64,
+    particle_steps: u64,
+    pairs: u64,
+    neighbours: f64,
+    phases: Phases,
+    sim_time: f64,
+    lost: u64,
+}
+
+/// Times `steps` steps of `solver`.
+fn block(solver: &mut Solver, solid: usize, steps: u64) -> Block {
+    let (prof0, t_sim0, lost0) = (solver.profile(), solver.state().time, solver.state().lost);
+    let mut particle_steps = 0u64;
+    let mut pairs = 0u64;
+    let mut neighbours = 0.0;
+    let cpu0 = cpu_time();
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        solver.step(f64::INFINITY);
+        particle_steps += (solver.particles().len() - solid) as u64;
+        pairs += solver.pairs();
+        neighbours += solver.neighbours_mean();
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let cpu = cpu_time() - cpu0;
+    let prof = solver.profile();
+    Block {
+        wall,
+        cpu,
+        particle_steps,
+        pairs,
+        neighbours: neighbours / steps as f64,
+        phases: Phases {
+            search: prof.search - prof0.search,
+            interactions: prof.interactions - prof0.interactions,
+            integration: prof.integration - prof0.integration,
+        },
+        sim_time: solver.state().time - t_sim0,
+        lost: solver.state().lost - lost0,
+    }
+}
+
+/// Runs one case: generation, solver set-up, warm-up, then `repeat` blocks of `steps`
+/// measured steps (the fastest is reported), in a pool of `threads` threads (0: all cores).
 pub fn run_case(
     case: &Case,
     particles: Option<usize>,
     threads: usize,
     warmup: u64,
     steps: u64,
+    repeat: u64,
 ) -> Result<Report> {
-    if steps == 0 {
-        bail!("--steps 0: measure at least 1 step");
+    if steps == 0 || repeat == 0 {
+        bail!("--steps {steps} --repeat {repeat}: measure at least 1 step in at least 1 block");
     }
     let threads = if threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
@@ -439,32 +494,22 @@ pub fn run_case(
         }
         let solid = counts.boundary + counts.piston;
         let fluid0 = solver.particles().len() - solid;
-        let (prof0, t_sim0, lost0) = (solver.profile(), solver.state().time, solver.state().lost);
-        let mut particle_steps = 0u64;
-        let mut pairs = 0u64;
-        let mut neighbours = 0.0;
-        let cpu0 = cpu_time();
-        let t0 = Instant::now();
-        for _ in 0..steps {
-            solver.step(f64::INFINITY);
-            particle_steps += (solver.particles().len() - solid) as u64;
-            pairs += solver.pairs();
-            neighbours += solver.neighbours_mean();
-        }
-        let wall = t0.elapsed().as_secs_f64();
-        let cpu = cpu_time() - cpu0;
-        let prof = solver.profile();
+        let blocks: Vec<Block> = (0..repeat)
+            .map(|_| block(&mut solver, solid, steps))
+            .collect();
+        let block_wall_s: Vec<f64> = blocks.iter().map(|b| b.wall).collect();
+        let b = blocks
+            .into_iter()
+            .min_by(|a, b| a.wall.total_cmp(&b.wall))
+            .expect("at least one block");
+        let (wall, cpu, particle_steps, pairs) = (b.wall, b.cpu, b.particle_steps, b.pairs);
         let t1 = Instant::now();
         let snap = solver.snapshot();
         let snapshot_s = t1.elapsed().as_secs_f64();
         drop(snap);
         let rss = rss_now();
         let peak = rss_peak().max(rss);
-        let phase_s = Phases {
-            search: prof.search - prof0.search,
-            interactions: prof.interactions - prof0.interactions,
-            integration: prof.integration - prof0.integration,
-        };
+        let phase_s = b.phases;
         let per = |x: f64| if wall > 0.0 { x / wall } else { 0.0 };
         let per_cpu = |x: f64| if cpu > 0.0 { x / cpu } else { 0.0 };
         let total = counts.total.max(1) as f64;
@@ -479,10 +524,12 @@ pub fn run_case(
             },
             fluid_spacing: dp,
             h_over_dp: cfg.h_over_dp,
-            neighbours_per_particle: neighbours / steps as f64,
+            neighbours_per_particle: b.neighbours,
             warmup_steps: warmup,
             steps,
-            sim_time_s: solver.state().time - t_sim0,
+            repeat,
+            block_wall_s,
+            sim_time_s: b.sim_time,
             wall_s: wall,
             cpu_s: cpu,
             cpu_utilisation: per(cpu) / threads as f64,
@@ -506,7 +553,7 @@ pub fn run_case(
             } else {
                 0.0
             },
-            lost: solver.state().lost - lost0,
+            lost: b.lost,
             baseline_rss_bytes: baseline,
             rss_bytes: rss,
             peak_rss_bytes: peak,
@@ -565,7 +612,8 @@ fn run_child(case: &Case, particles: Option<usize>, args: &BenchArgs) -> Result<
     cmd.args(["bench", "--json", "--case", case.name])
         .args(["--threads", &args.threads.to_string()])
         .args(["--steps", &args.steps.to_string()])
-        .args(["--warmup", &args.warmup.to_string()]);
+        .args(["--warmup", &args.warmup.to_string()])
+        .args(["--repeat", &args.repeat.to_string()]);
     if let Some(n) = particles {
         cmd.args(["--particles", &n.to_string()]);
     }
@@ -603,11 +651,18 @@ pub fn main(args: &BenchArgs) -> Result<()> {
         None if args.scaling => vec![case("dam_break_h13")?],
         None => CASES.iter().collect(),
     };
-    if !args.json {
-        writeln!(out, "{HEADER}")?;
-    }
     if args.scaling && args.particles.is_some() {
         bail!("--scaling takes its sizes from --sizes, not --particles");
+    }
+    if args.steps == 0 || args.repeat == 0 {
+        bail!(
+            "--steps {} --repeat {}: measure at least 1 step in at least 1 block",
+            args.steps,
+            args.repeat
+        );
+    }
+    if !args.json {
+        writeln!(out, "{HEADER}")?;
     }
     let plan: Vec<(&Case, Option<usize>)> = if args.scaling {
         args.sizes.iter().map(|&n| (cases[0], Some(n))).collect()
@@ -621,7 +676,7 @@ pub fn main(args: &BenchArgs) -> Result<()> {
         let r = if isolated {
             run_child(c, n, args)?
         } else {
-            run_case(c, n, args.threads, args.warmup, args.steps)?
+            run_case(c, n, args.threads, args.warmup, args.steps, args.repeat)?
         };
         emit(args, &r, &mut out)?;
         reports.push(r);

@@ -25,9 +25,9 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * a.abs().max(b.abs())
 }
 
-/// One still-water run of 3 steps at ~2,000 fluid particles on 2 threads. Asserts:
+/// One still-water run of 2 blocks of 3 steps at ~2,000 fluid particles on 2 threads. Asserts:
 /// - the size: 3 measured steps, 2 threads, fluid within 10% of the 2,000 asked for, and the
-///   particle counts add up;
+///   particle counts add up; 2 blocks timed and wall_s is the fastest;
 /// - particle_steps_per_s = fluid · steps / wall_s, per core = that / threads (1e-9: the same
 ///   numbers, no particle is lost in still water);
 /// - interactions per step = neighbours per particle · fluid within 1% (the solver's pair
@@ -47,6 +47,8 @@ fn bench_json_is_self_consistent() {
         "--particles",
         "2000",
         "--threads",
+        "2",
+        "--repeat",
         "2",
     ]);
     assert!(
@@ -79,6 +81,15 @@ fn bench_json_is_self_consistent() {
 
     let wall = num(&r, "wall_s");
     assert!(wall > 0.0);
+    assert_eq!(num(&r, "repeat"), 2.0);
+    let blocks: Vec<f64> = r["block_wall_s"]
+        .as_array()
+        .expect("block_wall_s is an array")
+        .iter()
+        .map(|v| v.as_f64().expect("a number"))
+        .collect();
+    assert_eq!(blocks.len(), 2);
+    assert_eq!(wall, blocks.iter().copied().fold(f64::INFINITY, f64::min));
     assert!(close(
         num(&r, "particle_steps_per_s"),
         fluid * steps / wall,

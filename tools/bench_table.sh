@@ -2,16 +2,19 @@
 # The README's performance table: every `runup bench` case at 1 and 2 threads, each 1-thread
 # run followed at once by its 2-thread run (so the ratio compares runs minutes apart, not an
 # hour), as a Markdown table on stdout; the JSON lines go to $OUT (default target/bench.jsonl).
-# Usage: tools/bench_table.sh [extra runup bench args, e.g. --steps 20]  (~3 min on 2 cores)
-# Not a test: wall-clock figures move with whatever else the machine runs.
+# Usage: tools/bench_table.sh [runup bench args; default --steps 5 --repeat 3]  (~5 min on 2
+# cores). Not a test: wall-clock figures move with whatever else the machine runs; the fastest
+# of the --repeat blocks is the least disturbed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q
 OUT=${OUT:-target/bench.jsonl}
+ARGS=("$@")
+[ $# -eq 0 ] && ARGS=(--steps 5 --repeat 3)
 : >"$OUT"
 for case in $(target/release/runup bench --list | awk '{print $1}'); do
   for t in 1 2; do
-    target/release/runup bench --json --case "$case" --threads "$t" "$@" >>"$OUT"
+    target/release/runup bench --json --case "$case" --threads "$t" "${ARGS[@]}" >>"$OUT"
   done
 done
 python3 - "$OUT" <<'PY'
@@ -22,7 +25,7 @@ for r in runs:
     by.setdefault(r["case"], {})[r["threads"]] = r
 r0 = runs[0]
 print(f"revision {r0['git_revision']}, {r0['machine']['cpu_model']}, {r0['machine']['cores']} cores; "
-      f"{r0['steps']} steps after {r0['warmup_steps']} warm-up\n")
+      f"fastest of {r0['repeat']} blocks of {r0['steps']} steps after {r0['warmup_steps']} warm-up\n")
 print("| case | threads | fluid / boundary | neighbours | s/step | particle-steps/s | per core | interactions/s per core | per CPU-s | CPU busy | search / interactions / integration | snapshot / step | B/particle (peak) | 2T/1T |")
 print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 for case, t in by.items():
