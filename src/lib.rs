@@ -1,10 +1,11 @@
 //! runup: a 3D SPH simulator of tsunamis running up real coastlines.
 //!
 //! This crate is the wiring: scene loading and validation ([`scene`]) and the threaded
-//! pipeline that joins the stages with bounded channels ([`pipeline`]). The physics lives in
-//! the `stages/` crates. [`logs`] holds `runup info`, `runup export` and the log size
-//! estimate.
+//! pipeline that joins the stages with bounded channels ([`pipeline`]), and the benchmark
+//! ([`bench`]). The physics lives in the `stages/` crates. [`logs`] holds `runup info`,
+//! `runup export` and the log size estimate.
 
+pub mod bench;
 pub mod logs;
 pub mod pipeline;
 pub mod preview;

@@ -1,5 +1,5 @@
 //! The `runup` command line: `runup run [SCENE]`, `runup check SCENE`, `runup resume`,
-//! `runup checkpoint info`, `runup info LOG`, `runup export LOG`.
+//! `runup checkpoint info`, `runup info LOG`, `runup export LOG`, `runup bench`.
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -88,6 +88,8 @@ enum Command {
         #[command(subcommand)]
         command: CheckpointCommand,
     },
+    /// Time the solver on fixed cases (`runup bench --list`); a table, or JSON lines.
+    Bench(runup::bench::BenchArgs),
     /// Validate a scene and print particle counts, memory, first dt and projected steps.
     Check {
         /// Scene file (TOML); the built-in default scene if omitted.
@@ -209,6 +211,7 @@ fn main() -> ExitCode {
 
 fn main_inner(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Bench(args) => runup::bench::main(&args)?,
         Command::Check {
             scene,
             sets,
