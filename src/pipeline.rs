@@ -2,28 +2,39 @@
 //! under back-pressure.
 //!
 //! ```text
-//!  solver thread ──(Arc<Snapshot>, bounded, blocking)──▶ diagnostics thread ──(records)──▶ writer thread
-//!        └────────(Arc<Snapshot>, bounded, try_send: skipped when full)─────────────────────▶ writer thread
+//!  solver thread ──(Arc<Snapshot> | Checkpoint, bounded, blocking)──▶ diagnostics thread ──(records,
+//!        │                                                            │  gauges, inundation)──▶ writer thread
+//!        │                                                            └──(Checkpoint + sections)──▶ checkpoint thread
+//!        └────────(Arc<Snapshot>, bounded, try_send: skipped when full)──────────────────────────▶ writer thread
 //! ```
 //! - The solver owns the particles. At each diagnostics instant it sends a snapshot that is
 //!   never dropped (the send blocks only if the diagnostics stage is `DIAG_QUEUE` snapshots
 //!   behind; the time spent waiting is reported). At each frame instant it offers a snapshot
 //!   to the writer with `try_send`: if the writer is behind, the frame is skipped and counted.
-//! - The diagnostics thread turns snapshots into records; the writer thread writes records to
-//!   every sink (CSV, MCAP, extras) and frames to the sinks that take frames.
+//! - The diagnostics thread turns snapshots into records, gauge samples and inundation
+//!   accumulators (each on its own schedule); the writer thread writes them to every sink (CSV,
+//!   MCAP, extras) and frames to the sinks that take frames. At the end the diagnostics thread
+//!   hands the inundation maps to the writer, and the main thread writes the figures and
+//!   `report.md`.
+//! - Checkpoints travel from the solver through the diagnostics thread, in order with the
+//!   snapshots, so the diagnostics stage attaches its accumulators as of the same step; it
+//!   forwards them to the checkpoint thread. The solver never waits for a checkpoint: while one
+//!   is still on its way or being written, the next is deferred.
 //! - Shutdown: the solver drops its senders when done; each stage drains and ends; the first
 //!   error of any stage ends the run with that error.
 
 use crate::scene::Prepared;
 use anyhow::{anyhow, Context, Result};
 use crossbeam_channel::{bounded, select, Receiver, TrySendError};
-use runup_diagnostics::Diagnostics;
+use runup_diagnostics::{Diagnostics, Gauges, Inundation, Stage};
 use runup_solver::{IntegratorState, Solver};
-use runup_state::{Checkpoint, DiagnosticsRecord, Kind, Snapshot};
-use runup_writers::{CheckpointWriter, DiagnosticsCsv, McapLog, McapOptions, OutputSink};
+use runup_state::{Checkpoint, DiagnosticsRecord, GaugeSample, InundationMaps, Kind, Snapshot};
+use runup_writers::{
+    CheckpointWriter, DiagnosticsCsv, GaugesCsv, InundationFiles, McapLog, McapOptions, OutputSink,
+};
 use serde::Serialize;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -159,6 +170,21 @@ pub fn cpu_time() -> f64 {
     t(u.ru_utime) + t(u.ru_stime)
 }
 
+/// What the solver thread sends the diagnostics thread, in step order.
+enum ToDiagnostics {
+    /// A snapshot at a sampling instant; `last`: the run's final one.
+    Snapshot { snap: Arc<Snapshot>, last: bool },
+    /// A checkpoint on its way to the checkpoint thread; the stage attaches its sections.
+    Checkpoint(Box<Checkpoint>),
+}
+
+/// What the diagnostics thread sends the writer thread (never skipped).
+enum FromDiagnostics {
+    Record(DiagnosticsRecord),
+    Gauges(GaugeSample),
+    Inundation(Box<InundationMaps>),
+}
+
 /// Progress shared between the solver thread and the main thread.
 #[derive(Default)]
 struct Progress {
@@ -192,7 +218,6 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     // `--until` stops at the first step that reaches it without shortening that step, so a
     // run stopped there and resumed is bitwise the run that never stopped.
     let stop = opts.until.map_or(end, |u| u.min(end));
-    let diag_dt = scene.run.diagnostics_interval();
     let frame_dt = scene.run.frame_interval();
     let ck_cfg = scene.checkpoint.clone();
     let p0 = &prepared.generated.particles;
@@ -203,11 +228,47 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     };
     let resume = opts.resume.take();
     let (g, rho0) = (scene.solver.gravity, prepared.generated.rho0);
+    let eos = runup_solver::Tait::new(rho0, scene.solver.gamma, prepared.derived.sound_speed);
     let diagnostics = match &resume {
-        Some(c) => Diagnostics::with_initial_potential(g, rho0, c.initial_potential),
-        None => Diagnostics::new(p0, g, rho0),
+        Some(c) => Diagnostics::with_initial_potential(g, eos, c.initial_potential),
+        None => Diagnostics::new(p0, g, eos),
     };
     let initial_potential = diagnostics.initial_potential();
+    let intervals = scene.intervals();
+    // Snapshots reach the diagnostics stage often enough for each of its products.
+    let diag_dt = intervals.snapshots();
+    let dp = prepared.generated.fluid_spacing;
+    let h = prepared.derived.h;
+    let gauges = Gauges::new(&scene.diagnostics.gauges, prepared.dem.as_ref(), h, dp)
+        .map_err(|e| anyhow!("{}: {e}", prepared.name))?;
+    let inu_cfg = &scene.diagnostics.inundation;
+    let inundation = prepared
+        .dem
+        .as_ref()
+        .filter(|_| inu_cfg.enabled)
+        .map(|dem| {
+            Inundation::new(
+                dem,
+                scene.particles.sea_level,
+                inu_cfg.cell.unwrap_or(dem.cell),
+                h,
+                inu_cfg.wet_depth.unwrap_or(0.5 * dp),
+            )
+        });
+    let has_gauges = !gauges.is_empty();
+    let mut stage = Stage::new(diagnostics, gauges, inundation, intervals);
+    if let Some(c) = &resume {
+        let missing = stage
+            .restore(&c.sections)
+            .map_err(|e| anyhow!("cannot resume: {e}"))?;
+        if !missing.is_empty() {
+            tracing::warn!(
+                "the checkpoint has no {} section: those diagnostics start afresh at t = {} s",
+                missing.join(", "),
+                c.time
+            );
+        }
+    }
     let (csv, mcap_name) = match &resume {
         Some(c) => (
             DiagnosticsCsv::resume(out.join("diagnostics.csv"), c.time)?,
@@ -229,6 +290,14 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
             },
         )?),
     ];
+    if has_gauges {
+        let path = out.join("gauges.csv");
+        sinks.push(Box::new(match &resume {
+            Some(c) => GaugesCsv::resume(path, c.time)?,
+            None => GaugesCsv::create(path)?,
+        }));
+    }
+    sinks.push(Box::new(InundationFiles::new(&out)));
     sinks.append(&mut opts.extra_sinks);
 
     let threads = if opts.threads == 0 {
@@ -241,38 +310,66 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         .thread_name(|i| format!("runup-solver-{i}"))
         .build()?;
 
-    let (diag_tx, diag_rx) = bounded::<Arc<Snapshot>>(DIAG_QUEUE);
-    let (rec_tx, rec_rx) = bounded::<DiagnosticsRecord>(RECORD_QUEUE);
+    let (diag_tx, diag_rx) = bounded::<ToDiagnostics>(DIAG_QUEUE);
+    let (rec_tx, rec_rx) = bounded::<FromDiagnostics>(RECORD_QUEUE);
     let (frame_tx, frame_rx) = bounded::<Arc<Snapshot>>(opts.frame_queue.max(1));
     let (ck_tx, ck_rx) = bounded::<Checkpoint>(1);
     let progress = Arc::new(Progress::default());
     let cpu0 = cpu_time();
 
+    // Checkpoints sent by the solver and not yet written (on their way or being written).
+    let ck_pending = Arc::new(AtomicUsize::new(0));
+    let diag_ck_tx = ck_tx.clone();
     let diag_thread = std::thread::Builder::new()
         .name("runup-diagnostics".into())
         .spawn(move || {
             let mut busy = Duration::ZERO;
-            for snap in diag_rx {
-                let t = Instant::now();
-                let rec = diagnostics.record(&snap);
-                busy += t.elapsed();
-                if rec_tx.send(rec).is_err() {
-                    break; // the writer failed; its error is reported
+            for msg in diag_rx {
+                match msg {
+                    ToDiagnostics::Snapshot { snap, last } => {
+                        let t = Instant::now();
+                        let out = stage.process(&snap, last);
+                        busy += t.elapsed();
+                        let items = out
+                            .record
+                            .map(FromDiagnostics::Record)
+                            .into_iter()
+                            .chain(out.gauges.map(FromDiagnostics::Gauges));
+                        for item in items {
+                            if rec_tx.send(item).is_err() {
+                                return (busy, None); // the writer failed; its error is reported
+                            }
+                        }
+                    }
+                    ToDiagnostics::Checkpoint(mut c) => {
+                        c.sections.extend(stage.sections());
+                        if diag_ck_tx.send(*c).is_err() {
+                            return (busy, None); // the checkpoint writer failed
+                        }
+                    }
                 }
             }
-            busy
+            let maps = stage.inundation_maps();
+            if let Some(m) = &maps {
+                let _ = rec_tx.send(FromDiagnostics::Inundation(Box::new(m.clone())));
+            }
+            (busy, maps)
         })?;
+    drop(ck_tx);
     let writer_thread = std::thread::Builder::new()
         .name("runup-writer".into())
         .spawn(move || writer(sinks, rec_rx, frame_rx))?;
     let mut ck_writer = CheckpointWriter::new(&out, ck_cfg.keep, ck_cfg.level);
+    let ck_done = Arc::clone(&ck_pending);
     let ck_thread = std::thread::Builder::new()
         .name("runup-checkpoint".into())
         .spawn(move || -> Result<(usize, u64, Duration)> {
             let mut busy = Duration::ZERO;
             for c in ck_rx {
                 let t = Instant::now();
-                let path = ck_writer.write(&c)?;
+                let written = ck_writer.write(&c);
+                ck_done.fetch_sub(1, Ordering::SeqCst);
+                let path = written?;
                 busy += t.elapsed();
                 tracing::debug!("checkpoint {} at t = {} s", path.display(), c.time);
             }
@@ -348,7 +445,11 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                         let snap = Arc::new(solver.snapshot());
                         if diag_due {
                             let w = Instant::now();
-                            if diag_tx.send(Arc::clone(&snap)).is_err() {
+                            let msg = ToDiagnostics::Snapshot {
+                                snap: Arc::clone(&snap),
+                                last,
+                            };
+                            if diag_tx.send(msg).is_err() {
                                 break;
                             }
                             wait += w.elapsed();
@@ -376,7 +477,9 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                     if last {
                         if ck_cfg.at_end {
                             let w = Instant::now();
-                            let _ = ck_tx.send(checkpoint(&solver, next_diag, next_frame));
+                            ck_pending.fetch_add(1, Ordering::SeqCst);
+                            let c = checkpoint(&solver, next_diag, next_frame);
+                            let _ = diag_tx.send(ToDiagnostics::Checkpoint(Box::new(c)));
                             wait += w.elapsed();
                         }
                         break;
@@ -385,13 +488,15 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                         .wall_interval
                         .is_some_and(|w| last_ck_wall.elapsed().as_secs_f64() >= w);
                     if t >= next_ck - 1e-12 || wall_due {
-                        // Never wait for the checkpoint writer: if it is still busy with the
-                        // previous one, try again after the next step.
-                        if ck_tx.is_full() {
+                        // Never wait for the checkpoint writer: if the previous checkpoint is
+                        // still on its way or being written, try again after the next step.
+                        if ck_pending.load(Ordering::SeqCst) > 0 {
                             deferred += 1;
                         } else {
-                            if ck_tx
-                                .send(checkpoint(&solver, next_diag, next_frame))
+                            ck_pending.fetch_add(1, Ordering::SeqCst);
+                            let c = checkpoint(&solver, next_diag, next_frame);
+                            if diag_tx
+                                .send(ToDiagnostics::Checkpoint(Box::new(c)))
                                 .is_err()
                             {
                                 break;
@@ -430,15 +535,24 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let outcome = solver_thread
         .join()
         .map_err(|_| anyhow!("the solver thread panicked"))??;
+    let (diagnostics_busy, maps) = diag_thread
+        .join()
+        .map_err(|_| anyhow!("the diagnostics thread panicked"))?;
     let (checkpoints, checkpoint_bytes, checkpoint_busy) = ck_thread
         .join()
         .map_err(|_| anyhow!("the checkpoint thread panicked"))??;
-    let diagnostics_busy = diag_thread
-        .join()
-        .map_err(|_| anyhow!("the diagnostics thread panicked"))?;
     let written = writer_thread
         .join()
         .map_err(|_| anyhow!("the writer thread panicked"))??;
+    runup_writers::write_report(
+        &out,
+        &runup_writers::ReportInput {
+            scene: prepared.name.clone(),
+            sea_level: scene.particles.sea_level,
+            fluid_initial: counts.fluid as u64,
+            inundation: maps,
+        },
+    )?;
     let wall = outcome.wall.as_secs_f64();
     let summary = Summary {
         scene: prepared.name,
@@ -490,7 +604,7 @@ struct Written {
 
 /// What arrives at the writer thread.
 enum Item {
-    Record(DiagnosticsRecord),
+    Diagnostics(FromDiagnostics),
     Frame(Arc<Snapshot>),
 }
 
@@ -498,7 +612,7 @@ enum Item {
 /// Queued records go first: they are never skipped, so they are not held behind a slow frame.
 fn writer(
     mut sinks: Vec<Box<dyn OutputSink>>,
-    records: Receiver<DiagnosticsRecord>,
+    records: Receiver<FromDiagnostics>,
     frames: Receiver<Arc<Snapshot>>,
 ) -> Result<Written> {
     let mut w = Written {
@@ -511,13 +625,13 @@ fn writer(
     let never_f = crossbeam_channel::never();
     while rec_open || frame_open {
         let item = match records.try_recv() {
-            Ok(rec) => Item::Record(rec),
+            Ok(rec) => Item::Diagnostics(rec),
             Err(_) => {
                 let rr = if rec_open { &records } else { &never_r };
                 let fr = if frame_open { &frames } else { &never_f };
                 select! {
                     recv(rr) -> msg => match msg {
-                        Ok(rec) => Item::Record(rec),
+                        Ok(rec) => Item::Diagnostics(rec),
                         Err(_) => { rec_open = false; continue; }
                     },
                     recv(fr) -> msg => match msg {
@@ -529,11 +643,21 @@ fn writer(
         };
         let t = Instant::now();
         match item {
-            Item::Record(rec) => {
+            Item::Diagnostics(FromDiagnostics::Record(rec)) => {
                 for s in sinks.iter_mut() {
                     s.record(&rec)?;
                 }
                 w.records += 1;
+            }
+            Item::Diagnostics(FromDiagnostics::Gauges(g)) => {
+                for s in sinks.iter_mut() {
+                    s.gauges(&g)?;
+                }
+            }
+            Item::Diagnostics(FromDiagnostics::Inundation(m)) => {
+                for s in sinks.iter_mut() {
+                    s.inundation(&m)?;
+                }
             }
             Item::Frame(snap) => {
                 for s in sinks.iter_mut() {

@@ -50,6 +50,22 @@ pub struct Scene {
     /// `[checkpoint]`, owned by the writers.
     #[serde(default)]
     pub checkpoint: runup_writers::CheckpointConfig,
+    /// `[diagnostics]` (gauges, inundation), owned by the diagnostics stage.
+    #[serde(default)]
+    pub diagnostics: runup_diagnostics::DiagnosticsConfig,
+}
+
+impl Scene {
+    /// Sampling intervals of records, gauges and inundation [s] (defaults: the diagnostics
+    /// interval).
+    pub fn intervals(&self) -> runup_diagnostics::Intervals {
+        let d = self.run.diagnostics_interval();
+        runup_diagnostics::Intervals {
+            records: d,
+            gauges: self.diagnostics.gauge_interval.unwrap_or(d),
+            inundation: self.diagnostics.inundation.interval.unwrap_or(d),
+        }
+    }
 }
 
 impl RunConfig {
@@ -214,6 +230,7 @@ pub fn parse(
         scene.solver.validate(),
         scene.dem.as_ref().map_or(Ok(()), |d| d.validate()),
         scene.checkpoint.validate(),
+        scene.diagnostics.validate(scene.dem.is_some()),
     ];
     for c in checks {
         c.map_err(|e| anyhow!("{name}: {e}"))?;

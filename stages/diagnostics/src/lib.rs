@@ -1,17 +1,59 @@
-//! Scalar diagnostics of a snapshot: the fluid's kinetic, potential and total energy, the
-//! average wave speed sqrt(2·KE/M) (the paper's Fig. 4 and 5), and the health of the run.
+//! The diagnostics stage: what users act on, computed from the solver's snapshots.
 //!
-//! Sums run serially in particle-slot order, so a record is bitwise reproducible.
+//! - [`Diagnostics`]: scalar records — the fluid's kinetic, potential and total energy, the
+//!   average wave speed sqrt(2·KE/M) (the paper's Fig. 4 and 5), the health of the run, and the
+//!   energy budget (paddle work, viscous dissipation, internal energy and the residual).
+//! - [`Gauges`]: free-surface elevation and depth-averaged velocity at named points.
+//! - [`Inundation`]: maximum flow depth and speed, arrival and wet time on a grid over the DEM,
+//!   runup and inland penetration.
+//! - [`Stage`]: the three on their own schedules, and their checkpoint sections.
+//!
+//! Sums run serially in particle-slot order, so every output is bitwise reproducible.
 
+mod config;
+mod gauges;
+mod inundation;
+mod stage;
+
+pub use config::{DiagnosticsConfig, Frame, GaugeConfig, InundationConfig};
+pub use gauges::{Gauge, Gauges};
+pub use inundation::Inundation;
+pub use stage::{Intervals, Outputs, Stage, SECTION_DIAGNOSTICS, SECTION_INUNDATION};
+
+use runup_solver::Tait;
 use runup_state::{DiagnosticsRecord, Kind, Particles, Snapshot};
 
+/// Errors of the diagnostics stage (set-up and checkpoint sections).
+#[derive(Debug, thiserror::Error)]
+pub enum DiagnosticsError {
+    /// A gauge cannot be placed.
+    #[error("{key}: {reason}")]
+    Gauge {
+        /// The scene key of the gauge.
+        key: String,
+        /// What is wrong and how to fix it.
+        reason: String,
+    },
+    /// A checkpoint section does not fit this scene or build.
+    #[error("checkpoint section `{name}`: {reason}")]
+    Section {
+        /// The section's name.
+        name: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
 /// Computes diagnostics records; remembers the initial potential energy so that potential
-/// energy is reported relative to the still initial state, as in the paper's Fig. 4.
+/// energy is reported relative to the still initial state, as in the paper's Fig. 4, and the
+/// initial total energy (the first snapshot's, less its ledger) that the budget starts from.
 #[derive(Debug, Clone)]
 pub struct Diagnostics {
     gravity: f64,
     rho0: f64,
+    eos: Tait,
     initial_potential: f64,
+    initial_energy: Option<f64>,
 }
 
 /// Fluid energy sums of one particle set.
@@ -43,22 +85,35 @@ pub fn energies(p: &Particles, gravity: f64) -> Energies {
     e
 }
 
+/// Σ m e(ρ) over all particles (fluid and boundary) [J]: the elastic energy of the Tait
+/// equation of state, which the pressure terms exchange with kinetic energy.
+pub fn internal_energy(p: &Particles, eos: &Tait) -> f64 {
+    (0..p.len())
+        .map(|i| p.mass[i] * eos.internal_energy(p.rho[i]))
+        .sum()
+}
+
 impl Diagnostics {
-    /// Starts from the initial particles (their potential energy is the zero of PE).
-    pub fn new(initial: &Particles, gravity: f64, rho0: f64) -> Self {
+    /// Starts from the initial particles (their potential energy is the zero of PE); `eos`
+    /// is the solver's equation of state (for the internal energy).
+    pub fn new(initial: &Particles, gravity: f64, eos: Tait) -> Self {
         Self {
             gravity,
-            rho0,
+            rho0: eos.rho0,
+            eos,
             initial_potential: energies(initial, gravity).potential_abs,
+            initial_energy: None,
         }
     }
 
     /// Restores a calculator whose PE zero is already known (e.g. from a checkpoint).
-    pub fn with_initial_potential(gravity: f64, rho0: f64, initial_potential: f64) -> Self {
+    pub fn with_initial_potential(gravity: f64, eos: Tait, initial_potential: f64) -> Self {
         Self {
             gravity,
-            rho0,
+            rho0: eos.rho0,
+            eos,
             initial_potential,
+            initial_energy: None,
         }
     }
 
@@ -67,10 +122,27 @@ impl Diagnostics {
         self.initial_potential
     }
 
-    /// The record for one snapshot.
-    pub fn record(&self, s: &Snapshot) -> DiagnosticsRecord {
+    /// The energy the budget starts from [J] (kinetic + absolute potential + internal), once
+    /// known.
+    pub fn initial_energy(&self) -> Option<f64> {
+        self.initial_energy
+    }
+
+    /// Sets the energy the budget starts from (from a checkpoint).
+    pub fn set_initial_energy(&mut self, e: f64) {
+        self.initial_energy = Some(e);
+    }
+
+    /// The record for one snapshot. The first snapshot seen (unless restored) fixes the
+    /// budget's initial energy as its energy less its ledger's net work.
+    pub fn record(&mut self, s: &Snapshot) -> DiagnosticsRecord {
         let p = &s.particles;
         let e = energies(p, self.gravity);
+        let internal = internal_energy(p, &self.eos);
+        let now = e.kinetic + e.potential_abs + internal;
+        let led = s.energy;
+        let net = led.paddle_work - led.viscous_dissipation;
+        let e0 = *self.initial_energy.get_or_insert(now - net);
         let mut max_speed2: f64 = 0.0;
         let mut dev_max: f64 = 0.0;
         let mut dev_sum = 0.0;
@@ -110,6 +182,11 @@ impl Diagnostics {
             lost_particles: s.lost,
             piston_displacement: s.piston_displacement,
             piston_velocity: s.piston_velocity,
+            internal_energy: internal,
+            paddle_work: led.paddle_work,
+            dissipated: led.viscous_dissipation,
+            dissipation_rate: led.dissipation_rate,
+            budget_residual: (e0 + net - now).abs(),
         }
     }
 }
@@ -143,7 +220,8 @@ mod tests {
             1000.0,
             5.0,
         );
-        let d = Diagnostics::new(&p, 10.0, 1000.0);
+        let eos = Tait::new(1000.0, 7.0, 10.0);
+        let mut d = Diagnostics::new(&p, 10.0, eos);
         assert_eq!(d.initial_potential(), 2.0 * 10.0 * 1.0 + 2.0 * 10.0 * 3.0);
         p.vel[0] = Vec3::new(3.0, 4.0, 0.0); // |v| = 5
         p.pos[1].z = 2.0;
@@ -169,6 +247,28 @@ mod tests {
         assert_eq!(
             (r.fluid_particles, r.boundary_particles, r.lost_particles),
             (2, 1, 1)
+        );
+        // Internal energy of the one compressed particle (ρ = 1010), fluid or boundary alike.
+        assert_eq!(r.internal_energy, 2.0 * eos.internal_energy(1010.0));
+        // The first snapshot fixes the budget's start: its residual is zero.
+        assert_eq!(r.budget_residual, 0.0);
+        let e_first = r.kinetic_energy + 2.0 * 10.0 * (1.0 + 2.0) + r.internal_energy;
+        assert_eq!(d.initial_energy(), Some(e_first));
+        // Later: 3 J of paddle work, 1 J dissipated, but the fluid gained only 1.5 J.
+        let mut s2 = s.clone();
+        s2.particles.vel[0] = Vec3::new(0.0, 0.0, 26.5f64.sqrt());
+        s2.energy.paddle_work = 3.0;
+        s2.energy.viscous_dissipation = 1.0;
+        s2.energy.dissipation_rate = 0.25;
+        let r2 = d.record(&s2);
+        assert!(
+            (r2.budget_residual - 0.5).abs() < 1e-12,
+            "{}",
+            r2.budget_residual
+        );
+        assert_eq!(
+            (r2.paddle_work, r2.dissipated, r2.dissipation_rate),
+            (3.0, 1.0, 0.25)
         );
     }
 }

@@ -8,7 +8,10 @@ mod messages;
 mod particles;
 
 pub use hash::Fnv64;
-pub use messages::{Checkpoint, DiagnosticsRecord, DtLimit, EnergyLedger, Snapshot};
+pub use messages::{
+    Checkpoint, DiagnosticsRecord, DtLimit, EnergyLedger, GaugeReading, GaugeSample,
+    InundationMaps, Snapshot,
+};
 pub use particles::{Kind, Particles};
 
 /// Three-component `f64` vector used for positions, velocities and accelerations.

@@ -100,6 +100,82 @@ pub struct DiagnosticsRecord {
     pub piston_displacement: f64,
     /// Wave-maker velocity [m/s].
     pub piston_velocity: f64,
+    /// Elastic (Tait) internal energy Σ m e(ρ) of fluid and boundary particles [J].
+    pub internal_energy: f64,
+    /// Work done on the fluid by the wave-maker so far [J].
+    pub paddle_work: f64,
+    /// Energy dissipated by viscosity so far [J].
+    pub dissipated: f64,
+    /// Viscous dissipation rate [W].
+    pub dissipation_rate: f64,
+    /// Energy-budget residual |E(0) + paddle work − dissipated − E(t)| [J], with
+    /// E = kinetic + absolute potential + internal energy (energy carried off by lost particles
+    /// is not tracked and shows up here).
+    pub budget_residual: f64,
+}
+
+/// One sample of the scene's wave gauges, all at the same instant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GaugeSample {
+    /// Simulated time [s].
+    pub sim_time: f64,
+    /// One reading per gauge, in scene order.
+    pub readings: Vec<GaugeReading>,
+}
+
+/// What one wave gauge reads.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GaugeReading {
+    /// The gauge's name in the scene.
+    pub name: String,
+    /// Free-surface elevation [m, same datum as z]; NaN when the gauge is dry.
+    pub eta: f64,
+    /// Water depth above the bed at the gauge [m]; 0 when dry.
+    pub depth: f64,
+    /// Depth-averaged velocity, east component [m/s]; 0 when dry.
+    pub u: f64,
+    /// Depth-averaged velocity, north component [m/s]; 0 when dry.
+    pub v: f64,
+}
+
+/// The inundation maps of a run over a regular grid in the DEM's frame (GeoClaw's fgmax habit).
+/// Cells are `ncols × nrows`, row-major from the south row; NaN marks "not land" (sea, NODATA)
+/// or "never reached".
+#[derive(Debug, Clone, PartialEq)]
+pub struct InundationMaps {
+    /// Simulated time the maps are complete to [s].
+    pub sim_time: f64,
+    /// Cell columns (west to east).
+    pub ncols: usize,
+    /// Cell rows (south to north).
+    pub nrows: usize,
+    /// Cell size [m].
+    pub cell: f64,
+    /// Local x of the centre of cell (0, 0) [m].
+    pub x0: f64,
+    /// Local y of the centre of cell (0, 0) [m].
+    pub y0: f64,
+    /// Map coordinates of the local frame's origin (as the DEM's `origin`), to write the
+    /// maps back in map coordinates.
+    pub origin: (f64, f64),
+    /// Ground elevation at cell centres [m]; NaN where the DEM has no data.
+    pub ground: Vec<f64>,
+    /// Whether each cell is land (dry ground at the start, where inundation is measured).
+    pub land: Vec<bool>,
+    /// Maximum flow depth [m] on land cells; NaN where never wet or not land.
+    pub max_depth: Vec<f64>,
+    /// Maximum depth-averaged speed [m/s] on land cells; NaN where never wet or not land.
+    pub max_speed: Vec<f64>,
+    /// First time the cell was wet [s]; NaN where never wet or not land.
+    pub arrival: Vec<f64>,
+    /// Total time the cell was wet [s]; 0 on dry land; NaN where not land.
+    pub time_wet: Vec<f64>,
+    /// Runup: the highest ground elevation of a cell that was wet, and that cell's local
+    /// centre (x, y, elevation) [m]; None if no land cell was wet.
+    pub runup: Option<(f64, f64, f64)>,
+    /// Maximum inland penetration: the largest horizontal distance from the initial shoreline
+    /// of a wet land cell, and that cell's local centre (x, y, distance) [m].
+    pub penetration: Option<(f64, f64, f64)>,
 }
 
 /// Work and dissipation integrated by the solver, so a run's energy budget can be closed:

@@ -38,7 +38,7 @@ const fn col(name: &'static str, ty: ColumnType, description: &'static str) -> C
 use ColumnType::{DtLimit as Limit, Integer, Number};
 
 /// Number of fields of a [`DiagnosticsRecord`].
-pub(crate) const N_COLUMNS: usize = 16;
+pub(crate) const N_COLUMNS: usize = 21;
 
 /// The record's fields in declaration order.
 pub(crate) const COLUMNS: [Column; N_COLUMNS] = [
@@ -82,6 +82,27 @@ pub(crate) const COLUMNS: [Column; N_COLUMNS] = [
     ),
     col("piston_displacement", Number, "Wave-maker displacement [m]"),
     col("piston_velocity", Number, "Wave-maker velocity [m/s]"),
+    col(
+        "internal_energy",
+        Number,
+        "Tait internal energy of fluid and boundary [J]",
+    ),
+    col(
+        "paddle_work",
+        Number,
+        "Work done by the wave-maker so far [J]",
+    ),
+    col(
+        "dissipated",
+        Number,
+        "Energy dissipated by viscosity so far [J]",
+    ),
+    col("dissipation_rate", Number, "Viscous dissipation rate [W]"),
+    col(
+        "budget_residual",
+        Number,
+        "|E(0) + paddle work - dissipated - E(t)| with E = KE + PE + internal [J]",
+    ),
 ];
 
 /// Every value `dt_limit` can take, as written.
@@ -128,6 +149,11 @@ pub(crate) fn cells(rec: &DiagnosticsRecord) -> [Cell; N_COLUMNS] {
         lost_particles,
         piston_displacement,
         piston_velocity,
+        internal_energy,
+        paddle_work,
+        dissipated,
+        dissipation_rate,
+        budget_residual,
     } = *rec;
     use Cell::{Float, Int, Name};
     [
@@ -147,6 +173,11 @@ pub(crate) fn cells(rec: &DiagnosticsRecord) -> [Cell; N_COLUMNS] {
         Int(lost_particles),
         Float(piston_displacement),
         Float(piston_velocity),
+        Float(internal_energy),
+        Float(paddle_work),
+        Float(dissipated),
+        Float(dissipation_rate),
+        Float(budget_residual),
     ]
 }
 
@@ -171,6 +202,11 @@ pub(crate) fn sample_record(i: u64) -> DiagnosticsRecord {
         lost_particles: i,
         piston_displacement: -0.1,
         piston_velocity: 180.0 * t,
+        internal_energy: 12.5 + t,
+        paddle_work: 1e9 * t,
+        dissipated: 0.5e9 * t,
+        dissipation_rate: 1e8,
+        budget_residual: 1e-3 * t,
     }
 }
 

@@ -176,7 +176,8 @@ mod tests {
             lines[0],
             "sim_time,step,dt,dt_limit,kinetic_energy,potential_energy,total_energy,wave_speed,\
              max_speed,density_dev_max,density_dev_mean,fluid_particles,boundary_particles,\
-             lost_particles,piston_displacement,piston_velocity"
+             lost_particles,piston_displacement,piston_velocity,internal_energy,paddle_work,\
+             dissipated,dissipation_rate,budget_residual"
         );
         for (line, r) in lines[1..].iter().zip(&records) {
             let f: Vec<&str> = line.split(',').collect();
@@ -198,6 +199,11 @@ mod tests {
                 lost_particles: f[13].parse().unwrap(),
                 piston_displacement: parse_f64(f[14]),
                 piston_velocity: parse_f64(f[15]),
+                internal_energy: parse_f64(f[16]),
+                paddle_work: parse_f64(f[17]),
+                dissipated: parse_f64(f[18]),
+                dissipation_rate: parse_f64(f[19]),
+                budget_residual: parse_f64(f[20]),
             };
             assert_eq!(&back, r);
             // -0.0 == 0.0, so compare bits too.

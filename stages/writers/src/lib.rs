@@ -11,6 +11,9 @@
 //!   `foxglove.PointCloud` and diagnostics as JSON messages, log time = simulated time.
 //! - [`write_summary`]: the run summary as pretty JSON, written atomically.
 //! - [`plot`]: PNG figures with an embedded font (headless, no system fonts).
+//! - [`GaugesCsv`]: the wave gauges' time series; [`InundationFiles`]: the inundation maps as
+//!   ESRI ASCII grids in map coordinates and PNG maps; [`write_report`]: the paper's figures
+//!   and `report.md` at the end of a run.
 //! - [`CheckpointWriter`], [`read_checkpoint`]: versioned, checksummed, zstd-compressed
 //!   checkpoint files written atomically, and their reader.
 
@@ -18,8 +21,10 @@ mod checkpoint;
 mod columns;
 mod csv;
 mod error;
+mod gauges_csv;
 mod mcap_log;
 pub mod plot;
+mod report;
 mod summary;
 
 pub use crate::csv::DiagnosticsCsv;
@@ -28,13 +33,19 @@ pub use checkpoint::{
     CheckpointConfig, CheckpointError, CheckpointWriter, FORMAT_VERSION, MAGIC,
 };
 pub use error::WriteError;
+pub use gauges_csv::{read_gauges_csv, GaugeSeries, GaugesCsv, GAUGES_HEADER};
 pub use mcap_log::{
     sim_time_nanos, McapLog, McapOptions, McapStats, DIAGNOSTICS_SCHEMA_NAME, FRAME_ID,
-    METADATA_NAME, POINT_STRIDE, TOPIC_BOUNDARY, TOPIC_DIAGNOSTICS, TOPIC_PARTICLES,
+    GAUGES_SCHEMA_NAME, INUNDATION_FIELDS, METADATA_NAME, POINT_STRIDE, TOPIC_BOUNDARY,
+    TOPIC_DIAGNOSTICS, TOPIC_GAUGES, TOPIC_INUNDATION, TOPIC_PARTICLES,
+};
+pub use report::{
+    write_inundation_files, write_report, InundationFiles, ReportInput, CHART_SIZE,
+    INUNDATION_LAYERS, MAP_SIZE,
 };
 pub use summary::write_summary;
 
-use runup_state::{DiagnosticsRecord, Snapshot};
+use runup_state::{DiagnosticsRecord, GaugeSample, InundationMaps, Snapshot};
 
 /// A destination for the pipeline's outputs, driven by the writer thread.
 ///
@@ -55,6 +66,18 @@ pub trait OutputSink: Send {
     /// Writes one diagnostics record.
     fn record(&mut self, rec: &DiagnosticsRecord) -> Result<(), WriteError> {
         let _ = rec;
+        Ok(())
+    }
+
+    /// Writes one sample of the wave gauges (never skipped).
+    fn gauges(&mut self, sample: &GaugeSample) -> Result<(), WriteError> {
+        let _ = sample;
+        Ok(())
+    }
+
+    /// Writes the run's inundation maps (once, at the end).
+    fn inundation(&mut self, maps: &InundationMaps) -> Result<(), WriteError> {
+        let _ = maps;
         Ok(())
     }
 

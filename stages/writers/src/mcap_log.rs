@@ -4,10 +4,12 @@ use crate::columns::{ColumnType, COLUMNS, DT_LIMITS};
 use crate::{OutputSink, WriteError};
 use foxglove::bytes::{BufMut, Bytes, BytesMut};
 use foxglove::messages::packed_element_field::NumericType;
-use foxglove::messages::{PackedElementField, PointCloud, Pose, Quaternion, Timestamp, Vector3};
+use foxglove::messages::{
+    Grid, PackedElementField, PointCloud, Pose, Quaternion, Timestamp, Vector2, Vector3,
+};
 use foxglove::Encode;
 use mcap::records::{MessageHeader, Metadata};
-use runup_state::{DiagnosticsRecord, Kind, Snapshot};
+use runup_state::{DiagnosticsRecord, GaugeSample, InundationMaps, Kind, Snapshot};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
@@ -21,6 +23,15 @@ pub const TOPIC_BOUNDARY: &str = "/boundary";
 pub const TOPIC_DIAGNOSTICS: &str = "/diagnostics";
 /// Name of the JSON schema of the `/diagnostics` messages.
 pub const DIAGNOSTICS_SCHEMA_NAME: &str = "runup.Diagnostics";
+/// Topic of the wave gauges, JSON: `{"sim_time": t, "NAME": {"eta", "depth", "u", "v"}, ...}`.
+pub const TOPIC_GAUGES: &str = "/gauges";
+/// Name of the JSON schema of the `/gauges` messages.
+pub const GAUGES_SCHEMA_NAME: &str = "runup.Gauges";
+/// Topic of the inundation maps, one `foxglove.Grid` at the end of the run.
+pub const TOPIC_INUNDATION: &str = "/inundation";
+/// Float32 layers of the `/inundation` grid, in byte order within a cell.
+pub const INUNDATION_FIELDS: [&str; 5] =
+    ["max_depth", "max_speed", "arrival", "time_wet", "ground"];
 /// Frame of reference of the point clouds (the scene's local metric frame).
 pub const FRAME_ID: &str = "world";
 /// Name of the metadata record holding the scene and the code version.
@@ -144,6 +155,10 @@ pub struct McapLog {
     particles: Channel,
     boundary: Channel,
     diagnostics: Channel,
+    /// Registered with the first gauge sample (its schema names the gauges).
+    gauges: Option<Channel>,
+    /// Registered with the inundation maps.
+    inundation: Option<Channel>,
     boundary_written: bool,
     /// Message template: fields, frame and pose set once; timestamp and data per frame.
     cloud: PointCloud,
@@ -228,6 +243,8 @@ impl McapLog {
             particles,
             boundary,
             diagnostics,
+            gauges: None,
+            inundation: None,
             boundary_written: false,
             cloud: cloud_template(),
             points: BytesMut::new(),
@@ -267,6 +284,127 @@ impl McapLog {
         self.write_message(&header)?;
         self.stats.diagnostics += 1;
         Ok(())
+    }
+
+    /// Writes one gauge sample to [`TOPIC_GAUGES`] as JSON, at its `sim_time`; the channel and
+    /// its JSON schema (one object per gauge name) are registered with the first sample.
+    /// A dry gauge's `eta` is written as `null`.
+    pub fn write_gauges(&mut self, g: &GaugeSample) -> Result<(), WriteError> {
+        let path = self.path.clone();
+        let mcap_err = |source| WriteError::Mcap {
+            path: path.clone(),
+            source,
+        };
+        if self.gauges.is_none() {
+            let schema = gauges_json_schema(g).to_string();
+            let writer = self
+                .writer
+                .as_mut()
+                .ok_or_else(|| WriteError::Finished { path: path.clone() })?;
+            let id = writer
+                .add_schema(GAUGES_SCHEMA_NAME, "jsonschema", schema.as_bytes())
+                .map_err(mcap_err)?;
+            self.gauges = Some(Channel::add(writer, id, TOPIC_GAUGES, "json").map_err(mcap_err)?);
+        }
+        let mut obj = serde_json::Map::new();
+        obj.insert("sim_time".into(), g.sim_time.into());
+        for r in &g.readings {
+            obj.insert(
+                r.name.clone(),
+                serde_json::json!({ "eta": r.eta, "depth": r.depth, "u": r.u, "v": r.v }),
+            );
+        }
+        self.encoded.clear();
+        serde_json::to_writer(&mut self.encoded, &obj).map_err(|source| WriteError::Json {
+            path: self.path.clone(),
+            source,
+        })?;
+        let mut channel = self.gauges.expect("registered above");
+        let header = channel.next_header(g.sim_time);
+        self.gauges = Some(channel);
+        self.write_message(&header)
+    }
+
+    /// Writes the inundation maps to [`TOPIC_INUNDATION`] as a `foxglove.Grid` (float32
+    /// layers [`INUNDATION_FIELDS`], NaN where not land or never wet) in the local frame, its
+    /// corner at the grid's lower-left corner, at the maps' `sim_time`.
+    pub fn write_inundation(&mut self, m: &InundationMaps) -> Result<(), WriteError> {
+        let path = self.path.clone();
+        let mcap_err = |source| WriteError::Mcap {
+            path: path.clone(),
+            source,
+        };
+        if self.inundation.is_none() {
+            let schema = Grid::get_schema().expect("foxglove.Grid has a protobuf schema");
+            let writer = self
+                .writer
+                .as_mut()
+                .ok_or_else(|| WriteError::Finished { path: path.clone() })?;
+            let id = writer
+                .add_schema(&schema.name, &schema.encoding, &schema.data)
+                .map_err(mcap_err)?;
+            let encoding = Grid::get_message_encoding();
+            self.inundation =
+                Some(Channel::add(writer, id, TOPIC_INUNDATION, &encoding).map_err(mcap_err)?);
+        }
+        let n = m.ncols * m.nrows;
+        let stride = 4 * INUNDATION_FIELDS.len();
+        let mut data = BytesMut::with_capacity(n * stride);
+        for k in 0..n {
+            for v in [
+                m.max_depth[k],
+                m.max_speed[k],
+                m.arrival[k],
+                m.time_wet[k],
+                m.ground[k],
+            ] {
+                data.put_f32_le(v as f32);
+            }
+        }
+        let grid = Grid {
+            timestamp: Some(timestamp(sim_time_nanos(m.sim_time))),
+            frame_id: FRAME_ID.to_string(),
+            pose: Some(Pose {
+                position: Some(Vector3 {
+                    x: m.x0 - m.cell / 2.0,
+                    y: m.y0 - m.cell / 2.0,
+                    z: 0.0,
+                }),
+                orientation: Some(Quaternion {
+                    x: 0.0,
+                    y: 0.0,
+                    z: 0.0,
+                    w: 1.0,
+                }),
+            }),
+            column_count: m.ncols as u32,
+            cell_size: Some(Vector2 {
+                x: m.cell,
+                y: m.cell,
+            }),
+            row_stride: (stride * m.ncols) as u32,
+            cell_stride: stride as u32,
+            fields: INUNDATION_FIELDS
+                .iter()
+                .enumerate()
+                .map(|(i, name)| PackedElementField {
+                    name: name.to_string(),
+                    offset: (4 * i) as u32,
+                    r#type: NumericType::Float32 as i32,
+                })
+                .collect(),
+            data: data.freeze(),
+        };
+        self.encoded.clear();
+        grid.encode(&mut self.encoded)
+            .map_err(|source| WriteError::Protobuf {
+                path: self.path.clone(),
+                source,
+            })?;
+        let mut channel = self.inundation.expect("registered above");
+        let header = channel.next_header(m.sim_time);
+        self.inundation = Some(channel);
+        self.write_message(&header)
     }
 
     /// Ends the current chunk and flushes it to the OS, so that a crash after this loses
@@ -390,6 +528,14 @@ impl OutputSink for McapLog {
         self.write_diagnostics(rec)
     }
 
+    fn gauges(&mut self, g: &GaugeSample) -> Result<(), WriteError> {
+        self.write_gauges(g)
+    }
+
+    fn inundation(&mut self, m: &InundationMaps) -> Result<(), WriteError> {
+        self.write_inundation(m)
+    }
+
     fn finish(&mut self) -> Result<(), WriteError> {
         self.finish_in_place()
     }
@@ -463,6 +609,40 @@ fn diagnostics_json_schema() -> serde_json::Value {
         "type": "object",
         "properties": properties,
         "required": COLUMNS.map(|c| c.name),
+        "additionalProperties": false,
+    })
+}
+
+/// JSON Schema of a `/gauges` message of these gauges: `sim_time` and one object per gauge.
+fn gauges_json_schema(g: &GaugeSample) -> serde_json::Value {
+    let reading = serde_json::json!({
+        "type": "object",
+        "properties": {
+            "eta": { "type": ["number", "null"], "description": "Free-surface elevation [m]; null when dry" },
+            "depth": { "type": "number", "description": "Water depth above the bed [m]" },
+            "u": { "type": "number", "description": "Depth-averaged velocity, east [m/s]" },
+            "v": { "type": "number", "description": "Depth-averaged velocity, north [m/s]" },
+        },
+        "required": ["eta", "depth", "u", "v"],
+        "additionalProperties": false,
+    });
+    let mut properties = serde_json::Map::new();
+    properties.insert(
+        "sim_time".into(),
+        serde_json::json!({ "type": "number", "description": "Simulated time [s]" }),
+    );
+    let mut required = vec![serde_json::Value::from("sim_time")];
+    for r in &g.readings {
+        properties.insert(r.name.clone(), reading.clone());
+        required.push(r.name.clone().into());
+    }
+    serde_json::json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": GAUGES_SCHEMA_NAME,
+        "description": "Wave gauges of a runup run at one instant",
+        "type": "object",
+        "properties": properties,
+        "required": required,
         "additionalProperties": false,
     })
 }

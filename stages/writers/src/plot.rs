@@ -122,6 +122,144 @@ pub fn line_chart(
     Ok(())
 }
 
+/// A regular grid of values for [`heat_map`]: `ncols × nrows` cells, row-major from the south
+/// row, cell (0, 0) with its lower-left corner at `corner`. NaN cells are drawn grey.
+#[derive(Debug, Clone)]
+pub struct Raster<'a> {
+    /// Cell columns.
+    pub ncols: usize,
+    /// Cell rows.
+    pub nrows: usize,
+    /// Cell size in axis units.
+    pub cell: f64,
+    /// Lower-left corner of the grid in axis units.
+    pub corner: (f64, f64),
+    /// The values.
+    pub values: &'a [f64],
+}
+
+/// Viridis-like colour of `t` ∈ [0, 1].
+fn colour(t: f64) -> RGBColor {
+    const STOPS: [(u8, u8, u8); 5] = [
+        (68, 1, 84),
+        (59, 82, 139),
+        (33, 145, 140),
+        (94, 201, 98),
+        (253, 231, 37),
+    ];
+    let t = t.clamp(0.0, 1.0) * (STOPS.len() - 1) as f64;
+    let i = (t.floor() as usize).min(STOPS.len() - 2);
+    let f = t - i as f64;
+    let mix = |a: u8, b: u8| (a as f64 + f * (b as f64 - a as f64)).round() as u8;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// Writes a PNG heat map (`width`×`height` pixels) of `raster` with axes, a colour bar
+/// labelled `value_label`, and NaN cells in light grey. The colour range is the finite values'
+/// range (or [0, 1] if there are none).
+pub fn heat_map(
+    path: &Path,
+    (width, height): (u32, u32),
+    title: &str,
+    (x_label, y_label): (&str, &str),
+    value_label: &str,
+    raster: &Raster<'_>,
+) -> Result<(), WriteError> {
+    register_fonts();
+    let err = |e: String| WriteError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e),
+    };
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &v in raster.values.iter().filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if lo > hi {
+        (lo, hi) = (0.0, 1.0);
+    }
+    if hi <= lo {
+        hi = lo + 1.0;
+    }
+    let (x0, y0) = raster.corner;
+    let (x1, y1) = (
+        x0 + raster.ncols as f64 * raster.cell,
+        y0 + raster.nrows as f64 * raster.cell,
+    );
+    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let (map_area, bar_area) = root.split_horizontally(width.saturating_sub(110));
+    let mut chart = ChartBuilder::on(&map_area)
+        .caption(title, (FONT, 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style((FONT, 13))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    let grey = RGBColor(215, 215, 215);
+    let cells = (0..raster.nrows).flat_map(|r| (0..raster.ncols).map(move |c| (c, r)));
+    chart
+        .draw_series(cells.map(|(c, r)| {
+            let v = raster.values[r * raster.ncols + c];
+            let fill = if v.is_finite() {
+                colour((v - lo) / (hi - lo))
+            } else {
+                grey
+            };
+            let (cx, cy) = (x0 + c as f64 * raster.cell, y0 + r as f64 * raster.cell);
+            Rectangle::new(
+                [(cx, cy), (cx + raster.cell, cy + raster.cell)],
+                fill.filled(),
+            )
+        }))
+        .map_err(|e| err(e.to_string()))?;
+    let mut bar = ChartBuilder::on(&bar_area)
+        .margin_top(44)
+        .margin_bottom(52)
+        .margin_right(8)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .map_err(|e| err(e.to_string()))?;
+    bar.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(value_label)
+        .label_style((FONT, 12))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    let steps = 100;
+    bar.draw_series((0..steps).map(|k| {
+        let a = lo + (hi - lo) * k as f64 / steps as f64;
+        let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
+        Rectangle::new(
+            [(0.0, a), (1.0, b)],
+            colour((k as f64 + 0.5) / steps as f64).filled(),
+        )
+    }))
+    .map_err(|e| err(e.to_string()))?;
+    root.present().map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
+
+/// Width and height of a PNG file from its IHDR chunk, or None if it is not a PNG.
+pub fn png_size(bytes: &[u8]) -> Option<(u32, u32)> {
+    if bytes.len() < 24 || &bytes[..8] != b"\x89PNG\r\n\x1a\n" || &bytes[12..16] != b"IHDR" {
+        return None;
+    }
+    let w = u32::from_be_bytes(bytes[16..20].try_into().ok()?);
+    let h = u32::from_be_bytes(bytes[20..24].try_into().ok()?);
+    Some((w, h))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -164,5 +302,36 @@ mod tests {
             "PNG has content ({} bytes)",
             bytes.len()
         );
+    }
+
+    #[test]
+    fn heat_map_writes_a_png_of_the_asked_size() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("map.png");
+        let values: Vec<f64> = (0..40 * 30)
+            .map(|k| {
+                if k % 7 == 0 {
+                    f64::NAN
+                } else {
+                    (k % 40) as f64
+                }
+            })
+            .collect();
+        let raster = Raster {
+            ncols: 40,
+            nrows: 30,
+            cell: 10.0,
+            corner: (1000.0, 2000.0),
+            values: &values,
+        };
+        heat_map(&path, (700, 500), "test", ("x [m]", "y [m]"), "v", &raster).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(png_size(&bytes), Some((700, 500)));
+        assert!(
+            bytes.len() > 5000,
+            "PNG has content ({} bytes)",
+            bytes.len()
+        );
+        assert_eq!(png_size(b"not a png at all, no header here"), None);
     }
 }

@@ -70,6 +70,11 @@ fn record(i: u64) -> DiagnosticsRecord {
         lost_particles: 0,
         piston_displacement: 0.01 * i as f64,
         piston_velocity: 0.2,
+        internal_energy: 1.0,
+        paddle_work: 2.0 * i as f64,
+        dissipated: 0.5 * i as f64,
+        dissipation_rate: 0.25,
+        budget_residual: 1e-3,
     }
 }
 
@@ -296,7 +301,7 @@ fn diagnostics_are_json_matching_their_schema() {
     for (i, m) in topics["/diagnostics"].iter().enumerate() {
         let value: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
         let obj = value.as_object().unwrap();
-        assert_eq!(obj.len(), 16);
+        assert_eq!(obj.len(), 21);
         let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
         let mut props: Vec<&str> = properties.keys().map(String::as_str).collect();
         let mut req = required.clone();
@@ -449,4 +454,87 @@ fn crashed_log_is_readable_up_to_its_last_complete_chunk() {
         bytes.len(),
         particles.len()
     );
+}
+
+/// `/gauges` is JSON matching its schema (one object per gauge, dry as null); `/inundation` is
+/// a `foxglove.Grid` whose cells decode back to the maps' values.
+#[test]
+fn gauges_and_inundation_topics_decode() {
+    use foxglove::messages::Grid;
+    use runup_state::{GaugeReading, GaugeSample, InundationMaps};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("g.mcap");
+    let mut log = McapLog::create(&path, &options(None)).unwrap();
+    for i in 0..3 {
+        let t = 0.5 * i as f64;
+        log.gauges(&GaugeSample {
+            sim_time: t,
+            readings: vec![
+                GaugeReading {
+                    name: "bay".into(),
+                    eta: 0.25 * i as f64,
+                    depth: 10.0,
+                    u: 1.0,
+                    v: -1.0,
+                },
+                GaugeReading {
+                    name: "hill".into(),
+                    eta: f64::NAN,
+                    depth: 0.0,
+                    u: 0.0,
+                    v: 0.0,
+                },
+            ],
+        })
+        .unwrap();
+    }
+    let (ncols, nrows) = (3, 2);
+    let cells: Vec<f64> = (0..6).map(|k| k as f64 * 0.5).collect();
+    let mut arrival = cells.clone();
+    arrival[0] = f64::NAN;
+    let maps = InundationMaps {
+        sim_time: 2.0,
+        ncols,
+        nrows,
+        cell: 10.0,
+        x0: 5.0,
+        y0: 5.0,
+        origin: (1000.0, 2000.0),
+        ground: cells.clone(),
+        land: vec![true; 6],
+        max_depth: cells.clone(),
+        max_speed: cells.iter().map(|c| 2.0 * c).collect(),
+        arrival,
+        time_wet: cells.clone(),
+        runup: None,
+        penetration: None,
+    };
+    log.inundation(&maps).unwrap();
+    log.finish().unwrap();
+    let topics = by_topic(&std::fs::read(&path).unwrap());
+    let g = &topics["/gauges"];
+    assert_eq!(g.len(), 3);
+    assert_eq!(g[2].log_time, sim_time_nanos(1.0));
+    let schema: serde_json::Value =
+        serde_json::from_slice(&g[0].channel.schema.as_ref().unwrap().data).unwrap();
+    assert_eq!(
+        schema["required"],
+        serde_json::json!(["sim_time", "bay", "hill"])
+    );
+    let v: serde_json::Value = serde_json::from_slice(&g[2].data).unwrap();
+    assert_eq!(v["bay"]["eta"], 0.5);
+    assert!(v["hill"]["eta"].is_null());
+    let m = &topics["/inundation"];
+    assert_eq!(m.len(), 1);
+    assert_eq!(m[0].channel.schema.as_ref().unwrap().name, "foxglove.Grid");
+    let grid = Grid::decode(&*m[0].data).unwrap();
+    assert_eq!(grid.column_count, 3);
+    assert_eq!((grid.cell_stride, grid.row_stride), (20, 60));
+    let pos = grid.pose.unwrap().position.unwrap();
+    assert_eq!((pos.x, pos.y), (0.0, 0.0));
+    let names: Vec<&str> = grid.fields.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(names, runup_writers::INUNDATION_FIELDS);
+    // Cell (1, 1) = index 4: max_speed at offset 4.
+    assert_eq!(f32_at(&grid.data, 4 * 20 + 4), 4.0);
+    assert!(f32_at(&grid.data, 8).is_nan(), "arrival NaN at cell 0");
 }

@@ -1,0 +1,439 @@
+//! Inundation on a grid over the DEM: for every land cell the maximum flow depth, maximum
+//! speed, first arrival time and total time wet; the runup and the maximum inland penetration.
+//!
+//! **Flow depth** at a cell centre is the kernel-interpolated water column above the cell's
+//! ground, d = Σ_j V_j W₂(|r_xy − r_j,xy|) over fluid particles j with z_j ≥ ground (V = m/ρ,
+//! W₂ the 2D cubic spline of support 2h). Over a layer of water of depth D this is D; an
+//! isolated spray particle gives V·W₂(0) ≈ 0.27·dp (h = 1.3·dp), so a cell counts as wet only
+//! when d ≥ `wet_depth` (default dp/2). Water of the sea next to the shore lies below the
+//! land's ground and is not counted. **Speed** is the magnitude of the depth-averaged
+//! horizontal velocity Σ V_j W₂ v_j / Σ V_j W₂ over the same particles.
+//!
+//! Land cells are those whose ground (the DEM, bilinear at the cell centre) is above the still
+//! water level. Sums run serially in particle-slot order (bitwise reproducible).
+
+use crate::DiagnosticsError;
+use runup_dem::Dem;
+use runup_solver::CubicSpline;
+use runup_state::{InundationMaps, Kind, Snapshot};
+
+/// Accumulators of the inundation maps.
+#[derive(Debug, Clone)]
+pub struct Inundation {
+    ncols: usize,
+    nrows: usize,
+    cell: f64,
+    x0: f64,
+    y0: f64,
+    origin: (f64, f64),
+    ground: Vec<f64>,
+    land: Vec<bool>,
+    /// Distance from the initial shoreline (nearest non-land cell centre) [m]; NaN off land.
+    inland: Vec<f64>,
+    kernel: CubicSpline,
+    wet_depth: f64,
+    // Accumulators (checkpointed).
+    max_depth: Vec<f64>,
+    max_speed: Vec<f64>,
+    arrival: Vec<f64>,
+    time_wet: Vec<f64>,
+    /// Whether each cell was wet at the last sample.
+    wet: Vec<bool>,
+    last_time: f64,
+    samples: u64,
+    // Scratch.
+    depth: Vec<f64>,
+    mom: Vec<(f64, f64)>,
+}
+
+const SECTION_MAGIC: &[u8; 8] = b"RUNUPINU";
+const SECTION_VERSION: u32 = 1;
+
+impl Inundation {
+    /// A grid of `cell`-sized cells covering the DEM (its lower-left corner to its upper-right
+    /// corner, whole cells), land where the ground is above `sea_level`. `h` is the smoothing
+    /// length and `wet_depth` the wet threshold [m].
+    pub fn new(dem: &Dem, sea_level: f64, cell: f64, h: f64, wet_depth: f64) -> Self {
+        let (cx, cy) = (dem.x0 - dem.cell / 2.0, dem.y0 - dem.cell / 2.0);
+        let width = dem.ncols as f64 * dem.cell;
+        let height = dem.nrows as f64 * dem.cell;
+        let ncols = ((width / cell).floor() as usize).max(1);
+        let nrows = ((height / cell).floor() as usize).max(1);
+        let (x0, y0) = (cx + cell / 2.0, cy + cell / 2.0);
+        let (xmin, xmax, ymin, ymax) = dem.extent();
+        let mut ground = Vec::with_capacity(ncols * nrows);
+        for r in 0..nrows {
+            for c in 0..ncols {
+                let x = (x0 + c as f64 * cell).clamp(xmin, xmax);
+                let y = (y0 + r as f64 * cell).clamp(ymin, ymax);
+                ground.push(dem.height_at(x, y).unwrap_or(f64::NAN));
+            }
+        }
+        let land: Vec<bool> = ground.iter().map(|&z| z > sea_level).collect();
+        // Shoreline: sea cells (finite ground at or below sea level) next to land.
+        let idx = |c: usize, r: usize| r * ncols + c;
+        let mut shore = Vec::new();
+        for r in 0..nrows {
+            for c in 0..ncols {
+                let i = idx(c, r);
+                if land[i] || ground[i].is_nan() {
+                    continue;
+                }
+                let next_to_land = (c > 0 && land[idx(c - 1, r)])
+                    || (c + 1 < ncols && land[idx(c + 1, r)])
+                    || (r > 0 && land[idx(c, r - 1)])
+                    || (r + 1 < nrows && land[idx(c, r + 1)]);
+                if next_to_land {
+                    shore.push((x0 + c as f64 * cell, y0 + r as f64 * cell));
+                }
+            }
+        }
+        let mut inland = vec![f64::NAN; ncols * nrows];
+        for r in 0..nrows {
+            for c in 0..ncols {
+                let i = idx(c, r);
+                if land[i] && !shore.is_empty() {
+                    let (x, y) = (x0 + c as f64 * cell, y0 + r as f64 * cell);
+                    let d2 = shore
+                        .iter()
+                        .map(|&(sx, sy)| (sx - x).powi(2) + (sy - y).powi(2))
+                        .fold(f64::INFINITY, f64::min);
+                    inland[i] = d2.sqrt();
+                }
+            }
+        }
+        let n = ncols * nrows;
+        Self {
+            ncols,
+            nrows,
+            cell,
+            x0,
+            y0,
+            origin: dem.origin,
+            ground,
+            land,
+            inland,
+            kernel: CubicSpline::new(h),
+            wet_depth,
+            max_depth: vec![f64::NAN; n],
+            max_speed: vec![f64::NAN; n],
+            arrival: vec![f64::NAN; n],
+            time_wet: vec![0.0; n],
+            wet: vec![false; n],
+            last_time: 0.0,
+            samples: 0,
+            depth: vec![0.0; n],
+            mom: vec![(0.0, 0.0); n],
+        }
+    }
+
+    /// Grid size `(ncols, nrows)`.
+    pub fn shape(&self) -> (usize, usize) {
+        (self.ncols, self.nrows)
+    }
+
+    /// Samples taken so far.
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// Flow depth [m] at every cell centre of the snapshot (land or not), as used by
+    /// [`Inundation::sample`]; row-major from the south row.
+    pub fn flow_depth(&mut self, s: &Snapshot) -> &[f64] {
+        self.interpolate(s);
+        &self.depth
+    }
+
+    fn interpolate(&mut self, s: &Snapshot) {
+        self.depth.fill(0.0);
+        self.mom.fill((0.0, 0.0));
+        let p = &s.particles;
+        let support = self.kernel.support();
+        let to_2d = crate::gauges::TO_2D * self.kernel.h();
+        let reach = (support / self.cell).ceil() as isize + 1;
+        for i in 0..p.len() {
+            if p.kind[i] != Kind::Fluid {
+                continue;
+            }
+            let q = p.pos[i];
+            let fc = ((q.x - self.x0) / self.cell).round() as isize;
+            let fr = ((q.y - self.y0) / self.cell).round() as isize;
+            let vol = p.mass[i] / p.rho[i];
+            for r in (fr - reach).max(0)..=(fr + reach).min(self.nrows as isize - 1) {
+                let cy = self.y0 + r as f64 * self.cell;
+                for c in (fc - reach).max(0)..=(fc + reach).min(self.ncols as isize - 1) {
+                    let cx = self.x0 + c as f64 * self.cell;
+                    let k = r as usize * self.ncols + c as usize;
+                    // Only water above this cell's ground floods it.
+                    if q.z < self.ground[k] || self.ground[k].is_nan() {
+                        continue;
+                    }
+                    let d = ((q.x - cx).powi(2) + (q.y - cy).powi(2)).sqrt();
+                    if d >= support {
+                        continue;
+                    }
+                    let w = vol * to_2d * self.kernel.w(d);
+                    self.depth[k] += w;
+                    self.mom[k].0 += w * p.vel[i].x;
+                    self.mom[k].1 += w * p.vel[i].y;
+                }
+            }
+        }
+    }
+
+    /// Adds one sample: updates the maxima, arrival times and time wet of every land cell. A
+    /// cell wet now and at the previous sample adds the time between them.
+    pub fn sample(&mut self, s: &Snapshot) {
+        self.interpolate(s);
+        let dt = s.time - self.last_time;
+        for k in 0..self.depth.len() {
+            let was_wet = self.wet[k];
+            self.wet[k] = self.land[k] && self.depth[k] >= self.wet_depth;
+            if !self.wet[k] {
+                continue;
+            }
+            let d = self.depth[k];
+            let (mx, my) = self.mom[k];
+            let speed = (mx * mx + my * my).sqrt() / d;
+            self.max_depth[k] = if self.max_depth[k].is_nan() {
+                d
+            } else {
+                self.max_depth[k].max(d)
+            };
+            self.max_speed[k] = if self.max_speed[k].is_nan() {
+                speed
+            } else {
+                self.max_speed[k].max(speed)
+            };
+            if self.arrival[k].is_nan() {
+                self.arrival[k] = s.time;
+            }
+            if was_wet {
+                self.time_wet[k] += dt;
+            }
+        }
+        self.last_time = s.time;
+        self.samples += 1;
+    }
+
+    /// The maps as of the last sample, with the runup (highest wet ground) and the largest
+    /// inland penetration (ties go to the first cell in row-major order).
+    pub fn maps(&self) -> InundationMaps {
+        let mut runup: Option<(f64, f64, f64)> = None;
+        let mut pen: Option<(f64, f64, f64)> = None;
+        for r in 0..self.nrows {
+            for c in 0..self.ncols {
+                let k = r * self.ncols + c;
+                if self.arrival[k].is_nan() {
+                    continue;
+                }
+                let (x, y) = (
+                    self.x0 + c as f64 * self.cell,
+                    self.y0 + r as f64 * self.cell,
+                );
+                let z = self.ground[k];
+                if runup.is_none_or(|(_, _, best)| z > best) {
+                    runup = Some((x, y, z));
+                }
+                let d = self.inland[k];
+                if d.is_finite() && pen.is_none_or(|(_, _, best)| d > best) {
+                    pen = Some((x, y, d));
+                }
+            }
+        }
+        let off_land = |v: &Vec<f64>| -> Vec<f64> {
+            v.iter()
+                .zip(&self.land)
+                .map(|(&x, &l)| if l { x } else { f64::NAN })
+                .collect()
+        };
+        InundationMaps {
+            sim_time: self.last_time,
+            ncols: self.ncols,
+            nrows: self.nrows,
+            cell: self.cell,
+            x0: self.x0,
+            y0: self.y0,
+            origin: self.origin,
+            ground: self.ground.clone(),
+            land: self.land.clone(),
+            max_depth: self.max_depth.clone(),
+            max_speed: self.max_speed.clone(),
+            arrival: self.arrival.clone(),
+            time_wet: off_land(&self.time_wet),
+            runup,
+            penetration: pen,
+        }
+    }
+
+    /// The accumulators as bytes for a checkpoint section (little-endian, versioned).
+    pub fn encode(&self) -> Vec<u8> {
+        let n = self.ncols * self.nrows;
+        let mut b = Vec::with_capacity(44 + 33 * n);
+        b.extend_from_slice(SECTION_MAGIC);
+        b.extend_from_slice(&SECTION_VERSION.to_le_bytes());
+        b.extend_from_slice(&(self.ncols as u64).to_le_bytes());
+        b.extend_from_slice(&(self.nrows as u64).to_le_bytes());
+        b.extend_from_slice(&self.last_time.to_le_bytes());
+        b.extend_from_slice(&self.samples.to_le_bytes());
+        for v in [
+            &self.max_depth,
+            &self.max_speed,
+            &self.arrival,
+            &self.time_wet,
+        ] {
+            for x in v.iter() {
+                b.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        b.extend(self.wet.iter().map(|&w| u8::from(w)));
+        b
+    }
+
+    /// Restores the accumulators from [`Inundation::encode`]'s bytes; refuses bytes of another
+    /// grid or format.
+    pub fn decode(&mut self, bytes: &[u8]) -> Result<(), DiagnosticsError> {
+        let bad = |why: String| DiagnosticsError::Section {
+            name: crate::SECTION_INUNDATION.into(),
+            reason: why,
+        };
+        let n = self.ncols * self.nrows;
+        let want = 8 + 4 + 8 + 8 + 8 + 8 + 33 * n;
+        if bytes.len() < 12 || &bytes[..8] != SECTION_MAGIC {
+            return Err(bad("not an inundation section".into()));
+        }
+        let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+        if version != SECTION_VERSION {
+            return Err(bad(format!(
+                "format version {version}, this build reads {SECTION_VERSION}"
+            )));
+        }
+        if bytes.len() != want {
+            return Err(bad(format!(
+                "{} bytes, a {}×{} grid needs {want}",
+                bytes.len(),
+                self.ncols,
+                self.nrows
+            )));
+        }
+        let u = |at: usize| u64::from_le_bytes(bytes[at..at + 8].try_into().expect("8 bytes"));
+        let f = |at: usize| f64::from_le_bytes(bytes[at..at + 8].try_into().expect("8 bytes"));
+        if (u(12) as usize, u(20) as usize) != (self.ncols, self.nrows) {
+            return Err(bad(format!(
+                "grid {}×{}, the scene's is {}×{}",
+                u(12),
+                u(20),
+                self.ncols,
+                self.nrows
+            )));
+        }
+        self.last_time = f(28);
+        self.samples = u(36);
+        let mut at = 44;
+        for v in [
+            &mut self.max_depth,
+            &mut self.max_speed,
+            &mut self.arrival,
+            &mut self.time_wet,
+        ] {
+            for x in v.iter_mut() {
+                *x = f(at);
+                at += 8;
+            }
+        }
+        for (w, &b) in self.wet.iter_mut().zip(&bytes[at..]) {
+            *w = b != 0;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use runup_state::{DtLimit, Particles, Vec3};
+
+    fn snap(time: f64, particles: Particles) -> Snapshot {
+        Snapshot {
+            step: 0,
+            time,
+            dt: 1e-3,
+            dt_limit: DtLimit::Cap,
+            lost: 0,
+            piston_displacement: 0.0,
+            piston_velocity: 0.0,
+            energy: Default::default(),
+            particles,
+        }
+    }
+
+    /// A sheet of water one particle thick, dp = 1, on part of a flat plain at z = 1 (sea
+    /// level 0 so all of it is land).
+    fn sheet(x_max: f64, vx: f64) -> Particles {
+        let mut p = Particles::default();
+        for i in 0..(x_max as usize) {
+            for j in 0..20 {
+                let q = Vec3::new(i as f64 + 0.5, j as f64 + 0.5, 1.5);
+                p.push(Kind::Fluid, q, Vec3::new(vx, 0.0, 0.0), 1000.0, 1000.0);
+            }
+        }
+        p
+    }
+
+    #[test]
+    fn depth_of_a_sheet_and_maps_of_a_spreading_flood() {
+        let dem = Dem::from_fn(30, 20, 1.0, |_, _| 1.0);
+        let mut inu = Inundation::new(&dem, 0.0, 1.0, 1.3, 0.5);
+        assert_eq!(inu.shape(), (30, 20));
+        // A one-particle-thick sheet: the interpolated column is dp = 1 deep in its interior
+        // (to the kernel's discretisation error, a few %).
+        let d = inu.flow_depth(&snap(0.0, sheet(10.0, 2.0))).to_vec();
+        let mid = 10 * 30 + 5;
+        assert!((d[mid] - 1.0).abs() < 0.03, "interior depth {}", d[mid]);
+        assert_eq!(d[10 * 30 + 25], 0.0, "far from the sheet");
+        inu.sample(&snap(0.0, sheet(10.0, 2.0)));
+        inu.sample(&snap(1.0, sheet(20.0, 2.0)));
+        inu.sample(&snap(2.0, sheet(20.0, 2.0)));
+        let m = inu.maps();
+        assert_eq!(m.arrival[mid], 0.0);
+        assert_eq!(m.arrival[10 * 30 + 15], 1.0);
+        assert!(m.arrival[10 * 30 + 27].is_nan(), "never reached, never wet");
+        assert_eq!(m.time_wet[10 * 30 + 27], 0.0);
+        assert_eq!(m.time_wet[mid], 2.0);
+        assert_eq!(m.time_wet[10 * 30 + 15], 1.0);
+        assert!((m.max_speed[mid] - 2.0).abs() < 1e-12);
+        // All cells are land: no shoreline, so no penetration; runup is the plain's height.
+        assert_eq!(m.runup.map(|r| r.2), Some(1.0));
+        assert!(m.penetration.is_none());
+        // An isolated particle does not wet a cell.
+        let mut one = Particles::default();
+        one.push(
+            Kind::Fluid,
+            Vec3::new(25.5, 10.5, 1.5),
+            Vec3::zeros(),
+            1000.0,
+            1000.0,
+        );
+        let d = inu.flow_depth(&snap(3.0, one)).to_vec();
+        let k = 10 * 30 + 25;
+        assert!(d[k] > 0.2 && d[k] < 0.5, "spray particle depth {}", d[k]);
+    }
+
+    #[test]
+    fn sections_round_trip_and_refuse_other_grids() {
+        let dem = Dem::from_fn(30, 20, 1.0, |x, _| x - 5.0);
+        let mut a = Inundation::new(&dem, 0.0, 1.0, 1.3, 0.5);
+        a.sample(&snap(0.5, sheet(12.0, 1.0)));
+        a.sample(&snap(1.0, sheet(15.0, 1.0)));
+        let mut b = Inundation::new(&dem, 0.0, 1.0, 1.3, 0.5);
+        b.decode(&a.encode()).unwrap();
+        assert_eq!(format!("{:?}", a.maps()), format!("{:?}", b.maps()));
+        // Land starts at x = 5: penetration is measured from the shoreline cell at x = 4.5.
+        let pen = a.maps().penetration.unwrap();
+        assert!((pen.2 - (pen.0 - 4.5)).abs() < 1e-9, "{pen:?}");
+        let mut c = Inundation::new(&dem, 0.0, 2.0, 1.3, 0.5);
+        let e = c.decode(&a.encode()).unwrap_err().to_string();
+        assert!(e.contains("inundation"), "{e}");
+        assert!(c.decode(b"garbage").is_err());
+    }
+}

@@ -1,0 +1,404 @@
+//! End-of-run products: the inundation grids (ESRI ASCII in the DEM's map coordinates, PNG
+//! maps), the paper's figures as PNGs and `report.md` with the run's key numbers.
+
+use crate::gauges_csv::read_gauges_csv;
+use crate::plot::{heat_map, line_chart, Raster, Series};
+use crate::{OutputSink, WriteError};
+use runup_state::InundationMaps;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Size of the line charts [px].
+pub const CHART_SIZE: (u32, u32) = (900, 500);
+/// Size of the inundation maps [px].
+pub const MAP_SIZE: (u32, u32) = (800, 900);
+
+/// The layers written for the inundation maps: (file stem, title, unit label).
+pub const INUNDATION_LAYERS: [(&str, &str, &str); 4] = [
+    ("inundation_max_depth", "Maximum flow depth", "depth [m]"),
+    ("inundation_max_speed", "Maximum speed", "speed [m/s]"),
+    ("inundation_arrival", "First arrival time", "time [s]"),
+    ("inundation_time_wet", "Total time wet", "time [s]"),
+];
+
+fn layer(m: &InundationMaps, k: usize) -> &[f64] {
+    match k {
+        0 => &m.max_depth,
+        1 => &m.max_speed,
+        2 => &m.arrival,
+        _ => &m.time_wet,
+    }
+}
+
+/// Writes the inundation maps into `dir`: for each of [`INUNDATION_LAYERS`] an ESRI ASCII grid
+/// `STEM.asc` in the DEM's map coordinates (NODATA −9999 where not land or never wet; values to
+/// 0.001) and a PNG map `STEM.png` of [`MAP_SIZE`]. Returns the files written.
+pub fn write_inundation_files(dir: &Path, m: &InundationMaps) -> Result<Vec<PathBuf>, WriteError> {
+    let mut files = Vec::new();
+    let corner = (
+        m.origin.0 + m.x0 - m.cell / 2.0,
+        m.origin.1 + m.y0 - m.cell / 2.0,
+    );
+    for (k, (stem, title, unit)) in INUNDATION_LAYERS.iter().enumerate() {
+        let values = layer(m, k);
+        let grid = runup_dem::Dem {
+            ncols: m.ncols,
+            nrows: m.nrows,
+            cell: m.cell,
+            x0: m.x0,
+            y0: m.y0,
+            origin: m.origin,
+            z: values.to_vec(),
+        };
+        let asc = dir.join(format!("{stem}.asc"));
+        let mut text = Vec::new();
+        runup_dem::write_esri_ascii(&grid, &mut text).map_err(|e| WriteError::io(&asc, e))?;
+        crate::write_atomic(&asc, &text)?;
+        files.push(asc);
+        let png = dir.join(format!("{stem}.png"));
+        let raster = Raster {
+            ncols: m.ncols,
+            nrows: m.nrows,
+            cell: m.cell,
+            corner,
+            values,
+        };
+        heat_map(
+            &png,
+            MAP_SIZE,
+            &format!("{title} (t ≤ {:.1} s)", m.sim_time),
+            ("easting [m]", "northing [m]"),
+            unit,
+            &raster,
+        )?;
+        files.push(png);
+    }
+    Ok(files)
+}
+
+/// Writes the inundation files when the maps arrive (on the writer thread).
+#[derive(Debug)]
+pub struct InundationFiles {
+    dir: PathBuf,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+impl InundationFiles {
+    /// Files go into `dir`.
+    pub fn new(dir: impl Into<PathBuf>) -> Self {
+        Self {
+            dir: dir.into(),
+            files: Vec::new(),
+        }
+    }
+}
+
+impl OutputSink for InundationFiles {
+    fn inundation(&mut self, maps: &InundationMaps) -> Result<(), WriteError> {
+        self.files = write_inundation_files(&self.dir, maps)?;
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<(), WriteError> {
+        Ok(())
+    }
+}
+
+/// What the report needs besides the files in the output folder.
+#[derive(Debug, Clone)]
+pub struct ReportInput {
+    /// Scene name.
+    pub scene: String,
+    /// Still-water level [m].
+    pub sea_level: f64,
+    /// Fluid particles at the start.
+    pub fluid_initial: u64,
+    /// The inundation maps, if computed.
+    pub inundation: Option<InundationMaps>,
+}
+
+/// Columns of `diagnostics.csv` by header name.
+struct Table {
+    names: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    fn read(path: &Path) -> Result<Self, WriteError> {
+        let text = std::fs::read_to_string(path).map_err(|e| WriteError::io(path, e))?;
+        let mut lines = text.lines();
+        let names: Vec<String> = lines
+            .next()
+            .unwrap_or_default()
+            .split(',')
+            .map(str::to_string)
+            .collect();
+        let rows = lines
+            .map(|l| {
+                l.split(',')
+                    .map(|c| c.parse::<f64>().unwrap_or(f64::NAN))
+                    .collect::<Vec<_>>()
+            })
+            .filter(|r| r.len() == names.len())
+            .collect();
+        Ok(Self { names, rows })
+    }
+
+    fn col(&self, name: &str) -> Vec<f64> {
+        match self.names.iter().position(|n| n == name) {
+            Some(i) => self.rows.iter().map(|r| r[i]).collect(),
+            None => vec![f64::NAN; self.rows.len()],
+        }
+    }
+
+    fn series(&self, label: &str, x: &str, y: &str, scale: f64) -> Series {
+        Series {
+            label: label.into(),
+            points: self
+                .col(x)
+                .into_iter()
+                .zip(self.col(y))
+                .map(|(a, b)| (a, b * scale))
+                .collect(),
+        }
+    }
+}
+
+/// A gauge's first arrival: the first time |η − η₀| reaches 10 % of its largest departure
+/// from η₀ (η₀ its first reading; for a gauge dry at first, the first time it is wet).
+fn gauge_arrival(rows: &[[f64; 5]]) -> Option<f64> {
+    let first = rows.first()?;
+    if first[1].is_nan() {
+        return rows.iter().find(|r| r[1].is_finite()).map(|r| r[0]);
+    }
+    let eta0 = first[1];
+    let max = rows
+        .iter()
+        .filter(|r| r[1].is_finite())
+        .map(|r| (r[1] - eta0).abs())
+        .fold(0.0, f64::max);
+    if max <= 0.0 {
+        return None;
+    }
+    rows.iter()
+        .find(|r| r[1].is_finite() && (r[1] - eta0).abs() >= 0.1 * max)
+        .map(|r| r[0])
+}
+
+/// Writes the figures (`energy.png` — the paper's Fig. 4, `wave_speed.png` — Fig. 5,
+/// `energy_budget.png`, `gauges.png` when there are gauges) of [`CHART_SIZE`] from the output
+/// folder's `diagnostics.csv` and `gauges.csv` (whole runs, resumed parts included), and
+/// `report.md` linking them and the inundation maps with the key numbers. Returns the path of
+/// `report.md`.
+pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteError> {
+    let d = Table::read(&dir.join("diagnostics.csv"))?;
+    let mj = 1e-6;
+    line_chart(
+        &dir.join("energy.png"),
+        CHART_SIZE,
+        "Fluid energy (Fig. 4)",
+        "time [s]",
+        "energy [MJ]",
+        &[
+            d.series("kinetic", "sim_time", "kinetic_energy", mj),
+            d.series("potential", "sim_time", "potential_energy", mj),
+            d.series("total", "sim_time", "total_energy", mj),
+        ],
+    )?;
+    line_chart(
+        &dir.join("wave_speed.png"),
+        CHART_SIZE,
+        "Average wave speed sqrt(2 KE / M) (Fig. 5)",
+        "time [s]",
+        "speed [m/s]",
+        &[d.series("wave speed", "sim_time", "wave_speed", 1.0)],
+    )?;
+    line_chart(
+        &dir.join("energy_budget.png"),
+        CHART_SIZE,
+        "Energy budget",
+        "time [s]",
+        "energy [MJ]",
+        &[
+            d.series("paddle work", "sim_time", "paddle_work", mj),
+            d.series("dissipated", "sim_time", "dissipated", mj),
+            d.series("internal", "sim_time", "internal_energy", mj),
+            d.series("residual", "sim_time", "budget_residual", mj),
+        ],
+    )?;
+    let gauges_path = dir.join("gauges.csv");
+    let gauges = if gauges_path.exists() {
+        read_gauges_csv(&gauges_path)?
+    } else {
+        Vec::new()
+    };
+    if !gauges.is_empty() {
+        let series: Vec<Series> = gauges
+            .iter()
+            .map(|(name, rows)| Series {
+                label: name.clone(),
+                points: rows.iter().map(|r| (r[0], r[1])).collect(),
+            })
+            .collect();
+        line_chart(
+            &dir.join("gauges.png"),
+            CHART_SIZE,
+            "Wave gauges: free-surface elevation",
+            "time [s]",
+            "elevation [m]",
+            &series,
+        )?;
+    }
+
+    let last = |name: &str| d.col(name).last().copied().unwrap_or(f64::NAN);
+    let max = |name: &str| d.col(name).into_iter().fold(f64::NAN, f64::max);
+    let mut r = String::new();
+    let w = &mut r;
+    // Writing into a String cannot fail.
+    let _ = writeln!(w, "# runup report: {}\n", input.scene);
+    let _ = writeln!(
+        w,
+        "Simulated to t = {:.3} s ({} diagnostics rows).\n",
+        last("sim_time"),
+        d.rows.len()
+    );
+    let _ = writeln!(w, "## Inundation\n");
+    match &input.inundation {
+        None => {
+            let _ = writeln!(
+                w,
+                "No inundation maps (the scene has no DEM, or they are off).\n"
+            );
+        }
+        Some(m) => {
+            let to_map = |x: f64, y: f64| (x + m.origin.0, y + m.origin.1);
+            match m.runup {
+                Some((x, y, z)) => {
+                    let (e, n) = to_map(x, y);
+                    let _ = writeln!(
+                        w,
+                        "- **Max runup: {:.2} m** above still water ({z:.2} m elevation) at \
+                         map ({e:.1}, {n:.1}), local ({x:.1}, {y:.1})",
+                        z - input.sea_level
+                    );
+                }
+                None => {
+                    let _ = writeln!(w, "- **Max runup:** no land cell was wet");
+                }
+            }
+            if let Some((x, y, dist)) = m.penetration {
+                let (e, n) = to_map(x, y);
+                let _ = writeln!(
+                    w,
+                    "- **Max inland penetration: {dist:.1} m** from the initial shoreline, at \
+                     map ({e:.1}, {n:.1})"
+                );
+            }
+            let land = m.land.iter().filter(|&&l| l).count();
+            let wet: Vec<f64> = m
+                .arrival
+                .iter()
+                .copied()
+                .filter(|a| a.is_finite())
+                .collect();
+            let first = wet.iter().copied().fold(f64::NAN, f64::min);
+            let area = wet.len() as f64 * m.cell * m.cell;
+            let _ = writeln!(
+                w,
+                "- Land cells wet: {} of {land} ({:.3} km² flooded; grid {}×{} cells of {} m)",
+                wet.len(),
+                area * 1e-6,
+                m.ncols,
+                m.nrows,
+                m.cell
+            );
+            if first.is_finite() {
+                let _ = writeln!(w, "- First arrival on land: t = {first:.2} s");
+            }
+            let md = m.max_depth.iter().copied().fold(f64::NAN, f64::max);
+            let ms = m.max_speed.iter().copied().fold(f64::NAN, f64::max);
+            if md.is_finite() {
+                let _ = writeln!(
+                    w,
+                    "- Largest flow depth on land {md:.2} m; largest speed on land {ms:.2} m/s"
+                );
+            }
+            let _ = writeln!(w);
+            for (stem, title, _) in INUNDATION_LAYERS {
+                let _ = writeln!(w, "![{title}]({stem}.png) ([grid]({stem}.asc))\n");
+            }
+        }
+    }
+    if !gauges.is_empty() {
+        let _ = writeln!(w, "## Gauges\n");
+        let _ = writeln!(
+            w,
+            "| gauge | arrival [s] | max η [m] | min η [m] |\n|---|---|---|---|"
+        );
+        for (name, rows) in &gauges {
+            let etas = rows.iter().map(|r| r[1]).filter(|e| e.is_finite());
+            let hi = etas.clone().fold(f64::NAN, f64::max);
+            let lo = etas.fold(f64::NAN, f64::min);
+            let arr = gauge_arrival(rows).map_or("—".to_string(), |t| format!("{t:.2}"));
+            let _ = writeln!(w, "| {name} | {arr} | {hi:.3} | {lo:.3} |");
+        }
+        let _ = writeln!(
+            w,
+            "\nArrival: the first time |η − η₀| reaches 10 % of the gauge's largest departure \
+             from its first reading η₀.\n\n![Gauges](gauges.png)\n"
+        );
+    }
+    let _ = writeln!(w, "## Energy budget\n");
+    let (wk, dis) = (last("paddle_work"), last("dissipated"));
+    let e_end = last("kinetic_energy") + last("potential_energy") + last("internal_energy");
+    let e_start = d
+        .rows
+        .first()
+        .map(|row| {
+            let at = |n: &str| d.names.iter().position(|c| c == n).map_or(0.0, |i| row[i]);
+            at("kinetic_energy") + at("potential_energy") + at("internal_energy")
+        })
+        .unwrap_or(f64::NAN);
+    let _ = writeln!(w, "- Paddle work: {:.4e} J", wk);
+    let _ = writeln!(
+        w,
+        "- Energy at the end relative to the start (KE + PE + internal): {:.4e} J; kinetic \
+         {:.4e} J, potential {:.4e} J, internal {:.4e} J",
+        e_end - e_start,
+        last("kinetic_energy"),
+        last("potential_energy"),
+        last("internal_energy")
+    );
+    let _ = writeln!(
+        w,
+        "- Dissipated by viscosity: {:.4e} J (rate at the end {:.4e} W)",
+        dis,
+        last("dissipation_rate")
+    );
+    let scale = if wk > 0.0 { wk } else { f64::NAN };
+    let _ = writeln!(
+        w,
+        "- Budget residual |E(0) + W − D − E(t)|: {:.4e} J at the end ({:.2} % of the paddle \
+         work), largest {:.4e} J ({:.2} %)",
+        last("budget_residual"),
+        100.0 * last("budget_residual") / scale,
+        max("budget_residual"),
+        100.0 * max("budget_residual") / scale
+    );
+    let lost = last("lost_particles");
+    let _ = writeln!(
+        w,
+        "- Particles lost: {lost} of {} ({:.1} %); the energy they carried off is in the residual\n",
+        input.fluid_initial,
+        100.0 * lost / input.fluid_initial.max(1) as f64
+    );
+    let _ = writeln!(
+        w,
+        "![Energy (Fig. 4)](energy.png)\n\n![Wave speed (Fig. 5)](wave_speed.png)\n\n\
+         ![Energy budget](energy_budget.png)"
+    );
+    let path = dir.join("report.md");
+    crate::write_atomic(&path, r.as_bytes())?;
+    Ok(path)
+}
