@@ -242,19 +242,27 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let gauges = Gauges::new(&scene.diagnostics.gauges, prepared.dem.as_ref(), h, dp)
         .map_err(|e| anyhow!("{}: {e}", prepared.name))?;
     let inu_cfg = &scene.diagnostics.inundation;
-    let inundation = prepared
-        .dem
-        .as_ref()
-        .filter(|_| inu_cfg.enabled)
-        .map(|dem| {
-            Inundation::new(
-                dem,
-                scene.particles.sea_level,
-                inu_cfg.cell.unwrap_or(dem.cell),
-                h,
-                inu_cfg.wet_depth.unwrap_or(0.5 * dp),
-            )
-        });
+    // The ground the maps cover: the DEM (land above sea level), or a tank's floor (z = 0,
+    // all of it counted as land, cells of dp by default).
+    let floor = scene.particles.tank.as_ref().map(|t| {
+        let cell = inu_cfg.cell.unwrap_or(dp);
+        let n = |l: f64| ((l / cell).floor() as usize).max(1);
+        runup_dem::Dem::from_fn(n(t.size[0]), n(t.size[1]), cell, |_, _| 0.0)
+    });
+    let ground = match (&prepared.dem, &floor) {
+        (Some(dem), _) => Some((dem, scene.particles.sea_level)),
+        (None, Some(f)) => Some((f, f64::NEG_INFINITY)),
+        (None, None) => None,
+    };
+    let inundation = ground.filter(|_| inu_cfg.enabled).map(|(dem, sea)| {
+        Inundation::new(
+            dem,
+            sea,
+            inu_cfg.cell.unwrap_or(dem.cell),
+            h,
+            inu_cfg.wet_depth.unwrap_or(0.5 * dp),
+        )
+    });
     let has_gauges = !gauges.is_empty();
     let mut stage = Stage::new(diagnostics, gauges, inundation, intervals);
     if let Some(c) = &resume {

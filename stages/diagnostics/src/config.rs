@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 /// gauges = [ { name = "bay", xy = [1500.0, 3100.0] },
 ///            { name = "harbour", xy = [381000.0, 6354000.0], frame = "map" } ]
 ///
-/// [diagnostics.inundation]                    # coasts only (needs the DEM)
+/// [diagnostics.inundation]                    # over the DEM (or a tank's floor)
 /// enabled = true
 /// cell = 20.0                                 # default: the DEM's cell size
 /// interval = 0.5                              # default run.diagnostics_interval
@@ -58,9 +58,9 @@ pub struct GaugeConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InundationConfig {
-    /// Compute the inundation maps (when the scene has a DEM). Default true.
+    /// Compute the inundation maps (over the DEM, or a tank's floor). Default true.
     pub enabled: bool,
-    /// Grid cell size [m]. Default: the DEM's cell size.
+    /// Grid cell size [m]. Default: the DEM's cell size (a tank: dp).
     pub cell: Option<f64>,
     /// Interval between samples [s]. Default: the diagnostics interval.
     pub interval: Option<f64>,

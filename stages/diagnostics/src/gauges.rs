@@ -4,8 +4,9 @@
 //! above its bed, Σ_j V_j W₂(r_xy) over fluid with z_j ≥ bed (V = m/ρ, W₂ the 2D cubic
 //! spline), is at least dp/2 deep; an isolated spray particle gives ≈ 0.27·dp. Along the
 //! vertical through a wet gauge the filled fraction φ(z) = Σ_j V_j W(|r − r_j|) (the SPH
-//! interpolant of 1 over fluid *and* boundary particles, cubic spline, support 2h — counting
-//! the bed's particles keeps φ near 1 in the thin first fluid layers over the bed) is sampled
+//! interpolant of 1 over fluid particles and the boundary particles at or below the bed, cubic
+//! spline, support 2h — counting the bed's particles keeps φ near 1 in the thin first fluid
+//! layers over the bed, and leaving out walls above it keeps them from reading as water) is sampled
 //! every dp/8 upward from the bed. The surface is the first height where φ falls below ½ after
 //! having reached ½, located by linear interpolation between samples. Water above a gap (spray,
 //! a splash sheet) is not connected to the bed through φ ≥ ½ and is ignored. φ = ½ is where the
@@ -118,9 +119,13 @@ impl Gauges {
         // Particles within the kernel support horizontally: (dx, dy, z, volume, vx, vy, fluid).
         let mut near = Vec::new();
         for i in 0..p.len() {
+            let fluid = p.kind[i] == Kind::Fluid;
+            // Boundary particles fill the bed, not what is above it (a wall next to the gauge).
+            if !fluid && p.pos[i].z > g.bed + 1e-9 * (1.0 + g.bed.abs()) {
+                continue;
+            }
             let (dx, dy) = (p.pos[i].x - g.x, p.pos[i].y - g.y);
             if dx * dx + dy * dy < support * support {
-                let fluid = p.kind[i] == Kind::Fluid;
                 let q = (dx, dy, p.pos[i].z, p.mass[i] / p.rho[i]);
                 near.push((q, p.vel[i].x, p.vel[i].y, fluid));
             }
