@@ -191,7 +191,7 @@ fn main_inner(cli: Cli) -> Result<()> {
                 s.frames_written, s.frames_skipped, s.particles_lost
             );
             println!(
-                "outputs: {0}/diagnostics.csv {0}/run.mcap {0}/summary.json",
+                "outputs: {0}/diagnostics.csv {0}/run.mcap {0}/summary.json {0}/report.md",
                 out.display()
             );
         }

@@ -246,7 +246,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     // all of it counted as land, cells of dp by default).
     let floor = scene.particles.tank.as_ref().map(|t| {
         let cell = inu_cfg.cell.unwrap_or(dp);
-        let n = |l: f64| ((l / cell).floor() as usize).max(1);
+        let n = |l: f64| ((l / cell + 1e-9).floor() as usize).max(1);
         runup_dem::Dem::from_fn(n(t.size[0]), n(t.size[1]), cell, |_, _| 0.0)
     });
     let ground = match (&prepared.dem, &floor) {

@@ -8,7 +8,10 @@ Usage: check_mcap.py RUN_DIR
   (`mcap-protobuf-support` + `foxglove-schemas-protobuf`) and checks stride and point count;
 - validates every /diagnostics message against the JSON Schema stored in the log;
 - compares the /diagnostics messages with RUN_DIR/diagnostics.csv row by row and the message
-  counts with RUN_DIR/summary.json.
+  counts with RUN_DIR/summary.json;
+- validates every /gauges message against its JSON Schema and compares it with
+  RUN_DIR/gauges.csv; decodes /inundation into the official foxglove.Grid class and checks its
+  size against RUN_DIR/inundation_max_depth.asc.
 Exits non-zero with a message on the first mismatch.
 """
 import csv
@@ -19,6 +22,7 @@ from pathlib import Path
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 from foxglove_schemas_protobuf.PointCloud_pb2 import PointCloud
+from foxglove_schemas_protobuf.Grid_pb2 import Grid
 
 
 def fail(msg):
@@ -29,8 +33,12 @@ def fail(msg):
 def check_schema(value, schema, path="$"):
     """A small JSON Schema check: type, required, enum, properties (what runup's schema uses)."""
     t = schema.get("type")
-    types = {"number": (int, float), "integer": (int,), "string": (str,), "object": (dict,)}
-    if t in types and (not isinstance(value, types[t]) or isinstance(value, bool)):
+    types = {"number": (int, float), "integer": (int,), "string": (str,), "object": (dict,),
+             "null": (type(None),)}
+    allowed = t if isinstance(t, list) else [t]
+    if all(a in types for a in allowed) and (
+        not any(isinstance(value, types[a]) for a in allowed) or isinstance(value, bool)
+    ):
         fail(f"{path}: {value!r} is not of type {t}")
     if "enum" in schema and value not in schema["enum"]:
         fail(f"{path}: {value!r} not in {schema['enum']}")
@@ -49,6 +57,8 @@ def main():
     rows = list(csv.DictReader(open(run / "diagnostics.csv")))
     counts = {}
     diags = []
+    gauges = []
+    grids = []
     with open(run / "run.mcap", "rb") as f:
         reader = make_reader(f, validate_crcs=True)
         stats = reader.get_summary().statistics
@@ -74,6 +84,12 @@ def main():
                 if abs(rec["sim_time"] * 1e9 - message.log_time) > 1.0:
                     fail(f"/diagnostics log_time {message.log_time} != sim_time {rec['sim_time']}")
                 diags.append(rec)
+            elif channel.topic == "/gauges":
+                rec = json.loads(message.data)
+                check_schema(rec, json.loads(schema.data))
+                gauges.append(rec)
+            elif channel.topic == "/inundation":
+                grids.append(Grid.FromString(message.data))
     if counts.get("/particles", 0) != summary["frames_written"]:
         fail(f"{counts.get('/particles', 0)} /particles messages, summary says {summary['frames_written']}")
     if len(diags) != len(rows) or len(rows) != summary["diagnostics_rows"]:
@@ -82,9 +98,35 @@ def main():
         for key in ("sim_time", "kinetic_energy", "potential_energy", "wave_speed"):
             if float(row[key]) != rec[key]:
                 fail(f"{key}: CSV {row[key]} != MCAP {rec[key]}")
+    gauge_csv = run / "gauges.csv"
+    if gauge_csv.exists():
+        grows = list(csv.DictReader(open(gauge_csv)))
+        flat = [(g["sim_time"], name, v) for g in gauges for name, v in g.items() if name != "sim_time"]
+        if len(flat) != len(grows):
+            fail(f"{len(flat)} gauge readings in /gauges, {len(grows)} rows in gauges.csv")
+        by_key = {(float(r["sim_time"]), r["gauge"]): r for r in grows}
+        for t, name, v in flat:
+            row = by_key.get((t, name))
+            if row is None:
+                fail(f"/gauges {name} at {t} is not in gauges.csv")
+            eta = float(row["eta"])
+            same = (v["eta"] is None and eta != eta) or v["eta"] == eta
+            if not same or float(row["u"]) != v["u"] or float(row["depth"]) != v["depth"]:
+                fail(f"gauges.csv row {row} != /gauges {name} at {t}: {v}")
+    asc = run / "inundation_max_depth.asc"
+    if asc.exists():
+        header = dict(line.split() for line in asc.read_text().splitlines()[:6])
+        if len(grids) != 1:
+            fail(f"{len(grids)} /inundation messages, expected 1")
+        grid = grids[0]
+        nrows = len(grid.data) // grid.row_stride
+        if grid.column_count != int(header["ncols"]) or nrows != int(header["nrows"]):
+            fail(f"/inundation is {grid.column_count}x{nrows}, the grid file {header['ncols']}x{header['nrows']}")
+        if [f.name for f in grid.fields][:4] != ["max_depth", "max_speed", "arrival", "time_wet"]:
+            fail(f"/inundation fields {[f.name for f in grid.fields]}")
     if stats.message_count != sum(counts.values()):
         fail(f"statistics say {stats.message_count} messages, read {sum(counts.values())}")
-    print(f"check_mcap: ok: {counts} (CRCs validated, PointClouds decoded, diagnostics schema-valid)")
+    print(f"check_mcap: ok: {counts} (CRCs validated, PointClouds and Grid decoded, diagnostics and gauges schema-valid)")
 
 
 if __name__ == "__main__":

@@ -57,8 +57,9 @@ impl Inundation {
         let (cx, cy) = (dem.x0 - dem.cell / 2.0, dem.y0 - dem.cell / 2.0);
         let width = dem.ncols as f64 * dem.cell;
         let height = dem.nrows as f64 * dem.cell;
-        let ncols = ((width / cell).floor() as usize).max(1);
-        let nrows = ((height / cell).floor() as usize).max(1);
+        // Whole cells (a grid of the DEM's own cell size matches it exactly).
+        let ncols = ((width / cell + 1e-9).floor() as usize).max(1);
+        let nrows = ((height / cell + 1e-9).floor() as usize).max(1);
         let (x0, y0) = (cx + cell / 2.0, cy + cell / 2.0);
         let (xmin, xmax, ymin, ymax) = dem.extent();
         let mut ground = Vec::with_capacity(ncols * nrows);

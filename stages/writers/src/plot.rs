@@ -32,6 +32,26 @@ pub fn register_fonts() {
     });
 }
 
+/// A short tick label: up to 4 significant digits, exponent form for very large or small
+/// magnitudes.
+fn tick(v: f64) -> String {
+    let a = v.abs();
+    if a < 1e-12 {
+        // Zero up to rounding of the tick positions.
+        "0".into()
+    } else if !(1e-3..1e5).contains(&a) {
+        format!("{v:.2e}")
+    } else {
+        let s = format!("{v:.3}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        if s == "-0" {
+            "0".into()
+        } else {
+            s.to_string()
+        }
+    }
+}
+
 /// One line of a [`line_chart`].
 #[derive(Debug, Clone)]
 pub struct Series {
@@ -94,6 +114,8 @@ pub fn line_chart(
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
+        .y_label_formatter(&|v| tick(*v))
+        .x_label_formatter(&|v| tick(*v))
         .label_style((FONT, 13))
         .draw()
         .map_err(|e| err(e.to_string()))?;
@@ -123,7 +145,8 @@ pub fn line_chart(
 }
 
 /// A regular grid of values for [`heat_map`]: `ncols × nrows` cells, row-major from the south
-/// row, cell (0, 0) with its lower-left corner at `corner`. NaN cells are drawn grey.
+/// row, cell (0, 0) with its lower-left corner at `corner`. NaN cells are drawn sand where
+/// `land` is true (dry land) and pale blue where it is false (sea); grey without a mask.
 #[derive(Debug, Clone)]
 pub struct Raster<'a> {
     /// Cell columns.
@@ -136,6 +159,8 @@ pub struct Raster<'a> {
     pub corner: (f64, f64),
     /// The values.
     pub values: &'a [f64],
+    /// Which cells are land, for the colour of NaN cells.
+    pub land: Option<&'a [bool]>,
 }
 
 /// Viridis-like colour of `t` ∈ [0, 1].
@@ -206,14 +231,18 @@ pub fn heat_map(
         .draw()
         .map_err(|e| err(e.to_string()))?;
     let grey = RGBColor(215, 215, 215);
+    let sand = RGBColor(236, 224, 200);
+    let sea = RGBColor(205, 225, 245);
     let cells = (0..raster.nrows).flat_map(|r| (0..raster.ncols).map(move |c| (c, r)));
     chart
         .draw_series(cells.map(|(c, r)| {
-            let v = raster.values[r * raster.ncols + c];
-            let fill = if v.is_finite() {
-                colour((v - lo) / (hi - lo))
-            } else {
-                grey
+            let k = r * raster.ncols + c;
+            let v = raster.values[k];
+            let fill = match (v.is_finite(), raster.land.map(|l| l[k])) {
+                (true, _) => colour((v - lo) / (hi - lo)),
+                (false, Some(true)) => sand,
+                (false, Some(false)) => sea,
+                (false, None) => grey,
             };
             let (cx, cy) = (x0 + c as f64 * raster.cell, y0 + r as f64 * raster.cell);
             Rectangle::new(
@@ -323,6 +352,7 @@ mod tests {
             cell: 10.0,
             corner: (1000.0, 2000.0),
             values: &values,
+            land: None,
         };
         heat_map(&path, (700, 500), "test", ("x [m]", "y [m]"), "v", &raster).unwrap();
         let bytes = std::fs::read(&path).unwrap();

@@ -62,6 +62,7 @@ pub fn write_inundation_files(dir: &Path, m: &InundationMaps) -> Result<Vec<Path
             cell: m.cell,
             corner,
             values,
+            land: Some(&m.land),
         };
         heat_map(
             &png,
@@ -193,13 +194,34 @@ fn gauge_arrival(rows: &[[f64; 5]]) -> Option<f64> {
 /// `report.md`.
 pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteError> {
     let d = Table::read(&dir.join("diagnostics.csv"))?;
-    let mj = 1e-6;
+    // The SI prefix that keeps the energies' tick labels short.
+    let top = [
+        "kinetic_energy",
+        "potential_energy",
+        "total_energy",
+        "paddle_work",
+    ]
+    .iter()
+    .flat_map(|c| d.col(c))
+    .filter(|v| v.is_finite())
+    .fold(0.0, |m: f64, v| m.max(v.abs()));
+    let (mj, unit) = [
+        (1e15, "PJ"),
+        (1e12, "TJ"),
+        (1e9, "GJ"),
+        (1e6, "MJ"),
+        (1e3, "kJ"),
+    ]
+    .into_iter()
+    .find(|&(s, _)| top >= s)
+    .map_or((1.0, "J"), |(s, u)| (1.0 / s, u));
+    let energy_label = format!("energy [{unit}]");
     line_chart(
         &dir.join("energy.png"),
         CHART_SIZE,
         "Fluid energy (Fig. 4)",
         "time [s]",
-        "energy [MJ]",
+        &energy_label,
         &[
             d.series("kinetic", "sim_time", "kinetic_energy", mj),
             d.series("potential", "sim_time", "potential_energy", mj),
@@ -219,7 +241,7 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteErr
         CHART_SIZE,
         "Energy budget",
         "time [s]",
-        "energy [MJ]",
+        &energy_label,
         &[
             d.series("paddle work", "sim_time", "paddle_work", mj),
             d.series("dissipated", "sim_time", "dissipated", mj),
@@ -273,14 +295,27 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteErr
         }
         Some(m) => {
             let to_map = |x: f64, y: f64| (x + m.origin.0, y + m.origin.1);
+            // Coordinates to 0.1 m on a coast, 4 significant digits in a small tank.
+            let c = |v: f64| {
+                if v.abs() >= 100.0 {
+                    format!("{v:.1}")
+                } else {
+                    format!("{v:.4}")
+                }
+            };
             match m.runup {
                 Some((x, y, z)) => {
                     let (e, n) = to_map(x, y);
                     let _ = writeln!(
                         w,
-                        "- **Max runup: {:.2} m** above still water ({z:.2} m elevation) at \
-                         map ({e:.1}, {n:.1}), local ({x:.1}, {y:.1})",
-                        z - input.sea_level
+                        "- **Max runup: {} m** above still water ({} m elevation) at map ({}, \
+                         {}), local ({}, {})",
+                        c(z - input.sea_level),
+                        c(z),
+                        c(e),
+                        c(n),
+                        c(x),
+                        c(y)
                     );
                 }
                 None => {
@@ -291,8 +326,11 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteErr
                 let (e, n) = to_map(x, y);
                 let _ = writeln!(
                     w,
-                    "- **Max inland penetration: {dist:.1} m** from the initial shoreline, at \
-                     map ({e:.1}, {n:.1})"
+                    "- **Max inland penetration: {} m** from the initial shoreline, at map \
+                     ({}, {})",
+                    c(dist),
+                    c(e),
+                    c(n)
                 );
             }
             let land = m.land.iter().filter(|&&l| l).count();
@@ -304,11 +342,15 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteErr
                 .collect();
             let first = wet.iter().copied().fold(f64::NAN, f64::min);
             let area = wet.len() as f64 * m.cell * m.cell;
+            let area = if area >= 1e5 {
+                format!("{:.3} km²", area * 1e-6)
+            } else {
+                format!("{area:.4} m²")
+            };
             let _ = writeln!(
                 w,
-                "- Land cells wet: {} of {land} ({:.3} km² flooded; grid {}×{} cells of {} m)",
+                "- Land cells wet: {} of {land} ({area} flooded; grid {}×{} cells of {} m)",
                 wet.len(),
-                area * 1e-6,
                 m.ncols,
                 m.nrows,
                 m.cell
