@@ -157,3 +157,94 @@ impl Stage {
         Ok(missing)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Frame, GaugeConfig};
+    use runup_dem::Dem;
+    use runup_solver::Tait;
+    use runup_state::{DtLimit, Kind, Particles, Vec3};
+
+    fn snap(time: f64) -> Snapshot {
+        let mut p = Particles::default();
+        for i in 0..4 {
+            let q = Vec3::new(i as f64 + 0.5, 0.5, 0.5);
+            p.push(Kind::Fluid, q, Vec3::zeros(), 1000.0, 1000.0);
+        }
+        Snapshot {
+            step: 0,
+            time,
+            dt: 0.05,
+            dt_limit: DtLimit::Cap,
+            lost: 0,
+            piston_displacement: 0.0,
+            piston_velocity: 0.0,
+            energy: Default::default(),
+            particles: p,
+        }
+    }
+
+    fn stage() -> Stage {
+        let eos = Tait::new(1000.0, 7.0, 10.0);
+        let d = Diagnostics::new(&snap(0.0).particles, 9.81, eos);
+        let g = GaugeConfig {
+            name: "g".into(),
+            xy: [1.0, 0.5],
+            frame: Frame::Local,
+        };
+        let gauges = Gauges::new(&[g], None, 1.3, 1.0).unwrap();
+        let dem = Dem::from_fn(4, 1, 1.0, |_, _| 0.0);
+        let inu = Inundation::new(&dem, -1.0, 1.0, 1.3, 0.5);
+        let iv = Intervals {
+            records: 0.5,
+            gauges: 0.25,
+            inundation: 1.0,
+        };
+        assert_eq!(iv.snapshots(), 0.25);
+        Stage::new(d, gauges, Some(inu), iv)
+    }
+
+    #[test]
+    fn each_product_keeps_its_schedule_and_resumes_it() {
+        let mut s = stage();
+        let mut got = Vec::new();
+        // Snapshots at the first steps at or after every 0.25 s (steps of 0.1 s).
+        for t in [0.0, 0.3, 0.5, 0.8, 1.0, 1.3] {
+            let o = s.process(&snap(t), false);
+            got.push((t, o.record.is_some(), o.gauges.is_some()));
+        }
+        assert_eq!(
+            got,
+            [
+                (0.0, true, true),
+                (0.3, false, true),
+                (0.5, true, true),
+                (0.8, false, true), // gauges: 0.75 s was passed, due once
+                (1.0, true, true),
+                (1.3, false, true),
+            ]
+        );
+        assert!(
+            s.process(&snap(1.35), true).record.is_some(),
+            "the last snapshot"
+        );
+        assert_eq!(s.inundation.as_ref().unwrap().samples(), 2); // 0 and 1 s
+                                                                 // A restored stage continues the schedules and accumulators.
+        let mut r = stage();
+        assert!(r.restore(&s.sections()).unwrap().is_empty());
+        assert_eq!(r.next, s.next);
+        assert_eq!(
+            r.diagnostics.initial_energy(),
+            s.diagnostics.initial_energy()
+        );
+        assert_eq!(r.inundation.as_ref().unwrap().samples(), 2);
+        let mut fresh = stage();
+        assert_eq!(
+            fresh.restore(&[]).unwrap(),
+            [SECTION_DIAGNOSTICS, SECTION_INUNDATION]
+        );
+        let bad = vec![(SECTION_DIAGNOSTICS.to_string(), vec![1, 2, 3])];
+        assert!(fresh.restore(&bad).is_err());
+    }
+}
