@@ -286,6 +286,15 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
             Some(runup_dem::apply(raw, cfg))
         }
     };
+    // Gauges must stand on the DEM: refuse them here, before anything is generated.
+    let dp = scene.particles.fluid_spacing;
+    runup_diagnostics::Gauges::new(
+        &scene.diagnostics.gauges,
+        dem.as_ref(),
+        scene.solver.h_over_dp * dp,
+        dp,
+    )
+    .map_err(|e| anyhow!("{name}: {e}"))?;
     let generated = generate(&scene, dem.as_ref()).map_err(|e| anyhow!("{name}: {e}"))?;
     let derived = runup_solver::derive(&scene.solver, &generated);
     Ok(Prepared {

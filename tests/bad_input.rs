@@ -89,3 +89,32 @@ fn out_of_range_value_is_named_with_its_range() {
         "{err}"
     );
 }
+
+#[test]
+fn diagnostics_keys_and_gauges_off_the_dem_are_named() {
+    let dem = format!("{HEADER}-50 -50 -50\n-50 -50 -50\n");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("terrain.asc"), &dem).unwrap();
+    let scene = dir.path().join("scene.toml");
+    for (extra, want) in [
+        (
+            "[diagnostics.inundation]\ncel = 5.0\n",
+            vec!["diagnostics.inundation", "cel"],
+        ),
+        (
+            "[diagnostics]\ngauges = [ { name = \"far\", xy = [500.0, 5.0] } ]\n",
+            vec!["diagnostics.gauges[0]", "far", "outside the DEM"],
+        ),
+        (
+            "[diagnostics]\ngauges = [ { name = \"a b\", xy = [5.0, 5.0] } ]\n",
+            vec!["diagnostics.gauges[0].name"],
+        ),
+    ] {
+        std::fs::write(&scene, format!("{COAST}\n{extra}")).unwrap();
+        let (code, err) = runup_check(&scene);
+        assert_ne!(code, 0);
+        for w in want {
+            assert!(err.contains(w) && err.contains("scene.toml"), "{w}: {err}");
+        }
+    }
+}
