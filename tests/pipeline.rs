@@ -116,10 +116,12 @@ fn run_writes_a_readable_mcap_and_summary() {
         .filter(|m| m.as_ref().unwrap().channel.topic == "/particles")
         .count() as u64;
     assert_eq!(n_frames, s.frames_written);
+    // One /boundary message and one /inundation grid (over the tank's floor).
     assert_eq!(
         stats.message_count,
-        s.frames_written + s.diagnostics_rows + 1
+        s.frames_written + s.diagnostics_rows + 2
     );
+    assert!(topics.iter().any(|x| x == "/inundation"), "{topics:?}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
             .unwrap();
