@@ -283,7 +283,7 @@ fn main_inner(cli: Cli) -> Result<()> {
                     s.particles_lost
                 ),
                 format!(
-                    "outputs: {0}/diagnostics.csv {0}/run.mcap {0}/summary.json",
+                    "outputs: {0}/diagnostics.csv {0}/run.mcap {0}/summary.json {0}/report.md",
                     out.display()
                 ),
             ];

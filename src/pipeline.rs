@@ -2,35 +2,43 @@
 //! under back-pressure.
 //!
 //! ```text
-//!  solver thread ──(Arc<Snapshot>, bounded, blocking)──▶ diagnostics thread ──(records)──▶ writer thread
-//!        └────────(Arc<Snapshot>, bounded, try_send: skipped when full)─────────────────────▶ writer thread
+//!  solver thread ──(Arc<Snapshot> | Checkpoint, bounded, blocking)──▶ diagnostics thread ──(records,
+//!        │                                                            │  gauges, inundation)──▶ writer thread
+//!        │                                                            └──(Checkpoint + sections)──▶ checkpoint thread
+//!        └────────(Arc<Snapshot>, bounded, try_send: skipped when full)──────────────────────────▶ writer thread
 //! ```
 //! - The solver owns the particles. At each diagnostics instant it sends a snapshot that is
 //!   never dropped (the send blocks only if the diagnostics stage is `DIAG_QUEUE` snapshots
-//!   behind; such waits are counted and timed in the summary). At each frame instant it
-//!   offers a snapshot to the writer with `try_send`: if the writer is behind, the frame is
-//!   skipped and counted.
-//! - The diagnostics thread turns snapshots into records; the writer thread writes records to
-//!   every sink (CSV, MCAP, extras) and frames to the sinks that take frames (MCAP, the
-//!   `--frames` stream, VTU). Every sink gets the same frames: one skipped is skipped in all.
+//!   behind; the time spent waiting is reported). At each frame instant it offers a snapshot
+//!   to the writer with `try_send`: if the writer is behind, the frame is skipped and counted.
+//! - The diagnostics thread turns snapshots into records, gauge samples and inundation
+//!   accumulators (each on its own schedule); the writer thread writes them to every sink (CSV,
+//!   MCAP, extras) and frames to the sinks that take frames. At the end the diagnostics thread
+//!   hands the inundation maps to the writer, and the main thread writes the figures and
+//!   `report.md`.
+//! - Checkpoints travel from the solver through the diagnostics thread, in order with the
+//!   snapshots, so the diagnostics stage attaches its accumulators as of the same step; it
+//!   forwards them to the checkpoint thread. The solver never waits for a checkpoint: while one
+//!   is still on its way or being written, the next is deferred.
 //! - The `--frames` stream is detachable: if its reader goes away (broken pipe), streaming
-//!   stops with a warning and the run goes on.
+//!   stops with a warning and the run goes on. Every frame sink (MCAP, the stream, VTU) gets
+//!   the same frames: one skipped is skipped in all.
 //! - Shutdown: the solver drops its senders when done; each stage drains and ends; the first
 //!   error of any stage ends the run with that error.
 
 use crate::scene::Prepared;
 use anyhow::{anyhow, Context, Result};
 use crossbeam_channel::{bounded, select, Receiver, TrySendError};
-use runup_diagnostics::Diagnostics;
+use runup_diagnostics::{Diagnostics, Gauges, Inundation, Stage};
 use runup_solver::{IntegratorState, SlotRates, Solver};
-use runup_state::{Checkpoint, DiagnosticsRecord, Kind, Snapshot};
+use runup_state::{Checkpoint, DiagnosticsRecord, GaugeSample, InundationMaps, Kind, Snapshot};
 use runup_writers::{
-    CheckpointWriter, DiagnosticsCsv, McapLog, McapOptions, OutputSink, PistonBox, TerrainMesh,
-    VtuSeries, WriteError,
+    CheckpointWriter, DiagnosticsCsv, GaugesCsv, InundationFiles, McapLog, McapOptions, OutputSink,
+    PistonBox, TerrainMesh, VtuSeries, WriteError,
 };
 use serde::Serialize;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -175,6 +183,21 @@ pub fn cpu_time() -> f64 {
     t(u.ru_utime) + t(u.ru_stime)
 }
 
+/// What the solver thread sends the diagnostics thread, in step order.
+enum ToDiagnostics {
+    /// A snapshot at a sampling instant; `last`: the run's final one.
+    Snapshot { snap: Arc<Snapshot>, last: bool },
+    /// A checkpoint on its way to the checkpoint thread; the stage attaches its sections.
+    Checkpoint(Box<Checkpoint>),
+}
+
+/// What the diagnostics thread sends the writer thread (never skipped).
+enum FromDiagnostics {
+    Record(DiagnosticsRecord),
+    Gauges(GaugeSample),
+    Inundation(Box<InundationMaps>),
+}
+
 /// Progress shared between the solver thread and the main thread.
 #[derive(Default)]
 struct Progress {
@@ -234,7 +257,6 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     // `--until` stops at the first step that reaches it without shortening that step, so a
     // run stopped there and resumed is bitwise the run that never stopped.
     let stop = opts.until.map_or(end, |u| u.min(end));
-    let diag_dt = scene.run.diagnostics_interval();
     let frame_dt = scene.run.frame_interval();
     let ck_cfg = scene.checkpoint.clone();
     let p0 = &prepared.generated.particles;
@@ -245,11 +267,55 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     };
     let resume = opts.resume.take();
     let (g, rho0) = (scene.solver.gravity, prepared.generated.rho0);
+    let eos = runup_solver::Tait::new(rho0, scene.solver.gamma, prepared.derived.sound_speed);
     let diagnostics = match &resume {
-        Some(c) => Diagnostics::with_initial_potential(g, rho0, c.initial_potential),
-        None => Diagnostics::new(p0, g, rho0),
+        Some(c) => Diagnostics::with_initial_potential(g, eos, c.initial_potential),
+        None => Diagnostics::new(p0, g, eos),
     };
     let initial_potential = diagnostics.initial_potential();
+    let intervals = scene.intervals();
+    // Snapshots reach the diagnostics stage often enough for each of its products.
+    let diag_dt = intervals.snapshots();
+    let dp = prepared.generated.fluid_spacing;
+    let h = prepared.derived.h;
+    let gauges = Gauges::new(&scene.diagnostics.gauges, prepared.dem.as_ref(), h, dp)
+        .map_err(|e| anyhow!("{}: {e}", prepared.name))?;
+    let inu_cfg = &scene.diagnostics.inundation;
+    // The ground the maps cover: the DEM (land above sea level), or a tank's floor (z = 0,
+    // all of it counted as land, cells of dp by default).
+    let floor = scene.particles.tank.as_ref().map(|t| {
+        let cell = inu_cfg.cell.unwrap_or(dp);
+        let n = |l: f64| ((l / cell + 1e-9).floor() as usize).max(1);
+        runup_dem::Dem::from_fn(n(t.size[0]), n(t.size[1]), cell, |_, _| 0.0)
+    });
+    let ground = match (&prepared.dem, &floor) {
+        (Some(dem), _) => Some((dem, scene.particles.sea_level)),
+        (None, Some(f)) => Some((f, f64::NEG_INFINITY)),
+        (None, None) => None,
+    };
+    let inundation = ground.filter(|_| inu_cfg.enabled).map(|(dem, sea)| {
+        Inundation::new(
+            dem,
+            sea,
+            inu_cfg.cell.unwrap_or(dem.cell),
+            h,
+            inu_cfg.wet_depth.unwrap_or(0.5 * dp),
+        )
+    });
+    let has_gauges = !gauges.is_empty();
+    let mut stage = Stage::new(diagnostics, gauges, inundation, intervals);
+    if let Some(c) = &resume {
+        let missing = stage
+            .restore(&c.sections)
+            .map_err(|e| anyhow!("cannot resume: {e}"))?;
+        if !missing.is_empty() {
+            tracing::warn!(
+                "the checkpoint has no {} section: those diagnostics start afresh at t = {} s",
+                missing.join(", "),
+                c.time
+            );
+        }
+    }
     let (csv, mcap_name, vtu_name) = match &resume {
         Some(c) => (
             DiagnosticsCsv::resume(out.join("diagnostics.csv"), c.time)?,
@@ -282,6 +348,14 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
             scene.output.vtu_every,
         )?));
     }
+    if has_gauges {
+        let path = out.join("gauges.csv");
+        sinks.push(Box::new(match &resume {
+            Some(c) => GaugesCsv::resume(path, c.time)?,
+            None => GaugesCsv::create(path)?,
+        }));
+    }
+    sinks.push(Box::new(InundationFiles::new(&out)));
     sinks.append(&mut opts.extra_sinks);
 
     let threads = if opts.threads == 0 {
@@ -294,38 +368,66 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         .thread_name(|i| format!("runup-solver-{i}"))
         .build()?;
 
-    let (diag_tx, diag_rx) = bounded::<Arc<Snapshot>>(DIAG_QUEUE);
-    let (rec_tx, rec_rx) = bounded::<DiagnosticsRecord>(RECORD_QUEUE);
+    let (diag_tx, diag_rx) = bounded::<ToDiagnostics>(DIAG_QUEUE);
+    let (rec_tx, rec_rx) = bounded::<FromDiagnostics>(RECORD_QUEUE);
     let (frame_tx, frame_rx) = bounded::<Arc<Snapshot>>(opts.frame_queue.max(1));
     let (ck_tx, ck_rx) = bounded::<Checkpoint>(1);
     let progress = Arc::new(Progress::default());
     let cpu0 = cpu_time();
 
+    // Checkpoints sent by the solver and not yet written (on their way or being written).
+    let ck_pending = Arc::new(AtomicUsize::new(0));
+    let diag_ck_tx = ck_tx.clone();
     let diag_thread = std::thread::Builder::new()
         .name("runup-diagnostics".into())
         .spawn(move || {
             let mut busy = Duration::ZERO;
-            for snap in diag_rx {
-                let t = Instant::now();
-                let rec = diagnostics.record(&snap);
-                busy += t.elapsed();
-                if rec_tx.send(rec).is_err() {
-                    break; // the writer failed; its error is reported
+            for msg in diag_rx {
+                match msg {
+                    ToDiagnostics::Snapshot { snap, last } => {
+                        let t = Instant::now();
+                        let out = stage.process(&snap, last);
+                        busy += t.elapsed();
+                        let items = out
+                            .record
+                            .map(FromDiagnostics::Record)
+                            .into_iter()
+                            .chain(out.gauges.map(FromDiagnostics::Gauges));
+                        for item in items {
+                            if rec_tx.send(item).is_err() {
+                                return (busy, None); // the writer failed; its error is reported
+                            }
+                        }
+                    }
+                    ToDiagnostics::Checkpoint(mut c) => {
+                        c.sections.extend(stage.sections());
+                        if diag_ck_tx.send(*c).is_err() {
+                            return (busy, None); // the checkpoint writer failed
+                        }
+                    }
                 }
             }
-            busy
+            let maps = stage.inundation_maps();
+            if let Some(m) = &maps {
+                let _ = rec_tx.send(FromDiagnostics::Inundation(Box::new(m.clone())));
+            }
+            (busy, maps)
         })?;
+    drop(ck_tx);
     let writer_thread = std::thread::Builder::new()
         .name("runup-writer".into())
         .spawn(move || writer(sinks, rec_rx, frame_rx))?;
     let mut ck_writer = CheckpointWriter::new(&out, ck_cfg.keep, ck_cfg.level);
+    let ck_done = Arc::clone(&ck_pending);
     let ck_thread = std::thread::Builder::new()
         .name("runup-checkpoint".into())
         .spawn(move || -> Result<(usize, u64, Duration)> {
             let mut busy = Duration::ZERO;
             for c in ck_rx {
                 let t = Instant::now();
-                let path = ck_writer.write(&c)?;
+                let written = ck_writer.write(&c);
+                ck_done.fetch_sub(1, Ordering::SeqCst);
+                let path = written?;
                 busy += t.elapsed();
                 tracing::debug!("checkpoint {} at t = {} s", path.display(), c.time);
             }
@@ -408,7 +510,11 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                     if diag_due || frame_due {
                         let snap = Arc::new(solver.snapshot());
                         if diag_due {
-                            if send(&diag_tx, Arc::clone(&snap), &mut waits).is_err() {
+                            let msg = ToDiagnostics::Snapshot {
+                                snap: Arc::clone(&snap),
+                                last,
+                            };
+                            if send(&diag_tx, msg, &mut waits).is_err() {
                                 break;
                             }
                             while next_diag <= t + 1e-12 {
@@ -432,8 +538,10 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                     }
                     if last {
                         if ck_cfg.at_end {
+                            ck_pending.fetch_add(1, Ordering::SeqCst);
                             let c = checkpoint(&solver, next_diag, next_frame);
-                            let _ = send(&ck_tx, c, &mut waits);
+                            let _ =
+                                send(&diag_tx, ToDiagnostics::Checkpoint(Box::new(c)), &mut waits);
                         }
                         break;
                     }
@@ -441,13 +549,15 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                         .wall_interval
                         .is_some_and(|w| last_ck_wall.elapsed().as_secs_f64() >= w);
                     if t >= next_ck - 1e-12 || wall_due {
-                        // Never wait for the checkpoint writer: if it is still busy with the
-                        // previous one, try again after the next step.
-                        if ck_tx.is_full() {
+                        // Never wait for the checkpoint writer: if the previous checkpoint is
+                        // still on its way or being written, try again after the next step.
+                        if ck_pending.load(Ordering::SeqCst) > 0 {
                             deferred += 1;
                         } else {
-                            if ck_tx
-                                .send(checkpoint(&solver, next_diag, next_frame))
+                            ck_pending.fetch_add(1, Ordering::SeqCst);
+                            let c = checkpoint(&solver, next_diag, next_frame);
+                            if diag_tx
+                                .send(ToDiagnostics::Checkpoint(Box::new(c)))
                                 .is_err()
                             {
                                 break;
@@ -486,15 +596,24 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let outcome = solver_thread
         .join()
         .map_err(|_| anyhow!("the solver thread panicked"))??;
+    let (diagnostics_busy, maps) = diag_thread
+        .join()
+        .map_err(|_| anyhow!("the diagnostics thread panicked"))?;
     let (checkpoints, checkpoint_bytes, checkpoint_busy) = ck_thread
         .join()
         .map_err(|_| anyhow!("the checkpoint thread panicked"))??;
-    let diagnostics_busy = diag_thread
-        .join()
-        .map_err(|_| anyhow!("the diagnostics thread panicked"))?;
     let written = writer_thread
         .join()
         .map_err(|_| anyhow!("the writer thread panicked"))??;
+    runup_writers::write_report(
+        &out,
+        &runup_writers::ReportInput {
+            scene: prepared.name.clone(),
+            sea_level: scene.particles.sea_level,
+            fluid_initial: counts.fluid as u64,
+            inundation: maps,
+        },
+    )?;
     let wall = outcome.wall.as_secs_f64();
     let summary = Summary {
         scene: prepared.name,
@@ -628,7 +747,7 @@ struct Written {
 
 /// What arrives at the writer thread.
 enum Item {
-    Record(DiagnosticsRecord),
+    Diagnostics(FromDiagnostics),
     Frame(Arc<Snapshot>),
 }
 
@@ -636,7 +755,7 @@ enum Item {
 /// Queued records go first: they are never skipped, so they are not held behind a slow frame.
 fn writer(
     mut sinks: Vec<Box<dyn OutputSink>>,
-    records: Receiver<DiagnosticsRecord>,
+    records: Receiver<FromDiagnostics>,
     frames: Receiver<Arc<Snapshot>>,
 ) -> Result<Written> {
     let mut w = Written {
@@ -649,13 +768,13 @@ fn writer(
     let never_f = crossbeam_channel::never();
     while rec_open || frame_open {
         let item = match records.try_recv() {
-            Ok(rec) => Item::Record(rec),
+            Ok(rec) => Item::Diagnostics(rec),
             Err(_) => {
                 let rr = if rec_open { &records } else { &never_r };
                 let fr = if frame_open { &frames } else { &never_f };
                 select! {
                     recv(rr) -> msg => match msg {
-                        Ok(rec) => Item::Record(rec),
+                        Ok(rec) => Item::Diagnostics(rec),
                         Err(_) => { rec_open = false; continue; }
                     },
                     recv(fr) -> msg => match msg {
@@ -667,11 +786,21 @@ fn writer(
         };
         let t = Instant::now();
         match item {
-            Item::Record(rec) => {
+            Item::Diagnostics(FromDiagnostics::Record(rec)) => {
                 for s in sinks.iter_mut() {
                     s.record(&rec)?;
                 }
                 w.records += 1;
+            }
+            Item::Diagnostics(FromDiagnostics::Gauges(g)) => {
+                for s in sinks.iter_mut() {
+                    s.gauges(&g)?;
+                }
+            }
+            Item::Diagnostics(FromDiagnostics::Inundation(m)) => {
+                for s in sinks.iter_mut() {
+                    s.inundation(&m)?;
+                }
             }
             Item::Frame(snap) => {
                 for s in sinks.iter_mut() {

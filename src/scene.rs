@@ -53,6 +53,22 @@ pub struct Scene {
     /// `[output]`, owned by the writers: point fields, terrain mesh, compression, VTU.
     #[serde(default)]
     pub output: runup_writers::OutputConfig,
+    /// `[diagnostics]` (gauges, inundation), owned by the diagnostics stage.
+    #[serde(default)]
+    pub diagnostics: runup_diagnostics::DiagnosticsConfig,
+}
+
+impl Scene {
+    /// Sampling intervals of records, gauges and inundation [s] (defaults: the diagnostics
+    /// interval).
+    pub fn intervals(&self) -> runup_diagnostics::Intervals {
+        let d = self.run.diagnostics_interval();
+        runup_diagnostics::Intervals {
+            records: d,
+            gauges: self.diagnostics.gauge_interval.unwrap_or(d),
+            inundation: self.diagnostics.inundation.interval.unwrap_or(d),
+        }
+    }
 }
 
 impl RunConfig {
@@ -222,6 +238,7 @@ pub fn parse(
         scene.dem.as_ref().map_or(Ok(()), |d| d.validate()),
         scene.checkpoint.validate(),
         scene.output.validate(),
+        scene.diagnostics.validate(scene.dem.is_some()),
     ];
     for c in checks {
         c.map_err(|e| anyhow!("{name}: {e}"))?;
@@ -277,6 +294,15 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
             })
         }
     };
+    // Gauges must stand on the DEM: refuse them here, before anything is generated.
+    let dp = scene.particles.fluid_spacing;
+    runup_diagnostics::Gauges::new(
+        &scene.diagnostics.gauges,
+        dem.as_ref(),
+        scene.solver.h_over_dp * dp,
+        dp,
+    )
+    .map_err(|e| anyhow!("{name}: {e}"))?;
     let generated = generate(&scene, dem.as_ref()).map_err(|e| anyhow!("{name}: {e}"))?;
     let derived = runup_solver::derive(&scene.solver, &generated);
     Ok(Prepared {

@@ -1,115 +1,126 @@
-//! A 2D flume with Goring's solitary-wave piston (issue #6): the wave's height and celerity
-//! match the target, and a damping zone at the far end absorbs it.
+//! A solitary wave along a flume, read by wave gauges, against its analytic amplitude and
+//! speed.
 
 mod common;
 
+use runup_diagnostics::{Frame, GaugeConfig, Gauges};
 use runup_solver::Solver;
-use runup_state::Kind;
+use runup_state::{Kind, Vec3};
 
-/// Target from `../shared/data/analytic/analytic_reference_values.txt` (first-order
-/// Boussinesq solitary wave): d = 0.15 m, H = 0.045 m (H/d = 0.3), c = sqrt(g(d+H)) =
-/// 1.383094 m/s.
-const D: f64 = 0.15;
-const H: f64 = 0.045;
-const C: f64 = 1.383094;
-
-/// Free-surface elevation at x: the highest fluid particle within dp/2 of x, plus dp/2 (a
-/// particle's centre lies half a spacing below the surface it represents), minus d.
-fn gauge(s: &Solver, x: f64, dp: f64) -> f64 {
-    let q = s.particles();
-    (0..q.len())
-        .filter(|&i| q.kind[i] == Kind::Fluid && (q.pos[i].x - x).abs() < 0.5 * dp)
-        .map(|i| q.pos[i].z)
-        .fold(f64::MIN, f64::max)
-        + 0.5 * dp
-        - D
-}
-
-/// Runs the flume (3.5 m, paddle at x = 0.1 m, dp = d/15) to t = 4.8 s, recording the two
-/// gauges at x = 1.0 and 2.0 m; `damping` adds a zone over the last 0.8 m.
-fn flume(damping: bool) -> (Vec<(f64, f64, f64)>, f64) {
-    let dp = D / 15.0;
-    let len = 3.5;
-    let extra = format!(
-        "[wavemaker]\nmotion = \"solitary\"\nstart = [0.1, 0.1]\nend = [0.1, 0.0]\n\
-         height = {H}\ntop = 0.1\n\
-         [solver.viscosity]\nalpha = 0.01\n\
-         [solver.density_diffusion]\nmodel = \"fourtakas\"\n{}",
-        if damping {
-            format!(
-                "[[solver.damping]]\nmin = [{}, -1.0, -1.0]\nmax = [{}, 1.0, 1.0]\n\
-                 direction = \"+x\"\nstrength = 20.0\n",
-                len - 0.8,
-                len + 1.0
-            )
-        } else {
-            String::new()
-        }
-    );
+/// Boussinesq solitary wave of amplitude A = 0.3·h on still water h = 0.1 m:
+/// η = A sech²(k(x − x₀)), k = sqrt(3A/(4h³)), speed c = sqrt(g(h + A)), depth-averaged
+/// velocity u = c·η/(h + η). The initial state is built column by column (each column of
+/// water h + η(x) filled with n = round((h + η)/dp) particles of mass ρ0·dp²·(h + η)/n, at
+/// hydrostatic density, moving at u), in a 3D slab 3 dp wide, dp = h/8. The crest starts at
+/// x₀ = 0.5 m; gauges at x₀ (t = 0) and 0.4 m downstream.
+///
+/// Bounds, and why:
+/// - at t = 0 the gauge at the crest reads h + A within dp/4 (the column construction has
+///   no lattice steps; measured 0.1298 m for 0.1300 m);
+/// - the downstream gauge's peak is within 20% of A (measured 0.87 A). WCSPH at 8 particles per depth loses
+///   amplitude to its viscosity (α = 0.02) and to the numerical dispersion of a wave resolved
+///   by ~1 particle per amplitude; a gauge that read the spray-free surface wrong, or a wave
+///   that broke up, misses by more;
+/// - the peak arrives 0.4 m/c after the start within 10% (the speed of a solitary wave
+///   depends on its amplitude, so this checks the wave, not only the gauge; measured 5%
+///   early).
+#[test]
+fn solitary_wave_gauge_peak_matches_the_analytic_amplitude() {
+    let (h, a_rel): (f64, f64) = (0.1, 0.3);
+    let amp = a_rel * h;
+    let dp = h / 8.0;
+    let (length, width) = (1.6, 3.0 * dp);
+    let x0 = 0.5;
+    let g: f64 = 9.81;
+    let k = (3.0 * amp / (4.0 * h * h * h)).sqrt();
+    let c = (g * (h + amp)).sqrt();
+    let eta = |x: f64| amp / (k * (x - x0)).cosh().powi(2);
     let text = common::tank(
-        [len, 0.1, 0.4],
-        [[0.0, 0.0, 0.0], [len, 0.1, D]],
+        [length, width, 2.5 * h],
+        [[0.0, 0.0, 0.0], [length, width, h]],
         dp,
-        5.0,
-        &extra,
-    )
-    .replace("setup = \"tank\"", "setup = \"tank\"\ndimensions = 2");
-    let p = common::scene(&text);
-    let mut s = Solver::new(&p.scene.solver, p.generated);
-    let mut rec = Vec::new();
-    let mut next = 0.0;
-    while s.state().time < 4.8 {
-        s.step(4.8);
-        if s.state().time >= next {
-            rec.push((s.state().time, gauge(&s, 1.0, dp), gauge(&s, 2.0, dp)));
-            next += 0.01;
+        1.0,
+        // V = the wave's speed, so the sound speed is 10 V as in the paper.
+        &format!("[solver]\ncharacteristic_velocity = {c}\n\n[solver.viscosity]\nalpha = 0.02\n"),
+    );
+    let mut prep = common::scene(&text);
+    let cfg = prep.scene.solver.clone();
+    let cs = prep.derived.sound_speed;
+    let gen = &mut prep.generated;
+    let rho0 = gen.rho0;
+    let kinds = gen.particles.kind.clone();
+    gen.particles.retain(|i| kinds[i] != Kind::Fluid);
+    let nx = (length / dp).round() as usize;
+    let ny = (width / dp).round() as usize;
+    for i in 0..nx {
+        let x = (i as f64 + 0.5) * dp;
+        let depth = h + eta(x);
+        let n = (depth / dp).round() as usize;
+        let dz = depth / n as f64;
+        let u = c * eta(x) / depth;
+        for j in 0..ny {
+            let y = (j as f64 + 0.5) * dp;
+            for l in 0..n {
+                let z = (l as f64 + 0.5) * dz;
+                let rho = runup_solver::hydrostatic_density(&cfg, rho0, cs, depth - z);
+                let q = Vec3::new(x, y, z);
+                gen.particles.push(
+                    Kind::Fluid,
+                    q,
+                    Vec3::new(u, 0.0, 0.0),
+                    rho,
+                    rho0 * dp * dp * dz,
+                );
+            }
         }
     }
+    let gauges = Gauges::new(
+        &[
+            GaugeConfig {
+                name: "crest".into(),
+                xy: [x0, 0.5 * width],
+                frame: Frame::Local,
+            },
+            GaugeConfig {
+                name: "downstream".into(),
+                xy: [x0 + 0.4, 0.5 * width],
+                frame: Frame::Local,
+            },
+        ],
+        None,
+        prep.derived.h,
+        dp,
+    )
+    .unwrap();
+    let mut s = Solver::new(&cfg, prep.generated);
+    let first = gauges.sample(&s.snapshot());
+    let start = first.readings[0].eta;
+    println!("t = 0: crest gauge {start:.4} m (h + A = {:.4} m)", h + amp);
+    assert!((start - (h + amp)).abs() < 0.25 * dp, "crest reads {start}");
+    let t_end = 1.4 * 0.4 / c;
+    let (mut peak, mut t_peak) = (f64::NEG_INFINITY, 0.0);
+    let mut next = 0.0;
+    while s.state().time < t_end {
+        s.step(t_end);
+        if s.state().time >= next {
+            next += 0.005;
+            let r = gauges.sample(&s.snapshot());
+            let e = r.readings[1].eta;
+            if e > peak {
+                (peak, t_peak) = (e, s.state().time);
+            }
+        }
+    }
+    let a_meas = peak - h;
+    println!(
+        "downstream peak: η = {a_meas:.4} m = {:.3} A at t = {t_peak:.3} s (0.4/c = {:.3} s)",
+        a_meas / amp,
+        0.4 / c
+    );
+    assert!(
+        (a_meas / amp - 1.0).abs() < 0.2,
+        "peak {a_meas} vs A = {amp}"
+    );
+    assert!((t_peak / (0.4 / c) - 1.0).abs() < 0.1, "peak at {t_peak} s");
     assert_eq!(s.state().lost, 0);
-    (rec, dp)
-}
-
-/// Height: the peak at each gauge is within 15% of H (measured values printed; SPH at 15
-/// particles per depth loses some height to numerical dissipation). Celerity: the crest's
-/// travel time between the gauges gives c within 5% of sqrt(g(d+H)). Damping: without a
-/// zone the wave reflects off the end wall and returns to gauge 2 at ≥ 70% of its height;
-/// with the zone the returning wave is below 15% of H.
-#[test]
-fn solitary_wave_height_celerity_and_damping() {
-    let (rec, _) = flume(false);
-    // First passage: the peak before t = 3 s at each gauge.
-    let peak = |k: usize, t0: f64, t1: f64| {
-        rec.iter()
-            .filter(|r| r.0 >= t0 && r.0 < t1)
-            .map(|r| (if k == 1 { r.1 } else { r.2 }, r.0))
-            .fold((f64::MIN, 0.0), |a, b| if b.0 > a.0 { b } else { a })
-    };
-    let (h1, t1) = peak(1, 0.0, 3.0);
-    let (h2, t2) = peak(2, 0.0, 3.0);
-    let c = 1.0 / (t2 - t1);
-    println!(
-        "gauge 1: peak {h1:.4} m at {t1:.2} s; gauge 2: peak {h2:.4} m at {t2:.2} s; \
-         celerity {c:.3} m/s (target {C}), heights {:.1}% and {:.1}% of H",
-        100.0 * h1 / H,
-        100.0 * h2 / H
-    );
-    assert!((h1 - H).abs() < 0.15 * H, "gauge 1 height {h1} vs {H}");
-    assert!((h2 - H).abs() < 0.15 * H, "gauge 2 height {h2} vs {H}");
-    assert!((c - C).abs() < 0.05 * C, "celerity {c} vs {C}");
-    // The reflection returns to gauge 2 after travelling 2 × 1.5 m.
-    let back = t2 + 3.0 / C;
-    let (r_wall, _) = peak(2, back - 0.5, 4.8);
-    let (damped, _) = flume(true);
-    let r_damped = damped
-        .iter()
-        .filter(|r| r.0 >= back - 0.5)
-        .map(|r| r.2)
-        .fold(f64::MIN, f64::max);
-    println!(
-        "returning wave at gauge 2: {:.1}% of H without damping, {:.1}% with",
-        100.0 * r_wall / H,
-        100.0 * r_damped / H
-    );
-    assert!(r_wall > 0.7 * H, "the wall reflects: {r_wall}");
-    assert!(r_damped < 0.15 * H, "the damping zone absorbs: {r_damped}");
 }

@@ -1,0 +1,250 @@
+//! The diagnostics stage as a whole: records, gauges and inundation, each on its own schedule,
+//! fed by the same stream of snapshots; and its state as checkpoint sections.
+
+use crate::{Diagnostics, DiagnosticsError, Gauges, Inundation};
+use runup_state::{DiagnosticsRecord, GaugeSample, InundationMaps, Snapshot};
+
+/// Name of the checkpoint section holding the schedule and the energy budget's start.
+pub const SECTION_DIAGNOSTICS: &str = "diagnostics";
+/// Name of the checkpoint section holding the inundation accumulators.
+pub const SECTION_INUNDATION: &str = "inundation";
+
+/// Sampling intervals of the stage's products [s].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Intervals {
+    /// Diagnostics records.
+    pub records: f64,
+    /// Gauge samples.
+    pub gauges: f64,
+    /// Inundation samples.
+    pub inundation: f64,
+}
+
+impl Intervals {
+    /// The interval at which snapshots must arrive so that every product is on time: the
+    /// smallest of the three.
+    pub fn snapshots(&self) -> f64 {
+        self.records.min(self.gauges).min(self.inundation)
+    }
+}
+
+/// What one snapshot produced.
+#[derive(Debug, Clone, Default)]
+pub struct Outputs {
+    /// A diagnostics record, when one was due.
+    pub record: Option<DiagnosticsRecord>,
+    /// A gauge sample, when one was due (and the scene has gauges).
+    pub gauges: Option<GaugeSample>,
+}
+
+/// Records, gauges and inundation on their schedules. A product is due at the first snapshot
+/// at or after its next instant (instants are multiples of its interval); records are also
+/// written for the last snapshot of a run. Gauges and inundation sample only on schedule, so
+/// a run stopped and resumed samples exactly as one that never stopped.
+#[derive(Debug, Clone)]
+pub struct Stage {
+    diagnostics: Diagnostics,
+    gauges: Gauges,
+    inundation: Option<Inundation>,
+    intervals: Intervals,
+    /// Next instants of records, gauges, inundation [s].
+    next: [f64; 3],
+}
+
+const TOL: f64 = 1e-12;
+
+impl Stage {
+    /// The stage from its parts; schedules start at t = 0.
+    pub fn new(
+        diagnostics: Diagnostics,
+        gauges: Gauges,
+        inundation: Option<Inundation>,
+        intervals: Intervals,
+    ) -> Self {
+        Self {
+            diagnostics,
+            gauges,
+            inundation,
+            intervals,
+            next: [0.0; 3],
+        }
+    }
+
+    /// Processes one snapshot; `last`: it is the run's final one.
+    pub fn process(&mut self, s: &Snapshot, last: bool) -> Outputs {
+        let t = s.time;
+        let mut out = Outputs::default();
+        let due = |next: &mut f64, dt: f64| {
+            let due = t >= *next - TOL;
+            while *next <= t + TOL {
+                *next += dt;
+            }
+            due
+        };
+        if due(&mut self.next[0], self.intervals.records) || last {
+            out.record = Some(self.diagnostics.record(s));
+        }
+        if due(&mut self.next[1], self.intervals.gauges) && !self.gauges.is_empty() {
+            out.gauges = Some(self.gauges.sample(s));
+        }
+        if due(&mut self.next[2], self.intervals.inundation) {
+            if let Some(inu) = &mut self.inundation {
+                inu.sample(s);
+            }
+        }
+        out
+    }
+
+    /// The placed gauges.
+    pub fn gauges(&self) -> &Gauges {
+        &self.gauges
+    }
+
+    /// The inundation maps as of the last sample, if the scene computes them.
+    pub fn inundation_maps(&self) -> Option<InundationMaps> {
+        self.inundation.as_ref().map(Inundation::maps)
+    }
+
+    /// The stage's state as named checkpoint sections.
+    pub fn sections(&self) -> Vec<(String, Vec<u8>)> {
+        let mut d = Vec::with_capacity(48);
+        d.extend_from_slice(b"RUNUPDG1");
+        for x in self.next {
+            d.extend_from_slice(&x.to_le_bytes());
+        }
+        let e0 = self.diagnostics.initial_energy().unwrap_or(f64::NAN);
+        d.extend_from_slice(&e0.to_le_bytes());
+        let mut v = vec![(SECTION_DIAGNOSTICS.to_string(), d)];
+        if let Some(inu) = &self.inundation {
+            v.push((SECTION_INUNDATION.to_string(), inu.encode()));
+        }
+        v
+    }
+
+    /// Restores the state from a checkpoint's sections. Returns the names of the sections this
+    /// stage needs that were missing (their accumulators start afresh); a malformed section is
+    /// an error.
+    pub fn restore(
+        &mut self,
+        sections: &[(String, Vec<u8>)],
+    ) -> Result<Vec<&'static str>, DiagnosticsError> {
+        let find = |name: &str| sections.iter().find(|(n, _)| n == name).map(|(_, b)| b);
+        let mut missing = Vec::new();
+        match find(SECTION_DIAGNOSTICS) {
+            Some(b) => {
+                if b.len() != 40 || &b[..8] != b"RUNUPDG1" {
+                    return Err(DiagnosticsError::Section {
+                        name: SECTION_DIAGNOSTICS.into(),
+                        reason: format!("{} bytes of an unknown format", b.len()),
+                    });
+                }
+                let f = |i: usize| {
+                    f64::from_le_bytes(b[8 + 8 * i..16 + 8 * i].try_into().expect("8 bytes"))
+                };
+                self.next = [f(0), f(1), f(2)];
+                if f(3).is_finite() {
+                    self.diagnostics.set_initial_energy(f(3));
+                }
+            }
+            None => missing.push(SECTION_DIAGNOSTICS),
+        }
+        if let Some(inu) = &mut self.inundation {
+            match find(SECTION_INUNDATION) {
+                Some(b) => inu.decode(b)?,
+                None => missing.push(SECTION_INUNDATION),
+            }
+        }
+        Ok(missing)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Frame, GaugeConfig};
+    use runup_dem::Dem;
+    use runup_solver::Tait;
+    use runup_state::{DtLimit, Kind, Particles, Vec3};
+
+    fn snap(time: f64) -> Snapshot {
+        let mut p = Particles::default();
+        for i in 0..4 {
+            let q = Vec3::new(i as f64 + 0.5, 0.5, 0.5);
+            p.push(Kind::Fluid, q, Vec3::zeros(), 1000.0, 1000.0);
+        }
+        Snapshot {
+            step: 0,
+            time,
+            dt: 0.05,
+            dt_limit: DtLimit::Cap,
+            lost: 0,
+            piston_displacement: 0.0,
+            piston_velocity: 0.0,
+            energy: Default::default(),
+            particles: p,
+        }
+    }
+
+    fn stage() -> Stage {
+        let eos = Tait::new(1000.0, 7.0, 10.0);
+        let d = Diagnostics::new(&snap(0.0).particles, 9.81, eos);
+        let g = GaugeConfig {
+            name: "g".into(),
+            xy: [1.0, 0.5],
+            frame: Frame::Local,
+        };
+        let gauges = Gauges::new(&[g], None, 1.3, 1.0).unwrap();
+        let dem = Dem::from_fn(4, 1, 1.0, |_, _| 0.0);
+        let inu = Inundation::new(&dem, -1.0, 1.0, 1.3, 0.5);
+        let iv = Intervals {
+            records: 0.5,
+            gauges: 0.25,
+            inundation: 1.0,
+        };
+        assert_eq!(iv.snapshots(), 0.25);
+        Stage::new(d, gauges, Some(inu), iv)
+    }
+
+    #[test]
+    fn each_product_keeps_its_schedule_and_resumes_it() {
+        let mut s = stage();
+        let mut got = Vec::new();
+        // Snapshots at the first steps at or after every 0.25 s (steps of 0.1 s).
+        for t in [0.0, 0.3, 0.5, 0.8, 1.0, 1.3] {
+            let o = s.process(&snap(t), false);
+            got.push((t, o.record.is_some(), o.gauges.is_some()));
+        }
+        assert_eq!(
+            got,
+            [
+                (0.0, true, true),
+                (0.3, false, true),
+                (0.5, true, true),
+                (0.8, false, true), // gauges: 0.75 s was passed, due once
+                (1.0, true, true),
+                (1.3, false, true),
+            ]
+        );
+        assert!(
+            s.process(&snap(1.35), true).record.is_some(),
+            "the last snapshot"
+        );
+        assert_eq!(s.inundation.as_ref().unwrap().samples(), 2); // 0 and 1 s
+                                                                 // A restored stage continues the schedules and accumulators.
+        let mut r = stage();
+        assert!(r.restore(&s.sections()).unwrap().is_empty());
+        assert_eq!(r.next, s.next);
+        assert_eq!(
+            r.diagnostics.initial_energy(),
+            s.diagnostics.initial_energy()
+        );
+        assert_eq!(r.inundation.as_ref().unwrap().samples(), 2);
+        let mut fresh = stage();
+        assert_eq!(
+            fresh.restore(&[]).unwrap(),
+            [SECTION_DIAGNOSTICS, SECTION_INUNDATION]
+        );
+        let bad = vec![(SECTION_DIAGNOSTICS.to_string(), vec![1, 2, 3])];
+        assert!(fresh.restore(&bad).is_err());
+    }
+}
