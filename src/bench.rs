@@ -91,7 +91,10 @@ alpha = 0.1
     .to_string()
 }
 
-/// The benchmark cases, in the order `runup bench` runs them when no `--case` is given.
+/// The benchmark cases, in the order `runup bench` runs them when no `--case` is given (all but
+/// the `effect_*` cases — `dam_break_h13` with one effect switched on — and the
+/// `idle_boundary_*` cases — still water in taller and taller tanks, whose walls above the
+/// water are idle boundary particles — which run by name, see `tools/bench_effects.sh`).
 pub const CASES: &[Case] = &[
     Case {
         name: "dam_break_h13",
@@ -117,6 +120,87 @@ pub const CASES: &[Case] = &[
         about: "still water 0.5 m deep in a 1 m square tank, ~1e5 fluid",
         scene: still_water,
         sets: &[],
+    },
+    Case {
+        name: "effect_wendland",
+        about: "dam_break_h13 with kernel = wendland_c2",
+        scene: || dam_break(1.3),
+        sets: &["solver.kernel=wendland_c2"],
+    },
+    Case {
+        name: "effect_artificial",
+        about: "dam_break_h13 with artificial viscosity (α = 0.02)",
+        scene: || dam_break(1.3),
+        sets: &[
+            "solver.viscosity.model=artificial",
+            "solver.viscosity.alpha=0.02",
+        ],
+    },
+    Case {
+        name: "effect_laminar",
+        about: "dam_break_h13 with laminar viscosity",
+        scene: || dam_break(1.3),
+        sets: &["solver.viscosity.model=laminar"],
+    },
+    Case {
+        name: "effect_molteni",
+        about: "dam_break_h13 with Molteni δ-SPH (δ = 0.1)",
+        scene: || dam_break(1.3),
+        sets: &["solver.density_diffusion.model=molteni"],
+    },
+    Case {
+        name: "effect_fourtakas",
+        about: "dam_break_h13 with Fourtakas density diffusion",
+        scene: || dam_break(1.3),
+        sets: &["solver.density_diffusion.model=fourtakas"],
+    },
+    Case {
+        name: "effect_xsph",
+        about: "dam_break_h13 with XSPH (ε = 0.5)",
+        scene: || dam_break(1.3),
+        sets: &["solver.xsph.epsilon=0.5"],
+    },
+    Case {
+        name: "effect_shifting",
+        about: "dam_break_h13 with particle shifting (A = 2)",
+        scene: || dam_break(1.3),
+        sets: &["solver.shifting.coefficient=2.0"],
+    },
+    Case {
+        name: "effect_dynamic",
+        about: "dam_break_h13 with dynamic boundaries only (no repulsion)",
+        scene: || dam_break(1.3),
+        sets: &["solver.boundary.model=dynamic"],
+    },
+    Case {
+        name: "effect_repulsive",
+        about: "dam_break_h13 with Monaghan repulsive boundaries only",
+        scene: || dam_break(1.3),
+        sets: &["solver.boundary.model=repulsive"],
+    },
+    Case {
+        name: "effect_symplectic",
+        about: "dam_break_h13 with the symplectic integrator (two evaluations a step)",
+        scene: || dam_break(1.3),
+        sets: &["solver.integrator=symplectic"],
+    },
+    Case {
+        name: "idle_boundary_x1",
+        about: "still_water in a tank 0.6 m tall: the walls above the water are idle boundary",
+        scene: still_water,
+        sets: &["particles.tank.size=[1.0, 1.0, 0.6]"],
+    },
+    Case {
+        name: "idle_boundary_x4",
+        about: "still_water in a tank 2.4 m tall: the walls above the water are idle boundary",
+        scene: still_water,
+        sets: &["particles.tank.size=[1.0, 1.0, 2.4]"],
+    },
+    Case {
+        name: "idle_boundary_x8",
+        about: "still_water in a tank 4.8 m tall: the walls above the water are idle boundary",
+        scene: still_water,
+        sets: &["particles.tank.size=[1.0, 1.0, 4.8]"],
     },
 ];
 
@@ -649,7 +733,11 @@ pub fn main(args: &BenchArgs) -> Result<()> {
     let cases: Vec<&Case> = match &args.case {
         Some(name) => vec![case(name)?],
         None if args.scaling => vec![case("dam_break_h13")?],
-        None => CASES.iter().collect(),
+        // The effect and idle-boundary cases run only by name (tools/bench_effects.sh).
+        None => CASES
+            .iter()
+            .filter(|c| !c.name.starts_with("effect_") && !c.name.starts_with("idle_"))
+            .collect(),
     };
     if args.scaling && args.particles.is_some() {
         bail!("--scaling takes its sizes from --sizes, not --particles");
