@@ -91,6 +91,18 @@ strength = 20.0
         d / d0
     );
     assert!((f - f0).abs() < 1e-9 * f0, "free block: {f} vs {f0}");
+    // The solver's ledger counts what the zone removed: the damped block's lost kinetic energy,
+    // less the little that went into compression and viscosity instead (measured: 1e-4).
+    let loss = s.state().energy.damping_loss;
+    println!(
+        "ledger damping loss {loss:.4e} J, the block lost {:.4e} J",
+        d0 - d
+    );
+    assert!(
+        (loss - (d0 - d)).abs() < 0.01 * (d0 - d),
+        "ledger {loss} vs lost {}",
+        d0 - d
+    );
     // The zone held the damped block back: its front stopped well short of 1.5 + 0.8 m.
     let q = s.particles();
     let front = (0..q.len())

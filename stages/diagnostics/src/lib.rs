@@ -141,7 +141,7 @@ impl Diagnostics {
         let internal = internal_energy(p, &self.eos);
         let now = e.kinetic + e.potential_abs + internal;
         let led = s.energy;
-        let net = led.paddle_work - led.viscous_dissipation;
+        let net = led.paddle_work - led.viscous_dissipation - led.damping_loss;
         let e0 = *self.initial_energy.get_or_insert(now - net);
         let mut max_speed2: f64 = 0.0;
         let mut dev_max: f64 = 0.0;
@@ -184,7 +184,7 @@ impl Diagnostics {
             piston_velocity: s.piston_velocity,
             internal_energy: internal,
             paddle_work: led.paddle_work,
-            dissipated: led.viscous_dissipation,
+            dissipated: led.viscous_dissipation + led.damping_loss,
             dissipation_rate: led.dissipation_rate,
             budget_residual: (e0 + net - now).abs(),
         }

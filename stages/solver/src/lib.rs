@@ -492,13 +492,24 @@ impl Solver {
                 self.step_midpoint(dt, capped, t_end)
             }
         };
-        damping::apply(
-            &self.cfg.damping,
-            &self.p.pos,
-            &mut self.p.vel,
-            |i| self.p.kind[i].is_fluid(),
-            dt,
-        );
+        if !self.cfg.damping.is_empty() {
+            // Kinetic energy the zones remove, summed in slot order (deterministic).
+            let ke = |p: &Particles| -> f64 {
+                (0..p.len())
+                    .filter(|&i| p.kind[i].is_fluid())
+                    .map(|i| 0.5 * p.mass[i] * p.vel[i].norm_squared())
+                    .sum()
+            };
+            let before = ke(&self.p);
+            damping::apply(
+                &self.cfg.damping,
+                &self.p.pos,
+                &mut self.p.vel,
+                |i| self.p.kind[i].is_fluid(),
+                dt,
+            );
+            self.state.energy.damping_loss += before - ke(&self.p);
+        }
         self.state.step += 1;
         let (next, limit) = self.next_dt();
         self.state.dt = next;

@@ -104,7 +104,7 @@ pub struct DiagnosticsRecord {
     pub internal_energy: f64,
     /// Work done on the fluid by the wave-maker so far [J].
     pub paddle_work: f64,
-    /// Energy dissipated by viscosity so far [J].
+    /// Energy dissipated by viscosity and removed by damping zones so far [J].
     pub dissipated: f64,
     /// Viscous dissipation rate [W].
     pub dissipation_rate: f64,
@@ -192,6 +192,8 @@ pub struct EnergyLedger {
     pub paddle_power: f64,
     /// Viscous dissipation rate at the last evaluation [W].
     pub dissipation_rate: f64,
+    /// Kinetic energy removed by damping zones so far [J].
+    pub damping_loss: f64,
 }
 
 /// Everything needed to continue a run bit for bit: handed by the solver thread to the

@@ -13,7 +13,7 @@
 //! Body: scene hash (u64); scene text and code version (u64 length + UTF-8 bytes each); step
 //! (u64); time, dt (f64); dt limit (u8); particles lost (u64); next diagnostics and next frame
 //! instants, initial potential energy (f64); the energy ledger: paddle work, viscous
-//! dissipation, paddle power, dissipation rate (f64 each); particle count n (u64); then the
+//! dissipation, paddle power, dissipation rate, damping loss (f64 each); particle count n (u64); then the
 //! arrays as blocks: id (u32 × n), kind (u8 × n), position (f64 × 3n, xyz interleaved),
 //! velocity (f64 × 3n), density, pressure, mass (f64 × n each), acceleration (f64 × 3n),
 //! density rate (f64 × n), extra drift velocity (f64 × 3n);
@@ -115,6 +115,7 @@ pub fn encode_checkpoint(c: &Checkpoint, level: i32) -> Result<Vec<u8>, std::io:
         e.viscous_dissipation,
         e.paddle_power,
         e.dissipation_rate,
+        e.damping_loss,
     ] {
         b.f64(v);
     }
@@ -199,6 +200,7 @@ fn decode_body(body: &[u8]) -> Option<Checkpoint> {
         viscous_dissipation: r.f64()?,
         paddle_power: r.f64()?,
         dissipation_rate: r.f64()?,
+        damping_loss: r.f64()?,
     };
     let n = usize::try_from(r.u64()?).ok()?;
     // Every particle takes 129 bytes; refuse counts the body cannot hold before allocating.
@@ -498,6 +500,7 @@ mod tests {
                 viscous_dissipation: 2.0e3,
                 paddle_power: -7.0,
                 dissipation_rate: 1.0 / 3.0,
+                damping_loss: 12.5,
             },
             sections: vec![
                 ("inundation".into(), vec![1, 2, 3, 255]),
