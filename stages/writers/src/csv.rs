@@ -48,26 +48,11 @@ impl DiagnosticsCsv {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Self::create(&path),
             Err(e) => return Err(WriteError::io(&path, e)),
         };
-        let mut kept = String::with_capacity(text.len());
-        let mut rows = 0;
-        for (i, line) in text.lines().enumerate() {
-            let t: Option<f64> = line.split(',').next().and_then(|c| c.parse().ok());
-            // A partial last line (crash mid-write) does not parse as a full row: drop it.
-            let complete = line.split(',').count() == COLUMNS.len();
-            if i == 0 || (complete && t.is_some_and(|t| t <= time)) {
-                kept.push_str(line);
-                kept.push('\n');
-                rows += u64::from(i > 0);
-            }
-        }
-        crate::write_atomic(&path, kept.as_bytes())?;
-        let file = std::fs::OpenOptions::new()
-            .append(true)
-            .open(&path)
-            .map_err(|e| WriteError::io(&path, e))?;
+        let (kept, rows) = rows_up_to(&text, COLUMNS.len(), time);
+        let out = rewrite_for_append(&path, &kept)?;
         Ok(Self {
             path,
-            out: Some(BufWriter::new(file)),
+            out: Some(out),
             line: String::with_capacity(512),
             rows,
         })
@@ -130,14 +115,48 @@ impl OutputSink for DiagnosticsCsv {
     }
 
     fn finish(&mut self) -> Result<(), WriteError> {
-        let Some(out) = self.out.take() else {
-            return Ok(());
-        };
-        let file = out
-            .into_inner()
-            .map_err(|e| WriteError::io(&self.path, e.into_error()))?;
-        file.sync_all().map_err(|e| WriteError::io(&self.path, e))
+        close_synced(self.out.take(), &self.path)
     }
+}
+
+/// The header line of a CSV `text` and its complete rows (`columns` fields) whose first field,
+/// the simulated time, is at most `time`, as text, and the number of rows kept. A partial last
+/// line (crash mid-write) does not parse as a full row and is dropped. Shared by the CSVs that
+/// `runup resume` continues.
+pub(crate) fn rows_up_to(text: &str, columns: usize, time: f64) -> (String, u64) {
+    let mut kept = String::with_capacity(text.len());
+    let mut rows = 0;
+    for (i, line) in text.lines().enumerate() {
+        let t: Option<f64> = line.split(',').next().and_then(|c| c.parse().ok());
+        let complete = line.split(',').count() == columns;
+        if i == 0 || (complete && t.is_some_and(|t| t <= time)) {
+            kept.push_str(line);
+            kept.push('\n');
+            rows += u64::from(i > 0);
+        }
+    }
+    (kept, rows)
+}
+
+/// Replaces `path` atomically by `kept` and opens it for appending.
+pub(crate) fn rewrite_for_append(path: &Path, kept: &str) -> Result<BufWriter<File>, WriteError> {
+    crate::write_atomic(path, kept.as_bytes())?;
+    let file = std::fs::OpenOptions::new()
+        .append(true)
+        .open(path)
+        .map_err(|e| WriteError::io(path, e))?;
+    Ok(BufWriter::new(file))
+}
+
+/// Flushes, syncs to disk and closes `out` (nothing if already closed).
+pub(crate) fn close_synced(out: Option<BufWriter<File>>, path: &Path) -> Result<(), WriteError> {
+    let Some(out) = out else {
+        return Ok(());
+    };
+    let file = out
+        .into_inner()
+        .map_err(|e| WriteError::io(path, e.into_error()))?;
+    file.sync_all().map_err(|e| WriteError::io(path, e))
 }
 
 #[cfg(test)]

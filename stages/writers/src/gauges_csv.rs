@@ -43,24 +43,11 @@ impl GaugesCsv {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Self::create(&path),
             Err(e) => return Err(WriteError::io(&path, e)),
         };
-        let mut kept = format!("{GAUGES_HEADER}\n");
-        let mut rows = 0;
-        for line in text.lines().skip(1) {
-            let t: Option<f64> = line.split(',').next().and_then(|c| c.parse().ok());
-            if line.split(',').count() == 6 && t.is_some_and(|t| t <= time) {
-                kept.push_str(line);
-                kept.push('\n');
-                rows += 1;
-            }
-        }
-        crate::write_atomic(&path, kept.as_bytes())?;
-        let file = std::fs::OpenOptions::new()
-            .append(true)
-            .open(&path)
-            .map_err(|e| WriteError::io(&path, e))?;
+        let (kept, rows) = crate::csv::rows_up_to(&text, GAUGES_HEADER.split(',').count(), time);
+        let out = crate::csv::rewrite_for_append(&path, &kept)?;
         Ok(Self {
             path,
-            out: Some(BufWriter::new(file)),
+            out: Some(out),
             rows,
         })
     }
@@ -101,13 +88,7 @@ impl OutputSink for GaugesCsv {
     }
 
     fn finish(&mut self) -> Result<(), WriteError> {
-        let Some(out) = self.out.take() else {
-            return Ok(());
-        };
-        let file = out
-            .into_inner()
-            .map_err(|e| WriteError::io(&self.path, e.into_error()))?;
-        file.sync_all().map_err(|e| WriteError::io(&self.path, e))
+        crate::csv::close_synced(self.out.take(), &self.path)
     }
 }
 
