@@ -47,6 +47,11 @@ pub struct SolverConfig {
     pub shifting: Option<ShiftingConfig>,
     /// Damping zones (`[[solver.damping]]`), applied after each step. Default: none.
     pub damping: Vec<DampingZone>,
+    /// Keep each fluid particle's neighbours (slot and kernel gradient factor, 12 bytes a
+    /// pair) from the continuity pass for the momentum pass. Default true: faster; false finds
+    /// the neighbours again in the momentum pass, for about 900 bytes less per fluid
+    /// particle (see README, Performance).
+    pub neighbour_lists: bool,
 }
 
 impl Default for SolverConfig {
@@ -69,6 +74,7 @@ impl Default for SolverConfig {
             xsph: None,
             shifting: None,
             damping: Vec::new(),
+            neighbour_lists: true,
         }
     }
 }

@@ -18,15 +18,29 @@ use crate::kernel::Kernel;
 use rayon::prelude::*;
 use runup_state::{Particles, Vec3};
 
-/// One particle's state as the pair loop reads it, packed in cell order for locality.
+/// One particle's state as the pair loop reads it on a hit, packed in cell order for
+/// locality. Positions live apart ([`PackedSet::pos`]) so the candidate scan streams 24 bytes
+/// a candidate, not the whole state.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Packed {
-    pub pos: Vec3,
     pub vel: Vec3,
     pub rho: f64,
     /// P/ρ².
     pub p_over_rho2: f64,
     pub mass: f64,
+}
+
+/// One kind's particles in cell order: positions and the rest of the state in two arrays.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct PackedSet {
+    pub pos: Vec<Vec3>,
+    pub state: Vec<Packed>,
+}
+
+impl PackedSet {
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
 }
 
 /// What the pair loops produce for one fluid particle.
@@ -53,24 +67,52 @@ pub(crate) struct Aux {
     pub div_r: f64,
 }
 
-/// Marks a boundary neighbour in [`Neighbour::index`].
+/// Marks a boundary neighbour in a [`ListChunk`] index.
 pub(crate) const SOLID: u32 = 1 << 31;
 
-/// A neighbour found by the continuity pass, reused by the momentum pass (same positions).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Neighbour {
-    /// Index into the packed fluid array, or into the packed boundary array if `SOLID` is set.
-    pub index: u32,
-    /// F(r) = (dW/dr)/r.
-    pub f: f64,
+/// Fluid particles per [`ListChunk`] (the unit of parallel work of both passes).
+pub(crate) const CHUNK: usize = 512;
+
+/// The neighbours the continuity pass found for `CHUNK` consecutive fluid particles (packed
+/// slots), kept for the momentum pass: flat arrays reused from step to step, so the step loop
+/// does not allocate once they have grown.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ListChunk {
+    /// `start[k]..start[k + 1]` indexes `index` and `f` for the chunk's k-th particle.
+    start: Vec<u32>,
+    /// Packed fluid slot, or packed boundary slot with `SOLID` set.
+    index: Vec<u32>,
+    /// F(r) = (dW/dr)/r of the pair.
+    f: Vec<f64>,
+}
+
+impl ListChunk {
+    fn clear(&mut self) {
+        self.start.clear();
+        self.start.push(0);
+        self.index.clear();
+        self.f.clear();
+    }
+
+    #[inline(always)]
+    fn push(&mut self, index: u32, f: f64) {
+        self.index.push(index);
+        self.f.push(f);
+    }
+
+    fn end_particle(&mut self) {
+        self.start.push(self.index.len() as u32);
+    }
+
+}
 }
 
 /// A density diffusion term of the continuity equation (fluid–fluid pairs).
 pub(crate) trait Diffusion: Copy + Send + Sync {
     /// Whether the term exists (folds the call away when not).
     const ON: bool;
-    /// The pair's contribution to Dρ_a/dt.
-    fn term(&self, a: &Packed, b: &Packed, r2: f64, f: f64) -> f64;
+    /// The pair's contribution to Dρ_a/dt (r_ab = x_a − x_b).
+    fn term(&self, a: &Packed, b: &Packed, r_ab: &Vec3, r2: f64, f: f64) -> f64;
 }
 
 /// No density diffusion (the paper).
@@ -80,7 +122,7 @@ pub(crate) struct NoDiffusion;
 impl Diffusion for NoDiffusion {
     const ON: bool = false;
     #[inline(always)]
-    fn term(&self, _: &Packed, _: &Packed, _: f64, _: f64) -> f64 {
+    fn term(&self, _: &Packed, _: &Packed, _: &Vec3, _: f64, _: f64) -> f64 {
         0.0
     }
 }
@@ -96,7 +138,7 @@ pub(crate) struct Molteni {
 impl Diffusion for Molteni {
     const ON: bool = true;
     #[inline(always)]
-    fn term(&self, a: &Packed, b: &Packed, r2: f64, f: f64) -> f64 {
+    fn term(&self, a: &Packed, b: &Packed, _: &Vec3, r2: f64, f: f64) -> f64 {
         -self.coef * (b.mass / b.rho) * (b.rho - a.rho) * f * r2 / (r2 + self.eta2)
     }
 }
@@ -114,8 +156,8 @@ pub(crate) struct Fourtakas {
 impl Diffusion for Fourtakas {
     const ON: bool = true;
     #[inline(always)]
-    fn term(&self, a: &Packed, b: &Packed, r2: f64, f: f64) -> f64 {
-        let dynamic = (b.rho - a.rho) - self.hydro * (a.pos.z - b.pos.z);
+    fn term(&self, a: &Packed, b: &Packed, r_ab: &Vec3, r2: f64, f: f64) -> f64 {
+        let dynamic = (b.rho - a.rho) - self.hydro * r_ab.z;
         -self.coef * (b.mass / b.rho) * dynamic * f * r2 / (r2 + self.eta2)
     }
 }
@@ -219,133 +261,144 @@ impl PairModel {
     }
 }
 
-/// Visits every particle b of `list` (packed in its cell order) within `radius2` of `a`,
-/// skipping slot `skip` of that list (the particle itself), in a fixed order.
+/// Visits every particle b of `list` (positions `pos`, in its cell order) within `radius2` of
+/// `a`, skipping slot `skip` of that list (the particle itself), in a fixed order:
+/// `f(b's slot, r_ab, r²)`.
 #[inline(always)]
 fn for_each_in(
     grid: &CellGrid,
     list: &CellList,
-    packed: &[Packed],
-    a: &Packed,
+    pos: &[Vec3],
+    a: &Vec3,
     skip: usize,
     radius2: f64,
-    mut f: impl FnMut(usize, &Packed, Vec3, f64),
+    mut f: impl FnMut(usize, Vec3, f64),
 ) {
-    grid.for_each_range(list, grid.coords(&a.pos), |lo, hi| {
-        for (k, b) in packed[lo..hi].iter().enumerate() {
-            if lo + k == skip {
-                continue;
-            }
-            let r_ab = a.pos - b.pos;
+    grid.for_each_range(list, grid.coords(a), |lo, hi| {
+        for (k, b) in pos[lo..hi].iter().enumerate() {
+            let r_ab = a - b;
             let r2 = r_ab.norm_squared();
-            if r2 < radius2 {
-                f(lo + k, b, r_ab, r2);
+            if r2 < radius2 && lo + k != skip {
+                f(lo + k, r_ab, r2);
             }
         }
     });
 }
 
-/// Inputs of the continuity pass.
-pub(crate) struct ContinuityIn<'a, K, D> {
+/// Inputs of both passes.
+pub(crate) struct PassIn<'a, K> {
     pub kernel: K,
-    pub diffusion: D,
     pub grid: &'a CellGrid,
-    pub fluid: &'a [Packed],
-    pub solid: &'a [Packed],
-    /// r0² (boundary neighbours of the repulsive model are listed within r0 only).
+    pub fluid: &'a PackedSet,
+    pub solid: &'a PackedSet,
+    /// r0² (boundary neighbours of the repulsive-only model are taken within r0 only).
     pub r02: f64,
+}
+
+impl<K: Kernel> PassIn<'_, K> {
+    /// The radius² within which boundary particles are a fluid particle's neighbours.
+    fn solid_radius2<const SPH_SOLID: bool>(&self) -> f64 {
+        let support2 = self.kernel.support().powi(2);
+        if SPH_SOLID {
+            support2
+        } else {
+            self.r02.min(support2)
+        }
+    }
 }
 
 /// Continuity, eq. (3): dρ_a/dt = Σ_b m_b (v_a − v_b)·∇_a W_ab (+ diffusion) for every fluid
 /// particle and, with dynamic boundaries (`SPH_SOLID`), every boundary particle with fluid
-/// near (over fluid neighbours). Records each fluid particle's neighbour list for the
-/// momentum pass, and with `AUX` the XSPH and shifting sums.
+/// near (over fluid neighbours). Counts each fluid particle's neighbours, and with `AUX`
+/// computes the XSPH and shifting sums.
 pub(crate) fn continuity<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const AUX: bool>(
-    inp: &ContinuityIn<'_, K, D>,
+    inp: &PassIn<'_, K>,
+    diff: D,
     out_fluid: &mut [Rates],
     out_solid: &mut [f64],
     aux: &mut [Aux],
-    lists: &mut [Vec<Neighbour>],
+    lists: Option<&mut [ListChunk]>,
 ) {
     let support2 = inp.kernel.support().powi(2);
-    let (k, diff, grid, fluid, solid) = (inp.kernel, inp.diffusion, inp.grid, inp.fluid, inp.solid);
-    let solid_radius2 = if SPH_SOLID {
-        support2
-    } else {
-        inp.r02.min(support2)
-    };
-    let row = |s: usize, o: &mut Rates, list: &mut Vec<Neighbour>| -> Aux {
-        let a = &fluid[s];
+    let (k, grid, fluid, solid) = (inp.kernel, inp.grid, inp.fluid, inp.solid);
+    let solid_radius2 = inp.solid_radius2::<SPH_SOLID>();
+    let row = |s: usize, o: &mut Rates, mut list: Option<&mut ListChunk>| -> Aux {
+        let (ap, a) = (&fluid.pos[s], &fluid.state[s]);
         let mut drho = 0.0;
         let mut ax = Aux::default();
-        list.clear();
-        for_each_in(
-            grid,
-            &grid.fluid,
-            fluid,
-            a,
-            s,
-            support2,
-            |j, b, r_ab, r2| {
-                let r = r2.sqrt();
-                let f = k.grad_factor(r);
+        let mut n = 0u32;
+        for_each_in(grid, &grid.fluid, &fluid.pos, ap, s, support2, |j, r_ab, r2| {
+            let b = &fluid.state[j];
+            let r = r2.sqrt();
+            let f = k.grad_factor(r);
+            drho += b.mass * (a.vel - b.vel).dot(&r_ab) * f;
+            if D::ON {
+                drho += diff.term(a, b, &r_ab, r2, f);
+            }
+            if AUX {
+                let vol = b.mass / b.rho;
+                ax.xsph += (b.vel - a.vel) * (2.0 * b.mass / (a.rho + b.rho) * k.w(r));
+                ax.grad_c += r_ab * (vol * f);
+                ax.div_r -= vol * r2 * f;
+            }
+            if let Some(l) = list.as_deref_mut() {
+                l.push(j as u32, f);
+            }
+            n += 1;
+        });
+        for_each_in(grid, &grid.solid, &solid.pos, ap, usize::MAX, solid_radius2, |j, r_ab, r2| {
+            let f = k.grad_factor(r2.sqrt());
+            if SPH_SOLID {
+                let b = &solid.state[j];
                 drho += b.mass * (a.vel - b.vel).dot(&r_ab) * f;
-                if D::ON {
-                    drho += diff.term(a, b, r2, f);
-                }
                 if AUX {
                     let vol = b.mass / b.rho;
-                    ax.xsph += (b.vel - a.vel) * (2.0 * b.mass / (a.rho + b.rho) * k.w(r));
                     ax.grad_c += r_ab * (vol * f);
                     ax.div_r -= vol * r2 * f;
                 }
-                list.push(Neighbour { index: j as u32, f });
-            },
-        );
-        for_each_in(
-            grid,
-            &grid.solid,
-            solid,
-            a,
-            usize::MAX,
-            solid_radius2,
-            |j, b, r_ab, r2| {
-                let f = k.grad_factor(r2.sqrt());
-                if SPH_SOLID {
-                    drho += b.mass * (a.vel - b.vel).dot(&r_ab) * f;
-                    if AUX {
-                        let vol = b.mass / b.rho;
-                        ax.grad_c += r_ab * (vol * f);
-                        ax.div_r -= vol * r2 * f;
-                    }
-                }
-                list.push(Neighbour {
-                    index: j as u32 | SOLID,
-                    f,
-                });
-            },
-        );
+            }
+            if let Some(l) = list.as_deref_mut() {
+                l.push(j as u32 | SOLID, f);
+            }
+            n += 1;
+        });
+        if let Some(l) = list {
+            l.end_particle();
+        }
         o.drho = drho;
-        o.neighbours = list.len() as u32;
+        o.neighbours = n;
         ax
     };
-    if AUX {
-        out_fluid
-            .par_iter_mut()
+    // One task per chunk of CHUNK particles (with or without its list chunk).
+    let chunk = |c: usize, out: &mut [Rates], aux: &mut [Aux], mut list: Option<&mut ListChunk>| {
+        if let Some(l) = list.as_deref_mut() {
+            l.clear();
+        }
+        for (k, o) in out.iter_mut().enumerate() {
+            let x = row(c * CHUNK + k, o, list.as_deref_mut());
+            if AUX {
+                aux[k] = x;
+            }
+        }
+    };
+    let out = out_fluid.par_chunks_mut(CHUNK);
+    match (lists, AUX) {
+        (Some(lists), true) => out
             .zip(lists.par_iter_mut())
-            .zip(aux.par_iter_mut())
-            .with_min_len(128)
+            .zip(aux.par_chunks_mut(CHUNK))
             .enumerate()
-            .for_each(|(s, ((o, list), x))| *x = row(s, o, list));
-    } else {
-        out_fluid
-            .par_iter_mut()
+            .for_each(|(c, ((out, l), x))| chunk(c, out, x, Some(l))),
+        (Some(lists), false) => out
             .zip(lists.par_iter_mut())
-            .with_min_len(128)
             .enumerate()
-            .for_each(|(s, (o, list))| {
-                row(s, o, list);
-            });
+            .for_each(|(c, (out, l))| chunk(c, out, &mut [], Some(l))),
+        (None, true) => out
+            .zip(aux.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(c, (out, x))| chunk(c, out, x, None)),
+        (None, false) => out
+            .enumerate()
+            .for_each(|(c, out)| chunk(c, out, &mut [], None)),
     }
     if !SPH_SOLID {
         return;
@@ -355,92 +408,131 @@ pub(crate) fn continuity<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const A
         .with_min_len(256)
         .enumerate()
         .for_each(|(s, o)| {
-            let a = &solid[s];
+            let (ap, a) = (&solid.pos[s], &solid.state[s]);
             let mut drho = 0.0;
-            for_each_in(
-                grid,
-                &grid.fluid,
-                fluid,
-                a,
-                usize::MAX,
-                support2,
-                |_, b, r_ab, r2| {
-                    drho += b.mass * (a.vel - b.vel).dot(&r_ab) * k.grad_factor(r2.sqrt());
-                },
-            );
+            for_each_in(grid, &grid.fluid, &fluid.pos, ap, usize::MAX, support2, |j, r_ab, r2| {
+                let b = &fluid.state[j];
+                drho += b.mass * (a.vel - b.vel).dot(&r_ab) * k.grad_factor(r2.sqrt());
+            });
             *o = drho;
         });
 }
 
 /// Momentum, eq. (4) with the scene's viscosity, plus gravity, for every fluid particle.
 /// With dynamic boundaries (`SPH_SOLID`) boundary neighbours enter with their own pressure
-/// and density and the wall's velocity; with `REPULSE` they repel closer than r0.
-pub(crate) fn momentum<V: Viscosity, const SPH_SOLID: bool, const REPULSE: bool>(
+/// and density and the wall's velocity; with `REPULSE` they repel closer than r0. The
+/// neighbours are found again (no stored lists: a list costs ~16 B a pair).
+pub(crate) fn momentum<K: Kernel, V: Viscosity, const SPH_SOLID: bool, const REPULSE: bool>(
+    inp: &PassIn<'_, K>,
     model: &PairModel,
     visc: V,
-    fluid: &[Packed],
-    solid: &[Packed],
-    lists: &[Vec<Neighbour>],
+    lists: Option<&[ListChunk]>,
     out: &mut [Rates],
 ) {
+    let support2 = inp.kernel.support().powi(2);
+    let (k, grid, fluid, solid) = (inp.kernel, inp.grid, inp.fluid, inp.solid);
+    let solid_radius2 = inp.solid_radius2::<SPH_SOLID>();
     let r02 = model.r0 * model.r0;
     let g = Vec3::new(0.0, 0.0, -model.gravity);
-    out.par_iter_mut()
-        .zip(lists.par_iter())
-        .with_min_len(128)
-        .enumerate()
-        .for_each(|(s, (o, list))| {
-            let a = &fluid[s];
-            let mut acc = Vec3::zeros();
-            let (mut boundary_power, mut visc_power) = (0.0, 0.0);
-            for nb in list {
-                let j = (nb.index & !SOLID) as usize;
-                if nb.index & SOLID == 0 {
-                    let b = &fluid[j];
-                    let r_ab = a.pos - b.pos;
-                    let r2 = r_ab.norm_squared();
-                    let vdotr = (a.vel - b.vel).dot(&r_ab);
-                    let (av, pv) = visc.pair(a, b, &r_ab, r2, vdotr, nb.f);
-                    acc += av - r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2) * nb.f);
-                    visc_power += 0.5 * pv;
-                } else {
-                    let b = &solid[j];
-                    let r_ab = a.pos - b.pos;
-                    let r2 = r_ab.norm_squared();
-                    let mut pair = Vec3::zeros();
-                    if SPH_SOLID {
-                        let vdotr = (a.vel - b.vel).dot(&r_ab);
-                        let (av, pv) = visc.pair(a, b, &r_ab, r2, vdotr, nb.f);
-                        pair = av - r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2) * nb.f);
-                        visc_power += pv;
+    // The pair terms, shared by both ways of finding the neighbours.
+    let fluid_pair = |a: &Packed, b: &Packed, r_ab: Vec3, f: f64| -> (Vec3, f64) {
+        let vdotr = (a.vel - b.vel).dot(&r_ab);
+        let (av, pv) = visc.pair(a, b, &r_ab, r_ab.norm_squared(), vdotr, f);
+        (av - r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2) * f), 0.5 * pv)
+    };
+    let solid_pair = |a: &Packed, b: &Packed, r_ab: Vec3, r2: f64, f: f64| -> (Vec3, f64) {
+        let mut pair = Vec3::zeros();
+        let mut pv = 0.0;
+        if SPH_SOLID {
+            let vdotr = (a.vel - b.vel).dot(&r_ab);
+            let (av, p) = visc.pair(a, b, &r_ab, r2, vdotr, f);
+            pair = av - r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2) * f);
+            pv = p;
+        }
+        if REPULSE && r2 < r02 {
+            pair += model.repulsion(&r_ab, r2);
+        }
+        (pair, pv)
+    };
+    let finish = |o: &mut Rates, acc: Vec3, boundary_power: f64, visc_power: f64| {
+        o.acc = acc + g;
+        o.boundary_power = boundary_power;
+        o.visc_power = visc_power;
+    };
+    match lists {
+        Some(lists) => out
+            .par_chunks_mut(CHUNK)
+            .zip(lists.par_iter())
+            .enumerate()
+            .for_each(|(c, (out, l))| {
+                for (kk, o) in out.iter_mut().enumerate() {
+                    let s = c * CHUNK + kk;
+                    let (ap, a) = (&fluid.pos[s], &fluid.state[s]);
+                    let mut acc = Vec3::zeros();
+                    let (mut boundary_power, mut visc_power) = (0.0, 0.0);
+                    let range = l.start[kk] as usize..l.start[kk + 1] as usize;
+                    for (&idx, &f) in l.index[range.clone()].iter().zip(&l.f[range]) {
+                        let j = (idx & !SOLID) as usize;
+                        if idx & SOLID == 0 {
+                            let (da, pv) = fluid_pair(a, &fluid.state[j], ap - fluid.pos[j], f);
+                            acc += da;
+                            visc_power += pv;
+                        } else {
+                            let b = &solid.state[j];
+                            let r_ab = ap - solid.pos[j];
+                            let (pair, pv) = solid_pair(a, b, r_ab, r_ab.norm_squared(), f);
+                            boundary_power += pair.dot(&b.vel);
+                            visc_power += pv;
+                            acc += pair;
+                        }
                     }
-                    if REPULSE && r2 < r02 {
-                        pair += model.repulsion(&r_ab, r2);
-                    }
-                    boundary_power += pair.dot(&b.vel);
-                    acc += pair;
+                    finish(o, acc, boundary_power, visc_power);
                 }
-            }
-            o.acc = acc + g;
-            o.boundary_power = boundary_power;
-            o.visc_power = visc_power;
-        });
+            }),
+        None => out
+            .par_iter_mut()
+            .with_min_len(128)
+            .enumerate()
+            .for_each(|(s, o)| {
+                let (ap, a) = (&fluid.pos[s], &fluid.state[s]);
+                let mut acc = Vec3::zeros();
+                let (mut boundary_power, mut visc_power) = (0.0, 0.0);
+                for_each_in(grid, &grid.fluid, &fluid.pos, ap, s, support2, |j, r_ab, r2| {
+                    let f = k.grad_factor(r2.sqrt());
+                    let (da, pv) = fluid_pair(a, &fluid.state[j], r_ab, f);
+                    acc += da;
+                    visc_power += pv;
+                });
+                for_each_in(grid, &grid.solid, &solid.pos, ap, usize::MAX, solid_radius2, |j, r_ab, r2| {
+                    let b = &solid.state[j];
+                    let f = if SPH_SOLID { k.grad_factor(r2.sqrt()) } else { 0.0 };
+                    let (pair, pv) = solid_pair(a, b, r_ab, r2, f);
+                    boundary_power += pair.dot(&b.vel);
+                    visc_power += pv;
+                    acc += pair;
+                });
+                finish(o, acc, boundary_power, visc_power);
+            }),
+    }
 }
 
-/// Packs the particles of `list` in its cell order (positions, velocities, densities, P/ρ²,
-/// masses).
+/// Packs the particles of `list` in its cell order (positions apart; velocities, densities,
+/// P/ρ², masses).
 pub(crate) fn pack(
     list: &CellList,
     p: &Particles,
     pressure: impl Fn(f64) -> f64 + Sync,
-    packed: &mut Vec<Packed>,
+    packed: &mut PackedSet,
 ) {
-    packed.clear();
-    packed.par_extend(list.order.par_iter().map(|&i| {
+    packed.pos.clear();
+    packed
+        .pos
+        .par_extend(list.order.par_iter().map(|&i| p.pos[i as usize]));
+    packed.state.clear();
+    packed.state.par_extend(list.order.par_iter().map(|&i| {
         let i = i as usize;
         let rho = p.rho[i];
         Packed {
-            pos: p.pos[i],
             vel: p.vel[i],
             rho,
             p_over_rho2: pressure(rho) / (rho * rho),

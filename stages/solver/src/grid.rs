@@ -1,8 +1,10 @@
 //! Cell-linked lists with dense cells, built by counting sort each step.
 //!
-//! Cells are cubes of side ≥ the interaction radius, numbered x-fastest, so the three cells of
-//! a row (x−1, x, x+1) are one contiguous range of a sorted order: a particle's candidates are
-//! 9 ranges, not 27 cells. Fluid and boundary particles are sorted into separate lists, so a
+//! Cells are cubes of side ≥ radius/reach, numbered x-fastest, so the 2·reach + 1 cells of a
+//! row (x−reach ..= x+reach) are one contiguous range of a sorted order: a particle's
+//! candidates are (2·reach + 1)² ranges, not (2·reach + 1)³ cells. With reach 2 (cells of half
+//! the support) the candidates fill (5/6)³ ≈ 58% of the volume that reach 1 scans, for 25
+//! ranges instead of 9. Fluid and boundary particles are sorted into separate lists, so a
 //! boundary particle scans only fluid candidates and a fluid particle scans each kind once.
 
 use runup_state::Vec3;
@@ -51,6 +53,7 @@ pub struct CellGrid {
     origin: Vec3,
     inv_cell: [f64; 3],
     dims: [usize; 3],
+    reach: usize,
     /// Fluid particles by cell.
     pub fluid: CellList,
     /// Boundary (fixed and piston) particles by cell.
@@ -59,8 +62,17 @@ pub struct CellGrid {
 }
 
 impl CellGrid {
-    /// A grid covering [min, max] with cells of side at least `cell`.
+    /// A grid covering [min, max] with cells of side at least `cell` (neighbours within `cell`
+    /// are in the 27 cells around a particle's).
     pub fn new(min: Vec3, max: Vec3, cell: f64) -> Self {
+        Self::with_reach(min, max, cell, 1)
+    }
+
+    /// A grid covering [min, max] for neighbours within `radius`, with cells of side at least
+    /// `radius / reach`, so the neighbours are within `reach` cells along each axis.
+    pub fn with_reach(min: Vec3, max: Vec3, radius: f64, reach: usize) -> Self {
+        let reach = reach.max(1);
+        let cell = radius / reach as f64;
         let dims = [0, 1, 2].map(|c| (((max[c] - min[c]) / cell).floor() as usize).max(1));
         dims[0]
             .checked_mul(dims[1])
@@ -73,6 +85,7 @@ impl CellGrid {
             origin: min,
             inv_cell,
             dims,
+            reach,
             ..Self::default()
         }
     }
@@ -112,13 +125,15 @@ impl CellGrid {
         self.cell_of = cell_of;
     }
 
-    /// Calls `f(lo, hi)` for the 9 contiguous ranges of `list.order` around cell `i`.
+    /// Calls `f(lo, hi)` for the (2·reach + 1)² contiguous ranges of `list.order` around cell
+    /// `i` (rows along x), in a fixed order.
     #[inline]
     pub fn for_each_range(&self, list: &CellList, i: [usize; 3], mut f: impl FnMut(usize, usize)) {
-        let x0 = i[0].saturating_sub(1);
-        let x1 = (i[0] + 1).min(self.dims[0] - 1);
-        for z in i[2].saturating_sub(1)..=(i[2] + 1).min(self.dims[2] - 1) {
-            for y in i[1].saturating_sub(1)..=(i[1] + 1).min(self.dims[1] - 1) {
+        let r = self.reach;
+        let x0 = i[0].saturating_sub(r);
+        let x1 = (i[0] + r).min(self.dims[0] - 1);
+        for z in i[2].saturating_sub(r)..=(i[2] + r).min(self.dims[2] - 1) {
+            for y in i[1].saturating_sub(r)..=(i[1] + r).min(self.dims[1] - 1) {
                 let a = list.start[self.index([x0, y, z])] as usize;
                 let b = list.start[self.index([x1, y, z]) + 1] as usize;
                 if b > a {
@@ -128,7 +143,7 @@ impl CellGrid {
         }
     }
 
-    /// Whether any fluid particle lies in the 27 cells around cell `i`.
+    /// Whether any fluid particle lies in the cells scanned around cell `i`.
     #[inline]
     pub fn fluid_near(&self, i: [usize; 3]) -> bool {
         let mut any = false;
@@ -157,8 +172,14 @@ mod tests {
             .collect();
         let r = 0.7;
         let fluid = |i: usize| i.is_multiple_of(3);
-        let mut g = CellGrid::new(Vec3::zeros(), Vec3::new(5.0, 3.0, 2.0), r);
-        g.build(&pts, fluid);
+        for reach in [1, 2, 3] {
+            check_all_pairs(&pts, r, reach, fluid);
+        }
+    }
+
+    fn check_all_pairs(pts: &[Vec3], r: f64, reach: usize, fluid: impl Fn(usize) -> bool + Copy) {
+        let mut g = CellGrid::with_reach(Vec3::zeros(), Vec3::new(5.0, 3.0, 2.0), r, reach);
+        g.build(pts, fluid);
         assert_eq!(g.fluid.order.len() + g.solid.order.len(), pts.len());
         for (a, p) in pts.iter().enumerate() {
             let mut found = Vec::new();
@@ -175,7 +196,7 @@ mod tests {
             let brute: Vec<usize> = (0..pts.len())
                 .filter(|&b| (pts[b] - p).norm() < r)
                 .collect();
-            assert_eq!(found, brute, "particle {a}");
+            assert_eq!(found, brute, "particle {a}, reach {reach}");
             if brute.iter().any(|&b| fluid(b)) {
                 assert!(g.fluid_near(g.coords(p)));
             }

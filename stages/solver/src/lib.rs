@@ -30,8 +30,8 @@ pub use grid::CellGrid;
 pub use kernel::{CubicSpline, Kernel, WendlandC2};
 
 use forces::{
-    Artificial, Aux, Cleary, ContinuityIn, Diffusion, Fourtakas, Laminar, Molteni, Neighbour,
-    NoDiffusion, Packed, PairModel, Rates, Viscosity,
+    Artificial, Aux, Cleary, Diffusion, Fourtakas, Laminar, ListChunk, Molteni, NoDiffusion,
+    PackedSet, PairModel, PassIn, Rates, Viscosity, CHUNK,
 };
 use rayon::prelude::*;
 use runup_particles::{Domain, Generated, Motion};
@@ -202,6 +202,11 @@ macro_rules! with_kernel {
     };
 }
 
+/// Cells per support radius of the neighbour grid: cells of half the support, so a
+/// particle's candidates fill 58% of the volume that support-sized cells scan (measured on
+/// `runup bench --case dam_break_h13`, see README's Performance section).
+const GRID_REACH: usize = 2;
+
 /// The SPH stepper. Owns the particles; fluid particles are kept after all boundary and piston
 /// particles so that removing escaped fluid never moves a boundary slot.
 pub struct Solver {
@@ -225,12 +230,13 @@ pub struct Solver {
     piston_slots: Vec<usize>,
     piston_base: Vec<Vec3>,
     grid: CellGrid,
-    packed_fluid: Vec<Packed>,
-    packed_solid: Vec<Packed>,
+    packed_fluid: PackedSet,
+    packed_solid: PackedSet,
     rates: Vec<Rates>,
     aux: Vec<Aux>,
     drho_solid: Vec<f64>,
-    neighbours: Vec<Vec<Neighbour>>,
+    /// Neighbour lists by chunks of fluid particles (`solver.neighbour_lists`).
+    lists: Vec<ListChunk>,
     /// State at the start of a step (symplectic and predictor–corrector).
     saved: Option<Particles>,
     state: IntegratorState,
@@ -304,8 +310,8 @@ impl Solver {
         }
         let piston_slots: Vec<usize> = (0..n).filter(|&i| p.kind[i] == Kind::Piston).collect();
         let piston_base = piston_slots.iter().map(|&i| p.pos[i]).collect();
-        let cell = (2.0 * h).max(derived.r0);
-        let grid = CellGrid::new(gen.domain.min, gen.domain.max, cell);
+        let radius = (2.0 * h).max(derived.r0);
+        let grid = CellGrid::with_reach(gen.domain.min, gen.domain.max, radius, GRID_REACH);
         let mut s = Self {
             cfg: cfg.clone(),
             derived,
@@ -324,12 +330,12 @@ impl Solver {
             piston_slots,
             piston_base,
             grid,
-            packed_fluid: Vec::new(),
-            packed_solid: Vec::new(),
+            packed_fluid: PackedSet::default(),
+            packed_solid: PackedSet::default(),
             rates: Vec::new(),
             aux: Vec::new(),
             drho_solid: Vec::new(),
-            neighbours: Vec::new(),
+            lists: Vec::new(),
             saved: None,
             state: IntegratorState {
                 time: 0.0,
@@ -720,17 +726,20 @@ impl Solver {
         let eos = self.eos;
         let g = self.cfg.gravity;
         let support2 = kernel.support().powi(2);
-        self.packed_solid
+        let solid = &self.packed_solid;
+        solid
+            .pos
             .par_iter()
-            .map(|a| {
+            .zip(solid.state.par_iter())
+            .map(|(ap, a)| {
                 let (mut num, mut den) = (0.0, 0.0);
-                grid.for_each_range(&grid.fluid, grid.coords(&a.pos), |lo, hi| {
-                    for b in &fluid[lo..hi] {
-                        let r2 = (a.pos - b.pos).norm_squared();
+                grid.for_each_range(&grid.fluid, grid.coords(ap), |lo, hi| {
+                    for (bp, b) in fluid.pos[lo..hi].iter().zip(&fluid.state[lo..hi]) {
+                        let r2 = (ap - bp).norm_squared();
                         if r2 < support2 {
                             let w = kernel.w(r2.sqrt());
                             let pb = b.p_over_rho2 * b.rho * b.rho;
-                            num += (pb + b.rho * g * (b.pos.z - a.pos.z)) * w;
+                            num += (pb + b.rho * g * (bp.z - ap.z)) * w;
                             den += w;
                         }
                     }
@@ -772,66 +781,66 @@ impl Solver {
         })
     }
 
-    fn continuity_kd<K: Kernel, D: Diffusion>(&mut self, kernel: K, diffusion: D) {
-        let inp = ContinuityIn {
+    fn pass_in<K: Kernel>(&self, kernel: K) -> PassIn<'_, K> {
+        PassIn {
             kernel,
-            diffusion,
+            grid: &self.grid,
+            fluid: &self.packed_fluid,
+            solid: &self.packed_solid,
+            r02: self.model.r0 * self.model.r0,
+        }
+    }
+
+    fn continuity_kd<K: Kernel, D: Diffusion>(&mut self, kernel: K, d: D) {
+        let inp = PassIn {
+            kernel,
             grid: &self.grid,
             fluid: &self.packed_fluid,
             solid: &self.packed_solid,
             r02: self.model.r0 * self.model.r0,
         };
-        let (rates, solid, aux, lists) = (
-            &mut self.rates,
-            &mut self.drho_solid,
-            &mut self.aux,
-            &mut self.neighbours,
-        );
+        let (rates, solid, aux) = (&mut self.rates, &mut self.drho_solid, &mut self.aux);
+        let l = self.cfg.neighbour_lists.then_some(&mut self.lists[..]);
         let sph = self.cfg.boundary.model != BoundaryModel::Repulsive;
         let aux_on = self.cfg.xsph.is_some() || self.cfg.shifting.is_some();
         match (sph, aux_on) {
-            (true, false) => {
-                forces::continuity::<K, D, true, false>(&inp, rates, solid, aux, lists)
-            }
-            (true, true) => forces::continuity::<K, D, true, true>(&inp, rates, solid, aux, lists),
+            (true, false) => forces::continuity::<K, D, true, false>(&inp, d, rates, solid, aux, l),
+            (true, true) => forces::continuity::<K, D, true, true>(&inp, d, rates, solid, aux, l),
             (false, false) => {
-                forces::continuity::<K, D, false, false>(&inp, rates, solid, aux, lists)
+                forces::continuity::<K, D, false, false>(&inp, d, rates, solid, aux, l)
             }
-            (false, true) => {
-                forces::continuity::<K, D, false, true>(&inp, rates, solid, aux, lists)
-            }
+            (false, true) => forces::continuity::<K, D, false, true>(&inp, d, rates, solid, aux, l),
         }
     }
 
-    /// The momentum pass with the scene's viscosity and boundary model.
+    /// The momentum pass with the scene's kernel, viscosity and boundary model.
     fn momentum(&mut self) {
-        match self.viscosity {
-            ViscosityImpl::Cleary(v) => self.momentum_v(v),
-            ViscosityImpl::Artificial(v) => self.momentum_v(v),
-            ViscosityImpl::Laminar(v) => self.momentum_v(v),
-        }
+        with_kernel!(self.kernel, k => match self.viscosity {
+            ViscosityImpl::Cleary(v) => self.momentum_kv(k, v),
+            ViscosityImpl::Artificial(v) => self.momentum_kv(k, v),
+            ViscosityImpl::Laminar(v) => self.momentum_kv(k, v),
+        })
     }
 
-    fn momentum_v<V: Viscosity>(&mut self, visc: V) {
-        let args = (
-            &self.model,
-            visc,
-            &self.packed_fluid[..],
-            &self.packed_solid[..],
-            &self.neighbours[..],
-        );
-        let out = &mut self.rates;
+    fn momentum_kv<K: Kernel, V: Viscosity>(&mut self, kernel: K, visc: V) {
+        let model = self.model;
+        let model = &model;
+        let mut rates = std::mem::take(&mut self.rates);
+        let inp = self.pass_in(kernel);
+        let out = &mut rates[..];
+        let l = self.cfg.neighbour_lists.then_some(&self.lists[..]);
         match self.cfg.boundary.model {
             BoundaryModel::DynamicRepulsive => {
-                forces::momentum::<V, true, true>(args.0, args.1, args.2, args.3, args.4, out)
+                forces::momentum::<K, V, true, true>(&inp, model, visc, l, out)
             }
             BoundaryModel::Dynamic => {
-                forces::momentum::<V, true, false>(args.0, args.1, args.2, args.3, args.4, out)
+                forces::momentum::<K, V, true, false>(&inp, model, visc, l, out)
             }
             BoundaryModel::Repulsive => {
-                forces::momentum::<V, false, true>(args.0, args.1, args.2, args.3, args.4, out)
+                forces::momentum::<K, V, false, true>(&inp, model, visc, l, out)
             }
         }
+        self.rates = rates;
     }
 
     /// Builds the cell lists, advances density by `dt` with the continuity equation at the
@@ -850,13 +859,16 @@ impl Solver {
             self.aux.resize(nf, Aux::default());
         }
         self.drho_solid.resize(self.packed_solid.len(), 0.0);
-        self.neighbours.resize_with(nf, Vec::new);
+        if self.cfg.neighbour_lists {
+            self.lists.resize_with(nf.div_ceil(CHUNK), ListChunk::default);
+        }
         self.continuity();
         // New density (and pressure) and predicted velocity into the packed state. Boundary
         // density never falls below ρ0 (no suction holding fluid to walls).
         let acc = &self.acc;
         let order = &self.grid.fluid.order;
         self.packed_fluid
+            .state
             .par_iter_mut()
             .zip(self.rates.par_iter())
             .zip(order.par_iter())
@@ -868,6 +880,7 @@ impl Solver {
         let rho0 = eos.rho0;
         if dt != 0.0 {
             self.packed_solid
+                .state
                 .par_iter_mut()
                 .zip(self.drho_solid.par_iter())
                 .for_each(|(b, &d)| {
@@ -882,7 +895,7 @@ impl Solver {
         let mut pairs = 0u64;
         let (mut paddle_power, mut visc_power) = (0.0, 0.0);
         for (s, &i) in self.grid.fluid.order.iter().enumerate() {
-            let (r, b) = (&self.rates[s], &self.packed_fluid[s]);
+            let (r, b) = (&self.rates[s], &self.packed_fluid.state[s]);
             let i = i as usize;
             self.acc[i] = r.acc;
             self.drho[i] = r.drho;
@@ -898,7 +911,7 @@ impl Solver {
                 let d = self.drho_solid[s];
                 self.drho[i] = d;
                 if d != 0.0 && dt != 0.0 {
-                    self.p.rho[i] = self.packed_solid[s].rho;
+                    self.p.rho[i] = self.packed_solid.state[s].rho;
                     self.p.pressure[i] = eos.pressure(self.p.rho[i]);
                 }
             }
@@ -931,7 +944,7 @@ impl Solver {
             let x = &aux[s];
             let mut d = x.xsph * eps;
             if a_shift > 0.0 && x.div_r >= tfs {
-                d -= x.grad_c * (a_shift * h * packed[s].vel.norm());
+                d -= x.grad_c * (a_shift * h * packed.state[s].vel.norm());
             }
             drift[i as usize] = d;
         }
