@@ -103,8 +103,6 @@ impl ListChunk {
     fn end_particle(&mut self) {
         self.start.push(self.index.len() as u32);
     }
-
-}
 }
 
 /// A density diffusion term of the continuity equation (fluid–fluid pairs).
