@@ -8,8 +8,10 @@
 //! fastest block. What it reports:
 //!
 //! - throughput: fluid particle-steps per second, and interactions per second, where an
-//!   interaction is an ordered pair (a fluid particle, a fluid or boundary neighbour within 2h)
-//!   evaluated by one right-hand side ([`Solver::pairs`]); per core = divided by the threads;
+//!   interaction is an ordered pair i ≠ j within 2h evaluated by one right-hand side
+//!   ([`Solver::pairs`]): a fluid particle and a fluid or boundary neighbour, and (dynamic
+//!   boundaries) a boundary particle and a fluid neighbour of its density sum, reported apart
+//!   as `boundary_interactions_per_step`; per core = divided by the threads;
 //! - where the step's time went ([`Solver::profile`], measured steps only), and the cost of one
 //!   [`Solver::snapshot`] (the copy the pipeline hands to the writers) next to one step;
 //! - memory: resident and peak RSS (`/proc/self/status`) above the RSS before the scene was
@@ -336,6 +338,9 @@ pub struct Report {
     pub particle_steps_per_cpu_s: f64,
     /// Interactions (ordered pairs) per right-hand side, mean over the reported block.
     pub interactions_per_step: f64,
+    /// The part of interactions_per_step summed by boundary particles (density over fluid
+    /// neighbours).
+    pub boundary_interactions_per_step: f64,
     /// Interactions per second of wall time (one right-hand side per step).
     pub interactions_per_s: f64,
     /// interactions_per_s / threads.
@@ -495,6 +500,7 @@ struct Block {
     cpu: f64,
     particle_steps: u64,
     pairs: u64,
+    boundary_pairs: u64,
     neighbours: f64,
     phases: Phases,
     sim_time: f64,
@@ -506,6 +512,7 @@ fn block(solver: &mut Solver, solid: usize, steps: u64) -> Block {
     let (prof0, t_sim0, lost0) = (solver.profile(), solver.state().time, solver.state().lost);
     let mut particle_steps = 0u64;
     let mut pairs = 0u64;
+    let mut boundary_pairs = 0u64;
     let mut neighbours = 0.0;
     let cpu0 = cpu_time();
     let t0 = Instant::now();
@@ -513,6 +520,7 @@ fn block(solver: &mut Solver, solid: usize, steps: u64) -> Block {
         solver.step(f64::INFINITY);
         particle_steps += (solver.particles().len() - solid) as u64;
         pairs += solver.pairs();
+        boundary_pairs += solver.boundary_pairs();
         neighbours += solver.neighbours_mean();
     }
     let wall = t0.elapsed().as_secs_f64();
@@ -523,6 +531,7 @@ fn block(solver: &mut Solver, solid: usize, steps: u64) -> Block {
         cpu,
         particle_steps,
         pairs,
+        boundary_pairs,
         neighbours: neighbours / steps as f64,
         phases: Phases {
             search: prof.search - prof0.search,
@@ -622,6 +631,7 @@ pub fn run_case(
             particle_steps_per_s_per_core: psteps / threads as f64,
             particle_steps_per_cpu_s: per_cpu(particle_steps as f64),
             interactions_per_step: pairs as f64 / steps as f64,
+            boundary_interactions_per_step: b.boundary_pairs as f64 / steps as f64,
             interactions_per_s: inter,
             interactions_per_s_per_core: inter / threads as f64,
             interactions_per_cpu_s: per_cpu(pairs as f64),

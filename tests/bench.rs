@@ -30,8 +30,9 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
 ///   particle counts add up; 2 blocks timed and wall_s is the fastest;
 /// - particle_steps_per_s = fluid · steps / wall_s, per core = that / threads (1e-9: the same
 ///   numbers, no particle is lost in still water);
-/// - interactions per step = neighbours per particle · fluid within 1% (the solver's pair
-///   counter against its neighbour mean), and interactions_per_s = that · steps / wall_s;
+/// - interactions per step − the boundary particles' part = neighbours per particle · fluid
+///   within 1% (the solver's pair counter against its neighbour mean), and
+///   interactions_per_s = interactions per step · steps / wall_s;
 /// - each phase fraction is in [0, 1] and together they cover 90–100% of the measured wall
 ///   time (the profile brackets everything a step does; the loop around it adds ~µs);
 /// - CPU time is positive, RSS figures are ordered (baseline ≤ RSS ≤ peak) and bytes per
@@ -105,9 +106,15 @@ fn bench_json_is_self_consistent() {
     let neighbours = num(&r, "neighbours_per_particle");
     assert!(neighbours > 20.0, "neighbours {neighbours}");
     let per_step = num(&r, "interactions_per_step");
+    let boundary = num(&r, "boundary_interactions_per_step");
     assert!(
-        close(per_step, neighbours * fluid, 0.01),
-        "interactions per step {per_step} vs neighbours·fluid {}",
+        boundary > 0.0 && boundary < per_step,
+        "boundary pairs {boundary}"
+    );
+    assert!(
+        close(per_step - boundary, neighbours * fluid, 0.01),
+        "fluid rows' interactions per step {} vs neighbours·fluid {}",
+        per_step - boundary,
         neighbours * fluid
     );
     assert!(close(

@@ -129,3 +129,37 @@ fn run_writes_a_readable_mcap_and_summary() {
     assert_eq!(json["final_state_hash"], s.final_state_hash);
     assert!((json["sim_time"].as_f64().unwrap() - 0.1).abs() < 1e-12);
 }
+
+/// The pair passes' x86-64-v3 copy (picked at run time on CPUs with AVX2 and FMA) and the
+/// baseline copy (`RUNUP_BASELINE_CPU=1`) give bitwise identical states: same operations in
+/// the same order, only other instructions. On a CPU without AVX2 both runs take the
+/// baseline copy and the test still holds.
+#[test]
+fn cpu_specific_pair_code_gives_the_same_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(&scene, small_dam_break(0.0)).unwrap();
+    let mut hashes = Vec::new();
+    for baseline in [false, true] {
+        let out = dir.path().join(format!("b{baseline}"));
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_runup"));
+        cmd.arg("run")
+            .arg(&scene)
+            .arg("--out")
+            .arg(&out)
+            .args(["--until", "0.05", "--threads", "1"]);
+        if baseline {
+            cmd.env("RUNUP_BASELINE_CPU", "1");
+        } else {
+            cmd.env_remove("RUNUP_BASELINE_CPU");
+        }
+        let st = cmd.output().unwrap();
+        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        assert!(v["steps"].as_u64().unwrap() > 50, "{v}");
+        hashes.push(v["final_state_hash"].as_str().unwrap().to_string());
+    }
+    assert_eq!(hashes[0], hashes[1]);
+}

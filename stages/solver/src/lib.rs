@@ -242,6 +242,7 @@ pub struct Solver {
     state: IntegratorState,
     neighbours_mean: f64,
     pairs: u64,
+    solid_pairs: u64,
     profile: Profile,
 }
 
@@ -347,6 +348,7 @@ impl Solver {
             },
             neighbours_mean: 0.0,
             pairs: 0,
+            solid_pairs: 0,
             profile: Profile::default(),
         };
         s.remove_escaped();
@@ -433,10 +435,17 @@ impl Solver {
         self.profile
     }
 
-    /// Ordered pairs (a fluid particle and a fluid or boundary neighbour within the support)
-    /// evaluated by the last right-hand side: the benchmark's "interactions".
+    /// Ordered pairs i ≠ j within the support evaluated by the last right-hand side (a fluid
+    /// particle and a fluid or boundary neighbour, and, with dynamic boundaries, a boundary
+    /// particle and a fluid neighbour in its density sum): the benchmark's "interactions".
     pub fn pairs(&self) -> u64 {
         self.pairs
+    }
+
+    /// The part of [`Solver::pairs`] summed by boundary particles (their density, over fluid
+    /// neighbours; zero without dynamic boundaries).
+    pub fn boundary_pairs(&self) -> u64 {
+        self.solid_pairs
     }
 
     /// Mean number of neighbours (fluid and boundary within 2h) per fluid particle, last pass.
@@ -773,7 +782,7 @@ impl Solver {
     }
 
     /// The continuity pass with the scene's kernel, diffusion and boundary model.
-    fn continuity(&mut self) {
+    fn continuity(&mut self) -> u64 {
         with_kernel!(self.kernel, k => match self.diffusion {
             DiffusionImpl::None => self.continuity_kd(k, NoDiffusion),
             DiffusionImpl::Molteni(d) => self.continuity_kd(k, d),
@@ -791,7 +800,7 @@ impl Solver {
         }
     }
 
-    fn continuity_kd<K: Kernel, D: Diffusion>(&mut self, kernel: K, d: D) {
+    fn continuity_kd<K: Kernel, D: Diffusion>(&mut self, kernel: K, d: D) -> u64 {
         let inp = PassIn {
             kernel,
             grid: &self.grid,
@@ -860,9 +869,10 @@ impl Solver {
         }
         self.drho_solid.resize(self.packed_solid.len(), 0.0);
         if self.cfg.neighbour_lists {
-            self.lists.resize_with(nf.div_ceil(CHUNK), ListChunk::default);
+            self.lists
+                .resize_with(nf.div_ceil(CHUNK), ListChunk::default);
         }
-        self.continuity();
+        let solid_pairs = self.continuity();
         // New density (and pressure) and predicted velocity into the packed state. Boundary
         // density never falls below ρ0 (no suction holding fluid to walls).
         let acc = &self.acc;
@@ -919,7 +929,8 @@ impl Solver {
         if self.aux_on() {
             self.update_drift();
         }
-        self.pairs = pairs;
+        self.pairs = pairs + solid_pairs;
+        self.solid_pairs = solid_pairs;
         let fluid = self.grid.fluid.order.len();
         self.neighbours_mean = if fluid > 0 {
             pairs as f64 / fluid as f64
