@@ -94,7 +94,7 @@ alpha = 0.1
 }
 
 /// The benchmark cases, in the order `runup bench` runs them when no `--case` is given (all but
-/// the `effect_*` cases — `dam_break_h13` with one effect switched on — and the
+/// the `effect_*` cases — `dam_break_h13` with one effect switched on —, `lean_lists_off`, and the
 /// `idle_boundary_*` cases — still water in taller and taller tanks, whose walls above the
 /// water are idle boundary particles — which run by name, see `tools/bench_effects.sh`).
 pub const CASES: &[Case] = &[
@@ -185,6 +185,13 @@ pub const CASES: &[Case] = &[
         about: "dam_break_h13 with the symplectic integrator (two evaluations a step)",
         scene: || dam_break(1.3),
         sets: &["solver.integrator=symplectic"],
+    },
+    Case {
+        name: "lean_lists_off",
+        about: "dam_break_h13 with solver.neighbour_lists = false (neighbours found twice, \
+                ~900 B less per fluid particle)",
+        scene: || dam_break(1.3),
+        sets: &["solver.neighbour_lists=false"],
     },
     Case {
         name: "idle_boundary_x1",
