@@ -118,6 +118,12 @@ pub const CASES: &[Case] = &[
         sets: &["dem.path=builtin:coast_default.asc"],
     },
     Case {
+        name: "paper",
+        about: "configs/debroux2001.toml: the paper's scene at 13 m (~1.5e5 fluid, 5.6e5 boundary)",
+        scene: || include_str!("../configs/debroux2001.toml").to_string(),
+        sets: &["dem.path=builtin:coast_default.asc"],
+    },
+    Case {
         name: "still_water",
         about: "still water 0.5 m deep in a 1 m square tank, ~1e5 fluid",
         scene: still_water,
