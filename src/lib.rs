@@ -2,7 +2,7 @@
 //!
 //! This crate is the wiring: scene loading and validation ([`scene`]) and the threaded
 //! pipeline that joins the stages with bounded channels ([`pipeline`]), and the benchmark
-//! ([`bench`]). The physics lives in the `stages/` crates. [`logs`] holds `runup info`,
+//! ([`bench`]), and scenario ensembles ([`sweep`]). The physics lives in the `stages/` crates. [`logs`] holds `runup info`,
 //! `runup export` and the log size estimate.
 
 pub mod bench;
@@ -10,3 +10,4 @@ pub mod logs;
 pub mod pipeline;
 pub mod preview;
 pub mod scene;
+pub mod sweep;

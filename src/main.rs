@@ -1,5 +1,5 @@
 //! The `runup` command line: `runup run [SCENE]`, `runup check SCENE`, `runup resume`,
-//! `runup checkpoint info`, `runup info LOG`, `runup export LOG`, `runup bench`.
+//! `runup checkpoint info`, `runup info LOG`, `runup export LOG`, `runup bench`, `runup sweep`.
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -88,6 +88,9 @@ enum Command {
         #[command(subcommand)]
         command: CheckpointCommand,
     },
+    /// Run a scenario ensemble (a parameter grid and/or list over a base scene) locally N at
+    /// a time, or write a Slurm job-array script for it; a summary table gathers the results.
+    Sweep(runup::sweep::SweepArgs),
     /// Time the solver on fixed cases (`runup bench --list`); a table, or JSON lines.
     Bench(runup::bench::BenchArgs),
     /// Validate a scene and print particle counts, memory, first dt and projected steps.
@@ -212,6 +215,7 @@ fn main() -> ExitCode {
 fn main_inner(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Bench(args) => runup::bench::main(&args)?,
+        Command::Sweep(args) => runup::sweep::main(&args)?,
         Command::Check {
             scene,
             sets,

@@ -51,6 +51,11 @@ extern "C" fn on_signal(_: libc::c_int) {
     INTERRUPTED.store(true, Ordering::SeqCst);
 }
 
+/// Whether SIGINT or SIGTERM has arrived (after [`install_signal_handlers`]).
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::SeqCst)
+}
+
 /// Makes SIGINT (Ctrl-C) and SIGTERM stop the run cleanly instead of killing it.
 pub fn install_signal_handlers() {
     // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
@@ -170,6 +175,9 @@ pub struct Summary {
     /// Why the run ended: "completed" (scene end time), "until" (--until) or "interrupted"
     /// (SIGINT/SIGTERM).
     pub exit_reason: String,
+    /// The inundation numbers `report.md` states (max runup above still water, first
+    /// arrival on land, wet area); null without inundation maps.
+    pub inundation: Option<runup_writers::InundationStats>,
 }
 
 /// Process CPU time (user + system, all threads) [s].
@@ -605,6 +613,9 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let written = writer_thread
         .join()
         .map_err(|_| anyhow!("the writer thread panicked"))??;
+    let inundation = maps
+        .as_ref()
+        .map(|m| runup_writers::InundationStats::of(m, scene.particles.sea_level));
     runup_writers::write_report(
         &out,
         &runup_writers::ReportInput {
@@ -653,6 +664,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
             "interrupted"
         }
         .to_string(),
+        inundation,
     };
     runup_writers::write_summary(out.join("summary.json"), &summary)?;
     Ok(summary)

@@ -153,20 +153,28 @@ pub fn apply_overrides(table: &mut toml::Table, sets: &[String]) -> Result<()> {
         let (key, value) = set
             .split_once('=')
             .ok_or_else(|| anyhow!("--set {set}: expected key=value, e.g. --set solver.cfl=0.2"))?;
-        let parts: Vec<&str> = key.trim().split('.').collect();
-        let mut t = &mut *table;
-        for part in &parts[..parts.len() - 1] {
-            t = t
-                .entry(part.to_string())
-                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-                .as_table_mut()
-                .ok_or_else(|| anyhow!("--set {set}: `{part}` is a value, not a section"))?;
-        }
-        t.insert(
-            parts[parts.len() - 1].to_string(),
-            parse_value(value.trim()),
-        );
+        set_key(table, key.trim(), parse_value(value.trim()))
+            .map_err(|e| anyhow!("--set {set}: {e}"))?;
     }
+    Ok(())
+}
+
+/// Sets the dotted scene key `key` (e.g. `wavemaker.v_max`) of `table` to `value`, creating
+/// the sections on its way, as `--set` does.
+pub fn set_key(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<()> {
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        bail!("`{key}` is not a scene key (expected e.g. solver.cfl)");
+    }
+    let mut t = &mut *table;
+    for part in &parts[..parts.len() - 1] {
+        t = t
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| anyhow!("`{part}` is a value, not a section"))?;
+    }
+    t.insert(parts[parts.len() - 1].to_string(), value);
     Ok(())
 }
 

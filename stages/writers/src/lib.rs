@@ -55,8 +55,8 @@ pub use mcap_read::{log_info, read_frames, LogInfo, ReadError, TopicInfo};
 pub use output_config::OutputConfig;
 pub use points::{Column, PointField, PointFrame, PointLayout};
 pub use report::{
-    write_inundation_files, write_report, InundationFiles, ReportInput, CHART_SIZE,
-    INUNDATION_LAYERS, MAP_SIZE,
+    write_inundation_files, write_report, InundationFiles, InundationStats, ReportInput,
+    CHART_SIZE, INUNDATION_LAYERS, MAP_SIZE,
 };
 pub use scenery::{PistonBox, TerrainMesh};
 pub use summary::write_summary;

@@ -109,6 +109,49 @@ impl OutputSink for InundationFiles {
     }
 }
 
+/// The key inundation numbers of a run, as `report.md` states them and `summary.json`
+/// carries them (`inundation`), so a sweep can tabulate them.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct InundationStats {
+    /// Max runup: the highest ground of a wet land cell above still water [m]; None if no land
+    /// cell was wet.
+    pub max_runup_m: Option<f64>,
+    /// Local (x, y) centre of that cell [m].
+    pub runup_at: Option<[f64; 2]>,
+    /// First time any land cell was wet [s].
+    pub first_arrival_s: Option<f64>,
+    /// Land cells that were ever wet.
+    pub wet_cells: usize,
+    /// Land cells of the grid.
+    pub land_cells: usize,
+    /// Area of the wet land cells (cells × cell²) [m²].
+    pub wet_area_m2: f64,
+    /// Largest horizontal distance of a wet land cell from the initial shoreline [m].
+    pub max_penetration_m: Option<f64>,
+}
+
+impl InundationStats {
+    /// The numbers of `m`, runup measured above `sea_level`.
+    pub fn of(m: &InundationMaps, sea_level: f64) -> Self {
+        let wet: Vec<f64> = m
+            .arrival
+            .iter()
+            .copied()
+            .filter(|a| a.is_finite())
+            .collect();
+        let first = wet.iter().copied().fold(f64::INFINITY, f64::min);
+        Self {
+            max_runup_m: m.runup.map(|(_, _, z)| z - sea_level),
+            runup_at: m.runup.map(|(x, y, _)| [x, y]),
+            first_arrival_s: first.is_finite().then_some(first),
+            wet_cells: wet.len(),
+            land_cells: m.land.iter().filter(|&&l| l).count(),
+            wet_area_m2: wet.len() as f64 * m.cell * m.cell,
+            max_penetration_m: m.penetration.map(|(_, _, d)| d),
+        }
+    }
+}
+
 /// What the report needs besides the files in the output folder.
 #[derive(Debug, Clone)]
 pub struct ReportInput {
@@ -336,15 +379,8 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteErr
                     c(n)
                 );
             }
-            let land = m.land.iter().filter(|&&l| l).count();
-            let wet: Vec<f64> = m
-                .arrival
-                .iter()
-                .copied()
-                .filter(|a| a.is_finite())
-                .collect();
-            let first = wet.iter().copied().fold(f64::NAN, f64::min);
-            let area = wet.len() as f64 * m.cell * m.cell;
+            let st = InundationStats::of(m, input.sea_level);
+            let area = st.wet_area_m2;
             let area = if area >= 1e5 {
                 format!("{:.3} km²", area * 1e-6)
             } else {
@@ -352,13 +388,10 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteErr
             };
             let _ = writeln!(
                 w,
-                "- Land cells wet: {} of {land} ({area} flooded; grid {}×{} cells of {} m)",
-                wet.len(),
-                m.ncols,
-                m.nrows,
-                m.cell
+                "- Land cells wet: {} of {} ({area} flooded; grid {}×{} cells of {} m)",
+                st.wet_cells, st.land_cells, m.ncols, m.nrows, m.cell
             );
-            if first.is_finite() {
+            if let Some(first) = st.first_arrival_s {
                 let _ = writeln!(w, "- First arrival on land: t = {first:.2} s");
             }
             let md = m.max_depth.iter().copied().fold(f64::NAN, f64::max);

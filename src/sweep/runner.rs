@@ -1,0 +1,305 @@
+//! Runs a sweep's scenarios on this machine, N at a time, each as a child `runup run` (or
+//! `runup resume`) process of the current executable, so a failing scenario does not stop
+//! the others.
+//!
+//! Bookkeeping, per scenario in `DIR/NAME/status.json` ([`Status`]):
+//! - **Done** (skipped): `out/summary.json` has the scenario's scene hash and exit reason
+//!   "completed".
+//! - **Resumed**: not done, its `out/` was started for the same scene hash, and it holds a
+//!   checkpoint: `runup resume NEWEST --scene scene.toml --out out/` continues it (an
+//!   interrupted run wrote one when it stopped; a killed one has the newest periodic one, set
+//!   `checkpoint.interval` or `checkpoint.wall_interval` in the sweep's `[set]`).
+//! - **Run afresh**: otherwise; `out/` is emptied first (so outputs of another scene never mix).
+//!
+//! SIGINT/SIGTERM to the sweep sends SIGTERM to its running children (each then writes its
+//! outputs and a checkpoint and exits as "interrupted"), waits for them, writes the tables and
+//! stops. A child also gets SIGTERM if the sweep dies (Linux `PR_SET_PDEATHSIG`).
+
+use super::{table, Scenario};
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// How to run a sweep locally.
+#[derive(Debug, Clone)]
+pub struct LocalOptions {
+    /// Scenarios run at the same time.
+    pub jobs: usize,
+    /// Solver threads in all (0: all cores), split evenly over the jobs (at least 1 each).
+    pub threads: usize,
+    /// The `runup` executable the children run (default: the current one).
+    pub exe: PathBuf,
+}
+
+/// `DIR/NAME/status.json`: what the sweep did with a scenario.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Status {
+    /// Scene hash (hex) the scenario's `out/` was started for.
+    pub scene_hash: String,
+    /// Child processes started for it (fresh runs and resumes).
+    pub runs: u32,
+    /// Of those, resumes from a checkpoint.
+    pub resumes: u32,
+    /// Exit code of the last child (None: killed by a signal, or never run).
+    pub exit_code: Option<i32>,
+    /// Wall time of all its children together [s].
+    pub wall_s: f64,
+    /// "done", "failed" or "interrupted".
+    pub state: String,
+}
+
+impl Status {
+    /// Reads `dir/status.json` (None if absent or unreadable).
+    pub fn read(dir: &Path) -> Option<Self> {
+        let text = std::fs::read_to_string(dir.join("status.json")).ok()?;
+        serde_json::from_str(&text).ok()
+    }
+    fn write(&self, dir: &Path) -> Result<()> {
+        let path = dir.join("status.json");
+        runup_writers::write_atomic(&path, serde_json::to_string_pretty(self)?.as_bytes())?;
+        Ok(())
+    }
+}
+
+/// The fields of a scenario's `summary.json` the sweep reads.
+#[derive(Debug, Clone, Deserialize)]
+pub struct RunSummary {
+    /// Scene hash, hex.
+    pub scene_hash: String,
+    /// "completed", "until" or "interrupted".
+    pub exit_reason: String,
+    /// Simulated time reached [s].
+    pub sim_time: f64,
+    /// Wall time of the (last part of the) run's stepping loop [s].
+    pub wall_s: f64,
+    /// Particles lost.
+    pub particles_lost: u64,
+    /// Particle counts at the start.
+    pub particles: Counts,
+    /// Inundation numbers (None without maps).
+    #[serde(default)]
+    pub inundation: Option<runup_writers::InundationStats>,
+}
+
+/// Particle counts of a summary.
+#[derive(Debug, Clone, Deserialize)]
+pub struct Counts {
+    /// Fluid particles at the start.
+    pub fluid: u64,
+}
+
+impl RunSummary {
+    /// Reads `out/summary.json` (None if absent or not a run summary).
+    pub fn read(out: &Path) -> Option<Self> {
+        let text = std::fs::read_to_string(out.join("summary.json")).ok()?;
+        serde_json::from_str(&text).ok()
+    }
+}
+
+/// Whether the scenario's run is finished: its summary has its hash and "completed".
+pub fn is_done(s: &Scenario) -> bool {
+    RunSummary::read(&s.out())
+        .is_some_and(|r| r.scene_hash == format!("{:016x}", s.hash) && r.exit_reason == "completed")
+}
+
+/// What to do with a scenario that is not done.
+enum Plan {
+    Fresh,
+    Resume(PathBuf),
+}
+
+fn plan(s: &Scenario, status: &Option<Status>) -> Result<Plan> {
+    let out = s.out();
+    let hash = format!("{:016x}", s.hash);
+    let same_scene = status.as_ref().is_some_and(|st| st.scene_hash == hash);
+    if same_scene {
+        if let Some(ck) = runup_writers::newest_checkpoint(&out) {
+            return Ok(Plan::Resume(ck));
+        }
+    }
+    if out.exists() {
+        std::fs::remove_dir_all(&out)
+            .with_context(|| format!("cannot clear {} for a fresh run", out.display()))?;
+    }
+    Ok(Plan::Fresh)
+}
+
+struct Running {
+    index: usize,
+    child: Child,
+    started: Instant,
+    status: Status,
+}
+
+fn spawn(
+    s: &Scenario,
+    status: &mut Status,
+    threads: usize,
+    exe: &Path,
+) -> Result<(Child, &'static str)> {
+    let plan = plan(s, &Some(status.clone()))?;
+    std::fs::create_dir_all(s.out())?;
+    let mut cmd = Command::new(exe);
+    let what = match &plan {
+        Plan::Fresh => {
+            cmd.arg("run").arg(&s.scene);
+            "run"
+        }
+        Plan::Resume(ck) => {
+            cmd.arg("resume").arg(ck).arg("--scene").arg(&s.scene);
+            status.resumes += 1;
+            "resume"
+        }
+    };
+    cmd.arg("--out")
+        .arg(s.out())
+        .arg("--threads")
+        .arg(threads.to_string());
+    let log_path = s.dir().join("run.log");
+    let mut log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&log_path)
+        .with_context(|| format!("cannot open {}", log_path.display()))?;
+    {
+        use std::io::Write;
+        writeln!(log, "== runup sweep: {what} ({threads} threads) ==")?;
+    }
+    cmd.env("NO_COLOR", "1")
+        .stdin(Stdio::null())
+        .stdout(log.try_clone()?)
+        .stderr(log);
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::process::CommandExt;
+        // SAFETY: prctl is async-signal-safe; nothing else runs between fork and exec.
+        unsafe {
+            cmd.pre_exec(|| {
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+                Ok(())
+            });
+        }
+    }
+    status.runs += 1;
+    status.scene_hash = format!("{:016x}", s.hash);
+    status.state = "running".into();
+    status.write(s.dir())?;
+    let child = cmd
+        .spawn()
+        .with_context(|| format!("cannot start {}", exe.display()))?;
+    Ok((child, what))
+}
+
+fn finish(s: &Scenario, mut r: Running, code: Option<i32>) -> Result<Status> {
+    r.status.wall_s += r.started.elapsed().as_secs_f64();
+    r.status.exit_code = code;
+    let summary = RunSummary::read(&s.out());
+    r.status.state = if is_done(s) && code == Some(0) {
+        "done"
+    } else if summary.is_some_and(|x| x.exit_reason == "interrupted") {
+        "interrupted"
+    } else {
+        "failed"
+    }
+    .into();
+    r.status.write(s.dir())?;
+    Ok(r.status)
+}
+
+/// Runs the scenarios not yet done, `opts.jobs` at a time, then writes the summary tables
+/// (`DIR/summary.csv`, `DIR/summary.md`). Errors if any scenario failed or the sweep was
+/// interrupted (after the tables are written).
+pub fn run_local(scenarios: &[Scenario], dir: &Path, opts: &LocalOptions) -> Result<()> {
+    let jobs = opts.jobs.max(1);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let total = if opts.threads == 0 {
+        cores
+    } else {
+        opts.threads
+    };
+    let threads = (total / jobs).max(1);
+    let mut queue: Vec<usize> = Vec::new();
+    for (i, s) in scenarios.iter().enumerate() {
+        if is_done(s) {
+            tracing::info!("{}: done, skipped", s.name);
+        } else {
+            queue.push(i);
+        }
+    }
+    queue.reverse();
+    tracing::info!(
+        "sweep: {} scenarios, {} to run, {jobs} at a time with {threads} threads each",
+        scenarios.len(),
+        queue.len()
+    );
+    let mut running: Vec<Running> = Vec::new();
+    let mut failed: Vec<String> = Vec::new();
+    let mut stopping = false;
+    while !queue.is_empty() || !running.is_empty() {
+        if crate::pipeline::interrupted() && !stopping {
+            stopping = true;
+            tracing::warn!(
+                "sweep interrupted: stopping {} running scenarios",
+                running.len()
+            );
+            for r in &running {
+                // SAFETY: sending a signal to our own child by its pid.
+                unsafe {
+                    libc::kill(r.child.id() as libc::pid_t, libc::SIGTERM);
+                }
+            }
+            queue.clear();
+        }
+        while !stopping && running.len() < jobs {
+            let Some(i) = queue.pop() else { break };
+            let s = &scenarios[i];
+            let mut status = Status::read(s.dir()).unwrap_or_default();
+            let (child, what) = spawn(s, &mut status, threads, &opts.exe)?;
+            tracing::info!("{}: started ({what})", s.name);
+            running.push(Running {
+                index: i,
+                child,
+                started: Instant::now(),
+                status,
+            });
+        }
+        let mut k = 0;
+        while k < running.len() {
+            if let Some(code) = running[k].child.try_wait()? {
+                let r = running.swap_remove(k);
+                let s = &scenarios[r.index];
+                let st = finish(s, r, code.code())?;
+                tracing::info!("{}: {} ({code}, {:.1} s)", s.name, st.state, st.wall_s);
+                if st.state == "failed" {
+                    failed.push(format!(
+                        "{} (see {})",
+                        s.name,
+                        s.dir().join("run.log").display()
+                    ));
+                }
+            } else {
+                k += 1;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let paths = table::write(scenarios, dir)?;
+    tracing::info!("summary: {}", paths.join(", "));
+    if stopping {
+        bail!(
+            "the sweep was interrupted; run the same `runup sweep` again to resume it (finished \
+             scenarios are skipped, interrupted ones resume from their checkpoints)"
+        );
+    }
+    if !failed.is_empty() {
+        bail!(
+            "{} of {} scenarios failed: {}",
+            failed.len(),
+            scenarios.len(),
+            failed.join(", ")
+        );
+    }
+    Ok(())
+}
