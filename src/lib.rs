@@ -6,6 +6,7 @@
 //! `runup export` and the log size estimate.
 
 pub mod bench;
+pub mod census;
 pub mod logs;
 pub mod pipeline;
 pub mod preview;

@@ -103,6 +103,11 @@ enum Command {
         /// Also draw the set-up (shaded relief, sea level, fluid, wave-maker, walls) to this PNG.
         #[arg(long, value_name = "OUT.png")]
         preview: Option<PathBuf>,
+        /// Print the domain decomposition census for R ranks (a list: 8,64,512) and the
+        /// parallel efficiency projected from it; skips the solver set-up (first dt,
+        /// neighbours), whose neighbour lists would not fit for large scenes.
+        #[arg(long, value_name = "R[,R...]", value_delimiter = ',')]
+        ranks: Vec<usize>,
     },
 }
 
@@ -122,7 +127,7 @@ fn source(scene: Option<PathBuf>) -> Source {
 /// Resident bytes per particle of the solver's arrays (state, rates, packed copy, cell list).
 const BYTES_PER_PARTICLE: usize = 4 + 1 + 24 + 24 + 8 + 8 + 8 + 24 + 8 + 72 + 40 + 8;
 
-fn check(p: &Prepared) {
+fn check(p: &Prepared, with_solver: bool) {
     let g = &p.generated;
     let n = g.particles.len();
     let d = p.derived;
@@ -162,19 +167,21 @@ fn check(p: &Prepared) {
         mem as f64 / 1048576.0,
         BYTES_PER_PARTICLE
     );
-    let solver = runup_solver::Solver::new(&p.scene.solver, g.clone());
-    let st = solver.state();
-    let end = p.scene.run.end_time;
-    println!(
-        "first dt: {:.4e} s (limited by {})",
-        st.dt,
-        st.dt_limit.as_str()
-    );
-    println!(
-        "projected steps to {end} s: {:.0} (at the first dt); neighbours per fluid particle: {:.1}",
-        (end / st.dt).ceil(),
-        solver.neighbours_mean()
-    );
+    if with_solver {
+        let solver = runup_solver::Solver::new(&p.scene.solver, g.clone());
+        let st = solver.state();
+        let end = p.scene.run.end_time;
+        println!(
+            "first dt: {:.4e} s (limited by {})",
+            st.dt,
+            st.dt_limit.as_str()
+        );
+        println!(
+            "projected steps to {end} s: {:.0} (at the first dt); neighbours per fluid particle: {:.1}",
+            (end / st.dt).ceil(),
+            solver.neighbours_mean()
+        );
+    }
     let (raw, packed) = logs::log_size_estimate(p);
     println!(
         "MCAP log estimate: {:.1} MB uncompressed, ~{:.1} MB with zstd ({} frames of {} B/point; \
@@ -220,9 +227,13 @@ fn main_inner(cli: Cli) -> Result<()> {
             scene,
             sets,
             preview,
+            ranks,
         } => {
             let p = scene::prepare(&source(scene), &sets)?;
-            check(&p);
+            check(&p, ranks.is_empty());
+            if !ranks.is_empty() {
+                runup::census::print(&p, &ranks)?;
+            }
             if let Some(out) = preview {
                 runup::preview::write(&p, &out)?;
                 println!("preview: {}", out.display());

@@ -93,34 +93,42 @@ impl Node {
     }
 }
 
-/// Splits `rect` holding the fluid points `pts` among `ranks` ranks (numbered from `first`):
-/// the cut runs across the longer horizontal side of the points' bounding box, at the gap
-/// between distinct coordinates that puts the share nearest ranks_low/ranks of the points
-/// below it.
-fn split(rect: Rect, pts: &mut [[f64; 2]], ranks: usize, first: usize) -> Node {
+/// A point to balance: horizontal position and weight.
+type Point = ([f64; 2], f64);
+
+/// Splits `rect` holding the points `pts` among `ranks` ranks (numbered from `first`): the
+/// cut runs across the longer horizontal side of the points' bounding box, at the gap
+/// between distinct coordinates whose weight below is nearest the share ranks_low/ranks.
+fn split(rect: Rect, pts: &mut [Point], ranks: usize, first: usize) -> Node {
     if ranks == 1 {
         return Node::Leaf { rank: first, rect };
     }
     let lo_ranks = ranks / 2;
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for p in pts.iter() {
+    for (p, _) in pts.iter() {
         for c in 0..2 {
             lo[c] = lo[c].min(p[c]);
             hi[c] = hi[c].max(p[c]);
         }
     }
     let axis = usize::from(hi[1] - lo[1] > hi[0] - lo[0]);
-    pts.sort_unstable_by(|a, b| a[axis].total_cmp(&b[axis]));
+    pts.sort_unstable_by(|a, b| a.0[axis].total_cmp(&b.0[axis]));
     let n = pts.len();
-    let target = n as f64 * lo_ranks as f64 / ranks as f64;
-    // Candidate cuts: between sorted[k-1] and sorted[k] where the values differ.
-    let k0 = (target.round() as usize).clamp(1, n.saturating_sub(1).max(1));
-    let differs = |k: usize| k >= 1 && k < n && pts[k - 1][axis] < pts[k][axis];
-    let below = (1..=k0).rev().find(|&k| differs(k));
-    let above = (k0..n).find(|&k| differs(k));
-    let k = match (below, above) {
+    // below[k]: the weight of pts[..k], summed in order.
+    let mut below = Vec::with_capacity(n + 1);
+    below.push(0.0);
+    for (_, w) in pts.iter() {
+        below.push(below.last().copied().unwrap_or(0.0) + w);
+    }
+    let target = below[n] * lo_ranks as f64 / ranks as f64;
+    let k0 = below.partition_point(|&w| w < target).clamp(1, n.max(1));
+    // Candidate cuts: between pts[k-1] and pts[k] where the coordinates differ.
+    let differs = |k: usize| k >= 1 && k < n && pts[k - 1].0[axis] < pts[k].0[axis];
+    let down = (1..k0.min(n + 1)).rev().find(|&k| differs(k));
+    let up = (k0..n).find(|&k| differs(k));
+    let k = match (down, up) {
         (Some(b), Some(a)) => {
-            if (target - b as f64).abs() <= (a as f64 - target).abs() {
+            if (target - below[b]).abs() <= (below[a] - target).abs() {
                 b
             } else {
                 a
@@ -128,20 +136,22 @@ fn split(rect: Rect, pts: &mut [[f64; 2]], ranks: usize, first: usize) -> Node {
         }
         (Some(b), None) => b,
         (None, Some(a)) => a,
-        // All points share the coordinate (or there are < 2): cut at it.
-        (None, None) => k0.min(n),
+        // All points share the coordinate (or there are < 2): cut above them.
+        (None, None) => n,
     };
     let cut = if k >= 1 && k < n {
-        0.5 * (pts[k - 1][axis] + pts[k][axis])
+        0.5 * (pts[k - 1].0[axis] + pts[k].0[axis])
     } else if n > 0 {
-        pts[n - 1][axis]
+        // Just above the last point, so it stays below.
+        let v = pts[n - 1].0[axis];
+        v + v.abs().max(1.0) * 1e-12
     } else {
         0.5 * (rect.min[axis].max(-1e300) + rect.max[axis].min(1e300))
     };
     let (mut low_rect, mut high_rect) = (rect, rect);
     low_rect.max[axis] = cut;
     high_rect.min[axis] = cut;
-    let split_at = pts.partition_point(|p| p[axis] < cut);
+    let split_at = pts.partition_point(|p| p.0[axis] < cut);
     let (a, b) = pts.split_at_mut(split_at);
     let low = split(low_rect, a, lo_ranks, first);
     let high = split(high_rect, b, ranks - lo_ranks, first + lo_ranks);
@@ -152,11 +162,18 @@ fn split(rect: Rect, pts: &mut [[f64; 2]], ranks: usize, first: usize) -> Node {
     }
 }
 
-/// The bisection tree of `p`'s fluid particles into `ranks` rectangles.
-pub(crate) fn bisect(p: &Particles, ranks: usize) -> Node {
-    let mut pts: Vec<[f64; 2]> = (0..p.len())
-        .filter(|&i| p.kind[i] == Kind::Fluid)
-        .map(|i| [p.pos[i].x, p.pos[i].y])
+/// The bisection tree of `p` into `ranks` rectangles, balancing the weight of fluid
+/// particles (1 each) plus `solid_weight` per boundary or piston particle.
+pub(crate) fn bisect(p: &Particles, ranks: usize, solid_weight: f64) -> Node {
+    let mut pts: Vec<Point> = (0..p.len())
+        .filter_map(|i| {
+            let w = if p.kind[i] == Kind::Fluid {
+                1.0
+            } else {
+                solid_weight
+            };
+            (w > 0.0).then(|| ([p.pos[i].x, p.pos[i].y], w))
+        })
         .collect();
     split(Rect::ALL, &mut pts, ranks, 0)
 }

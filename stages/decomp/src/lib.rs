@@ -15,12 +15,15 @@
 //!
 //! Halo bytes per step follow the fields the leapfrog step reads of a neighbour
 //! ([`HaloFields`]). This crate is a plain library (no MPI): it is the census the MPI solver
-//! will be built against, and `runup check SCENE --ranks R` prints it.
+//! will be built against, and `runup check SCENE --ranks R` prints it, with the parallel
+//! efficiency [`project`]ed from it under a stated compute cost and network model.
 
 mod bisect;
 mod halo;
+mod projection;
 
 pub use bisect::Rect;
+pub use projection::{project, Cost, Network, Projection};
 use runup_state::{Kind, Particles};
 
 /// Errors of a decomposition.
@@ -121,6 +124,18 @@ pub struct Decomposition {
 /// to the fluid particles that share one coordinate value on its axis (a lattice column or
 /// row), so the imbalance is at most about one lattice plane per cut. `support` is 2h.
 pub fn decompose(p: &Particles, ranks: usize, support: f64) -> Result<Decomposition, DecompError> {
+    decompose_weighted(p, ranks, support, 0.0)
+}
+
+/// As [`decompose`], balancing work instead of fluid count: each fluid particle weighs 1 and
+/// each boundary or piston particle `solid_weight` (its cost per step relative to a fluid
+/// particle's; 0 gives [`decompose`]).
+pub fn decompose_weighted(
+    p: &Particles,
+    ranks: usize,
+    support: f64,
+    solid_weight: f64,
+) -> Result<Decomposition, DecompError> {
     if ranks == 0 {
         return Err(DecompError::NoRanks);
     }
@@ -131,7 +146,7 @@ pub fn decompose(p: &Particles, ranks: usize, support: f64) -> Result<Decomposit
     if ranks > fluid {
         return Err(DecompError::TooManyRanks { ranks, fluid });
     }
-    let tree = bisect::bisect(p, ranks);
+    let tree = bisect::bisect(p, ranks, solid_weight.max(0.0));
     let owner = p.pos.iter().map(|q| tree.owner(q.x, q.y) as u32).collect();
     Ok(Decomposition {
         owner,

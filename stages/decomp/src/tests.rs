@@ -159,3 +159,70 @@ fn bad_requests_are_refused() {
         Err(DecompError::BadSupport(_))
     ));
 }
+
+/// One rank: no halo, no communication, efficiency 1. Two ranks by hand: rank 0 owns 10
+/// fluid + 2 solid and receives 3 fluid + 1 solid halo particles from 1 neighbour.
+#[test]
+fn projection_by_hand() {
+    let f = HaloFields::LEAPFROG_F64;
+    let net = Network {
+        name: "test",
+        latency_s: 1e-6,
+        bandwidth: 1e8,
+    };
+    let cost = Cost {
+        name: "test",
+        fluid_s: 1e-6,
+        other_s: 1e-7,
+    };
+    let one = Subdomain {
+        fluid: 20,
+        solid: 4,
+        ..Subdomain::default()
+    };
+    let p = project(&[one], &cost, &net, &f);
+    assert_eq!(p.efficiency, 1.0);
+    assert_eq!(p.comm_s, 0.0);
+    let half = Subdomain {
+        fluid: 10,
+        solid: 2,
+        halo_fluid: 3,
+        halo_solid: 1,
+        neighbours: 1,
+        ..Subdomain::default()
+    };
+    let p = project(&[half.clone(), half], &cost, &net, &f);
+    let comp = 10e-6 + 1e-7 * 6.0;
+    let exch = 2.0 * 1e-6 + (3.0 * 80.0 + 8.0) / 1e8;
+    let reduce = 1e-6;
+    assert!((p.step_s - (comp + exch + reduce)).abs() < 1e-15);
+    assert!((p.overlapped_s - (comp.max(exch) + reduce)).abs() < 1e-15);
+    assert!((p.efficiency - (20e-6 + 4e-7) / (2.0 * p.step_s)).abs() < 1e-12);
+}
+
+/// Weighted balance: with a dense block of boundary particles on one side, balancing fluid
+/// count leaves the rank holding the block with far more work; weighting boundary particles
+/// by their cost evens the work (fluid + w · boundary) to within a few particles' weight.
+#[test]
+fn weighted_bisection_balances_work() {
+    let mut p = random(4000, 1_000_000, 21);
+    let mut r = Rng(99);
+    for _ in 0..20_000 {
+        let q = Vec3::new(2.0 * r.next(), 6.0 * r.next(), 2.0 * r.next());
+        p.push(Kind::Boundary, q, Vec3::zeros(), 1000.0, 1.0);
+    }
+    let w = 0.1;
+    let work = |subs: &[Subdomain]| -> Vec<f64> {
+        subs.iter()
+            .map(|s| s.fluid as f64 + w * s.solid as f64)
+            .collect()
+    };
+    let spread = |v: &[f64]| {
+        let max = v.iter().copied().fold(0.0, f64::max);
+        max * v.len() as f64 / v.iter().sum::<f64>()
+    };
+    let by_count = work(&decompose(&p, 4, 0.3).unwrap().census(&p));
+    let by_work = work(&decompose_weighted(&p, 4, 0.3, w).unwrap().census(&p));
+    assert!(spread(&by_count) > 1.3, "{by_count:?}");
+    assert!(spread(&by_work) < 1.01, "{by_work:?}");
+}
