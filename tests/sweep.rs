@@ -315,7 +315,8 @@ fn an_interrupted_sweep_resumes_without_redoing_finished_runs() {
 
 /// `--slurm`: the script passes `bash -n`, has one array task per scenario and names every
 /// scene file; its task 1, run here with bash as Slurm would, runs that scenario through
-/// `runup run`, and `--gather` then reports it done and the others pending.
+/// `runup run` (the runup that wrote the script), and `--gather` then reports it done and the
+/// others pending.
 #[test]
 fn the_slurm_script_is_valid_names_every_scene_and_runs_a_task() {
     let tmp = tempfile::tempdir().unwrap();
@@ -358,7 +359,7 @@ fn the_slurm_script_is_valid_names_every_scene_and_runs_a_task() {
         .arg(&script)
         .env("SLURM_ARRAY_TASK_ID", "1")
         .env("SLURM_CPUS_PER_TASK", "1")
-        .env("RUNUP", EXE)
+        .env_remove("RUNUP")
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -55,11 +55,7 @@ pub fn script(
     }
     let _ = writeln!(s, "#SBATCH --output={}/slurm-%A_%a.log", dir.display());
     let _ = writeln!(s, "set -euo pipefail");
-    let _ = writeln!(
-        s,
-        "RUNUP=\"${{RUNUP:-{}}}\"",
-        quote(&exe.display().to_string())
-    );
+    let _ = writeln!(s, "RUNUP=${{RUNUP:-{}}}", quote(&exe.display().to_string()));
     let _ = writeln!(s, "SCENES=(");
     for (i, sc) in scenarios.iter().enumerate() {
         let _ = writeln!(
