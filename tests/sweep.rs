@@ -404,3 +404,43 @@ fn bad_sweep_files_name_the_key() {
         "{err}"
     );
 }
+
+/// The documented example (`configs/sweeps/example.toml`) expands into its 8 scenarios —
+/// 2 named directions × 2 sea levels × 2 paddle speeds — named from their settings, each a
+/// valid scene carrying its settings.
+#[test]
+fn the_example_sweep_expands_into_its_eight_scenarios() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("ex");
+    let script = tmp.path().join("ex.sbatch");
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/sweeps/example.toml");
+    let o = sweep(&[
+        file,
+        "--out",
+        dir.to_str().unwrap(),
+        "--slurm",
+        script.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap())
+        .filter(|e| e.path().is_dir())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 8, "{names:?}");
+    assert!(
+        names.contains(&"onshore_sea_level=5_v_max=120".to_string()),
+        "{names:?}"
+    );
+    let turned = names.iter().find(|n| n.starts_with("turned-20_")).unwrap();
+    let text = std::fs::read_to_string(dir.join(turned).join("scene.toml")).unwrap();
+    let scene: toml::Table = toml::from_str(&text).unwrap();
+    let w = scene["wavemaker"].as_table().unwrap();
+    assert_eq!(w["start"].as_array().unwrap()[0].as_float(), Some(795.2));
+    assert_eq!(scene["run"]["end_time"].as_float(), Some(30.0));
+    assert!(std::fs::read_to_string(&script)
+        .unwrap()
+        .contains("#SBATCH --array=0-7\n"));
+}
