@@ -434,7 +434,7 @@ pub fn main(args: &SweepArgs) -> Result<()> {
         return Ok(());
     }
     if args.gather {
-        let paths = table::write(&scenarios, &dir)?;
+        let paths = table::write(&scenarios, &dir, &sweep.name)?;
         println!("summary: {}", paths.join(", "));
         return Ok(());
     }
@@ -442,6 +442,7 @@ pub fn main(args: &SweepArgs) -> Result<()> {
         jobs: args.jobs,
         threads: args.threads,
         exe,
+        name: sweep.name.clone(),
     };
     let r = run_local(&scenarios, &dir, &opts);
     println!("summary: {0}/summary.csv {0}/summary.md", dir.display());

@@ -31,6 +31,8 @@ pub struct LocalOptions {
     pub threads: usize,
     /// The `runup` executable the children run (default: the current one).
     pub exe: PathBuf,
+    /// The sweep's name (the summary's title).
+    pub name: String,
 }
 
 /// `DIR/NAME/status.json`: what the sweep did with a scenario.
@@ -285,7 +287,7 @@ pub fn run_local(scenarios: &[Scenario], dir: &Path, opts: &LocalOptions) -> Res
         }
         std::thread::sleep(Duration::from_millis(50));
     }
-    let paths = table::write(scenarios, dir)?;
+    let paths = table::write(scenarios, dir, &opts.name)?;
     tracing::info!("summary: {}", paths.join(", "));
     if stopping {
         bail!(

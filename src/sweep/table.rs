@@ -176,17 +176,14 @@ pub fn markdown(rows: &[Row], title: &str) -> String {
     out
 }
 
-/// Gathers every scenario's row and writes `dir/summary.csv` and `dir/summary.md`; returns
-/// their paths.
-pub fn write(scenarios: &[Scenario], dir: &Path) -> Result<Vec<String>> {
+/// Gathers every scenario's row and writes `dir/summary.csv` and `dir/summary.md` (titled
+/// with the sweep's name); returns their paths.
+pub fn write(scenarios: &[Scenario], dir: &Path, title: &str) -> Result<Vec<String>> {
     let rows: Vec<Row> = scenarios.iter().map(row).collect();
-    let title = dir
-        .file_name()
-        .map_or(String::new(), |n| n.to_string_lossy().into_owned());
     let mut paths = Vec::new();
     for (name, text) in [
         ("summary.csv", csv(&rows)),
-        ("summary.md", markdown(&rows, &title)),
+        ("summary.md", markdown(&rows, title)),
     ] {
         let p = dir.join(name);
         runup_writers::write_atomic(&p, text.as_bytes())?;
