@@ -1,5 +1,5 @@
 //! The `runup` command line: `runup run [SCENE]`, `runup check SCENE`, `runup resume`,
-//! `runup checkpoint info`, `runup info LOG`, `runup export LOG`, `runup bench`.
+//! `runup checkpoint info`, `runup info LOG`, `runup export LOG`, `runup bench`, `runup sweep`.
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -88,6 +88,9 @@ enum Command {
         #[command(subcommand)]
         command: CheckpointCommand,
     },
+    /// Run a scenario ensemble (a parameter grid and/or list over a base scene) locally N at
+    /// a time, or write a Slurm job-array script for it; a summary table gathers the results.
+    Sweep(runup::sweep::SweepArgs),
     /// Time the solver on fixed cases (`runup bench --list`); a table, or JSON lines.
     Bench(runup::bench::BenchArgs),
     /// Validate a scene and print particle counts, memory, first dt and projected steps.
@@ -100,6 +103,11 @@ enum Command {
         /// Also draw the set-up (shaded relief, sea level, fluid, wave-maker, walls) to this PNG.
         #[arg(long, value_name = "OUT.png")]
         preview: Option<PathBuf>,
+        /// Print the domain decomposition census for R ranks (a list: 8,64,512) and the
+        /// parallel efficiency projected from it; skips the solver set-up (first dt,
+        /// neighbours), whose neighbour lists would not fit for large scenes.
+        #[arg(long, value_name = "R[,R...]", value_delimiter = ',')]
+        ranks: Vec<usize>,
     },
 }
 
@@ -119,7 +127,7 @@ fn source(scene: Option<PathBuf>) -> Source {
 /// Resident bytes per particle of the solver's arrays (state, rates, packed copy, cell list).
 const BYTES_PER_PARTICLE: usize = 4 + 1 + 24 + 24 + 8 + 8 + 8 + 24 + 8 + 72 + 40 + 8;
 
-fn check(p: &Prepared) {
+fn check(p: &Prepared, with_solver: bool) {
     let g = &p.generated;
     let n = g.particles.len();
     let d = p.derived;
@@ -159,19 +167,21 @@ fn check(p: &Prepared) {
         mem as f64 / 1048576.0,
         BYTES_PER_PARTICLE
     );
-    let solver = runup_solver::Solver::new(&p.scene.solver, g.clone());
-    let st = solver.state();
-    let end = p.scene.run.end_time;
-    println!(
-        "first dt: {:.4e} s (limited by {})",
-        st.dt,
-        st.dt_limit.as_str()
-    );
-    println!(
-        "projected steps to {end} s: {:.0} (at the first dt); neighbours per fluid particle: {:.1}",
-        (end / st.dt).ceil(),
-        solver.neighbours_mean()
-    );
+    if with_solver {
+        let solver = runup_solver::Solver::new(&p.scene.solver, g.clone());
+        let st = solver.state();
+        let end = p.scene.run.end_time;
+        println!(
+            "first dt: {:.4e} s (limited by {})",
+            st.dt,
+            st.dt_limit.as_str()
+        );
+        println!(
+            "projected steps to {end} s: {:.0} (at the first dt); neighbours per fluid particle: {:.1}",
+            (end / st.dt).ceil(),
+            solver.neighbours_mean()
+        );
+    }
     let (raw, packed) = logs::log_size_estimate(p);
     println!(
         "MCAP log estimate: {:.1} MB uncompressed, ~{:.1} MB with zstd ({} frames of {} B/point; \
@@ -212,13 +222,18 @@ fn main() -> ExitCode {
 fn main_inner(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Bench(args) => runup::bench::main(&args)?,
+        Command::Sweep(args) => runup::sweep::main(&args)?,
         Command::Check {
             scene,
             sets,
             preview,
+            ranks,
         } => {
             let p = scene::prepare(&source(scene), &sets)?;
-            check(&p);
+            check(&p, ranks.is_empty());
+            if !ranks.is_empty() {
+                runup::census::print(&p, &ranks)?;
+            }
             if let Some(out) = preview {
                 runup::preview::write(&p, &out)?;
                 println!("preview: {}", out.display());
