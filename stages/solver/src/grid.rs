@@ -102,10 +102,12 @@ impl CellGrid {
     /// Integer cell coordinates of a position (clamped into the grid).
     #[inline]
     pub fn coords(&self, p: &Vec3) -> [usize; 3] {
-        [0, 1, 2].map(|c| {
-            let f = ((p[c] - self.origin[c]) * self.inv_cell[c]).floor();
-            (f.max(0.0) as usize).min(self.dims[c] - 1)
-        })
+        // Clamped at 0 first, so truncating (`as`) is flooring; no libm call, no closure.
+        let c = |c: usize| {
+            let f = ((p[c] - self.origin[c]) * self.inv_cell[c]).max(0.0);
+            (f as usize).min(self.dims[c] - 1)
+        };
+        [c(0), c(1), c(2)]
     }
 
     /// Linear index of cell coordinates.
