@@ -3,10 +3,12 @@
 //! This crate is the wiring: scene loading and validation ([`scene`]) and the threaded
 //! pipeline that joins the stages with bounded channels ([`pipeline`]), and the benchmark
 //! ([`bench`]). The physics lives in the `stages/` crates. [`logs`] holds `runup info`,
-//! `runup export` and the log size estimate.
+//! `runup export` and the log size estimate; [`study`] runs `runup study` (error against
+//! cost over a grid of settings) and the calibration of `runup check --calibrate`.
 
 pub mod bench;
 pub mod logs;
 pub mod pipeline;
 pub mod preview;
 pub mod scene;
+pub mod study;

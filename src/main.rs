@@ -1,11 +1,13 @@
 //! The `runup` command line: `runup run [SCENE]`, `runup check SCENE`, `runup resume`,
-//! `runup checkpoint info`, `runup info LOG`, `runup export LOG`, `runup bench`.
+//! `runup checkpoint info`, `runup info LOG`, `runup export LOG`, `runup bench`,
+//! `runup study STUDY`.
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use runup::logs;
 use runup::pipeline::{self, RunOptions};
 use runup::scene::{self, Prepared, Source};
+use runup::study;
 use runup_state::Kind;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -100,6 +102,22 @@ enum Command {
         /// Also draw the set-up (shaded relief, sea level, fluid, wave-maker, walls) to this PNG.
         #[arg(long, value_name = "OUT.png")]
         preview: Option<PathBuf>,
+        /// Also time N steps (default 10, after one warm-up step) of the generated scene and
+        /// print the projected wall time to run.end_time.
+        #[arg(long, value_name = "N", num_args = 0..=1, default_missing_value = "10")]
+        calibrate: Option<u64>,
+        /// Solver threads of the calibration (0: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
+    /// Run a study: a base scene over a grid of settings, each run scored against a reference
+    /// case; writes study.csv, study.md and PNG plots of error against cost. Resumable.
+    Study {
+        /// Study file (TOML; see configs/studies/).
+        study: PathBuf,
+        /// Output folder (default: out/study-NAME, NAME the study file's stem).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -216,6 +234,8 @@ fn main_inner(cli: Cli) -> Result<()> {
             scene,
             sets,
             preview,
+            calibrate,
+            threads,
         } => {
             let p = scene::prepare(&source(scene), &sets)?;
             check(&p);
@@ -223,6 +243,60 @@ fn main_inner(cli: Cli) -> Result<()> {
                 runup::preview::write(&p, &out)?;
                 println!("preview: {}", out.display());
             }
+            if let Some(n) = calibrate {
+                let c = study::calibrate(&p, n, threads)?;
+                println!(
+                    "projected wall time to {} s: ≈ {} — a projection, not a measurement: {} \
+                     timed steps of this scene (after 1 warm-up) took {:.3} s/step on {} \
+                     thread(s), × {:.0} steps at their mean dt {:.3e} s (setup {:.2} s; dt \
+                     shrinks as the flow speeds up, and output is not counted)",
+                    p.scene.run.end_time,
+                    study::human(c.projected_wall_s),
+                    c.steps,
+                    c.s_per_step,
+                    c.threads,
+                    c.projected_steps,
+                    c.mean_dt,
+                    c.setup_s
+                );
+            }
+        }
+        Command::Study { study: path, out } => {
+            let st = study::Study::load(&path)?;
+            let out = out.unwrap_or_else(|| {
+                let stem = path
+                    .file_stem()
+                    .map_or("study".into(), |s| s.to_string_lossy());
+                PathBuf::from("out").join(format!("study-{stem}"))
+            });
+            eprintln!(
+                "{}: {} runs ({}), output in {}",
+                st.name,
+                st.runs.len(),
+                st.reference.metric_names().join(", "),
+                out.display()
+            );
+            let o = study::run(
+                &st,
+                &study::Options {
+                    out: out.clone(),
+                    progress: std::io::stderr().is_terminal(),
+                },
+            )?;
+            for f in o.fits.iter().filter(|f| f.order.is_some()) {
+                let ord = f.order.expect("filtered");
+                println!(
+                    "{} ({}): observed order {:.2} over {} spacings (r² {:.2})",
+                    f.metric, f.label, ord.order, ord.points, ord.r2
+                );
+            }
+            println!(
+                "done: {} runs made, {} found in study.csv; outputs: {d}/study.csv {d}/study.md \
+                 {d}/error_vs_wall.png {d}/error_vs_dp.png",
+                o.ran,
+                o.reused,
+                d = out.display()
+            );
         }
         Command::Run {
             scene,

@@ -7,12 +7,15 @@
 //! - [`Inundation`]: maximum flow depth and speed, arrival and wet time on a grid over the DEM,
 //!   runup and inland penetration.
 //! - [`Stage`]: the three on their own schedules, and their checkpoint sections.
+//! - [`metrics`]: error metrics against references (RMS of a series, L2 of a profile, period,
+//!   celerity, convergence order, Pareto front), used by `runup study`.
 //!
 //! Sums run serially in particle-slot order, so every output is bitwise reproducible.
 
 mod config;
 mod gauges;
 mod inundation;
+pub mod metrics;
 mod stage;
 
 pub use config::{DiagnosticsConfig, Frame, GaugeConfig, InundationConfig};

@@ -144,6 +144,131 @@ pub fn line_chart(
     Ok(())
 }
 
+/// How a [`Layer`] of a [`log_log_chart`] is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mark {
+    /// Filled circles at the points.
+    Dots,
+    /// Hollow rings, larger: to circle points drawn by another layer (e.g. a Pareto front).
+    Rings,
+    /// A line through the points, in order.
+    Line,
+    /// A dashed-looking thin line through the points (a fit).
+    ThinLine,
+}
+
+/// One layer of a [`log_log_chart`].
+#[derive(Debug, Clone)]
+pub struct Layer {
+    /// Legend label (empty: no legend entry).
+    pub label: String,
+    /// (x, y) points; those not finite and positive are skipped.
+    pub points: Vec<(f64, f64)>,
+    /// How it is drawn.
+    pub mark: Mark,
+    /// Palette index of its colour (layers sharing an index share a colour).
+    pub colour: usize,
+}
+
+/// Writes a PNG chart with logarithmic x and y axes (`width`×`height` pixels) of `layers`,
+/// with axis labels and a legend; ranges fit the positive finite points with a margin of a
+/// tenth of a decade.
+pub fn log_log_chart(
+    path: &Path,
+    (width, height): (u32, u32),
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    layers: &[Layer],
+) -> Result<(), WriteError> {
+    register_fonts();
+    let err = |e: String| WriteError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e),
+    };
+    let ok = |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0;
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, y) in layers
+        .iter()
+        .flat_map(|l| l.points.iter())
+        .filter(|p| ok(p))
+    {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if x0 > x1 {
+        (x0, x1, y0, y1) = (1.0, 10.0, 1.0, 10.0);
+    }
+    let pad = |a: f64, b: f64| {
+        let (a, b) = if b > a { (a, b) } else { (a / 2.0, b * 2.0) };
+        let m = 10f64.powf(0.1 * (b / a).log10().max(0.5));
+        (a / m, b * m)
+    };
+    let ((x0, x1), (y0, y1)) = (pad(x0, x1), pad(y0, y1));
+    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FONT, 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .y_label_formatter(&|v| tick(*v))
+        .x_label_formatter(&|v| tick(*v))
+        .label_style((FONT, 13))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    for l in layers {
+        let color = Palette99::pick(l.colour).to_rgba();
+        let pts: Vec<(f64, f64)> = l.points.iter().copied().filter(|p| ok(p)).collect();
+        let drawn = match l.mark {
+            Mark::Dots => chart.draw_series(
+                pts.iter()
+                    .map(|&p| Circle::new(p, 5, color.filled()))
+                    .collect::<Vec<_>>(),
+            ),
+            Mark::Rings => chart.draw_series(
+                pts.iter()
+                    .map(|&p| Circle::new(p, 9, color.stroke_width(2)))
+                    .collect::<Vec<_>>(),
+            ),
+            Mark::Line => chart.draw_series(LineSeries::new(pts, color.stroke_width(2))),
+            Mark::ThinLine => chart.draw_series(LineSeries::new(pts, color.stroke_width(1))),
+        }
+        .map_err(|e| err(e.to_string()))?;
+        if !l.label.is_empty() {
+            let mark = l.mark;
+            drawn.label(l.label.clone()).legend(move |(x, y)| {
+                let e: DynElement<'static, BitMapBackend, (i32, i32)> = match mark {
+                    Mark::Dots => Circle::new((x + 10, y), 5, color.filled()).into_dyn(),
+                    Mark::Rings => Circle::new((x + 10, y), 7, color.stroke_width(2)).into_dyn(),
+                    Mark::Line | Mark::ThinLine => {
+                        PathElement::new(vec![(x, y), (x + 20, y)], color).into_dyn()
+                    }
+                };
+                e
+            });
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font((FONT, 12))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    root.present().map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
+
 /// A regular grid of values for [`heat_map`]: `ncols × nrows` cells, row-major from the south
 /// row, cell (0, 0) with its lower-left corner at `corner`. NaN cells are drawn sand where
 /// `land` is true (dry land) and pale blue where it is false (sea); grey without a mask.
@@ -363,5 +488,40 @@ mod tests {
             bytes.len()
         );
         assert_eq!(png_size(b"not a png at all, no header here"), None);
+    }
+
+    #[test]
+    fn log_log_chart_writes_a_png_of_the_asked_size() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("loglog.png");
+        let pts: Vec<(f64, f64)> = (1..8).map(|k| (k as f64, 0.3 / k as f64)).collect();
+        let layers = [
+            Layer {
+                label: "runs".into(),
+                points: pts.clone(),
+                mark: Mark::Dots,
+                colour: 0,
+            },
+            Layer {
+                label: "front".into(),
+                points: pts[..3].to_vec(),
+                mark: Mark::Rings,
+                colour: 1,
+            },
+            Layer {
+                label: "fit".into(),
+                points: vec![(1.0, 0.3), (7.0, 0.3 / 7.0), (f64::NAN, 1.0), (0.0, 1.0)],
+                mark: Mark::ThinLine,
+                colour: 2,
+            },
+        ];
+        log_log_chart(&path, (640, 420), "t", "x", "y", &layers).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(png_size(&bytes), Some((640, 420)));
+        assert!(
+            bytes.len() > 5000,
+            "PNG has content ({} bytes)",
+            bytes.len()
+        );
     }
 }

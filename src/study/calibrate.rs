@@ -1,0 +1,84 @@
+//! `runup check --calibrate [N]`: the projected wall time of a scene, from timing N steps of
+//! the actual generated scene.
+
+use crate::scene::Prepared;
+use anyhow::Result;
+use runup_solver::Solver;
+use std::time::Instant;
+
+/// A calibration run's timing and the projection made from it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Calibration {
+    /// Solver threads.
+    pub threads: usize,
+    /// Building the solver (cell lists, first neighbour search, first dt) [s].
+    pub setup_s: f64,
+    /// Steps timed (after one untimed warm-up step).
+    pub steps: u64,
+    /// Mean wall time per timed step [s].
+    pub s_per_step: f64,
+    /// Mean dt over the timed steps [s].
+    pub mean_dt: f64,
+    /// Steps to the scene's end time at that mean dt.
+    pub projected_steps: f64,
+    /// projected_steps × s_per_step [s].
+    pub projected_wall_s: f64,
+}
+
+/// Times `steps` steps of the prepared scene (after one warm-up step) in a pool of `threads`
+/// threads (0: all cores) and projects the wall time to `run.end_time`.
+pub fn calibrate(p: &Prepared, steps: u64, threads: usize) -> Result<Calibration> {
+    let threads = if threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        threads
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("runup-calibrate-{i}"))
+        .build()?;
+    let steps = steps.max(1);
+    let end = p.scene.run.end_time;
+    let cfg = p.scene.solver.clone();
+    let gen = p.generated.clone();
+    Ok(pool.install(|| {
+        let t0 = Instant::now();
+        let mut s = Solver::new(&cfg, gen);
+        let setup_s = t0.elapsed().as_secs_f64();
+        s.step(end);
+        let (time0, t1) = (s.state().time, Instant::now());
+        for _ in 0..steps {
+            s.step(end);
+        }
+        let wall = t1.elapsed().as_secs_f64();
+        let mean_dt = (s.state().time - time0) / steps as f64;
+        let s_per_step = wall / steps as f64;
+        let projected_steps = if mean_dt > 0.0 {
+            (end / mean_dt).ceil()
+        } else {
+            f64::NAN
+        };
+        Calibration {
+            threads,
+            setup_s,
+            steps,
+            s_per_step,
+            mean_dt,
+            projected_steps,
+            projected_wall_s: projected_steps * s_per_step,
+        }
+    }))
+}
+
+/// A duration in s, min or h, whichever reads best.
+pub fn human(seconds: f64) -> String {
+    if !seconds.is_finite() {
+        "unknown".into()
+    } else if seconds < 120.0 {
+        format!("{seconds:.1} s")
+    } else if seconds < 7200.0 {
+        format!("{:.1} min", seconds / 60.0)
+    } else {
+        format!("{:.1} h", seconds / 3600.0)
+    }
+}
