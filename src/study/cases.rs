@@ -144,6 +144,11 @@ pub trait Probe {
     fn observe(&mut self, k: usize, s: &Solver);
     /// The metrics, in the order of [`Reference::metric_names`] (NaN where not computable).
     fn metrics(&self) -> Vec<f64>;
+    /// The observed series behind the first metric, (instant, value) in the case's units,
+    /// for the self-convergence against the finest run (empty: none).
+    fn series(&self) -> Vec<(f64, f64)> {
+        Vec::new()
+    }
 }
 
 impl Reference {
@@ -326,6 +331,14 @@ impl Probe for FrontProbe {
     }
     fn metrics(&self) -> Vec<f64> {
         vec![self.rms(0), self.rms(1)]
+    }
+    /// The front Z = x/a at each instant T = t·sqrt(2g/a).
+    fn series(&self) -> Vec<(f64, f64)> {
+        self.points
+            .iter()
+            .zip(&self.front)
+            .map(|(p, &z)| (p.0, z))
+            .collect()
     }
 }
 

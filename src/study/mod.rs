@@ -270,6 +270,8 @@ pub struct Row {
     pub lost: u64,
     /// The case's metrics, in [`Reference::metric_names`] order (NaN: not computable).
     pub metrics: Vec<f64>,
+    /// The series behind the first metric (`runs/ID.csv`), for the self-convergence.
+    pub series: Vec<(f64, f64)>,
 }
 
 /// How a study runs.
@@ -354,6 +356,7 @@ pub fn run(study: &Study, opts: &Options) -> Result<Outcome> {
             study.reference.metric_names()[0],
             report::fmt_metric(row.metrics[0])
         ));
+        report::write_series(&opts.out, &row)?;
         done.insert(spec.id.clone(), row);
         ran += 1;
         let rows: Vec<Row> = study
@@ -439,5 +442,6 @@ fn execute(study: &Study, spec: &RunSpec, pb: &indicatif::ProgressBar, label: &s
         cpu_s: cpu_time() - c0,
         lost: st.lost,
         metrics: probe.metrics(),
+        series: probe.series(),
     })
 }

@@ -104,6 +104,36 @@ pub fn write_csv(path: &Path, study: &Study, rows: &[Row]) -> Result<()> {
     Ok(())
 }
 
+/// Writes a run's series to `runs/ID.csv` (instant, value).
+pub fn write_series(out: &Path, row: &Row) -> Result<()> {
+    if row.series.is_empty() {
+        return Ok(());
+    }
+    let dir = out.join("runs");
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mut s = String::from("instant,value\n");
+    for (t, v) in &row.series {
+        let _ = writeln!(s, "{t},{v}");
+    }
+    let path = dir.join(format!("{}.csv", row.spec.id));
+    std::fs::write(&path, s).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// A run's series from `runs/ID.csv` (empty if missing or unreadable: the self-convergence
+/// then leaves that run out).
+fn read_series(out: &Path, id: &str) -> Vec<(f64, f64)> {
+    let Ok(text) = std::fs::read_to_string(out.join("runs").join(format!("{id}.csv"))) else {
+        return Vec::new();
+    };
+    text.lines()
+        .skip(1)
+        .filter_map(|l| {
+            let (a, b) = l.split_once(',')?;
+            Some((a.parse().ok()?, b.parse().ok()?))
+        })
+        .collect()
+}
+
 /// CPU seconds per fluid particle-step.
 fn cpu_per_particle_step(r: &Row) -> f64 {
     r.cpu_s / (r.fluid as f64 * r.steps.max(1) as f64)
@@ -170,6 +200,7 @@ pub fn read_csv(path: &Path, study: &Study) -> Result<HashMap<String, Row>> {
                 cpu_s: num("cpu_s")?,
                 lost: num("lost")? as u64,
                 metrics,
+                series: read_series(path.parent().unwrap_or(Path::new(".")), &spec.id),
             },
         );
     }
@@ -258,6 +289,43 @@ pub fn convergence(study: &Study, rows: &[Row]) -> Vec<Fit> {
             differs.join(" ")
         };
         let wall: Vec<(f64, f64)> = members.iter().map(|r| (r.dp, r.wall_s)).collect();
+        // Self-convergence: each coarser run's series against the finest run's.
+        let finest = members.last().expect("two or more");
+        if !finest.series.is_empty() {
+            let coarser = &members[..members.len() - 1];
+            let points: Vec<(f64, f64)> = coarser
+                .iter()
+                .map(|r| {
+                    (
+                        r.dp,
+                        metrics::rms_relative_error(&r.series, &finest.series).unwrap_or(f64::NAN),
+                    )
+                })
+                .collect();
+            let w: Vec<(f64, f64)> = coarser.iter().map(|r| (r.dp, r.wall_s)).collect();
+            let enough = coarser.len() >= 3;
+            fits.push(Fit {
+                group: key.clone(),
+                label: label.clone(),
+                metric: format!(
+                    "{} series vs finest (dp = {})",
+                    study.reference.metric_names()[0],
+                    fmt_metric(finest.dp)
+                ),
+                order: if enough {
+                    metrics::convergence_order(&points)
+                } else {
+                    None
+                },
+                cost: if enough {
+                    metrics::convergence_order(&w)
+                } else {
+                    None
+                },
+                points,
+                wall: w,
+            });
+        }
         for (m, name) in study.reference.metric_names().iter().enumerate() {
             let points: Vec<(f64, f64)> =
                 members.iter().map(|r| (r.dp, r.metrics[m].abs())).collect();
@@ -471,10 +539,18 @@ pub fn write_report(out: &Path, study: &Study, rows: &[Row]) -> Result<Vec<Fit>>
 
     // Error against dp with the fitted order, per group.
     let mut layers = Vec::new();
-    for (k, f) in fits.iter().filter(|f| f.metric == primary).enumerate() {
+    let plotted = fits
+        .iter()
+        .filter(|f| f.metric == primary || f.metric.starts_with(&format!("{primary} series")));
+    for (k, f) in plotted.enumerate() {
+        let what = if f.metric == primary {
+            f.label.clone()
+        } else {
+            format!("{}, vs finest run", f.label)
+        };
         let label = match f.order {
-            Some(o) => format!("{}: p = {:.2}", f.label, o.order),
-            None => format!("{} (2 spacings)", f.label),
+            Some(o) => format!("{what}: p = {:.2}", o.order),
+            None => format!("{what} (2 spacings)"),
         };
         layers.push(Layer {
             label,
@@ -502,7 +578,7 @@ pub fn write_report(out: &Path, study: &Study, rows: &[Row]) -> Result<Vec<Fit>>
         FIGURE_SIZE,
         &format!("{}: {primary} vs dp (fit err = C dp^p)", short(&study.name)),
         "particle spacing dp [m]",
-        primary,
+        &format!("{primary} (relative)"),
         &layers,
     )?;
     Ok(fits)
