@@ -77,6 +77,22 @@ pub enum Reference {
     /// the four probes and the pressure at sensor 1, RMS against the measurements in
     /// `$RUNUP_REFERENCE_DATA/dam_break/lobovsky_2014/`.
     Lobovsky(Lobovsky),
+    /// Solitary wave (Boussinesq profile built column by column in a tank of still water):
+    /// celerity from its peak's arrival at five gauges over `distance`, and the height it
+    /// keeps at the last, against sqrt(g (h + A)) and A.
+    Solitary(Solitary),
+}
+
+/// `case = "solitary"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Solitary {
+    /// Wave height A as a fraction of the still-water depth h.
+    pub height: f64,
+    /// Initial crest position x₀ [m].
+    pub crest: f64,
+    /// Propagation distance of the gauges past x₀ [m].
+    pub distance: f64,
 }
 
 /// `case = "dam_break"`: no parameters (the column is the scene's first fluid block).
@@ -158,6 +174,7 @@ impl Reference {
             Reference::DamBreak(_) => &["front_rms_mm", "front_rms_ko"],
             Reference::Hydrostatic(_) => &["pressure_l2", "max_speed_rel"],
             Reference::Sloshing(_) => &["period_error", "period_s"],
+            Reference::Solitary(_) => &["celerity_error", "height_loss"],
             Reference::Lobovsky(_) => &[
                 "level_rms_h1",
                 "level_rms_h2",
@@ -186,6 +203,11 @@ impl Reference {
                  least-squares fit of the zero crossings of the fluid's centre of mass, T_lin \
                  from ω² = g k tanh(k h); period_s: T"
             }
+            Reference::Solitary(_) => {
+                "celerity_error: |c / sqrt(g(h + A)) − 1|, c the least-squares speed of the \
+                 peak's arrival at five gauges over the distance; height_loss: 1 − (peak − h)/A \
+                 at the last gauge (gauge: top of the fluid column within dp, + dp/2)"
+            }
             Reference::Lobovsky(_) => {
                 "level_rms_hN: RMS of h/H against Lobovsky et al. (2014) probe HN; \
                  pressure_rms_s1: RMS of p/(ρ0 g H) at sensor 1 (x = 1.6043 m, z = 3 mm), \
@@ -198,6 +220,15 @@ impl Reference {
     pub fn validate(&self) -> Result<()> {
         match self {
             Reference::DamBreak(_) | Reference::Lobovsky(_) => Ok(()),
+            Reference::Solitary(w) => {
+                if !(w.height > 0.0 && w.height <= 0.6) {
+                    bail!("reference.height = {}: A/h in (0, 0.6]", w.height);
+                }
+                if !(w.crest > 0.0 && w.distance > 0.0) {
+                    bail!("reference.crest and reference.distance must be positive [m]");
+                }
+                Ok(())
+            }
             Reference::Hydrostatic(h) => {
                 if !(h.from >= 0.0 && h.to >= h.from && h.to.is_finite()) {
                     bail!(
@@ -236,6 +267,7 @@ impl Reference {
             Reference::Hydrostatic(h) => Ok(Box::new(PressureProbe::new(p, h)?)),
             Reference::Sloshing(s) => Ok(Box::new(SloshProbe::new(p, s)?)),
             Reference::Lobovsky(l) => Ok(Box::new(LobovskyProbe::new(p, l)?)),
+            Reference::Solitary(w) => Ok(Box::new(SolitaryProbe::new(p, w)?)),
         }
     }
 }
@@ -489,6 +521,10 @@ impl Probe for SloshProbe {
             None => vec![f64::NAN, f64::NAN],
         }
     }
+    /// The centre of mass x [m] at each instant [s].
+    fn series(&self) -> Vec<(f64, f64)> {
+        self.xcm.clone()
+    }
 }
 
 /// The folder of the Lobovsky et al. (2014) files, from `RUNUP_REFERENCE_DATA`.
@@ -602,25 +638,6 @@ impl LobovskyProbe {
         })
     }
 
-    /// Water level at x: the top of the fluid column connected to the floor (particles within
-    /// dp of x in x, stacked with gaps under 1.5 dp), plus dp/2; 0 if the floor there is dry.
-    fn level(&self, q: &Particles, x: f64) -> f64 {
-        let mut z: Vec<f64> = fluid(q)
-            .filter(|&i| (q.pos[i].x - x).abs() < self.dp)
-            .map(|i| q.pos[i].z)
-            .collect();
-        z.sort_by(f64::total_cmp);
-        let mut top = None;
-        for &zi in &z {
-            let limit = top.map_or(1.5 * self.dp, |t: f64| t + 1.5 * self.dp);
-            if zi > limit {
-                break;
-            }
-            top = Some(zi);
-        }
-        top.map_or(0.0, |t| t + 0.5 * self.dp)
-    }
-
     /// Kernel-weighted (Shepard) mean fluid pressure around a wall point (x, z) [Pa], by the
     /// distance in the x–z plane (in 3D every y counts: the tank is read as a slab).
     fn wall_pressure(&self, q: &Particles, (x, z): (f64, f64)) -> f64 {
@@ -652,7 +669,7 @@ impl Probe for LobovskyProbe {
         let q = s.particles();
         let tn = self.times[k] * self.scale;
         for (j, (_, x, _)) in LOBOVSKY_PROBES.iter().enumerate() {
-            let h = self.level(q, *x) / self.depth;
+            let h = column_level(q, *x, self.dp) / self.depth;
             self.levels[j].push((tn, h));
         }
         let p = self.wall_pressure(q, LOBOVSKY_SENSOR1) / (self.rho0 * self.gravity * self.depth);
@@ -667,5 +684,162 @@ impl Probe for LobovskyProbe {
             .collect();
         m.push(metrics::rms_error(&self.pressure, &self.reference_pressure).unwrap_or(f64::NAN));
         m
+    }
+}
+
+/// Water level at x over a floor at z = 0: the top of the fluid column connected to the floor
+/// (particles within dp of x in x, stacked with gaps under 1.5 dp), plus dp/2; 0 if dry.
+fn column_level(q: &Particles, x: f64, dp: f64) -> f64 {
+    let mut z: Vec<f64> = fluid(q)
+        .filter(|&i| (q.pos[i].x - x).abs() < dp)
+        .map(|i| q.pos[i].z)
+        .collect();
+    z.sort_by(f64::total_cmp);
+    let mut top = None;
+    for &zi in &z {
+        let limit = top.map_or(1.5 * dp, |t: f64| t + 1.5 * dp);
+        if zi > limit {
+            break;
+        }
+        top = Some(zi);
+    }
+    top.map_or(0.0, |t| t + 0.5 * dp)
+}
+
+/// Solitary-wave celerity and height.
+struct SolitaryProbe {
+    depth: f64,
+    amp: f64,
+    crest: f64,
+    celerity: f64,
+    k: f64,
+    length: f64,
+    width: f64,
+    dp: f64,
+    two_d: bool,
+    cfg: runup_solver::SolverConfig,
+    sound_speed: f64,
+    gauges: Vec<f64>,
+    times: Vec<f64>,
+    readings: Vec<Vec<(f64, f64)>>,
+}
+
+impl SolitaryProbe {
+    fn new(p: &Prepared, w: &Solitary) -> Result<Self> {
+        let (size, lo, hi) = tank_and_block(p, "solitary")?;
+        if lo[0] != 0.0 || hi[0] != size[0] || lo[2] != 0.0 {
+            bail!(
+                "reference case solitary: the first water block must span the tank's length from \
+                 its floor (min = [0, 0, 0], max = [Lx, Ly, h]); it is {lo:?}..{hi:?}"
+            );
+        }
+        let depth = hi[2];
+        let amp = w.height * depth;
+        let g = p.scene.solver.gravity;
+        let k = (3.0 * amp / (4.0 * depth.powi(3))).sqrt();
+        let half = (20f64.sqrt()).acosh() / k;
+        if w.crest < half || w.crest + w.distance + half > size[0] {
+            bail!(
+                "reference case solitary: the wave (half-length {half:.3} m where η = A/20) must \
+                 fit between the walls: crest − half ≥ 0 and crest + distance + half ≤ {} m",
+                size[0]
+            );
+        }
+        let celerity = metrics::solitary_celerity(depth, amp, g);
+        let gauges: Vec<f64> = (0..5)
+            .map(|j| w.crest + w.distance * j as f64 / 4.0)
+            .collect();
+        let end = 1.3 * w.distance / celerity;
+        let n = (end / 0.0025).ceil() as usize;
+        let times = (0..=n).map(|j| end * j as f64 / n as f64).collect();
+        Ok(Self {
+            depth,
+            amp,
+            crest: w.crest,
+            celerity,
+            k,
+            length: size[0],
+            width: size[1],
+            dp: p.generated.fluid_spacing,
+            two_d: p.generated.dimensions == 2,
+            cfg: p.scene.solver.clone(),
+            sound_speed: p.derived.sound_speed,
+            readings: vec![Vec::new(); gauges.len()],
+            gauges,
+            times,
+        })
+    }
+}
+
+impl Probe for SolitaryProbe {
+    /// Replaces the still water by the wave: each column x of water h + η(x),
+    /// η = A sech²(k(x − x₀)), filled with n = round((h + η)/dp) particles of height
+    /// (h + η)/n at hydrostatic density, moving at u = c η/(h + η).
+    fn initialise(&self, gen: &mut Generated) {
+        let kinds = gen.particles.kind.clone();
+        gen.particles.retain(|i| kinds[i] != Kind::Fluid);
+        let rho0 = gen.rho0;
+        let dp = self.dp;
+        let nx = (self.length / dp).round() as usize;
+        let ys: Vec<f64> = if self.two_d {
+            vec![0.0]
+        } else {
+            let ny = (self.width / dp).round() as usize;
+            (0..ny).map(|j| (j as f64 + 0.5) * dp).collect()
+        };
+        let area = if self.two_d { dp } else { dp * dp };
+        for i in 0..nx {
+            let x = (i as f64 + 0.5) * dp;
+            let eta = self.amp / (self.k * (x - self.crest)).cosh().powi(2);
+            let depth = self.depth + eta;
+            let n = (depth / dp).round().max(1.0) as usize;
+            let dz = depth / n as f64;
+            let u = self.celerity * eta / depth;
+            for &y in &ys {
+                for l in 0..n {
+                    let z = (l as f64 + 0.5) * dz;
+                    let rho = runup_solver::hydrostatic_density(
+                        &self.cfg,
+                        rho0,
+                        self.sound_speed,
+                        depth - z,
+                    );
+                    gen.particles.push(
+                        Kind::Fluid,
+                        Vec3::new(x, y, z),
+                        Vec3::new(u, 0.0, 0.0),
+                        rho,
+                        rho0 * area * dz,
+                    );
+                }
+            }
+        }
+    }
+    fn times(&self) -> Vec<f64> {
+        self.times.clone()
+    }
+    fn observe(&mut self, k: usize, s: &Solver) {
+        let q = s.particles();
+        for (j, &x) in self.gauges.iter().enumerate() {
+            self.readings[j].push((self.times[k], column_level(q, x, self.dp)));
+        }
+    }
+    fn metrics(&self) -> Vec<f64> {
+        let arrivals: Option<Vec<(f64, f64)>> = self
+            .gauges
+            .iter()
+            .zip(&self.readings)
+            .map(|(&x, r)| metrics::peak(r).map(|(t, _)| (x, t)))
+            .collect();
+        let c = arrivals.as_deref().and_then(metrics::celerity);
+        let last = self.readings.last().and_then(|r| metrics::peak(r));
+        vec![
+            c.map_or(f64::NAN, |c| (c / self.celerity - 1.0).abs()),
+            last.map_or(f64::NAN, |(_, h)| 1.0 - (h - self.depth) / self.amp),
+        ]
+    }
+    /// The last gauge's surface elevation [m] against time [s].
+    fn series(&self) -> Vec<(f64, f64)> {
+        self.readings.last().cloned().unwrap_or_default()
     }
 }

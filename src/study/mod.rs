@@ -124,6 +124,13 @@ impl Study {
             anyhow!("{name}: key `{key}`: {}", e.into_inner().message())
         })?;
         f.reference.validate().map_err(|e| anyhow!("{name}: {e}"))?;
+        if matches!(f.reference, Reference::Lobovsky(_)) && cases::lobovsky_folder().is_none() {
+            bail!(
+                "{name}: reference case lobovsky reads the measurements from \
+                 $RUNUP_REFERENCE_DATA/dam_break/lobovsky_2014/: set RUNUP_REFERENCE_DATA to the \
+                 shared data folder (see its SOURCES.md)"
+            );
+        }
         if f.threads > 1024 {
             bail!(
                 "{name}: threads = {}: at most 1024 (0: all cores)",
