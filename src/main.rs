@@ -259,6 +259,13 @@ fn main_inner(cli: Cli) -> Result<()> {
                     c.mean_dt,
                     c.setup_s
                 );
+                println!(
+                    "  from CPU time ({:.3} CPU s/step): ≈ {} if the {} thread(s) had their \
+                     cores to themselves (the wall figure above includes other jobs' load)",
+                    c.cpu_s_per_step,
+                    study::human(c.projected_idle_s),
+                    c.threads
+                );
             }
         }
         Command::Study { study: path, out } => {

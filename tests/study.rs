@@ -252,3 +252,42 @@ fn dam_break_front_converges_with_resolution() {
     let order = fit.order.expect("3 coarser spacings").order;
     assert!(order > 0.8, "observed order {order}");
 }
+
+/// `runup check --calibrate 3` times 3 steps of the generated scene and prints the projection
+/// with how it was made; the library's numbers are consistent: the projected steps are the
+/// end time over the calibration's mean dt (which, for still water at rest, is the first dt),
+/// and the projected wall time is those steps × the measured time per step.
+#[test]
+fn check_calibrate_projects_the_wall_time_from_timed_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("still.toml");
+    let text = hydrostatic_study("0.04", 0.0, 0.0);
+    let base = &text[text.find("[base.run]").unwrap()..text.find("[[sweep]]").unwrap()];
+    std::fs::write(&scene, base.replace("[base.", "[")).unwrap();
+    let (o, _) = runup(&[
+        "check",
+        scene.to_str().unwrap(),
+        "--calibrate",
+        "3",
+        "--threads",
+        "1",
+    ]);
+    assert!(
+        o.contains("projected wall time to 1 s: ≈")
+            && o.contains("a projection, not a measurement: 3 timed steps"),
+        "{o}"
+    );
+    let p = runup::scene::prepare(&runup::scene::Source::File(scene), &[]).unwrap();
+    let first_dt = runup_solver::Solver::new(&p.scene.solver, p.generated.clone())
+        .state()
+        .dt;
+    let c = study::calibrate(&p, 3, 1).unwrap();
+    assert_eq!(c.steps, 3);
+    assert!(
+        (c.mean_dt / first_dt - 1.0).abs() < 0.01,
+        "{c:?} vs {first_dt}"
+    );
+    assert_eq!(c.projected_steps, (1.0 / c.mean_dt).ceil());
+    assert!((c.projected_wall_s - c.projected_steps * c.s_per_step).abs() < 1e-9);
+    assert!(c.s_per_step > 0.0 && c.projected_idle_s > 0.0);
+}

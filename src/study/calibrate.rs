@@ -17,12 +17,17 @@ pub struct Calibration {
     pub steps: u64,
     /// Mean wall time per timed step [s].
     pub s_per_step: f64,
+    /// Mean CPU time of the process per timed step [s].
+    pub cpu_s_per_step: f64,
     /// Mean dt over the timed steps [s].
     pub mean_dt: f64,
     /// Steps to the scene's end time at that mean dt.
     pub projected_steps: f64,
     /// projected_steps × s_per_step [s].
     pub projected_wall_s: f64,
+    /// projected_steps × cpu_s_per_step / threads [s]: the wall time if the threads had
+    /// their cores to themselves.
+    pub projected_idle_s: f64,
 }
 
 /// Times `steps` steps of the prepared scene (after one warm-up step) in a pool of `threads`
@@ -46,11 +51,12 @@ pub fn calibrate(p: &Prepared, steps: u64, threads: usize) -> Result<Calibration
         let mut s = Solver::new(&cfg, gen);
         let setup_s = t0.elapsed().as_secs_f64();
         s.step(end);
-        let (time0, t1) = (s.state().time, Instant::now());
+        let (time0, t1, c1) = (s.state().time, Instant::now(), crate::pipeline::cpu_time());
         for _ in 0..steps {
             s.step(end);
         }
         let wall = t1.elapsed().as_secs_f64();
+        let cpu = crate::pipeline::cpu_time() - c1;
         let mean_dt = (s.state().time - time0) / steps as f64;
         let s_per_step = wall / steps as f64;
         let projected_steps = if mean_dt > 0.0 {
@@ -63,9 +69,11 @@ pub fn calibrate(p: &Prepared, steps: u64, threads: usize) -> Result<Calibration
             setup_s,
             steps,
             s_per_step,
+            cpu_s_per_step: cpu / steps as f64,
             mean_dt,
             projected_steps,
             projected_wall_s: projected_steps * s_per_step,
+            projected_idle_s: projected_steps * cpu / steps as f64 / threads as f64,
         }
     }))
 }

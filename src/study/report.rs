@@ -246,6 +246,8 @@ pub struct Fit {
     pub order: Option<metrics::OrderFit>,
     /// wall ≈ C·dp^(−q): `order` of the wall time is −q.
     pub cost: Option<metrics::OrderFit>,
+    /// The same for the CPU time (less sensitive to other jobs on the machine).
+    pub cpu_cost: Option<metrics::OrderFit>,
 }
 
 /// Groups the rows that differ only in the spacing and fits each metric against dp.
@@ -289,6 +291,7 @@ pub fn convergence(study: &Study, rows: &[Row]) -> Vec<Fit> {
             differs.join(" ")
         };
         let wall: Vec<(f64, f64)> = members.iter().map(|r| (r.dp, r.wall_s)).collect();
+        let cpu: Vec<(f64, f64)> = members.iter().map(|r| (r.dp, r.cpu_s)).collect();
         // Self-convergence: each coarser run's series against the finest run's.
         let finest = members.last().expect("two or more");
         if !finest.series.is_empty() {
@@ -303,6 +306,7 @@ pub fn convergence(study: &Study, rows: &[Row]) -> Vec<Fit> {
                 })
                 .collect();
             let w: Vec<(f64, f64)> = coarser.iter().map(|r| (r.dp, r.wall_s)).collect();
+            let c: Vec<(f64, f64)> = coarser.iter().map(|r| (r.dp, r.cpu_s)).collect();
             let enough = coarser.len() >= 3;
             fits.push(Fit {
                 group: key.clone(),
@@ -322,11 +326,20 @@ pub fn convergence(study: &Study, rows: &[Row]) -> Vec<Fit> {
                 } else {
                     None
                 },
+                cpu_cost: if enough {
+                    metrics::convergence_order(&c)
+                } else {
+                    None
+                },
                 points,
                 wall: w,
             });
         }
         for (m, name) in study.reference.metric_names().iter().enumerate() {
+            // A metric in seconds is a value (e.g. the period), not an error: no order.
+            if name.ends_with("_s") {
+                continue;
+            }
             let points: Vec<(f64, f64)> =
                 members.iter().map(|r| (r.dp, r.metrics[m].abs())).collect();
             let enough = members.len() >= 3;
@@ -341,6 +354,11 @@ pub fn convergence(study: &Study, rows: &[Row]) -> Vec<Fit> {
                 },
                 cost: if enough {
                     metrics::convergence_order(&wall)
+                } else {
+                    None
+                },
+                cpu_cost: if enough {
+                    metrics::convergence_order(&cpu)
                 } else {
                     None
                 },
@@ -449,14 +467,15 @@ pub fn write_report(out: &Path, study: &Study, rows: &[Row]) -> Result<Vec<Fit>>
         let _ = writeln!(
             md,
             "## Convergence with the spacing\n\nRuns that differ only in `{SPACING_KEY}`; \
-             err ≈ C·dpᵖ and wall ≈ C·dp^(−q) fitted by least squares in log–log (3 or more \
-             spacings). Per halving of dp: time ×2^q, error ×2^(−p).\n"
+             err ≈ C·dpᵖ and wall ≈ C·dp^(−q) (and the same for CPU time) fitted by least \
+             squares in log–log (3 or more spacings). Per halving of dp: time ×2^q, error \
+             ×2^(−p).\n"
         );
         let _ = writeln!(
             md,
-            "| group | metric | dp: error (wall s) | order p | r² | cost q | ×time per halving | ×error per halving |"
+            "| group | metric | dp: error (wall s) | order p | r² | cost q (wall) | ×wall per halving | ×CPU per halving | ×error per halving |"
         );
-        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
         for f in &fits {
             let pts = f
                 .points
@@ -480,9 +499,12 @@ pub fn write_report(out: &Path, study: &Study, rows: &[Row]) -> Result<Vec<Fit>>
                 ),
                 None => ("–".into(), "–".into()),
             };
+            let halve_c = f
+                .cpu_cost
+                .map_or("–".into(), |c| format!("{:.1}", 2f64.powf(-c.order)));
             let _ = writeln!(
                 md,
-                "| {} | {} | {pts} | {p} | {r2} | {q} | {halve_t} | {halve_e} |",
+                "| {} | {} | {pts} | {p} | {r2} | {q} | {halve_t} | {halve_c} | {halve_e} |",
                 f.label, f.metric
             );
         }

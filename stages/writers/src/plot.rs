@@ -171,8 +171,8 @@ pub struct Layer {
 }
 
 /// Writes a PNG chart with logarithmic x and y axes (`width`×`height` pixels) of `layers`,
-/// with axis labels and a legend; ranges fit the positive finite points with a margin of a
-/// tenth of a decade.
+/// with axis labels and a legend (upper right); ranges fit the positive finite points with a
+/// margin, and room above them for the legend.
 pub fn log_log_chart(
     path: &Path,
     (width, height): (u32, u32),
@@ -187,11 +187,15 @@ pub fn log_log_chart(
         source: std::io::Error::other(e),
     };
     let ok = |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0;
+    // Drawn in log10 coordinates on linear axes, labelled with the values (plotters' own log
+    // axes label only some decades of a short range).
+    let log = |&(x, y): &(f64, f64)| (x.log10(), y.log10());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, y) in layers
+    for (x, y) in layers
         .iter()
         .flat_map(|l| l.points.iter())
         .filter(|p| ok(p))
+        .map(log)
     {
         x0 = x0.min(x);
         x1 = x1.max(x);
@@ -199,14 +203,15 @@ pub fn log_log_chart(
         y1 = y1.max(y);
     }
     if x0 > x1 {
-        (x0, x1, y0, y1) = (1.0, 10.0, 1.0, 10.0);
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
     }
-    let pad = |a: f64, b: f64| {
-        let (a, b) = if b > a { (a, b) } else { (a / 2.0, b * 2.0) };
-        let m = 10f64.powf(0.1 * (b / a).log10().max(0.5));
-        (a / m, b * m)
+    // A tenth of the span (at least 0.05 decade) each side; on y, half the span more on top
+    // to keep the legend (upper right) off the points.
+    let pad = |a: f64, b: f64, top: f64| {
+        let span = (b - a).max(0.5);
+        (a - 0.1 * span, b + (0.1 + top) * span)
     };
-    let ((x0, x1), (y0, y1)) = (pad(x0, x1), pad(y0, y1));
+    let ((x0, x1), (y0, y1)) = (pad(x0, x1, 0.0), pad(y0, y1, 0.5));
     let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let mut chart = ChartBuilder::on(&root)
@@ -214,20 +219,33 @@ pub fn log_log_chart(
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| err(e.to_string()))?;
+    let value = |v: &f64| {
+        let x = 10f64.powf(*v);
+        let digits = 2 - x.log10().floor() as i32;
+        let r = if (-12..=12).contains(&digits) {
+            let m = 10f64.powi(digits);
+            (x * m).round() / m
+        } else {
+            x
+        };
+        tick(r)
+    };
     chart
         .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .y_label_formatter(&|v| tick(*v))
-        .x_label_formatter(&|v| tick(*v))
+        .x_labels(8)
+        .y_labels(8)
+        .x_desc(format!("{x_label} (log scale)"))
+        .y_desc(format!("{y_label} (log scale)"))
+        .y_label_formatter(&value)
+        .x_label_formatter(&value)
         .label_style((FONT, 13))
         .draw()
         .map_err(|e| err(e.to_string()))?;
     for l in layers {
         let color = Palette99::pick(l.colour).to_rgba();
-        let pts: Vec<(f64, f64)> = l.points.iter().copied().filter(|p| ok(p)).collect();
+        let pts: Vec<(f64, f64)> = l.points.iter().filter(|p| ok(p)).map(log).collect();
         let drawn = match l.mark {
             Mark::Dots => chart.draw_series(
                 pts.iter()
