@@ -561,9 +561,15 @@ pub fn write_report(out: &Path, study: &Study, rows: &[Row]) -> Result<Vec<Fit>>
 
     // Error against dp with the fitted order, per group.
     let mut layers = Vec::new();
-    let plotted = fits
+    // The groups with a fit (3 or more spacings); all groups if none has one.
+    let candidates: Vec<&Fit> = fits
         .iter()
-        .filter(|f| f.metric == primary || f.metric.starts_with(&format!("{primary} series")));
+        .filter(|f| f.metric == primary || f.metric.starts_with(&format!("{primary} series")))
+        .collect();
+    let any_fit = candidates.iter().any(|f| f.order.is_some());
+    let plotted = candidates
+        .into_iter()
+        .filter(|f| !any_fit || f.order.is_some());
     for (k, f) in plotted.enumerate() {
         let what = if f.metric == primary {
             f.label.clone()

@@ -224,13 +224,18 @@ pub fn log_log_chart(
     let value = |v: &f64| {
         let x = 10f64.powf(*v);
         let digits = 2 - x.log10().floor() as i32;
-        let r = if (-12..=12).contains(&digits) {
-            let m = 10f64.powi(digits);
-            (x * m).round() / m
+        if (0..=8).contains(&digits) {
+            // Three significant digits, trailing zeros dropped.
+            let s = format!("{x:.*}", digits as usize);
+            let s = if s.contains('.') {
+                s.trim_end_matches('0').trim_end_matches('.')
+            } else {
+                &s
+            };
+            s.to_string()
         } else {
-            x
-        };
-        tick(r)
+            tick(x)
+        }
     };
     chart
         .configure_mesh()
