@@ -144,6 +144,154 @@ pub fn line_chart(
     Ok(())
 }
 
+/// How a [`Layer`] of a [`log_log_chart`] is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mark {
+    /// Filled circles at the points.
+    Dots,
+    /// Hollow rings, larger: to circle points drawn by another layer (e.g. a Pareto front).
+    Rings,
+    /// A line through the points, in order.
+    Line,
+    /// A dashed-looking thin line through the points (a fit).
+    ThinLine,
+}
+
+/// One layer of a [`log_log_chart`].
+#[derive(Debug, Clone)]
+pub struct Layer {
+    /// Legend label (empty: no legend entry).
+    pub label: String,
+    /// (x, y) points; those not finite and positive are skipped.
+    pub points: Vec<(f64, f64)>,
+    /// How it is drawn.
+    pub mark: Mark,
+    /// Palette index of its colour (layers sharing an index share a colour).
+    pub colour: usize,
+}
+
+/// Writes a PNG chart with logarithmic x and y axes (`width`×`height` pixels) of `layers`,
+/// with axis labels and a legend (upper right); ranges fit the positive finite points with a
+/// margin, and room above them for the legend.
+pub fn log_log_chart(
+    path: &Path,
+    (width, height): (u32, u32),
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    layers: &[Layer],
+) -> Result<(), WriteError> {
+    register_fonts();
+    let err = |e: String| WriteError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e),
+    };
+    let ok = |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0;
+    // Drawn in log10 coordinates on linear axes, labelled with the values (plotters' own log
+    // axes label only some decades of a short range).
+    let log = |&(x, y): &(f64, f64)| (x.log10(), y.log10());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (x, y) in layers
+        .iter()
+        .flat_map(|l| l.points.iter())
+        .filter(|p| ok(p))
+        .map(log)
+    {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if x0 > x1 {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    // A tenth of the span (at least 0.05 decade) each side; on y, half the span more on top
+    // to keep the legend (upper right) off the points.
+    let pad = |a: f64, b: f64, top: f64| {
+        let span = (b - a).max(0.5);
+        (a - 0.1 * span, b + (0.1 + top) * span)
+    };
+    let ((x0, x1), (y0, y1)) = (pad(x0, x1, 0.0), pad(y0, y1, 0.5));
+    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FONT, 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| err(e.to_string()))?;
+    let value = |v: &f64| {
+        let x = 10f64.powf(*v);
+        let digits = 2 - x.log10().floor() as i32;
+        if (0..=8).contains(&digits) {
+            // Three significant digits, trailing zeros dropped.
+            let s = format!("{x:.*}", digits as usize);
+            let s = if s.contains('.') {
+                s.trim_end_matches('0').trim_end_matches('.')
+            } else {
+                &s
+            };
+            s.to_string()
+        } else {
+            tick(x)
+        }
+    };
+    chart
+        .configure_mesh()
+        .x_labels(8)
+        .y_labels(8)
+        .x_desc(format!("{x_label} (log scale)"))
+        .y_desc(format!("{y_label} (log scale)"))
+        .y_label_formatter(&value)
+        .x_label_formatter(&value)
+        .label_style((FONT, 13))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    for l in layers {
+        let color = Palette99::pick(l.colour).to_rgba();
+        let pts: Vec<(f64, f64)> = l.points.iter().filter(|p| ok(p)).map(log).collect();
+        let drawn = match l.mark {
+            Mark::Dots => chart.draw_series(
+                pts.iter()
+                    .map(|&p| Circle::new(p, 5, color.filled()))
+                    .collect::<Vec<_>>(),
+            ),
+            Mark::Rings => chart.draw_series(
+                pts.iter()
+                    .map(|&p| Circle::new(p, 9, color.stroke_width(2)))
+                    .collect::<Vec<_>>(),
+            ),
+            Mark::Line => chart.draw_series(LineSeries::new(pts, color.stroke_width(2))),
+            Mark::ThinLine => chart.draw_series(LineSeries::new(pts, color.stroke_width(1))),
+        }
+        .map_err(|e| err(e.to_string()))?;
+        if !l.label.is_empty() {
+            let mark = l.mark;
+            drawn.label(l.label.clone()).legend(move |(x, y)| {
+                let e: DynElement<'static, BitMapBackend, (i32, i32)> = match mark {
+                    Mark::Dots => Circle::new((x + 10, y), 5, color.filled()).into_dyn(),
+                    Mark::Rings => Circle::new((x + 10, y), 7, color.stroke_width(2)).into_dyn(),
+                    Mark::Line | Mark::ThinLine => {
+                        PathElement::new(vec![(x, y), (x + 20, y)], color).into_dyn()
+                    }
+                };
+                e
+            });
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font((FONT, 12))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    root.present().map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
+
 /// A regular grid of values for [`heat_map`]: `ncols × nrows` cells, row-major from the south
 /// row, cell (0, 0) with its lower-left corner at `corner`. NaN cells are drawn sand where
 /// `land` is true (dry land) and pale blue where it is false (sea); grey without a mask.
@@ -363,5 +511,40 @@ mod tests {
             bytes.len()
         );
         assert_eq!(png_size(b"not a png at all, no header here"), None);
+    }
+
+    #[test]
+    fn log_log_chart_writes_a_png_of_the_asked_size() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("loglog.png");
+        let pts: Vec<(f64, f64)> = (1..8).map(|k| (k as f64, 0.3 / k as f64)).collect();
+        let layers = [
+            Layer {
+                label: "runs".into(),
+                points: pts.clone(),
+                mark: Mark::Dots,
+                colour: 0,
+            },
+            Layer {
+                label: "front".into(),
+                points: pts[..3].to_vec(),
+                mark: Mark::Rings,
+                colour: 1,
+            },
+            Layer {
+                label: "fit".into(),
+                points: vec![(1.0, 0.3), (7.0, 0.3 / 7.0), (f64::NAN, 1.0), (0.0, 1.0)],
+                mark: Mark::ThinLine,
+                colour: 2,
+            },
+        ];
+        log_log_chart(&path, (640, 420), "t", "x", "y", &layers).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(png_size(&bytes), Some((640, 420)));
+        assert!(
+            bytes.len() > 5000,
+            "PNG has content ({} bytes)",
+            bytes.len()
+        );
     }
 }
