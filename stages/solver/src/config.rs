@@ -47,6 +47,12 @@ pub struct SolverConfig {
     pub shifting: Option<ShiftingConfig>,
     /// Damping zones (`[[solver.damping]]`), applied after each step. Default: none.
     pub damping: Vec<DampingZone>,
+    /// [min, max] of ρ/ρ0 a fluid particle may take: one outside it is removed and counted
+    /// as lost, as DualSPHysics excludes particles outside [RhopOutMin, RhopOutMax]
+    /// (700–1300 kg/m³ for water). Default [0.7, 1.3]: c_s = 10 V keeps the density within
+    /// ~1% and an impact within ~15%, so a particle beyond 30% is one squeezed between
+    /// boundary particles, whose pressure would otherwise blow it out at thousands of m/s.
+    pub density_range: [f64; 2],
 }
 
 impl Default for SolverConfig {
@@ -69,6 +75,7 @@ impl Default for SolverConfig {
             xsph: None,
             shifting: None,
             damping: Vec::new(),
+            density_range: [0.7, 1.3],
         }
     }
 }
@@ -270,6 +277,14 @@ impl SolverConfig {
                     "∇·r: 3 in the bulk (3D)",
                 )?;
             }
+        }
+        let [lo, hi] = self.density_range;
+        if !(lo >= 0.0 && lo < 1.0 && hi > 1.0) || hi.is_nan() {
+            return Err(format!(
+                "solver.density_range = [{lo}, {hi}]: need 0 ≤ min < 1 < max (ρ/ρ0 bounds \
+                 outside which a fluid particle is removed; default [0.7, 1.3], [0.0, inf] \
+                 keeps every particle)"
+            ));
         }
         if self.boundary.model == BoundaryModel::Dynamic && self.boundary.strength.is_some() {
             return Err(

@@ -148,7 +148,8 @@ pub struct StepInfo {
     pub dt: f64,
     /// Time after the step [s].
     pub time: f64,
-    /// Fluid particles removed during this step (left the domain or became non-finite).
+    /// Fluid particles removed during this step (left the domain, became non-finite or left
+    /// `solver.density_range`).
     pub lost: u64,
 }
 
@@ -668,15 +669,18 @@ impl Solver {
         }
     }
 
-    /// Removes fluid particles outside the domain or with non-finite state.
+    /// Removes fluid particles outside the domain, with non-finite state or with a density
+    /// outside `solver.density_range` (DualSPHysics' excluded particles).
     fn remove_escaped(&mut self) -> u64 {
         let domain = self.domain;
         let p = &self.p;
+        let [lo, hi] = self.cfg.density_range.map(|f| f * self.eos.rho0);
         let escaped = |i: usize| {
             p.kind[i].is_fluid()
                 && !(domain.contains(&p.pos[i])
                     && p.vel[i].iter().all(|c| c.is_finite())
-                    && p.rho[i].is_finite())
+                    && p.rho[i] >= lo
+                    && p.rho[i] <= hi)
         };
         // Checked in parallel without allocating; the mask is built only when a particle left.
         if !(0..p.len()).into_par_iter().any(escaped) {

@@ -1,0 +1,167 @@
+//! Case 1: long still water, with and without density diffusion, with each boundary model.
+
+use crate::helpers::{self, BOUNDARY_MODELS};
+use runup_solver::Solver;
+use runup_state::Particles;
+
+/// What one still-water run measured.
+struct Still {
+    /// Largest fluid KE over the run / (M g H).
+    ke: f64,
+    /// Largest fluid KE over the second half of the run / (M g H).
+    ke_late: f64,
+    /// Change of the free-surface level (mean of the top particle per dp-wide column of the
+    /// inner half) from start to end, in dp.
+    surface: f64,
+    /// Least-squares dP/dz over the inner fluid, relative error against −ρ0 g.
+    slope: f64,
+    /// Fluid particles outside the tank, and lost.
+    out: (usize, f64),
+    lost: u64,
+}
+
+/// Mean height of the highest fluid particle in each dp-wide column with x (and y in 3D) in
+/// the middle half of the tank.
+fn surface(p: &Particles, dp: f64, lx: f64, ly: Option<f64>) -> f64 {
+    use std::collections::BTreeMap;
+    let mut top: BTreeMap<(i64, i64), f64> = BTreeMap::new();
+    for i in helpers::fluid(p) {
+        let x = p.pos[i];
+        let inner_y = ly.is_none_or(|l| x.y > 0.25 * l && x.y < 0.75 * l);
+        if x.x > 0.25 * lx && x.x < 0.75 * lx && inner_y {
+            let k = ((x.x / dp).floor() as i64, (x.y / dp).floor() as i64);
+            let e = top.entry(k).or_insert(f64::MIN);
+            *e = e.max(x.z);
+        }
+    }
+    top.values().sum::<f64>() / top.len() as f64
+}
+
+fn slope(p: &Particles, two_h: f64, lx: f64, ly: Option<f64>, hw: f64) -> f64 {
+    let inner: Vec<usize> = helpers::fluid(p)
+        .into_iter()
+        .filter(|&i| {
+            let x = p.pos[i];
+            let iy = ly.is_none_or(|l| x.y > two_h && x.y < l - two_h);
+            x.x > two_h && x.x < lx - two_h && iy && x.z > two_h && x.z < hw - two_h
+        })
+        .collect();
+    let n = inner.len() as f64;
+    let (mz, mp) = inner.iter().fold((0.0, 0.0), |(a, b), &i| {
+        (a + p.pos[i].z / n, b + p.pressure[i] / n)
+    });
+    let (szz, szp) = inner.iter().fold((0.0, 0.0), |(a, b), &i| {
+        let dz = p.pos[i].z - mz;
+        (a + dz * dz, b + dz * (p.pressure[i] - mp))
+    });
+    szp / szz / (-1000.0 * 9.81) - 1.0
+}
+
+/// Still water H deep in a tank `lx` long (`ly` wide in 3D), for `steps` steps.
+fn run(dim: u8, lx: f64, ly: f64, hw: f64, dp: f64, steps: u64, extra: &str) -> Still {
+    let p = helpers::tank(
+        dim,
+        [lx, ly, 1.4 * hw],
+        [[0.0, 0.0, 0.0], [lx, ly, hw]],
+        dp,
+        &format!("[solver.viscosity]\nalpha = 0.02\n{extra}"),
+    );
+    let mut s = Solver::new(&p.scene.solver, p.generated);
+    let wide = (dim == 3).then_some(ly);
+    let q = s.particles();
+    let mass: f64 = helpers::fluid(q).iter().map(|&i| q.mass[i]).sum();
+    let scale = mass * 9.81 * hw;
+    let z0 = surface(q, dp, lx, wide);
+    let (mut ke, mut ke_late): (f64, f64) = (0.0, 0.0);
+    for k in 0..steps {
+        s.step(f64::INFINITY);
+        let e = helpers::mechanical(s.particles(), 9.81).0;
+        ke = ke.max(e);
+        if k >= steps / 2 {
+            ke_late = ke_late.max(e);
+        }
+    }
+    let q = s.particles();
+    assert!(!helpers::any_nan(q), "{dim}D {extra}: NaN");
+    let hi_y = (dim == 3).then_some(ly);
+    let r = Still {
+        ke: ke / scale,
+        ke_late: ke_late / scale,
+        surface: (surface(q, dp, lx, wide) - z0) / dp,
+        slope: slope(q, 2.6 * dp, lx, wide, hw),
+        out: helpers::outside(
+            q,
+            [Some(0.0), (dim == 3).then_some(0.0), Some(0.0)],
+            [Some(lx), hi_y, None],
+        ),
+        lost: s.state().lost,
+    };
+    println!(
+        "still water {dim}D {extra:?}: t = {:.2} s ({steps} steps), max KE/(MgH) = {:.2e} \
+         (second half {:.2e}), surface moved {:+.3} dp, slope error {:+.2}%, outside {:?}, lost {}",
+        s.state().time,
+        r.ke,
+        r.ke_late,
+        r.surface,
+        100.0 * r.slope,
+        r.out,
+        r.lost
+    );
+    r
+}
+
+/// 2D still water, H = 0.5 m in a 1 m tank, dp = H/20 (800 fluid particles), 8,000 steps
+/// (≈ 2.5 s, ≈ 150 passes of sound over the depth), for each boundary model, without and
+/// with Fourtakas density diffusion. Bounds (measured values in README's Stability table):
+/// - max KE ≤ 1e-4 · M g H over the whole run: a settling column starts exactly hydrostatic,
+///   so all KE is noise; 1e-4 is the energy of a 1% of sqrt(gH) velocity everywhere;
+/// - the free surface moves less than 0.5 dp (a layer of particles sinking into a wall or the
+///   column compressing would move it by ≥ 1 dp);
+/// - the hydrostatic slope is within 5% of −ρ0 g (10% for repulsive-only walls without
+///   diffusion, whose truncated kernel at the walls roughens the pressure field);
+/// - no particle outside the walls, none lost.
+#[test]
+fn still_water_stays_still_2d_each_boundary_model() {
+    for model in BOUNDARY_MODELS {
+        for dd in ["none", "fourtakas"] {
+            let extra = format!(
+                "[solver.boundary]\nmodel = \"{model}\"\n\
+                 [solver.density_diffusion]\nmodel = \"{dd}\"\n"
+            );
+            let r = run(2, 1.0, 0.1, 0.5, 0.025, 8000, &extra);
+            let tag = format!("{model} / {dd}");
+            assert!(r.ke < 1e-4, "{tag}: KE {:.3e} of MgH", r.ke);
+            assert!(
+                r.surface.abs() < 0.5,
+                "{tag}: surface moved {} dp",
+                r.surface
+            );
+            let sb = if model == "repulsive" && dd == "none" {
+                0.10
+            } else {
+                0.05
+            };
+            assert!(r.slope.abs() < sb, "{tag}: slope error {}", r.slope);
+            assert_eq!((r.out.0, r.lost), (0, 0), "{tag}: particles left the tank");
+        }
+    }
+}
+
+/// The same in 3D: H = 0.3 m in a 0.3 × 0.3 m tank, dp = H/8 (512 fluid particles), 3,000
+/// steps (≈ 1.1 s, ≈ 90 passes of sound over the depth), default boundary model, without and
+/// with Fourtakas diffusion; the same bounds.
+#[test]
+fn still_water_stays_still_3d() {
+    for dd in ["none", "fourtakas"] {
+        let extra = format!("[solver.density_diffusion]\nmodel = \"{dd}\"\n");
+        let r = run(3, 0.3, 0.3, 0.3, 0.3 / 8.0, 3000, &extra);
+        assert!(r.ke < 1e-4, "{dd}: KE {:.3e} of MgH", r.ke);
+        assert!(
+            r.surface.abs() < 0.5,
+            "{dd}: surface moved {} dp",
+            r.surface
+        );
+        assert!(r.slope.abs() < 0.05, "{dd}: slope error {}", r.slope);
+        assert_eq!((r.out.0, r.lost), (0, 0), "{dd}: particles left the tank");
+    }
+}
