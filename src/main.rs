@@ -124,6 +124,9 @@ fn check(p: &Prepared) {
     let n = g.particles.len();
     let d = p.derived;
     println!("scene: {}", p.name);
+    for w in &p.warnings {
+        println!("warning: {w}");
+    }
     if let Some(dem) = &p.dem {
         println!("dem: {}", dem.describe());
     }
@@ -139,8 +142,9 @@ fn check(p: &Prepared) {
         g.fluid_spacing, g.boundary_spacing, d.h, d.r0
     );
     println!(
-        "V = {:.3} m/s, c_s = {:.3} m/s, boundary strength D = {:.4e} m²/s²",
-        d.velocity, d.sound_speed, d.strength
+        "V = {:.3} m/s, c_s = {:.3} m/s (Mach {:.3} for the scene's {:.3} m/s), boundary \
+         strength D = {:.4e} m²/s²",
+        d.velocity, d.sound_speed, p.limits.mach, p.limits.scene_velocity, d.strength
     );
     println!(
         "effects in force: {}",
@@ -233,6 +237,9 @@ fn main_inner(cli: Cli) -> Result<()> {
             frames,
         } => {
             let p = scene::prepare(&source(scene), &sets)?;
+            for w in &p.warnings {
+                tracing::warn!("{}: {w}", p.name);
+            }
             tracing::info!(
                 "{}: {} fluid + {} other particles, to t = {} s, output in {}",
                 p.name,

@@ -136,6 +136,10 @@ pub struct Prepared {
     pub generated: Generated,
     /// Derived solver constants.
     pub derived: Derived,
+    /// The solver's limits measured on the scene (Mach number, fewest steps).
+    pub limits: runup_solver::limits::Limits,
+    /// Warnings about the scene (`runup check` prints them, `runup run` logs them).
+    pub warnings: Vec<String>,
 }
 
 /// Parses `value` of a `--set key=value` as TOML (number, bool, array, quoted string), or as a
@@ -305,7 +309,12 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
     .map_err(|e| anyhow!("{name}: {e}"))?;
     let generated = generate(&scene, dem.as_ref()).map_err(|e| anyhow!("{name}: {e}"))?;
     let derived = runup_solver::derive(&scene.solver, &generated);
+    let (limits, warnings) =
+        runup_solver::limits::check_limits(&scene.solver, &generated, scene.run.end_time)
+            .map_err(|e| anyhow!("{name}: {e}"))?;
     Ok(Prepared {
+        limits,
+        warnings,
         hash: Fnv64::of(canonical.as_bytes()),
         text: canonical,
         name,

@@ -15,4 +15,5 @@ mod impact;
 mod paddle;
 mod patch;
 mod precision;
+mod refused;
 mod still_water;

@@ -166,7 +166,7 @@ impl SolverConfig {
             self.h_over_dp,
             1.0,
             3.0,
-            "h below dp leaves too few neighbours",
+            "h below dp leaves too few neighbours; the default 1.3 gives ~57 in 3D",
         )?;
         in_range("solver.gamma", self.gamma, 1.0, 10.0, "Tait exponent")?;
         if let Some(v) = self.characteristic_velocity {
@@ -279,7 +279,7 @@ impl SolverConfig {
             }
         }
         let [lo, hi] = self.density_range;
-        if !(lo >= 0.0 && lo < 1.0 && hi > 1.0) || hi.is_nan() {
+        if !((0.0..1.0).contains(&lo) && hi > 1.0) {
             return Err(format!(
                 "solver.density_range = [{lo}, {hi}]: need 0 ≤ min < 1 < max (ρ/ρ0 bounds \
                  outside which a fluid particle is removed; default [0.7, 1.3], [0.0, inf] \

@@ -18,6 +18,7 @@ mod eos;
 mod forces;
 mod grid;
 mod kernel;
+pub mod limits;
 
 pub use config::{BoundaryConfig, SolverConfig, ViscosityConfig};
 pub use damping::{DampingConfig, DampingZone};

@@ -1,0 +1,91 @@
+//! Case 9: extreme parameters are refused (or warned about) by `runup check`, not attempted.
+
+use std::process::Command;
+
+/// `runup check` on a scene text: exit code, stdout, stderr.
+fn check(text: &str) -> (i32, String, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_runup"))
+        .arg("check")
+        .arg(&scene)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!stderr.contains("panicked"), "panic: {stderr}");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).to_string(),
+        stderr,
+    )
+}
+
+/// A 2D tank with 0.2 m of water (free-fall speed sqrt(2 g H) = 1.98 m/s) and `extra`.
+fn scene(end_time: f64, extra: &str) -> String {
+    crate::common::tank(
+        [0.5, 0.1, 0.3],
+        [[0.0, 0.0, 0.0], [0.2, 0.1, 0.2]],
+        0.02,
+        end_time,
+        extra,
+    )
+    .replace("setup = \"tank\"", "setup = \"tank\"\ndimensions = 2")
+}
+
+/// h below the spacing: refused, naming `solver.h_over_dp` and its range.
+#[test]
+fn h_below_the_spacing_is_refused() {
+    let (code, _, err) = check(&scene(1.0, "[solver]\nh_over_dp = 0.8\n"));
+    println!("{err}");
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("solver.h_over_dp = 0.8") && err.contains("[1, 3]"),
+        "{err}"
+    );
+}
+
+/// c_s too low for the scene's velocities: with V = 1.32 m/s given for water whose free-fall
+/// speed is 1.98 m/s, c_s = 13.2 m/s, Mach 0.15: a warning on stdout naming the keys to raise,
+/// and the check succeeds; with V = 0.5 m/s (Mach 0.40 > 0.3) it is refused. The scene's
+/// own default (V = 1.98 m/s, Mach 0.1) gets no warning.
+#[test]
+fn a_sound_speed_too_low_for_the_scene_warns_then_is_refused() {
+    let (code, out, err) = check(&scene(1.0, ""));
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.contains("warning"), "{out}");
+    let (code, out, err) = check(&scene(1.0, "[solver]\ncharacteristic_velocity = 1.32\n"));
+    println!("{out}");
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("warning:")
+            && out.contains("Mach 0.150")
+            && out.contains("solver.sound_speed_factor"),
+        "{out}"
+    );
+    let (code, _, err) = check(&scene(1.0, "[solver]\ncharacteristic_velocity = 0.5\n"));
+    println!("{err}");
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("Mach 0.396") && err.contains("solver.characteristic_velocity (now 0.5 m/s)"),
+        "{err}"
+    );
+}
+
+/// A run needing more than 10⁹ steps: at dp = 0.02 m the step is at most
+/// cfl·h/c_s = 0.3 × 0.026 / 19.8 = 3.9e-4 s, so run.end_time = 10⁶ s needs ≥ 2.5·10⁹ steps:
+/// refused, naming run.end_time and the keys that shorten the run; 10⁵ s (2.5·10⁸) passes.
+#[test]
+fn a_run_needing_more_than_a_billion_steps_is_refused() {
+    let (code, _, err) = check(&scene(1e6, ""));
+    println!("{err}");
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("run.end_time = 1000000 s needs at least 2.5")
+            && err.contains("particles.fluid_spacing"),
+        "{err}"
+    );
+    let (code, out, err) = check(&scene(1e5, ""));
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("projected steps"), "{out}");
+}
