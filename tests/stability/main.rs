@@ -16,4 +16,6 @@ mod paddle;
 mod patch;
 mod precision;
 mod refused;
+mod runup;
 mod still_water;
+mod terrain;

@@ -1,0 +1,205 @@
+//! Case 5: thin runup — a solitary wave running up a dry 1:20 beach to a film of one or two
+//! particles.
+
+use crate::helpers;
+use runup_solver::Solver;
+use runup_state::{Kind, Vec3};
+
+/// What one runup measured.
+pub struct Runup {
+    /// Largest upward speed of any fluid particle over the run [m/s], away from the paddle
+    /// (x > 0.3 m).
+    pub w_max: f64,
+    /// The same next to the paddle (x ≤ 0.3 m).
+    pub w_paddle: f64,
+    /// Largest fluid speed over the run [m/s].
+    pub v_max: f64,
+    /// Largest |ρ/ρ0 − 1| over the run.
+    pub density: f64,
+    /// Most fluid particles found below the beach at once.
+    pub below: usize,
+    /// Highest fluid particle beyond the initial waterline over the run, above still water [m].
+    pub runup: f64,
+    /// Farthest the front (the largest x of the fluid) advanced beyond the initial waterline,
+    /// in dp.
+    pub advance: f64,
+    /// Particles lost.
+    pub lost: u64,
+}
+
+/// Still-water depth d, wave height H (Goring's piston), beach slope 1:20 from the toe.
+const D: f64 = 0.1;
+const H: f64 = 0.02;
+const TOE: f64 = 0.4;
+
+fn beach(x: f64) -> f64 {
+    (x - TOE).max(0.0) / 20.0
+}
+
+/// A 2D flume 3.6 m long, d = 0.1 m, dp = d/8, the paddle at x = 0.1 m, the beach from
+/// x = 0.4 m (the shoreline at 2.4 m, the beach 0.16 m high at the end wall), run to `t_end`.
+pub fn run(model: &str, t_end: f64) -> Runup {
+    let dp = D / 8.0;
+    let lx = 3.6;
+    let mut p = helpers::tank(
+        2,
+        [lx, 0.1, 0.3],
+        [[0.0, 0.0, 0.0], [lx, 0.1, D]],
+        dp,
+        &format!(
+            "[wavemaker]\nmotion = \"solitary\"\nstart = [0.1, 0.1]\nend = [0.1, 0.0]\n\
+             height = {H}\ntop = 0.1\n[solver.viscosity]\nalpha = 0.02\n\
+             [solver.boundary]\nmodel = \"{model}\"\n"
+        ),
+    );
+    let g = &mut p.generated;
+    let (bs, r0) = (g.boundary_spacing, g.repulsion_radius);
+    let q = &mut g.particles;
+    // The beach: boundary particles every bs along x under z = (x − toe)/20, three layers
+    // deep (the kernel support 2h = 2.6 dp), above the tank's floor; fluid closer than r0
+    // above the beach, or under it, removed.
+    let keep: Vec<bool> = (0..q.len())
+        .map(|i| q.kind[i] != Kind::Fluid || q.pos[i].z > beach(q.pos[i].x) + r0)
+        .collect();
+    q.retain(|i| keep[i]);
+    let mut x = TOE + 0.5 * bs;
+    while x < lx {
+        for l in 0..3 {
+            let z = beach(x) - (l as f64 + 0.5) * bs;
+            if z > 0.0 {
+                q.push(
+                    Kind::Boundary,
+                    Vec3::new(x, 0.0, z),
+                    Vec3::zeros(),
+                    1000.0,
+                    1000.0 * bs * bs,
+                );
+            }
+        }
+        x += bs;
+    }
+    let mut s = Solver::new(&p.scene.solver, p.generated);
+    let mut r = Runup {
+        w_max: 0.0,
+        w_paddle: 0.0,
+        v_max: 0.0,
+        density: 0.0,
+        below: 0,
+        runup: f64::MIN,
+        advance: 0.0,
+        lost: 0,
+    };
+    let shore = {
+        let q = s.particles();
+        helpers::fluid(q)
+            .iter()
+            .map(|&i| q.pos[i].x)
+            .fold(0.0, f64::max)
+    };
+    helpers::run_to(&mut s, t_end, |s| {
+        let q = s.particles();
+        let f = helpers::fluid(q);
+        for &i in &f {
+            let w = if q.pos[i].x > 0.3 {
+                &mut r.w_max
+            } else {
+                &mut r.w_paddle
+            };
+            *w = w.max(q.vel[i].z);
+        }
+        r.v_max = r.v_max.max(helpers::max_speed(q));
+        r.density = r.density.max(helpers::density_dev(q, 1000.0));
+        r.below = r.below.max(
+            f.iter()
+                .filter(|&&i| q.pos[i].z < beach(q.pos[i].x))
+                .count(),
+        );
+        let front = f.iter().map(|&i| q.pos[i].x).fold(0.0, f64::max);
+        r.advance = r.advance.max((front - shore) / dp);
+        r.runup = f
+            .iter()
+            .filter(|&&i| q.pos[i].x > shore)
+            .map(|&i| q.pos[i].z - D)
+            .fold(r.runup, f64::max);
+    });
+    assert!(!helpers::any_nan(s.particles()), "{model}: NaN");
+    r.lost = s.state().lost;
+    println!(
+        "runup {model} to t = {t_end} s: {} steps, max upward speed {:.3} m/s ({:.2} sqrt(gd)), \
+         at the paddle {:.3} m/s, \
+         max speed {:.3} m/s, max |ρ/ρ0−1| {:.3}, below the beach {}, front advanced {:.1} dp, runup {:.4} m = \
+         {:.3} d (Synolakis's non-breaking {:.3} d), lost {}",
+        s.state().step,
+        r.w_max,
+        r.w_max / (9.81 * D).sqrt(),
+        r.w_paddle,
+        r.v_max,
+        r.density,
+        r.below,
+        r.advance,
+        r.runup,
+        r.runup / D,
+        2.831 * 20f64.sqrt() * (H / D).powf(1.25),
+        r.lost
+    );
+    r
+}
+
+/// Bounds, for each boundary model, run to 4.5 s (the front's farthest reach is at ≈ 4 s):
+/// H/d = 0.2, so the wave breaks on the 1:20 slope (Synolakis's breaking limit there is
+/// H/d ≈ 0.03) and reaches the initial waterline, where the water is one particle deep, as a
+/// bore running into a film of one or two particles:
+/// - no particle away from the paddle (x > 0.3 m) moves upward faster than sqrt(g d) = 0.99
+///   m/s, the shallow-water celerity: a breaking bore's particles rise at a fraction of it
+///   (measured ≤ 0.34 sqrt(gd)); a particle blown off the wet/dry front would exceed it;
+///   none faster than 2 sqrt(g(d + H)) = 2.2 m/s (Ritter's tip speed);
+/// - max |ρ/ρ0 − 1| below 5% (no impact: the static ~1% plus the bore; measured 2.9%);
+/// - no fluid particle below the beach, none lost;
+/// - the front advances more than 10 dp beyond the initial waterline (it runs up; measured
+///   ≈ 24 dp).
+///
+/// Found by this case: (1) the runup height, 0.19 d above still water at dp = d/8, is far
+/// below Synolakis's 1.69 d for a non-breaking wave (the formula does not hold for this
+/// breaking wave, and one-particle films are under-resolved: a convergence study is open
+/// work); (2) next to the paddle a particle rises at 0.54 m/s at t ≈ 0.4 s while the paddle
+/// moves at 2 mm/s (reported as `w_paddle`, not bounded: a start-up defect of the piston's
+/// face to investigate); (3) Monaghan's repulsive-only walls do not hold this scene (the
+/// ignored test below): particles sink into the beach (17 below its surface), are thrown up
+/// at 1.73 m/s (1.75 sqrt(gd)), the density deviates by 16% and the front stalls (0.7 dp).
+#[test]
+fn a_solitary_wave_runs_up_a_dry_beach_without_launching_particles() {
+    for model in ["dynamic_repulsive", "dynamic"] {
+        check(model);
+    }
+}
+
+/// The same bounds with repulsive-only walls, which fail them today (see above).
+#[test]
+#[ignore = "known: repulsive-only walls let the thin runup sink into the beach (README, Stability)"]
+fn thin_runup_with_repulsive_walls() {
+    check("repulsive");
+}
+
+fn check(model: &str) {
+    {
+        let r = run(model, 4.5);
+        let c = (9.81 * D).sqrt();
+        assert!(r.w_max < c, "{model}: a particle rose at {} m/s", r.w_max);
+        assert!(
+            r.v_max < 2.0 * (9.81 * (D + H)).sqrt(),
+            "{model}: {} m/s",
+            r.v_max
+        );
+        assert!(r.density < 0.05, "{model}: density deviation {}", r.density);
+        assert_eq!(
+            (r.below, r.lost),
+            (0, 0),
+            "{model}: below the beach or lost"
+        );
+        assert!(
+            r.advance > 10.0,
+            "{model}: the front advanced {} dp",
+            r.advance
+        );
+    }
+}
