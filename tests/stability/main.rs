@@ -15,6 +15,7 @@ mod impact;
 mod paddle;
 mod patch;
 mod precision;
+mod random_scenes;
 mod refused;
 mod runup;
 mod still_water;

@@ -1,0 +1,116 @@
+//! A property test over random small 2D scenes (spacing, depth, dam-break fraction, paddle
+//! speed within the valid ranges): no NaN, no penetration, energy non-increasing without a
+//! wave-maker (and bounded by the paddle's work with one).
+
+use crate::helpers;
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed};
+use runup_solver::Solver;
+use runup_state::Kind;
+
+/// What one random scene measured.
+struct Outcome {
+    nan: bool,
+    /// Most fluid particles found beyond a tank face at once.
+    out: usize,
+    /// Most fluid particles found behind the paddle's face at once.
+    behind: usize,
+    /// Largest rise of KE + PE above E0 + paddle work, / (M g depth).
+    rise: f64,
+    lost: u64,
+}
+
+/// A 2D tank 1 m long, water `depth` deep over the first `fraction` of it (a dam break when
+/// below 1), dp = `dp`; with a paddle (eq. 7, f = 2.5, stopping at 0.4 s, at x = 0.05 m)
+/// when `v_paddle` > 0. Runs 800 steps.
+fn scene(dp: f64, depth: f64, fraction: f64, v_paddle: f64) -> Outcome {
+    let lx = 1.0;
+    let x0 = if v_paddle > 0.0 { 0.05 } else { 0.0 };
+    let wavemaker = if v_paddle > 0.0 {
+        format!(
+            "[wavemaker]\nstart = [0.05, 0.1]\nend = [0.05, 0.0]\nv_max = {v_paddle}\nf = 2.5\n\
+             stop_time = 0.4\ntop = {depth}\n"
+        )
+    } else {
+        String::new()
+    };
+    let p = helpers::tank(
+        2,
+        [lx, 0.1, 3.0 * depth],
+        [[0.0, 0.0, 0.0], [x0 + fraction * (lx - x0), 0.1, depth]],
+        dp,
+        &format!("{wavemaker}[solver.viscosity]\nalpha = 0.02\n"),
+    );
+    let mut s = Solver::new(&p.scene.solver, p.generated);
+    let q = s.particles();
+    let mass: f64 = helpers::fluid(q).iter().map(|&i| q.mass[i]).sum();
+    let (k0, u0) = helpers::mechanical(q, 9.81);
+    let mut o = Outcome {
+        nan: false,
+        out: 0,
+        behind: 0,
+        rise: f64::MIN,
+        lost: 0,
+    };
+    for _ in 0..800 {
+        s.step(f64::INFINITY);
+        let q = s.particles();
+        o.nan |= helpers::any_nan(q);
+        o.out = o
+            .out
+            .max(helpers::outside(q, [Some(0.0), None, Some(0.0)], [Some(lx), None, None]).0);
+        let face = (0..q.len())
+            .filter(|&i| q.kind[i] == Kind::Piston)
+            .map(|i| q.pos[i].x)
+            .fold(f64::MIN, f64::max);
+        o.behind = o.behind.max(
+            helpers::fluid(q)
+                .iter()
+                .filter(|&&i| q.pos[i].x < face)
+                .count(),
+        );
+        let (k, u) = helpers::mechanical(q, 9.81);
+        let work = s.state().energy.paddle_work;
+        o.rise = o.rise.max((k + u - k0 - u0 - work) / (mass * 9.81 * depth));
+    }
+    o.lost = s.state().lost;
+    o
+}
+
+proptest! {
+    // 10 scenes, a fixed seed (the same scenes on every run: determinism, and CI time ~10 s).
+    #![proptest_config(Config {
+        cases: 10,
+        rng_seed: RngSeed::Fixed(7),
+        failure_persistence: None,
+        ..Config::default()
+    })]
+
+    /// dp in [0.02, 0.04] m, depth in [6 dp, 0.3 m], the water over 25–100% of the tank, and
+    /// half the scenes with a paddle of v_max in [0.05, 0.5] m/s (Mach ≤ 0.1 by the default
+    /// V = max(v_max, sqrt(2 g depth))). Bounds: no NaN; no particle beyond a wall's face or
+    /// behind the paddle; none lost; KE + PE − paddle work never above its start by more than
+    /// 0.5% of M g depth (measured ≤ 1.2e-3 over these 10 scenes; only the small initial
+    /// elastic energy and the repulsion's potential could feed a rise).
+    #[test]
+    fn random_small_scenes_stay_bounded(
+        dp in 0.02f64..0.04,
+        depth_frac in 0.0f64..1.0,
+        fraction in 0.25f64..1.0,
+        paddle in prop_oneof![Just(0.0), 0.05f64..0.5],
+    ) {
+        let depth = 6.0 * dp + depth_frac * (0.3 - 6.0 * dp);
+        let o = scene(dp, depth, fraction, paddle);
+        println!(
+            "random scene dp {dp:.4}, depth {depth:.3}, fraction {fraction:.2}, paddle \
+             {paddle:.3} m/s: beyond a face {}, behind the paddle {}, max rise {:+.2e} M g d, \
+             lost {}",
+            o.out, o.behind, o.rise, o.lost
+        );
+        prop_assert!(!o.nan);
+        prop_assert_eq!(o.out, 0);
+        prop_assert_eq!(o.behind, 0);
+        prop_assert_eq!(o.lost, 0);
+        prop_assert!(o.rise < 5e-3, "energy rose by {} M g d", o.rise);
+    }
+}
