@@ -4,16 +4,19 @@
 # diagnostics.csv and summary.json. Exits non-zero if a bound is crossed.
 # Usage: tools/soak.sh [FACTOR] [OUT]   (defaults 10, out/soak; e.g. `tools/soak.sh 0.4` for
 # a 40 s check). Frames are off (run.frame_interval = 0) to keep the log small.
+# SOAK_REPORT_ONLY=1 re-checks the bounds on OUT's existing outputs without running.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 factor=${1:-10}
 out=${2:-out/soak}
 end=$(python3 -c "print(100.0 * float('$factor'))")
-cargo build --release -q
-start=$(date +%s)
-target/release/runup run --out "$out" --set run.end_time="$end" --set run.frame_interval=0 \
-  > "$out.log" 2>&1 || { tail -20 "$out.log"; exit 1; }
-echo "soak: default scene to t = $end s in $(( $(date +%s) - start )) s wall"
+if [ -z "${SOAK_REPORT_ONLY:-}" ]; then
+  cargo build --release -q
+  start=$(date +%s)
+  target/release/runup run --out "$out" --set run.end_time="$end" --set run.frame_interval=0 \
+    > "$out.log" 2>&1 || { tail -20 "$out.log"; exit 1; }
+  echo "soak: default scene to t = $end s in $(( $(date +%s) - start )) s wall"
+fi
 python3 - "$out/diagnostics.csv" "$out/summary.json" <<'PY'
 import csv, json, math, sys
 rows = [r for r in csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith("#"))]
@@ -27,6 +30,7 @@ dev = max(num(r, "density_dev_max") for r in rows)
 vmax = max(num(r, "max_speed") for r in rows)
 after = [r for r in rows if num(r, "sim_time") >= settle]
 vmax_after = max((num(r, "max_speed") for r in after), default=0.0)
+vmax_paddle = max((num(r, "max_speed") for r in rows if num(r, "sim_time") <= stop), default=0.0)
 dts = [num(r, "dt") for r in rows if r["dt_limit"] != "cap"]
 dt_ratio = min(dts) / dts[0]
 e_settle = num(after[0], "total_energy") if after else float("nan")
@@ -37,10 +41,13 @@ lost = int(float(rows[-1]["lost_particles"]))
 fluid0 = int(float(rows[0]["fluid_particles"])) + int(float(rows[0]["lost_particles"]))
 summary = json.load(open(sys.argv[2]))
 bounds = [
-    ("no NaN in any diagnostics row", not nan, f"{nan}"),
+    ("no NaN in any diagnostics row", not nan, "none" if not nan else "found"),
     ("max |rho/rho0 - 1| < 0.3 (solver.density_range)", dev < 0.3, f"{dev:.4f}"),
     ("dt never below 0.2 x the first dt", dt_ratio > 0.2, f"{dt_ratio:.3f}"),
-    (f"max speed after {settle:g} s < v_max = 180 m/s", vmax_after < 180.0, f"{vmax_after:.1f} m/s"),
+    # Spray the paddle threw up at up to vmax_paddle falls back at about that speed; a burst
+    # (a particle squeezed between boundary particles) reaches thousands of m/s.
+    (f"max speed after {settle:g} s < 1.25 x the paddle phase's ({vmax_paddle:.1f} m/s)",
+     vmax_after < 1.25 * vmax_paddle, f"{vmax_after:.1f} m/s"),
     (f"KE + PE after {settle:g} s never above its value then (+0.1% of paddle work)",
      rise < 1e-3 * work, f"{rise:+.4e} J ({rise / work:+.2e} of W)"),
     ("energy-budget residual < 10% of the paddle work", resid < 0.10, f"{resid:.4f}"),

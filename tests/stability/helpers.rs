@@ -77,7 +77,7 @@ pub fn outside(p: &Particles, lo: [Option<f64>; 3], hi: [Option<f64>; 3]) -> (us
                 d = d.max(p.pos[i][c] - h);
             }
         }
-        if d >= 0.0 && (0..3).any(|c| lo[c].is_some() || hi[c].is_some()) && d > 0.0 {
+        if d > 0.0 {
             n += 1;
         }
         deepest = deepest.max(d);

@@ -89,3 +89,15 @@ fn a_run_needing_more_than_a_billion_steps_is_refused() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("projected steps"), "{out}");
 }
+
+/// A density range that would exclude still water is refused, naming the key and the rule.
+#[test]
+fn a_density_range_that_excludes_still_water_is_refused() {
+    let (code, _, err) = check(&scene(1.0, "[solver]\ndensity_range = [1.1, 1.3]\n"));
+    println!("{err}");
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("solver.density_range = [1.1, 1.3]") && err.contains("0 ≤ min < 1 < max"),
+        "{err}"
+    );
+}
