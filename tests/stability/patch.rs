@@ -44,7 +44,8 @@ pub fn run(n: usize, t_end: f64, extra: &str, offset: Vec3) -> Patch {
     let (l, omega) = (1.0, 1.0);
     let dp = l / n as f64;
     let cfg: SolverConfig = toml::from_str(&format!(
-        "gravity = 0.0\ncharacteristic_velocity = 1.0\n{extra}\n[viscosity]\n\
+        "gravity = 0.0\ncharacteristic_velocity = 1.0\ndensity_range = [0.0, inf]\n{extra}\n\
+         [viscosity]\n\
          model = \"laminar\"\nmu = 0.0\n"
     ))
     .unwrap();
@@ -121,11 +122,15 @@ pub fn run(n: usize, t_end: f64, extra: &str, offset: Vec3) -> Patch {
 /// Bounds (L = 1 m, ω = 1 rad/s, dp = L/30, 900 particles, inviscid, c_s = 10 m/s):
 /// - angular momentum about the centre conserved to 1e-12 relative to t = 3 s (ωt = 3, the
 ///   patch has grown four arms): every pair force is central, so only rounding changes it
-///   (measured ≤ 5e-16); with particle shifting, which moves particles by a non-central
+///   (measured ≤ 1.7e-15); with particle shifting, which moves particles by a non-central
 ///   correction, within 2% (measured +1.1e-2);
 /// - regularity until ωt = 0.5: the closest pair stays above 0.7 dp and the coefficient of
 ///   variation of the nearest-neighbour distance below 0.1 (measured 0.80 dp and 0.056; the
 ///   lattice starts at 1 dp and CV 0).
+///
+/// Every particle is kept (`density_range = [0, inf]`): clumped pairs pass 1.3 ρ0 and the
+/// default range would remove 4 of them by ωt = 3, and the angular momentum is that of one
+/// set of particles.
 ///
 /// Found by this case: from ωt ≈ 0.7 the negative pressure inside the patch clumps particles
 /// (tensile instability): at ωt = 1, 25% of them lie closer than dp/2 to a neighbour, at
