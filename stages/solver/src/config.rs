@@ -52,6 +52,12 @@ pub struct SolverConfig {
     /// the neighbours again in the momentum pass, for about 900 bytes less per fluid
     /// particle (see README, Performance).
     pub neighbour_lists: bool,
+    /// [min, max] of ρ/ρ0 a fluid particle may take: one outside it is removed and counted
+    /// as lost, as DualSPHysics excludes particles outside [RhopOutMin, RhopOutMax]
+    /// (700–1300 kg/m³ for water). Default [0.7, 1.3]: c_s = 10 V keeps the density within
+    /// ~1% and an impact within ~15%, so a particle beyond 30% is one squeezed between
+    /// boundary particles, whose pressure would otherwise blow it out at thousands of m/s.
+    pub density_range: [f64; 2],
 }
 
 impl Default for SolverConfig {
@@ -75,6 +81,7 @@ impl Default for SolverConfig {
             shifting: None,
             damping: Vec::new(),
             neighbour_lists: true,
+            density_range: [0.7, 1.3],
         }
     }
 }
@@ -165,7 +172,7 @@ impl SolverConfig {
             self.h_over_dp,
             1.0,
             3.0,
-            "h below dp leaves too few neighbours",
+            "h below dp leaves too few neighbours; the default 1.3 gives ~57 in 3D",
         )?;
         in_range("solver.gamma", self.gamma, 1.0, 10.0, "Tait exponent")?;
         if let Some(v) = self.characteristic_velocity {
@@ -276,6 +283,14 @@ impl SolverConfig {
                     "∇·r: 3 in the bulk (3D)",
                 )?;
             }
+        }
+        let [lo, hi] = self.density_range;
+        if !((0.0..1.0).contains(&lo) && hi > 1.0) {
+            return Err(format!(
+                "solver.density_range = [{lo}, {hi}]: need 0 ≤ min < 1 < max (ρ/ρ0 bounds \
+                 outside which a fluid particle is removed; default [0.7, 1.3], [0.0, inf] \
+                 keeps every particle)"
+            ));
         }
         if self.boundary.model == BoundaryModel::Dynamic && self.boundary.strength.is_some() {
             return Err(
