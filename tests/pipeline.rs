@@ -143,18 +143,23 @@ fn cpu_specific_pair_code_gives_the_same_bits() {
     for baseline in [false, true] {
         let out = dir.path().join(format!("b{baseline}"));
         let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_runup"));
-        cmd.arg("run")
-            .arg(&scene)
-            .arg("--out")
-            .arg(&out)
-            .args(["--until", "0.05", "--threads", "1"]);
+        cmd.arg("run").arg(&scene).arg("--out").arg(&out).args([
+            "--until",
+            "0.05",
+            "--threads",
+            "1",
+        ]);
         if baseline {
             cmd.env("RUNUP_BASELINE_CPU", "1");
         } else {
             cmd.env_remove("RUNUP_BASELINE_CPU");
         }
         let st = cmd.output().unwrap();
-        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+        assert!(
+            st.status.success(),
+            "{}",
+            String::from_utf8_lossy(&st.stderr)
+        );
         let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
                 .unwrap();
