@@ -177,3 +177,8 @@ pub(crate) fn bisect(p: &Particles, ranks: usize, solid_weight: f64) -> Node {
         .collect();
     split(Rect::ALL, &mut pts, ranks, 0)
 }
+
+/// The bisection tree of weighted horizontal points into `ranks` rectangles.
+pub(crate) fn bisect_points(mut pts: Vec<Point>, ranks: usize) -> Node {
+    split(Rect::ALL, &mut pts, ranks, 0)
+}

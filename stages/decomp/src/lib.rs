@@ -155,6 +155,35 @@ pub fn decompose_weighted(
     })
 }
 
+/// Splits the plane into `ranks` rectangles balanced by the count of the horizontal positions
+/// `xy` (fluid particles, in any order that every caller shares: the cuts depend only on the
+/// sorted coordinates), as [`decompose`] does; `owner` then lists the owner of each point.
+pub fn decompose_points(
+    xy: &[[f64; 2]],
+    ranks: usize,
+    support: f64,
+) -> Result<Decomposition, DecompError> {
+    if ranks == 0 {
+        return Err(DecompError::NoRanks);
+    }
+    if !(support.is_finite() && support > 0.0) {
+        return Err(DecompError::BadSupport(support));
+    }
+    if ranks > xy.len() {
+        return Err(DecompError::TooManyRanks {
+            ranks,
+            fluid: xy.len(),
+        });
+    }
+    let tree = bisect::bisect_points(xy.iter().map(|&p| (p, 1.0)).collect(), ranks);
+    let owner = xy.iter().map(|p| tree.owner(p[0], p[1]) as u32).collect();
+    Ok(Decomposition {
+        owner,
+        support,
+        tree,
+    })
+}
+
 impl Decomposition {
     /// Number of subdomains.
     pub fn ranks(&self) -> usize {
@@ -173,8 +202,20 @@ impl Decomposition {
     /// Ranks whose rectangles lie within 2h of (x, y) (its owner included), in rank order.
     pub fn ranks_near(&self, x: f64, y: f64) -> Vec<usize> {
         let mut v = Vec::new();
-        self.tree.near(x, y, self.support, &mut v);
+        self.ranks_near_into(x, y, &mut v);
         v
+    }
+
+    /// As [`Decomposition::ranks_near`], into `out` (cleared first; no allocation once it has
+    /// room).
+    pub fn ranks_near_into(&self, x: f64, y: f64, out: &mut Vec<usize>) {
+        out.clear();
+        self.tree.near(x, y, self.support, out);
+    }
+
+    /// The rank whose rectangle holds (x, y) (the rectangles tile the whole plane).
+    pub fn owner_of(&self, x: f64, y: f64) -> usize {
+        self.tree.owner(x, y)
     }
 
     /// The census of every subdomain (see the crate docs); `p` must be the particles

@@ -19,6 +19,7 @@ mod forces;
 mod grid;
 mod kernel;
 pub mod limits;
+pub mod subdomain;
 
 pub use config::{BoundaryConfig, SolverConfig, ViscosityConfig};
 pub use damping::{DampingConfig, DampingZone};
@@ -29,6 +30,7 @@ pub use effects::{
 pub use eos::Tait;
 pub use grid::CellGrid;
 pub use kernel::{CubicSpline, Kernel, WendlandC2};
+pub use subdomain::{Comm, ExchangeStats, SingleRank, ThreadComm};
 
 use forces::{
     Artificial, Aux, Cleary, Diffusion, Fourtakas, Laminar, ListChunk, Molteni, NoDiffusion,
@@ -37,6 +39,7 @@ use forces::{
 use rayon::prelude::*;
 use runup_particles::{Domain, Generated, Motion};
 use runup_state::{DtLimit, EnergyLedger, Kind, Particles, Snapshot, Vec3};
+use subdomain::{Read, Record, Sub, Wire};
 
 /// Constants derived from the scene that the run reports (what `runup check` prints).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -246,11 +249,74 @@ pub struct Solver {
     pairs: u64,
     solid_pairs: u64,
     profile: Profile,
+    /// The ranks of the run and this rank's halo bookkeeping (one rank: no halo).
+    sub: Sub,
+    /// Whether each slot is owned by this rank (false: a halo copy of another rank's).
+    own: Vec<bool>,
+    /// Whether the slots hold halo copies now (between a redistribution and the next step).
+    has_halo: bool,
+    /// Fluid neighbour pairs and fluid particles this rank owned in the last evaluation.
+    fluid_pairs_owned: (u64, u64),
+}
+
+/// A step's per-rank maxima and sums, combined over ranks (see [`Solver::reduce`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct StepSums {
+    vmax2: f64,
+    amax2: f64,
+    lost: u64,
+    paddle_power: f64,
+    visc_power: f64,
+    ke_before: f64,
+    ke_after: f64,
+    pairs: u64,
+    fluid: u64,
 }
 
 impl Solver {
     /// Sets up the solver on generated particles and evaluates the initial rates and dt.
     pub fn new(cfg: &SolverConfig, gen: Generated) -> Self {
+        Self::new_on(cfg, gen, Box::new(SingleRank)).expect("one rank always sets up")
+    }
+
+    /// As [`Solver::new`], as one rank of `comm` (collective: every rank calls it with the same
+    /// scene). Each rank keeps the particles of its rectangle (see [`subdomain`]). Refused
+    /// with several ranks: the two-evaluation integrators (symplectic, predictor–corrector)
+    /// and more ranks than fluid particles.
+    pub fn new_on(cfg: &SolverConfig, gen: Generated, comm: Box<dyn Comm>) -> Result<Self, String> {
+        let mut s = Self::build(cfg, gen, comm)?;
+        let removed = s.remove_escaped();
+        s.state.lost += removed;
+        if s.sub.ranks() > 1 {
+            s.localise()?;
+        }
+        if s.sph_solid() {
+            s.init_boundary_density();
+            // The halo copies take their owners' starting densities.
+            s.drop_halo();
+            s.redistribute();
+        }
+        let (pp, vp) = s.evaluate(0.0, 0.0);
+        let sums = s.local_sums(0, (pp, vp), (0.0, 0.0));
+        let g = s.reduce(sums);
+        s.state.energy.paddle_power = g.paddle_power;
+        s.state.energy.dissipation_rate = -g.visc_power;
+        s.set_neighbours(&g);
+        let (dt, limit) = s.dt_from(g.vmax2, g.amax2);
+        s.state.dt = dt;
+        s.state.dt_limit = limit;
+        Ok(s)
+    }
+
+    /// The solver's arrays in single-process slot order, before any rate is evaluated.
+    fn build(cfg: &SolverConfig, gen: Generated, comm: Box<dyn Comm>) -> Result<Self, String> {
+        if comm.size() > 1 && cfg.integrator != Integrator::Leapfrog {
+            return Err(format!(
+                "solver.integrator = {:?} runs on one rank only (it evaluates twice a step; \
+                 the subdomain exchange is built for the leapfrog): use \"leapfrog\" or one rank",
+                cfg.integrator
+            ));
+        }
         let derived = derive(cfg, &gen);
         let dim = gen.dimensions;
         let eos = Tait::new(gen.rho0, cfg.gamma, derived.sound_speed);
@@ -315,7 +381,28 @@ impl Solver {
         let piston_base = piston_slots.iter().map(|&i| p.pos[i]).collect();
         let radius = (2.0 * h).max(derived.r0);
         let grid = CellGrid::with_reach(gen.domain.min, gen.domain.max, radius, GRID_REACH);
-        let mut s = Self {
+        let mut sub = Sub::new(comm, radius);
+        if sub.ranks() > 1 {
+            // Ranks order their slots by (kind, id): that must be the order of one process.
+            let sorted =
+                p.id.windows(2)
+                    .zip(p.kind.windows(2))
+                    .all(|(i, k)| (k[0].is_fluid(), i[0]) < (k[1].is_fluid(), i[1]));
+            if !sorted {
+                return Err(
+                    "particle ids are not increasing within each kind (the generator's \
+                            order): several ranks cannot reproduce the one-process order"
+                        .into(),
+                );
+            }
+            sub.piston_rest = piston_slots
+                .iter()
+                .zip(&piston_base)
+                .map(|(&i, &b)| (p.id[i], b))
+                .collect();
+        }
+        let own = vec![true; n];
+        let s = Self {
             cfg: cfg.clone(),
             derived,
             eos,
@@ -352,18 +439,12 @@ impl Solver {
             pairs: 0,
             solid_pairs: 0,
             profile: Profile::default(),
+            sub,
+            own,
+            has_halo: false,
+            fluid_pairs_owned: (0, 0),
         };
-        s.remove_escaped();
-        if s.sph_solid() {
-            s.init_boundary_density();
-        }
-        let (pp, vp) = s.evaluate(0.0, 0.0);
-        s.state.energy.paddle_power = pp;
-        s.state.energy.dissipation_rate = -vp;
-        let (dt, limit) = s.next_dt();
-        s.state.dt = dt;
-        s.state.dt_limit = limit;
-        s
+        Ok(s)
     }
 
     /// Continues a run from a checkpoint's arrays and integrator state. `gen` must be the
@@ -377,7 +458,22 @@ impl Solver {
         rates: SlotRates,
         state: IntegratorState,
     ) -> Result<Self, String> {
-        let mut s = Self::new(cfg, gen);
+        Self::restore_on(cfg, gen, particles, rates, state, Box::new(SingleRank))
+    }
+
+    /// As [`Solver::restore`], as one rank of `comm` (collective). The checkpoint holds the
+    /// whole run's particles; each rank keeps those of its rectangle, cut afresh, so a run may
+    /// restart on another number of ranks.
+    pub fn restore_on(
+        cfg: &SolverConfig,
+        gen: Generated,
+        particles: Particles,
+        rates: SlotRates,
+        state: IntegratorState,
+        comm: Box<dyn Comm>,
+    ) -> Result<Self, String> {
+        let mut s = Self::build(cfg, gen, comm)?;
+        s.remove_escaped();
         let solid = s.p.kind.iter().take_while(|k| !k.is_fluid()).count();
         let n = particles.len();
         if n < solid
@@ -395,11 +491,15 @@ impl Solver {
                 solid
             ));
         }
+        s.own = vec![true; particles.len()];
         s.p = particles;
         s.acc = rates.acc;
         s.drho = rates.drho;
         s.drift = rates.drift;
         s.state = state;
+        if s.sub.ranks() > 1 {
+            s.localise()?;
+        }
         Ok(s)
     }
 
@@ -468,8 +568,13 @@ impl Solver {
         })
     }
 
-    /// A copy of the state for downstream stages.
+    /// A copy of the state for downstream stages (of this rank's slots: with several ranks,
+    /// see [`Solver::gather_snapshot`]).
     pub fn snapshot(&self) -> Snapshot {
+        self.snapshot_of(self.p.clone())
+    }
+
+    fn snapshot_of(&self, particles: Particles) -> Snapshot {
         let (d, v) = self.piston();
         Snapshot {
             step: self.state.step,
@@ -480,7 +585,7 @@ impl Solver {
             piston_displacement: d,
             piston_velocity: v,
             energy: self.state.energy,
-            particles: self.p.clone(),
+            particles,
         }
     }
 
@@ -503,21 +608,25 @@ impl Solver {
             dt = (t_end - self.state.time).max(0.0);
             capped = true;
         }
-        let lost = match self.cfg.integrator {
-            Integrator::Leapfrog => self.step_leapfrog(dt, capped, t_end),
+        let (lost, ledger) = match self.cfg.integrator {
+            Integrator::Leapfrog => {
+                let (lost, pp, vp) = self.step_leapfrog(dt, capped, t_end);
+                (lost, Some((pp, vp)))
+            }
             Integrator::Symplectic | Integrator::PredictorCorrector => {
-                self.step_midpoint(dt, capped, t_end)
+                (self.step_midpoint(dt, capped, t_end), None)
             }
         };
+        let mut ke = (0.0, 0.0);
         if !self.cfg.damping.is_empty() {
             // Kinetic energy the zones remove, summed in slot order (deterministic).
-            let ke = |p: &Particles| -> f64 {
+            let ke_of = |p: &Particles, own: &[bool]| -> f64 {
                 (0..p.len())
-                    .filter(|&i| p.kind[i].is_fluid())
+                    .filter(|&i| p.kind[i].is_fluid() && own[i])
                     .map(|i| 0.5 * p.mass[i] * p.vel[i].norm_squared())
                     .sum()
             };
-            let before = ke(&self.p);
+            let before = ke_of(&self.p, &self.own);
             damping::apply(
                 &self.cfg.damping,
                 &self.p.pos,
@@ -525,10 +634,22 @@ impl Solver {
                 |i| self.p.kind[i].is_fluid(),
                 dt,
             );
-            self.state.energy.damping_loss += before - ke(&self.p);
+            ke = (before, ke_of(&self.p, &self.own));
         }
         self.state.step += 1;
-        let (next, limit) = self.next_dt();
+        let sums = self.local_sums(lost, ledger.unwrap_or((0.0, 0.0)), ke);
+        let g = self.reduce(sums);
+        self.state.lost += g.lost;
+        if ledger.is_some() {
+            self.ledger_trapezoid(dt, g.paddle_power, g.visc_power);
+        }
+        if !self.cfg.damping.is_empty() {
+            self.state.energy.damping_loss += g.ke_before - g.ke_after;
+        }
+        if self.sub.ranks() > 1 {
+            self.set_neighbours(&g);
+        }
+        let (next, limit) = self.dt_from(g.vmax2, g.amax2);
         self.state.dt = next;
         self.state.dt_limit = if capped { DtLimit::Cap } else { limit };
         let pr = &mut self.profile;
@@ -538,7 +659,7 @@ impl Solver {
         StepInfo {
             dt,
             time: self.state.time,
-            lost,
+            lost: g.lost,
         }
     }
 
@@ -546,8 +667,9 @@ impl Solver {
     /// v½ = vⁿ + ½dt·aⁿ; xⁿ⁺¹ = xⁿ + dt·(v½ + δv); ρⁿ⁺¹ = ρⁿ + dt·Dρ(xⁿ⁺¹, v½);
     /// aⁿ⁺¹ = a(xⁿ⁺¹, ρⁿ⁺¹, v½ + ½dt·aⁿ); vⁿ⁺¹ = v½ + ½dt·aⁿ⁺¹ (δv: XSPH and shifting).
     /// The acoustic (ρ ↔ v) coupling is then a leapfrog too, stable up to the CFL limit.
-    fn step_leapfrog(&mut self, dt: f64, capped: bool, t_end: f64) -> u64 {
+    fn step_leapfrog(&mut self, dt: f64, capped: bool, t_end: f64) -> (u64, f64, f64) {
         let half = 0.5 * dt;
+        self.drop_halo();
         let (acc, drift) = (&self.acc, &self.drift);
         let p = &mut self.p;
         p.vel
@@ -564,8 +686,8 @@ impl Solver {
         self.state.time = if capped { t_end } else { self.state.time + dt };
         self.move_piston(self.state.time);
         let lost = self.remove_escaped();
+        self.redistribute();
         let (pp, vp) = self.evaluate(dt, half);
-        self.ledger_trapezoid(dt, pp, vp);
         let acc = &self.acc;
         let p = &mut self.p;
         p.vel
@@ -577,7 +699,7 @@ impl Solver {
                     *v += acc[i] * half;
                 }
             });
-        lost
+        (lost, pp, vp)
     }
 
     /// The symplectic and predictor–corrector schemes (two evaluations per step): evaluate at
@@ -704,6 +826,12 @@ impl Solver {
         }
         let keep: Vec<bool> = (0..p.len()).map(|i| !escaped(i)).collect();
         let removed = keep.iter().filter(|&&k| !k).count() as u64;
+        self.retain_slots(&keep);
+        removed
+    }
+
+    /// Keeps the slots marked in `keep` (in order) in every per-slot array.
+    fn retain_slots(&mut self, keep: &[bool]) {
         self.p.retain(|i| keep[i]);
         let mut j = 0;
         for (i, &k) in keep.iter().enumerate() {
@@ -711,14 +839,14 @@ impl Solver {
                 self.acc[j] = self.acc[i];
                 self.drho[j] = self.drho[i];
                 self.drift[j] = self.drift[i];
+                self.own[j] = self.own[i];
                 j += 1;
             }
         }
         self.acc.truncate(j);
         self.drho.truncate(j);
         self.drift.truncate(j);
-        self.state.lost += removed;
-        removed
+        self.own.truncate(j);
     }
 
     /// Starts boundary particles at the pressure of the fluid around them, extrapolated
@@ -905,9 +1033,11 @@ impl Solver {
                     }
                 });
         }
+        self.refresh_halo();
         self.momentum();
         self.profile.interactions += t1.elapsed().as_secs_f64();
         let mut pairs = 0u64;
+        let mut owned = 0u64;
         let (mut paddle_power, mut visc_power) = (0.0, 0.0);
         for (s, &i) in self.grid.fluid.order.iter().enumerate() {
             let (r, b) = (&self.rates[s], &self.packed_fluid.state[s]);
@@ -916,9 +1046,12 @@ impl Solver {
             self.drho[i] = r.drho;
             self.p.rho[i] = b.rho;
             self.p.pressure[i] = eos.pressure(b.rho);
-            pairs += u64::from(r.neighbours);
-            paddle_power += b.mass * r.boundary_power;
-            visc_power += b.mass * r.visc_power;
+            if self.own[i] {
+                pairs += u64::from(r.neighbours);
+                owned += 1;
+                paddle_power += b.mass * r.boundary_power;
+                visc_power += b.mass * r.visc_power;
+            }
         }
         if self.sph_solid() {
             for (s, &i) in self.grid.solid.order.iter().enumerate() {
@@ -936,9 +1069,9 @@ impl Solver {
         }
         self.pairs = pairs + solid_pairs;
         self.solid_pairs = solid_pairs;
-        let fluid = self.grid.fluid.order.len();
-        self.neighbours_mean = if fluid > 0 {
-            pairs as f64 / fluid as f64
+        self.fluid_pairs_owned = (pairs, owned);
+        self.neighbours_mean = if owned > 0 {
+            pairs as f64 / owned as f64
         } else {
             0.0
         };
@@ -966,19 +1099,406 @@ impl Solver {
         }
     }
 
-    /// The next time step and the condition that limits it.
-    fn next_dt(&self) -> (f64, DtLimit) {
-        let h = self.derived.h;
-        let p = &self.p;
-        let (vmax2, amax2) = (0..p.len())
+    /// This rank's maxima and sums of a step.
+    fn local_sums(&self, lost: u64, ledger: (f64, f64), ke: (f64, f64)) -> StepSums {
+        let (vmax2, amax2) = self.local_maxima();
+        StepSums {
+            vmax2,
+            amax2,
+            lost,
+            paddle_power: ledger.0,
+            visc_power: ledger.1,
+            ke_before: ke.0,
+            ke_after: ke.1,
+            pairs: self.fluid_pairs_owned.0,
+            fluid: self.fluid_pairs_owned.1,
+        }
+    }
+
+    /// Combines the ranks' step sums in rank order (maxima exactly; floating sums agree with
+    /// one process to rounding). One rank: the sums as they are. Also decides, on every rank
+    /// alike, whether the rectangles are rebalanced at the next redistribution.
+    fn reduce(&mut self, s: StepSums) -> StepSums {
+        if self.sub.ranks() == 1 {
+            return s;
+        }
+        let v = [
+            s.vmax2,
+            s.amax2,
+            s.lost as f64,
+            s.paddle_power,
+            s.visc_power,
+            s.ke_before,
+            s.ke_after,
+            s.pairs as f64,
+            s.fluid as f64,
+        ];
+        let all = self.sub.gather_f64(&v);
+        let mut g = StepSums {
+            vmax2: all[0][0],
+            amax2: all[0][1],
+            lost: all[0][2] as u64,
+            paddle_power: all[0][3],
+            visc_power: all[0][4],
+            ke_before: all[0][5],
+            ke_after: all[0][6],
+            pairs: all[0][7] as u64,
+            fluid: all[0][8] as u64,
+        };
+        for r in &all[1..] {
+            g.vmax2 = g.vmax2.max(r[0]);
+            g.amax2 = g.amax2.max(r[1]);
+            g.lost += r[2] as u64;
+            g.paddle_power += r[3];
+            g.visc_power += r[4];
+            g.ke_before += r[5];
+            g.ke_after += r[6];
+            g.pairs += r[7] as u64;
+            g.fluid += r[8] as u64;
+        }
+        let counts: Vec<f64> = all.iter().map(|r| r[8]).collect();
+        let mean = g.fluid as f64 / counts.len() as f64;
+        let max = counts.iter().copied().fold(0.0, f64::max);
+        self.sub.rebalance_due =
+            mean > 0.0 && (max > self.sub.rebalance_at * mean || self.sub.rebalance_at < 1.0);
+        self.sub.stats.steps += 1;
+        g
+    }
+
+    /// Mean neighbours per fluid particle over all ranks.
+    fn set_neighbours(&mut self, g: &StepSums) {
+        self.neighbours_mean = if g.fluid > 0 {
+            g.pairs as f64 / g.fluid as f64
+        } else {
+            0.0
+        };
+    }
+
+    /// Number of ranks of the run.
+    pub fn ranks(&self) -> usize {
+        self.sub.ranks()
+    }
+
+    /// This rank's number.
+    pub fn rank(&self) -> usize {
+        self.sub.rank()
+    }
+
+    /// This rank's exchange counters.
+    pub fn exchange_stats(&self) -> ExchangeStats {
+        self.sub.stats
+    }
+
+    /// Rebalance the rectangles when a rank owns more than `ratio` × the mean fluid count
+    /// (default 1.2; below 1: at every step, which tests use). Collective setting: give every
+    /// rank the same.
+    pub fn set_rebalance_threshold(&mut self, ratio: f64) {
+        self.sub.rebalance_at = ratio.max(0.0);
+    }
+
+    /// Sends `bytes` from rank 0 to every rank and returns them (collective; one rank: the
+    /// bytes back). The pipeline uses it to tell the other ranks what to do next.
+    pub fn broadcast(&mut self, bytes: Vec<u8>) -> Vec<u8> {
+        if self.sub.ranks() == 1 {
+            return bytes;
+        }
+        let t = std::time::Instant::now();
+        let r = subdomain::broadcast(&mut *self.sub.comm, bytes);
+        self.sub.stats.exchange_s += t.elapsed().as_secs_f64();
+        r
+    }
+
+    /// The whole run's particles and per-slot rates in one-process slot order, on rank 0
+    /// (collective; the other ranks get None). One rank: a copy of its arrays.
+    pub fn gather(&mut self) -> Option<(Particles, SlotRates)> {
+        if self.sub.ranks() == 1 {
+            return Some((self.p.clone(), self.slot_rates()));
+        }
+        let mut w = Wire::default();
+        for i in (0..self.p.len()).filter(|&i| self.own[i]) {
+            Record::of(&self.p, &self.acc, &self.drho, &self.drift, i).put(&mut w, true);
+        }
+        let mut out = vec![Vec::new(); self.sub.ranks()];
+        out[0] = w.0;
+        let got = self.sub.exchange(out);
+        if self.sub.rank() != 0 {
+            return None;
+        }
+        let mut recs = Vec::new();
+        for b in &got {
+            let mut r = Read::new(b);
+            while !r.done() {
+                recs.push(Record::get(&mut r, true));
+            }
+        }
+        recs.sort_unstable_by_key(Record::key);
+        let (slots, _) = subdomain::merge(&[(&recs, true)]);
+        let rates = SlotRates {
+            acc: slots.acc,
+            drho: slots.drho,
+            drift: slots.drift,
+        };
+        Some((slots.p, rates))
+    }
+
+    /// As [`Solver::snapshot`], of the whole run, on rank 0 (collective; None elsewhere).
+    pub fn gather_snapshot(&mut self) -> Option<Snapshot> {
+        if self.sub.ranks() == 1 {
+            return Some(self.snapshot());
+        }
+        let (p, _) = self.gather()?;
+        let mut snap = self.snapshot_of(Particles::default());
+        snap.particles = p;
+        Some(snap)
+    }
+
+    /// Keeps, of the whole run's particles (every rank holds them all), those of this rank's
+    /// rectangle, then builds the halo. Collective.
+    fn localise(&mut self) -> Result<(), String> {
+        let xy: Vec<[f64; 2]> = (0..self.p.len())
+            .filter(|&i| self.p.kind[i].is_fluid())
+            .map(|i| [self.p.pos[i].x, self.p.pos[i].y])
+            .collect();
+        let d = runup_decomp::decompose_points(&xy, self.sub.ranks(), self.sub.radius)
+            .map_err(|e| e.to_string())?;
+        let me = self.sub.rank();
+        let keep: Vec<bool> = self
+            .p
+            .pos
+            .iter()
+            .map(|q| d.owner_of(q.x, q.y) == me)
+            .collect();
+        self.retain_slots(&keep);
+        self.sub.decomp = Some(d);
+        self.reindex_pistons();
+        self.redistribute();
+        Ok(())
+    }
+
+    /// Drops the halo copies (the slots then hold only owned particles).
+    fn drop_halo(&mut self) {
+        if !self.has_halo {
+            return;
+        }
+        let keep = std::mem::take(&mut self.own);
+        self.own = keep.clone();
+        self.retain_slots(&keep);
+        self.has_halo = false;
+        self.reindex_pistons();
+    }
+
+    /// The owned paddle particles' slots and rest positions (after the slots changed).
+    fn reindex_pistons(&mut self) {
+        if self.sub.ranks() == 1 {
+            return;
+        }
+        self.piston_slots.clear();
+        self.piston_base.clear();
+        for i in 0..self.p.len() {
+            if self.p.kind[i] == Kind::Piston && self.own[i] {
+                let id = self.p.id[i];
+                let k = self
+                    .sub
+                    .piston_rest
+                    .binary_search_by_key(&id, |&(j, _)| j)
+                    .expect("every paddle particle has a rest position");
+                self.piston_slots.push(i);
+                self.piston_base.push(self.sub.piston_rest[k].1);
+            }
+        }
+    }
+
+    /// Rebalances the rectangles if due, sends particles that left this rank's rectangle to
+    /// their owners, then copies every owned particle within the support of another
+    /// rectangle there (the halo). Collective; the slots must hold only owned particles. One
+    /// rank: nothing to do.
+    fn redistribute(&mut self) {
+        let n = self.sub.ranks();
+        if n == 1 {
+            return;
+        }
+        let me = self.sub.rank();
+        if self.sub.rebalance_due {
+            let mut w = Wire::default();
+            for i in (0..self.p.len()).filter(|&i| self.p.kind[i].is_fluid()) {
+                w.f64(self.p.pos[i].x);
+                w.f64(self.p.pos[i].y);
+            }
+            let all = subdomain::all_gather(&mut *self.sub.comm, w.0);
+            let mut xy = Vec::new();
+            for b in &all {
+                let mut r = Read::new(b);
+                while !r.done() {
+                    xy.push([r.f64(), r.f64()]);
+                }
+            }
+            if let Ok(d) = runup_decomp::decompose_points(&xy, n, self.sub.radius) {
+                self.sub.decomp = Some(d);
+                self.sub.stats.rebalances += 1;
+            }
+            self.sub.rebalance_due = false;
+        }
+        let d = self
+            .sub
+            .decomp
+            .take()
+            .expect("several ranks have rectangles");
+        // Migration.
+        let mut out = vec![Wire::default(); n];
+        let mut stay = vec![true; self.p.len()];
+        let mut leaving = 0u64;
+        for (i, st) in stay.iter_mut().enumerate() {
+            let q = d.owner_of(self.p.pos[i].x, self.p.pos[i].y);
+            if q != me {
+                Record::of(&self.p, &self.acc, &self.drho, &self.drift, i).put(&mut out[q], true);
+                *st = false;
+                leaving += 1;
+            }
+        }
+        let got = self.sub.exchange(out.into_iter().map(|w| w.0).collect());
+        let mut arrivals = Vec::new();
+        for b in &got {
+            let mut r = Read::new(b);
+            while !r.done() {
+                arrivals.push(Record::get(&mut r, true));
+            }
+        }
+        self.sub.stats.migrated += leaving;
+        let mut owned: Vec<Record> = (0..self.p.len())
+            .filter(|&i| stay[i])
+            .map(|i| Record::of(&self.p, &self.acc, &self.drho, &self.drift, i))
+            .collect();
+        if !arrivals.is_empty() {
+            owned.extend(arrivals);
+            owned.sort_unstable_by_key(Record::key);
+        }
+        // Halo: owned particles within the support of another rectangle.
+        let rect = d.rects()[me];
+        let reach = self.sub.radius;
+        let mut out = vec![Wire::default(); n];
+        let mut send: Vec<Vec<u32>> = vec![Vec::new(); n];
+        let mut near = Vec::new();
+        for (k, r) in owned.iter().enumerate() {
+            let (x, y) = (r.pos.x, r.pos.y);
+            let inner = (x - rect.min[0])
+                .min(rect.max[0] - x)
+                .min(y - rect.min[1])
+                .min(rect.max[1] - y);
+            if inner > reach {
+                continue;
+            }
+            d.ranks_near_into(x, y, &mut near);
+            for &q in near.iter().filter(|&&q| q != me) {
+                r.put(&mut out[q], false);
+                send[q].push(k as u32);
+            }
+        }
+        let got = self.sub.exchange(out.into_iter().map(|w| w.0).collect());
+        let halos: Vec<Vec<Record>> = got
+            .iter()
+            .map(|b| {
+                let mut r = Read::new(b);
+                let mut v = Vec::new();
+                while !r.done() {
+                    v.push(Record::get(&mut r, false));
+                }
+                v
+            })
+            .collect();
+        let mut streams: Vec<(&[Record], bool)> = vec![(&owned[..], true)];
+        streams.extend(halos.iter().map(|h| (&h[..], false)));
+        let (slots, at) = subdomain::merge(&streams);
+        self.sub.stats.halo_particles += halos.iter().map(|h| h.len() as u64).sum::<u64>();
+        for (q, list) in send.iter_mut().enumerate() {
+            for k in list.iter_mut() {
+                *k = at[0][*k as usize];
+            }
+            self.sub.recv[q] = at[1 + q].clone();
+        }
+        self.sub.send = send;
+        self.p = slots.p;
+        self.acc = slots.acc;
+        self.drho = slots.drho;
+        self.drift = slots.drift;
+        self.own = slots.own;
+        self.has_halo = true;
+        self.sub.decomp = Some(d);
+        self.reindex_pistons();
+    }
+
+    /// Exchange 2: the halo copies take their owners' density, predicted velocity and p/ρ²
+    /// after the continuity pass, in the packed arrays the momentum pass reads. Collective.
+    fn refresh_halo(&mut self) {
+        let n = self.sub.ranks();
+        if n == 1 {
+            return;
+        }
+        // Slot → index in the packed array of its kind.
+        let mut at = vec![0u32; self.p.len()];
+        for (k, &i) in self.grid.fluid.order.iter().enumerate() {
+            at[i as usize] = k as u32;
+        }
+        for (k, &i) in self.grid.solid.order.iter().enumerate() {
+            at[i as usize] = k as u32;
+        }
+        let kind = &self.p.kind;
+        let (pf, ps) = (&mut self.packed_fluid, &mut self.packed_solid);
+        let out: Vec<Vec<u8>> = self
+            .sub
+            .send
+            .iter()
+            .map(|list| {
+                let mut w = Wire::default();
+                for &i in list {
+                    let i = i as usize;
+                    let st = if kind[i].is_fluid() {
+                        &pf.state[at[i] as usize]
+                    } else {
+                        &ps.state[at[i] as usize]
+                    };
+                    w.f64(st.rho);
+                    w.vec3(&st.vel);
+                    w.f64(st.p_over_rho2);
+                }
+                w.0
+            })
+            .collect();
+        let got = self.sub.exchange(out);
+        for (b, list) in got.iter().zip(&self.sub.recv) {
+            let mut r = Read::new(b);
+            for &i in list {
+                let i = i as usize;
+                let st = if kind[i].is_fluid() {
+                    &mut pf.state[at[i] as usize]
+                } else {
+                    &mut ps.state[at[i] as usize]
+                };
+                st.rho = r.f64();
+                st.vel = r.vec3();
+                st.p_over_rho2 = r.f64();
+            }
+        }
+    }
+
+    /// The largest squared speed and acceleration over this rank's particles.
+    fn local_maxima(&self) -> (f64, f64) {
+        let (p, own, acc) = (&self.p, &self.own, &self.acc);
+        (0..p.len())
             .into_par_iter()
             .with_min_len(1024)
             .map(|i| match p.kind[i] {
-                Kind::Fluid => (p.vel[i].norm_squared(), self.acc[i].norm_squared()),
+                _ if !own[i] => (0.0, 0.0),
+                Kind::Fluid => (p.vel[i].norm_squared(), acc[i].norm_squared()),
                 Kind::Piston => (p.vel[i].norm_squared(), 0.0),
                 Kind::Boundary => (0.0, 0.0),
             })
-            .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+            .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)))
+    }
+
+    /// The next time step and the condition that limits it, from the largest squared speed
+    /// and acceleration of the run.
+    fn dt_from(&self, vmax2: f64, amax2: f64) -> (f64, DtLimit) {
+        let h = self.derived.h;
         let mut best = (
             self.cfg.cfl * h / (self.derived.sound_speed + vmax2.sqrt()),
             DtLimit::Cfl,

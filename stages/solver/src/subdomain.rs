@@ -1,0 +1,426 @@
+//! Subdomains: a solver that steps the particles one rank owns, plus a halo of copies of
+//! other ranks' particles within one kernel support of its rectangle.
+//!
+//! The single-process run is the one-rank case of the same code ([`SingleRank`]: every
+//! particle owned, no halo, every exchange a no-op). With R ranks the horizontal plane is cut
+//! into R rectangles by recursive bisection balanced by fluid count (`runup-decomp`), and a
+//! leapfrog step runs as
+//!
+//! 1. drop the halo; kick and drift the owned particles; move the owned paddle particles;
+//!    remove escaped fluid;
+//! 2. **migrate**: particles that left the rectangle go to the rank that holds them now (after
+//!    a rebalance, to any rank);
+//! 3. **halo** (exchange 1): every owned particle within the support of another rectangle is
+//!    copied there (position, velocity, density, mass);
+//! 4. the continuity pass; **refresh** (exchange 2): the halo copies take their owners' new
+//!    density and predicted velocity; the momentum pass; the second kick;
+//! 5. one all-gather of the step's maxima and sums (dt, lost particles, energy ledger).
+//!
+//! Every rank keeps its particles in the single-process slot order (boundary and piston
+//! before fluid, each by id), halo copies interleaved in that order. The cell grid is the
+//! whole domain's, so a particle's cell, the order its neighbours are visited in and hence
+//! every floating-point sum are the single-process ones: the particle states are bitwise
+//! those of one process whatever the number of ranks (tested). The energy ledger and the
+//! damping zones' loss are summed per rank and then over ranks, so they agree to rounding
+//! only.
+//!
+//! Ranks talk through [`Comm`]: one personalised all-to-all of bytes, which MPI provides
+//! (`MPI_Alltoallv`, the `mpi` feature of the `runup` binary) and [`ThreadComm`] provides
+//! between threads of one process (tests).
+
+use runup_state::{Kind, Particles, Vec3};
+
+/// What the ranks of a run exchange: one collective, a personalised all-to-all of bytes.
+/// Every rank calls it in the same sequence (the solver's steps are collective).
+pub trait Comm: Send {
+    /// This rank's number (0..size).
+    fn rank(&self) -> usize;
+    /// Number of ranks.
+    fn size(&self) -> usize;
+    /// Sends `out[q]` to rank q (`out.len() == size`; `out[rank]` comes back to this rank) and
+    /// returns what every rank sent this one, by rank.
+    fn all_to_all(&mut self, out: Vec<Vec<u8>>) -> Vec<Vec<u8>>;
+}
+
+/// The one-rank run: every exchange hands the data back.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct SingleRank;
+
+impl Comm for SingleRank {
+    fn rank(&self) -> usize {
+        0
+    }
+    fn size(&self) -> usize {
+        1
+    }
+    fn all_to_all(&mut self, out: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+        out
+    }
+}
+
+/// Ranks as threads of one process, joined by channels (for tests and in-process runs).
+pub struct ThreadComm {
+    rank: usize,
+    tx: Vec<crossbeam_channel::Sender<Vec<u8>>>,
+    rx: Vec<crossbeam_channel::Receiver<Vec<u8>>>,
+}
+
+impl ThreadComm {
+    /// `n` connected ranks: element r is rank r's end (move each to its own thread).
+    pub fn group(n: usize) -> Vec<ThreadComm> {
+        // chan[from][to]
+        let chans: Vec<Vec<_>> = (0..n)
+            .map(|_| (0..n).map(|_| crossbeam_channel::unbounded()).collect())
+            .collect();
+        (0..n)
+            .map(|r| ThreadComm {
+                rank: r,
+                tx: (0..n).map(|q| chans[r][q].0.clone()).collect(),
+                rx: (0..n).map(|q| chans[q][r].1.clone()).collect(),
+            })
+            .collect()
+    }
+}
+
+impl Comm for ThreadComm {
+    fn rank(&self) -> usize {
+        self.rank
+    }
+    fn size(&self) -> usize {
+        self.tx.len()
+    }
+    fn all_to_all(&mut self, out: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+        assert_eq!(out.len(), self.size(), "all_to_all: one buffer per rank");
+        for (q, b) in out.into_iter().enumerate() {
+            if self.tx[q].send(b).is_err() {
+                panic!("rank {q} has stopped: the run cannot go on without it");
+            }
+        }
+        (0..self.size())
+            .map(|q| {
+                self.rx[q]
+                    .recv()
+                    .unwrap_or_else(|_| panic!("rank {q} has stopped: the run cannot go on"))
+            })
+            .collect()
+    }
+}
+
+/// Sends `bytes` from rank 0 to every rank (the others' `bytes` are ignored).
+pub fn broadcast(comm: &mut dyn Comm, bytes: Vec<u8>) -> Vec<u8> {
+    let n = comm.size();
+    let out = if comm.rank() == 0 {
+        vec![bytes; n]
+    } else {
+        vec![Vec::new(); n]
+    };
+    comm.all_to_all(out).swap_remove(0)
+}
+
+/// Every rank's `bytes`, by rank, on every rank.
+pub fn all_gather(comm: &mut dyn Comm, bytes: Vec<u8>) -> Vec<Vec<u8>> {
+    let n = comm.size();
+    comm.all_to_all(vec![bytes; n])
+}
+
+/// Little-endian encoder of the exchanged records.
+#[derive(Debug, Default, Clone)]
+pub(crate) struct Wire(pub Vec<u8>);
+
+impl Wire {
+    pub fn f64(&mut self, v: f64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    pub fn u32(&mut self, v: u32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    pub fn vec3(&mut self, v: &Vec3) {
+        for c in v.iter() {
+            self.f64(*c);
+        }
+    }
+    pub fn kind(&mut self, k: Kind) {
+        self.0.push(k as u8);
+    }
+}
+
+/// Decoder of [`Wire`] bytes (the peer is this same program: malformed bytes are a bug).
+pub(crate) struct Read<'a> {
+    b: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Read<'a> {
+    pub fn new(b: &'a [u8]) -> Self {
+        Self { b, at: 0 }
+    }
+    pub fn done(&self) -> bool {
+        self.at >= self.b.len()
+    }
+    fn take<const N: usize>(&mut self) -> [u8; N] {
+        let s: [u8; N] = self.b[self.at..self.at + N]
+            .try_into()
+            .expect("exchanged record cut short");
+        self.at += N;
+        s
+    }
+    pub fn f64(&mut self) -> f64 {
+        f64::from_le_bytes(self.take())
+    }
+    pub fn u32(&mut self) -> u32 {
+        u32::from_le_bytes(self.take())
+    }
+    pub fn vec3(&mut self) -> Vec3 {
+        Vec3::new(self.f64(), self.f64(), self.f64())
+    }
+    pub fn kind(&mut self) -> Kind {
+        match self.take::<1>()[0] {
+            0 => Kind::Fluid,
+            1 => Kind::Boundary,
+            2 => Kind::Piston,
+            k => panic!("exchanged record with particle kind {k}"),
+        }
+    }
+}
+
+/// One particle with everything a rank needs to step it (what migrates).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Record {
+    pub id: u32,
+    pub kind: Kind,
+    pub pos: Vec3,
+    pub vel: Vec3,
+    pub rho: f64,
+    pub pressure: f64,
+    pub mass: f64,
+    pub acc: Vec3,
+    pub drho: f64,
+    pub drift: Vec3,
+}
+
+/// Bytes of a migrating particle.
+pub const MIGRANT_BYTES: usize = 4 + 1 + 24 + 24 + 8 + 8 + 8 + 24 + 8 + 24;
+/// Bytes of a halo copy (exchange 1): id, kind, position, velocity, density, pressure, mass.
+pub const HALO_BYTES: usize = 4 + 1 + 24 + 24 + 8 + 8 + 8;
+/// Bytes of a halo refresh (exchange 2): density, predicted velocity, p/ρ².
+pub const REFRESH_BYTES: usize = 8 + 24 + 8;
+
+impl Record {
+    /// Slot `i` of the arrays.
+    pub fn of(p: &Particles, acc: &[Vec3], drho: &[f64], drift: &[Vec3], i: usize) -> Self {
+        Self {
+            id: p.id[i],
+            kind: p.kind[i],
+            pos: p.pos[i],
+            vel: p.vel[i],
+            rho: p.rho[i],
+            pressure: p.pressure[i],
+            mass: p.mass[i],
+            acc: acc[i],
+            drho: drho[i],
+            drift: drift[i],
+        }
+    }
+
+    /// The slot order of a rank: boundary and piston before fluid, each by id.
+    pub fn key(&self) -> (bool, u32) {
+        (self.kind.is_fluid(), self.id)
+    }
+
+    pub fn put(&self, w: &mut Wire, full: bool) {
+        w.u32(self.id);
+        w.kind(self.kind);
+        w.vec3(&self.pos);
+        w.vec3(&self.vel);
+        w.f64(self.rho);
+        w.f64(self.pressure);
+        w.f64(self.mass);
+        if full {
+            w.vec3(&self.acc);
+            w.f64(self.drho);
+            w.vec3(&self.drift);
+        }
+    }
+
+    pub fn get(r: &mut Read<'_>, full: bool) -> Self {
+        let (id, kind, pos, vel) = (r.u32(), r.kind(), r.vec3(), r.vec3());
+        let (rho, pressure, mass) = (r.f64(), r.f64(), r.f64());
+        let (acc, drho, drift) = if full {
+            (r.vec3(), r.f64(), r.vec3())
+        } else {
+            (Vec3::zeros(), 0.0, Vec3::zeros())
+        };
+        Self {
+            id,
+            kind,
+            pos,
+            vel,
+            rho,
+            pressure,
+            mass,
+            acc,
+            drho,
+            drift,
+        }
+    }
+}
+
+/// The per-slot arrays a rank steps, rebuilt from records.
+#[derive(Debug, Default)]
+pub(crate) struct Slots {
+    pub p: Particles,
+    pub acc: Vec<Vec3>,
+    pub drho: Vec<f64>,
+    pub drift: Vec<Vec3>,
+    pub own: Vec<bool>,
+}
+
+impl Slots {
+    pub fn with_capacity(n: usize) -> Self {
+        let mut s = Self::default();
+        let p = &mut s.p;
+        p.id.reserve(n);
+        p.kind.reserve(n);
+        p.pos.reserve(n);
+        p.vel.reserve(n);
+        p.rho.reserve(n);
+        p.pressure.reserve(n);
+        p.mass.reserve(n);
+        s.acc.reserve(n);
+        s.drho.reserve(n);
+        s.drift.reserve(n);
+        s.own.reserve(n);
+        s
+    }
+
+    pub fn push(&mut self, r: &Record, own: bool) {
+        let p = &mut self.p;
+        p.id.push(r.id);
+        p.kind.push(r.kind);
+        p.pos.push(r.pos);
+        p.vel.push(r.vel);
+        p.rho.push(r.rho);
+        p.pressure.push(r.pressure);
+        p.mass.push(r.mass);
+        self.acc.push(r.acc);
+        self.drho.push(r.drho);
+        self.drift.push(r.drift);
+        self.own.push(own);
+    }
+}
+
+/// Counters of a rank's exchanges (for benchmarks and `summary.json`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ExchangeStats {
+    /// Steps counted.
+    pub steps: u64,
+    /// Halo copies received, summed over steps.
+    pub halo_particles: u64,
+    /// Bytes this rank sent to other ranks, summed over steps (migration, halo, refresh and
+    /// the step's reduction).
+    pub bytes_sent: u64,
+    /// Particles that migrated away from this rank.
+    pub migrated: u64,
+    /// Rebalances (new rectangles) so far.
+    pub rebalances: u64,
+    /// Seconds in exchanges (including waiting for the slowest rank).
+    pub exchange_s: f64,
+}
+
+/// The subdomain bookkeeping of a solver.
+pub(crate) struct Sub {
+    pub comm: Box<dyn Comm>,
+    /// The rectangles (None with one rank).
+    pub decomp: Option<runup_decomp::Decomposition>,
+    /// Halo reach: the neighbour radius max(2h, r0) [m].
+    pub radius: f64,
+    /// Per rank: local slots whose refreshed values go there (in the order sent).
+    pub send: Vec<Vec<u32>>,
+    /// Per rank: local halo slots filled from there (in the order received).
+    pub recv: Vec<Vec<u32>>,
+    /// Largest over mean owned fluid count that triggers a rebalance.
+    pub rebalance_at: f64,
+    /// A rebalance is due at the next redistribution.
+    pub rebalance_due: bool,
+    /// Rest positions of every paddle particle, by id (sorted).
+    pub piston_rest: Vec<(u32, Vec3)>,
+    pub stats: ExchangeStats,
+}
+
+impl Sub {
+    pub fn new(comm: Box<dyn Comm>, radius: f64) -> Self {
+        let n = comm.size();
+        Self {
+            comm,
+            decomp: None,
+            radius,
+            send: vec![Vec::new(); n],
+            recv: vec![Vec::new(); n],
+            rebalance_at: 1.2,
+            rebalance_due: false,
+            piston_rest: Vec::new(),
+            stats: ExchangeStats::default(),
+        }
+    }
+
+    pub fn ranks(&self) -> usize {
+        self.comm.size()
+    }
+
+    pub fn rank(&self) -> usize {
+        self.comm.rank()
+    }
+
+    /// The all-to-all, counted and timed.
+    pub fn exchange(&mut self, out: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+        let t = std::time::Instant::now();
+        let me = self.rank();
+        self.stats.bytes_sent += out
+            .iter()
+            .enumerate()
+            .filter(|(q, _)| *q != me)
+            .map(|(_, b)| b.len() as u64)
+            .sum::<u64>();
+        let r = self.comm.all_to_all(out);
+        self.stats.exchange_s += t.elapsed().as_secs_f64();
+        r
+    }
+
+    /// Every rank's values, by rank (an all-gather of f64s).
+    pub fn gather_f64(&mut self, v: &[f64]) -> Vec<Vec<f64>> {
+        if self.ranks() == 1 {
+            return vec![v.to_vec()];
+        }
+        let mut w = Wire::default();
+        for x in v {
+            w.f64(*x);
+        }
+        let n = self.ranks();
+        self.exchange(vec![w.0; n])
+            .iter()
+            .map(|b| {
+                let mut r = Read::new(b);
+                (0..v.len()).map(|_| r.f64()).collect()
+            })
+            .collect()
+    }
+}
+
+/// Merges key-sorted record streams into slots in key order; returns, for each stream, the
+/// new slot of each of its records.
+pub(crate) fn merge(streams: &[(&[Record], bool)]) -> (Slots, Vec<Vec<u32>>) {
+    let total: usize = streams.iter().map(|(s, _)| s.len()).sum();
+    let mut all: Vec<(u32, u32)> = Vec::with_capacity(total); // (stream, index)
+    for (k, (s, _)) in streams.iter().enumerate() {
+        all.extend((0..s.len() as u32).map(|i| (k as u32, i)));
+    }
+    all.sort_unstable_by_key(|&(k, i)| streams[k as usize].0[i as usize].key());
+    let mut slots = Slots::with_capacity(total);
+    let mut at: Vec<Vec<u32>> = streams.iter().map(|(s, _)| vec![0; s.len()]).collect();
+    for (slot, &(k, i)) in all.iter().enumerate() {
+        let (s, own) = streams[k as usize];
+        slots.push(&s[i as usize], own);
+        at[k as usize][i as usize] = slot as u32;
+    }
+    (slots, at)
+}

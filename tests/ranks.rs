@@ -1,0 +1,286 @@
+//! Domain decomposition: R ranks (threads joined by channels, the same code MPI ranks run)
+//! step the same particles as one process, bit for bit, with no particle lost or duplicated.
+//!
+//! The solver keeps each rank's slots in the one-process order and uses the whole domain's
+//! cell grid, so every neighbour sum is the one-process sum (see `runup_solver::subdomain`):
+//! the particle states are compared bitwise. The energy ledger (paddle work, viscous
+//! dissipation) is summed per rank and then over ranks, so it is compared to 1e-12 relative
+//! (a different order of the same terms).
+
+mod common;
+
+use runup_solver::{Comm, SingleRank, SlotRates, Solver, SolverConfig, ThreadComm};
+use runup_state::{Kind, Particles};
+
+/// What a run ended with: the whole run's particles and rates, the time, dt, lost count,
+/// the energy ledger, and every rank's exchange counters.
+struct End {
+    p: Particles,
+    rates: SlotRates,
+    time: f64,
+    dt: f64,
+    lost: u64,
+    paddle_work: f64,
+    dissipation: f64,
+    migrated: u64,
+    rebalances: u64,
+    halo: u64,
+    /// After every step: ids seen once each (owned) across ranks.
+    census_ok: bool,
+}
+
+/// Runs `steps` steps of the prepared scene on `ranks` threads (1 rayon thread each), with
+/// a rebalance whenever a rank owns more than `rebalance` × the mean; checks after every step
+/// that the owned ids across ranks are each fluid/boundary particle exactly once.
+fn run(text: &str, ranks: usize, steps: usize, rebalance: f64) -> End {
+    let prepared = common::scene(text);
+    let cfg: SolverConfig = prepared.scene.solver.clone();
+    let gen = prepared.generated;
+    let comms: Vec<Box<dyn Comm>> = if ranks == 1 {
+        vec![Box::new(SingleRank)]
+    } else {
+        ThreadComm::group(ranks)
+            .into_iter()
+            .map(|c| Box::new(c) as Box<dyn Comm>)
+            .collect()
+    };
+    let handles: Vec<_> = comms
+        .into_iter()
+        .map(|comm| {
+            let (cfg, gen) = (cfg.clone(), gen.clone());
+            std::thread::spawn(move || {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(1)
+                    .build()
+                    .unwrap();
+                pool.install(|| {
+                    let mut s = Solver::new_on(&cfg, gen, comm).expect("set up");
+                    s.set_rebalance_threshold(rebalance);
+                    let mut census_ok = true;
+                    let total = s.gather().map(|(p, _)| p.len());
+                    for _ in 0..steps {
+                        s.step(f64::INFINITY);
+                        // Census: the gathered set has every id once, and with the particles
+                        // lost accounts for all.
+                        if let Some((p, _)) = s.gather() {
+                            let mut ids: Vec<(bool, u32)> = (0..p.len())
+                                .map(|i| (p.kind[i].is_fluid(), p.id[i]))
+                                .collect();
+                            let n = ids.len();
+                            ids.dedup();
+                            census_ok &= ids.len() == n
+                                && n as u64 + s.state().lost == total.unwrap() as u64;
+                        }
+                    }
+                    let st = s.state().clone();
+                    let x = s.exchange_stats();
+                    (s.gather(), st, x, census_ok)
+                })
+            })
+        })
+        .collect();
+    let results: Vec<_> = handles.into_iter().map(|h| h.join().unwrap()).collect();
+    let mut it = results.into_iter();
+    let (g, st, x0, ok0) = it.next().unwrap();
+    let (mut migrated, mut rebalances, mut halo) = (x0.migrated, x0.rebalances, x0.halo_particles);
+    for (g, _, x, _) in it {
+        assert!(g.is_none(), "only rank 0 gathers");
+        migrated += x.migrated;
+        rebalances = rebalances.max(x.rebalances);
+        halo += x.halo_particles;
+    }
+    let (p, rates) = g.expect("rank 0 gathers");
+    End {
+        p,
+        rates,
+        time: st.time,
+        dt: st.dt,
+        lost: st.lost,
+        paddle_work: st.energy.paddle_work,
+        dissipation: st.energy.viscous_dissipation,
+        migrated,
+        rebalances,
+        halo,
+        census_ok: ok0,
+    }
+}
+
+fn bits(v: &[runup_state::Vec3]) -> Vec<[u64; 3]> {
+    v.iter()
+        .map(|a| [a.x.to_bits(), a.y.to_bits(), a.z.to_bits()])
+        .collect()
+}
+
+/// The particle arrays and rates, bit for bit, and the integrator state.
+fn assert_same(one: &End, many: &End, what: &str) {
+    assert_eq!(one.p.id, many.p.id, "{what}: ids/order");
+    assert_eq!(one.p.kind, many.p.kind, "{what}: kinds");
+    assert_eq!(bits(&one.p.pos), bits(&many.p.pos), "{what}: positions");
+    assert_eq!(bits(&one.p.vel), bits(&many.p.vel), "{what}: velocities");
+    let b = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(b(&one.p.rho), b(&many.p.rho), "{what}: densities");
+    assert_eq!(b(&one.p.pressure), b(&many.p.pressure), "{what}: pressures");
+    assert_eq!(
+        bits(&one.rates.acc),
+        bits(&many.rates.acc),
+        "{what}: accelerations"
+    );
+    assert_eq!(
+        b(&one.rates.drho),
+        b(&many.rates.drho),
+        "{what}: density rates"
+    );
+    assert_eq!(
+        one.p.state_hash(),
+        many.p.state_hash(),
+        "{what}: state hash"
+    );
+    assert_eq!(one.time.to_bits(), many.time.to_bits(), "{what}: time");
+    assert_eq!(one.dt.to_bits(), many.dt.to_bits(), "{what}: next dt");
+    assert_eq!(one.lost, many.lost, "{what}: lost");
+    let rel = |a: f64, b: f64| (a - b).abs() / a.abs().max(b.abs()).max(1e-300);
+    assert!(
+        rel(one.paddle_work, many.paddle_work) < 1e-12 || one.paddle_work == many.paddle_work,
+        "{what}: paddle work {} vs {}",
+        one.paddle_work,
+        many.paddle_work
+    );
+    assert!(
+        rel(one.dissipation, many.dissipation) < 1e-12,
+        "{what}: dissipation {} vs {}",
+        one.dissipation,
+        many.dissipation
+    );
+    assert!(many.census_ok, "{what}: a particle was lost or duplicated");
+}
+
+/// A 3D dam break in a tank (dynamic boundaries with Monaghan's repulsion, the paper's
+/// model): 2 and 3 ranks, and 3 ranks that rebalance at every step (particles then migrate
+/// between any ranks).
+#[test]
+fn dam_break_on_2_and_3_ranks_is_bitwise_one_process() {
+    let text = common::tank(
+        [0.6, 0.1, 0.3],
+        [[0.0, 0.0, 0.0], [0.15, 0.1, 0.2]],
+        0.0125,
+        1.0,
+        "[solver.viscosity]\nalpha = 0.02\n",
+    );
+    let steps = 300;
+    let one = run(&text, 1, steps, 1.2);
+    assert!(one.p.count(Kind::Fluid) > 1000);
+    for (ranks, rebalance) in [(2, 1.2), (3, 1.2), (3, 0.0)] {
+        let many = run(&text, ranks, steps, rebalance);
+        let what = format!("{ranks} ranks, rebalance at {rebalance}");
+        assert_same(&one, &many, &what);
+        assert!(many.halo > 0, "{what}: no halo was exchanged");
+        if rebalance == 0.0 {
+            assert!(
+                many.rebalances > 10,
+                "{what}: {} rebalances",
+                many.rebalances
+            );
+            assert!(many.migrated > 0, "{what}: nothing migrated");
+        }
+    }
+}
+
+/// A 2D flume with the piston wave-maker (moving boundary particles owned wherever they
+/// are), Fourtakas density diffusion and XSPH, on 4 ranks cut along the flume.
+#[test]
+fn piston_flume_with_effects_on_4_ranks_is_bitwise_one_process() {
+    let text = format!(
+        "{}\n[solver.density_diffusion]\nmodel = \"fourtakas\"\n[solver.xsph]\nepsilon = 0.5\n",
+        common::tank(
+            [2.0, 0.1, 0.3],
+            [[0.0, 0.0, 0.0], [2.0, 0.1, 0.15]],
+            0.01,
+            1.0,
+            "[wavemaker]\nstart = [0.05, 0.1]\nend = [0.05, 0.0]\nv_max = 0.6\nf = 2.5\n\
+             stop_time = 0.4\ntop = 0.3\n",
+        )
+        .replace("setup = \"tank\"", "setup = \"tank\"\ndimensions = 2")
+    );
+    let steps = 200;
+    let one = run(&text, 1, steps, 1.2);
+    let many = run(&text, 4, steps, 0.0);
+    assert_same(&one, &many, "2D flume, 4 ranks");
+    assert!(one.paddle_work > 0.0, "the paddle did work");
+}
+
+/// The built-in default coast (DEM terrain, open-water paddle, 4,320 fluid and ~93,000
+/// boundary particles) on 2 ranks.
+#[test]
+fn default_coast_on_2_ranks_is_bitwise_one_process() {
+    let prepared = runup::scene::prepare(&runup::scene::Source::Builtin, &[]).unwrap();
+    let text = prepared.text.clone();
+    let steps = 25;
+    let one = run(&text, 1, steps, 1.2);
+    let many = run(&text, 2, steps, 1.2);
+    assert_same(&one, &many, "default coast, 2 ranks");
+}
+
+/// A checkpoint of a one-process run, restored on 3 ranks, continues as the one-process run
+/// does (restart on another number of ranks).
+#[test]
+fn restart_on_another_number_of_ranks_continues_bitwise() {
+    let text = common::tank(
+        [0.6, 0.1, 0.3],
+        [[0.0, 0.0, 0.0], [0.15, 0.1, 0.2]],
+        0.0125,
+        1.0,
+        "",
+    );
+    let prepared = common::scene(&text);
+    let cfg = prepared.scene.solver.clone();
+    let gen = prepared.generated;
+    let mut a = Solver::new(&cfg, gen.clone());
+    for _ in 0..20 {
+        a.step(f64::INFINITY);
+    }
+    let (p, rates) = a.gather().unwrap();
+    let state = a.state().clone();
+    for _ in 0..20 {
+        a.step(f64::INFINITY);
+    }
+    let want = a.particles().state_hash();
+    let handles: Vec<_> = ThreadComm::group(3)
+        .into_iter()
+        .map(|c| {
+            let (cfg, gen, p, rates, state) = (
+                cfg.clone(),
+                gen.clone(),
+                p.clone(),
+                rates.clone(),
+                state.clone(),
+            );
+            std::thread::spawn(move || {
+                let mut s = Solver::restore_on(&cfg, gen, p, rates, state, Box::new(c)).unwrap();
+                for _ in 0..20 {
+                    s.step(f64::INFINITY);
+                }
+                s.gather().map(|(p, _)| p.state_hash())
+            })
+        })
+        .collect();
+    let got: Vec<_> = handles.into_iter().map(|h| h.join().unwrap()).collect();
+    assert_eq!(got[0], Some(want));
+}
+
+/// Several ranks refuse what they cannot run, with the reason.
+#[test]
+fn several_ranks_refuse_the_two_evaluation_integrators() {
+    let text = common::tank(
+        [0.6, 0.1, 0.3],
+        [[0.0, 0.0, 0.0], [0.15, 0.1, 0.2]],
+        0.025,
+        1.0,
+        "[solver]\nintegrator = \"symplectic\"\n",
+    );
+    let prepared = common::scene(&text);
+    let comm = ThreadComm::group(2).into_iter().next().unwrap();
+    let e = Solver::new_on(&prepared.scene.solver, prepared.generated, Box::new(comm))
+        .err()
+        .expect("refused");
+    assert!(e.contains("leapfrog"), "{e}");
+}
