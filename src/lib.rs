@@ -10,8 +10,11 @@
 pub mod bench;
 pub mod census;
 pub mod logs;
+#[cfg(feature = "mpi")]
+pub mod mpi_comm;
 pub mod pipeline;
 pub mod preview;
+pub mod ranks;
 pub mod scene;
 pub mod study;
 pub mod sweep;

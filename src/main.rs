@@ -8,6 +8,7 @@ use runup::logs;
 use runup::pipeline::{self, RunOptions};
 use runup::scene::{self, Prepared, Source};
 use runup::study;
+use runup_solver::Comm;
 use runup_state::Kind;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -46,6 +47,10 @@ enum Command {
         /// `-` is stdout (messages then all go to stderr).
         #[arg(long, value_name = "PATH|-")]
         frames: Option<PathBuf>,
+        /// Under mpirun: rebalance the ranks' rectangles when one owns more than this × the
+        /// mean fluid count.
+        #[arg(long, default_value_t = 1.2)]
+        rebalance: f64,
     },
     /// Print an MCAP log's topics, message counts, time range and sizes (also of a log cut
     /// short by a crash, up to its last complete chunk).
@@ -84,6 +89,10 @@ enum Command {
         /// The scene the run was started from: refused unless it is the checkpoint's scene.
         #[arg(long)]
         scene: Option<PathBuf>,
+        /// Under mpirun: rebalance the ranks' rectangles when one owns more than this × the
+        /// mean fluid count.
+        #[arg(long, default_value_t = 1.2)]
+        rebalance: f64,
     },
     /// Inspect checkpoints.
     Checkpoint {
@@ -216,6 +225,33 @@ fn check(p: &Prepared, with_solver: bool) {
     );
 }
 
+/// MPI guard (kept alive to the end of the command) and this rank's communicator, when the
+/// binary has the `mpi` feature and an MPI launcher started it on several ranks.
+#[cfg(feature = "mpi")]
+fn ranks() -> Result<(Option<runup::mpi_comm::Mpi>, Option<Box<dyn Comm>>)> {
+    Ok(match runup::mpi_comm::init()? {
+        Some((guard, comm)) => (Some(guard), Some(Box::new(comm))),
+        None => (None, None),
+    })
+}
+
+/// Without the `mpi` feature: one process (refused when an MPI launcher started several).
+#[cfg(not(feature = "mpi"))]
+fn ranks() -> Result<((), Option<Box<dyn Comm>>)> {
+    let size = ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE"]
+        .iter()
+        .find_map(|v| std::env::var(v).ok())
+        .and_then(|s| s.parse::<usize>().ok())
+        .unwrap_or(1);
+    if size > 1 {
+        anyhow::bail!(
+            "started by an MPI launcher on {size} ranks, but this runup was built without MPI: \
+             rebuild with `cargo build --release --features mpi` (needs libopenmpi-dev)"
+        );
+    }
+    Ok(((), None))
+}
+
 fn main() -> ExitCode {
     // Die quietly on a closed pipe (`runup check | head`), like other Unix tools, instead of
     // panicking in println!.
@@ -331,8 +367,16 @@ fn main_inner(cli: Cli) -> Result<()> {
             threads,
             sets,
             frames,
+            rebalance,
         } => {
             let p = scene::prepare(&source(scene), &sets)?;
+            let (_mpi, comm) = ranks()?;
+            let comm = match comm {
+                Some(c) if c.rank() > 0 => {
+                    return runup::ranks::follow_run(p, None, threads, rebalance, c);
+                }
+                c => c,
+            };
             for w in &p.warnings {
                 tracing::warn!("{}: {w}", p.name);
             }
@@ -348,6 +392,8 @@ fn main_inner(cli: Cli) -> Result<()> {
             opts.until = until;
             opts.threads = threads;
             opts.progress = std::io::stderr().is_terminal();
+            opts.comm = comm;
+            opts.rebalance = rebalance;
             let to_stdout = frames.as_deref() == Some(std::path::Path::new("-"));
             if frames.is_some() {
                 // A reader that quits early is a broken pipe the writer handles (streaming
@@ -406,6 +452,7 @@ fn main_inner(cli: Cli) -> Result<()> {
             threads,
             force,
             scene,
+            rebalance,
         } => {
             let ck = runup_writers::read_checkpoint(&checkpoint)?;
             if let Some(path) = &scene {
@@ -446,6 +493,13 @@ fn main_inner(cli: Cli) -> Result<()> {
                     ck.scene_hash
                 );
             }
+            let (_mpi, comm) = ranks()?;
+            let comm = match comm {
+                Some(c) if c.rank() > 0 => {
+                    return runup::ranks::follow_run(p, Some(ck), threads, rebalance, c);
+                }
+                c => c,
+            };
             let out = out.unwrap_or_else(|| {
                 checkpoint
                     .parent()
@@ -463,6 +517,8 @@ fn main_inner(cli: Cli) -> Result<()> {
             opts.threads = threads;
             opts.progress = std::io::stderr().is_terminal();
             opts.resume = Some(ck);
+            opts.comm = comm;
+            opts.rebalance = rebalance;
             let s = pipeline::run(p, opts)?;
             println!(
                 "done: step {} at t = {:.3} s, {:.1} s wall, {} particles lost, final state {}",

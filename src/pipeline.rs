@@ -26,11 +26,12 @@
 //! - Shutdown: the solver drops its senders when done; each stage drains and ends; the first
 //!   error of any stage ends the run with that error.
 
+use crate::ranks::Lead;
 use crate::scene::Prepared;
 use anyhow::{anyhow, Context, Result};
 use crossbeam_channel::{bounded, select, Receiver, TrySendError};
 use runup_diagnostics::{Diagnostics, Gauges, Inundation, Stage};
-use runup_solver::{IntegratorState, SlotRates, Solver};
+use runup_solver::{Comm, IntegratorState, SingleRank, SlotRates, Solver};
 use runup_state::{Checkpoint, DiagnosticsRecord, GaugeSample, InundationMaps, Kind, Snapshot};
 use runup_writers::{
     CheckpointWriter, DiagnosticsCsv, GaugesCsv, InundationFiles, McapLog, McapOptions, OutputSink,
@@ -89,6 +90,11 @@ pub struct RunOptions {
     /// Also write the log, as an MCAP stream closed chunk by chunk after every frame, here
     /// (`runup run --frames -`: stdout), named by the string in errors.
     pub frames_stream: Option<(Box<dyn std::io::Write + Send>, String)>,
+    /// The ranks of the run, this process being rank 0 (None: one process). The other ranks
+    /// run [`crate::ranks::follow_run`].
+    pub comm: Option<Box<dyn Comm>>,
+    /// Rebalance the ranks' rectangles when one owns more than this × the mean fluid count.
+    pub rebalance: f64,
 }
 
 impl RunOptions {
@@ -103,6 +109,8 @@ impl RunOptions {
             frame_queue: 2,
             resume: None,
             frames_stream: None,
+            comm: None,
+            rebalance: 1.2,
         }
     }
 }
@@ -141,8 +149,17 @@ pub struct Summary {
     pub wall_s: f64,
     /// CPU time of the process (all threads) [s].
     pub cpu_s: f64,
-    /// Solver threads.
+    /// Solver threads (per rank).
     pub threads: usize,
+    /// Ranks (processes) of the run: 1 without MPI.
+    pub ranks: usize,
+    /// Bytes rank 0 sent to the other ranks per step (migration, halo, refresh, reductions;
+    /// 0 with one rank).
+    pub exchange_bytes_per_step: f64,
+    /// Halo copies rank 0 received per step (0 with one rank).
+    pub halo_particles_per_step: f64,
+    /// Seconds rank 0 spent in exchanges with the other ranks, waiting for them included.
+    pub exchange_s: f64,
     /// Mean neighbours per fluid particle (within 2h, fluid and boundary), last step.
     pub neighbours_per_particle: f64,
     /// Fluid particle-steps per wall second.
@@ -216,6 +233,8 @@ struct Progress {
 
 /// What the solver thread hands back.
 struct SolverOutcome {
+    ranks: usize,
+    exchange: runup_solver::ExchangeStats,
     steps: u64,
     time: f64,
     lost: u64,
@@ -251,6 +270,37 @@ fn send<T>(
     waits.time += w.elapsed();
     waits.count += 1;
     r
+}
+
+/// The solver of a run: from the generated particles, or continuing `resume`; as one rank of
+/// `comm` (collective). Returns it with the next diagnostics and frame instants.
+pub fn build_solver(
+    cfg: &runup_solver::SolverConfig,
+    generated: runup_particles::Generated,
+    resume: Option<Checkpoint>,
+    comm: Box<dyn Comm>,
+) -> std::result::Result<(Solver, (f64, f64)), String> {
+    match resume {
+        None => Ok((Solver::new_on(cfg, generated, comm)?, (0.0, 0.0))),
+        Some(c) => {
+            let state = IntegratorState {
+                time: c.time,
+                step: c.step,
+                dt: c.dt,
+                dt_limit: c.dt_limit,
+                lost: c.lost,
+                energy: c.energy,
+            };
+            let rates = SlotRates {
+                acc: c.acc,
+                drho: c.drho,
+                drift: c.drift,
+            };
+            let s = Solver::restore_on(cfg, generated, c.particles, rates, state, comm)
+                .map_err(|e| format!("cannot resume: {e}"))?;
+            Ok((s, (c.next_diagnostics, c.next_frame)))
+        }
+    }
 }
 
 /// Runs a prepared scene to the end (or `--until`) and writes `diagnostics.csv`, `run.mcap`
@@ -444,6 +494,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
 
     let prog = Arc::clone(&progress);
     let generated = prepared.generated;
+    let (comm, rebalance) = (opts.comm.take(), opts.rebalance);
     let solver_cfg = scene.solver.clone();
     let (scene_text, scene_hash) = (prepared.text.clone(), prepared.hash);
     let solver_thread = std::thread::Builder::new()
@@ -458,27 +509,11 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
             }
             let _done = Done(Arc::clone(&prog));
             pool.install(|| {
-                let (mut solver, mut next_diag, mut next_frame) = match resume {
-                    None => (Solver::new(&solver_cfg, generated), 0.0, 0.0),
-                    Some(c) => {
-                        let state = IntegratorState {
-                            time: c.time,
-                            step: c.step,
-                            dt: c.dt,
-                            dt_limit: c.dt_limit,
-                            lost: c.lost,
-                            energy: c.energy,
-                        };
-                        let rates = SlotRates {
-                            acc: c.acc,
-                            drho: c.drho,
-                            drift: c.drift,
-                        };
-                        let s = Solver::restore(&solver_cfg, generated, c.particles, rates, state)
-                            .map_err(|e| anyhow!("cannot resume: {e}"))?;
-                        (s, c.next_diagnostics, c.next_frame)
-                    }
-                };
+                let comm = comm.unwrap_or_else(|| Box::new(SingleRank));
+                let (mut solver, (mut next_diag, mut next_frame)) =
+                    build_solver(&solver_cfg, generated, resume, comm).map_err(|e| anyhow!(e))?;
+                solver.set_rebalance_threshold(rebalance);
+                let mut solver = Lead::new(solver);
                 let ck_interval = ck_cfg.interval.unwrap_or(f64::INFINITY);
                 let t_start = solver.state().time;
                 let start_step = solver.state().step;
@@ -487,9 +522,9 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                 let t0 = Instant::now();
                 let mut waits = Waits::default();
                 let (mut skipped, mut deferred) = (0u64, 0u64);
-                let checkpoint = |solver: &Solver, next_diag: f64, next_frame: f64| {
+                let checkpoint = |solver: &mut Lead, next_diag: f64, next_frame: f64| {
+                    let (particles, rates) = solver.gather();
                     let st = solver.state();
-                    let rates = solver.slot_rates();
                     Checkpoint {
                         scene_hash,
                         scene_text: scene_text.clone(),
@@ -504,7 +539,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                         initial_potential,
                         energy: st.energy,
                         sections: Vec::new(),
-                        particles: solver.particles().clone(),
+                        particles,
                         acc: rates.acc,
                         drho: rates.drho,
                         drift: rates.drift,
@@ -547,7 +582,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                     if last {
                         if ck_cfg.at_end {
                             ck_pending.fetch_add(1, Ordering::SeqCst);
-                            let c = checkpoint(&solver, next_diag, next_frame);
+                            let c = checkpoint(&mut solver, next_diag, next_frame);
                             let _ =
                                 send(&diag_tx, ToDiagnostics::Checkpoint(Box::new(c)), &mut waits);
                         }
@@ -563,7 +598,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                             deferred += 1;
                         } else {
                             ck_pending.fetch_add(1, Ordering::SeqCst);
-                            let c = checkpoint(&solver, next_diag, next_frame);
+                            let c = checkpoint(&mut solver, next_diag, next_frame);
                             if diag_tx
                                 .send(ToDiagnostics::Checkpoint(Box::new(c)))
                                 .is_err()
@@ -584,14 +619,19 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                 if deferred > 0 {
                     tracing::info!("{deferred} checkpoint instants were deferred by a busy writer");
                 }
+                let (particles, _) = solver.gather();
+                solver.stop();
+                let exchange = solver.solver().exchange_stats();
                 let st = solver.state();
                 Ok(SolverOutcome {
                     steps: st.step,
                     time: st.time,
                     lost: st.lost,
-                    fluid: solver.particles().count(Kind::Fluid),
-                    hash: solver.particles().state_hash(),
-                    neighbours: solver.neighbours_mean(),
+                    fluid: particles.count(Kind::Fluid),
+                    hash: particles.state_hash(),
+                    neighbours: solver.solver().neighbours_mean(),
+                    ranks: solver.solver().ranks(),
+                    exchange,
                     skipped,
                     waits,
                     wall: t0.elapsed(),
@@ -638,6 +678,12 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         wall_s: wall,
         cpu_s: cpu_time() - cpu0,
         threads,
+        ranks: outcome.ranks,
+        exchange_bytes_per_step: outcome.exchange.bytes_sent as f64
+            / outcome.exchange.steps.max(1) as f64,
+        halo_particles_per_step: outcome.exchange.halo_particles as f64
+            / outcome.exchange.steps.max(1) as f64,
+        exchange_s: outcome.exchange.exchange_s,
         neighbours_per_particle: outcome.neighbours,
         particle_steps_per_s: if wall > 0.0 {
             outcome.fluid as f64 * outcome.steps_run as f64 / wall

@@ -1,0 +1,130 @@
+//! Running one scene on several ranks: rank 0 runs the whole pipeline (diagnostics, writers,
+//! checkpoints) and leads; every other rank only steps its subdomain, told what to do next by
+//! rank 0 (a one-byte command broadcast before each collective operation).
+//!
+//! So every decision that depends on one process's state — a signal, a busy checkpoint
+//! writer, a wall-clock checkpoint interval, a failed writer — is rank 0's, and the other
+//! ranks follow it: no rank ever waits in a collective that the others skip. Snapshots and
+//! checkpoints are gathered onto rank 0 (one checkpoint file and one MCAP log for the whole
+//! run, in the one-process format: a run restarts on any number of ranks). With one rank
+//! every command is free and the gathers are copies.
+
+use crate::pipeline;
+use crate::scene::Prepared;
+use anyhow::{anyhow, Result};
+use runup_solver::{Comm, IntegratorState, SlotRates, Solver, StepInfo};
+use runup_state::{Particles, Snapshot};
+
+const STEP: u8 = 1;
+const GATHER: u8 = 2;
+const STOP: u8 = 3;
+
+/// Rank 0's handle on the run's solver: each call tells the other ranks to do the same.
+pub struct Lead {
+    solver: Solver,
+    stopped: bool,
+}
+
+impl Lead {
+    /// Leads `solver` (rank 0 of its ranks, or the only rank).
+    pub fn new(solver: Solver) -> Self {
+        Self {
+            solver,
+            stopped: false,
+        }
+    }
+
+    /// The solver (this rank's part of the run).
+    pub fn solver(&self) -> &Solver {
+        &self.solver
+    }
+
+    /// The integrator state (the same on every rank).
+    pub fn state(&self) -> &IntegratorState {
+        self.solver.state()
+    }
+
+    /// One step on every rank.
+    pub fn step(&mut self, t_end: f64) -> StepInfo {
+        let mut cmd = vec![STEP];
+        cmd.extend_from_slice(&t_end.to_le_bytes());
+        self.solver.broadcast(cmd);
+        self.solver.step(t_end)
+    }
+
+    /// The whole run's state for the downstream stages.
+    pub fn snapshot(&mut self) -> Snapshot {
+        self.solver.broadcast(vec![GATHER]);
+        self.solver
+            .gather_snapshot()
+            .expect("rank 0 receives the gathered snapshot")
+    }
+
+    /// The whole run's particles and per-slot rates (for a checkpoint).
+    pub fn gather(&mut self) -> (Particles, SlotRates) {
+        self.solver.broadcast(vec![GATHER]);
+        self.solver.gather().expect("rank 0 receives the gather")
+    }
+
+    /// Releases the other ranks (also done on drop, so an error on rank 0 never leaves them
+    /// waiting).
+    pub fn stop(&mut self) {
+        if !self.stopped {
+            self.stopped = true;
+            self.solver.broadcast(vec![STOP]);
+        }
+    }
+}
+
+impl Drop for Lead {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+/// A rank other than 0: steps and gathers as rank 0's commands say, until it says stop.
+pub fn follow(solver: &mut Solver) {
+    loop {
+        let cmd = solver.broadcast(Vec::new());
+        match cmd.first().copied() {
+            Some(STEP) => {
+                let t_end = f64::from_le_bytes(cmd[1..9].try_into().expect("step command"));
+                solver.step(t_end);
+            }
+            Some(GATHER) => {
+                // Rank 0 gathers (snapshots and checkpoints both take the particles).
+                solver.gather();
+            }
+            _ => return,
+        }
+    }
+}
+
+/// What a rank other than 0 does for `runup run` / `runup resume`: build its part of the
+/// solver (collectively with rank 0, from the same scene and checkpoint) and follow.
+pub fn follow_run(
+    prepared: Prepared,
+    resume: Option<runup_state::Checkpoint>,
+    threads: usize,
+    rebalance: f64,
+    comm: Box<dyn Comm>,
+) -> Result<()> {
+    let rank = comm.rank();
+    let threads = if threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        threads
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("runup-solver-{i}"))
+        .build()?;
+    pool.install(|| {
+        let (mut solver, _) =
+            pipeline::build_solver(&prepared.scene.solver, prepared.generated, resume, comm)
+                .map_err(|e| anyhow!("rank {}: {e}", rank))?;
+        solver.set_rebalance_threshold(rebalance);
+        follow(&mut solver);
+        Ok(())
+    })
+}
