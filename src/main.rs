@@ -225,10 +225,13 @@ fn check(p: &Prepared, with_solver: bool) {
     );
 }
 
+/// A guard that keeps MPI up to the end of the command, and this rank's communicator.
+type Ranks<G> = (G, Option<Box<dyn Comm>>);
+
 /// MPI guard (kept alive to the end of the command) and this rank's communicator, when the
 /// binary has the `mpi` feature and an MPI launcher started it on several ranks.
 #[cfg(feature = "mpi")]
-fn ranks() -> Result<(Option<runup::mpi_comm::Mpi>, Option<Box<dyn Comm>>)> {
+fn ranks() -> Result<Ranks<Option<runup::mpi_comm::Mpi>>> {
     Ok(match runup::mpi_comm::init()? {
         Some((guard, comm)) => (Some(guard), Some(Box::new(comm))),
         None => (None, None),
@@ -237,7 +240,7 @@ fn ranks() -> Result<(Option<runup::mpi_comm::Mpi>, Option<Box<dyn Comm>>)> {
 
 /// Without the `mpi` feature: one process (refused when an MPI launcher started several).
 #[cfg(not(feature = "mpi"))]
-fn ranks() -> Result<((), Option<Box<dyn Comm>>)> {
+fn ranks() -> Result<Ranks<()>> {
     let size = ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE"]
         .iter()
         .find_map(|v| std::env::var(v).ok())

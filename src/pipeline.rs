@@ -621,6 +621,9 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                 }
                 let (particles, _) = solver.gather();
                 solver.stop();
+                if let Some(e) = solver.census_error() {
+                    return Err(anyhow!("{e}"));
+                }
                 let exchange = solver.solver().exchange_stats();
                 let st = solver.state();
                 Ok(SolverOutcome {

@@ -18,20 +18,37 @@ use runup_state::{Particles, Snapshot};
 const STEP: u8 = 1;
 const GATHER: u8 = 2;
 const STOP: u8 = 3;
+const CENSUS: u8 = 4;
 
 /// Rank 0's handle on the run's solver: each call tells the other ranks to do the same.
 pub struct Lead {
     solver: Solver,
     stopped: bool,
+    /// With `RUNUP_CENSUS=1`: particles at the start (owned + lost), checked after every step.
+    census: Option<u64>,
+    census_error: Option<String>,
 }
 
 impl Lead {
     /// Leads `solver` (rank 0 of its ranks, or the only rank).
-    pub fn new(solver: Solver) -> Self {
+    pub fn new(mut solver: Solver) -> Self {
+        let census = (std::env::var_os("RUNUP_CENSUS").is_some_and(|v| v == "1")).then(|| {
+            solver.broadcast(vec![CENSUS]);
+            let (n, _) = solver.census().expect("rank 0 receives the census");
+            n + solver.state().lost
+        });
         Self {
             solver,
             stopped: false,
+            census,
+            census_error: None,
         }
+    }
+
+    /// The first failed id census (`RUNUP_CENSUS=1`: after every step, every particle owned
+    /// by exactly one rank, and owned + lost = the count at the start).
+    pub fn census_error(&self) -> Option<&str> {
+        self.census_error.as_deref()
     }
 
     /// The solver (this rank's part of the run).
@@ -49,7 +66,25 @@ impl Lead {
         let mut cmd = vec![STEP];
         cmd.extend_from_slice(&t_end.to_le_bytes());
         self.solver.broadcast(cmd);
-        self.solver.step(t_end)
+        let info = self.solver.step(t_end);
+        if let Some(total) = self.census {
+            self.solver.broadcast(vec![CENSUS]);
+            let (n, unique) = self.solver.census().expect("rank 0 receives the census");
+            let lost = self.solver.state().lost;
+            if (!unique || n + lost != total) && self.census_error.is_none() {
+                self.census_error = Some(format!(
+                    "id census after step {}: {n} particles owned + {lost} lost, {total} at the \
+                     start, {}",
+                    self.solver.state().step,
+                    if unique {
+                        "each owned once"
+                    } else {
+                        "some owned by two ranks"
+                    }
+                ));
+            }
+        }
+        info
     }
 
     /// The whole run's state for the downstream stages.
@@ -94,6 +129,9 @@ pub fn follow(solver: &mut Solver) {
             Some(GATHER) => {
                 // Rank 0 gathers (snapshots and checkpoints both take the particles).
                 solver.gather();
+            }
+            Some(CENSUS) => {
+                solver.census();
             }
             _ => return,
         }

@@ -62,6 +62,9 @@ fn run(text: &str, ranks: usize, steps: usize, rebalance: f64) -> End {
                         s.step(f64::INFINITY);
                         // Census: the gathered set has every id once, and with the particles
                         // lost accounts for all.
+                        if let Some((n, unique)) = s.census() {
+                            census_ok &= unique && n + s.state().lost == total.unwrap() as u64;
+                        }
                         if let Some((p, _)) = s.gather() {
                             let mut ids: Vec<(bool, u32)> = (0..p.len())
                                 .map(|i| (p.kind[i].is_fluid(), p.id[i]))

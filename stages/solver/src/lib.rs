@@ -1241,6 +1241,34 @@ impl Solver {
         Some((slots.p, rates))
     }
 
+    /// The global id census (collective): on rank 0, the number of particles the ranks own
+    /// and whether each is owned by exactly one rank; None on the other ranks.
+    pub fn census(&mut self) -> Option<(u64, bool)> {
+        let mut w = Wire::default();
+        for i in (0..self.p.len()).filter(|&i| self.own[i]) {
+            w.u32(self.p.id[i]);
+            w.kind(self.p.kind[i]);
+        }
+        let mut out = vec![Vec::new(); self.sub.ranks()];
+        out[0] = w.0;
+        let got = self.sub.exchange(out);
+        if self.sub.rank() != 0 {
+            return None;
+        }
+        let mut ids = Vec::new();
+        for b in &got {
+            let mut r = Read::new(b);
+            while !r.done() {
+                let id = r.u32();
+                ids.push((r.kind().is_fluid(), id));
+            }
+        }
+        let n = ids.len();
+        ids.sort_unstable();
+        ids.dedup();
+        Some((n as u64, ids.len() == n))
+    }
+
     /// As [`Solver::snapshot`], of the whole run, on rank 0 (collective; None elsewhere).
     pub fn gather_snapshot(&mut self) -> Option<Snapshot> {
         if self.sub.ranks() == 1 {
@@ -1364,14 +1392,12 @@ impl Solver {
             }
         }
         self.sub.stats.migrated += leaving;
-        let mut owned: Vec<Record> = (0..self.p.len())
+        let owned: Vec<Record> = (0..self.p.len())
             .filter(|&i| stay[i])
             .map(|i| Record::of(&self.p, &self.acc, &self.drho, &self.drift, i))
             .collect();
-        if !arrivals.is_empty() {
-            owned.extend(arrivals);
-            owned.sort_unstable_by_key(Record::key);
-        }
+        arrivals.sort_unstable_by_key(Record::key);
+        let owned = subdomain::merge_sorted(owned, arrivals);
         // Halo: owned particles within the support of another rectangle.
         let rect = d.rects()[me];
         let reach = self.sub.radius;

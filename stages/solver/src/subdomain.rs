@@ -407,20 +407,61 @@ impl Sub {
 }
 
 /// Merges key-sorted record streams into slots in key order; returns, for each stream, the
-/// new slot of each of its records.
+/// new slot of each of its records. The first stream (a rank's owned particles) is long and
+/// the others (halo copies) short: they are sorted together, then merged with the first in
+/// one pass.
 pub(crate) fn merge(streams: &[(&[Record], bool)]) -> (Slots, Vec<Vec<u32>>) {
     let total: usize = streams.iter().map(|(s, _)| s.len()).sum();
-    let mut all: Vec<(u32, u32)> = Vec::with_capacity(total); // (stream, index)
-    for (k, (s, _)) in streams.iter().enumerate() {
-        all.extend((0..s.len() as u32).map(|i| (k as u32, i)));
+    let rec = |k: u32, i: u32| &streams[k as usize].0[i as usize];
+    let mut rest: Vec<(u32, u32)> = Vec::new(); // (stream, index), streams 1..
+    for (k, (s, _)) in streams.iter().enumerate().skip(1) {
+        rest.extend((0..s.len() as u32).map(|i| (k as u32, i)));
     }
-    all.sort_unstable_by_key(|&(k, i)| streams[k as usize].0[i as usize].key());
+    rest.sort_unstable_by_key(|&(k, i)| rec(k, i).key());
     let mut slots = Slots::with_capacity(total);
     let mut at: Vec<Vec<u32>> = streams.iter().map(|(s, _)| vec![0; s.len()]).collect();
-    for (slot, &(k, i)) in all.iter().enumerate() {
-        let (s, own) = streams[k as usize];
-        slots.push(&s[i as usize], own);
-        at[k as usize][i as usize] = slot as u32;
+    let first = streams.first().map_or(&[][..], |s| s.0);
+    let own0 = streams.first().is_some_and(|s| s.1);
+    let (mut i, mut j) = (0, 0);
+    while i < first.len() || j < rest.len() {
+        let take_first = j >= rest.len()
+            || (i < first.len() && first[i].key() < rec(rest[j].0, rest[j].1).key());
+        let slot = slots.own.len() as u32;
+        if take_first {
+            slots.push(&first[i], own0);
+            at[0][i] = slot;
+            i += 1;
+        } else {
+            let (k, x) = rest[j];
+            slots.push(rec(k, x), streams[k as usize].1);
+            at[k as usize][x as usize] = slot;
+            j += 1;
+        }
     }
     (slots, at)
+}
+
+/// Merges two key-sorted record lists.
+pub(crate) fn merge_sorted(a: Vec<Record>, b: Vec<Record>) -> Vec<Record> {
+    if b.is_empty() {
+        return a;
+    }
+    let mut out = Vec::with_capacity(a.len() + b.len());
+    let (mut a, mut b) = (a.into_iter().peekable(), b.into_iter().peekable());
+    loop {
+        let next = match (a.peek(), b.peek()) {
+            (Some(x), Some(y)) => {
+                if x.key() < y.key() {
+                    a.next()
+                } else {
+                    b.next()
+                }
+            }
+            (Some(_), None) => a.next(),
+            (None, Some(_)) => b.next(),
+            (None, None) => break,
+        };
+        out.extend(next);
+    }
+    out
 }
