@@ -118,8 +118,8 @@ pub fn print(p: &Prepared, ranks: &[usize]) -> Result<()> {
         }
     }
     println!(
-        "(a census, not a run: the MPI solver is not built yet; see README, \"Scaling beyond \
-         one machine\")"
+        "(a census and a projection, not a run: measure with `mpirun -np R runup run` (the \
+         `mpi` build); see README, \"Scaling beyond one machine\")"
     );
     Ok(())
 }

@@ -155,11 +155,12 @@ pub fn decompose_weighted(
     })
 }
 
-/// Splits the plane into `ranks` rectangles balanced by the count of the horizontal positions
-/// `xy` (fluid particles, in any order that every caller shares: the cuts depend only on the
-/// sorted coordinates), as [`decompose`] does; `owner` then lists the owner of each point.
+/// Splits the plane into `ranks` rectangles balancing the summed weight of the horizontal
+/// points `pts` ((x, y), weight), as [`decompose_weighted`] does (fluid weighing 1, boundary
+/// `solid_weight`), in any order that every caller shares (the cuts depend only on the
+/// sorted coordinates). `owner` then lists the owner of each point.
 pub fn decompose_points(
-    xy: &[[f64; 2]],
+    pts: &[([f64; 2], f64)],
     ranks: usize,
     support: f64,
 ) -> Result<Decomposition, DecompError> {
@@ -169,14 +170,15 @@ pub fn decompose_points(
     if !(support.is_finite() && support > 0.0) {
         return Err(DecompError::BadSupport(support));
     }
-    if ranks > xy.len() {
-        return Err(DecompError::TooManyRanks {
-            ranks,
-            fluid: xy.len(),
-        });
+    let fluid = pts.iter().filter(|p| p.1 >= 1.0).count();
+    if ranks > fluid {
+        return Err(DecompError::TooManyRanks { ranks, fluid });
     }
-    let tree = bisect::bisect_points(xy.iter().map(|&p| (p, 1.0)).collect(), ranks);
-    let owner = xy.iter().map(|p| tree.owner(p[0], p[1]) as u32).collect();
+    let tree = bisect::bisect_points(pts.iter().copied().filter(|p| p.1 > 0.0).collect(), ranks);
+    let owner = pts
+        .iter()
+        .map(|p| tree.owner(p.0[0], p.0[1]) as u32)
+        .collect();
     Ok(Decomposition {
         owner,
         support,

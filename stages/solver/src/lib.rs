@@ -271,6 +271,7 @@ struct StepSums {
     ke_after: f64,
     pairs: u64,
     fluid: u64,
+    solid: u64,
 }
 
 impl Solver {
@@ -1112,6 +1113,13 @@ impl Solver {
             ke_after: ke.1,
             pairs: self.fluid_pairs_owned.0,
             fluid: self.fluid_pairs_owned.1,
+            solid: if self.sub.ranks() > 1 {
+                (0..self.p.len())
+                    .filter(|&i| self.own[i] && !self.p.kind[i].is_fluid())
+                    .count() as u64
+            } else {
+                0
+            },
         }
     }
 
@@ -1132,6 +1140,7 @@ impl Solver {
             s.ke_after,
             s.pairs as f64,
             s.fluid as f64,
+            s.solid as f64,
         ];
         let all = self.sub.gather_f64(&v);
         let mut g = StepSums {
@@ -1144,6 +1153,7 @@ impl Solver {
             ke_after: all[0][6],
             pairs: all[0][7] as u64,
             fluid: all[0][8] as u64,
+            solid: all[0][9] as u64,
         };
         for r in &all[1..] {
             g.vmax2 = g.vmax2.max(r[0]);
@@ -1155,9 +1165,11 @@ impl Solver {
             g.ke_after += r[6];
             g.pairs += r[7] as u64;
             g.fluid += r[8] as u64;
+            g.solid += r[9] as u64;
         }
-        let counts: Vec<f64> = all.iter().map(|r| r[8]).collect();
-        let mean = g.fluid as f64 / counts.len() as f64;
+        let w = self.sub.solid_weight;
+        let counts: Vec<f64> = all.iter().map(|r| r[8] + w * r[9]).collect();
+        let mean = counts.iter().sum::<f64>() / counts.len() as f64;
         let max = counts.iter().copied().fold(0.0, f64::max);
         self.sub.rebalance_due =
             mean > 0.0 && (max > self.sub.rebalance_at * mean || self.sub.rebalance_at < 1.0);
@@ -1283,11 +1295,8 @@ impl Solver {
     /// Keeps, of the whole run's particles (every rank holds them all), those of this rank's
     /// rectangle, then builds the halo. Collective.
     fn localise(&mut self) -> Result<(), String> {
-        let xy: Vec<[f64; 2]> = (0..self.p.len())
-            .filter(|&i| self.p.kind[i].is_fluid())
-            .map(|i| [self.p.pos[i].x, self.p.pos[i].y])
-            .collect();
-        let d = runup_decomp::decompose_points(&xy, self.sub.ranks(), self.sub.radius)
+        let pts = self.weighted_points();
+        let d = runup_decomp::decompose_points(&pts, self.sub.ranks(), self.sub.radius)
             .map_err(|e| e.to_string())?;
         let me = self.sub.rank();
         let keep: Vec<bool> = self
@@ -1301,6 +1310,18 @@ impl Solver {
         self.reindex_pistons();
         self.redistribute();
         Ok(())
+    }
+
+    /// The horizontal position and balancing weight of every slot (fluid 1, boundary and
+    /// piston [`subdomain::SOLID_WEIGHT`]).
+    fn weighted_points(&self) -> Vec<([f64; 2], f64)> {
+        let w = self.sub.solid_weight;
+        (0..self.p.len())
+            .map(|i| {
+                let q = self.p.pos[i];
+                ([q.x, q.y], if self.p.kind[i].is_fluid() { 1.0 } else { w })
+            })
+            .collect()
     }
 
     /// Drops the halo copies (the slots then hold only owned particles).
@@ -1348,19 +1369,20 @@ impl Solver {
         let me = self.sub.rank();
         if self.sub.rebalance_due {
             let mut w = Wire::default();
-            for i in (0..self.p.len()).filter(|&i| self.p.kind[i].is_fluid()) {
-                w.f64(self.p.pos[i].x);
-                w.f64(self.p.pos[i].y);
+            for ([x, y], wt) in self.weighted_points() {
+                w.f64(x);
+                w.f64(y);
+                w.f64(wt);
             }
             let all = subdomain::all_gather(&mut *self.sub.comm, w.0);
-            let mut xy = Vec::new();
+            let mut pts = Vec::new();
             for b in &all {
                 let mut r = Read::new(b);
                 while !r.done() {
-                    xy.push([r.f64(), r.f64()]);
+                    pts.push(([r.f64(), r.f64()], r.f64()));
                 }
             }
-            if let Ok(d) = runup_decomp::decompose_points(&xy, n, self.sub.radius) {
+            if let Ok(d) = runup_decomp::decompose_points(&pts, n, self.sub.radius) {
                 self.sub.decomp = Some(d);
                 self.sub.stats.rebalances += 1;
             }

@@ -327,6 +327,11 @@ pub struct ExchangeStats {
     pub exchange_s: f64,
 }
 
+/// What a boundary particle costs a step against a fluid particle: 0.13 µs (binned, packed,
+/// its density pass) against 3.7 µs (README, "Idle boundary particles"). Rectangles balance
+/// fluid + this × boundary, so a rank is not handed the dry land behind a shoreline for free.
+pub const SOLID_WEIGHT: f64 = 0.13 / 3.7;
+
 /// The subdomain bookkeeping of a solver.
 pub(crate) struct Sub {
     pub comm: Box<dyn Comm>,
@@ -338,8 +343,10 @@ pub(crate) struct Sub {
     pub send: Vec<Vec<u32>>,
     /// Per rank: local halo slots filled from there (in the order received).
     pub recv: Vec<Vec<u32>>,
-    /// Largest over mean owned fluid count that triggers a rebalance.
+    /// Largest over mean owned work that triggers a rebalance.
     pub rebalance_at: f64,
+    /// Work of a boundary or piston particle against a fluid particle's, for balancing.
+    pub solid_weight: f64,
     /// A rebalance is due at the next redistribution.
     pub rebalance_due: bool,
     /// Rest positions of every paddle particle, by id (sorted).
@@ -357,6 +364,7 @@ impl Sub {
             send: vec![Vec::new(); n],
             recv: vec![Vec::new(); n],
             rebalance_at: 1.2,
+            solid_weight: SOLID_WEIGHT,
             rebalance_due: false,
             piston_rest: Vec::new(),
             stats: ExchangeStats::default(),
