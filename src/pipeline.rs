@@ -272,6 +272,11 @@ fn send<T>(
     r
 }
 
+/// Whether the run has several ranks (their exchange counters are then logged).
+fn exchange_stats_wanted(lead: &Lead) -> bool {
+    lead.solver().ranks() > 1
+}
+
 /// The solver of a run: from the generated particles, or continuing `resume`; as one rank of
 /// `comm` (collective). Returns it with the next diagnostics and frame instants.
 pub fn build_solver(
@@ -615,6 +620,21 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                     prog.time_us
                         .store((solver.state().time * 1e6) as u64, Ordering::Relaxed);
                     prog.steps.store(solver.state().step, Ordering::Relaxed);
+                }
+                if exchange_stats_wanted(&solver) {
+                    let x = solver.solver().exchange_stats();
+                    tracing::info!(
+                        "rank 0: {:.2} s in exchanges; owns {} fluid and {} boundary particles; \
+                         {:.0} halo copies and {:.0} bytes sent per step; {} migrated, {} \
+                         rebalances",
+                        x.exchange_s,
+                        x.owned_fluid,
+                        x.owned_solid,
+                        x.halo_particles as f64 / x.steps.max(1) as f64,
+                        x.bytes_sent as f64 / x.steps.max(1) as f64,
+                        x.migrated,
+                        x.rebalances
+                    );
                 }
                 if deferred > 0 {
                     tracing::info!("{deferred} checkpoint instants were deferred by a busy writer");

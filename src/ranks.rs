@@ -162,7 +162,23 @@ pub fn follow_run(
             pipeline::build_solver(&prepared.scene.solver, prepared.generated, resume, comm)
                 .map_err(|e| anyhow!("rank {}: {e}", rank))?;
         solver.set_rebalance_threshold(rebalance);
+        let t = std::time::Instant::now();
         follow(&mut solver);
+        let x = solver.exchange_stats();
+        tracing::info!(
+            "rank {rank}: {} steps in {:.2} s, {:.2} s of it in exchanges; owns {} fluid and {} \
+             boundary particles; {:.0} halo copies and {:.0} bytes sent per step; {} migrated, {} \
+             rebalances",
+            x.steps,
+            t.elapsed().as_secs_f64(),
+            x.exchange_s,
+            x.owned_fluid,
+            x.owned_solid,
+            x.halo_particles as f64 / x.steps.max(1) as f64,
+            x.bytes_sent as f64 / x.steps.max(1) as f64,
+            x.migrated,
+            x.rebalances
+        );
         Ok(())
     })
 }

@@ -1174,6 +1174,7 @@ impl Solver {
         self.sub.rebalance_due =
             mean > 0.0 && (max > self.sub.rebalance_at * mean || self.sub.rebalance_at < 1.0);
         self.sub.stats.steps += 1;
+        (self.sub.stats.owned_fluid, self.sub.stats.owned_solid) = (s.fluid, s.solid);
         g
     }
 

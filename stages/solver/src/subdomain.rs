@@ -325,6 +325,10 @@ pub struct ExchangeStats {
     pub rebalances: u64,
     /// Seconds in exchanges (including waiting for the slowest rank).
     pub exchange_s: f64,
+    /// Fluid particles this rank owned after the last step.
+    pub owned_fluid: u64,
+    /// Boundary and piston particles this rank owned after the last step.
+    pub owned_solid: u64,
 }
 
 /// What a boundary particle costs a step against a fluid particle: 0.13 µs (binned, packed,
