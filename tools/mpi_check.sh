@@ -55,9 +55,10 @@ fi
 if ! grep -qiE "signal 9|killed" "$OUT/kill.log"; then
   echo "FAIL: mpirun's error does not name the killed rank:"; cat "$OUT/kill.log"; exit 1
 fi
-grep -iE "signal 9|killed" "$OUT/kill.log" | head -2 | sed 's/^/   mpirun: /'
+grep -m1 -iE "signal 9|killed" "$OUT/kill.log" | sed 's/^/   mpirun: /'
 CK=$(ls -t "$K"/checkpoint-*.runup | head -1)
-"$BIN" checkpoint info "$CK" | head -3 | sed 's/^/   /'
+"$BIN" checkpoint info "$CK" >"$OUT/checkpoint-info.txt"
+sed -n '1,3s/^/   /p' "$OUT/checkpoint-info.txt"
 "${MPIRUN[@]}" -np 2 "$BIN" resume "$CK" --until 0.1 --threads 1 --out "$K" >/dev/null
 python3 - "$OUT/db1/summary.json" "$K/summary.json" <<'PY'
 import json, sys
