@@ -523,7 +523,8 @@ impl Solver {
         self.derived
     }
 
-    /// The particles.
+    /// The particles of this rank's slots: all of them with one rank; with several, the owned
+    /// ones and the halo copies (the whole run: [`Solver::gather`]).
     pub fn particles(&self) -> &Particles {
         &self.p
     }
