@@ -175,6 +175,12 @@ pub const CASES: &[Case] = &[
         sets: &["solver.shifting.coefficient=2.0"],
     },
     Case {
+        name: "effect_tensile",
+        about: "dam_break_h13 with the δ+-SPH tensile instability control",
+        scene: || dam_break(1.3),
+        sets: &["solver.tensile_control.surface_threshold=2.9"],
+    },
+    Case {
         name: "effect_dynamic",
         about: "dam_break_h13 with dynamic boundaries only (no repulsion)",
         scene: || dam_break(1.3),

@@ -19,4 +19,5 @@ mod random_scenes;
 mod refused;
 mod runup;
 mod still_water;
+mod tensile;
 mod terrain;

@@ -132,12 +132,20 @@ pub fn run(n: usize, t_end: f64, extra: &str, offset: Vec3) -> Patch {
 /// default range would remove 4 of them by ωt = 3, and the angular momentum is that of one
 /// set of particles.
 ///
-/// Found by this case: from ωt ≈ 0.7 the negative pressure inside the patch clumps particles
-/// (tensile instability): at ωt = 1, 25% of them lie closer than dp/2 to a neighbour, at
-/// ωt = 3, 71%. No effect in the solver cures it (Wendland C2 75%, δ-SPH 71%, shifting 52%,
-/// Wendland + shifting 45%); it needs a tensile-instability control (Monaghan 2000's
-/// artificial stress, or Sun et al. 2018's TIC), which is open work. The long-run regularity
-/// bound is the ignored test below.
+/// - with δ+-SPH's tensile instability control (`[tensile_control]`), whose pair force is not
+///   antisymmetric where it acts, angular momentum within 2% (measured −4.8e-3).
+///
+/// Found by this case: from ωt ≈ 0.7 the negative pressure inside the patch clumps particles:
+/// at ωt = 1, 25% of them lie closer than dp/2 to a neighbour, at ωt = 3, 71%. No effect in
+/// the solver cures it (Wendland C2 75%, δ-SPH 71%, shifting 52%, Wendland + shifting 45%),
+/// the tensile instability control included (at ωt = 3: TIC 65% with the kinetic energy
+/// doubling, TIC + shifting 51%, TIC + shifting A = 10 38%, Wendland + δ-SPH + shifting +
+/// TIC, the δ+-SPH set, 47%; at ωt = 1 TIC 22% against 25% without). Monaghan's (2000)
+/// artificial stress in its isotropic fluid form (ε|P|/ρ² under tension, f^4) was tried as
+/// well: it keeps the patch regular to ωt = 1 (closest pair 0.56 dp, none closer than dp/2)
+/// but pumps energy into the inviscid patch (kinetic energy ×2 at ωt = 1.5, ×21 at ωt = 2,
+/// particles thrown out by ωt = 3), so it was not kept. The long-run regularity bound is the
+/// ignored test below.
 #[test]
 fn rotating_square_patch_conserves_angular_momentum_and_starts_regular() {
     let r = run(30, 0.5, "", Vec3::zeros());
@@ -147,18 +155,40 @@ fn rotating_square_patch_conserves_angular_momentum_and_starts_regular() {
     assert!(r.angular.abs() < 1e-12, "ΔL/L = {}", r.angular);
     let r = run(30, 3.0, "[shifting]\ncoefficient = 2.0", Vec3::zeros());
     assert!(r.angular.abs() < 0.02, "shifting: ΔL/L = {}", r.angular);
+    let r = run(30, 3.0, "[tensile_control]", Vec3::zeros());
+    assert!(
+        r.angular.abs() < 0.02,
+        "tensile control: ΔL/L = {}",
+        r.angular
+    );
 }
 
 /// The regularity bound to ωt = 3 (no more than 1% of the particles closer than dp/2 to a
-/// neighbour, the closest pair above 0.3 dp), which fails today with every effect (see the
-/// test above): ignored until the solver has a tensile-instability control.
+/// neighbour, the closest pair above 0.3 dp), which fails today with every effect, the
+/// tensile instability control included (see the test above; measured here with the
+/// δ+-SPH set: 47% closer than dp/2, closest pair 0.013 dp): ignored until the solver keeps
+/// the patch regular. `PATCH_EXTRA="T;KEYS|T;KEYS"` (`\n` for a newline) runs and prints
+/// more combinations first.
 #[test]
-#[ignore = "known defect: tensile clumping in the rotating patch from ωt ≈ 0.7 (README, Stability)"]
+#[ignore = "known defect: clumping in the rotating patch from ωt ≈ 0.7, with or without the \
+            tensile control (README, Stability)"]
 fn rotating_square_patch_stays_regular_to_omega_t_3() {
+    if let Ok(list) = std::env::var("PATCH_EXTRA") {
+        for e in list.split('|') {
+            let (t, extra) = e.split_once(';').unwrap();
+            run(
+                30,
+                t.parse().unwrap(),
+                &extra.replace("\\n", "\n"),
+                Vec3::zeros(),
+            );
+        }
+    }
     let r = run(
         30,
         3.0,
-        "kernel = \"wendland_c2\"\n[shifting]\ncoefficient = 2.0",
+        "kernel = \"wendland_c2\"\n[tensile_control]\n[density_diffusion]\nmodel = \"molteni\"\n\
+         [shifting]\ncoefficient = 2.0",
         Vec3::zeros(),
     );
     assert!(r.clumped < 0.01, "{}% closer than dp/2", 100.0 * r.clumped);

@@ -3,7 +3,7 @@
 use crate::damping::DampingZone;
 use crate::effects::{
     BoundaryModel, DensityDiffusionConfig, DiffusionModel, Integrator, KernelChoice,
-    ShiftingConfig, ViscosityModel, XsphConfig,
+    ShiftingConfig, TensileControlConfig, ViscosityModel, XsphConfig,
 };
 use serde::{Deserialize, Serialize};
 
@@ -45,6 +45,8 @@ pub struct SolverConfig {
     pub xsph: Option<XsphConfig>,
     /// Particle shifting (off unless the section is given).
     pub shifting: Option<ShiftingConfig>,
+    /// The tensile instability control of δ+-SPH (off unless the section is given).
+    pub tensile_control: Option<TensileControlConfig>,
     /// Damping zones (`[[solver.damping]]`), applied after each step. Default: none.
     pub damping: Vec<DampingZone>,
     /// Keep each fluid particle's neighbours (slot and kernel gradient factor, 12 bytes a
@@ -79,6 +81,7 @@ impl Default for SolverConfig {
             density_diffusion: DensityDiffusionConfig::default(),
             xsph: None,
             shifting: None,
+            tensile_control: None,
             damping: Vec::new(),
             neighbour_lists: true,
             density_range: [0.7, 1.3],
@@ -283,6 +286,19 @@ impl SolverConfig {
                     "∇·r: 3 in the bulk (3D)",
                 )?;
             }
+        }
+        if let Some(t) = self
+            .tensile_control
+            .as_ref()
+            .and_then(|t| t.surface_threshold)
+        {
+            in_range(
+                "solver.tensile_control.surface_threshold",
+                t,
+                0.0,
+                3.0,
+                "∇·r: 3 in the bulk (3D), 2 (2D)",
+            )?;
         }
         let [lo, hi] = self.density_range;
         if !((0.0..1.0).contains(&lo) && hi > 1.0) {

@@ -117,6 +117,35 @@ fn default_shift_a() -> f64 {
     2.0
 }
 
+/// `[solver.tensile_control]`: the tensile instability control (TIC) of δ+-SPH (Sun,
+/// Colagrossi, Marrone, Antuono & Zhang 2018, Comput. Phys. Commun. 224, eq. 9). In its own
+/// momentum sum a fluid particle under tension (P_a < 0) away from the free surface takes
+/// |P_a| in place of P_a: the pair term (P_a/ρ_a² + P_b/ρ_b²) becomes (|P_a|/ρ_a² + P_b/ρ_b²),
+/// the difference form −(P_b − P_a) that has no tensile instability, while particles with
+/// P_a ≥ 0 or in the free-surface region keep the standard form (the difference form there
+/// would pull the surface apart). The free-surface region is where ∇·r = −Σ_b (m_b/ρ_b)
+/// r_ab·∇W_ab is below `surface_threshold`. The pair force is then no longer antisymmetric
+/// where the control acts, so momentum is conserved only approximately there.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TensileControlConfig {
+    /// ∇·r below which a particle counts as in the free-surface region and keeps the standard
+    /// pressure term. Default 1.95 in 2D and 2.9 in 3D, a few % under the bulk value (2 and 3;
+    /// 2.02 and 2.98 on a square lattice with the cubic spline at h = 1.3 dp). The region
+    /// must hold every particle whose kernel the surface truncates: there Σ_b V_b ∇W ≠ 0 and
+    /// the difference form adds a spurious |P_a|·Σ_b V_b ∇W/ρ_a push outwards (with
+    /// `[solver.shifting]`'s 1.5 the rotating patch of the stability suite blows up by ωt = 1.5).
+    pub surface_threshold: Option<f64>,
+}
+
+impl TensileControlConfig {
+    /// The threshold in force for `dimensions`.
+    pub fn threshold(&self, dimensions: u8) -> f64 {
+        self.surface_threshold
+            .unwrap_or(if dimensions == 2 { 1.95 } else { 2.9 })
+    }
+}
+
 /// The scene-file name of an effect choice (as `runup check` prints it).
 pub trait EffectName {
     /// The name the scene file uses.

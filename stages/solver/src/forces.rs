@@ -2,7 +2,7 @@
 //! particle's neighbours in cell order.
 //!
 //! Both passes are generic over the terms the scene enables (kernel, density diffusion,
-//! viscosity model, boundary model, XSPH/shifting sums) and monomorphised per combination, so
+//! viscosity model, tensile-instability control, boundary model, XSPH/shifting sums) and monomorphised per combination, so
 //! a term the scene does not name leaves no branch in the pair loop (`if D::ON` and const
 //! generics fold at compile time).
 //!
@@ -235,6 +235,45 @@ impl Viscosity for Laminar {
         let vab = a.vel - b.vel;
         let s = b.mass * self.four_nu * r2 * f / ((a.rho + b.rho) * (r2 + self.eta2));
         (vab * s, s * vab.norm_squared())
+    }
+}
+
+/// A tensile-instability control of the momentum equation: what a fluid particle's own
+/// pressure term P_a/ρ_a² is in its momentum sum.
+pub(crate) trait Tensile: Copy + Send + Sync {
+    /// Particle a's own term (packed slot `s`) in its pair terms (P_a/ρ_a² + P_b/ρ_b²).
+    fn own(&self, a: &Packed, s: usize) -> f64;
+}
+
+/// No control (the paper): P_a/ρ_a².
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NoTensile;
+
+impl Tensile for NoTensile {
+    #[inline(always)]
+    fn own(&self, a: &Packed, _: usize) -> f64 {
+        a.p_over_rho2
+    }
+}
+
+/// δ+-SPH's tensile instability control (Sun et al. 2018, eq. 9): |P_a|/ρ_a² where ∇·r ≥
+/// the surface threshold (away from the free surface), P_a/ρ_a² in the free-surface region.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Tic<'a> {
+    /// The continuity pass's sums by packed fluid slot (∇·r).
+    pub aux: &'a [Aux],
+    /// ∇·r below which a particle is in the free-surface region.
+    pub threshold: f64,
+}
+
+impl Tensile for Tic<'_> {
+    #[inline(always)]
+    fn own(&self, a: &Packed, s: usize) -> f64 {
+        if self.aux[s].div_r >= self.threshold {
+            a.p_over_rho2.abs()
+        } else {
+            a.p_over_rho2
+        }
     }
 }
 
@@ -500,36 +539,35 @@ unsafe fn continuity_v3<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const AU
 
 /// The body of [`momentum`], expanded twice (baseline and x86-64-v3 code).
 macro_rules! momentum_body {
-    ($inp:ident, $model:ident, $visc:ident, $lists:ident, $out:ident) => {{
-        let (inp, model, visc, lists, out) = ($inp, $model, $visc, $lists, $out);
+    ($inp:ident, $model:ident, $visc:ident, $tensile:ident, $lists:ident, $out:ident) => {{
+        let (inp, model, visc, tensile, lists, out) = ($inp, $model, $visc, $tensile, $lists, $out);
         let support2 = inp.kernel.support().powi(2);
         let (k, grid, fluid, solid) = (inp.kernel, inp.grid, inp.fluid, inp.solid);
         let solid_radius2 = inp.solid_radius2::<SPH_SOLID>();
         let r02 = model.r0 * model.r0;
         let g = Vec3::new(0.0, 0.0, -model.gravity);
         // The pair terms, shared by both ways of finding the neighbours.
-        let fluid_pair = |a: &Packed, b: &Packed, r_ab: Vec3, f: f64| -> (Vec3, f64) {
+        // `pa`: a's own pressure term (P_a/ρ_a², or what the tensile control makes of it).
+        let fluid_pair = |a: &Packed, pa: f64, b: &Packed, r_ab: Vec3, f: f64| -> (Vec3, f64) {
             let vdotr = (a.vel - b.vel).dot(&r_ab);
             let (av, pv) = visc.pair(a, b, &r_ab, r_ab.norm_squared(), vdotr, f);
-            (
-                av - r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2) * f),
-                0.5 * pv,
-            )
+            (av - r_ab * (b.mass * (pa + b.p_over_rho2) * f), 0.5 * pv)
         };
-        let solid_pair = |a: &Packed, b: &Packed, r_ab: Vec3, r2: f64, f: f64| -> (Vec3, f64) {
-            let mut pair = Vec3::zeros();
-            let mut pv = 0.0;
-            if SPH_SOLID {
-                let vdotr = (a.vel - b.vel).dot(&r_ab);
-                let (av, p) = visc.pair(a, b, &r_ab, r2, vdotr, f);
-                pair = av - r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2) * f);
-                pv = p;
-            }
-            if REPULSE && r2 < r02 {
-                pair += model.repulsion(&r_ab, r2);
-            }
-            (pair, pv)
-        };
+        let solid_pair =
+            |a: &Packed, pa: f64, b: &Packed, r_ab: Vec3, r2: f64, f: f64| -> (Vec3, f64) {
+                let mut pair = Vec3::zeros();
+                let mut pv = 0.0;
+                if SPH_SOLID {
+                    let vdotr = (a.vel - b.vel).dot(&r_ab);
+                    let (av, p) = visc.pair(a, b, &r_ab, r2, vdotr, f);
+                    pair = av - r_ab * (b.mass * (pa + b.p_over_rho2) * f);
+                    pv = p;
+                }
+                if REPULSE && r2 < r02 {
+                    pair += model.repulsion(&r_ab, r2);
+                }
+                (pair, pv)
+            };
         let finish = |o: &mut Rates, acc: Vec3, boundary_power: f64, visc_power: f64| {
             o.acc = acc + g;
             o.boundary_power = boundary_power;
@@ -544,19 +582,21 @@ macro_rules! momentum_body {
                     for (kk, o) in out.iter_mut().enumerate() {
                         let s = c * CHUNK + kk;
                         let (ap, a) = (&fluid.pos[s], &fluid.state[s]);
+                        let pa = tensile.own(a, s);
                         let mut acc = Vec3::zeros();
                         let (mut boundary_power, mut visc_power) = (0.0, 0.0);
                         let range = l.start[kk] as usize..l.start[kk + 1] as usize;
                         for (&idx, &f) in l.index[range.clone()].iter().zip(&l.f[range]) {
                             let j = (idx & !SOLID) as usize;
                             if idx & SOLID == 0 {
-                                let (da, pv) = fluid_pair(a, &fluid.state[j], ap - fluid.pos[j], f);
+                                let (da, pv) =
+                                    fluid_pair(a, pa, &fluid.state[j], ap - fluid.pos[j], f);
                                 acc += da;
                                 visc_power += pv;
                             } else {
                                 let b = &solid.state[j];
                                 let r_ab = ap - solid.pos[j];
-                                let (pair, pv) = solid_pair(a, b, r_ab, r_ab.norm_squared(), f);
+                                let (pair, pv) = solid_pair(a, pa, b, r_ab, r_ab.norm_squared(), f);
                                 boundary_power += pair.dot(&b.vel);
                                 visc_power += pv;
                                 acc += pair;
@@ -571,6 +611,7 @@ macro_rules! momentum_body {
                 .enumerate()
                 .for_each(|(s, o)| {
                     let (ap, a) = (&fluid.pos[s], &fluid.state[s]);
+                    let pa = tensile.own(a, s);
                     let mut acc = Vec3::zeros();
                     let (mut boundary_power, mut visc_power) = (0.0, 0.0);
                     for_each_in(
@@ -582,7 +623,7 @@ macro_rules! momentum_body {
                         support2,
                         |j, r_ab, r2| {
                             let f = k.grad_factor(r2.sqrt());
-                            let (da, pv) = fluid_pair(a, &fluid.state[j], r_ab, f);
+                            let (da, pv) = fluid_pair(a, pa, &fluid.state[j], r_ab, f);
                             acc += da;
                             visc_power += pv;
                         },
@@ -601,7 +642,7 @@ macro_rules! momentum_body {
                             } else {
                                 0.0
                             };
-                            let (pair, pv) = solid_pair(a, b, r_ab, r2, f);
+                            let (pair, pv) = solid_pair(a, pa, b, r_ab, r2, f);
                             boundary_power += pair.dot(&b.vel);
                             visc_power += pv;
                             acc += pair;
@@ -613,36 +654,52 @@ macro_rules! momentum_body {
     }};
 }
 
-/// Momentum, eq. (4) with the scene's viscosity, plus gravity, for every fluid particle.
-/// With dynamic boundaries (`SPH_SOLID`) boundary neighbours enter with their own pressure
-/// and density and the wall's velocity; with `REPULSE` they repel closer than r0. The
-/// neighbours are found again (no stored lists: a list costs ~16 B a pair).
-pub(crate) fn momentum<K: Kernel, V: Viscosity, const SPH_SOLID: bool, const REPULSE: bool>(
+/// Momentum, eq. (4) with the scene's viscosity and tensile-instability control, plus
+/// gravity, for every fluid particle. With dynamic boundaries (`SPH_SOLID`) boundary
+/// neighbours enter with their own pressure and density and the wall's velocity; with
+/// `REPULSE` they repel closer than r0. Without `lists` the neighbours are found again.
+pub(crate) fn momentum<
+    K: Kernel,
+    V: Viscosity,
+    T: Tensile,
+    const SPH_SOLID: bool,
+    const REPULSE: bool,
+>(
     inp: &PassIn<'_, K>,
     model: &PairModel,
     visc: V,
+    tensile: T,
     lists: Option<&[ListChunk]>,
     out: &mut [Rates],
 ) {
     #[cfg(target_arch = "x86_64")]
     if x86_v3() {
         // SAFETY: the CPU has the features momentum_v3 is compiled for (checked above).
-        return unsafe { momentum_v3::<K, V, SPH_SOLID, REPULSE>(inp, model, visc, lists, out) };
+        return unsafe {
+            momentum_v3::<K, V, T, SPH_SOLID, REPULSE>(inp, model, visc, tensile, lists, out)
+        };
     }
-    momentum_body!(inp, model, visc, lists, out)
+    momentum_body!(inp, model, visc, tensile, lists, out)
 }
 
 /// [`momentum`] compiled for x86-64-v3 (AVX2, FMA): same operations, same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
-unsafe fn momentum_v3<K: Kernel, V: Viscosity, const SPH_SOLID: bool, const REPULSE: bool>(
+unsafe fn momentum_v3<
+    K: Kernel,
+    V: Viscosity,
+    T: Tensile,
+    const SPH_SOLID: bool,
+    const REPULSE: bool,
+>(
     inp: &PassIn<'_, K>,
     model: &PairModel,
     visc: V,
+    tensile: T,
     lists: Option<&[ListChunk]>,
     out: &mut [Rates],
 ) {
-    momentum_body!(inp, model, visc, lists, out)
+    momentum_body!(inp, model, visc, tensile, lists, out)
 }
 
 /// Packs the particles of `list` in its cell order (positions apart; velocities, densities,

@@ -24,7 +24,7 @@ pub use config::{BoundaryConfig, SolverConfig, ViscosityConfig};
 pub use damping::{DampingConfig, DampingZone};
 pub use effects::{
     BoundaryModel, DensityDiffusionConfig, DiffusionModel, EffectName, Integrator, KernelChoice,
-    ShiftingConfig, ViscosityModel, XsphConfig,
+    ShiftingConfig, TensileControlConfig, ViscosityModel, XsphConfig,
 };
 pub use eos::Tait;
 pub use grid::CellGrid;
@@ -32,7 +32,7 @@ pub use kernel::{CubicSpline, Kernel, WendlandC2};
 
 use forces::{
     Artificial, Aux, Cleary, Diffusion, Fourtakas, Laminar, ListChunk, Molteni, NoDiffusion,
-    PackedSet, PairModel, PassIn, Rates, Viscosity, CHUNK,
+    NoTensile, PackedSet, PairModel, PassIn, Rates, Tensile, Tic, Viscosity, CHUNK,
 };
 use rayon::prelude::*;
 use runup_particles::{Domain, Generated, Motion};
@@ -115,6 +115,12 @@ pub fn effects_in_force(cfg: &SolverConfig, dimensions: u8, has_wavemaker: bool)
     }
     if let Some(sh) = &cfg.shifting {
         v.push(format!("shifting (A = {})", sh.coefficient));
+    }
+    if let Some(t) = &cfg.tensile_control {
+        v.push(format!(
+            "tensile control (∇·r ≥ {})",
+            t.threshold(dimensions)
+        ));
     }
     if has_wavemaker {
         v.push("wave-maker".into());
@@ -488,8 +494,9 @@ impl Solver {
         self.cfg.boundary.model != BoundaryModel::Repulsive
     }
 
+    /// Whether the continuity pass computes the XSPH, shifting and ∇·r sums.
     fn aux_on(&self) -> bool {
-        self.cfg.xsph.is_some() || self.cfg.shifting.is_some()
+        self.cfg.xsph.is_some() || self.cfg.shifting.is_some() || self.cfg.tensile_control.is_some()
     }
 
     /// Advances one step, not past `t_end` (the last step is shortened to land on it), with
@@ -813,10 +820,10 @@ impl Solver {
             solid: &self.packed_solid,
             r02: self.model.r0 * self.model.r0,
         };
+        let aux_on = self.aux_on();
         let (rates, solid, aux) = (&mut self.rates, &mut self.drho_solid, &mut self.aux);
         let l = self.cfg.neighbour_lists.then_some(&mut self.lists[..]);
         let sph = self.cfg.boundary.model != BoundaryModel::Repulsive;
-        let aux_on = self.cfg.xsph.is_some() || self.cfg.shifting.is_some();
         match (sph, aux_on) {
             (true, false) => forces::continuity::<K, D, true, false>(&inp, d, rates, solid, aux, l),
             (true, true) => forces::continuity::<K, D, true, true>(&inp, d, rates, solid, aux, l),
@@ -837,6 +844,21 @@ impl Solver {
     }
 
     fn momentum_kv<K: Kernel, V: Viscosity>(&mut self, kernel: K, visc: V) {
+        match &self.cfg.tensile_control {
+            None => self.momentum_kvt(kernel, visc, NoTensile),
+            Some(t) => {
+                let aux = std::mem::take(&mut self.aux);
+                let tic = Tic {
+                    aux: &aux,
+                    threshold: t.threshold(self.dimensions),
+                };
+                self.momentum_kvt(kernel, visc, tic);
+                self.aux = aux;
+            }
+        }
+    }
+
+    fn momentum_kvt<K: Kernel, V: Viscosity, T: Tensile>(&mut self, kernel: K, visc: V, t: T) {
         let model = self.model;
         let model = &model;
         let mut rates = std::mem::take(&mut self.rates);
@@ -845,13 +867,13 @@ impl Solver {
         let l = self.cfg.neighbour_lists.then_some(&self.lists[..]);
         match self.cfg.boundary.model {
             BoundaryModel::DynamicRepulsive => {
-                forces::momentum::<K, V, true, true>(&inp, model, visc, l, out)
+                forces::momentum::<K, V, T, true, true>(&inp, model, visc, t, l, out)
             }
             BoundaryModel::Dynamic => {
-                forces::momentum::<K, V, true, false>(&inp, model, visc, l, out)
+                forces::momentum::<K, V, T, true, false>(&inp, model, visc, t, l, out)
             }
             BoundaryModel::Repulsive => {
-                forces::momentum::<K, V, false, true>(&inp, model, visc, l, out)
+                forces::momentum::<K, V, T, false, true>(&inp, model, visc, t, l, out)
             }
         }
         self.rates = rates;
@@ -948,6 +970,9 @@ impl Solver {
     /// Extra drift velocity of each fluid particle from XSPH (ε Σ ...) and shifting
     /// (−A h |v| ∇C, zero on the free surface where ∇·r is below the threshold).
     fn update_drift(&mut self) {
+        if self.cfg.xsph.is_none() && self.cfg.shifting.is_none() {
+            return; // the sums are there for the tensile control only: no drift
+        }
         let eps = self.cfg.xsph.as_ref().map_or(0.0, |x| x.epsilon);
         let (a_shift, tfs) = self.cfg.shifting.as_ref().map_or((0.0, 0.0), |s| {
             let default = if self.dimensions == 2 { 1.5 } else { 2.75 };

@@ -1,0 +1,164 @@
+//! The tensile instability control (`[solver.tensile_control]`, δ+-SPH's TIC, Sun et al.
+//! 2018, Comput. Phys. Commun. 224, eq. 9): what it changes, and that it changes nothing where
+//! no particle is under tension away from the free surface.
+
+use crate::helpers;
+use runup_particles::{Domain, Generated};
+use runup_solver::{Solver, SolverConfig, Tait};
+use runup_state::{Kind, Particles, Vec3};
+
+/// A free 2D block of `n` × `n` particles (dp = 1 cm, zero gravity, inviscid, c_s = 10 m/s)
+/// at the uniform tension P = −1 kPa, with the particle in the middle moved by `shift` dp
+/// along +x (towards its right neighbour). Returns the solver (rates evaluated at t = 0) and
+/// the moved particle's slot.
+fn block(n: usize, shift: f64, extra: &str) -> (Solver, usize) {
+    let dp = 0.01;
+    let cfg: SolverConfig = toml::from_str(&format!(
+        "gravity = 0.0\ncharacteristic_velocity = 1.0\ndensity_range = [0.0, inf]\n{extra}\n\
+         [viscosity]\nmodel = \"laminar\"\nmu = 0.0\n"
+    ))
+    .unwrap();
+    let eos = Tait::new(1000.0, cfg.gamma, 10.0);
+    let rho = eos.density(-1000.0);
+    let mut p = Particles::default();
+    let mid = n / 2;
+    for i in 0..n {
+        for k in 0..n {
+            let dx = if i == mid && k == mid {
+                shift * dp
+            } else {
+                0.0
+            };
+            let x = Vec3::new((i as f64 + 0.5) * dp + dx, 0.0, (k as f64 + 0.5) * dp);
+            p.push(Kind::Fluid, x, Vec3::zeros(), rho, 1000.0 * dp * dp);
+        }
+    }
+    let l = n as f64 * dp;
+    let gen = Generated {
+        particles: p,
+        domain: Domain {
+            min: Vec3::new(-l, -0.5 * dp, -l),
+            max: Vec3::new(2.0 * l, 0.5 * dp, 2.0 * l),
+        },
+        fluid_spacing: dp,
+        boundary_spacing: dp,
+        repulsion_radius: dp,
+        rho0: 1000.0,
+        water_depth: l,
+        wavemaker: None,
+        dimensions: 2,
+    };
+    let s = Solver::new(&cfg, gen);
+    let moved = Vec3::new(
+        (mid as f64 + 0.5 + shift) * dp,
+        0.0,
+        (mid as f64 + 0.5) * dp,
+    );
+    let slot = (0..s.particles().len())
+        .min_by(|&a, &b| {
+            let d = |i: usize| (s.particles().pos[i] - moved).norm();
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
+    (s, slot)
+}
+
+/// Under uniform tension, at t = 0 (24 × 24 block, the middle particle 0.1 dp off its lattice
+/// site):
+/// - without the control, the moved particle is pulled further towards the neighbour it moved
+///   to (a_x > 0): the tensile instability (Swegle, Hicks & Attaway 1995) — with the cubic
+///   spline at h = 1.3 dp the pull of the neighbour at 0.9 dp beats that of the one at
+///   1.1 dp;
+/// - with it, every particle farther than 2h + dp from the edges has exactly zero
+///   acceleration: its own term is |P_a|/ρ_a² = −P_b/ρ_b² of every neighbour, so each pair
+///   term is 0 (the difference form sees no gradient in a uniform pressure);
+/// - the outermost ring (in the free-surface region, ∇·r ≈ 1.2 < 1.95) gets the standard
+///   force, bit for bit.
+#[test]
+fn tensile_control_removes_the_pull_of_uniform_tension_in_the_bulk() {
+    let n = 24;
+    let (off, slot) = block(n, 0.1, "");
+    let (on, slot_on) = block(n, 0.1, "[tensile_control]");
+    assert_eq!(slot, slot_on);
+    let a_off = off.accelerations()[slot];
+    println!(
+        "uniform tension: moved particle a = {:+.3e} m/s² without the control, {:+.3e} with",
+        a_off.x,
+        on.accelerations()[slot].x
+    );
+    assert!(
+        a_off.x > 0.0,
+        "no tensile pull without the control: {a_off:?}"
+    );
+    let dp = 0.01;
+    let two_h = 2.6 * dp;
+    let l = n as f64 * dp;
+    let (mut bulk, mut ring) = (0, 0);
+    for i in 0..on.particles().len() {
+        let x = on.particles().pos[i];
+        let edge = x.x.min(l - x.x).min(x.z).min(l - x.z);
+        let a = on.accelerations()[i];
+        if edge > two_h + dp {
+            assert_eq!(a.norm(), 0.0, "bulk particle at {x:?}: a = {a:?}");
+            bulk += 1;
+        }
+        if edge < dp {
+            let b = off.accelerations()[i];
+            assert_eq!(a, b, "surface particle at {x:?}");
+            assert!(b.norm() > 0.0);
+            ring += 1;
+        }
+    }
+    assert_eq!(ring, 4 * (n - 1));
+    assert!(bulk >= 100, "{bulk} bulk particles");
+}
+
+/// Where no particle away from the free surface is under tension the control changes
+/// nothing: 2D still water (0.3 m, dp = 1.5 cm) with dynamic boundaries, 400 steps with and
+/// without `[solver.tensile_control]`, gives the same bits. The premise is checked: the least
+/// pressure deeper than 2h stays positive (measured 504 Pa). Not with repulsive-only walls:
+/// their still water is far from still (README, Stability) and its interior goes under
+/// tension (measured −12 kPa), where the control does act.
+#[test]
+fn tensile_control_changes_nothing_without_tension() {
+    for model in ["dynamic_repulsive", "dynamic"] {
+        let mut states = Vec::new();
+        for extra in ["", "[solver.tensile_control]\n"] {
+            let p = helpers::tank(
+                2,
+                [0.6, 0.1, 0.5],
+                [[0.0, 0.0, 0.0], [0.6, 0.1, 0.3]],
+                0.015,
+                &format!(
+                    "[solver.viscosity]\nalpha = 0.02\n[solver.boundary]\nmodel = \"{model}\"\n\
+                     {extra}"
+                ),
+            );
+            let mut s = Solver::new(&p.scene.solver, p.generated);
+            for _ in 0..400 {
+                s.step(f64::INFINITY);
+            }
+            let q = s.particles();
+            assert!(!helpers::any_nan(q));
+            let pmin = helpers::fluid(q)
+                .iter()
+                .filter(|&&i| q.pos[i].z < 0.3 - 2.6 * 0.015 && q.pos[i].z > 2.6 * 0.015)
+                .map(|&i| q.pressure[i])
+                .fold(f64::MAX, f64::min);
+            println!("{model} {extra:?}: least pressure deeper than 2h {pmin:.1} Pa");
+            assert!(pmin > 0.0, "{model}: tension at depth, {pmin} Pa");
+            let bits: Vec<u64> = q
+                .pos
+                .iter()
+                .chain(&q.vel)
+                .flat_map(|v| v.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
+                .chain(q.rho.iter().map(|r| r.to_bits()))
+                .collect();
+            states.push((bits, s.state().time.to_bits()));
+        }
+        assert!(
+            states[0] == states[1],
+            "{model}: the control changed the run"
+        );
+    }
+}
