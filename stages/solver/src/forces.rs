@@ -67,6 +67,13 @@ pub(crate) struct Aux {
     pub div_r: f64,
 }
 
+/// The continuity pass computes no [`Aux`] sums.
+pub(crate) const AUX_NONE: u8 = 0;
+/// The continuity pass computes ∇·r only (the tensile control).
+pub(crate) const AUX_DIV_R: u8 = 1;
+/// The continuity pass computes every [`Aux`] sum (XSPH, shifting).
+pub(crate) const AUX_ALL: u8 = 2;
+
 /// Marks a boundary neighbour in a [`ListChunk`] index.
 pub(crate) const SOLID: u32 = 1 << 31;
 
@@ -393,10 +400,12 @@ macro_rules! continuity_body {
                     if D::ON {
                         drho += diff.term(a, b, &r_ab, r2, f);
                     }
-                    if AUX {
+                    if AUX != AUX_NONE {
                         let vol = b.mass / b.rho;
-                        ax.xsph += (b.vel - a.vel) * (2.0 * b.mass / (a.rho + b.rho) * k.w(r));
-                        ax.grad_c += r_ab * (vol * f);
+                        if AUX == AUX_ALL {
+                            ax.xsph += (b.vel - a.vel) * (2.0 * b.mass / (a.rho + b.rho) * k.w(r));
+                            ax.grad_c += r_ab * (vol * f);
+                        }
                         ax.div_r -= vol * r2 * f;
                     }
                     if let Some(l) = list.as_deref_mut() {
@@ -417,9 +426,11 @@ macro_rules! continuity_body {
                     if SPH_SOLID {
                         let b = &solid.state[j];
                         drho += b.mass * (a.vel - b.vel).dot(&r_ab) * f;
-                        if AUX {
+                        if AUX != AUX_NONE {
                             let vol = b.mass / b.rho;
-                            ax.grad_c += r_ab * (vol * f);
+                            if AUX == AUX_ALL {
+                                ax.grad_c += r_ab * (vol * f);
+                            }
                             ax.div_r -= vol * r2 * f;
                         }
                     }
@@ -444,13 +455,13 @@ macro_rules! continuity_body {
                 }
                 for (k, o) in out.iter_mut().enumerate() {
                     let x = row(c * CHUNK + k, o, list.as_deref_mut());
-                    if AUX {
+                    if AUX != AUX_NONE {
                         aux[k] = x;
                     }
                 }
             };
         let out = out_fluid.par_chunks_mut(CHUNK);
-        match (lists, AUX) {
+        match (lists, AUX != AUX_NONE) {
             (Some(lists), true) => out
                 .zip(lists.par_iter_mut())
                 .zip(aux.par_chunks_mut(CHUNK))
@@ -501,10 +512,11 @@ macro_rules! continuity_body {
 
 /// Continuity, eq. (3): dρ_a/dt = Σ_b m_b (v_a − v_b)·∇_a W_ab (+ diffusion) for every fluid
 /// particle and, with dynamic boundaries (`SPH_SOLID`), every boundary particle with fluid
-/// near (over fluid neighbours). Counts each fluid particle's neighbours, and with `AUX`
-/// computes the XSPH and shifting sums. Returns the number of (boundary, fluid) pairs the
+/// near (over fluid neighbours). Counts each fluid particle's neighbours, and computes the
+/// [`Aux`] sums `AUX` names (`AUX_DIV_R`: ∇·r only, for the tensile control; `AUX_ALL`: the
+/// XSPH and shifting sums too). Returns the number of (boundary, fluid) pairs the
 /// boundary particles summed over.
-pub(crate) fn continuity<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const AUX: bool>(
+pub(crate) fn continuity<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const AUX: u8>(
     inp: &PassIn<'_, K>,
     diff: D,
     out_fluid: &mut [Rates],
@@ -526,7 +538,7 @@ pub(crate) fn continuity<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const A
 /// so the same bits; only the instructions differ.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
-unsafe fn continuity_v3<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const AUX: bool>(
+unsafe fn continuity_v3<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const AUX: u8>(
     inp: &PassIn<'_, K>,
     diff: D,
     out_fluid: &mut [Rates],

@@ -32,7 +32,8 @@ pub use kernel::{CubicSpline, Kernel, WendlandC2};
 
 use forces::{
     Artificial, Aux, Cleary, Diffusion, Fourtakas, Laminar, ListChunk, Molteni, NoDiffusion,
-    NoTensile, PackedSet, PairModel, PassIn, Rates, Tensile, Tic, Viscosity, CHUNK,
+    NoTensile, PackedSet, PairModel, PassIn, Rates, Tensile, Tic, Viscosity, AUX_ALL, AUX_DIV_R,
+    AUX_NONE, CHUNK,
 };
 use rayon::prelude::*;
 use runup_particles::{Domain, Generated, Motion};
@@ -820,17 +821,28 @@ impl Solver {
             solid: &self.packed_solid,
             r02: self.model.r0 * self.model.r0,
         };
-        let aux_on = self.aux_on();
+        let aux_mode = if self.cfg.xsph.is_some() || self.cfg.shifting.is_some() {
+            AUX_ALL
+        } else if self.cfg.tensile_control.is_some() {
+            AUX_DIV_R
+        } else {
+            AUX_NONE
+        };
         let (rates, solid, aux) = (&mut self.rates, &mut self.drho_solid, &mut self.aux);
         let l = self.cfg.neighbour_lists.then_some(&mut self.lists[..]);
         let sph = self.cfg.boundary.model != BoundaryModel::Repulsive;
-        match (sph, aux_on) {
-            (true, false) => forces::continuity::<K, D, true, false>(&inp, d, rates, solid, aux, l),
-            (true, true) => forces::continuity::<K, D, true, true>(&inp, d, rates, solid, aux, l),
-            (false, false) => {
-                forces::continuity::<K, D, false, false>(&inp, d, rates, solid, aux, l)
-            }
-            (false, true) => forces::continuity::<K, D, false, true>(&inp, d, rates, solid, aux, l),
+        macro_rules! pass {
+            ($sph:literal, $aux:ident) => {
+                forces::continuity::<K, D, $sph, $aux>(&inp, d, rates, solid, aux, l)
+            };
+        }
+        match (sph, aux_mode) {
+            (true, AUX_NONE) => pass!(true, AUX_NONE),
+            (true, AUX_DIV_R) => pass!(true, AUX_DIV_R),
+            (true, _) => pass!(true, AUX_ALL),
+            (false, AUX_NONE) => pass!(false, AUX_NONE),
+            (false, AUX_DIV_R) => pass!(false, AUX_DIV_R),
+            (false, _) => pass!(false, AUX_ALL),
         }
     }
 
@@ -971,7 +983,7 @@ impl Solver {
     /// (−A h |v| ∇C, zero on the free surface where ∇·r is below the threshold).
     fn update_drift(&mut self) {
         if self.cfg.xsph.is_none() && self.cfg.shifting.is_none() {
-            return; // the sums are there for the tensile control only: no drift
+            return; // only ∇·r was summed, for the tensile control: no drift
         }
         let eps = self.cfg.xsph.as_ref().map_or(0.0, |x| x.epsilon);
         let (a_shift, tfs) = self.cfg.shifting.as_ref().map_or((0.0, 0.0), |s| {
