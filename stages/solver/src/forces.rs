@@ -2,7 +2,7 @@
 //! particle's neighbours in cell order.
 //!
 //! Both passes are generic over the terms the scene enables (kernel, density diffusion,
-//! viscosity model, boundary model, XSPH/shifting sums) and monomorphised per combination, so
+//! viscosity model, tensile-instability control, boundary model, XSPH/shifting sums) and monomorphised per combination, so
 //! a term the scene does not name leaves no branch in the pair loop (`if D::ON` and const
 //! generics fold at compile time).
 //!
@@ -66,6 +66,13 @@ pub(crate) struct Aux {
     /// ∇·r = −Σ_b (m_b/ρ_b) r_ab·∇_a W_ab (3 in the 3D bulk, 2 in 2D, lower at a free surface).
     pub div_r: f64,
 }
+
+/// The continuity pass computes no [`Aux`] sums.
+pub(crate) const AUX_NONE: u8 = 0;
+/// The continuity pass computes ∇·r only (the tensile control).
+pub(crate) const AUX_DIV_R: u8 = 1;
+/// The continuity pass computes every [`Aux`] sum (XSPH, shifting).
+pub(crate) const AUX_ALL: u8 = 2;
 
 /// Marks a boundary neighbour in a [`ListChunk`] index.
 pub(crate) const SOLID: u32 = 1 << 31;
@@ -238,6 +245,45 @@ impl Viscosity for Laminar {
     }
 }
 
+/// A tensile-instability control of the momentum equation: what a fluid particle's own
+/// pressure term P_a/ρ_a² is in its momentum sum.
+pub(crate) trait Tensile: Copy + Send + Sync {
+    /// Particle a's own term (packed slot `s`) in its pair terms (P_a/ρ_a² + P_b/ρ_b²).
+    fn own(&self, a: &Packed, s: usize) -> f64;
+}
+
+/// No control (the paper): P_a/ρ_a².
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NoTensile;
+
+impl Tensile for NoTensile {
+    #[inline(always)]
+    fn own(&self, a: &Packed, _: usize) -> f64 {
+        a.p_over_rho2
+    }
+}
+
+/// δ+-SPH's tensile instability control (Sun et al. 2018, eq. 9): |P_a|/ρ_a² where ∇·r ≥
+/// the surface threshold (away from the free surface), P_a/ρ_a² in the free-surface region.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Tic<'a> {
+    /// The continuity pass's sums by packed fluid slot (∇·r).
+    pub aux: &'a [Aux],
+    /// ∇·r below which a particle is in the free-surface region.
+    pub threshold: f64,
+}
+
+impl Tensile for Tic<'_> {
+    #[inline(always)]
+    fn own(&self, a: &Packed, s: usize) -> f64 {
+        if self.aux[s].div_r >= self.threshold {
+            a.p_over_rho2.abs()
+        } else {
+            a.p_over_rho2
+        }
+    }
+}
+
 /// Monaghan's (1994) repulsive boundary force and gravity.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct PairModel {
@@ -354,10 +400,12 @@ macro_rules! continuity_body {
                     if D::ON {
                         drho += diff.term(a, b, &r_ab, r2, f);
                     }
-                    if AUX {
+                    if AUX != AUX_NONE {
                         let vol = b.mass / b.rho;
-                        ax.xsph += (b.vel - a.vel) * (2.0 * b.mass / (a.rho + b.rho) * k.w(r));
-                        ax.grad_c += r_ab * (vol * f);
+                        if AUX == AUX_ALL {
+                            ax.xsph += (b.vel - a.vel) * (2.0 * b.mass / (a.rho + b.rho) * k.w(r));
+                            ax.grad_c += r_ab * (vol * f);
+                        }
                         ax.div_r -= vol * r2 * f;
                     }
                     if let Some(l) = list.as_deref_mut() {
@@ -378,9 +426,11 @@ macro_rules! continuity_body {
                     if SPH_SOLID {
                         let b = &solid.state[j];
                         drho += b.mass * (a.vel - b.vel).dot(&r_ab) * f;
-                        if AUX {
+                        if AUX != AUX_NONE {
                             let vol = b.mass / b.rho;
-                            ax.grad_c += r_ab * (vol * f);
+                            if AUX == AUX_ALL {
+                                ax.grad_c += r_ab * (vol * f);
+                            }
                             ax.div_r -= vol * r2 * f;
                         }
                     }
@@ -405,13 +455,13 @@ macro_rules! continuity_body {
                 }
                 for (k, o) in out.iter_mut().enumerate() {
                     let x = row(c * CHUNK + k, o, list.as_deref_mut());
-                    if AUX {
+                    if AUX != AUX_NONE {
                         aux[k] = x;
                     }
                 }
             };
         let out = out_fluid.par_chunks_mut(CHUNK);
-        match (lists, AUX) {
+        match (lists, AUX != AUX_NONE) {
             (Some(lists), true) => out
                 .zip(lists.par_iter_mut())
                 .zip(aux.par_chunks_mut(CHUNK))
@@ -462,10 +512,11 @@ macro_rules! continuity_body {
 
 /// Continuity, eq. (3): dρ_a/dt = Σ_b m_b (v_a − v_b)·∇_a W_ab (+ diffusion) for every fluid
 /// particle and, with dynamic boundaries (`SPH_SOLID`), every boundary particle with fluid
-/// near (over fluid neighbours). Counts each fluid particle's neighbours, and with `AUX`
-/// computes the XSPH and shifting sums. Returns the number of (boundary, fluid) pairs the
+/// near (over fluid neighbours). Counts each fluid particle's neighbours, and computes the
+/// [`Aux`] sums `AUX` names (`AUX_DIV_R`: ∇·r only, for the tensile control; `AUX_ALL`: the
+/// XSPH and shifting sums too). Returns the number of (boundary, fluid) pairs the
 /// boundary particles summed over.
-pub(crate) fn continuity<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const AUX: bool>(
+pub(crate) fn continuity<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const AUX: u8>(
     inp: &PassIn<'_, K>,
     diff: D,
     out_fluid: &mut [Rates],
@@ -487,7 +538,7 @@ pub(crate) fn continuity<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const A
 /// so the same bits; only the instructions differ.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
-unsafe fn continuity_v3<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const AUX: bool>(
+unsafe fn continuity_v3<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const AUX: u8>(
     inp: &PassIn<'_, K>,
     diff: D,
     out_fluid: &mut [Rates],
@@ -500,36 +551,35 @@ unsafe fn continuity_v3<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const AU
 
 /// The body of [`momentum`], expanded twice (baseline and x86-64-v3 code).
 macro_rules! momentum_body {
-    ($inp:ident, $model:ident, $visc:ident, $lists:ident, $out:ident) => {{
-        let (inp, model, visc, lists, out) = ($inp, $model, $visc, $lists, $out);
+    ($inp:ident, $model:ident, $visc:ident, $tensile:ident, $lists:ident, $out:ident) => {{
+        let (inp, model, visc, tensile, lists, out) = ($inp, $model, $visc, $tensile, $lists, $out);
         let support2 = inp.kernel.support().powi(2);
         let (k, grid, fluid, solid) = (inp.kernel, inp.grid, inp.fluid, inp.solid);
         let solid_radius2 = inp.solid_radius2::<SPH_SOLID>();
         let r02 = model.r0 * model.r0;
         let g = Vec3::new(0.0, 0.0, -model.gravity);
         // The pair terms, shared by both ways of finding the neighbours.
-        let fluid_pair = |a: &Packed, b: &Packed, r_ab: Vec3, f: f64| -> (Vec3, f64) {
+        // `pa`: a's own pressure term (P_a/ρ_a², or what the tensile control makes of it).
+        let fluid_pair = |a: &Packed, pa: f64, b: &Packed, r_ab: Vec3, f: f64| -> (Vec3, f64) {
             let vdotr = (a.vel - b.vel).dot(&r_ab);
             let (av, pv) = visc.pair(a, b, &r_ab, r_ab.norm_squared(), vdotr, f);
-            (
-                av - r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2) * f),
-                0.5 * pv,
-            )
+            (av - r_ab * (b.mass * (pa + b.p_over_rho2) * f), 0.5 * pv)
         };
-        let solid_pair = |a: &Packed, b: &Packed, r_ab: Vec3, r2: f64, f: f64| -> (Vec3, f64) {
-            let mut pair = Vec3::zeros();
-            let mut pv = 0.0;
-            if SPH_SOLID {
-                let vdotr = (a.vel - b.vel).dot(&r_ab);
-                let (av, p) = visc.pair(a, b, &r_ab, r2, vdotr, f);
-                pair = av - r_ab * (b.mass * (a.p_over_rho2 + b.p_over_rho2) * f);
-                pv = p;
-            }
-            if REPULSE && r2 < r02 {
-                pair += model.repulsion(&r_ab, r2);
-            }
-            (pair, pv)
-        };
+        let solid_pair =
+            |a: &Packed, pa: f64, b: &Packed, r_ab: Vec3, r2: f64, f: f64| -> (Vec3, f64) {
+                let mut pair = Vec3::zeros();
+                let mut pv = 0.0;
+                if SPH_SOLID {
+                    let vdotr = (a.vel - b.vel).dot(&r_ab);
+                    let (av, p) = visc.pair(a, b, &r_ab, r2, vdotr, f);
+                    pair = av - r_ab * (b.mass * (pa + b.p_over_rho2) * f);
+                    pv = p;
+                }
+                if REPULSE && r2 < r02 {
+                    pair += model.repulsion(&r_ab, r2);
+                }
+                (pair, pv)
+            };
         let finish = |o: &mut Rates, acc: Vec3, boundary_power: f64, visc_power: f64| {
             o.acc = acc + g;
             o.boundary_power = boundary_power;
@@ -544,19 +594,21 @@ macro_rules! momentum_body {
                     for (kk, o) in out.iter_mut().enumerate() {
                         let s = c * CHUNK + kk;
                         let (ap, a) = (&fluid.pos[s], &fluid.state[s]);
+                        let pa = tensile.own(a, s);
                         let mut acc = Vec3::zeros();
                         let (mut boundary_power, mut visc_power) = (0.0, 0.0);
                         let range = l.start[kk] as usize..l.start[kk + 1] as usize;
                         for (&idx, &f) in l.index[range.clone()].iter().zip(&l.f[range]) {
                             let j = (idx & !SOLID) as usize;
                             if idx & SOLID == 0 {
-                                let (da, pv) = fluid_pair(a, &fluid.state[j], ap - fluid.pos[j], f);
+                                let (da, pv) =
+                                    fluid_pair(a, pa, &fluid.state[j], ap - fluid.pos[j], f);
                                 acc += da;
                                 visc_power += pv;
                             } else {
                                 let b = &solid.state[j];
                                 let r_ab = ap - solid.pos[j];
-                                let (pair, pv) = solid_pair(a, b, r_ab, r_ab.norm_squared(), f);
+                                let (pair, pv) = solid_pair(a, pa, b, r_ab, r_ab.norm_squared(), f);
                                 boundary_power += pair.dot(&b.vel);
                                 visc_power += pv;
                                 acc += pair;
@@ -571,6 +623,7 @@ macro_rules! momentum_body {
                 .enumerate()
                 .for_each(|(s, o)| {
                     let (ap, a) = (&fluid.pos[s], &fluid.state[s]);
+                    let pa = tensile.own(a, s);
                     let mut acc = Vec3::zeros();
                     let (mut boundary_power, mut visc_power) = (0.0, 0.0);
                     for_each_in(
@@ -582,7 +635,7 @@ macro_rules! momentum_body {
                         support2,
                         |j, r_ab, r2| {
                             let f = k.grad_factor(r2.sqrt());
-                            let (da, pv) = fluid_pair(a, &fluid.state[j], r_ab, f);
+                            let (da, pv) = fluid_pair(a, pa, &fluid.state[j], r_ab, f);
                             acc += da;
                             visc_power += pv;
                         },
@@ -601,7 +654,7 @@ macro_rules! momentum_body {
                             } else {
                                 0.0
                             };
-                            let (pair, pv) = solid_pair(a, b, r_ab, r2, f);
+                            let (pair, pv) = solid_pair(a, pa, b, r_ab, r2, f);
                             boundary_power += pair.dot(&b.vel);
                             visc_power += pv;
                             acc += pair;
@@ -613,36 +666,52 @@ macro_rules! momentum_body {
     }};
 }
 
-/// Momentum, eq. (4) with the scene's viscosity, plus gravity, for every fluid particle.
-/// With dynamic boundaries (`SPH_SOLID`) boundary neighbours enter with their own pressure
-/// and density and the wall's velocity; with `REPULSE` they repel closer than r0. The
-/// neighbours are found again (no stored lists: a list costs ~16 B a pair).
-pub(crate) fn momentum<K: Kernel, V: Viscosity, const SPH_SOLID: bool, const REPULSE: bool>(
+/// Momentum, eq. (4) with the scene's viscosity and tensile-instability control, plus
+/// gravity, for every fluid particle. With dynamic boundaries (`SPH_SOLID`) boundary
+/// neighbours enter with their own pressure and density and the wall's velocity; with
+/// `REPULSE` they repel closer than r0. Without `lists` the neighbours are found again.
+pub(crate) fn momentum<
+    K: Kernel,
+    V: Viscosity,
+    T: Tensile,
+    const SPH_SOLID: bool,
+    const REPULSE: bool,
+>(
     inp: &PassIn<'_, K>,
     model: &PairModel,
     visc: V,
+    tensile: T,
     lists: Option<&[ListChunk]>,
     out: &mut [Rates],
 ) {
     #[cfg(target_arch = "x86_64")]
     if x86_v3() {
         // SAFETY: the CPU has the features momentum_v3 is compiled for (checked above).
-        return unsafe { momentum_v3::<K, V, SPH_SOLID, REPULSE>(inp, model, visc, lists, out) };
+        return unsafe {
+            momentum_v3::<K, V, T, SPH_SOLID, REPULSE>(inp, model, visc, tensile, lists, out)
+        };
     }
-    momentum_body!(inp, model, visc, lists, out)
+    momentum_body!(inp, model, visc, tensile, lists, out)
 }
 
 /// [`momentum`] compiled for x86-64-v3 (AVX2, FMA): same operations, same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
-unsafe fn momentum_v3<K: Kernel, V: Viscosity, const SPH_SOLID: bool, const REPULSE: bool>(
+unsafe fn momentum_v3<
+    K: Kernel,
+    V: Viscosity,
+    T: Tensile,
+    const SPH_SOLID: bool,
+    const REPULSE: bool,
+>(
     inp: &PassIn<'_, K>,
     model: &PairModel,
     visc: V,
+    tensile: T,
     lists: Option<&[ListChunk]>,
     out: &mut [Rates],
 ) {
-    momentum_body!(inp, model, visc, lists, out)
+    momentum_body!(inp, model, visc, tensile, lists, out)
 }
 
 /// Packs the particles of `list` in its cell order (positions apart; velocities, densities,
