@@ -575,15 +575,7 @@ pub fn run_case(
     if steps == 0 || repeat == 0 {
         bail!("--steps {steps} --repeat {repeat}: measure at least 1 step in at least 1 block");
     }
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        threads
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .thread_name(|i| format!("runup-bench-{i}"))
-        .build()?;
+    let (pool, threads) = crate::pipeline::thread_pool(threads, "runup-bench")?;
     let sets = sets_for(case, particles)?;
     let peak_rss_reset = reset_peak_rss();
     let baseline = rss_now();

@@ -272,6 +272,20 @@ fn send<T>(
     r
 }
 
+/// A rayon pool of `threads` threads (0: all cores) named `name-N`, and its size.
+pub fn thread_pool(threads: usize, name: &'static str) -> Result<(rayon::ThreadPool, usize)> {
+    let threads = if threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        threads
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(move |i| format!("{name}-{i}"))
+        .build()?;
+    Ok((pool, threads))
+}
+
 /// Whether the run has several ranks (their exchange counters are then logged).
 fn exchange_stats_wanted(lead: &Lead) -> bool {
     lead.solver().ranks() > 1
@@ -421,15 +435,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     sinks.push(Box::new(InundationFiles::new(&out)));
     sinks.append(&mut opts.extra_sinks);
 
-    let threads = if opts.threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        opts.threads
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .thread_name(|i| format!("runup-solver-{i}"))
-        .build()?;
+    let (pool, threads) = thread_pool(opts.threads, "runup-solver")?;
 
     let (diag_tx, diag_rx) = bounded::<ToDiagnostics>(DIAG_QUEUE);
     let (rec_tx, rec_rx) = bounded::<FromDiagnostics>(RECORD_QUEUE);
@@ -622,19 +628,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                     prog.steps.store(solver.state().step, Ordering::Relaxed);
                 }
                 if exchange_stats_wanted(&solver) {
-                    let x = solver.solver().exchange_stats();
-                    tracing::info!(
-                        "rank 0: {:.2} s in exchanges; owns {} fluid and {} boundary particles; \
-                         {:.0} halo copies and {:.0} bytes sent per step; {} migrated, {} \
-                         rebalances",
-                        x.exchange_s,
-                        x.owned_fluid,
-                        x.owned_solid,
-                        x.halo_particles as f64 / x.steps.max(1) as f64,
-                        x.bytes_sent as f64 / x.steps.max(1) as f64,
-                        x.migrated,
-                        x.rebalances
-                    );
+                    tracing::info!("rank 0: {}", solver.solver().exchange_stats().summary());
                 }
                 if deferred > 0 {
                     tracing::info!("{deferred} checkpoint instants were deferred by a busy writer");

@@ -148,15 +148,7 @@ pub fn follow_run(
     comm: Box<dyn Comm>,
 ) -> Result<()> {
     let rank = comm.rank();
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        threads
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .thread_name(|i| format!("runup-solver-{i}"))
-        .build()?;
+    let (pool, _) = pipeline::thread_pool(threads, "runup-solver")?;
     pool.install(|| {
         let (mut solver, _) =
             pipeline::build_solver(&prepared.scene.solver, prepared.generated, resume, comm)
@@ -164,20 +156,11 @@ pub fn follow_run(
         solver.set_rebalance_threshold(rebalance);
         let t = std::time::Instant::now();
         follow(&mut solver);
-        let x = solver.exchange_stats();
         tracing::info!(
-            "rank {rank}: {} steps in {:.2} s, {:.2} s of it in exchanges; owns {} fluid and {} \
-             boundary particles; {:.0} halo copies and {:.0} bytes sent per step; {} migrated, {} \
-             rebalances",
-            x.steps,
+            "rank {rank}: {} steps in {:.2} s; {}",
+            solver.exchange_stats().steps,
             t.elapsed().as_secs_f64(),
-            x.exchange_s,
-            x.owned_fluid,
-            x.owned_solid,
-            x.halo_particles as f64 / x.steps.max(1) as f64,
-            x.bytes_sent as f64 / x.steps.max(1) as f64,
-            x.migrated,
-            x.rebalances
+            solver.exchange_stats().summary()
         );
         Ok(())
     })

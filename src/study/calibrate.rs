@@ -33,15 +33,7 @@ pub struct Calibration {
 /// Times `steps` steps of the prepared scene (after one warm-up step) in a pool of `threads`
 /// threads (0: all cores) and projects the wall time to `run.end_time`.
 pub fn calibrate(p: &Prepared, steps: u64, threads: usize) -> Result<Calibration> {
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        threads
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .thread_name(|i| format!("runup-calibrate-{i}"))
-        .build()?;
+    let (pool, threads) = crate::pipeline::thread_pool(threads, "runup-calibrate")?;
     let steps = steps.max(1);
     let end = p.scene.run.end_time;
     let cfg = p.scene.solver.clone();

@@ -336,6 +336,24 @@ pub struct ExchangeStats {
 /// fluid + this × boundary, so a rank is not handed the dry land behind a shoreline for free.
 pub const SOLID_WEIGHT: f64 = 0.13 / 3.7;
 
+impl ExchangeStats {
+    /// One line for the log: exchange seconds, owned particles, halo and bytes per step.
+    pub fn summary(&self) -> String {
+        let per = |x: u64| x as f64 / self.steps.max(1) as f64;
+        format!(
+            "{:.2} s in exchanges; owns {} fluid and {} boundary particles; {:.0} halo copies \
+             and {:.0} bytes sent per step; {} migrated, {} rebalances",
+            self.exchange_s,
+            self.owned_fluid,
+            self.owned_solid,
+            per(self.halo_particles),
+            per(self.bytes_sent),
+            self.migrated,
+            self.rebalances
+        )
+    }
+}
+
 /// The subdomain bookkeeping of a solver.
 pub(crate) struct Sub {
     pub comm: Box<dyn Comm>,
