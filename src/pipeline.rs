@@ -523,6 +523,18 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                 let comm = comm.unwrap_or_else(|| Box::new(SingleRank));
                 let (mut solver, (mut next_diag, mut next_frame)) =
                     build_solver(&solver_cfg, generated, resume, comm).map_err(|e| anyhow!(e))?;
+                if let Some(st) = solver.settled() {
+                    tracing::info!(
+                        "settled for {} s before t = 0 ({} steps, κ = {:.4} 1/s): fastest \
+                         particle {:.4} m/s during it, {:.4} m/s at its end; {} lost",
+                        st.time,
+                        st.steps,
+                        st.rate,
+                        st.peak_speed,
+                        st.final_speed,
+                        st.lost
+                    );
+                }
                 solver.set_rebalance_threshold(rebalance);
                 let mut solver = Lead::new(solver);
                 let ck_interval = ck_cfg.interval.unwrap_or(f64::INFINITY);

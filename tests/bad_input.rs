@@ -118,3 +118,25 @@ fn diagnostics_keys_and_gauges_off_the_dem_are_named() {
         }
     }
 }
+
+#[test]
+fn bad_settling_keys_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    for (extra, want) in [
+        ("[solver.settle]\ntime = 0.0\n", "solver.settle.time"),
+        (
+            "[solver.settle]\ntime = 1.0\nrate = -2.0\n",
+            "solver.settle.rate",
+        ),
+        ("[solver.settle]\nrate = 2.0\n", "time"),
+    ] {
+        std::fs::write(&scene, format!("{COAST}\n{extra}")).unwrap();
+        let (code, err) = runup_check(&scene);
+        assert_ne!(code, 0, "{extra}");
+        assert!(
+            err.contains(want) && err.contains("scene.toml"),
+            "{want}: {err}"
+        );
+    }
+}

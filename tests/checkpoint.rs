@@ -9,7 +9,8 @@ use std::path::Path;
 use std::process::Command;
 
 /// A tank with a piston that is still moving at the checkpoint instants (stop_time 0.15 s of
-/// a 0.2 s run), checkpoints every 0.05 s.
+/// a 0.2 s run), checkpoints every 0.05 s, after a settling run of 0.02 s (which a resumed
+/// run must not repeat).
 fn piston_scene() -> String {
     common::tank(
         [0.6, 0.05, 0.3],
@@ -18,7 +19,7 @@ fn piston_scene() -> String {
         0.2,
         "[solver.viscosity]\nalpha = 0.02\n\n[checkpoint]\ninterval = 0.05\nkeep = 10\n\n\
          [wavemaker]\nstart = [0.03, 0.05]\nend = [0.03, 0.0]\nv_max = 0.5\nf = 3.0\n\
-         stop_time = 0.15\ntop = 0.1\n",
+         stop_time = 0.15\ntop = 0.1\n\n[solver.settle]\ntime = 0.02\n",
     )
 }
 

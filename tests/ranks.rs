@@ -189,11 +189,13 @@ fn dam_break_on_2_and_3_ranks_is_bitwise_one_process() {
 }
 
 /// A 2D flume with the piston wave-maker (moving boundary particles owned wherever they
-/// are), Fourtakas density diffusion and XSPH, on 4 ranks cut along the flume.
+/// are), Fourtakas density diffusion, XSPH and a settling run (every rank settles in step),
+/// on 4 ranks cut along the flume.
 #[test]
 fn piston_flume_with_effects_on_4_ranks_is_bitwise_one_process() {
     let text = format!(
-        "{}\n[solver.density_diffusion]\nmodel = \"fourtakas\"\n[solver.xsph]\nepsilon = 0.5\n",
+        "{}\n[solver.density_diffusion]\nmodel = \"fourtakas\"\n[solver.xsph]\nepsilon = 0.5\n\
+         [solver.settle]\ntime = 0.02\n",
         common::tank(
             [2.0, 0.1, 0.3],
             [[0.0, 0.0, 0.0], [2.0, 0.1, 0.15]],

@@ -223,3 +223,43 @@ fn bad_wavemaker_keys_are_named() {
         "{e}"
     );
 }
+
+/// A settling run (`[solver.settle]`) holds the paddle at its pose at t = 0, at rest, then
+/// starts the clock, the step count and the energy ledger at zero; the first step after it
+/// moves the paddle by the law's displacement at t = dt, as in a run without settling.
+#[test]
+fn settling_holds_the_paddle_and_starts_the_clock_at_zero() {
+    let (size, water, dp) = TANK;
+    let wm =
+        "[wavemaker]\nstart = [0.05, 0.1]\nend = [0.05, 0.0]\ntop = 0.1\nv_max = 0.2\nf = 2.0\n";
+    let plain = common::scene(&common::tank(size, water, dp, 0.3, wm));
+    let m = plain.generated.wavemaker.as_ref().unwrap().motion.clone();
+    let rest = paddle(&Solver::new(&plain.scene.solver, plain.generated));
+    let settled = common::scene(&common::tank(
+        size,
+        water,
+        dp,
+        0.3,
+        &format!("{wm}[solver.settle]\ntime = 0.1\n"),
+    ));
+    let mut s = Solver::new(&settled.scene.solver, settled.generated);
+    let st = s.settled().expect("settled");
+    assert_eq!((st.time, st.rate), (0.1, 100.0));
+    assert!(st.steps > 10, "{} steps", st.steps);
+    assert!(st.final_speed < st.peak_speed, "{st:?}");
+    let state = s.state();
+    assert_eq!((state.time, state.step), (0.0, 0));
+    assert_eq!(state.energy.paddle_work, 0.0);
+    assert_eq!(state.energy.viscous_dissipation, 0.0);
+    let q = s.particles();
+    for (&(i, a), &(j, b)) in paddle(&s).iter().zip(&rest) {
+        assert_eq!((i, a), (j, b), "the paddle moved while settling");
+        assert_eq!(q.vel[i], Vec3::zeros());
+    }
+    let info = s.step(0.3);
+    let q = s.particles();
+    for &(i, b) in &rest {
+        assert!((q.pos[i].x - b.x - m.displacement(info.dt)).abs() <= 1e-14);
+        assert_eq!(q.vel[i].x, m.velocity(info.dt));
+    }
+}

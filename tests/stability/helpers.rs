@@ -15,9 +15,21 @@ pub fn tank(
     dp: f64,
     extra: &str,
 ) -> runup::scene::Prepared {
+    tank_with(dim, size, water, dp, "", extra)
+}
+
+/// As [`tank`], with more `[particles]` keys (`particles`: TOML lines).
+pub fn tank_with(
+    dim: u8,
+    size: [f64; 3],
+    water: [[f64; 3]; 2],
+    dp: f64,
+    particles: &str,
+    extra: &str,
+) -> runup::scene::Prepared {
     let text = crate::common::tank(size, water, dp, 10.0, extra).replace(
         "setup = \"tank\"",
-        &format!("setup = \"tank\"\ndimensions = {dim}"),
+        &format!("setup = \"tank\"\ndimensions = {dim}\n{particles}"),
     );
     crate::common::scene(&text)
 }

@@ -36,20 +36,43 @@ fn beach(x: f64) -> f64 {
     (x - TOE).max(0.0) / 20.0
 }
 
-/// A 2D flume 3.6 m long, d = 0.1 m, dp = d/8, the paddle at x = 0.1 m, the beach from
-/// x = 0.4 m (the shoreline at 2.4 m, the beach 0.16 m high at the end wall), run to `t_end`.
-pub fn run(model: &str, t_end: f64) -> Runup {
-    let dp = D / 8.0;
+/// How one runup is set up besides its boundary model.
+#[derive(Clone, Copy)]
+pub struct Setup {
+    /// dp = d / `per_depth`.
+    pub per_depth: f64,
+    /// Boundary spacing over dp (1: the tank's default).
+    pub boundary_over_dp: f64,
+    /// `[solver.settle] time` [s], if any.
+    pub settle: Option<f64>,
+}
+
+/// The set-up of the bounded runs: dp = d/8, boundary spacing dp, no settling.
+pub const PLAIN: Setup = Setup {
+    per_depth: 8.0,
+    boundary_over_dp: 1.0,
+    settle: None,
+};
+
+/// A 2D flume 3.6 m long, d = 0.1 m, dp = d/8 (`setup`), the paddle at x = 0.1 m, the beach
+/// from x = 0.4 m (the shoreline at 2.4 m, the beach 0.16 m high at the end wall), run to
+/// `t_end`.
+pub fn run(model: &str, t_end: f64, setup: Setup) -> Runup {
+    let dp = D / setup.per_depth;
     let lx = 3.6;
-    let mut p = helpers::tank(
+    let settle = setup
+        .settle
+        .map_or(String::new(), |t| format!("[solver.settle]\ntime = {t}\n"));
+    let mut p = helpers::tank_with(
         2,
         [lx, 0.1, 0.3],
         [[0.0, 0.0, 0.0], [lx, 0.1, D]],
         dp,
+        &format!("boundary_spacing = {}", setup.boundary_over_dp * dp),
         &format!(
             "[wavemaker]\nmotion = \"solitary\"\nstart = [0.1, 0.1]\nend = [0.1, 0.0]\n\
              height = {H}\ntop = 0.1\n[solver.viscosity]\nalpha = 0.02\n\
-             [solver.boundary]\nmodel = \"{model}\"\n"
+             [solver.boundary]\nmodel = \"{model}\"\n{settle}"
         ),
     );
     let g = &mut p.generated;
@@ -89,6 +112,7 @@ pub fn run(model: &str, t_end: f64) -> Runup {
         advance: 0.0,
         lost: 0,
     };
+    // The shoreline of the water as the run starts (after the settling run, if any).
     let shore = {
         let q = s.particles();
         helpers::fluid(q)
@@ -163,26 +187,50 @@ pub fn run(model: &str, t_end: f64) -> Runup {
 /// breaking wave, and one-particle films are under-resolved: a convergence study is open
 /// work); (2) next to the paddle a particle rises at 0.54 m/s at t ≈ 0.4 s while the paddle
 /// moves at 2 mm/s (reported as `w_paddle`, not bounded: a start-up defect of the piston's
-/// face to investigate); (3) Monaghan's repulsive-only walls do not hold this scene (the
-/// ignored test below): particles sink into the beach (17 below its surface), are thrown up
-/// at 1.73 m/s (1.75 sqrt(gd)), the density deviates by 16% and the front stalls (0.7 dp).
+/// face to investigate); (3) Monaghan's repulsive-only walls do not hold this scene as
+/// generated (17 particles below the beach, one thrown up at 1.73 m/s, the front stalled at
+/// 0.7 dp): see the two tests below.
 #[test]
 fn a_solitary_wave_runs_up_a_dry_beach_without_launching_particles() {
     for model in ["dynamic_repulsive", "dynamic"] {
-        check(model);
+        check(model, PLAIN, true);
     }
 }
 
-/// The same bounds with repulsive-only walls, which fail them today (see above).
+/// Repulsive-only walls as Monaghan spaces them, boundary particles at dp/2, and a damped
+/// settling run of 0.3 s (`[solver.settle]`, κ = 33/s) before the paddle starts: the same
+/// bounds except the front's advance. The lattice starts r0 to r0 + dp above the beach and
+/// the walls give no pressure, so without settling the water falls onto Monaghan's force and
+/// rebounds: a particle is thrown up at 1.33 m/s (1.34 sqrt(gd)) at t ≈ 0.06 s (with the
+/// tank's spacing dp also 17 below the beach, 1.73 m/s). Settled: 0.268 m/s, 0 below, none
+/// lost, density 4.6%.
 #[test]
-#[ignore = "known: repulsive-only walls let the thin runup sink into the beach (README, Stability)"]
-fn thin_runup_with_repulsive_walls() {
-    check("repulsive");
+fn settled_repulsive_walls_launch_nothing_in_the_thin_runup() {
+    check("repulsive", SETTLED_REPULSIVE, false);
 }
 
-fn check(model: &str) {
+/// Repulsive-only walls, settled and at dp/2 as above: the front does not advance beyond the
+/// settled waterline (0.0 dp; 6.1 dp at dp = d/16, where the density also reaches 6.4%).
+/// Settling lowers the water by 0.86 dp (the fluid sinks into the repulsion range, which the
+/// walls' missing pressure loads), so the wave meets a film one particle thick whose
+/// particles rest in the wells between boundary particles and never move.
+#[test]
+#[ignore = "known: repulsive-only walls stall the thin runup's front (README, Stability)"]
+fn thin_runup_with_repulsive_walls() {
+    check("repulsive", SETTLED_REPULSIVE, true);
+}
+
+/// The repulsive-only walls' best set-up: boundary spacing dp/2, settled for 0.3 s.
+const SETTLED_REPULSIVE: Setup = Setup {
+    per_depth: 8.0,
+    boundary_over_dp: 0.5,
+    settle: Some(0.3),
+};
+
+/// The bounds above (the front's advance only with `front`).
+fn check(model: &str, setup: Setup, front: bool) {
     {
-        let r = run(model, 4.5);
+        let r = run(model, 4.5, setup);
         let c = (9.81 * D).sqrt();
         assert!(r.w_max < c, "{model}: a particle rose at {} m/s", r.w_max);
         assert!(
@@ -197,7 +245,7 @@ fn check(model: &str) {
             "{model}: below the beach or lost"
         );
         assert!(
-            r.advance > 10.0,
+            !front || r.advance > 10.0,
             "{model}: the front advanced {} dp",
             r.advance
         );

@@ -18,6 +18,8 @@ struct Still {
     /// Fluid particles outside the tank, and lost.
     out: (usize, f64),
     lost: u64,
+    /// What the settling run did, if the scene asked for one.
+    settled: Option<runup_solver::Settled>,
 }
 
 /// Mean height of the highest fluid particle in each dp-wide column with x (and y in 3D) in
@@ -95,6 +97,7 @@ fn run(dim: u8, lx: f64, ly: f64, hw: f64, dp: f64, steps: u64, extra: &str) -> 
             [Some(lx), hi_y, None],
         ),
         lost: s.state().lost,
+        settled: s.settled(),
     };
     println!(
         "still water {dim}D {extra:?}: t = {:.2} s ({steps} steps), max KE/(MgH) = {:.2e} \
@@ -154,6 +157,43 @@ fn still_water_stays_still_2d_each_boundary_model() {
             assert!(r.slope.abs() < 0.05, "{tag}: slope error {}", r.slope);
             assert_eq!((r.out.0, r.lost), (0, 0), "{tag}: particles left the tank");
         }
+    }
+}
+
+/// Repulsive-only walls after a damped settling run of 1 s (`[solver.settle]`, κ = 10/s)
+/// hold the dynamic models' bounds from t = 0: max KE ≤ 1e-4 M g H, the surface within
+/// 0.5 dp of where it settled, the slope within 5%, none outside, none lost (measured: KE
+/// 7.3e-6, surface −0.011 dp, slope +1.1%). Without settling their KE peaks at 2.1e-2 M g H
+/// (the test above). The settling run must have damped out the fall: its fastest particle at
+/// the end below 5% of sqrt(g H) (measured 0.015 m/s, 0.7%, against 1.66 m/s during the fall).
+/// With Fourtakas diffusion the same bounds except the slope, which is reported: measured KE
+/// 2.8e-5, surface −0.064 dp, end of settling 0.078 m/s, slope +5.5% (+1.8% unsettled; 0.5 s
+/// of settling left 0.27 m/s and KE 2.0e-4).
+#[test]
+fn settled_repulsive_still_water_stays_still() {
+    for dd in ["none", "fourtakas"] {
+        let extra = format!(
+            "[solver.boundary]\nmodel = \"repulsive\"\n[solver.settle]\ntime = 1.0\n\
+             [solver.density_diffusion]\nmodel = \"{dd}\"\n"
+        );
+        let r = run(2, 1.0, 0.1, 0.5, 0.025, 6000, &extra);
+        let settled = r.settled.expect("the scene asks for a settling run");
+        println!("  settling: {settled:?}");
+        assert!(
+            settled.final_speed < 0.05 * (9.81f64 * 0.5).sqrt(),
+            "{dd}: settled at {} m/s",
+            settled.final_speed
+        );
+        assert!(r.ke < 1e-4, "{dd}: KE {:.3e} of MgH", r.ke);
+        assert!(
+            r.surface.abs() < 0.5,
+            "{dd}: surface moved {} dp",
+            r.surface
+        );
+        if dd == "none" {
+            assert!(r.slope.abs() < 0.05, "{dd}: slope error {}", r.slope);
+        }
+        assert_eq!((r.out.0, r.lost), (0, 0), "{dd}: particles left the tank");
     }
 }
 

@@ -49,6 +49,8 @@ pub struct SolverConfig {
     pub tensile_control: Option<TensileControlConfig>,
     /// Damping zones (`[[solver.damping]]`), applied after each step. Default: none.
     pub damping: Vec<DampingZone>,
+    /// A damped settling run before t = 0 (off unless the section is given).
+    pub settle: Option<SettleConfig>,
     /// Keep each fluid particle's neighbours (slot and kernel gradient factor, 12 bytes a
     /// pair) from the continuity pass for the momentum pass. Default true: faster; false finds
     /// the neighbours again in the momentum pass, for about 900 bytes less per fluid
@@ -83,6 +85,7 @@ impl Default for SolverConfig {
             shifting: None,
             tensile_control: None,
             damping: Vec::new(),
+            settle: None,
             neighbour_lists: true,
             density_range: [0.7, 1.3],
         }
@@ -120,6 +123,30 @@ impl Default for ViscosityConfig {
             xi: None,
             eta2: 0.01,
         }
+    }
+}
+
+/// `[solver.settle]`: before t = 0 the generated scene is stepped for `time` seconds with the
+/// wave-maker held at its starting pose and every fluid velocity divided by 1 + dt·`rate`
+/// after each step; then the clock, the step count and the energy ledger start from zero on
+/// the settled particles. This removes the start-up transient of a lattice that is not in
+/// equilibrium with its walls (the fall onto Monaghan's repulsive force, which otherwise
+/// throws particles up; the acoustic ringing of the first steps). A restart never settles
+/// again: the checkpoint holds the settled state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SettleConfig {
+    /// Simulated time of the settling run [s]: a few fall times sqrt(dp/g) and sound
+    /// crossings of the depth.
+    pub time: f64,
+    /// Damping rate κ [1/s]. Default 10/time (free motion decays by e⁻¹⁰ over the run).
+    pub rate: Option<f64>,
+}
+
+impl SettleConfig {
+    /// The damping rate in force [1/s].
+    pub fn rate(&self) -> f64 {
+        self.rate.unwrap_or(10.0 / self.time)
     }
 }
 
@@ -352,6 +379,24 @@ impl SolverConfig {
                 3.0,
                 "∇·r: 3 in the bulk (3D), 2 (2D)",
             )?;
+        }
+        if let Some(st) = &self.settle {
+            if !(st.time.is_finite() && st.time > 0.0) {
+                return Err(format!(
+                    "solver.settle.time = {}: must be a positive number of seconds (the \
+                     settling run before t = 0), or drop [solver.settle]",
+                    st.time
+                ));
+            }
+            if let Some(r) = st.rate {
+                if !(r.is_finite() && r > 0.0) {
+                    return Err(format!(
+                        "solver.settle.rate = {r}: must be a positive damping rate [1/s] \
+                         (default 10/time = {})",
+                        10.0 / st.time
+                    ));
+                }
+            }
         }
         let [lo, hi] = self.density_range;
         if !((0.0..1.0).contains(&lo) && hi > 1.0) {

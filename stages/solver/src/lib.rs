@@ -22,7 +22,7 @@ pub mod limits;
 mod shifting;
 pub mod subdomain;
 
-pub use config::{BoundaryConfig, SolverConfig, ViscosityConfig};
+pub use config::{BoundaryConfig, SettleConfig, SolverConfig, ViscosityConfig};
 pub use damping::{DampingConfig, DampingZone};
 pub use effects::{
     BoundaryModel, DensityDiffusionConfig, DiffusionModel, EffectName, Integrator, KernelChoice,
@@ -132,6 +132,13 @@ pub fn effects_in_force(cfg: &SolverConfig, dimensions: u8, has_wavemaker: bool)
             t.threshold(dimensions)
         ));
     }
+    if let Some(st) = &cfg.settle {
+        v.push(format!(
+            "settling before t = 0 ({} s, κ = {:.4} 1/s)",
+            st.time,
+            st.rate()
+        ));
+    }
     if has_wavemaker {
         v.push("wave-maker".into());
     }
@@ -156,6 +163,23 @@ pub struct Profile {
     pub interactions: f64,
     /// Everything else in a step: kicks, drift, wave-maker, escape check, dt [s].
     pub integration: f64,
+}
+
+/// What the settling run of `[solver.settle]` did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settled {
+    /// Steps taken.
+    pub steps: u64,
+    /// Its simulated duration [s].
+    pub time: f64,
+    /// The damping rate κ [1/s].
+    pub rate: f64,
+    /// Largest fluid speed during it [m/s].
+    pub peak_speed: f64,
+    /// Largest fluid speed at its end, the speed the run starts with [m/s].
+    pub final_speed: f64,
+    /// Fluid particles lost by its end (removed: out of the domain or `density_range`).
+    pub lost: u64,
 }
 
 /// What one step did.
@@ -245,6 +269,10 @@ pub struct Solver {
     /// Extra drift velocity of every slot from the last evaluation (XSPH + shifting).
     drift: Vec<Vec3>,
     wavemaker: Option<(Vec3, Motion)>,
+    /// While settling (`[solver.settle]`): the wave-maker is held at its pose at t = 0.
+    settling: bool,
+    /// What the settling run did, if the scene asked for one.
+    settled: Option<Settled>,
     piston_slots: Vec<usize>,
     piston_base: Vec<Vec3>,
     grid: CellGrid,
@@ -321,7 +349,71 @@ impl Solver {
         let (dt, limit) = s.dt_from(g.vmax2, g.amax2);
         s.state.dt = dt;
         s.state.dt_limit = limit;
+        if let Some(st) = s.cfg.settle.clone() {
+            s.settle(st.time, st.rate());
+        }
         Ok(s)
+    }
+
+    /// The damped settling run of `[solver.settle]` (collective: every rank takes the same
+    /// steps): steps to `time` with the wave-maker held and each fluid velocity divided by
+    /// 1 + dt·`rate` after each step, then starts the clock, the step count and the energy
+    /// ledger from zero. Particles lost while settling stay counted as lost.
+    fn settle(&mut self, time: f64, rate: f64) {
+        self.settling = true;
+        let speed0 = self.max_fluid_speed();
+        let mut peak = speed0;
+        while self.state.time < time {
+            let info = self.step(time);
+            let f = 1.0 / (1.0 + info.dt * rate);
+            let p = &mut self.p;
+            p.vel
+                .par_iter_mut()
+                .zip(p.kind.par_iter())
+                .for_each(|(v, k)| {
+                    if k.is_fluid() {
+                        *v *= f;
+                    }
+                });
+            peak = peak.max(self.max_fluid_speed());
+        }
+        self.settling = false;
+        self.settled = Some(Settled {
+            steps: self.state.step,
+            time,
+            rate,
+            peak_speed: peak,
+            final_speed: self.max_fluid_speed(),
+            lost: self.state.lost,
+        });
+        let e = &mut self.state.energy;
+        e.paddle_work = 0.0;
+        e.viscous_dissipation = 0.0;
+        e.damping_loss = 0.0;
+        self.state.time = 0.0;
+        self.state.step = 0;
+        self.profile = Profile::default();
+    }
+
+    /// The largest fluid speed over every rank [m/s] (collective).
+    fn max_fluid_speed(&mut self) -> f64 {
+        let p = &self.p;
+        let local = (0..p.len())
+            .filter(|&i| p.kind[i].is_fluid() && self.own[i])
+            .map(|i| p.vel[i].norm_squared())
+            .fold(0.0, f64::max);
+        self.sub
+            .gather_f64(&[local])
+            .iter()
+            .map(|v| v[0])
+            .fold(0.0, f64::max)
+            .sqrt()
+    }
+
+    /// What the settling run of `[solver.settle]` did (`None` without one, or after a
+    /// restart, whose checkpoint holds the settled state).
+    pub fn settled(&self) -> Option<Settled> {
+        self.settled
     }
 
     /// The solver's arrays in single-process slot order, before any rate is evaluated.
@@ -433,6 +525,8 @@ impl Solver {
             drift: vec![Vec3::zeros(); n],
             p,
             wavemaker: gen.wavemaker.map(|w| (w.normal, w.motion)),
+            settling: false,
+            settled: None,
             piston_slots,
             piston_base,
             grid,
@@ -819,9 +913,12 @@ impl Solver {
     /// rest positions (one pose a step, applied to each particle).
     fn move_piston(&mut self, t: f64) {
         if let Some((n, m)) = &self.wavemaker {
-            let pose = m.pose(t, *n);
+            let pose = m.pose(if self.settling { 0.0 } else { t }, *n);
             for (&i, base) in self.piston_slots.iter().zip(&self.piston_base) {
                 (self.p.pos[i], self.p.vel[i]) = pose.place(*base);
+                if self.settling {
+                    self.p.vel[i] = Vec3::zeros();
+                }
             }
         }
     }

@@ -27,7 +27,7 @@ pub struct Limits {
     /// Upper bound on every time step [s]: the acoustic CFL step at rest, the viscous step and
     /// `solver.max_dt` (the force condition can only make steps shorter).
     pub dt_max: f64,
-    /// Fewest steps `end_time` can take: end_time / dt_max.
+    /// Fewest steps `end_time` (and the settling run) can take: (end_time + settle) / dt_max.
     pub steps_min: f64,
 }
 
@@ -53,6 +53,7 @@ pub fn check_limits(
         }
         _ => d.mu / gen.rho0,
     };
+    let settle = cfg.settle.as_ref().map_or(0.0, |s| s.time);
     let mut dt_max = cfg.cfl * d.h / d.sound_speed;
     if nu > 0.0 {
         dt_max = dt_max.min(cfg.viscous_factor * d.h * d.h / nu);
@@ -65,7 +66,7 @@ pub fn check_limits(
         sound_speed: d.sound_speed,
         mach,
         dt_max,
-        steps_min: end_time / dt_max,
+        steps_min: (end_time + settle) / dt_max,
     };
     let what = if v_piston >= v_fall {
         format!("the wave-maker's peak speed {v_piston:.4} m/s")
@@ -92,11 +93,16 @@ pub fn check_limits(
     }
     if limits.steps_min > MAX_STEPS {
         return Err(format!(
-            "run.end_time = {end_time} s needs at least {:.3e} steps (> {MAX_STEPS:e}): no step \
+            "run.end_time = {end_time} s{} needs at least {:.3e} steps (> {MAX_STEPS:e}): no step \
              can be longer than {dt_max:.3e} s (solver.cfl · h / c_s = {:.3e} s, the viscous \
              condition solver.viscous_factor · h²/ν = {:.3e} s{}); raise \
              particles.fluid_spacing, shorten run.end_time or lower the viscosity \
              (solver.viscosity.alpha or mu)",
+            if settle > 0.0 {
+                format!(" (and solver.settle.time = {settle} s before it)")
+            } else {
+                String::new()
+            },
             limits.steps_min,
             cfg.cfl * d.h / d.sound_speed,
             if nu > 0.0 {
