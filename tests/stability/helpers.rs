@@ -37,19 +37,29 @@ pub fn tank_with(
 /// A 2D scene (x–z plane) of the free fluid particles `p` (spacing `dp`, no boundary), in the
 /// box `min`..`max` (x and z; y spans one spacing), still-water depth `depth`.
 pub fn free_2d(p: Particles, dp: f64, min: [f64; 2], max: [f64; 2], depth: f64) -> Generated {
+    free(
+        p,
+        dp,
+        Vec3::new(min[0], -0.5 * dp, min[1]),
+        Vec3::new(max[0], 0.5 * dp, max[1]),
+        depth,
+        2,
+    )
+}
+
+/// A scene of the free fluid particles `p` (spacing `dp`, no boundary) in `dim` dimensions, in
+/// the box `min`..`max`, still-water depth `depth`.
+pub fn free(p: Particles, dp: f64, min: Vec3, max: Vec3, depth: f64, dim: u8) -> Generated {
     Generated {
         particles: p,
-        domain: Domain {
-            min: Vec3::new(min[0], -0.5 * dp, min[1]),
-            max: Vec3::new(max[0], 0.5 * dp, max[1]),
-        },
+        domain: Domain { min, max },
         fluid_spacing: dp,
         boundary_spacing: dp,
         repulsion_radius: dp,
         rho0: 1000.0,
         water_depth: depth,
         wavemaker: None,
-        dimensions: 2,
+        dimensions: dim,
     }
 }
 

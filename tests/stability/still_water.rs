@@ -222,13 +222,13 @@ fn still_water_stays_still_3d() {
 /// stir water at rest or pull its surface apart. The same bounds as without it: max KE ≤ 1e-4
 /// M g H, the surface within 0.5 dp, the hydrostatic slope within 5%, none outside, none lost.
 /// Measured: KE 2.2e-6 M g H, surface +0.007 dp, slope +1.4%, 0 outside (without shifting
-/// 5.9e-6, +0.004 dp, +1.1%). And the 3D tank of the test above, which exercises the 3D
-/// defaults of the `sun` thresholds (scaled from 2D, not tuned), with its KE, surface and
-/// containment bounds: measured KE 9.2e-6 M g H, surface +0.040 dp. Its hydrostatic slope is
-/// not bounded here: +18.8% against −7.2% without shifting and −2.9% with Skillen's (the fit
-/// covers ~3 inner layers at dp = H/8, and the `sun` shift, sized by V = sqrt(2gH) rather than
-/// by the particles' speed, keeps rearranging them; with `anti_clumping = 0` −16.6%, with
-/// `surface_threshold = 2.75` +6.3%): an open point of the 3D defaults (README, Stability).
+/// 5.9e-6, +0.004 dp, +1.1%). And the 3D tank of the test above at dp = H/16 (4,096 fluid
+/// particles, 3,000 steps, 0.9 s), which exercises the 3D defaults of the `sun` thresholds
+/// (scaled from 2D, not tuned), with the same bounds: measured KE 1.6e-5 M g H, surface
+/// +0.073 dp, slope +1.8% (without shifting 7.6e-6, −0.004 dp, +1.8%). At the other 3D
+/// test's dp = H/8 the fit covers only 2–3 inner layers and `sun`'s slope error there is
+/// +18.8% (without shifting −7.2%): the shift, sized by V = sqrt(2gH) rather than by the
+/// particles' speed, rearranges those few layers; at H/16 it is the unshifted slope.
 #[test]
 fn still_water_stays_still_with_sun_shifting() {
     let r = run(
@@ -249,11 +249,12 @@ fn still_water_stays_still_with_sun_shifting() {
         0.3,
         0.3,
         0.3,
-        0.3 / 8.0,
+        0.3 / 16.0,
         3000,
         "[solver.shifting]\nform = \"sun\"\n",
     );
     assert!(r.ke < 1e-4, "3D: KE {:.3e} of MgH", r.ke);
     assert!(r.surface.abs() < 0.5, "3D: surface moved {} dp", r.surface);
+    assert!(r.slope.abs() < 0.05, "3D: slope error {}", r.slope);
     assert_eq!((r.out.0, r.lost), (0, 0), "3D: particles left the tank");
 }
