@@ -317,9 +317,21 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
     .map_err(|e| anyhow!("{name}: {e}"))?;
     let generated = generate(&scene, dem.as_ref()).map_err(|e| anyhow!("{name}: {e}"))?;
     let derived = runup_solver::derive(&scene.solver, &generated);
-    let (limits, warnings) =
+    let (limits, mut warnings) =
         runup_solver::limits::check_limits(&scene.solver, &generated, scene.run.end_time)
             .map_err(|e| anyhow!("{name}: {e}"))?;
+    if scene.particles.setup == runup_particles::Setup::Coast
+        && scene.solver.boundary.model == runup_solver::BoundaryModel::Repulsive
+    {
+        warnings.push(
+            "solver.boundary.model = \"repulsive\" on a DEM coast: Monaghan's repulsive-only \
+             walls give the water no pressure, so it sinks into the repulsion range and a thin \
+             runup's front stalls on a dry beach, its particles resting between boundary \
+             particles (README, Stability, case 5); use \"dynamic_repulsive\" (the default) \
+             for runup, and [solver.settle] against the start-up fall"
+                .into(),
+        );
+    }
     Ok(Prepared {
         limits,
         warnings,

@@ -101,3 +101,28 @@ fn a_density_range_that_excludes_still_water_is_refused() {
         "{err}"
     );
 }
+
+/// Repulsive-only walls on a DEM coast (the built-in default scene) are warned about, naming
+/// the key, the thin-runup failure and the fix; the default boundary model is not.
+#[test]
+fn repulsive_only_walls_on_a_coast_are_warned_about() {
+    let run = |set: &[&str]| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_runup"));
+        c.arg("check");
+        for s in set {
+            c.args(["--set", s]);
+        }
+        let out = c.output().unwrap();
+        assert!(out.status.success(), "{out:?}");
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    let out = run(&["solver.boundary.model=\"repulsive\""]);
+    println!("{out}");
+    assert!(
+        out.contains("warning: solver.boundary.model = \"repulsive\" on a DEM coast")
+            && out.contains("dynamic_repulsive")
+            && out.contains("solver.settle"),
+        "{out}"
+    );
+    assert!(!run(&[]).contains("repulsive\" on a DEM coast"));
+}
