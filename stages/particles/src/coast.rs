@@ -51,10 +51,13 @@ pub(crate) fn generate(
                 }
             }
             let mut zf = z - bs;
-            // Full-support layers only where water can reach (below the walls' top).
+            // Full-support layers only where water can reach (below the walls' top): down to
+            // where a fluid particle half a spacing above the surface (closer than it comes)
+            // still has boundary neighbours, 2h − min(dp, bs)/2 below the surface; a deeper
+            // layer would never be within 2h of the fluid.
             let reach = sea + cfg.walls.height;
             let floor = if z <= reach {
-                (lowest + 0.5 * bs).min(z - support)
+                (lowest + 0.5 * bs).min(z - (support - 0.5 * dp.min(bs)))
             } else {
                 lowest + 0.5 * bs
             };
