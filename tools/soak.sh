@@ -4,7 +4,9 @@
 # diagnostics.csv and summary.json. Exits non-zero if a bound is crossed.
 # Usage: tools/soak.sh [FACTOR] [OUT]   (defaults 10, out/soak; e.g. `tools/soak.sh 0.4` for
 # a 40 s check). Frames are off (run.frame_interval = 0) to keep the log small.
-# SOAK_REPORT_ONLY=1 re-checks the bounds on OUT's existing outputs without running.
+# SOAK_REPORT_ONLY=1 re-checks the bounds on OUT's existing outputs without running;
+# SOAK_THREADS=N runs the solver on N threads (default all cores); SOAK_SET='key=value' adds
+# one scene override (e.g. SOAK_SET='solver.density_diffusion.model="fourtakas"').
 set -euo pipefail
 cd "$(dirname "$0")/.."
 factor=${1:-10}
@@ -13,7 +15,10 @@ end=$(python3 -c "print(100.0 * float('$factor'))")
 if [ -z "${SOAK_REPORT_ONLY:-}" ]; then
   cargo build --release -q
   start=$(date +%s)
-  target/release/runup run --out "$out" --set run.end_time="$end" --set run.frame_interval=0 \
+  extra=()
+  if [ -n "${SOAK_SET:-}" ]; then extra=(--set "$SOAK_SET"); fi
+  target/release/runup run --out "$out" --threads "${SOAK_THREADS:-0}" \
+    --set run.end_time="$end" --set run.frame_interval=0 "${extra[@]}" \
     > "$out.log" 2>&1 || { tail -20 "$out.log"; exit 1; }
   echo "soak: default scene to t = $end s in $(( $(date +%s) - start )) s wall"
 fi
@@ -42,7 +47,10 @@ fluid0 = int(float(rows[0]["fluid_particles"])) + int(float(rows[0]["lost_partic
 summary = json.load(open(sys.argv[2]))
 bounds = [
     ("no NaN in any diagnostics row", not nan, "none" if not nan else "found"),
-    ("max |rho/rho0 - 1| < 0.3 (solver.density_range)", dev < 0.3, f"{dev:.4f}"),
+    # solver.density_range removes a particle at the start of the step after its density
+    # left [0.7, 1.3], so a row may show one step's overshoot (measured 0.0005); a runaway
+    # (the old bursts reached +186%) would cross 0.31 at once.
+    ("max |rho/rho0 - 1| < 0.31 (solver.density_range, + one step)", dev < 0.31, f"{dev:.4f}"),
     ("dt never below 0.2 x the first dt", dt_ratio > 0.2, f"{dt_ratio:.3f}"),
     # Spray the paddle threw up at up to vmax_paddle falls back at about that speed; a burst
     # (a particle squeezed between boundary particles) reaches thousands of m/s.
