@@ -273,6 +273,8 @@ pub struct Solver {
     settling: bool,
     /// What the settling run did, if the scene asked for one.
     settled: Option<Settled>,
+    /// The largest squared fluid or paddle speed of the last evaluation, over every rank.
+    vmax2: f64,
     piston_slots: Vec<usize>,
     piston_base: Vec<Vec3>,
     grid: CellGrid,
@@ -347,6 +349,7 @@ impl Solver {
         s.state.energy.dissipation_rate = -g.visc_power;
         s.set_neighbours(&g);
         let (dt, limit) = s.dt_from(g.vmax2, g.amax2);
+        s.vmax2 = g.vmax2;
         s.state.dt = dt;
         s.state.dt_limit = limit;
         if let Some(st) = s.cfg.settle.clone() {
@@ -361,8 +364,9 @@ impl Solver {
     /// ledger from zero. Particles lost while settling stay counted as lost.
     fn settle(&mut self, time: f64, rate: f64) {
         self.settling = true;
-        let speed0 = self.max_fluid_speed();
-        let mut peak = speed0;
+        // The paddle is at rest, so the reduced largest speed is the fluid's.
+        let mut peak = self.vmax2.sqrt();
+        let mut last = peak;
         while self.state.time < time {
             let info = self.step(time);
             let f = 1.0 / (1.0 + info.dt * rate);
@@ -375,7 +379,8 @@ impl Solver {
                         *v *= f;
                     }
                 });
-            peak = peak.max(self.max_fluid_speed());
+            peak = peak.max(self.vmax2.sqrt());
+            last = f * self.vmax2.sqrt();
         }
         self.settling = false;
         self.settled = Some(Settled {
@@ -383,7 +388,7 @@ impl Solver {
             time,
             rate,
             peak_speed: peak,
-            final_speed: self.max_fluid_speed(),
+            final_speed: last,
             lost: self.state.lost,
         });
         let e = &mut self.state.energy;
@@ -393,21 +398,6 @@ impl Solver {
         self.state.time = 0.0;
         self.state.step = 0;
         self.profile = Profile::default();
-    }
-
-    /// The largest fluid speed over every rank [m/s] (collective).
-    fn max_fluid_speed(&mut self) -> f64 {
-        let p = &self.p;
-        let local = (0..p.len())
-            .filter(|&i| p.kind[i].is_fluid() && self.own[i])
-            .map(|i| p.vel[i].norm_squared())
-            .fold(0.0, f64::max);
-        self.sub
-            .gather_f64(&[local])
-            .iter()
-            .map(|v| v[0])
-            .fold(0.0, f64::max)
-            .sqrt()
     }
 
     /// What the settling run of `[solver.settle]` did (`None` without one, or after a
@@ -527,6 +517,7 @@ impl Solver {
             wavemaker: gen.wavemaker.map(|w| (w.normal, w.motion)),
             settling: false,
             settled: None,
+            vmax2: 0.0,
             piston_slots,
             piston_base,
             grid,
@@ -763,6 +754,7 @@ impl Solver {
             self.set_neighbours(&g);
         }
         let (next, limit) = self.dt_from(g.vmax2, g.amax2);
+        self.vmax2 = g.vmax2;
         self.state.dt = next;
         self.state.dt_limit = if capped { DtLimit::Cap } else { limit };
         let pr = &mut self.profile;
