@@ -197,6 +197,21 @@ fn a_solitary_wave_runs_up_a_dry_beach_without_launching_particles() {
     }
 }
 
+/// The default walls after a damped settling run of 0.3 s (`[solver.settle]`): every bound
+/// above holds, and the particle rising next to the paddle at start-up (0.54 m/s unsettled,
+/// found (2) above) rises at most 0.2 m/s: that was the lattice settling against the
+/// piston's face and the beach, not the piston (measured 0.078 m/s; away from the paddle
+/// ≤ 0.265 m/s, density 1.3%, front +21.3 dp, runup 0.166 d).
+#[test]
+fn settling_removes_the_paddle_start_up_in_the_thin_runup() {
+    let setup = Setup {
+        settle: Some(0.3),
+        ..PLAIN
+    };
+    let r = check("dynamic_repulsive", setup, true);
+    assert!(r.w_paddle < 0.2, "next to the paddle {} m/s", r.w_paddle);
+}
+
 /// Repulsive-only walls as Monaghan spaces them, boundary particles at dp/2, and a damped
 /// settling run of 0.3 s (`[solver.settle]`, κ = 33/s) before the paddle starts: the same
 /// bounds except the front's advance. The lattice starts r0 to r0 + dp above the beach and
@@ -227,27 +242,26 @@ const SETTLED_REPULSIVE: Setup = Setup {
     settle: Some(0.3),
 };
 
-/// The bounds above (the front's advance only with `front`).
-fn check(model: &str, setup: Setup, front: bool) {
-    {
-        let r = run(model, 4.5, setup);
-        let c = (9.81 * D).sqrt();
-        assert!(r.w_max < c, "{model}: a particle rose at {} m/s", r.w_max);
-        assert!(
-            r.v_max < 2.0 * (9.81 * (D + H)).sqrt(),
-            "{model}: {} m/s",
-            r.v_max
-        );
-        assert!(r.density < 0.05, "{model}: density deviation {}", r.density);
-        assert_eq!(
-            (r.below, r.lost),
-            (0, 0),
-            "{model}: below the beach or lost"
-        );
-        assert!(
-            !front || r.advance > 10.0,
-            "{model}: the front advanced {} dp",
-            r.advance
-        );
-    }
+/// The bounds above (the front's advance only with `front`); returns the measurements.
+fn check(model: &str, setup: Setup, front: bool) -> Runup {
+    let r = run(model, 4.5, setup);
+    let c = (9.81 * D).sqrt();
+    assert!(r.w_max < c, "{model}: a particle rose at {} m/s", r.w_max);
+    assert!(
+        r.v_max < 2.0 * (9.81 * (D + H)).sqrt(),
+        "{model}: {} m/s",
+        r.v_max
+    );
+    assert!(r.density < 0.05, "{model}: density deviation {}", r.density);
+    assert_eq!(
+        (r.below, r.lost),
+        (0, 0),
+        "{model}: below the beach or lost"
+    );
+    assert!(
+        !front || r.advance > 10.0,
+        "{model}: the front advanced {} dp",
+        r.advance
+    );
+    r
 }
