@@ -186,8 +186,8 @@ pub fn run(model: &str, t_end: f64, setup: Setup) -> Runup {
 /// below Synolakis's 1.69 d for a non-breaking wave (the formula does not hold for this
 /// breaking wave, and one-particle films are under-resolved: a convergence study is open
 /// work); (2) next to the paddle a particle rises at 0.54 m/s at t ≈ 0.4 s while the paddle
-/// moves at 2 mm/s (reported as `w_paddle`, not bounded: a start-up defect of the piston's
-/// face to investigate); (3) Monaghan's repulsive-only walls do not hold this scene as
+/// moves at 2 mm/s (reported as `w_paddle`; the lattice settling, which a settling run
+/// removes: see the next test); (3) Monaghan's repulsive-only walls do not hold this scene as
 /// generated (17 particles below the beach, one thrown up at 1.73 m/s, the front stalled at
 /// 0.7 dp): see the two tests below.
 #[test]
