@@ -323,14 +323,38 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
     if scene.particles.setup == runup_particles::Setup::Coast
         && scene.solver.boundary.model == runup_solver::BoundaryModel::Repulsive
     {
-        warnings.push(
-            "solver.boundary.model = \"repulsive\" on a DEM coast: Monaghan's repulsive-only \
-             walls give the water no pressure, so it sinks into the repulsion range and a thin \
-             runup's front stalls on a dry beach, its particles resting between boundary \
-             particles (README, Stability, case 5); use \"dynamic_repulsive\" (the default) \
-             for runup, and [solver.settle] against the start-up fall"
-                .into(),
-        );
+        let pc = &scene.particles;
+        let (bs, r0) = (pc.boundary_spacing(), pc.repulsion_radius());
+        let mut missing = Vec::new();
+        if bs > 0.5 * dp * (1.0 + 1e-9) {
+            missing.push(format!(
+                "particles.boundary_spacing = {bs} (at most fluid_spacing/2 = {}, or fluid \
+                 slips between boundary particles)",
+                0.5 * dp
+            ));
+        }
+        if r0 < 1.25 * dp {
+            missing.push(format!(
+                "particles.repulsion_radius = {r0} (about 1.5 × fluid_spacing = {}, or a thin \
+                 film rests in the wells between boundary particles and the front stalls)",
+                1.5 * dp
+            ));
+        }
+        if scene.solver.settle.is_none() {
+            missing.push(
+                "no [solver.settle] (the water falls onto the repulsive force at the start and \
+                 rebounds, throwing particles up)"
+                    .to_string(),
+            );
+        }
+        if !missing.is_empty() {
+            warnings.push(format!(
+                "solver.boundary.model = \"repulsive\" on a DEM coast, with {}: Monaghan's \
+                 repulsive-only walls hold a thin runup only with all three set (README, \
+                 Stability, case 5); or use \"dynamic_repulsive\" (the default)",
+                missing.join("; ")
+            ));
+        }
     }
     Ok(Prepared {
         limits,

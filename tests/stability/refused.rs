@@ -102,8 +102,10 @@ fn a_density_range_that_excludes_still_water_is_refused() {
     );
 }
 
-/// Repulsive-only walls on a DEM coast (the built-in default scene) are warned about, naming
-/// the key, the thin-runup failure and the fix; the default boundary model is not.
+/// Repulsive-only walls on a DEM coast (the built-in default scene: fluid 32 m, boundary
+/// 25 m) are warned about, naming each of the three settings the thin runup needs and the
+/// default model; with all three set (boundary 16 m, r0 48 m, a settling run) there is no
+/// warning, nor with the default boundary model.
 #[test]
 fn repulsive_only_walls_on_a_coast_are_warned_about() {
     let run = |set: &[&str]| {
@@ -116,13 +118,29 @@ fn repulsive_only_walls_on_a_coast_are_warned_about() {
         assert!(out.status.success(), "{out:?}");
         String::from_utf8_lossy(&out.stdout).to_string()
     };
+    let warned = "repulsive\" on a DEM coast";
     let out = run(&["solver.boundary.model=\"repulsive\""]);
     println!("{out}");
     assert!(
         out.contains("warning: solver.boundary.model = \"repulsive\" on a DEM coast")
-            && out.contains("dynamic_repulsive")
-            && out.contains("solver.settle"),
+            && out.contains("particles.boundary_spacing = 25")
+            && out.contains("particles.repulsion_radius = 24")
+            && out.contains("no [solver.settle]")
+            && out.contains("dynamic_repulsive"),
         "{out}"
     );
-    assert!(!run(&[]).contains("repulsive\" on a DEM coast"));
+    let set_up = [
+        "solver.boundary.model=\"repulsive\"",
+        "particles.boundary_spacing=16.0",
+        "particles.repulsion_radius=48.0",
+        "solver.settle.time=20.0",
+    ];
+    let out = run(&set_up);
+    assert!(!out.contains(warned), "{out}");
+    let out = run(&set_up[..3]);
+    assert!(
+        out.contains(warned) && out.contains("no [solver.settle]"),
+        "{out}"
+    );
+    assert!(!run(&[]).contains(warned));
 }

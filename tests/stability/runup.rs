@@ -45,6 +45,8 @@ pub struct Setup {
     pub boundary_over_dp: f64,
     /// `[solver.settle] time` [s], if any.
     pub settle: Option<f64>,
+    /// The repulsion radius r0 over dp (`None`: the default, 0.75 max(dp, bs)).
+    pub repulsion_over_dp: Option<f64>,
 }
 
 /// The set-up of the bounded runs: dp = d/8, boundary spacing dp, no settling.
@@ -52,6 +54,7 @@ pub const PLAIN: Setup = Setup {
     per_depth: 8.0,
     boundary_over_dp: 1.0,
     settle: None,
+    repulsion_over_dp: None,
 };
 
 /// A 2D flume 3.6 m long, d = 0.1 m, dp = d/8 (`setup`), the paddle at x = 0.1 m, the beach
@@ -68,7 +71,13 @@ pub fn run(model: &str, t_end: f64, setup: Setup) -> Runup {
         [lx, 0.1, 0.3],
         [[0.0, 0.0, 0.0], [lx, 0.1, D]],
         dp,
-        &format!("boundary_spacing = {}", setup.boundary_over_dp * dp),
+        &format!(
+            "boundary_spacing = {}\n{}",
+            setup.boundary_over_dp * dp,
+            setup
+                .repulsion_over_dp
+                .map_or(String::new(), |r| format!("repulsion_radius = {}", r * dp))
+        ),
         &format!(
             "[wavemaker]\nmotion = \"solitary\"\nstart = [0.1, 0.1]\nend = [0.1, 0.0]\n\
              height = {H}\ntop = 0.1\n[solver.viscosity]\nalpha = 0.02\n\
@@ -189,7 +198,7 @@ pub fn run(model: &str, t_end: f64, setup: Setup) -> Runup {
 /// moves at 2 mm/s (reported as `w_paddle`; the lattice settling, which a settling run
 /// removes: see the next test); (3) Monaghan's repulsive-only walls do not hold this scene as
 /// generated (17 particles below the beach, one thrown up at 1.73 m/s, the front stalled at
-/// 0.7 dp): see the two tests below.
+/// 0.7 dp): `thin_runup_with_repulsive_walls` below gives the set-up that holds it.
 #[test]
 fn a_solitary_wave_runs_up_a_dry_beach_without_launching_particles() {
     for model in ["dynamic_repulsive", "dynamic"] {
@@ -212,34 +221,31 @@ fn settling_removes_the_paddle_start_up_in_the_thin_runup() {
     assert!(r.w_paddle < 0.2, "next to the paddle {} m/s", r.w_paddle);
 }
 
-/// Repulsive-only walls as Monaghan spaces them, boundary particles at dp/2, and a damped
-/// settling run of 0.3 s (`[solver.settle]`, κ = 33/s) before the paddle starts: the same
-/// bounds except the front's advance. The lattice starts r0 to r0 + dp above the beach and
-/// the walls give no pressure, so without settling the water falls onto Monaghan's force and
-/// rebounds: a particle is thrown up at 1.33 m/s (1.34 sqrt(gd)) at t ≈ 0.06 s (with the
-/// tank's spacing dp also 17 below the beach, 1.73 m/s). Settled: 0.268 m/s, 0 below, none
-/// lost, density 4.6%.
+/// Repulsive-only walls hold every bound above when set up for it (measured: rises
+/// ≤ 0.305 m/s, density 2.5%, 0 below, none lost, front +18.1 dp; the front is chaotic:
+/// with r0 typed as 0.01875 m it went +25.6 dp, at r0 = 1.75 dp +24.3 dp). Each of the three
+/// settings is needed:
+/// - boundary particles dp/2 apart (Monaghan's spacing): at dp the fluid slips between
+///   them at the beach's toe, 17 particles below the beach;
+/// - a damped settling run of 0.3 s (`[solver.settle]`, κ = 33/s) before the paddle starts:
+///   the lattice starts r0 to r0 + dp off the beach and the walls give no pressure, so without
+///   it the water falls onto Monaghan's force and rebounds, throwing a particle up at
+///   1.99 m/s (2.0 sqrt(gd)) at t ≈ 0.06 s;
+/// - a repulsion radius r0 = 1.5 dp (the default is 0.75 max(dp, bs)): with the default the
+///   film left on the beach rests in the wells between boundary particles and the front never
+///   advances (0.0 dp; 0.1–9.1 dp at r0 = 1.25 dp). At 1.5 dp a fluid particle feels about
+///   six boundary particles of a row and the wall's potential is smooth along it.
 #[test]
-fn settled_repulsive_walls_launch_nothing_in_the_thin_runup() {
-    check("repulsive", SETTLED_REPULSIVE, false);
-}
-
-/// Repulsive-only walls, settled and at dp/2 as above: the front does not advance beyond the
-/// settled waterline (0.0 dp; 6.1 dp at dp = d/16, where the density also reaches 6.4%).
-/// Settling lowers the water by 0.86 dp (the fluid sinks into the repulsion range, which the
-/// walls' missing pressure loads), so the wave meets a film one particle thick whose
-/// particles rest in the wells between boundary particles and never move.
-#[test]
-#[ignore = "known: repulsive-only walls stall the thin runup's front (README, Stability)"]
 fn thin_runup_with_repulsive_walls() {
-    check("repulsive", SETTLED_REPULSIVE, true);
+    check("repulsive", REPULSIVE_SET_UP, true);
 }
 
-/// The repulsive-only walls' best set-up: boundary spacing dp/2, settled for 0.3 s.
-const SETTLED_REPULSIVE: Setup = Setup {
+/// The repulsive-only walls' set-up for the thin runup (see above).
+const REPULSIVE_SET_UP: Setup = Setup {
     per_depth: 8.0,
     boundary_over_dp: 0.5,
     settle: Some(0.3),
+    repulsion_over_dp: Some(1.5),
 };
 
 /// The bounds above (the front's advance only with `front`); returns the measurements.
