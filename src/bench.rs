@@ -212,6 +212,27 @@ pub const CASES: &[Case] = &[
         sets: &["solver.neighbour_lists=false"],
     },
     Case {
+        name: "f32_dam_break_h13",
+        about: "dam_break_h13 with solver.pair_precision = f32 (eight pairs at a time, no lists)",
+        scene: || dam_break(1.3),
+        sets: &["solver.pair_precision=f32"],
+    },
+    Case {
+        name: "f32_dam_break_h2",
+        about: "dam_break_h2 with solver.pair_precision = f32",
+        scene: || dam_break(2.0),
+        sets: &["solver.pair_precision=f32"],
+    },
+    Case {
+        name: "f32_paper",
+        about: "paper with solver.pair_precision = f32",
+        scene: || include_str!("../configs/debroux2001.toml").to_string(),
+        sets: &[
+            "dem.path=builtin:coast_default.asc",
+            "solver.pair_precision=f32",
+        ],
+    },
+    Case {
         name: "idle_boundary_x1",
         about: "still_water in a tank 0.6 m tall: the walls above the water are idle boundary",
         scene: still_water,

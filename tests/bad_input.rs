@@ -140,3 +140,34 @@ fn bad_settling_keys_are_named() {
         );
     }
 }
+
+/// `pair_precision = "f32"` with an effect whose sums run only in the f64 passes is refused,
+/// naming both keys and the way out; a misspelt precision names the key.
+#[test]
+fn f32_pairs_with_f64_only_effects_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    for (extra, want) in [
+        (
+            "[solver]\npair_precision = \"f32\"\n[solver.xsph]\nepsilon = 0.5\n",
+            "[solver.xsph]",
+        ),
+        (
+            "[solver]\npair_precision = \"f32\"\n[solver.shifting]\n",
+            "[solver.shifting]",
+        ),
+        (
+            "[solver]\npair_precision = \"f32\"\n[solver.tensile_control]\n",
+            "[solver.tensile_control]",
+        ),
+        ("[solver]\npair_precision = \"f16\"\n", "pair_precision"),
+    ] {
+        std::fs::write(&scene, format!("{COAST}\n{extra}")).unwrap();
+        let (code, err) = runup_check(&scene);
+        assert_ne!(code, 0, "{extra}");
+        assert!(
+            err.contains(want) && err.contains("pair_precision") && err.contains("scene.toml"),
+            "{want}: {err}"
+        );
+    }
+}

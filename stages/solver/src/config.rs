@@ -2,7 +2,7 @@
 
 use crate::damping::DampingZone;
 use crate::effects::{
-    BoundaryModel, DensityDiffusionConfig, DiffusionModel, Integrator, KernelChoice,
+    BoundaryModel, DensityDiffusionConfig, DiffusionModel, Integrator, KernelChoice, PairPrecision,
     ShiftingConfig, ShiftingForm, TensileControlConfig, ViscosityModel, XsphConfig,
 };
 use serde::{Deserialize, Serialize};
@@ -56,6 +56,10 @@ pub struct SolverConfig {
     /// the neighbours again in the momentum pass, for about 900 bytes less per fluid
     /// particle (see README, Performance).
     pub neighbour_lists: bool,
+    /// The arithmetic of the pair passes: `f64` (default) or `f32` (eight pairs at a time,
+    /// positions and the particle state still f64; no neighbour lists are kept). `f32` does
+    /// not take XSPH, shifting or the tensile control.
+    pub pair_precision: PairPrecision,
     /// [min, max] of ρ/ρ0 a fluid particle may take: one outside it is removed and counted
     /// as lost, as DualSPHysics excludes particles outside [RhopOutMin, RhopOutMax]
     /// (700–1300 kg/m³ for water). Default [0.7, 1.3]: c_s = 10 V keeps the density within
@@ -87,6 +91,7 @@ impl Default for SolverConfig {
             damping: Vec::new(),
             settle: None,
             neighbour_lists: true,
+            pair_precision: PairPrecision::F64,
             density_range: [0.7, 1.3],
         }
     }
@@ -270,6 +275,20 @@ impl SolverConfig {
                  typically 0.01–0.1)"
                     .into(),
             );
+        }
+        if self.pair_precision == PairPrecision::F32 {
+            for (key, on) in [
+                ("[solver.xsph]", self.xsph.is_some()),
+                ("[solver.shifting]", self.shifting.is_some()),
+                ("[solver.tensile_control]", self.tensile_control.is_some()),
+            ] {
+                if on {
+                    return Err(format!(
+                        "solver.pair_precision = \"f32\" does not take {key} (its sums run in \
+                         the f64 passes only): set pair_precision = \"f64\" or drop {key}"
+                    ));
+                }
+            }
         }
         let dd = &self.density_diffusion;
         if let Some(d) = dd.delta {

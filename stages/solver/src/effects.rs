@@ -17,6 +17,28 @@ pub enum KernelChoice {
     WendlandC2,
 }
 
+/// `solver.pair_precision`: the arithmetic of the pair passes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PairPrecision {
+    /// f64 throughout (default).
+    #[default]
+    F64,
+    /// f32 pair arithmetic, eight pairs at a time, with f64 positions and state: faster, at
+    /// about seven significant digits per pair term (see README, Performance).
+    F32,
+}
+
+impl PairPrecision {
+    /// The name in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::F64 => "f64",
+            Self::F32 => "f32",
+        }
+    }
+}
+
 /// `solver.viscosity.model`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

@@ -364,7 +364,7 @@ impl<K: Kernel> PassIn<'_, K> {
 /// fused multiply–add is introduced: Rust never contracts a·b + c), so results are bitwise
 /// identical whichever runs.
 #[cfg(target_arch = "x86_64")]
-fn x86_v3() -> bool {
+pub(crate) fn x86_v3() -> bool {
     use std::sync::OnceLock;
     static V3: OnceLock<bool> = OnceLock::new();
     *V3.get_or_init(|| {

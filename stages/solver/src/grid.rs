@@ -204,6 +204,18 @@ impl CellGrid {
     /// `i` (rows along x), in a fixed order.
     #[inline(always)]
     pub fn for_each_range(&self, list: &CellList, i: [usize; 3], mut f: impl FnMut(usize, usize)) {
+        self.for_each_row(list, i, |lo, hi, _, _| f(lo, hi));
+    }
+
+    /// As [`CellGrid::for_each_range`], also passing each row's cell y and z coordinates:
+    /// `f(lo, hi, y, z)`.
+    #[inline(always)]
+    pub fn for_each_row(
+        &self,
+        list: &CellList,
+        i: [usize; 3],
+        mut f: impl FnMut(usize, usize, usize, usize),
+    ) {
         let r = self.reach;
         let x0 = i[0].saturating_sub(r);
         let x1 = (i[0] + r).min(self.dims[0] - 1);
@@ -212,10 +224,21 @@ impl CellGrid {
                 let a = list.start[self.index([x0, y, z])] as usize;
                 let b = list.start[self.index([x1, y, z]) + 1] as usize;
                 if b > a {
-                    f(a, b);
+                    f(a, b, y, z);
                 }
             }
         }
+    }
+
+    /// The grid's lower corner.
+    pub fn origin(&self) -> Vec3 {
+        self.origin
+    }
+
+    /// The side of a cell along each axis (at least the requested cell size; stretched so
+    /// the grid spans its box exactly).
+    pub fn cell_size(&self) -> [f64; 3] {
+        self.inv_cell.map(|c| 1.0 / c)
     }
 
     /// Fills `w` with the ranges of `list` around cell coordinates `i` (as

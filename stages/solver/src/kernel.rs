@@ -42,6 +42,11 @@ impl CubicSpline {
         }
     }
 
+    /// 1/h and the normalisation σ.
+    pub(crate) fn params(&self) -> (f64, f64) {
+        (self.inv_h, self.sigma)
+    }
+
     /// Smoothing length h.
     pub fn h(&self) -> f64 {
         self.h
@@ -118,6 +123,13 @@ impl WendlandC2 {
             inv_h: 1.0 / h,
             sigma,
         }
+    }
+}
+
+impl WendlandC2 {
+    /// 1/h and the normalisation σ.
+    pub(crate) fn params(&self) -> (f64, f64) {
+        (self.inv_h, self.sigma)
     }
 }
 

@@ -18,6 +18,7 @@ mod eos;
 mod forces;
 mod grid;
 mod kernel;
+mod lanes;
 pub mod limits;
 mod shifting;
 pub mod subdomain;
@@ -26,7 +27,7 @@ pub use config::{BoundaryConfig, SettleConfig, SolverConfig, ViscosityConfig};
 pub use damping::{DampingConfig, DampingZone};
 pub use effects::{
     BoundaryModel, DensityDiffusionConfig, DiffusionModel, EffectName, Integrator, KernelChoice,
-    ShiftingConfig, ShiftingForm, TensileControlConfig, ViscosityModel, XsphConfig,
+    PairPrecision, ShiftingConfig, ShiftingForm, TensileControlConfig, ViscosityModel, XsphConfig,
 };
 pub use eos::Tait;
 pub use grid::CellGrid;
@@ -38,6 +39,7 @@ use forces::{
     NoTensile, PackedSet, PairModel, PassIn, Rates, Tensile, Tic, Viscosity, AUX_ALL, AUX_CLUMP,
     AUX_DIV_R, AUX_NONE, CHUNK,
 };
+use lanes::LaneSet;
 use rayon::prelude::*;
 use runup_particles::{Domain, Generated, Motion};
 use runup_state::{DtLimit, EnergyLedger, Kind, Particles, Snapshot, Vec3};
@@ -131,6 +133,9 @@ pub fn effects_in_force(cfg: &SolverConfig, dimensions: u8, has_wavemaker: bool)
             "tensile control (∇·r ≥ {})",
             t.threshold(dimensions)
         ));
+    }
+    if cfg.pair_precision == PairPrecision::F32 {
+        v.push("pair arithmetic in f32".into());
     }
     if let Some(st) = &cfg.settle {
         v.push(format!(
@@ -287,6 +292,8 @@ pub struct Solver {
     drho_solid: Vec<f64>,
     /// Neighbour lists by chunks of fluid particles (`solver.neighbour_lists`).
     lists: Vec<ListChunk>,
+    /// The packed fluid and boundary particles in f32 lanes (`pair_precision = "f32"`).
+    lanes: Option<Box<(LaneSet, LaneSet)>>,
     /// State at the start of a step (symplectic and predictor–corrector).
     saved: Option<Particles>,
     state: IntegratorState,
@@ -528,6 +535,7 @@ impl Solver {
             aux: Vec::new(),
             drho_solid: Vec::new(),
             lists: Vec::new(),
+            lanes: (cfg.pair_precision == PairPrecision::F32).then(Box::default),
             saved: None,
             state: IntegratorState {
                 time: 0.0,
@@ -1020,6 +1028,101 @@ impl Solver {
             move |r| eos.pressure(r),
             &mut self.packed_solid,
         );
+        if let Some(l) = self.lanes.as_deref_mut() {
+            l.0.pack(&self.grid, &self.packed_fluid, eos.rho0);
+            l.1.pack(&self.grid, &self.packed_solid, eos.rho0);
+        }
+    }
+
+    /// The continuity pass on f32 lanes with the scene's kernel, diffusion and boundary
+    /// model.
+    fn continuity_lanes(&mut self) -> u64 {
+        let Some(l) = self.lanes.as_deref() else {
+            unreachable!("lane passes without lanes")
+        };
+        let rho0 = self.eos.rho0;
+        macro_rules! go {
+            ($k:expr) => {{
+                let inp = lanes::LaneIn {
+                    kernel: $k,
+                    grid: &self.grid,
+                    fluid64: &self.packed_fluid,
+                    solid64: &self.packed_solid,
+                    fluid: &l.0,
+                    solid: &l.1,
+                    rho0,
+                    r02: self.model.r0 * self.model.r0,
+                };
+                let (rates, solid) = (&mut self.rates, &mut self.drho_solid);
+                let sph = self.cfg.boundary.model != BoundaryModel::Repulsive;
+                macro_rules! pass {
+                    ($d:expr) => {
+                        if sph {
+                            lanes::continuity::<_, _, true>(&inp, $d, rates, solid)
+                        } else {
+                            lanes::continuity::<_, _, false>(&inp, $d, rates, solid)
+                        }
+                    };
+                }
+                match self.diffusion {
+                    DiffusionImpl::None => pass!(lanes::NoDiff8),
+                    DiffusionImpl::Molteni(d) => pass!(lanes::Delta8::molteni(&d, rho0)),
+                    DiffusionImpl::Fourtakas(d) => pass!(lanes::Delta8::fourtakas(&d, rho0)),
+                }
+            }};
+        }
+        match self.kernel {
+            KernelImpl::Cubic(k) => go!(lanes::Cubic8::of(&k)),
+            KernelImpl::Wendland(k) => go!(lanes::Wendland8::of(&k)),
+        }
+    }
+
+    /// The momentum pass on f32 lanes with the scene's kernel, viscosity and boundary model.
+    fn momentum_lanes(&mut self) {
+        let Some(l) = self.lanes.as_deref() else {
+            unreachable!("lane passes without lanes")
+        };
+        let model = self.model;
+        let model = &model;
+        macro_rules! go {
+            ($k:expr) => {{
+                let inp = lanes::LaneIn {
+                    kernel: $k,
+                    grid: &self.grid,
+                    fluid64: &self.packed_fluid,
+                    solid64: &self.packed_solid,
+                    fluid: &l.0,
+                    solid: &l.1,
+                    rho0: self.eos.rho0,
+                    r02: self.model.r0 * self.model.r0,
+                };
+                let out = &mut self.rates[..];
+                macro_rules! pass {
+                    ($v:expr) => {
+                        match self.cfg.boundary.model {
+                            BoundaryModel::DynamicRepulsive => {
+                                lanes::momentum::<_, _, true, true>(&inp, model, $v, out)
+                            }
+                            BoundaryModel::Dynamic => {
+                                lanes::momentum::<_, _, true, false>(&inp, model, $v, out)
+                            }
+                            BoundaryModel::Repulsive => {
+                                lanes::momentum::<_, _, false, true>(&inp, model, $v, out)
+                            }
+                        }
+                    };
+                }
+                match self.viscosity {
+                    ViscosityImpl::Cleary(v) => pass!(lanes::Cleary8::of(&v)),
+                    ViscosityImpl::Artificial(v) => pass!(lanes::Artificial8::of(&v)),
+                    ViscosityImpl::Laminar(v) => pass!(lanes::Laminar8::of(&v)),
+                }
+            }};
+        }
+        match self.kernel {
+            KernelImpl::Cubic(k) => go!(lanes::Cubic8::of(&k)),
+            KernelImpl::Wendland(k) => go!(lanes::Wendland8::of(&k)),
+        }
     }
 
     /// The continuity pass with the scene's kernel, diffusion and boundary model.
@@ -1158,11 +1261,16 @@ impl Solver {
             self.aux.resize(nf, Aux::default());
         }
         self.drho_solid.resize(self.packed_solid.len(), 0.0);
-        if self.cfg.neighbour_lists {
+        let lanes = self.lanes.is_some();
+        if self.cfg.neighbour_lists && !lanes {
             self.lists
                 .resize_with(nf.div_ceil(CHUNK), ListChunk::default);
         }
-        let solid_pairs = self.continuity();
+        let solid_pairs = if lanes {
+            self.continuity_lanes()
+        } else {
+            self.continuity()
+        };
         // New density (and pressure) and predicted velocity into the packed state. Boundary
         // density never falls below ρ0 (no suction holding fluid to walls).
         let acc = &self.acc;
@@ -1191,7 +1299,13 @@ impl Solver {
                 });
         }
         self.refresh_halo();
-        self.momentum();
+        if let Some(l) = self.lanes.as_deref_mut() {
+            l.0.refresh(&self.packed_fluid, rho0);
+            l.1.refresh(&self.packed_solid, rho0);
+            self.momentum_lanes();
+        } else {
+            self.momentum();
+        }
         self.profile.interactions += t1.elapsed().as_secs_f64();
         let mut pairs = 0u64;
         let mut owned = 0u64;

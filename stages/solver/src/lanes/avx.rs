@@ -1,0 +1,134 @@
+//! The lane passes on AVX2 registers (x86-64-v3, picked at run time). The same operations in
+//! the same order as [`super::portable`], so the same bits: no fused multiply–add, IEEE
+//! division and square root, `maxps`/`cmpltps` semantics written out there.
+
+use super::*;
+use std::arch::x86_64::*;
+
+/// Eight f32 lanes.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct F8(__m256);
+
+/// Eight lane masks (all bits set: true), as a float register.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct M8(__m256);
+
+// SAFETY (every `unsafe` block below): these run only inside the `#[target_feature]`
+// functions at the end of this file, which run only where `x86_v3()` found AVX2.
+
+macro_rules! binop {
+    ($tr:ident, $f:ident, $intr:ident) => {
+        impl std::ops::$tr for F8 {
+            type Output = F8;
+            #[inline(always)]
+            fn $f(self, o: F8) -> F8 {
+                F8(unsafe { $intr(self.0, o.0) })
+            }
+        }
+    };
+}
+binop!(Add, add, _mm256_add_ps);
+binop!(Sub, sub, _mm256_sub_ps);
+binop!(Mul, mul, _mm256_mul_ps);
+binop!(Div, div, _mm256_div_ps);
+
+impl F8 {
+    #[inline(always)]
+    fn splat(x: f32) -> F8 {
+        F8(unsafe { _mm256_set1_ps(x) })
+    }
+    #[inline(always)]
+    fn zero() -> F8 {
+        F8(unsafe { _mm256_setzero_ps() })
+    }
+    /// Eight consecutive values from `v[j..]`.
+    ///
+    /// # Safety
+    /// `j + L <= v.len()`.
+    #[inline(always)]
+    unsafe fn load(v: &[f32], j: usize) -> F8 {
+        debug_assert!(j + L <= v.len());
+        F8(unsafe { _mm256_loadu_ps(v.as_ptr().add(j)) })
+    }
+    #[inline(always)]
+    fn sqrt(self) -> F8 {
+        F8(unsafe { _mm256_sqrt_ps(self.0) })
+    }
+    /// `self` where `self > o`, else `o` (`maxps`).
+    #[inline(always)]
+    fn max(self, o: F8) -> F8 {
+        F8(unsafe { _mm256_max_ps(self.0, o.0) })
+    }
+    #[inline(always)]
+    fn lt(self, o: F8) -> M8 {
+        M8(unsafe { _mm256_cmp_ps::<_CMP_LT_OQ>(self.0, o.0) })
+    }
+    /// The lanes' sum in f64, in lane order.
+    #[inline(always)]
+    fn sum(self) -> f64 {
+        let mut a = [0f32; L];
+        unsafe { _mm256_storeu_ps(a.as_mut_ptr(), self.0) };
+        a.iter().fold(0.0, |s, &x| s + f64::from(x))
+    }
+}
+
+impl M8 {
+    /// Lanes k < n.
+    #[inline(always)]
+    fn first(n: i32) -> M8 {
+        unsafe {
+            let k = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+            M8(_mm256_castsi256_ps(_mm256_cmpgt_epi32(
+                _mm256_set1_epi32(n),
+                k,
+            )))
+        }
+    }
+    #[inline(always)]
+    fn and(self, o: M8) -> M8 {
+        M8(unsafe { _mm256_and_ps(self.0, o.0) })
+    }
+    #[inline(always)]
+    fn any(self) -> bool {
+        unsafe { _mm256_movemask_ps(self.0) != 0 }
+    }
+    #[inline(always)]
+    fn count(self) -> u32 {
+        unsafe { _mm256_movemask_ps(self.0).count_ones() }
+    }
+    /// `a` where set, `b` elsewhere.
+    #[inline(always)]
+    fn select(self, a: F8, b: F8) -> F8 {
+        F8(unsafe { _mm256_blendv_ps(b.0, a.0, self.0) })
+    }
+}
+
+include!("passes.rs");
+
+/// The continuity pass (see [`super::continuity`]).
+///
+/// # Safety
+/// The CPU has AVX2 and FMA.
+#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
+pub(crate) unsafe fn continuity<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
+    inp: &LaneIn<'_, K>,
+    diff: D,
+    out_fluid: &mut [Rates],
+    out_solid: &mut [f64],
+) -> u64 {
+    continuity_body!(inp, diff, out_fluid, out_solid)
+}
+
+/// The momentum pass (see [`super::momentum`]).
+///
+/// # Safety
+/// The CPU has AVX2 and FMA.
+#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
+pub(crate) unsafe fn momentum<K: Grad8, V: Visc8, const SPH_SOLID: bool, const REPULSE: bool>(
+    inp: &LaneIn<'_, K>,
+    model: &PairModel,
+    visc: V,
+    out: &mut [Rates],
+) {
+    momentum_body!(inp, model, visc, out)
+}

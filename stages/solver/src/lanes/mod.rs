@@ -1,0 +1,388 @@
+//! The pair passes in f32, eight candidates at a time (`solver.pair_precision = "f32"`).
+//!
+//! Positions stay f64 in the particle state. The passes read a copy of each kind's packed
+//! particles in f32, structure of arrays ([`LaneSet`]): a position as its cell's x
+//! coordinate and its offset from its cell's corner, so a pair's separation
+//! r_ab = (cell_a − cell_b)·side + (offset_a − offset_b) keeps about seven significant digits
+//! of r whatever the size of the domain (offsets are smaller than a cell); the density as
+//! ρ − ρ0 too, so density differences keep theirs. A fluid particle scans each row of its
+//! window (one contiguous range of cells along x) eight slots at a time: separations, r², the
+//! support test, the kernel, the velocity and pressure terms are computed for eight
+//! candidates at once; candidates outside the support (or past the row, or the particle
+//! itself) contribute an exact zero, and a block with no candidate inside stops at the test.
+//! Each sum is kept in eight lanes and added in f64 in lane order at the end, so a particle's
+//! result depends only on its rows' contents: the same for any thread count.
+//!
+//! The arithmetic is written once (`passes.rs`) and compiled twice: with AVX2 intrinsics
+//! ([`avx`], picked at run time on x86-64-v3) and with plain arrays ([`portable`], any CPU,
+//! or `RUNUP_BASELINE_CPU=1`). Both do the same IEEE operations (add, subtract, multiply,
+//! divide, square root, compare; no fused multiply–add, no approximate reciprocal) in the
+//! same order, so they give the same bits.
+//!
+//! No neighbour lists are kept: the momentum pass scans again, so this path holds no
+//! per-pair memory. Supported: both kernels, every density diffusion, viscosity and boundary
+//! model; XSPH, shifting and the tensile control need the f64 passes (refused by
+//! [`crate::SolverConfig::validate`]).
+
+use crate::forces::Rates;
+use crate::forces::{Artificial, Cleary, Fourtakas, Laminar, Molteni, PackedSet, PairModel};
+use crate::grid::{CellGrid, CellList};
+use crate::kernel::{CubicSpline, WendlandC2};
+use rayon::prelude::*;
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx;
+pub(crate) mod portable;
+
+/// Lanes per block.
+pub(crate) const L: usize = 8;
+
+/// One kind's packed particles in f32 lanes (structure of arrays, padded by [`L`]).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct LaneSet {
+    n: usize,
+    /// The cell's x coordinate.
+    cx: Vec<f32>,
+    /// Offset from the cell's corner [m].
+    ox: Vec<f32>,
+    oy: Vec<f32>,
+    oz: Vec<f32>,
+    vx: Vec<f32>,
+    vy: Vec<f32>,
+    vz: Vec<f32>,
+    /// ρ − ρ0.
+    dr: Vec<f32>,
+    /// P/ρ².
+    pr: Vec<f32>,
+    m: Vec<f32>,
+    /// 1/ρ.
+    inv_rho: Vec<f32>,
+}
+
+impl LaneSet {
+    /// Copies `set` (in cell order on `grid`): positions, masses and the state.
+    pub fn pack(&mut self, grid: &CellGrid, set: &PackedSet, rho0: f64) {
+        let n = set.len();
+        assert!(
+            n < i32::MAX as usize - L,
+            "too many particles for 32-bit lane slots"
+        );
+        self.n = n;
+        for v in [
+            &mut self.cx,
+            &mut self.ox,
+            &mut self.oy,
+            &mut self.oz,
+            &mut self.m,
+        ] {
+            v.clear();
+            v.resize(n + L, 0.0);
+        }
+        let (origin, side) = (grid.origin(), grid.cell_size());
+        self.cx[..n]
+            .par_iter_mut()
+            .zip(self.ox[..n].par_iter_mut())
+            .zip(self.oy[..n].par_iter_mut())
+            .zip(self.oz[..n].par_iter_mut())
+            .zip(set.pos.par_iter())
+            .for_each(|((((cx, ox), oy), oz), p)| {
+                let c = grid.coords(p);
+                let off = |k: usize| (p[k] - origin[k] - c[k] as f64 * side[k]) as f32;
+                *cx = c[0] as f32;
+                (*ox, *oy, *oz) = (off(0), off(1), off(2));
+            });
+        self.m[..n]
+            .par_iter_mut()
+            .zip(set.state.par_iter())
+            .for_each(|(m, s)| *m = s.mass as f32);
+        self.refresh(set, rho0);
+    }
+
+    /// Copies the velocities, densities and P/ρ² of `set` again (after they changed).
+    pub fn refresh(&mut self, set: &PackedSet, rho0: f64) {
+        let n = set.len();
+        for v in [
+            &mut self.vx,
+            &mut self.vy,
+            &mut self.vz,
+            &mut self.dr,
+            &mut self.pr,
+        ] {
+            v.resize(n + L, 0.0);
+        }
+        self.inv_rho.resize(n + L, 1.0);
+        self.vx[..n]
+            .par_iter_mut()
+            .zip(self.vy[..n].par_iter_mut())
+            .zip(self.vz[..n].par_iter_mut())
+            .zip(self.dr[..n].par_iter_mut())
+            .zip(self.pr[..n].par_iter_mut())
+            .zip(self.inv_rho[..n].par_iter_mut())
+            .zip(set.state.par_iter())
+            .for_each(|((((((vx, vy), vz), dr), pr), ir), s)| {
+                (*vx, *vy, *vz) = (s.vel.x as f32, s.vel.y as f32, s.vel.z as f32);
+                *dr = (s.rho - rho0) as f32;
+                *pr = s.p_over_rho2 as f32;
+                *ir = (1.0 / s.rho) as f32;
+            });
+    }
+
+    /// Panics unless every array holds the particles and [`L`] lanes of padding: what makes
+    /// an eight-lane load from any slot below the particle count in bounds.
+    fn check(&self) {
+        let n = self.n + L;
+        for v in [
+            &self.cx,
+            &self.ox,
+            &self.oy,
+            &self.oz,
+            &self.vx,
+            &self.vy,
+            &self.vz,
+            &self.dr,
+            &self.pr,
+            &self.m,
+            &self.inv_rho,
+        ] {
+            assert_eq!(v.len(), n, "lane arrays out of step with the packed set");
+        }
+    }
+}
+
+/// The most rows a window has (reach ≤ 3).
+const MAX_ROWS: usize = 49;
+
+/// One cell's rows of one list: (lo, hi, r_y and r_z of the particle's cell corner relative
+/// to the row's), cached for the particles of a cell, which follow each other.
+#[derive(Clone, Copy)]
+struct Rows {
+    cell: usize,
+    n: usize,
+    rows: [(u32, u32, f32, f32); MAX_ROWS],
+}
+
+impl Default for Rows {
+    fn default() -> Self {
+        Self {
+            cell: usize::MAX,
+            n: 0,
+            rows: [(0, 0, 0.0, 0.0); MAX_ROWS],
+        }
+    }
+}
+
+impl Rows {
+    #[inline(always)]
+    fn fill(&mut self, grid: &CellGrid, list: &CellList, c: [usize; 3], side: [f64; 3]) {
+        let cell = grid.index(c);
+        if cell == self.cell {
+            return;
+        }
+        self.cell = cell;
+        let mut n = 0;
+        let rows = &mut self.rows;
+        grid.for_each_row(list, c, |lo, hi, y, z| {
+            let dy = ((c[1] as f64 - y as f64) * side[1]) as f32;
+            let dz = ((c[2] as f64 - z as f64) * side[2]) as f32;
+            rows[n] = (lo as u32, hi as u32, dy, dz);
+            n += 1;
+        });
+        self.n = n;
+    }
+
+    #[inline(always)]
+    fn rows(&self) -> &[(u32, u32, f32, f32)] {
+        &self.rows[..self.n]
+    }
+}
+
+/// The cubic spline's constants in f32.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Cubic8 {
+    h: f32,
+    inv_h: f32,
+    /// σ/h².
+    s: f32,
+    support2: f32,
+}
+
+impl Cubic8 {
+    pub fn of(k: &CubicSpline) -> Self {
+        let (inv_h, sigma) = k.params();
+        Self {
+            h: (1.0 / inv_h) as f32,
+            inv_h: inv_h as f32,
+            s: (sigma * inv_h * inv_h) as f32,
+            support2: (4.0 / (inv_h * inv_h)) as f32,
+        }
+    }
+}
+
+/// Wendland C2's constants in f32 (F = −5σ(1 − q/2)³/h²).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Wendland8 {
+    inv_h: f32,
+    /// −5σ/h².
+    s: f32,
+    support2: f32,
+}
+
+impl Wendland8 {
+    pub fn of(k: &WendlandC2) -> Self {
+        let (inv_h, sigma) = k.params();
+        Self {
+            inv_h: inv_h as f32,
+            s: (-5.0 * sigma * inv_h * inv_h) as f32,
+            support2: (4.0 / (inv_h * inv_h)) as f32,
+        }
+    }
+}
+
+/// No density diffusion.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NoDiff8;
+
+/// Molteni & Colagrossi's term, and Fourtakas' with `hydro` ≠ 0, in f32.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Delta8 {
+    coef: f32,
+    eta2: f32,
+    hydro: f32,
+    rho0: f32,
+}
+
+impl Delta8 {
+    pub fn molteni(d: &Molteni, rho0: f64) -> Self {
+        Self {
+            coef: d.coef as f32,
+            eta2: d.eta2 as f32,
+            hydro: 0.0,
+            rho0: rho0 as f32,
+        }
+    }
+    pub fn fourtakas(d: &Fourtakas, rho0: f64) -> Self {
+        Self {
+            coef: d.coef as f32,
+            eta2: d.eta2 as f32,
+            hydro: d.hydro as f32,
+            rho0: rho0 as f32,
+        }
+    }
+}
+
+/// Cleary's term in f32.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Cleary8 {
+    k: f32,
+    eta2: f32,
+}
+
+impl Cleary8 {
+    pub fn of(v: &Cleary) -> Self {
+        Self {
+            k: v.k as f32,
+            eta2: v.eta2 as f32,
+        }
+    }
+}
+
+/// Monaghan's artificial viscosity in f32 (approaching pairs).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Artificial8 {
+    ach: f32,
+    eta2: f32,
+}
+
+impl Artificial8 {
+    pub fn of(v: &Artificial) -> Self {
+        Self {
+            ach: v.ach as f32,
+            eta2: v.eta2 as f32,
+        }
+    }
+}
+
+/// Laminar viscosity in f32.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Laminar8 {
+    four_nu: f32,
+    eta2: f32,
+}
+
+impl Laminar8 {
+    pub fn of(v: &Laminar) -> Self {
+        Self {
+            four_nu: v.four_nu as f32,
+            eta2: v.eta2 as f32,
+        }
+    }
+}
+
+/// Inputs of both lane passes.
+pub(crate) struct LaneIn<'a, K> {
+    pub kernel: K,
+    pub grid: &'a CellGrid,
+    /// The packed f64 sets (their positions give a particle's cell).
+    pub fluid64: &'a PackedSet,
+    pub solid64: &'a PackedSet,
+    pub fluid: &'a LaneSet,
+    pub solid: &'a LaneSet,
+    pub rho0: f64,
+    /// r0² (boundary neighbours of the repulsive-only model are taken within r0 only).
+    pub r02: f64,
+}
+
+/// A kernel both copies of the passes take.
+#[cfg(target_arch = "x86_64")]
+pub(crate) trait Grad8: avx::Grad8 + portable::Grad8 {}
+#[cfg(target_arch = "x86_64")]
+impl<T: avx::Grad8 + portable::Grad8> Grad8 for T {}
+/// A density diffusion both copies of the passes take.
+#[cfg(target_arch = "x86_64")]
+pub(crate) trait Diff8: avx::Diff8 + portable::Diff8 {}
+#[cfg(target_arch = "x86_64")]
+impl<T: avx::Diff8 + portable::Diff8> Diff8 for T {}
+/// A viscosity both copies of the passes take.
+#[cfg(target_arch = "x86_64")]
+pub(crate) trait Visc8: avx::Visc8 + portable::Visc8 {}
+#[cfg(target_arch = "x86_64")]
+impl<T: avx::Visc8 + portable::Visc8> Visc8 for T {}
+
+#[cfg(not(target_arch = "x86_64"))]
+pub(crate) use portable::{Diff8, Grad8, Visc8};
+
+/// The continuity pass on lanes (see [`crate::forces::continuity`]; no
+/// [`crate::forces::Aux`] sums, no lists). Returns the number of (boundary, fluid) pairs.
+pub(crate) fn continuity<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
+    inp: &LaneIn<'_, K>,
+    diff: D,
+    out_fluid: &mut [Rates],
+    out_solid: &mut [f64],
+) -> u64 {
+    inp.fluid.check();
+    inp.solid.check();
+    #[cfg(target_arch = "x86_64")]
+    if crate::forces::x86_v3() {
+        // SAFETY: the CPU has AVX2 and FMA (checked by x86_v3).
+        return unsafe { avx::continuity::<K, D, SPH_SOLID>(inp, diff, out_fluid, out_solid) };
+    }
+    portable::continuity::<K, D, SPH_SOLID>(inp, diff, out_fluid, out_solid)
+}
+
+/// The momentum pass on lanes (see [`crate::forces::momentum`]; no tensile control, the
+/// neighbours found again).
+pub(crate) fn momentum<K: Grad8, V: Visc8, const SPH_SOLID: bool, const REPULSE: bool>(
+    inp: &LaneIn<'_, K>,
+    model: &PairModel,
+    visc: V,
+    out: &mut [Rates],
+) {
+    inp.fluid.check();
+    inp.solid.check();
+    #[cfg(target_arch = "x86_64")]
+    if crate::forces::x86_v3() {
+        // SAFETY: the CPU has AVX2 and FMA (checked by x86_v3).
+        return unsafe { avx::momentum::<K, V, SPH_SOLID, REPULSE>(inp, model, visc, out) };
+    }
+    portable::momentum::<K, V, SPH_SOLID, REPULSE>(inp, model, visc, out)
+}

@@ -1,0 +1,537 @@
+// The lane passes, written once over `F8`/`M8` and included by `avx.rs` and `portable.rs`,
+// each with its own lane types. The pass bodies are macros so that their closures are
+// defined inside the functions that enable AVX2 (closures take their defining function's
+// target features).
+
+use crate::forces::CHUNK;
+use runup_state::Vec3;
+
+/// x^p for p ≥ 1 (binary powering).
+#[inline(always)]
+fn powi8(x: F8, mut p: i32) -> F8 {
+    let mut r = F8::splat(1.0);
+    let mut b = x;
+    while p > 0 {
+        if p & 1 == 1 {
+            r = r * b;
+        }
+        b = b * b;
+        p >>= 1;
+    }
+    r
+}
+
+/// Particle a as the scans read it.
+#[derive(Clone, Copy)]
+struct A {
+    cx: f32,
+    o: [f32; 3],
+    v: [f32; 3],
+    dr: f32,
+    pr: f32,
+    inv_rho: f32,
+}
+
+impl A {
+    #[inline(always)]
+    fn of(set: &LaneSet, s: usize) -> A {
+        A {
+            cx: set.cx[s],
+            o: [set.ox[s], set.oy[s], set.oz[s]],
+            v: [set.vx[s], set.vy[s], set.vz[s]],
+            dr: set.dr[s],
+            pr: set.pr[s],
+            inv_rho: set.inv_rho[s],
+        }
+    }
+}
+
+/// Particle a's own terms, splatted.
+#[derive(Clone, Copy)]
+pub(crate) struct A8 {
+    v: [F8; 3],
+    dr: F8,
+    rho: F8,
+    inv_rho: F8,
+    pr: F8,
+}
+
+impl A8 {
+    #[inline(always)]
+    fn of(a: &A, rho0: f32) -> A8 {
+        A8 {
+            v: [F8::splat(a.v[0]), F8::splat(a.v[1]), F8::splat(a.v[2])],
+            dr: F8::splat(a.dr),
+            rho: F8::splat(rho0 + a.dr),
+            inv_rho: F8::splat(a.inv_rho),
+            pr: F8::splat(a.pr),
+        }
+    }
+}
+
+/// What a pair term reads of b, for a block's lanes.
+#[derive(Clone, Copy)]
+pub(crate) struct B {
+    v: [F8; 3],
+    dr: F8,
+    pr: F8,
+    m: F8,
+    inv_rho: F8,
+}
+
+impl B {
+    #[inline(always)]
+    fn of(set: &LaneSet, j: usize) -> B {
+        // SAFETY: `j` is a block's first slot, below the particle count, and every array is
+        // padded by L (LaneSet::check, called before each pass).
+        unsafe {
+            B {
+                v: [
+                    F8::load(&set.vx, j),
+                    F8::load(&set.vy, j),
+                    F8::load(&set.vz, j),
+                ],
+                dr: F8::load(&set.dr, j),
+                pr: F8::load(&set.pr, j),
+                m: F8::load(&set.m, j),
+                inv_rho: F8::load(&set.inv_rho, j),
+            }
+        }
+    }
+}
+
+/// A pair block: eight candidates of one row.
+#[derive(Clone, Copy)]
+struct Block {
+    /// First slot.
+    j: usize,
+    /// Candidates within the radius (and in the row, and not at r = 0).
+    m: M8,
+    /// r_ab.
+    r: [F8; 3],
+    r2: F8,
+}
+
+/// Calls `f` for every block of the rows with at least one candidate b within `radius2` of
+/// `a` with r_ab ≠ 0 (a itself is at r = 0; so is a particle exactly on top of a, whose every
+/// pair term is zero or singular).
+#[inline(always)]
+fn scan(
+    rows: &Rows,
+    set: &LaneSet,
+    a: &A,
+    radius2: f32,
+    side_x: f32,
+    mut f: impl FnMut(Block),
+) {
+    let (acx, sx) = (F8::splat(a.cx), F8::splat(side_x));
+    let (aox, aoy, aoz) = (F8::splat(a.o[0]), F8::splat(a.o[1]), F8::splat(a.o[2]));
+    let rad2 = F8::splat(radius2);
+    for &(lo, hi, dy, dz) in rows.rows() {
+        let (dy, dz) = (F8::splat(dy), F8::splat(dz));
+        let mut j = lo as usize;
+        let hi = hi as usize;
+        while j < hi {
+            // SAFETY: j < hi ≤ the particle count; arrays padded by L (LaneSet::check).
+            let (cx, ox, oy, oz) = unsafe {
+                (
+                    F8::load(&set.cx, j),
+                    F8::load(&set.ox, j),
+                    F8::load(&set.oy, j),
+                    F8::load(&set.oz, j),
+                )
+            };
+            let rx = (acx - cx) * sx + (aox - ox);
+            let ry = dy + (aoy - oy);
+            let rz = dz + (aoz - oz);
+            let r2 = rx * rx + ry * ry + rz * rz;
+            let m = r2
+                .lt(rad2)
+                .and(F8::zero().lt(r2))
+                .and(M8::first((hi - j) as i32));
+            if m.any() {
+                f(Block {
+                    j,
+                    m,
+                    r: [rx, ry, rz],
+                    r2,
+                });
+            }
+            j += L;
+        }
+    }
+}
+
+/// A kernel's F(r) = (dW/dr)/r on lanes.
+pub(crate) trait Grad8: Copy + Send + Sync {
+    /// F(r) from r and 1/r: lanes at or past the support give 0; at r = 0 the inner branch
+    /// is taken, whatever 1/r is.
+    fn grad8(&self, r: F8, inv_r: F8) -> F8;
+    /// (2h)².
+    fn support2(&self) -> f32;
+}
+
+impl Grad8 for Cubic8 {
+    #[inline(always)]
+    fn grad8(&self, r: F8, inv_r: F8) -> F8 {
+        let q = r * F8::splat(self.inv_h);
+        let s = F8::splat(self.s);
+        let inner = s * (F8::splat(-3.0) + F8::splat(2.25) * q);
+        let t = F8::splat(2.0) - q;
+        // 1/q = h/r.
+        let outer = F8::splat(-0.75) * s * t * t * (F8::splat(self.h) * inv_r);
+        let outer = q.lt(F8::splat(2.0)).select(outer, F8::zero());
+        q.lt(F8::splat(1.0)).select(inner, outer)
+    }
+    #[inline(always)]
+    fn support2(&self) -> f32 {
+        self.support2
+    }
+}
+
+impl Grad8 for Wendland8 {
+    #[inline(always)]
+    fn grad8(&self, r: F8, _: F8) -> F8 {
+        let q = r * F8::splat(self.inv_h);
+        let t = F8::splat(1.0) - F8::splat(0.5) * q;
+        q.lt(F8::splat(2.0))
+            .select(F8::splat(self.s) * t * t * t, F8::zero())
+    }
+    #[inline(always)]
+    fn support2(&self) -> f32 {
+        self.support2
+    }
+}
+
+/// A density diffusion term on lanes (see [`crate::forces::Diffusion`]).
+pub(crate) trait Diff8: Copy + Send + Sync {
+    /// Whether the term exists.
+    const ON: bool;
+    /// The lanes' contributions to Dρ_a/dt.
+    fn term8(&self, a: &A8, b: &B, r: &[F8; 3], r2: F8, f: F8) -> F8;
+}
+
+impl Diff8 for NoDiff8 {
+    const ON: bool = false;
+    #[inline(always)]
+    fn term8(&self, _: &A8, _: &B, _: &[F8; 3], _: F8, _: F8) -> F8 {
+        F8::zero()
+    }
+}
+
+impl Diff8 for Delta8 {
+    const ON: bool = true;
+    #[inline(always)]
+    fn term8(&self, a: &A8, b: &B, r: &[F8; 3], r2: F8, f: F8) -> F8 {
+        let rho_b = F8::splat(self.rho0) + b.dr;
+        let dynamic = (b.dr - a.dr) - F8::splat(self.hydro) * r[2];
+        F8::splat(-self.coef) * (b.m / rho_b) * dynamic * f * r2 / (r2 + F8::splat(self.eta2))
+    }
+}
+
+/// A viscosity term on lanes (see [`crate::forces::Viscosity`]), as coefficients of r_ab and
+/// (with `DV`) of v_ab, so the momentum pass adds them to the pressure term's coefficient.
+pub(crate) trait Visc8: Copy + Send + Sync {
+    /// Whether the term has a v_ab part (laminar viscosity).
+    const DV: bool;
+    /// η² [m²] of the term's 1/(r² + η²).
+    fn eta2(&self) -> f32;
+    /// (c_r, c_v, power): the viscous acceleration of a is c_r r_ab + c_v v_ab and its power
+    /// a_visc · v_ab, per lane, given `inv_e` = 1/(r² + η²).
+    #[allow(clippy::too_many_arguments)]
+    fn pair8(
+        &self,
+        a: &A8,
+        b: &B,
+        rho_b: F8,
+        dv: &[F8; 3],
+        r2: F8,
+        vdotr: F8,
+        f: F8,
+        inv_e: F8,
+    ) -> (F8, F8, F8);
+}
+
+impl Visc8 for Cleary8 {
+    const DV: bool = false;
+    #[inline(always)]
+    fn eta2(&self) -> f32 {
+        self.eta2
+    }
+    #[inline(always)]
+    fn pair8(
+        &self,
+        a: &A8,
+        b: &B,
+        _: F8,
+        _: &[F8; 3],
+        _: F8,
+        vdotr: F8,
+        f: F8,
+        inv_e: F8,
+    ) -> (F8, F8, F8) {
+        let s = b.m * F8::splat(self.k) * vdotr * (a.inv_rho * b.inv_rho * inv_e) * f;
+        (s, F8::zero(), s * vdotr)
+    }
+}
+
+impl Visc8 for Artificial8 {
+    const DV: bool = false;
+    #[inline(always)]
+    fn eta2(&self) -> f32 {
+        self.eta2
+    }
+    #[inline(always)]
+    fn pair8(
+        &self,
+        a: &A8,
+        b: &B,
+        rho_b: F8,
+        _: &[F8; 3],
+        _: F8,
+        vdotr: F8,
+        f: F8,
+        inv_e: F8,
+    ) -> (F8, F8, F8) {
+        let pi = F8::zero()
+            - F8::splat(self.ach) * vdotr * inv_e / (F8::splat(0.5) * (a.rho + rho_b));
+        let s = F8::zero() - b.m * pi * f;
+        let s = vdotr.lt(F8::zero()).select(s, F8::zero());
+        (s, F8::zero(), s * vdotr)
+    }
+}
+
+impl Visc8 for Laminar8 {
+    const DV: bool = true;
+    #[inline(always)]
+    fn eta2(&self) -> f32 {
+        self.eta2
+    }
+    #[inline(always)]
+    fn pair8(
+        &self,
+        a: &A8,
+        b: &B,
+        rho_b: F8,
+        dv: &[F8; 3],
+        r2: F8,
+        _: F8,
+        f: F8,
+        inv_e: F8,
+    ) -> (F8, F8, F8) {
+        let s = b.m * F8::splat(self.four_nu) * r2 * f * inv_e / (a.rho + rho_b);
+        let dv2 = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
+        (F8::zero(), s, s * dv2)
+    }
+}
+
+/// r² ≥ 1e-30 m² keeps every lane finite at r = 0 (candidates the mask leaves out, whose
+/// terms it zeroes: 0 × finite, never 0 × ∞).
+const R2_MIN: f32 = 1e-30;
+
+/// F(r) from r² (one square root, one division).
+#[inline(always)]
+fn grad<K: Grad8>(k: &K, r2: F8) -> F8 {
+    let r = r2.max(F8::splat(R2_MIN)).sqrt();
+    k.grad8(r, F8::splat(1.0) / r)
+}
+
+/// r, 1/r and 1/(r² + η²) from r² with one division, D = 1/(r (r² + η²)).
+#[inline(always)]
+fn inverses(r2: F8, eta2: F8) -> (F8, F8, F8) {
+    let r = r2.max(F8::splat(R2_MIN)).sqrt();
+    let e = r2 + eta2;
+    let d = F8::splat(1.0) / (r * e);
+    (r, d * e, d * r)
+}
+
+/// (v_a − v_b) and its dot with r, per lane.
+#[inline(always)]
+fn dv_dot(a: &A8, b: &B, r: &[F8; 3]) -> ([F8; 3], F8) {
+    let dv = [a.v[0] - b.v[0], a.v[1] - b.v[1], a.v[2] - b.v[2]];
+    (dv, dv[0] * r[0] + dv[1] * r[1] + dv[2] * r[2])
+}
+
+/// The radius² within which boundary particles are a fluid particle's neighbours.
+#[inline(always)]
+fn solid_radius2<K: Grad8, const SPH_SOLID: bool>(inp: &LaneIn<'_, K>) -> f32 {
+    if SPH_SOLID {
+        inp.kernel.support2()
+    } else {
+        (inp.r02 as f32).min(inp.kernel.support2())
+    }
+}
+
+/// The body of `continuity` (one per lane type).
+macro_rules! continuity_body {
+    ($inp:ident, $diff:ident, $out_fluid:ident, $out_solid:ident) => {{
+        let (inp, diff, out_fluid, out_solid) = ($inp, $diff, $out_fluid, $out_solid);
+        let k = inp.kernel;
+        let (grid, fluid, solid) = (inp.grid, inp.fluid, inp.solid);
+        let side = grid.cell_size();
+        let sx = side[0] as f32;
+        let support2 = k.support2();
+        let solid_radius2 = solid_radius2::<K, SPH_SOLID>(inp);
+        let rho0 = inp.rho0 as f32;
+        out_fluid
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .for_each(|(c, out)| {
+                let (mut wf, mut ws) = (Rows::default(), Rows::default());
+                for (kk, o) in out.iter_mut().enumerate() {
+                    let s = c * CHUNK + kk;
+                    let cell = grid.coords(&inp.fluid64.pos[s]);
+                    wf.fill(grid, &grid.fluid, cell, side);
+                    ws.fill(grid, &grid.solid, cell, side);
+                    let a = A::of(fluid, s);
+                    let a8 = A8::of(&a, rho0);
+                    let mut drho = F8::zero();
+                    let mut n = 0u32;
+                    scan(&wf, fluid, &a, support2, sx, |blk| {
+                        let b = B::of(fluid, blk.j);
+                        let f = blk.m.select(grad(&k, blk.r2), F8::zero());
+                        let (_, vdotr) = dv_dot(&a8, &b, &blk.r);
+                        drho = drho + b.m * vdotr * f;
+                        if D::ON {
+                            drho = drho + diff.term8(&a8, &b, &blk.r, blk.r2, f);
+                        }
+                        n += blk.m.count();
+                    });
+                    scan(&ws, solid, &a, solid_radius2, sx, |blk| {
+                        if SPH_SOLID {
+                            let b = B::of(solid, blk.j);
+                            let f = blk.m.select(grad(&k, blk.r2), F8::zero());
+                            let (_, vdotr) = dv_dot(&a8, &b, &blk.r);
+                            drho = drho + b.m * vdotr * f;
+                        }
+                        n += blk.m.count();
+                    });
+                    o.drho = drho.sum();
+                    o.neighbours = n;
+                }
+            });
+        if !SPH_SOLID {
+            return 0;
+        }
+        out_solid
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(c, out)| {
+                let mut w = Rows::default();
+                let mut n = 0u64;
+                for (kk, o) in out.iter_mut().enumerate() {
+                    let s = c * CHUNK + kk;
+                    w.fill(grid, &grid.fluid, grid.coords(&inp.solid64.pos[s]), side);
+                    if w.n == 0 {
+                        *o = 0.0;
+                        continue;
+                    }
+                    let a = A::of(solid, s);
+                    let a8 = A8::of(&a, rho0);
+                    let mut drho = F8::zero();
+                    scan(&w, fluid, &a, support2, sx, |blk| {
+                        let b = B::of(fluid, blk.j);
+                        let f = blk.m.select(grad(&k, blk.r2), F8::zero());
+                        let (_, vdotr) = dv_dot(&a8, &b, &blk.r);
+                        drho = drho + b.m * vdotr * f;
+                        n += u64::from(blk.m.count());
+                    });
+                    *o = drho.sum();
+                }
+                n
+            })
+            .sum()
+    }};
+}
+
+/// The body of `momentum` (one per lane type).
+macro_rules! momentum_body {
+    ($inp:ident, $model:ident, $visc:ident, $out:ident) => {{
+        let (inp, model, visc, out) = ($inp, $model, $visc, $out);
+        let k = inp.kernel;
+        let (grid, fluid, solid) = (inp.grid, inp.fluid, inp.solid);
+        let side = grid.cell_size();
+        let sx = side[0] as f32;
+        let support2 = k.support2();
+        let solid_radius2 = solid_radius2::<K, SPH_SOLID>(inp);
+        let rho0 = inp.rho0 as f32;
+        let (p1, p2) = (model.p1, model.p2);
+        let (r02, r0, strength) = (
+            (model.r0 * model.r0) as f32,
+            model.r0 as f32,
+            model.strength as f32,
+        );
+        let eta2 = visc.eta2();
+        out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+            let (mut wf, mut ws) = (Rows::default(), Rows::default());
+            for (kk, o) in out.iter_mut().enumerate() {
+                let s = c * CHUNK + kk;
+                let cell = grid.coords(&inp.fluid64.pos[s]);
+                wf.fill(grid, &grid.fluid, cell, side);
+                ws.fill(grid, &grid.solid, cell, side);
+                let a = A::of(fluid, s);
+                let a8 = A8::of(&a, rho0);
+                let mut acc = [F8::zero(); 3];
+                let (mut bpow, mut vpow) = (F8::zero(), F8::zero());
+                scan(&wf, fluid, &a, support2, sx, |blk| {
+                    let b = B::of(fluid, blk.j);
+                    let r = &blk.r;
+                    let (rr, inv_r, inv_e) = inverses(blk.r2, F8::splat(eta2));
+                    let f = blk.m.select(k.grad8(rr, inv_r), F8::zero());
+                    let (dv, vdotr) = dv_dot(&a8, &b, r);
+                    let rho_b = F8::splat(rho0) + b.dr;
+                    let (cr, cv, pv) = visc.pair8(&a8, &b, rho_b, &dv, blk.r2, vdotr, f, inv_e);
+                    let c = cr - b.m * (a8.pr + b.pr) * f;
+                    for d in 0..3 {
+                        acc[d] = acc[d] + r[d] * c;
+                        if V::DV {
+                            acc[d] = acc[d] + dv[d] * cv;
+                        }
+                    }
+                    vpow = vpow + F8::splat(0.5) * pv;
+                });
+                scan(&ws, solid, &a, solid_radius2, sx, |blk| {
+                    let b = B::of(solid, blk.j);
+                    let r = &blk.r;
+                    let (rr, inv_r, inv_e) = inverses(blk.r2, F8::splat(eta2));
+                    let mut pair = [F8::zero(); 3];
+                    if SPH_SOLID {
+                        let f = blk.m.select(k.grad8(rr, inv_r), F8::zero());
+                        let (dv, vdotr) = dv_dot(&a8, &b, r);
+                        let rho_b = F8::splat(rho0) + b.dr;
+                        let (cr, cv, pv) =
+                            visc.pair8(&a8, &b, rho_b, &dv, blk.r2, vdotr, f, inv_e);
+                        let c = cr - b.m * (a8.pr + b.pr) * f;
+                        for d in 0..3 {
+                            pair[d] = r[d] * c;
+                            if V::DV {
+                                pair[d] = pair[d] + dv[d] * cv;
+                            }
+                        }
+                        vpow = vpow + pv;
+                    }
+                    if REPULSE {
+                        let near = blk.m.and(blk.r2.lt(F8::splat(r02)));
+                        if near.any() {
+                            let x = F8::splat(r0) * inv_r;
+                            let rep = F8::splat(strength)
+                                * (powi8(x, p1) - powi8(x, p2))
+                                * (inv_r * inv_r);
+                            let rep = near.select(rep, F8::zero());
+                            for d in 0..3 {
+                                pair[d] = pair[d] + r[d] * rep;
+                            }
+                        }
+                    }
+                    bpow = bpow + (pair[0] * b.v[0] + pair[1] * b.v[1] + pair[2] * b.v[2]);
+                    for d in 0..3 {
+                        acc[d] = acc[d] + pair[d];
+                    }
+                });
+                o.acc = Vec3::new(acc[0].sum(), acc[1].sum(), acc[2].sum() - model.gravity);
+                o.boundary_power = bpow.sum();
+                o.visc_power = vpow.sum();
+            }
+        });
+    }};
+}

@@ -1,0 +1,250 @@
+//! `solver.pair_precision = "f32"`: the pair passes in f32, eight pairs at a time (issue #9).
+//! What the precision costs in accuracy, against the f64 passes and against experiment, and
+//! that the path keeps the determinism promises.
+
+mod common;
+
+use common::MARTIN_MOYCE;
+use runup_solver::Solver;
+use runup_state::Kind;
+
+/// A 3D dam break (column a × a/2 × 2a, a = 0.1 m, dp = a/12) in a tank 4a long, with the
+/// scene's solver section extended by `extra`.
+fn dam_break_3d(extra: &str) -> runup::scene::Prepared {
+    let a = 0.1;
+    common::scene(&common::tank(
+        [4.0 * a, 0.5 * a, 2.5 * a],
+        [[0.0, 0.0, 0.0], [a, 0.5 * a, 2.0 * a]],
+        a / 12.0,
+        1.0,
+        &format!("[solver]\n{extra}\n[solver.viscosity]\nalpha = 0.02\n"),
+    ))
+}
+
+fn fluid(s: &Solver) -> Vec<usize> {
+    let q = s.particles();
+    (0..q.len()).filter(|&i| q.kind[i] == Kind::Fluid).collect()
+}
+
+/// The rates agree with the f64 passes'. At release (the column at rest) the accelerations
+/// differ by parts in 10⁷ of the pressure term's scale g·2a/h (measured 3.7e-7) and the
+/// neighbour counts are the same. After 40 steps of collapse (the velocities no longer zero),
+/// the density rates differ by parts in 10⁶ of the largest (measured 1.1e-6) and the positions
+/// by parts in 10⁸ of dp (measured 2.5e-8).
+#[test]
+fn f32_rates_match_f64_rates() {
+    let p64 = dam_break_3d("");
+    let p32 = dam_break_3d("pair_precision = \"f32\"");
+    let dp = 0.1 / 12.0;
+    let mut s64 = Solver::new(&p64.scene.solver, p64.generated);
+    let mut s32 = Solver::new(&p32.scene.solver, p32.generated);
+    assert_eq!(s64.neighbours_mean(), s32.neighbours_mean());
+    assert_eq!(s64.pairs(), s32.pairs());
+    let idx = fluid(&s64);
+    // The pressure gradient's scale: a bed particle's pressure term, g · depth / h.
+    let scale = 9.81 * 0.2 / (1.3 * dp);
+    let (a64, a32) = (s64.accelerations(), s32.accelerations());
+    let worst_a = idx
+        .iter()
+        .map(|&i| (a64[i] - a32[i]).norm())
+        .fold(0.0, f64::max);
+    for _ in 0..40 {
+        s64.step(1.0);
+        s32.step(1.0);
+    }
+    let (r64, r32) = (s64.slot_rates(), s32.slot_rates());
+    let drho_scale = idx.iter().map(|&i| r64.drho[i].abs()).fold(0.0, f64::max);
+    let worst_d = idx
+        .iter()
+        .map(|&i| (r64.drho[i] - r32.drho[i]).abs())
+        .fold(0.0, f64::max);
+    let (q64, q32) = (s64.particles(), s32.particles());
+    let worst_x = idx
+        .iter()
+        .map(|&i| (q64.pos[i] - q32.pos[i]).norm())
+        .fold(0.0, f64::max);
+    println!(
+        "at release: largest |Δa| = {worst_a:.3e} m/s² ({:.2e} of g·2a/h); after 40 steps: \
+         largest |ΔDρ/Dt| {:.2e} of the largest ({drho_scale:.3e} kg/m³/s), |Δx| {:.2e} dp",
+        worst_a / scale,
+        worst_d / drho_scale,
+        worst_x / dp
+    );
+    assert!(
+        worst_a < 5e-6 * scale,
+        "accelerations differ by {worst_a} m/s²"
+    );
+    assert!(drho_scale > 0.0);
+    assert!(
+        worst_d < 2e-5 * drho_scale,
+        "density rates differ by {worst_d}"
+    );
+    assert!(worst_x < 1e-6 * dp, "positions differ by {worst_x} m");
+}
+
+/// The same 2D dam break as `tests/effects.rs` (a = 0.1 m, dp = a/32) in f32: the front
+/// passes the same Martin & Moyce check (each point within 20%, RMS below 15%) and stays
+/// within 1% of a (measured 0.0–0.3%) of the f64 run's front at every instant.
+#[test]
+fn f32_dam_break_front_matches_f64_and_martin_moyce() {
+    let a = 0.1;
+    let run = |extra: &str| {
+        let text = common::tank(
+            [6.0 * a, 0.1, 3.0 * a],
+            [[0.0, 0.0, 0.0], [a, 0.1, 2.0 * a]],
+            a / 32.0,
+            10.0,
+            &format!("[solver]\n{extra}\n[solver.viscosity]\nalpha = 0.02\n"),
+        )
+        .replace("setup = \"tank\"", "setup = \"tank\"\ndimensions = 2");
+        let p = common::scene(&text);
+        let mut s = Solver::new(&p.scene.solver, p.generated);
+        let scale = (2.0 * 9.81 / a).sqrt();
+        let mut fronts = Vec::new();
+        for &(tn, _) in &MARTIN_MOYCE {
+            let t = tn / scale;
+            while s.state().time < t {
+                s.step(t);
+            }
+            let q = s.particles();
+            let x = fluid(&s).iter().map(|&i| q.pos[i].x).fold(0.0, f64::max);
+            fronts.push(x / a);
+        }
+        assert_eq!(s.state().lost, 0, "{extra}: particles lost");
+        fronts
+    };
+    let f64_front = run("");
+    let f32_front = run("pair_precision = \"f32\"");
+    let errors: Vec<f64> = f32_front
+        .iter()
+        .zip(&MARTIN_MOYCE)
+        .map(|(z, &(_, zn))| (z - zn) / zn)
+        .collect();
+    println!(
+        "f64 fronts / a {f64_front:.4?}\nf32 fronts / a {f32_front:.4?}\nf32 errors {errors:.3?}"
+    );
+    assert!(errors.iter().all(|e| e.abs() < 0.20), "{errors:?}");
+    let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+    assert!(rms < 0.15, "RMS {rms}");
+    for (x32, x64) in f32_front.iter().zip(&f64_front) {
+        assert!((x32 - x64).abs() < 0.01, "f32 front {x32} a vs f64 {x64} a");
+    }
+}
+
+/// Still water 0.2 m deep in 3D with the default dynamic + repulsive walls: the f32 passes
+/// hold it as the f64 passes do (the largest kinetic energy after the first 0.1 s below
+/// 1e-4 M g H, measured 6e-6 for both; the surface within dp/4 of its start).
+#[test]
+fn f32_still_water_stays_still() {
+    let h = 0.2;
+    let dp = h / 10.0;
+    for extra in ["", "pair_precision = \"f32\""] {
+        let p = common::scene(&common::tank(
+            [0.3, 0.2, 0.3],
+            [[0.0, 0.0, 0.0], [0.3, 0.2, h]],
+            dp,
+            1.0,
+            &format!("[solver]\n{extra}\n[solver.viscosity]\nalpha = 0.05\n"),
+        ));
+        let mut s = Solver::new(&p.scene.solver, p.generated);
+        let m = fluid(&s).len() as f64;
+        let top0 = {
+            let q = s.particles();
+            fluid(&s).iter().map(|&i| q.pos[i].z).fold(0.0, f64::max)
+        };
+        let mut worst = 0.0f64;
+        while s.state().time < 0.5 {
+            s.step(0.5);
+            if s.state().time > 0.1 {
+                let q = s.particles();
+                let ke: f64 = fluid(&s)
+                    .iter()
+                    .map(|&i| 0.5 * q.vel[i].norm_squared())
+                    .sum::<f64>()
+                    / (m * 9.81 * h);
+                worst = worst.max(ke);
+            }
+        }
+        let q = s.particles();
+        let top = fluid(&s).iter().map(|&i| q.pos[i].z).fold(0.0, f64::max);
+        println!(
+            "{extra:?}: max KE {worst:.2e} M g H, surface moved {:+.3} dp",
+            (top - top0) / dp
+        );
+        assert!(worst < 1e-4, "{extra:?}: KE {worst}");
+        assert!(
+            (top - top0).abs() < 0.25 * dp,
+            "{extra:?}: surface {top} vs {top0}"
+        );
+    }
+}
+
+/// The f32 passes give bitwise the same state on 1 and 2 threads (every sum is a particle's
+/// own, its lanes added in lane order).
+#[test]
+fn f32_is_bitwise_the_same_on_one_and_two_threads() {
+    let hashes: Vec<u64> = [1, 2]
+        .iter()
+        .map(|&n| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let p = dam_break_3d("pair_precision = \"f32\"");
+                let mut s = Solver::new(&p.scene.solver, p.generated);
+                for _ in 0..40 {
+                    s.step(1.0);
+                }
+                s.particles().state_hash()
+            })
+        })
+        .collect();
+    assert_eq!(hashes[0], hashes[1]);
+}
+
+/// The AVX2 copy of the f32 passes (picked at run time) and the portable copy
+/// (`RUNUP_BASELINE_CPU=1`) give bitwise the same state: the same IEEE operations in the
+/// same order. On a CPU without AVX2 both runs take the portable copy and the test holds.
+#[test]
+fn f32_avx_and_portable_copies_give_the_same_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    let a = 0.1;
+    let text = common::tank(
+        [4.0 * a, 0.5 * a, 2.5 * a],
+        [[0.0, 0.0, 0.0], [a, 0.5 * a, 2.0 * a]],
+        a / 8.0,
+        0.05,
+        "[solver]\npair_precision = \"f32\"\n[solver.density_diffusion]\nmodel = \"fourtakas\"\n\
+         [solver.viscosity]\nalpha = 0.02\n",
+    );
+    std::fs::write(&scene, text).unwrap();
+    let mut hashes = Vec::new();
+    for baseline in [false, true] {
+        let out = dir.path().join(format!("b{baseline}"));
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_runup"));
+        cmd.arg("run")
+            .arg(&scene)
+            .arg("--out")
+            .arg(&out)
+            .args(["--threads", "1"]);
+        if baseline {
+            cmd.env("RUNUP_BASELINE_CPU", "1");
+        } else {
+            cmd.env_remove("RUNUP_BASELINE_CPU");
+        }
+        let st = cmd.output().unwrap();
+        assert!(
+            st.status.success(),
+            "{}",
+            String::from_utf8_lossy(&st.stderr)
+        );
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        assert!(v["steps"].as_u64().unwrap() > 50, "{v}");
+        hashes.push(v["final_state_hash"].as_str().unwrap().to_string());
+    }
+    assert_eq!(hashes[0], hashes[1]);
+}
