@@ -248,3 +248,36 @@ fn f32_avx_and_portable_copies_give_the_same_bits() {
     }
     assert_eq!(hashes[0], hashes[1]);
 }
+
+/// A run with f32 pairs stopped with `--until` and resumed from its checkpoint ends in the
+/// straight run's state, bit for bit, with the piston still moving at the checkpoint.
+#[test]
+fn f32_resumed_run_equals_the_straight_run() {
+    use runup::pipeline::{run, RunOptions};
+    let scene = || {
+        common::scene(&common::tank(
+            [0.6, 0.05, 0.3],
+            [[0.05, 0.0, 0.0], [0.6, 0.05, 0.15]],
+            0.0125,
+            0.2,
+            "[solver]\npair_precision = \"f32\"\n[solver.viscosity]\nalpha = 0.02\n\n\
+             [checkpoint]\ninterval = 0.05\nkeep = 10\n\n[wavemaker]\nstart = [0.03, 0.05]\n\
+             end = [0.03, 0.0]\nv_max = 0.5\nf = 3.0\nstop_time = 0.15\ntop = 0.1\n",
+        ))
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let full = run(scene(), RunOptions::new(dir.path().join("a"))).unwrap();
+    let mut o = RunOptions::new(dir.path().join("b"));
+    o.until = Some(0.1);
+    let half = run(scene(), o).unwrap();
+    assert_eq!(half.exit_reason, "until");
+    let ck = runup_writers::read_checkpoint(
+        &runup_writers::newest_checkpoint(&dir.path().join("b")).unwrap(),
+    )
+    .unwrap();
+    let mut o = RunOptions::new(dir.path().join("b"));
+    o.resume = Some(ck);
+    let rest = run(scene(), o).unwrap();
+    assert_eq!(rest.exit_reason, "completed");
+    assert_eq!(rest.final_state_hash, full.final_state_hash);
+}

@@ -289,3 +289,44 @@ fn several_ranks_refuse_the_two_evaluation_integrators() {
         .expect("refused");
     assert!(e.contains("leapfrog"), "{e}");
 }
+
+/// The f32 pair passes on several ranks (the lanes packed from each rank's owned and halo
+/// particles) agree with one process to within f32 rounding, but need not be bitwise: a row
+/// of a particle near a cut holds only the halo's part of its cells, so a hit can land in
+/// another lane and the eight lane sums add in another grouping. Measured after 300 steps:
+/// 2 ranks bitwise equal; 3 ranks rebalancing every step 5.8e-8 dp (bound 1e-5 dp).
+#[test]
+fn f32_pairs_on_several_ranks_agree_with_one_process() {
+    let dp = 0.0125;
+    let text = common::tank(
+        [0.6, 0.1, 0.3],
+        [[0.0, 0.0, 0.0], [0.15, 0.1, 0.2]],
+        dp,
+        1.0,
+        "[solver]\npair_precision = \"f32\"\n[solver.viscosity]\nalpha = 0.02\n",
+    );
+    let one = run(&text, 1, 300, 1.2);
+    for (ranks, rebalance) in [(2, 1.2), (3, 0.0)] {
+        let many = run(&text, ranks, 300, rebalance);
+        assert_eq!(one.p.id, many.p.id);
+        assert_eq!(one.lost, many.lost);
+        assert!(many.halo > 0, "no halo was exchanged");
+        let worst = one
+            .p
+            .pos
+            .iter()
+            .zip(&many.p.pos)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        println!(
+            "f32 on {ranks} ranks (rebalance at {rebalance}): largest position difference \
+             {:.2e} dp (bitwise: {})",
+            worst / dp,
+            one.p.state_hash() == many.p.state_hash()
+        );
+        assert!(
+            worst < 1e-5 * dp,
+            "{ranks} ranks: positions differ by {worst} m"
+        );
+    }
+}

@@ -159,6 +159,13 @@ impl CellGrid {
         i[0] + self.dims[0] * (i[1] + self.dims[1] * i[2])
     }
 
+    /// Cell coordinates of a linear cell index (the inverse of [`CellGrid::index`]).
+    #[inline]
+    pub fn coords_of(&self, index: usize) -> [usize; 3] {
+        let (x, yz) = (index % self.dims[0], index / self.dims[0]);
+        [x, yz % self.dims[1], yz / self.dims[1]]
+    }
+
     /// Sorts the particle slots by cell into the fluid and boundary lists (O(N + cells)).
     ///
     /// The boundary list is sorted again only when it would change: when a boundary slot's

@@ -969,7 +969,7 @@ impl Solver {
     /// hydrostatically (Adami, Hu & Adams 2012, eq. 27 at rest), so a still scene starts in
     /// equilibrium instead of settling onto walls at ρ0.
     fn init_boundary_density(&mut self) {
-        self.pack();
+        self.pack_f64();
         let rho = with_kernel!(self.kernel, k => self.boundary_density(k));
         let eos = self.eos;
         for (s, &i) in self.grid.solid.order.iter().enumerate() {
@@ -977,6 +977,17 @@ impl Solver {
             self.p.rho[i] = rho[s];
             self.p.pressure[i] = eos.pressure(rho[s]);
         }
+        if self.lanes_direct() {
+            // The f32 passes pack from the particle arrays from now on.
+            self.packed_fluid = PackedSet::default();
+            self.packed_solid = PackedSet::default();
+        }
+    }
+
+    /// Whether the f32 lanes are packed straight from the particle arrays, without the
+    /// packed f64 sets (one rank: the halo exchange of several ranks works on those).
+    fn lanes_direct(&self) -> bool {
+        self.lanes.is_some() && self.sub.ranks() == 1
     }
 
     fn boundary_density<K: Kernel>(&self, kernel: K) -> Vec<f64> {
@@ -1011,8 +1022,26 @@ impl Solver {
             .collect()
     }
 
-    /// Builds the cell lists and packs both kinds in cell order.
+    /// Builds the cell lists and packs both kinds in cell order: the f32 lanes straight from
+    /// the particle arrays ([`Solver::lanes_direct`]), else the packed f64 sets (and the lanes
+    /// from them).
     fn pack(&mut self) {
+        if !self.lanes_direct() {
+            return self.pack_f64();
+        }
+        let kind = &self.p.kind;
+        self.grid.build(&self.p.pos, |i| kind[i].is_fluid());
+        let eos = self.eos;
+        let l = self.lanes.as_deref_mut().expect("lanes_direct");
+        let (grid, p) = (&self.grid, &self.p);
+        let pressure = move |r| eos.pressure(r);
+        l.0.pack_from(grid, &grid.fluid.order, p, pressure, eos.rho0);
+        l.1.pack_from(grid, &grid.solid.order, p, pressure, eos.rho0);
+    }
+
+    /// Builds the cell lists and packs both kinds in cell order into the packed f64 sets
+    /// (and the f32 lanes from them, if the scene asks for f32 pairs).
+    fn pack_f64(&mut self) {
         let kind = &self.p.kind;
         self.grid.build(&self.p.pos, |i| kind[i].is_fluid());
         let eos = self.eos;
@@ -1046,8 +1075,6 @@ impl Solver {
                 let inp = lanes::LaneIn {
                     kernel: $k,
                     grid: &self.grid,
-                    fluid64: &self.packed_fluid,
-                    solid64: &self.packed_solid,
                     fluid: &l.0,
                     solid: &l.1,
                     rho0,
@@ -1089,8 +1116,6 @@ impl Solver {
                 let inp = lanes::LaneIn {
                     kernel: $k,
                     grid: &self.grid,
-                    fluid64: &self.packed_fluid,
-                    solid64: &self.packed_solid,
                     fluid: &l.0,
                     solid: &l.1,
                     rho0: self.eos.rho0,
@@ -1255,12 +1280,13 @@ impl Solver {
         let t1 = std::time::Instant::now();
         self.profile.search += (t1 - t0).as_secs_f64();
         let eos = self.eos;
-        let nf = self.packed_fluid.len();
+        let direct = self.lanes_direct();
+        let nf = self.grid.fluid.order.len();
         self.rates.resize(nf, Rates::default());
         if self.aux_on() {
             self.aux.resize(nf, Aux::default());
         }
-        self.drho_solid.resize(self.packed_solid.len(), 0.0);
+        self.drho_solid.resize(self.grid.solid.order.len(), 0.0);
         let lanes = self.lanes.is_some();
         if self.cfg.neighbour_lists && !lanes {
             self.lists
@@ -1271,6 +1297,38 @@ impl Solver {
         } else {
             self.continuity()
         };
+        let rho0 = eos.rho0;
+        if direct {
+            // The same new densities and predicted velocities as below, into the lanes.
+            let l = self.lanes.as_deref_mut().expect("lanes_direct");
+            let (grid, p, acc) = (&self.grid, &self.p, &self.acc);
+            let pressure = move |r| eos.pressure(r);
+            let rates = &self.rates;
+            l.0.advance_fluid(
+                &grid.fluid.order,
+                p,
+                acc,
+                rates,
+                dt,
+                half_dt,
+                pressure,
+                rho0,
+            );
+            if dt != 0.0 {
+                l.1.advance_solid(&grid.solid.order, p, &self.drho_solid, dt, pressure, rho0);
+            }
+            self.momentum_lanes();
+        } else {
+            self.advance_packed(dt, half_dt);
+        }
+        self.profile.interactions += t1.elapsed().as_secs_f64();
+        self.write_back(dt, solid_pairs, direct)
+    }
+
+    /// The new densities (and pressures) and the predicted velocities into the packed f64
+    /// state after the continuity pass, then the momentum pass.
+    fn advance_packed(&mut self, dt: f64, half_dt: f64) {
+        let eos = self.eos;
         // New density (and pressure) and predicted velocity into the packed state. Boundary
         // density never falls below ρ0 (no suction holding fluid to walls).
         let acc = &self.acc;
@@ -1306,22 +1364,36 @@ impl Solver {
         } else {
             self.momentum();
         }
-        self.profile.interactions += t1.elapsed().as_secs_f64();
+    }
+
+    /// The rates and the new densities and pressures back into the slots (from the packed
+    /// f64 state, or with `direct` computed again from the slots as the lanes had them: the
+    /// same operations, the same values); the pair counts and the powers. Returns the paddle
+    /// power and the viscous power (≤ 0) [W].
+    fn write_back(&mut self, dt: f64, solid_pairs: u64, direct: bool) -> (f64, f64) {
+        let eos = self.eos;
+        let rho0 = eos.rho0;
         let mut pairs = 0u64;
         let mut owned = 0u64;
         let (mut paddle_power, mut visc_power) = (0.0, 0.0);
         for (s, &i) in self.grid.fluid.order.iter().enumerate() {
-            let (r, b) = (&self.rates[s], &self.packed_fluid.state[s]);
+            let r = &self.rates[s];
             let i = i as usize;
+            let (rho, mass) = if direct {
+                (self.p.rho[i] + dt * r.drho, self.p.mass[i])
+            } else {
+                let b = &self.packed_fluid.state[s];
+                (b.rho, b.mass)
+            };
             self.acc[i] = r.acc;
             self.drho[i] = r.drho;
-            self.p.rho[i] = b.rho;
-            self.p.pressure[i] = eos.pressure(b.rho);
+            self.p.rho[i] = rho;
+            self.p.pressure[i] = eos.pressure(rho);
             if self.own[i] {
                 pairs += u64::from(r.neighbours);
                 owned += 1;
-                paddle_power += b.mass * r.boundary_power;
-                visc_power += b.mass * r.visc_power;
+                paddle_power += mass * r.boundary_power;
+                visc_power += mass * r.visc_power;
             }
         }
         if self.sph_solid() {
@@ -1330,7 +1402,11 @@ impl Solver {
                 let d = self.drho_solid[s];
                 self.drho[i] = d;
                 if d != 0.0 && dt != 0.0 {
-                    self.p.rho[i] = self.packed_solid.state[s].rho;
+                    self.p.rho[i] = if direct {
+                        (self.p.rho[i] + dt * d).max(rho0)
+                    } else {
+                        self.packed_solid.state[s].rho
+                    };
                     self.p.pressure[i] = eos.pressure(self.p.rho[i]);
                 }
             }

@@ -11,7 +11,12 @@
 //! candidates at once; candidates outside the support (or past the row, or the particle
 //! itself) contribute an exact zero, and a block with no candidate inside stops at the test.
 //! Each sum is kept in eight lanes and added in f64 in lane order at the end, so a particle's
-//! result depends only on its rows' contents: the same for any thread count.
+//! result depends only on its rows' contents: the same for any thread count. (On several
+//! ranks a row near a cut holds only the halo's part of its cells, so a hit may land in
+//! another lane: the same to within f32 rounding, not always bitwise.)
+//!
+//! On one rank the lanes are packed straight from the particle arrays ([`LaneSet::pack_from`]);
+//! on several, from the packed f64 sets the halo exchange works on.
 //!
 //! The arithmetic is written once (`passes.rs`) and compiled twice: with AVX2 intrinsics
 //! ([`avx`], picked at run time on x86-64-v3) and with plain arrays ([`portable`], any CPU,
@@ -29,6 +34,7 @@ use crate::forces::{Artificial, Cleary, Fourtakas, Laminar, Molteni, PackedSet, 
 use crate::grid::{CellGrid, CellList};
 use crate::kernel::{CubicSpline, WendlandC2};
 use rayon::prelude::*;
+use runup_state::{Particles, Vec3};
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx;
@@ -41,6 +47,8 @@ pub(crate) const L: usize = 8;
 #[derive(Debug, Clone, Default)]
 pub(crate) struct LaneSet {
     n: usize,
+    /// The cell's linear index (not padded).
+    cell: Vec<u32>,
     /// The cell's x coordinate.
     cx: Vec<f32>,
     /// Offset from the cell's corner [m].
@@ -62,7 +70,82 @@ pub(crate) struct LaneSet {
 impl LaneSet {
     /// Copies `set` (in cell order on `grid`): positions, masses and the state.
     pub fn pack(&mut self, grid: &CellGrid, set: &PackedSet, rho0: f64) {
-        let n = set.len();
+        self.positions(grid, set.len(), |s| set.pos[s], |s| set.state[s].mass);
+        self.refresh(set, rho0);
+    }
+
+    /// Packs the slots `order` (one kind in cell order on `grid`) straight from the particle
+    /// arrays, with the values the packed f64 set would hold (P/ρ² from `pressure`).
+    pub fn pack_from(
+        &mut self,
+        grid: &CellGrid,
+        order: &[u32],
+        p: &Particles,
+        pressure: impl Fn(f64) -> f64 + Sync,
+        rho0: f64,
+    ) {
+        let at = |s: usize| order[s] as usize;
+        self.positions(grid, order.len(), |s| p.pos[at(s)], |s| p.mass[at(s)]);
+        self.resize_state();
+        self.state_mut().enumerate().for_each(|(s, st)| {
+            let i = at(s);
+            let rho = p.rho[i];
+            write_state(st, &p.vel[i], rho, pressure(rho) / (rho * rho), rho0);
+        });
+    }
+
+    /// The velocities, densities and P/ρ² of a fluid kind after the continuity pass, straight
+    /// from the particle arrays (`order` as packed): ρ + dt·Dρ/Dt and v + a·`half_dt`, as the
+    /// packed f64 set computes them.
+    #[allow(clippy::too_many_arguments)]
+    pub fn advance_fluid(
+        &mut self,
+        order: &[u32],
+        p: &Particles,
+        acc: &[Vec3],
+        rates: &[Rates],
+        dt: f64,
+        half_dt: f64,
+        pressure: impl Fn(f64) -> f64 + Sync,
+        rho0: f64,
+    ) {
+        self.state_mut().enumerate().for_each(|(s, st)| {
+            let i = order[s] as usize;
+            let rho = p.rho[i] + dt * rates[s].drho;
+            let vel = p.vel[i] + acc[i] * half_dt;
+            write_state(st, &vel, rho, pressure(rho) / (rho * rho), rho0);
+        });
+    }
+
+    /// The densities and P/ρ² of a boundary kind after the continuity pass: ρ + dt·Dρ/Dt,
+    /// floored at ρ0, where Dρ/Dt ≠ 0 (as the packed f64 set computes them).
+    pub fn advance_solid(
+        &mut self,
+        order: &[u32],
+        p: &Particles,
+        drho: &[f64],
+        dt: f64,
+        pressure: impl Fn(f64) -> f64 + Sync,
+        rho0: f64,
+    ) {
+        self.state_mut().enumerate().for_each(|(s, st)| {
+            let d = drho[s];
+            if d != 0.0 {
+                let i = order[s] as usize;
+                let rho = (p.rho[i] + dt * d).max(rho0);
+                write_state(st, &p.vel[i], rho, pressure(rho) / (rho * rho), rho0);
+            }
+        });
+    }
+
+    /// Fills the positions (cell x and offsets), the cells and the masses of `n` particles.
+    fn positions(
+        &mut self,
+        grid: &CellGrid,
+        n: usize,
+        pos: impl Fn(usize) -> Vec3 + Sync,
+        mass: impl Fn(usize) -> f64 + Sync,
+    ) {
         assert!(
             n < i32::MAX as usize - L,
             "too many particles for 32-bit lane slots"
@@ -78,29 +161,31 @@ impl LaneSet {
             v.clear();
             v.resize(n + L, 0.0);
         }
+        self.cell.clear();
+        self.cell.resize(n, 0);
         let (origin, side) = (grid.origin(), grid.cell_size());
         self.cx[..n]
             .par_iter_mut()
             .zip(self.ox[..n].par_iter_mut())
             .zip(self.oy[..n].par_iter_mut())
             .zip(self.oz[..n].par_iter_mut())
-            .zip(set.pos.par_iter())
-            .for_each(|((((cx, ox), oy), oz), p)| {
-                let c = grid.coords(p);
+            .zip(self.cell.par_iter_mut())
+            .zip(self.m[..n].par_iter_mut())
+            .enumerate()
+            .for_each(|(s, (((((cx, ox), oy), oz), cell), m))| {
+                let p = pos(s);
+                let c = grid.coords(&p);
                 let off = |k: usize| (p[k] - origin[k] - c[k] as f64 * side[k]) as f32;
                 *cx = c[0] as f32;
                 (*ox, *oy, *oz) = (off(0), off(1), off(2));
+                *cell = grid.index(c) as u32;
+                *m = mass(s) as f32;
             });
-        self.m[..n]
-            .par_iter_mut()
-            .zip(set.state.par_iter())
-            .for_each(|(m, s)| *m = s.mass as f32);
-        self.refresh(set, rho0);
     }
 
-    /// Copies the velocities, densities and P/ρ² of `set` again (after they changed).
-    pub fn refresh(&mut self, set: &PackedSet, rho0: f64) {
-        let n = set.len();
+    /// Sizes the state arrays for the particles and the padding.
+    fn resize_state(&mut self) {
+        let n = self.n;
         for v in [
             &mut self.vx,
             &mut self.vy,
@@ -111,6 +196,11 @@ impl LaneSet {
             v.resize(n + L, 0.0);
         }
         self.inv_rho.resize(n + L, 1.0);
+    }
+
+    /// The particles' state lanes, in parallel.
+    fn state_mut(&mut self) -> impl IndexedParallelIterator<Item = StateMut<'_>> {
+        let n = self.n;
         self.vx[..n]
             .par_iter_mut()
             .zip(self.vy[..n].par_iter_mut())
@@ -118,13 +208,29 @@ impl LaneSet {
             .zip(self.dr[..n].par_iter_mut())
             .zip(self.pr[..n].par_iter_mut())
             .zip(self.inv_rho[..n].par_iter_mut())
+            .map(|(((((vx, vy), vz), dr), pr), inv_rho)| StateMut {
+                vx,
+                vy,
+                vz,
+                dr,
+                pr,
+                inv_rho,
+            })
+    }
+
+    /// Cell coordinates of packed slot `s`.
+    #[inline(always)]
+    fn coords(&self, grid: &CellGrid, s: usize) -> [usize; 3] {
+        grid.coords_of(self.cell[s] as usize)
+    }
+
+    /// Copies the velocities, densities and P/ρ² of `set` again (after they changed).
+    pub fn refresh(&mut self, set: &PackedSet, rho0: f64) {
+        assert_eq!(set.len(), self.n, "refresh of a packed set of another size");
+        self.resize_state();
+        self.state_mut()
             .zip(set.state.par_iter())
-            .for_each(|((((((vx, vy), vz), dr), pr), ir), s)| {
-                (*vx, *vy, *vz) = (s.vel.x as f32, s.vel.y as f32, s.vel.z as f32);
-                *dr = (s.rho - rho0) as f32;
-                *pr = s.p_over_rho2 as f32;
-                *ir = (1.0 / s.rho) as f32;
-            });
+            .for_each(|(st, s)| write_state(st, &s.vel, s.rho, s.p_over_rho2, rho0));
     }
 
     /// Panics unless every array holds the particles and [`L`] lanes of padding: what makes
@@ -147,6 +253,25 @@ impl LaneSet {
             assert_eq!(v.len(), n, "lane arrays out of step with the packed set");
         }
     }
+}
+
+/// One particle's state lanes, borrowed.
+struct StateMut<'a> {
+    vx: &'a mut f32,
+    vy: &'a mut f32,
+    vz: &'a mut f32,
+    dr: &'a mut f32,
+    pr: &'a mut f32,
+    inv_rho: &'a mut f32,
+}
+
+/// Writes a particle's velocity, ρ − ρ0, P/ρ² and 1/ρ in f32.
+#[inline(always)]
+fn write_state(st: StateMut<'_>, vel: &Vec3, rho: f64, p_over_rho2: f64, rho0: f64) {
+    (*st.vx, *st.vy, *st.vz) = (vel.x as f32, vel.y as f32, vel.z as f32);
+    *st.dr = (rho - rho0) as f32;
+    *st.pr = p_over_rho2 as f32;
+    *st.inv_rho = (1.0 / rho) as f32;
 }
 
 /// The most rows a window has (reach ≤ 3).
@@ -322,9 +447,6 @@ impl Laminar8 {
 pub(crate) struct LaneIn<'a, K> {
     pub kernel: K,
     pub grid: &'a CellGrid,
-    /// The packed f64 sets (their positions give a particle's cell).
-    pub fluid64: &'a PackedSet,
-    pub solid64: &'a PackedSet,
     pub fluid: &'a LaneSet,
     pub solid: &'a LaneSet,
     pub rho0: f64,

@@ -380,7 +380,7 @@ macro_rules! continuity_body {
                 let (mut wf, mut ws) = (Rows::default(), Rows::default());
                 for (kk, o) in out.iter_mut().enumerate() {
                     let s = c * CHUNK + kk;
-                    let cell = grid.coords(&inp.fluid64.pos[s]);
+                    let cell = fluid.coords(grid, s);
                     wf.fill(grid, &grid.fluid, cell, side);
                     ws.fill(grid, &grid.solid, cell, side);
                     let a = A::of(fluid, s);
@@ -421,7 +421,7 @@ macro_rules! continuity_body {
                 let mut n = 0u64;
                 for (kk, o) in out.iter_mut().enumerate() {
                     let s = c * CHUNK + kk;
-                    w.fill(grid, &grid.fluid, grid.coords(&inp.solid64.pos[s]), side);
+                    w.fill(grid, &grid.fluid, solid.coords(grid, s), side);
                     if w.n == 0 {
                         *o = 0.0;
                         continue;
@@ -466,7 +466,7 @@ macro_rules! momentum_body {
             let (mut wf, mut ws) = (Rows::default(), Rows::default());
             for (kk, o) in out.iter_mut().enumerate() {
                 let s = c * CHUNK + kk;
-                let cell = grid.coords(&inp.fluid64.pos[s]);
+                let cell = fluid.coords(grid, s);
                 wf.fill(grid, &grid.fluid, cell, side);
                 ws.fill(grid, &grid.solid, cell, side);
                 let a = A::of(fluid, s);
