@@ -115,8 +115,9 @@ fn runup(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
-/// kill -9 at three instants while checkpoints are being written (every ~4 steps); each time
-/// the newest complete checkpoint resumes and matches the uninterrupted run bit for bit.
+/// kill -9 at three instants while checkpoints are being written (every ~4 steps), each
+/// within a second of the first checkpoint; each time the newest complete checkpoint resumes
+/// and matches the uninterrupted run bit for bit.
 #[test]
 fn kill_minus_nine_leaves_a_resumable_checkpoint() {
     let dir = tempfile::tempdir().unwrap();
@@ -144,14 +145,16 @@ fn kill_minus_nine_leaves_a_resumable_checkpoint() {
     let want: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(reference.join("summary.json")).unwrap())
             .unwrap();
-    // Kill instants from a fixed pseudo-random sequence (reproducible), 0.3–2.3 s in.
+    // Kill instants from a fixed pseudo-random sequence (reproducible): 0–1 s after the
+    // run's first checkpoint appears (counted from there, not from the start, so a loaded
+    // machine's slower set-up does not move the kills before any checkpoint).
     let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
     let mut resumed = 0;
     for k in 0..3 {
         x ^= x << 13;
         x ^= x >> 7;
         x ^= x << 17;
-        let delay = 0.3 + (x % 2000) as f64 / 1000.0;
+        let delay = (x % 1000) as f64 / 1000.0;
         let run_dir = dir.path().join(format!("kill{k}"));
         let mut child = Command::new(env!("CARGO_BIN_EXE_runup"))
             .args([
@@ -166,6 +169,13 @@ fn kill_minus_nine_leaves_a_resumable_checkpoint() {
             .stderr(std::process::Stdio::null())
             .spawn()
             .unwrap();
+        let start = std::time::Instant::now();
+        while newest_checkpoint(&run_dir).is_none()
+            && start.elapsed() < std::time::Duration::from_secs(60)
+            && child.try_wait().unwrap().is_none()
+        {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
         std::thread::sleep(std::time::Duration::from_secs_f64(delay));
         let _ = child.kill(); // SIGKILL
         let _ = child.wait();
@@ -188,7 +198,7 @@ fn kill_minus_nine_leaves_a_resumable_checkpoint() {
         );
         resumed += 1;
     }
-    assert!(resumed >= 2, "only {resumed} kills left a checkpoint");
+    assert_eq!(resumed, 3, "only {resumed} kills left a checkpoint");
 }
 
 /// SIGTERM (as Ctrl-C's SIGINT) finishes the step, writes outputs and a checkpoint, exits 0

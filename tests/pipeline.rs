@@ -142,29 +142,10 @@ fn cpu_specific_pair_code_gives_the_same_bits() {
     let mut hashes = Vec::new();
     for baseline in [false, true] {
         let out = dir.path().join(format!("b{baseline}"));
-        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_runup"));
-        cmd.arg("run").arg(&scene).arg("--out").arg(&out).args([
-            "--until",
-            "0.05",
-            "--threads",
-            "1",
-        ]);
-        if baseline {
-            cmd.env("RUNUP_BASELINE_CPU", "1");
-        } else {
-            cmd.env_remove("RUNUP_BASELINE_CPU");
-        }
-        let st = cmd.output().unwrap();
-        assert!(
-            st.status.success(),
-            "{}",
-            String::from_utf8_lossy(&st.stderr)
-        );
-        let v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
-                .unwrap();
-        assert!(v["steps"].as_u64().unwrap() > 50, "{v}");
-        hashes.push(v["final_state_hash"].as_str().unwrap().to_string());
+        let args = ["--until", "0.05", "--threads", "1"];
+        let (hash, steps) = common::run_on_cpu(&scene, &out, &args, baseline);
+        assert!(steps > 50, "{steps} steps");
+        hashes.push(hash);
     }
     assert_eq!(hashes[0], hashes[1]);
 }

@@ -60,3 +60,33 @@ pub const MARTIN_MOYCE: [(f64, f64); 6] = [
     (3.345, 4.134),
     (4.034, 4.944),
 ];
+
+/// Runs `runup run SCENE --out OUT ARGS` through the binary with the pair passes' x86-64-v3
+/// copy where the CPU has one, or with `baseline` the baseline copy (`RUNUP_BASELINE_CPU=1`),
+/// and returns the summary's final state hash and step count.
+pub fn run_on_cpu(
+    scene: &std::path::Path,
+    out: &std::path::Path,
+    args: &[&str],
+    baseline: bool,
+) -> (String, u64) {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_runup"));
+    cmd.arg("run").arg(scene).arg("--out").arg(out).args(args);
+    if baseline {
+        cmd.env("RUNUP_BASELINE_CPU", "1");
+    } else {
+        cmd.env_remove("RUNUP_BASELINE_CPU");
+    }
+    let st = cmd.output().unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    (
+        v["final_state_hash"].as_str().unwrap().to_string(),
+        v["steps"].as_u64().unwrap(),
+    )
+}

@@ -1072,14 +1072,7 @@ impl Solver {
         let rho0 = self.eos.rho0;
         macro_rules! go {
             ($k:expr) => {{
-                let inp = lanes::LaneIn {
-                    kernel: $k,
-                    grid: &self.grid,
-                    fluid: &l.0,
-                    solid: &l.1,
-                    rho0,
-                    r02: self.model.r0 * self.model.r0,
-                };
+                let inp = lanes::LaneIn::new($k, &self.grid, l, self.eos.rho0, self.model.r0);
                 let (rates, solid) = (&mut self.rates, &mut self.drho_solid);
                 let sph = self.cfg.boundary.model != BoundaryModel::Repulsive;
                 macro_rules! pass {
@@ -1113,14 +1106,7 @@ impl Solver {
         let model = &model;
         macro_rules! go {
             ($k:expr) => {{
-                let inp = lanes::LaneIn {
-                    kernel: $k,
-                    grid: &self.grid,
-                    fluid: &l.0,
-                    solid: &l.1,
-                    rho0: self.eos.rho0,
-                    r02: self.model.r0 * self.model.r0,
-                };
+                let inp = lanes::LaneIn::new($k, &self.grid, l, self.eos.rho0, self.model.r0);
                 let out = &mut self.rates[..];
                 macro_rules! pass {
                     ($v:expr) => {

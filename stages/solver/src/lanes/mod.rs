@@ -454,6 +454,27 @@ pub(crate) struct LaneIn<'a, K> {
     pub r02: f64,
 }
 
+impl<'a, K> LaneIn<'a, K> {
+    /// The inputs: `lanes` holds the fluid and the boundary lanes; `r0` is the repulsion's
+    /// radius.
+    pub fn new(
+        kernel: K,
+        grid: &'a CellGrid,
+        lanes: &'a (LaneSet, LaneSet),
+        rho0: f64,
+        r0: f64,
+    ) -> Self {
+        Self {
+            kernel,
+            grid,
+            fluid: &lanes.0,
+            solid: &lanes.1,
+            rho0,
+            r02: r0 * r0,
+        }
+    }
+}
+
 /// A kernel both copies of the passes take.
 #[cfg(target_arch = "x86_64")]
 pub(crate) trait Grad8: avx::Grad8 + portable::Grad8 {}

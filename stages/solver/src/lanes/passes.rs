@@ -229,6 +229,23 @@ impl Diff8 for Delta8 {
     }
 }
 
+/// What a pair's viscous term reads, per lane.
+pub(crate) struct Pair8<'a> {
+    a: &'a A8,
+    b: &'a B,
+    /// ρ_b.
+    rho_b: F8,
+    /// v_a − v_b.
+    dv: [F8; 3],
+    r2: F8,
+    /// (v_a − v_b)·r_ab.
+    vdotr: F8,
+    /// F(r).
+    f: F8,
+    /// 1/(r² + η²).
+    inv_e: F8,
+}
+
 /// A viscosity term on lanes (see [`crate::forces::Viscosity`]), as coefficients of r_ab and
 /// (with `DV`) of v_ab, so the momentum pass adds them to the pressure term's coefficient.
 pub(crate) trait Visc8: Copy + Send + Sync {
@@ -237,19 +254,8 @@ pub(crate) trait Visc8: Copy + Send + Sync {
     /// η² [m²] of the term's 1/(r² + η²).
     fn eta2(&self) -> f32;
     /// (c_r, c_v, power): the viscous acceleration of a is c_r r_ab + c_v v_ab and its power
-    /// a_visc · v_ab, per lane, given `inv_e` = 1/(r² + η²).
-    #[allow(clippy::too_many_arguments)]
-    fn pair8(
-        &self,
-        a: &A8,
-        b: &B,
-        rho_b: F8,
-        dv: &[F8; 3],
-        r2: F8,
-        vdotr: F8,
-        f: F8,
-        inv_e: F8,
-    ) -> (F8, F8, F8);
+    /// a_visc · v_ab, per lane.
+    fn pair8(&self, p: &Pair8<'_>) -> (F8, F8, F8);
 }
 
 impl Visc8 for Cleary8 {
@@ -259,19 +265,10 @@ impl Visc8 for Cleary8 {
         self.eta2
     }
     #[inline(always)]
-    fn pair8(
-        &self,
-        a: &A8,
-        b: &B,
-        _: F8,
-        _: &[F8; 3],
-        _: F8,
-        vdotr: F8,
-        f: F8,
-        inv_e: F8,
-    ) -> (F8, F8, F8) {
-        let s = b.m * F8::splat(self.k) * vdotr * (a.inv_rho * b.inv_rho * inv_e) * f;
-        (s, F8::zero(), s * vdotr)
+    fn pair8(&self, p: &Pair8<'_>) -> (F8, F8, F8) {
+        let s =
+            p.b.m * F8::splat(self.k) * p.vdotr * (p.a.inv_rho * p.b.inv_rho * p.inv_e) * p.f;
+        (s, F8::zero(), s * p.vdotr)
     }
 }
 
@@ -282,22 +279,12 @@ impl Visc8 for Artificial8 {
         self.eta2
     }
     #[inline(always)]
-    fn pair8(
-        &self,
-        a: &A8,
-        b: &B,
-        rho_b: F8,
-        _: &[F8; 3],
-        _: F8,
-        vdotr: F8,
-        f: F8,
-        inv_e: F8,
-    ) -> (F8, F8, F8) {
+    fn pair8(&self, p: &Pair8<'_>) -> (F8, F8, F8) {
         let pi = F8::zero()
-            - F8::splat(self.ach) * vdotr * inv_e / (F8::splat(0.5) * (a.rho + rho_b));
-        let s = F8::zero() - b.m * pi * f;
-        let s = vdotr.lt(F8::zero()).select(s, F8::zero());
-        (s, F8::zero(), s * vdotr)
+            - F8::splat(self.ach) * p.vdotr * p.inv_e / (F8::splat(0.5) * (p.a.rho + p.rho_b));
+        let s = F8::zero() - p.b.m * pi * p.f;
+        let s = p.vdotr.lt(F8::zero()).select(s, F8::zero());
+        (s, F8::zero(), s * p.vdotr)
     }
 }
 
@@ -308,18 +295,9 @@ impl Visc8 for Laminar8 {
         self.eta2
     }
     #[inline(always)]
-    fn pair8(
-        &self,
-        a: &A8,
-        b: &B,
-        rho_b: F8,
-        dv: &[F8; 3],
-        r2: F8,
-        _: F8,
-        f: F8,
-        inv_e: F8,
-    ) -> (F8, F8, F8) {
-        let s = b.m * F8::splat(self.four_nu) * r2 * f * inv_e / (a.rho + rho_b);
+    fn pair8(&self, p: &Pair8<'_>) -> (F8, F8, F8) {
+        let s = p.b.m * F8::splat(self.four_nu) * p.r2 * p.f * p.inv_e / (p.a.rho + p.rho_b);
+        let dv = &p.dv;
         let dv2 = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
         (F8::zero(), s, s * dv2)
     }
@@ -480,7 +458,16 @@ macro_rules! momentum_body {
                     let f = blk.m.select(k.grad8(rr, inv_r), F8::zero());
                     let (dv, vdotr) = dv_dot(&a8, &b, r);
                     let rho_b = F8::splat(rho0) + b.dr;
-                    let (cr, cv, pv) = visc.pair8(&a8, &b, rho_b, &dv, blk.r2, vdotr, f, inv_e);
+                    let (cr, cv, pv) = visc.pair8(&Pair8 {
+                        a: &a8,
+                        b: &b,
+                        rho_b,
+                        dv,
+                        r2: blk.r2,
+                        vdotr,
+                        f,
+                        inv_e,
+                    });
                     let c = cr - b.m * (a8.pr + b.pr) * f;
                     for d in 0..3 {
                         acc[d] = acc[d] + r[d] * c;
@@ -499,8 +486,16 @@ macro_rules! momentum_body {
                         let f = blk.m.select(k.grad8(rr, inv_r), F8::zero());
                         let (dv, vdotr) = dv_dot(&a8, &b, r);
                         let rho_b = F8::splat(rho0) + b.dr;
-                        let (cr, cv, pv) =
-                            visc.pair8(&a8, &b, rho_b, &dv, blk.r2, vdotr, f, inv_e);
+                        let (cr, cv, pv) = visc.pair8(&Pair8 {
+                            a: &a8,
+                            b: &b,
+                            rho_b,
+                            dv,
+                            r2: blk.r2,
+                            vdotr,
+                            f,
+                            inv_e,
+                        });
                         let c = cr - b.m * (a8.pr + b.pr) * f;
                         for d in 0..3 {
                             pair[d] = r[d] * c;
