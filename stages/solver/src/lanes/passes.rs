@@ -323,6 +323,35 @@ fn inverses(r2: F8, eta2: F8) -> (F8, F8, F8) {
     (r, d * e, d * r)
 }
 
+/// A block's pressure and viscous terms, from `inv` = (r, 1/r, 1/(r² + η²)): the acceleration
+/// of a is c r_ab + c_v v_ab (c_v with [`Visc8::DV`] only) per lane, with the viscous power:
+/// (c, c_v, v_ab, power).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn sph_terms<K: Grad8, V: Visc8>(
+    k: &K,
+    visc: &V,
+    a8: &A8,
+    b: &B,
+    blk: &Block,
+    rho0: f32,
+    (r, inv_r, inv_e): (F8, F8, F8),
+) -> (F8, F8, [F8; 3], F8) {
+    let f = blk.m.select(k.grad8(r, inv_r), F8::zero());
+    let (dv, vdotr) = dv_dot(a8, b, &blk.r);
+    let (cr, cv, pv) = visc.pair8(&Pair8 {
+        a: a8,
+        b,
+        rho_b: F8::splat(rho0) + b.dr,
+        dv,
+        r2: blk.r2,
+        vdotr,
+        f,
+        inv_e,
+    });
+    (cr - b.m * (a8.pr + b.pr) * f, cv, dv, pv)
+}
+
 /// (v_a − v_b) and its dot with r, per lane.
 #[inline(always)]
 fn dv_dot(a: &A8, b: &B, r: &[F8; 3]) -> ([F8; 3], F8) {
@@ -454,21 +483,8 @@ macro_rules! momentum_body {
                 scan(&wf, fluid, &a, support2, sx, |blk| {
                     let b = B::of(fluid, blk.j);
                     let r = &blk.r;
-                    let (rr, inv_r, inv_e) = inverses(blk.r2, F8::splat(eta2));
-                    let f = blk.m.select(k.grad8(rr, inv_r), F8::zero());
-                    let (dv, vdotr) = dv_dot(&a8, &b, r);
-                    let rho_b = F8::splat(rho0) + b.dr;
-                    let (cr, cv, pv) = visc.pair8(&Pair8 {
-                        a: &a8,
-                        b: &b,
-                        rho_b,
-                        dv,
-                        r2: blk.r2,
-                        vdotr,
-                        f,
-                        inv_e,
-                    });
-                    let c = cr - b.m * (a8.pr + b.pr) * f;
+                    let inv = inverses(blk.r2, F8::splat(eta2));
+                    let (c, cv, dv, pv) = sph_terms(&k, &visc, &a8, &b, &blk, rho0, inv);
                     for d in 0..3 {
                         acc[d] = acc[d] + r[d] * c;
                         if V::DV {
@@ -480,23 +496,11 @@ macro_rules! momentum_body {
                 scan(&ws, solid, &a, solid_radius2, sx, |blk| {
                     let b = B::of(solid, blk.j);
                     let r = &blk.r;
-                    let (rr, inv_r, inv_e) = inverses(blk.r2, F8::splat(eta2));
+                    let inv = inverses(blk.r2, F8::splat(eta2));
+                    let inv_r = inv.1;
                     let mut pair = [F8::zero(); 3];
                     if SPH_SOLID {
-                        let f = blk.m.select(k.grad8(rr, inv_r), F8::zero());
-                        let (dv, vdotr) = dv_dot(&a8, &b, r);
-                        let rho_b = F8::splat(rho0) + b.dr;
-                        let (cr, cv, pv) = visc.pair8(&Pair8 {
-                            a: &a8,
-                            b: &b,
-                            rho_b,
-                            dv,
-                            r2: blk.r2,
-                            vdotr,
-                            f,
-                            inv_e,
-                        });
-                        let c = cr - b.m * (a8.pr + b.pr) * f;
+                        let (c, cv, dv, pv) = sph_terms(&k, &visc, &a8, &b, &blk, rho0, inv);
                         for d in 0..3 {
                             pair[d] = r[d] * c;
                             if V::DV {
