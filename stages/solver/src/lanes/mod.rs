@@ -158,10 +158,10 @@ impl LaneSet {
             &mut self.oz,
             &mut self.m,
         ] {
-            v.clear();
+            // Every slot below n is written below; only the padding needs its zeros.
             v.resize(n + L, 0.0);
+            v[n..].fill(0.0);
         }
-        self.cell.clear();
         self.cell.resize(n, 0);
         let (origin, side) = (grid.origin(), grid.cell_size());
         self.cx[..n]
@@ -194,8 +194,11 @@ impl LaneSet {
             &mut self.pr,
         ] {
             v.resize(n + L, 0.0);
+            v[n..].fill(0.0);
         }
         self.inv_rho.resize(n + L, 1.0);
+        // The padding is the same whatever the slots held before (particles removed).
+        self.inv_rho[n..].fill(1.0);
     }
 
     /// The particles' state lanes, in parallel.
