@@ -46,6 +46,18 @@ use runup_state::{DtLimit, EnergyLedger, Kind, Particles, Snapshot, Vec3};
 use shifting::SunShift;
 use subdomain::{Read, Record, Sub, Wire};
 
+/// Whether the scene has XSPH or shifting (an extra drift velocity per particle).
+fn drifts(cfg: &SolverConfig) -> bool {
+    cfg.xsph.is_some() || cfg.shifting.is_some()
+}
+
+/// Slot `i`'s extra drift velocity (zero where the scene has no XSPH or shifting and
+/// `drift` is empty).
+#[inline(always)]
+fn drift_at(drift: &[Vec3], i: usize) -> Vec3 {
+    drift.get(i).copied().unwrap_or_else(Vec3::zeros)
+}
+
 /// Constants derived from the scene that the run reports (what `runup check` prints).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Derived {
@@ -468,17 +480,16 @@ impl Solver {
         let n = p.len();
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by_key(|&i| p.kind[i].is_fluid());
-        let mut sorted = Particles::default();
-        for &i in &order {
-            sorted.id.push(p.id[i]);
-            sorted.kind.push(p.kind[i]);
-            sorted.pos.push(p.pos[i]);
-            sorted.vel.push(p.vel[i]);
-            sorted.rho.push(p.rho[i]);
-            sorted.pressure.push(0.0);
-            sorted.mass.push(p.mass[i]);
-        }
-        p = sorted;
+        // Collected from the order (exact capacities: pushing would leave up to 2× each).
+        p = Particles {
+            id: order.iter().map(|&i| p.id[i]).collect(),
+            kind: order.iter().map(|&i| p.kind[i]).collect(),
+            pos: order.iter().map(|&i| p.pos[i]).collect(),
+            vel: order.iter().map(|&i| p.vel[i]).collect(),
+            rho: order.iter().map(|&i| p.rho[i]).collect(),
+            pressure: vec![0.0; n],
+            mass: order.iter().map(|&i| p.mass[i]).collect(),
+        };
         for i in 0..n {
             p.pressure[i] = eos.pressure(p.rho[i]);
         }
@@ -519,7 +530,12 @@ impl Solver {
             domain: gen.domain,
             acc: vec![Vec3::zeros(); n],
             drho: vec![0.0; n],
-            drift: vec![Vec3::zeros(); n],
+            // Only XSPH and shifting drift particles: without them the array stays empty.
+            drift: if drifts(cfg) {
+                vec![Vec3::zeros(); n]
+            } else {
+                Vec::new()
+            },
             p,
             wavemaker: gen.wavemaker.map(|w| (w.normal, w.motion)),
             settling: false,
@@ -605,7 +621,9 @@ impl Solver {
         s.p = particles;
         s.acc = rates.acc;
         s.drho = rates.drho;
-        s.drift = rates.drift;
+        if s.drifts() {
+            s.drift = rates.drift;
+        }
         s.state = state;
         if s.sub.ranks() > 1 {
             s.localise()?;
@@ -623,7 +641,11 @@ impl Solver {
         SlotRates {
             acc: self.acc.clone(),
             drho: self.drho.clone(),
-            drift: self.drift.clone(),
+            drift: if self.drift.is_empty() {
+                vec![Vec3::zeros(); self.p.len()]
+            } else {
+                self.drift.clone()
+            },
         }
     }
 
@@ -702,6 +724,11 @@ impl Solver {
 
     fn sph_solid(&self) -> bool {
         self.cfg.boundary.model != BoundaryModel::Repulsive
+    }
+
+    /// Whether XSPH or shifting drift the particles (else `drift` is empty).
+    fn drifts(&self) -> bool {
+        drifts(&self.cfg)
     }
 
     /// Whether the continuity pass computes the XSPH, shifting and ∇·r sums.
@@ -793,7 +820,7 @@ impl Solver {
             .for_each(|(i, ((v, x), k))| {
                 if k.is_fluid() {
                     *v += acc[i] * half;
-                    *x += (*v + drift[i]) * dt;
+                    *x += (*v + drift_at(drift, i)) * dt;
                 }
             });
         self.state.time = if capped { t_end } else { self.state.time + dt };
@@ -844,7 +871,7 @@ impl Solver {
             .enumerate()
             .for_each(|(i, (((v, x), r), k))| {
                 if k.is_fluid() {
-                    *x += (*v + drift[i]) * half;
+                    *x += (*v + drift_at(drift, i)) * half;
                     *v += acc[i] * half;
                     *r += drho[i] * half;
                 } else if drho[i] != 0.0 {
@@ -885,7 +912,7 @@ impl Solver {
                 if k.is_fluid() {
                     let v_n = saved.vel[i];
                     *v = v_n + acc[i] * dt;
-                    *x = saved.pos[i] + (v_n + *v) * half + drift[i] * dt;
+                    *x = saved.pos[i] + (v_n + *v) * half + drift_at(drift, i) * dt;
                     *r = new_rho(*r);
                     *pr = eos.pressure(*r);
                 } else if drho[i] != 0.0 {
@@ -954,14 +981,18 @@ impl Solver {
             if k {
                 self.acc[j] = self.acc[i];
                 self.drho[j] = self.drho[i];
-                self.drift[j] = self.drift[i];
+                if !self.drift.is_empty() {
+                    self.drift[j] = self.drift[i];
+                }
                 self.own[j] = self.own[i];
                 j += 1;
             }
         }
         self.acc.truncate(j);
         self.drho.truncate(j);
-        self.drift.truncate(j);
+        if !self.drift.is_empty() {
+            self.drift.truncate(j);
+        }
         self.own.truncate(j);
     }
 
@@ -1036,7 +1067,10 @@ impl Solver {
         let (grid, p) = (&self.grid, &self.p);
         let pressure = move |r| eos.pressure(r);
         l.0.pack_from(grid, &grid.fluid.order, p, pressure, eos.rho0);
-        l.1.pack_from(grid, &grid.solid.order, p, pressure, eos.rho0);
+        // Fixed walls keep their lanes from step to step (only the leapfrog leaves boundary
+        // densities to the lanes' own update).
+        let incremental = self.cfg.integrator == Integrator::Leapfrog;
+        l.1.pack_boundary(grid, &grid.solid.order, p, pressure, eos.rho0, incremental);
     }
 
     /// Builds the cell lists and packs both kinds in cell order into the packed f64 sets
@@ -1826,7 +1860,9 @@ impl Solver {
         self.p = slots.p;
         self.acc = slots.acc;
         self.drho = slots.drho;
-        self.drift = slots.drift;
+        if self.drifts() {
+            self.drift = slots.drift;
+        }
         self.own = slots.own;
         self.has_halo = true;
         self.sub.decomp = Some(d);

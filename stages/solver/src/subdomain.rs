@@ -209,6 +209,7 @@ pub const REFRESH_BYTES: usize = 8 + 24 + 8;
 
 impl Record {
     /// Slot `i` of the arrays.
+    /// `drift` may be empty (no XSPH or shifting: zero drift).
     pub fn of(p: &Particles, acc: &[Vec3], drho: &[f64], drift: &[Vec3], i: usize) -> Self {
         Self {
             id: p.id[i],
@@ -220,7 +221,7 @@ impl Record {
             mass: p.mass[i],
             acc: acc[i],
             drho: drho[i],
-            drift: drift[i],
+            drift: drift.get(i).copied().unwrap_or_else(Vec3::zeros),
         }
     }
 

@@ -65,6 +65,10 @@ pub(crate) struct LaneSet {
     m: Vec<f32>,
     /// 1/ρ.
     inv_rho: Vec<f32>,
+    /// The boundary list's sort count ([`CellGrid::solid_sorts`]) when these lanes were last
+    /// packed whole by [`LaneSet::pack_boundary`], and the lane slots of the moving (piston)
+    /// particles then.
+    whole: Option<(u64, Vec<u32>)>,
 }
 
 impl LaneSet {
@@ -92,6 +96,58 @@ impl LaneSet {
             let rho = p.rho[i];
             write_state(st, &p.vel[i], rho, pressure(rho) / (rho * rho), rho0);
         });
+    }
+
+    /// Packs the boundary kind (`order`, as [`LaneSet::pack_from`] takes it), packing again
+    /// only its moving (piston) particles while the boundary list keeps its order since the
+    /// last whole pack. That needs the fixed particles' lanes to hold what a whole pack would
+    /// give: their positions never change, and their densities change only through
+    /// [`LaneSet::advance_solid`], which writes the values the slots get after the step. So
+    /// `incremental` may be set only where nothing else changes a boundary particle's density
+    /// (the leapfrog: the two-evaluation schemes step the densities outside the lanes).
+    #[allow(clippy::too_many_arguments)]
+    pub fn pack_boundary(
+        &mut self,
+        grid: &CellGrid,
+        order: &[u32],
+        p: &Particles,
+        pressure: impl Fn(f64) -> f64 + Sync,
+        rho0: f64,
+        incremental: bool,
+    ) {
+        let sorts = grid.solid_sorts();
+        let kept = matches!(&self.whole, Some((at, _)) if *at == sorts && self.n == order.len());
+        if incremental && kept {
+            if let Some((_, moving)) = self.whole.take() {
+                let (origin, side) = (grid.origin(), grid.cell_size());
+                for &s in &moving {
+                    let s = s as usize;
+                    let i = order[s] as usize;
+                    let (cx, off, cell) = place(grid, origin, side, &p.pos[i]);
+                    self.cx[s] = cx;
+                    (self.ox[s], self.oy[s], self.oz[s]) = (off[0], off[1], off[2]);
+                    self.cell[s] = cell;
+                    self.m[s] = p.mass[i] as f32;
+                    let rho = p.rho[i];
+                    let st = StateMut {
+                        vx: &mut self.vx[s],
+                        vy: &mut self.vy[s],
+                        vz: &mut self.vz[s],
+                        dr: &mut self.dr[s],
+                        pr: &mut self.pr[s],
+                        inv_rho: &mut self.inv_rho[s],
+                    };
+                    write_state(st, &p.vel[i], rho, pressure(rho) / (rho * rho), rho0);
+                }
+                self.whole = Some((sorts, moving));
+                return;
+            }
+        }
+        self.pack_from(grid, order, p, pressure, rho0);
+        let moving = (0..order.len() as u32)
+            .filter(|&s| p.kind[order[s as usize] as usize] != runup_state::Kind::Boundary)
+            .collect();
+        self.whole = Some((sorts, moving));
     }
 
     /// The velocities, densities and P/ρ² of a fluid kind after the continuity pass, straight
@@ -163,6 +219,8 @@ impl LaneSet {
             v[n..].fill(0.0);
         }
         self.cell.resize(n, 0);
+        // Any change of the positions ends what pack_boundary kept.
+        self.whole = None;
         let (origin, side) = (grid.origin(), grid.cell_size());
         self.cx[..n]
             .par_iter_mut()
@@ -173,12 +231,9 @@ impl LaneSet {
             .zip(self.m[..n].par_iter_mut())
             .enumerate()
             .for_each(|(s, (((((cx, ox), oy), oz), cell), m))| {
-                let p = pos(s);
-                let c = grid.coords(&p);
-                let off = |k: usize| (p[k] - origin[k] - c[k] as f64 * side[k]) as f32;
-                *cx = c[0] as f32;
-                (*ox, *oy, *oz) = (off(0), off(1), off(2));
-                *cell = grid.index(c) as u32;
+                let off;
+                (*cx, off, *cell) = place(grid, origin, side, &pos(s));
+                (*ox, *oy, *oz) = (off[0], off[1], off[2]);
                 *m = mass(s) as f32;
             });
     }
@@ -256,6 +311,15 @@ impl LaneSet {
             assert_eq!(v.len(), n, "lane arrays out of step with the packed set");
         }
     }
+}
+
+/// A position as its lanes hold it: the cell's x coordinate, the offset from the cell's
+/// corner, and the cell's linear index.
+#[inline(always)]
+fn place(grid: &CellGrid, origin: Vec3, side: [f64; 3], p: &Vec3) -> (f32, [f32; 3], u32) {
+    let c = grid.coords(p);
+    let off = |k: usize| (p[k] - origin[k] - c[k] as f64 * side[k]) as f32;
+    (c[0] as f32, [off(0), off(1), off(2)], grid.index(c) as u32)
 }
 
 /// One particle's state lanes, borrowed.
