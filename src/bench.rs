@@ -119,9 +119,12 @@ pub const CASES: &[Case] = &[
     },
     Case {
         name: "paper",
-        about: "configs/debroux2001.toml: the paper's scene at 13 m (~1.5e5 fluid, 5.6e5 boundary)",
+        about: "configs/debroux2001.toml with the f64 pair passes: the paper's scene at 13 m (~1.5e5 fluid, 5.6e5 boundary)",
         scene: || include_str!("../configs/debroux2001.toml").to_string(),
-        sets: &["dem.path=builtin:coast_default.asc"],
+        sets: &[
+            "dem.path=builtin:coast_default.asc",
+            "solver.pair_precision=f64",
+        ],
     },
     Case {
         name: "still_water",
@@ -225,7 +228,7 @@ pub const CASES: &[Case] = &[
     },
     Case {
         name: "f32_paper",
-        about: "paper with solver.pair_precision = f32",
+        about: "configs/debroux2001.toml as written (solver.pair_precision = f32)",
         scene: || include_str!("../configs/debroux2001.toml").to_string(),
         sets: &[
             "dem.path=builtin:coast_default.asc",
