@@ -734,14 +734,36 @@ pub(crate) fn pack(
         .pos
         .par_extend(list.order.par_iter().map(|&i| p.pos[i as usize]));
     packed.state.clear();
-    packed.state.par_extend(list.order.par_iter().map(|&i| {
-        let i = i as usize;
-        let rho = p.rho[i];
-        Packed {
-            vel: p.vel[i],
-            rho,
-            p_over_rho2: pressure(rho) / (rho * rho),
-            mass: p.mass[i],
-        }
-    }));
+    packed.state.par_extend(
+        list.order
+            .par_iter()
+            .map(|&i| packed_state(p, i as usize, &pressure)),
+    );
+}
+
+/// Packs again only the places `at` of a set packed from `order` (as [`pack`] packs them).
+pub(crate) fn repack(
+    order: &[u32],
+    p: &Particles,
+    pressure: impl Fn(f64) -> f64,
+    packed: &mut PackedSet,
+    at: &[u32],
+) {
+    for &s in at {
+        let (s, i) = (s as usize, order[s as usize] as usize);
+        packed.pos[s] = p.pos[i];
+        packed.state[s] = packed_state(p, i, &pressure);
+    }
+}
+
+/// Slot `i`'s packed state.
+#[inline]
+fn packed_state(p: &Particles, i: usize, pressure: &impl Fn(f64) -> f64) -> Packed {
+    let rho = p.rho[i];
+    Packed {
+        vel: p.vel[i],
+        rho,
+        p_over_rho2: pressure(rho) / (rho * rho),
+        mass: p.mass[i],
+    }
 }

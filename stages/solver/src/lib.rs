@@ -297,6 +297,9 @@ pub struct Solver {
     grid: CellGrid,
     packed_fluid: PackedSet,
     packed_solid: PackedSet,
+    /// The boundary list's sort count when `packed_solid` was last packed whole, and the
+    /// moving (piston) particles' places in it (see [`Solver::pack_f64`]).
+    solid_packed_at: Option<(u64, Vec<u32>)>,
     /// `form = "sun"` shifting's drift by packed fluid slot (storage reused).
     sun_drift: Vec<Vec3>,
     rates: Vec<Rates>,
@@ -546,6 +549,7 @@ impl Solver {
             grid,
             packed_fluid: PackedSet::default(),
             packed_solid: PackedSet::default(),
+            solid_packed_at: None,
             sun_drift: Vec::new(),
             rates: Vec::new(),
             aux: Vec::new(),
@@ -1002,6 +1006,8 @@ impl Solver {
     fn init_boundary_density(&mut self) {
         self.pack_f64();
         let rho = with_kernel!(self.kernel, k => self.boundary_density(k));
+        // The packed boundary set now lags the slots' densities: the next pack is whole.
+        self.solid_packed_at = None;
         let eos = self.eos;
         for (s, &i) in self.grid.solid.order.iter().enumerate() {
             let i = i as usize;
@@ -1085,12 +1091,40 @@ impl Solver {
             move |r| eos.pressure(r),
             &mut self.packed_fluid,
         );
-        forces::pack(
-            &self.grid.solid,
-            &self.p,
-            move |r| eos.pressure(r),
-            &mut self.packed_solid,
-        );
+        // Fixed walls keep their packed state from step to step while the boundary list keeps
+        // its order: their positions never change, and their densities change only through
+        // the packed set's own update after the continuity pass (`advance_packed`), which
+        // writes what the slots then get. One rank and the leapfrog only: halos refresh
+        // boundary particles from other ranks, and the two-evaluation schemes step boundary
+        // densities in the slots.
+        let sorts = self.grid.solid_sorts();
+        let order = &self.grid.solid.order;
+        let keep = self.sub.ranks() == 1
+            && self.cfg.integrator == Integrator::Leapfrog
+            && self.packed_solid.len() == order.len()
+            && matches!(&self.solid_packed_at, Some((at, _)) if *at == sorts);
+        match &self.solid_packed_at {
+            Some((_, moving)) if keep => forces::repack(
+                order,
+                &self.p,
+                move |r| eos.pressure(r),
+                &mut self.packed_solid,
+                moving,
+            ),
+            _ => {
+                forces::pack(
+                    &self.grid.solid,
+                    &self.p,
+                    move |r| eos.pressure(r),
+                    &mut self.packed_solid,
+                );
+                let kind = &self.p.kind;
+                let moving = (0..order.len() as u32)
+                    .filter(|&s| kind[order[s as usize] as usize] != Kind::Boundary)
+                    .collect();
+                self.solid_packed_at = Some((sorts, moving));
+            }
+        }
         if let Some(l) = self.lanes.as_deref_mut() {
             l.0.pack(&self.grid, &self.packed_fluid, eos.rho0);
             l.1.pack(&self.grid, &self.packed_solid, eos.rho0);
