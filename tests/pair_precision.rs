@@ -262,3 +262,65 @@ fn f32_resumed_run_equals_the_straight_run() {
     assert_eq!(rest.exit_reason, "completed");
     assert_eq!(rest.final_state_hash, full.final_state_hash);
 }
+
+/// Fixed walls keep their packed state (the f32 lanes, the f64 packed set) from step to step
+/// while the boundary list keeps its order, and only the piston is packed again: that must
+/// give what packing every boundary particle afresh gives. A solver restored from the
+/// previous one's arrays before every step packs everything whole; with the piston moving
+/// across cells (the boundary list sorted again) and dynamic walls whose densities change,
+/// the two runs end bitwise equal, with either pair precision.
+#[test]
+fn kept_boundary_packs_equal_packing_afresh_every_step() {
+    for precision in ["f32", "f64"] {
+        let text = common::tank(
+            [0.3, 0.05, 0.2],
+            [[0.05, 0.0, 0.0], [0.3, 0.05, 0.1]],
+            0.01,
+            1.0,
+            &format!(
+                "[solver]\npair_precision = \"{precision}\"\n[solver.viscosity]\nalpha = 0.02\n\n\
+                 [wavemaker]\nstart = [0.03, 0.05]\nend = [0.03, 0.0]\nv_max = 1.0\nf = 3.0\n\
+                 stop_time = 1.0\ntop = 0.1\n"
+            ),
+        );
+        let cfg = common::scene(&text).scene.solver;
+        let mut straight = Solver::new(&cfg, common::scene(&text).generated);
+        let mut afresh = Solver::new(&cfg, common::scene(&text).generated);
+        let piston = |s: &Solver| {
+            let p = s.particles();
+            (0..p.len())
+                .find(|&i| p.kind[i] == Kind::Piston)
+                .map(|i| p.pos[i].x)
+                .unwrap()
+        };
+        let x0 = piston(&straight);
+        for _ in 0..400 {
+            straight.step(f64::INFINITY);
+            afresh.step(f64::INFINITY);
+            afresh = Solver::restore(
+                &cfg,
+                common::scene(&text).generated,
+                afresh.particles().clone(),
+                afresh.slot_rates(),
+                afresh.state().clone(),
+            )
+            .unwrap();
+        }
+        // The piston crossed at least one cell (h = 1.3 dp) and the walls took up pressure.
+        let moved = piston(&straight) - x0;
+        assert!(moved > 0.013, "{precision}: the piston moved {moved} m");
+        let p = straight.particles();
+        let loaded = (0..p.len())
+            .filter(|&i| !p.kind[i].is_fluid() && p.rho[i] != 1000.0)
+            .count();
+        assert!(
+            loaded > 100,
+            "{precision}: {loaded} boundary densities changed"
+        );
+        assert_eq!(
+            straight.particles().state_hash(),
+            afresh.particles().state_hash(),
+            "{precision}: kept boundary packs differ from fresh ones"
+        );
+    }
+}
