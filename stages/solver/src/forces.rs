@@ -741,6 +741,14 @@ pub(crate) fn pack(
     );
 }
 
+/// The places in `order` (a boundary list's cell order) of its moving (piston) particles:
+/// the only ones a kept boundary pack packs again.
+pub(crate) fn moving_places(order: &[u32], kind: &[runup_state::Kind]) -> Vec<u32> {
+    (0..order.len() as u32)
+        .filter(|&s| kind[order[s as usize] as usize] != runup_state::Kind::Boundary)
+        .collect()
+}
+
 /// Packs again only the places `at` of a set packed from `order` (as [`pack`] packs them).
 pub(crate) fn repack(
     order: &[u32],

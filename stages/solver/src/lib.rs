@@ -1118,11 +1118,7 @@ impl Solver {
                     move |r| eos.pressure(r),
                     &mut self.packed_solid,
                 );
-                let kind = &self.p.kind;
-                let moving = (0..order.len() as u32)
-                    .filter(|&s| kind[order[s as usize] as usize] != Kind::Boundary)
-                    .collect();
-                self.solid_packed_at = Some((sorts, moving));
+                self.solid_packed_at = Some((sorts, forces::moving_places(order, &self.p.kind)));
             }
         }
         if let Some(l) = self.lanes.as_deref_mut() {

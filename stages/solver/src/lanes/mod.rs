@@ -144,10 +144,7 @@ impl LaneSet {
             }
         }
         self.pack_from(grid, order, p, pressure, rho0);
-        let moving = (0..order.len() as u32)
-            .filter(|&s| p.kind[order[s as usize] as usize] != runup_state::Kind::Boundary)
-            .collect();
-        self.whole = Some((sorts, moving));
+        self.whole = Some((sorts, crate::forces::moving_places(order, &p.kind)));
     }
 
     /// The velocities, densities and P/ρ² of a fluid kind after the continuity pass, straight
