@@ -18,3 +18,17 @@ pub mod ranks;
 pub mod scene;
 pub mod study;
 pub mod sweep;
+
+/// Makes the allocator hand large freed blocks back to the system at once (glibc: a fixed
+/// 1 MiB mmap threshold instead of the dynamic one, which after the first large free serves
+/// later large blocks from the heap, where freed memory stays resident). The step's arrays
+/// are allocated once, so this costs only page faults at set-up and per snapshot copy; it
+/// keeps the resident size near the live heap (`runup bench`: 333 → 247 B per particle on
+/// `f32_dam_break_h13`). No effect on other C libraries.
+pub fn return_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets an allocator parameter; called before any thread starts.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 1 << 20);
+    }
+}

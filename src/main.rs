@@ -262,6 +262,7 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    runup::return_freed_memory();
     let cli = Cli::parse();
     pipeline::install_signal_handlers();
     tracing_subscriber::fmt()

@@ -775,3 +775,38 @@ fn packed_state(p: &Particles, i: usize, pressure: &impl Fn(f64) -> f64) -> Pack
         mass: p.mass[i],
     }
 }
+
+/// A slice that several threads write at distinct places (a permutation's targets: the
+/// slots of a cell list's order, each listed once).
+pub(crate) struct Scatter<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    _slice: std::marker::PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: `write`'s contract keeps the threads to distinct elements, and `T: Send` lets a
+// value be moved into the slice from another thread.
+unsafe impl<T: Send> Sync for Scatter<'_, T> {}
+
+impl<'a, T> Scatter<'a, T> {
+    /// Borrows `v` for distinct writes.
+    pub fn new(v: &'a mut [T]) -> Self {
+        Self {
+            ptr: v.as_mut_ptr(),
+            len: v.len(),
+            _slice: std::marker::PhantomData,
+        }
+    }
+
+    /// Place `i` (bounds-checked), to read or write.
+    ///
+    /// # Safety
+    /// No other call reaches place `i` while this `Scatter` lives.
+    #[inline(always)]
+    #[allow(clippy::mut_from_ref)] // distinct places: the contract
+    pub unsafe fn at(&self, i: usize) -> &mut T {
+        assert!(i < self.len, "scatter out of bounds");
+        // SAFETY: in bounds (checked); no other call reaches place i (the contract).
+        unsafe { &mut *self.ptr.add(i) }
+    }
+}

@@ -20,31 +20,66 @@ pub struct CellList {
 }
 
 impl CellList {
-    fn build(&mut self, cell_of: &[u32], ncell: usize, member: impl Fn(usize) -> bool) {
-        self.start.clear();
-        self.start.resize(ncell + 1, 0);
-        for (slot, &c) in cell_of.iter().enumerate() {
-            if member(slot) {
-                self.start[c as usize + 1] += 1;
+    /// Sorts the slots whose `member` entry is `want` by `cell_of` (a stable counting sort).
+    ///
+    /// The counts go to `start[c + 2]`; an inclusive prefix sum then leaves `start[c + 1]` at
+    /// cell c's first place, the cursor the scatter moves on to its end, which is where
+    /// `start[c + 1]` must end: no pass shifts the starts back. `start` has `ncell + 2`
+    /// entries (the last one the count). Only the slots between the first and the last
+    /// member are visited (the fluid is the slots' tail on one rank, the boundary their head).
+    fn build(&mut self, cell_of: &[u32], ncell: usize, member: &[bool], want: bool) {
+        use rayon::prelude::*;
+        // Serial: rayon's position_first is far slower here than a plain scan.
+        let lo = member
+            .iter()
+            .position(|&m| m == want)
+            .unwrap_or(member.len());
+        let hi = member
+            .iter()
+            .rposition(|&m| m == want)
+            .map_or(lo, |i| i + 1);
+        self.start.resize(ncell + 2, 0);
+        self.start.par_iter_mut().for_each(|s| *s = 0);
+        for slot in lo..hi {
+            if member[slot] == want {
+                self.start[cell_of[slot] as usize + 2] += 1;
             }
         }
-        for c in 1..self.start.len() {
-            self.start[c] += self.start[c - 1];
-        }
-        self.order.resize(self.start[ncell] as usize, 0);
-        // Scatter with a running cursor per cell held in start[c]; shifted back afterwards.
-        for (slot, &c) in cell_of.iter().enumerate() {
-            if member(slot) {
-                let k = &mut self.start[c as usize];
+        prefix_sum(&mut self.start);
+        self.order.resize(self.start[ncell + 1] as usize, 0);
+        for slot in lo..hi {
+            if member[slot] == want {
+                let k = &mut self.start[cell_of[slot] as usize + 1];
                 self.order[*k as usize] = slot as u32;
                 *k += 1;
             }
         }
-        for c in (1..self.start.len()).rev() {
-            self.start[c] = self.start[c - 1];
-        }
-        self.start[0] = 0;
     }
+}
+
+/// The inclusive prefix sum of `v` in place, in parallel over fixed blocks (integers: the
+/// same result in any order).
+fn prefix_sum(v: &mut [u32]) {
+    use rayon::prelude::*;
+    const BLOCK: usize = 1 << 15;
+    let totals: Vec<u32> = v.par_chunks(BLOCK).map(|b| b.iter().sum()).collect();
+    let mut offset = 0u32;
+    let offsets: Vec<u32> = totals
+        .iter()
+        .map(|&t| {
+            let o = offset;
+            offset += t;
+            o
+        })
+        .collect();
+    v.par_chunks_mut(BLOCK)
+        .zip(offsets)
+        .for_each(|(b, mut acc)| {
+            for x in b {
+                acc += *x;
+                *x = acc;
+            }
+        });
 }
 
 /// The most cells a window scans along each axis (reach ≤ 3).
@@ -175,13 +210,20 @@ impl CellGrid {
     pub fn build(&mut self, pos: &[Vec3], is_fluid: impl Fn(usize) -> bool + Sync) {
         use rayon::prelude::*;
         let mut cell_of = std::mem::take(&mut self.cell_of);
-        cell_of.clear();
-        cell_of.par_extend(pos.par_iter().map(|p| self.index(self.coords(p)) as u32));
         let mut fluid = std::mem::take(&mut self.is_fluid);
-        fluid.clear();
-        fluid.par_extend((0..pos.len()).into_par_iter().map(&is_fluid));
+        cell_of.resize(pos.len(), 0);
+        fluid.resize(pos.len(), false);
+        cell_of
+            .par_iter_mut()
+            .zip(fluid.par_iter_mut())
+            .zip(pos.par_iter())
+            .enumerate()
+            .for_each(|(i, ((c, f), p))| {
+                *c = self.index(self.coords(p)) as u32;
+                *f = is_fluid(i);
+            });
         let n = self.ncell();
-        self.fluid.build(&cell_of, n, |i| fluid[i]);
+        self.fluid.build(&cell_of, n, &fluid, true);
         let same_solid = self.solid_built
             && fluid == self.last_fluid
             && cell_of.len() == self.last_cell_of.len()
@@ -191,7 +233,7 @@ impl CellGrid {
                 .zip(&fluid[..])
                 .all(|((a, b), &f)| f || a == b);
         if !same_solid {
-            self.solid.build(&cell_of, n, |i| !fluid[i]);
+            self.solid.build(&cell_of, n, &fluid, false);
             self.solid_built = true;
             self.solid_sorts += 1;
         }

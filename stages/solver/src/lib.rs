@@ -36,8 +36,8 @@ pub use subdomain::{Comm, ExchangeStats, SingleRank, ThreadComm};
 
 use forces::{
     Artificial, Aux, Cleary, Diffusion, Fourtakas, Laminar, ListChunk, Molteni, NoDiffusion,
-    NoTensile, PackedSet, PairModel, PassIn, Rates, Tensile, Tic, Viscosity, AUX_ALL, AUX_CLUMP,
-    AUX_DIV_R, AUX_NONE, CHUNK,
+    NoTensile, PackedSet, PairModel, PassIn, Rates, Scatter, Tensile, Tic, Viscosity, AUX_ALL,
+    AUX_CLUMP, AUX_DIV_R, AUX_NONE, CHUNK,
 };
 use lanes::LaneSet;
 use rayon::prelude::*;
@@ -1426,20 +1426,42 @@ impl Solver {
         let mut pairs = 0u64;
         let mut owned = 0u64;
         let (mut paddle_power, mut visc_power) = (0.0, 0.0);
-        for (s, &i) in self.grid.fluid.order.iter().enumerate() {
-            let r = &self.rates[s];
+        let order = &self.grid.fluid.order;
+        let (rates, packed) = (&self.rates, &self.packed_fluid);
+        // The slots in parallel: each is reached once (a cell list's order lists it once).
+        {
+            let (acc, drho) = (Scatter::new(&mut self.acc), Scatter::new(&mut self.drho));
+            let (rho, pressure) = (
+                Scatter::new(&mut self.p.rho),
+                Scatter::new(&mut self.p.pressure),
+            );
+            order.par_iter().enumerate().for_each(|(s, &i)| {
+                let i = i as usize;
+                let r = &rates[s];
+                // SAFETY: `order` lists slot i once.
+                unsafe {
+                    let rho = rho.at(i);
+                    *rho = if direct {
+                        *rho + dt * r.drho
+                    } else {
+                        packed.state[s].rho
+                    };
+                    *pressure.at(i) = eos.pressure(*rho);
+                    *acc.at(i) = r.acc;
+                    *drho.at(i) = r.drho;
+                }
+            });
+        }
+        // The sums in slot-list order (deterministic).
+        for (s, &i) in order.iter().enumerate() {
             let i = i as usize;
-            let (rho, mass) = if direct {
-                (self.p.rho[i] + dt * r.drho, self.p.mass[i])
-            } else {
-                let b = &self.packed_fluid.state[s];
-                (b.rho, b.mass)
-            };
-            self.acc[i] = r.acc;
-            self.drho[i] = r.drho;
-            self.p.rho[i] = rho;
-            self.p.pressure[i] = eos.pressure(rho);
             if self.own[i] {
+                let r = &rates[s];
+                let mass = if direct {
+                    self.p.mass[i]
+                } else {
+                    packed.state[s].mass
+                };
                 pairs += u64::from(r.neighbours);
                 owned += 1;
                 paddle_power += mass * r.boundary_power;
@@ -1447,19 +1469,34 @@ impl Solver {
             }
         }
         if self.sph_solid() {
-            for (s, &i) in self.grid.solid.order.iter().enumerate() {
-                let i = i as usize;
-                let d = self.drho_solid[s];
-                self.drho[i] = d;
-                if d != 0.0 && dt != 0.0 {
-                    self.p.rho[i] = if direct {
-                        (self.p.rho[i] + dt * d).max(rho0)
-                    } else {
-                        self.packed_solid.state[s].rho
-                    };
-                    self.p.pressure[i] = eos.pressure(self.p.rho[i]);
-                }
-            }
+            let (drho, rho, pressure) = (
+                Scatter::new(&mut self.drho),
+                Scatter::new(&mut self.p.rho),
+                Scatter::new(&mut self.p.pressure),
+            );
+            let (solid, packed) = (&self.drho_solid, &self.packed_solid);
+            self.grid
+                .solid
+                .order
+                .par_iter()
+                .enumerate()
+                .for_each(|(s, &i)| {
+                    let i = i as usize;
+                    let d = solid[s];
+                    // SAFETY: `order` lists slot i once.
+                    unsafe {
+                        *drho.at(i) = d;
+                        if d != 0.0 && dt != 0.0 {
+                            let rho = rho.at(i);
+                            *rho = if direct {
+                                (*rho + dt * d).max(rho0)
+                            } else {
+                                packed.state[s].rho
+                            };
+                            *pressure.at(i) = eos.pressure(*rho);
+                        }
+                    }
+                });
         }
         if self.aux_on() {
             self.update_drift();

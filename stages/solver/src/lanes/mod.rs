@@ -29,8 +29,8 @@
 //! model; XSPH, shifting and the tensile control need the f64 passes (refused by
 //! [`crate::SolverConfig::validate`]).
 
-use crate::forces::Rates;
 use crate::forces::{Artificial, Cleary, Fourtakas, Laminar, Molteni, PackedSet, PairModel};
+use crate::forces::{Rates, Scatter};
 use crate::grid::{CellGrid, CellList};
 use crate::kernel::{CubicSpline, WendlandC2};
 use rayon::prelude::*;
@@ -120,25 +120,43 @@ impl LaneSet {
         if incremental && kept {
             if let Some((_, moving)) = self.whole.take() {
                 let (origin, side) = (grid.origin(), grid.cell_size());
-                for &s in &moving {
+                let [cx, ox, oy, oz, m, vx, vy, vz, dr, pr, inv_rho] = [
+                    &mut self.cx,
+                    &mut self.ox,
+                    &mut self.oy,
+                    &mut self.oz,
+                    &mut self.m,
+                    &mut self.vx,
+                    &mut self.vy,
+                    &mut self.vz,
+                    &mut self.dr,
+                    &mut self.pr,
+                    &mut self.inv_rho,
+                ]
+                .map(|v| Scatter::new(v));
+                let cells = Scatter::new(&mut self.cell);
+                moving.par_iter().for_each(|&s| {
                     let s = s as usize;
                     let i = order[s] as usize;
-                    let (cx, off, cell) = place(grid, origin, side, &p.pos[i]);
-                    self.cx[s] = cx;
-                    (self.ox[s], self.oy[s], self.oz[s]) = (off[0], off[1], off[2]);
-                    self.cell[s] = cell;
-                    self.m[s] = p.mass[i] as f32;
+                    let (c, off, cell) = place(grid, origin, side, &p.pos[i]);
                     let rho = p.rho[i];
-                    let st = StateMut {
-                        vx: &mut self.vx[s],
-                        vy: &mut self.vy[s],
-                        vz: &mut self.vz[s],
-                        dr: &mut self.dr[s],
-                        pr: &mut self.pr[s],
-                        inv_rho: &mut self.inv_rho[s],
-                    };
-                    write_state(st, &p.vel[i], rho, pressure(rho) / (rho * rho), rho0);
-                }
+                    // SAFETY: `moving` lists each lane place once.
+                    unsafe {
+                        *cx.at(s) = c;
+                        (*ox.at(s), *oy.at(s), *oz.at(s)) = (off[0], off[1], off[2]);
+                        *cells.at(s) = cell;
+                        *m.at(s) = p.mass[i] as f32;
+                        let st = StateMut {
+                            vx: vx.at(s),
+                            vy: vy.at(s),
+                            vz: vz.at(s),
+                            dr: dr.at(s),
+                            pr: pr.at(s),
+                            inv_rho: inv_rho.at(s),
+                        };
+                        write_state(st, &p.vel[i], rho, pressure(rho) / (rho * rho), rho0);
+                    }
+                });
                 self.whole = Some((sorts, moving));
                 return;
             }
