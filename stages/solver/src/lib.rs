@@ -302,7 +302,12 @@ pub struct Solver {
     solid_packed_at: Option<(u64, Vec<u32>)>,
     /// `form = "sun"` shifting's drift by packed fluid slot (storage reused).
     sun_drift: Vec<Vec3>,
+    /// The pair passes' rates by packed fluid place (the f64 passes, and the f32 lanes on
+    /// several ranks; on one rank the lanes write the slots and `powers`).
     rates: Vec<Rates>,
+    /// (boundary power, viscous power) per unit mass by packed fluid place, from the f32
+    /// lanes on one rank.
+    powers: Vec<[f64; 2]>,
     aux: Vec<Aux>,
     drho_solid: Vec<f64>,
     /// Neighbour lists by chunks of fluid particles (`solver.neighbour_lists`).
@@ -552,6 +557,7 @@ impl Solver {
             solid_packed_at: None,
             sun_drift: Vec::new(),
             rates: Vec::new(),
+            powers: Vec::new(),
             aux: Vec::new(),
             drho_solid: Vec::new(),
             lists: Vec::new(),
@@ -1129,29 +1135,49 @@ impl Solver {
 
     /// The continuity pass on f32 lanes with the scene's kernel, diffusion and boundary
     /// model.
-    fn continuity_lanes(&mut self) -> u64 {
+    fn continuity_lanes(&mut self) -> (u64, u64) {
         let Some(l) = self.lanes.as_deref() else {
             unreachable!("lane passes without lanes")
         };
         let rho0 = self.eos.rho0;
+        let direct = self.sub.ranks() == 1;
         macro_rules! go {
             ($k:expr) => {{
                 let inp = lanes::LaneIn::new($k, &self.grid, l, self.eos.rho0, self.model.r0);
-                let (rates, solid) = (&mut self.rates, &mut self.drho_solid);
+                let solid = &mut self.drho_solid;
                 let sph = self.cfg.boundary.model != BoundaryModel::Repulsive;
                 macro_rules! pass {
-                    ($d:expr) => {
+                    ($d:expr, $out:expr) => {
                         if sph {
-                            lanes::continuity::<_, _, true>(&inp, $d, rates, solid)
+                            lanes::continuity::<_, _, _, true>(&inp, $d, $out, solid)
                         } else {
-                            lanes::continuity::<_, _, false>(&inp, $d, rates, solid)
+                            lanes::continuity::<_, _, _, false>(&inp, $d, $out, solid)
                         }
                     };
                 }
-                match self.diffusion {
-                    DiffusionImpl::None => pass!(lanes::NoDiff8),
-                    DiffusionImpl::Molteni(d) => pass!(lanes::Delta8::molteni(&d, rho0)),
-                    DiffusionImpl::Fourtakas(d) => pass!(lanes::Delta8::fourtakas(&d, rho0)),
+                macro_rules! diff {
+                    ($out:expr) => {
+                        match self.diffusion {
+                            DiffusionImpl::None => pass!(lanes::NoDiff8, $out),
+                            DiffusionImpl::Molteni(d) => {
+                                pass!(lanes::Delta8::molteni(&d, rho0), $out)
+                            }
+                            DiffusionImpl::Fourtakas(d) => {
+                                pass!(lanes::Delta8::fourtakas(&d, rho0), $out)
+                            }
+                        }
+                    };
+                }
+                if direct {
+                    let out = lanes::Slots {
+                        order: &self.grid.fluid.order,
+                        drho: Scatter::new(&mut self.drho),
+                        acc: Scatter::new(&mut self.acc),
+                        powers: Scatter::new(&mut self.powers),
+                    };
+                    diff!(&out)
+                } else {
+                    diff!(&Scatter::new(&mut self.rates))
                 }
             }};
         }
@@ -1168,29 +1194,46 @@ impl Solver {
         };
         let model = self.model;
         let model = &model;
+        let direct = self.sub.ranks() == 1;
         macro_rules! go {
             ($k:expr) => {{
                 let inp = lanes::LaneIn::new($k, &self.grid, l, self.eos.rho0, self.model.r0);
-                let out = &mut self.rates[..];
                 macro_rules! pass {
-                    ($v:expr) => {
+                    ($v:expr, $out:expr) => {
                         match self.cfg.boundary.model {
                             BoundaryModel::DynamicRepulsive => {
-                                lanes::momentum::<_, _, true, true>(&inp, model, $v, out)
+                                lanes::momentum::<_, _, _, true, true>(&inp, model, $v, $out)
                             }
                             BoundaryModel::Dynamic => {
-                                lanes::momentum::<_, _, true, false>(&inp, model, $v, out)
+                                lanes::momentum::<_, _, _, true, false>(&inp, model, $v, $out)
                             }
                             BoundaryModel::Repulsive => {
-                                lanes::momentum::<_, _, false, true>(&inp, model, $v, out)
+                                lanes::momentum::<_, _, _, false, true>(&inp, model, $v, $out)
                             }
                         }
                     };
                 }
-                match self.viscosity {
-                    ViscosityImpl::Cleary(v) => pass!(lanes::Cleary8::of(&v)),
-                    ViscosityImpl::Artificial(v) => pass!(lanes::Artificial8::of(&v)),
-                    ViscosityImpl::Laminar(v) => pass!(lanes::Laminar8::of(&v)),
+                macro_rules! visc {
+                    ($out:expr) => {
+                        match self.viscosity {
+                            ViscosityImpl::Cleary(v) => pass!(lanes::Cleary8::of(&v), $out),
+                            ViscosityImpl::Artificial(v) => {
+                                pass!(lanes::Artificial8::of(&v), $out)
+                            }
+                            ViscosityImpl::Laminar(v) => pass!(lanes::Laminar8::of(&v), $out),
+                        }
+                    };
+                }
+                if direct {
+                    let out = lanes::Slots {
+                        order: &self.grid.fluid.order,
+                        drho: Scatter::new(&mut self.drho),
+                        acc: Scatter::new(&mut self.acc),
+                        powers: Scatter::new(&mut self.powers),
+                    };
+                    visc!(&out)
+                } else {
+                    visc!(&Scatter::new(&mut self.rates))
                 }
             }};
         }
@@ -1332,7 +1375,12 @@ impl Solver {
         let eos = self.eos;
         let direct = self.lanes_direct();
         let nf = self.grid.fluid.order.len();
-        self.rates.resize(nf, Rates::default());
+        if direct {
+            // The lanes write the slots (`Slots`); only the powers are kept by place.
+            self.powers.resize(nf, [0.0; 2]);
+        } else {
+            self.rates.resize(nf, Rates::default());
+        }
         if self.aux_on() {
             self.aux.resize(nf, Aux::default());
         }
@@ -1342,10 +1390,10 @@ impl Solver {
             self.lists
                 .resize_with(nf.div_ceil(CHUNK), ListChunk::default);
         }
-        let solid_pairs = if lanes {
+        let (fluid_pairs, solid_pairs) = if lanes {
             self.continuity_lanes()
         } else {
-            self.continuity()
+            (0, self.continuity())
         };
         let rho0 = eos.rho0;
         if direct {
@@ -1353,12 +1401,11 @@ impl Solver {
             let l = self.lanes.as_deref_mut().expect("lanes_direct");
             let (grid, p, acc) = (&self.grid, &self.p, &self.acc);
             let pressure = move |r| eos.pressure(r);
-            let rates = &self.rates;
             l.0.advance_fluid(
                 &grid.fluid.order,
                 p,
                 acc,
-                rates,
+                &self.drho,
                 dt,
                 half_dt,
                 pressure,
@@ -1372,7 +1419,11 @@ impl Solver {
             self.advance_packed(dt, half_dt);
         }
         self.profile.interactions += t1.elapsed().as_secs_f64();
-        self.write_back(dt, solid_pairs, direct)
+        if direct {
+            self.write_back_slots(dt, fluid_pairs, solid_pairs)
+        } else {
+            self.write_back(dt, solid_pairs)
+        }
     }
 
     /// The new densities (and pressures) and the predicted velocities into the packed f64
@@ -1416,13 +1467,11 @@ impl Solver {
         }
     }
 
-    /// The rates and the new densities and pressures back into the slots (from the packed
-    /// f64 state, or with `direct` computed again from the slots as the lanes had them: the
-    /// same operations, the same values); the pair counts and the powers. Returns the paddle
-    /// power and the viscous power (≤ 0) [W].
-    fn write_back(&mut self, dt: f64, solid_pairs: u64, direct: bool) -> (f64, f64) {
+    /// The rates and the new densities and pressures back into the slots from the packed f64
+    /// state; the pair counts and the powers. Returns the paddle power and the viscous power
+    /// (≤ 0) [W].
+    fn write_back(&mut self, dt: f64, solid_pairs: u64) -> (f64, f64) {
         let eos = self.eos;
-        let rho0 = eos.rho0;
         let mut pairs = 0u64;
         let mut owned = 0u64;
         let (mut paddle_power, mut visc_power) = (0.0, 0.0);
@@ -1441,11 +1490,7 @@ impl Solver {
                 // SAFETY: `order` lists slot i once.
                 unsafe {
                     let rho = rho.at(i);
-                    *rho = if direct {
-                        *rho + dt * r.drho
-                    } else {
-                        packed.state[s].rho
-                    };
+                    *rho = packed.state[s].rho;
                     *pressure.at(i) = eos.pressure(*rho);
                     *acc.at(i) = r.acc;
                     *drho.at(i) = r.drho;
@@ -1457,11 +1502,7 @@ impl Solver {
             let i = i as usize;
             if self.own[i] {
                 let r = &rates[s];
-                let mass = if direct {
-                    self.p.mass[i]
-                } else {
-                    packed.state[s].mass
-                };
+                let mass = packed.state[s].mass;
                 pairs += u64::from(r.neighbours);
                 owned += 1;
                 paddle_power += mass * r.boundary_power;
@@ -1487,13 +1528,8 @@ impl Solver {
                     unsafe {
                         *drho.at(i) = d;
                         if d != 0.0 && dt != 0.0 {
-                            let rho = rho.at(i);
-                            *rho = if direct {
-                                (*rho + dt * d).max(rho0)
-                            } else {
-                                packed.state[s].rho
-                            };
-                            *pressure.at(i) = eos.pressure(*rho);
+                            *rho.at(i) = packed.state[s].rho;
+                            *pressure.at(i) = eos.pressure(packed.state[s].rho);
                         }
                     }
                 });
@@ -1506,6 +1542,73 @@ impl Solver {
         self.fluid_pairs_owned = (pairs, owned);
         self.neighbours_mean = if owned > 0 {
             pairs as f64 / owned as f64
+        } else {
+            0.0
+        };
+        (paddle_power, visc_power)
+    }
+
+    /// As [`Solver::write_back`] on one rank with the f32 lanes, which wrote Dρ/Dt and the
+    /// accelerations straight into the slots ([`lanes::Slots`]): the new densities and
+    /// pressures computed again from the slots as the lanes had them (the same operations,
+    /// the same values), the boundary rates, the pair counts and the powers.
+    fn write_back_slots(&mut self, dt: f64, fluid_pairs: u64, solid_pairs: u64) -> (f64, f64) {
+        debug_assert!(!self.aux_on(), "XSPH and shifting need the f64 passes");
+        let eos = self.eos;
+        let rho0 = eos.rho0;
+        // One rank: every fluid slot is in the fluid list, and every slot is owned.
+        let p = &mut self.p;
+        p.rho
+            .par_iter_mut()
+            .zip(p.pressure.par_iter_mut())
+            .zip(p.kind.par_iter())
+            .zip(self.drho.par_iter())
+            .for_each(|(((rho, pressure), k), d)| {
+                if k.is_fluid() {
+                    *rho += dt * d;
+                    *pressure = eos.pressure(*rho);
+                }
+            });
+        let order = &self.grid.fluid.order;
+        // The sums in place order (deterministic), as `write_back` sums them.
+        let (mut paddle_power, mut visc_power) = (0.0, 0.0);
+        for (w, &i) in self.powers.iter().zip(order) {
+            let mass = self.p.mass[i as usize];
+            paddle_power += mass * w[0];
+            visc_power += mass * w[1];
+        }
+        if self.sph_solid() {
+            let (drho, rho, pressure) = (
+                Scatter::new(&mut self.drho),
+                Scatter::new(&mut self.p.rho),
+                Scatter::new(&mut self.p.pressure),
+            );
+            let solid = &self.drho_solid;
+            self.grid
+                .solid
+                .order
+                .par_iter()
+                .enumerate()
+                .for_each(|(s, &i)| {
+                    let i = i as usize;
+                    let d = solid[s];
+                    // SAFETY: `order` lists slot i once.
+                    unsafe {
+                        *drho.at(i) = d;
+                        if d != 0.0 && dt != 0.0 {
+                            let rho = rho.at(i);
+                            *rho = (*rho + dt * d).max(rho0);
+                            *pressure.at(i) = eos.pressure(*rho);
+                        }
+                    }
+                });
+        }
+        let owned = order.len() as u64;
+        self.pairs = fluid_pairs + solid_pairs;
+        self.solid_pairs = solid_pairs;
+        self.fluid_pairs_owned = (fluid_pairs, owned);
+        self.neighbours_mean = if owned > 0 {
+            fluid_pairs as f64 / owned as f64
         } else {
             0.0
         };

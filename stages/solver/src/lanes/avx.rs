@@ -110,12 +110,12 @@ include!("passes.rs");
 /// # Safety
 /// The CPU has AVX2 and FMA.
 #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
-pub(crate) unsafe fn continuity<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
+pub(crate) unsafe fn continuity<K: Grad8, D: Diff8, O: Sink, const SPH_SOLID: bool>(
     inp: &LaneIn<'_, K>,
     diff: D,
-    out_fluid: &mut [Rates],
+    out_fluid: &O,
     out_solid: &mut [f64],
-) -> u64 {
+) -> (u64, u64) {
     continuity_body!(inp, diff, out_fluid, out_solid)
 }
 
@@ -124,11 +124,17 @@ pub(crate) unsafe fn continuity<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
 /// # Safety
 /// The CPU has AVX2 and FMA.
 #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
-pub(crate) unsafe fn momentum<K: Grad8, V: Visc8, const SPH_SOLID: bool, const REPULSE: bool>(
+pub(crate) unsafe fn momentum<
+    K: Grad8,
+    V: Visc8,
+    O: Sink,
+    const SPH_SOLID: bool,
+    const REPULSE: bool,
+>(
     inp: &LaneIn<'_, K>,
     model: &PairModel,
     visc: V,
-    out: &mut [Rates],
+    out: &O,
 ) {
     momentum_body!(inp, model, visc, out)
 }

@@ -166,15 +166,15 @@ impl LaneSet {
     }
 
     /// The velocities, densities and P/ρ² of a fluid kind after the continuity pass, straight
-    /// from the particle arrays (`order` as packed): ρ + dt·Dρ/Dt and v + a·`half_dt`, as the
-    /// packed f64 set computes them.
+    /// from the particle arrays (`order` as packed; `acc` and `drho` by slot): ρ + dt·Dρ/Dt
+    /// and v + a·`half_dt`, as the packed f64 set computes them.
     #[allow(clippy::too_many_arguments)]
     pub fn advance_fluid(
         &mut self,
         order: &[u32],
         p: &Particles,
         acc: &[Vec3],
-        rates: &[Rates],
+        drho: &[f64],
         dt: f64,
         half_dt: f64,
         pressure: impl Fn(f64) -> f64 + Sync,
@@ -182,7 +182,7 @@ impl LaneSet {
     ) {
         self.state_mut().enumerate().for_each(|(s, st)| {
             let i = order[s] as usize;
-            let rho = p.rho[i] + dt * rates[s].drho;
+            let rho = p.rho[i] + dt * drho[i];
             let vel = p.vel[i] + acc[i] * half_dt;
             write_state(st, &vel, rho, pressure(rho) / (rho * rho), rho0);
         });
@@ -576,38 +576,102 @@ impl<T: avx::Visc8 + portable::Visc8> Visc8 for T {}
 #[cfg(not(target_arch = "x86_64"))]
 pub(crate) use portable::{Diff8, Grad8, Visc8};
 
+/// Where the lane passes put a fluid particle's rates (by its place in the packed order).
+pub(crate) trait Sink: Sync {
+    /// Dρ/Dt of place `s` and its neighbour count.
+    ///
+    /// # Safety
+    /// Called at most once per place and pass.
+    unsafe fn continuity(&self, s: usize, drho: f64, neighbours: u32);
+    /// The acceleration of place `s` and its powers per unit mass (boundary, viscous).
+    ///
+    /// # Safety
+    /// Called at most once per place and pass.
+    unsafe fn momentum(&self, s: usize, acc: Vec3, boundary_power: f64, visc_power: f64);
+}
+
+/// Rates by place, as the packed f64 sets use them.
+impl Sink for Scatter<'_, Rates> {
+    #[inline(always)]
+    unsafe fn continuity(&self, s: usize, drho: f64, neighbours: u32) {
+        // SAFETY: place s once (the contract).
+        let o = unsafe { self.at(s) };
+        o.drho = drho;
+        o.neighbours = neighbours;
+    }
+    #[inline(always)]
+    unsafe fn momentum(&self, s: usize, acc: Vec3, boundary_power: f64, visc_power: f64) {
+        // SAFETY: place s once (the contract).
+        let o = unsafe { self.at(s) };
+        o.acc = acc;
+        o.boundary_power = boundary_power;
+        o.visc_power = visc_power;
+    }
+}
+
+/// Rates straight into the particle slots (one rank): Dρ/Dt and the acceleration at slot
+/// `order[s]`, the powers by place (summed in place order afterwards); the neighbour counts
+/// only summed (the continuity pass returns the sum).
+pub(crate) struct Slots<'a> {
+    /// The packed order (place → slot).
+    pub order: &'a [u32],
+    /// Dρ/Dt by slot.
+    pub drho: Scatter<'a, f64>,
+    /// The acceleration by slot.
+    pub acc: Scatter<'a, Vec3>,
+    /// (boundary power, viscous power) per unit mass by place.
+    pub powers: Scatter<'a, [f64; 2]>,
+}
+
+impl Sink for Slots<'_> {
+    #[inline(always)]
+    unsafe fn continuity(&self, s: usize, drho: f64, _: u32) {
+        // SAFETY: the order lists each slot once, and place s comes once (the contract).
+        unsafe { *self.drho.at(self.order[s] as usize) = drho };
+    }
+    #[inline(always)]
+    unsafe fn momentum(&self, s: usize, acc: Vec3, boundary_power: f64, visc_power: f64) {
+        // SAFETY: as above.
+        unsafe {
+            *self.acc.at(self.order[s] as usize) = acc;
+            *self.powers.at(s) = [boundary_power, visc_power];
+        }
+    }
+}
+
 /// The continuity pass on lanes (see [`crate::forces::continuity`]; no
-/// [`crate::forces::Aux`] sums, no lists). Returns the number of (boundary, fluid) pairs.
-pub(crate) fn continuity<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
+/// [`crate::forces::Aux`] sums, no lists). Returns the numbers of (fluid, neighbour) pairs
+/// and of (boundary, fluid) pairs.
+pub(crate) fn continuity<K: Grad8, D: Diff8, O: Sink, const SPH_SOLID: bool>(
     inp: &LaneIn<'_, K>,
     diff: D,
-    out_fluid: &mut [Rates],
+    out_fluid: &O,
     out_solid: &mut [f64],
-) -> u64 {
+) -> (u64, u64) {
     inp.fluid.check();
     inp.solid.check();
     #[cfg(target_arch = "x86_64")]
     if crate::forces::x86_v3() {
         // SAFETY: the CPU has AVX2 and FMA (checked by x86_v3).
-        return unsafe { avx::continuity::<K, D, SPH_SOLID>(inp, diff, out_fluid, out_solid) };
+        return unsafe { avx::continuity::<K, D, O, SPH_SOLID>(inp, diff, out_fluid, out_solid) };
     }
-    portable::continuity::<K, D, SPH_SOLID>(inp, diff, out_fluid, out_solid)
+    portable::continuity::<K, D, O, SPH_SOLID>(inp, diff, out_fluid, out_solid)
 }
 
 /// The momentum pass on lanes (see [`crate::forces::momentum`]; no tensile control, the
 /// neighbours found again).
-pub(crate) fn momentum<K: Grad8, V: Visc8, const SPH_SOLID: bool, const REPULSE: bool>(
+pub(crate) fn momentum<K: Grad8, V: Visc8, O: Sink, const SPH_SOLID: bool, const REPULSE: bool>(
     inp: &LaneIn<'_, K>,
     model: &PairModel,
     visc: V,
-    out: &mut [Rates],
+    out: &O,
 ) {
     inp.fluid.check();
     inp.solid.check();
     #[cfg(target_arch = "x86_64")]
     if crate::forces::x86_v3() {
         // SAFETY: the CPU has AVX2 and FMA (checked by x86_v3).
-        return unsafe { avx::momentum::<K, V, SPH_SOLID, REPULSE>(inp, model, visc, out) };
+        return unsafe { avx::momentum::<K, V, O, SPH_SOLID, REPULSE>(inp, model, visc, out) };
     }
-    portable::momentum::<K, V, SPH_SOLID, REPULSE>(inp, model, visc, out)
+    portable::momentum::<K, V, O, SPH_SOLID, REPULSE>(inp, model, visc, out)
 }

@@ -380,13 +380,13 @@ macro_rules! continuity_body {
         let support2 = k.support2();
         let solid_radius2 = solid_radius2::<K, SPH_SOLID>(inp);
         let rho0 = inp.rho0 as f32;
-        out_fluid
-            .par_chunks_mut(CHUNK)
-            .enumerate()
-            .for_each(|(c, out)| {
+        let nf = fluid.n;
+        let fluid_pairs: u64 = (0..nf.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
                 let (mut wf, mut ws) = (Rows::default(), Rows::default());
-                for (kk, o) in out.iter_mut().enumerate() {
-                    let s = c * CHUNK + kk;
+                let mut pairs = 0u64;
+                for s in c * CHUNK..((c + 1) * CHUNK).min(nf) {
                     let cell = fluid.coords(grid, s);
                     wf.fill(grid, &grid.fluid, cell, side);
                     ws.fill(grid, &grid.solid, cell, side);
@@ -413,14 +413,17 @@ macro_rules! continuity_body {
                         }
                         n += blk.m.count();
                     });
-                    o.drho = drho.sum();
-                    o.neighbours = n;
+                    // SAFETY: each fluid place s is in one chunk, visited once.
+                    unsafe { out_fluid.continuity(s, drho.sum(), n) };
+                    pairs += u64::from(n);
                 }
-            });
+                pairs
+            })
+            .sum();
         if !SPH_SOLID {
-            return 0;
+            return (fluid_pairs, 0);
         }
-        out_solid
+        let solid_pairs = out_solid
             .par_chunks_mut(CHUNK)
             .enumerate()
             .map(|(c, out)| {
@@ -447,7 +450,8 @@ macro_rules! continuity_body {
                 }
                 n
             })
-            .sum()
+            .sum();
+        (fluid_pairs, solid_pairs)
     }};
 }
 
@@ -469,10 +473,10 @@ macro_rules! momentum_body {
             model.strength as f32,
         );
         let eta2 = visc.eta2();
-        out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+        let nf = fluid.n;
+        (0..nf.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
             let (mut wf, mut ws) = (Rows::default(), Rows::default());
-            for (kk, o) in out.iter_mut().enumerate() {
-                let s = c * CHUNK + kk;
+            for s in c * CHUNK..((c + 1) * CHUNK).min(nf) {
                 let cell = fluid.coords(grid, s);
                 wf.fill(grid, &grid.fluid, cell, side);
                 ws.fill(grid, &grid.solid, cell, side);
@@ -527,9 +531,9 @@ macro_rules! momentum_body {
                         acc[d] = acc[d] + pair[d];
                     }
                 });
-                o.acc = Vec3::new(acc[0].sum(), acc[1].sum(), acc[2].sum() - model.gravity);
-                o.boundary_power = bpow.sum();
-                o.visc_power = vpow.sum();
+                let acc = Vec3::new(acc[0].sum(), acc[1].sum(), acc[2].sum() - model.gravity);
+                // SAFETY: each fluid place s is in one chunk, visited once.
+                unsafe { out.momentum(s, acc, bpow.sum(), vpow.sum()) };
             }
         });
     }};

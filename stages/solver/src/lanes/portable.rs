@@ -125,21 +125,21 @@ impl M8 {
 include!("passes.rs");
 
 /// The continuity pass (see [`super::continuity`]).
-pub(crate) fn continuity<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
+pub(crate) fn continuity<K: Grad8, D: Diff8, O: Sink, const SPH_SOLID: bool>(
     inp: &LaneIn<'_, K>,
     diff: D,
-    out_fluid: &mut [Rates],
+    out_fluid: &O,
     out_solid: &mut [f64],
-) -> u64 {
+) -> (u64, u64) {
     continuity_body!(inp, diff, out_fluid, out_solid)
 }
 
 /// The momentum pass (see [`super::momentum`]).
-pub(crate) fn momentum<K: Grad8, V: Visc8, const SPH_SOLID: bool, const REPULSE: bool>(
+pub(crate) fn momentum<K: Grad8, V: Visc8, O: Sink, const SPH_SOLID: bool, const REPULSE: bool>(
     inp: &LaneIn<'_, K>,
     model: &PairModel,
     visc: V,
-    out: &mut [Rates],
+    out: &O,
 ) {
     momentum_body!(inp, model, visc, out)
 }
