@@ -410,6 +410,51 @@ mod tests {
         check(&pts, &|i: usize| (i + 1).is_multiple_of(3), 3);
     }
 
+    /// Each list is the stable sort of its slots by cell, and `start[c]` counts the slots
+    /// in cells below c, on a grid of more cells than one block of the parallel prefix sum,
+    /// with the fluid as the slots' tail (the solver's layout), interleaved, all or none.
+    #[test]
+    fn lists_are_stable_sorts_by_cell() {
+        let (min, max) = (Vec3::zeros(), Vec3::new(60.0, 40.0, 8.0));
+        let pts: Vec<Vec3> = (0..3000)
+            .map(|i| {
+                let t = i as f64;
+                Vec3::new(
+                    (t * 0.618).fract() * 60.0,
+                    (t * 0.414).fract() * 40.0,
+                    (t * 0.732).fract() * 8.0,
+                )
+            })
+            .collect();
+        let tail = |i: usize| i >= 1000;
+        let every = |i: usize| i % 3 == 1;
+        let all = |_: usize| true;
+        let none = |_: usize| false;
+        let kinds: [&(dyn Fn(usize) -> bool + Sync); 4] = [&tail, &every, &all, &none];
+        for fluid in kinds {
+            let mut g = CellGrid::with_reach(min, max, 1.0, 2);
+            g.build(&pts, fluid);
+            let ncell = g.ncell();
+            assert!(ncell > 1 << 15, "one prefix block only: {ncell} cells");
+            let cell = |i: usize| g.index(g.coords(&pts[i]));
+            for (list, want) in [(&g.fluid, true), (&g.solid, false)] {
+                let mut slots: Vec<usize> = (0..pts.len()).filter(|&i| fluid(i) == want).collect();
+                slots.sort_by_key(|&i| cell(i));
+                let order: Vec<usize> = list.order.iter().map(|&i| i as usize).collect();
+                assert_eq!(order, slots);
+                assert_eq!(list.start.len(), ncell + 2);
+                let mut below = vec![0u32; ncell + 1];
+                for &i in &slots {
+                    below[cell(i) + 1] += 1;
+                }
+                for c in 1..=ncell {
+                    below[c] += below[c - 1];
+                }
+                assert_eq!(&list.start[..=ncell], &below[..]);
+            }
+        }
+    }
+
     fn check_all_pairs(
         pts: &[Vec3],
         r: f64,
