@@ -1169,12 +1169,8 @@ impl Solver {
                     };
                 }
                 if direct {
-                    let out = lanes::Slots {
-                        order: &self.grid.fluid.order,
-                        drho: Scatter::new(&mut self.drho),
-                        acc: Scatter::new(&mut self.acc),
-                        powers: Scatter::new(&mut self.powers),
-                    };
+                    let (order, powers) = (&self.grid.fluid.order, &mut self.powers);
+                    let out = lanes::Slots::new(order, &mut self.drho, &mut self.acc, powers);
                     diff!(&out)
                 } else {
                     diff!(&Scatter::new(&mut self.rates))
@@ -1225,12 +1221,8 @@ impl Solver {
                     };
                 }
                 if direct {
-                    let out = lanes::Slots {
-                        order: &self.grid.fluid.order,
-                        drho: Scatter::new(&mut self.drho),
-                        acc: Scatter::new(&mut self.acc),
-                        powers: Scatter::new(&mut self.powers),
-                    };
+                    let (order, powers) = (&self.grid.fluid.order, &mut self.powers);
+                    let out = lanes::Slots::new(order, &mut self.drho, &mut self.acc, powers);
                     visc!(&out)
                 } else {
                     visc!(&Scatter::new(&mut self.rates))
@@ -1510,33 +1502,26 @@ impl Solver {
             }
         }
         if self.sph_solid() {
-            let (drho, rho, pressure) = (
-                Scatter::new(&mut self.drho),
-                Scatter::new(&mut self.p.rho),
-                Scatter::new(&mut self.p.pressure),
+            let packed = &self.packed_solid;
+            write_back_solid(
+                &self.grid.solid.order,
+                &self.drho_solid,
+                (&mut self.drho, &mut self.p.rho, &mut self.p.pressure),
+                dt,
+                eos,
+                |s, _| packed.state[s].rho,
             );
-            let (solid, packed) = (&self.drho_solid, &self.packed_solid);
-            self.grid
-                .solid
-                .order
-                .par_iter()
-                .enumerate()
-                .for_each(|(s, &i)| {
-                    let i = i as usize;
-                    let d = solid[s];
-                    // SAFETY: `order` lists slot i once.
-                    unsafe {
-                        *drho.at(i) = d;
-                        if d != 0.0 && dt != 0.0 {
-                            *rho.at(i) = packed.state[s].rho;
-                            *pressure.at(i) = eos.pressure(packed.state[s].rho);
-                        }
-                    }
-                });
         }
         if self.aux_on() {
             self.update_drift();
         }
+        self.count_pairs(pairs, owned, solid_pairs);
+        (paddle_power, visc_power)
+    }
+
+    /// Keeps the evaluation's pair counts: fluid pairs of the `owned` fluid particles, and
+    /// (boundary, fluid) pairs.
+    fn count_pairs(&mut self, pairs: u64, owned: u64, solid_pairs: u64) {
         self.pairs = pairs + solid_pairs;
         self.solid_pairs = solid_pairs;
         self.fluid_pairs_owned = (pairs, owned);
@@ -1545,7 +1530,6 @@ impl Solver {
         } else {
             0.0
         };
-        (paddle_power, visc_power)
     }
 
     /// As [`Solver::write_back`] on one rank with the f32 lanes, which wrote Dρ/Dt and the
@@ -1555,7 +1539,6 @@ impl Solver {
     fn write_back_slots(&mut self, dt: f64, fluid_pairs: u64, solid_pairs: u64) -> (f64, f64) {
         debug_assert!(!self.aux_on(), "XSPH and shifting need the f64 passes");
         let eos = self.eos;
-        let rho0 = eos.rho0;
         // One rank: every fluid slot is in the fluid list, and every slot is owned.
         let p = &mut self.p;
         p.rho
@@ -1578,40 +1561,16 @@ impl Solver {
             visc_power += mass * w[1];
         }
         if self.sph_solid() {
-            let (drho, rho, pressure) = (
-                Scatter::new(&mut self.drho),
-                Scatter::new(&mut self.p.rho),
-                Scatter::new(&mut self.p.pressure),
+            write_back_solid(
+                &self.grid.solid.order,
+                &self.drho_solid,
+                (&mut self.drho, &mut self.p.rho, &mut self.p.pressure),
+                dt,
+                eos,
+                |_, rho| rho,
             );
-            let solid = &self.drho_solid;
-            self.grid
-                .solid
-                .order
-                .par_iter()
-                .enumerate()
-                .for_each(|(s, &i)| {
-                    let i = i as usize;
-                    let d = solid[s];
-                    // SAFETY: `order` lists slot i once.
-                    unsafe {
-                        *drho.at(i) = d;
-                        if d != 0.0 && dt != 0.0 {
-                            let rho = rho.at(i);
-                            *rho = (*rho + dt * d).max(rho0);
-                            *pressure.at(i) = eos.pressure(*rho);
-                        }
-                    }
-                });
         }
-        let owned = order.len() as u64;
-        self.pairs = fluid_pairs + solid_pairs;
-        self.solid_pairs = solid_pairs;
-        self.fluid_pairs_owned = (fluid_pairs, owned);
-        self.neighbours_mean = if owned > 0 {
-            fluid_pairs as f64 / owned as f64
-        } else {
-            0.0
-        };
+        self.count_pairs(fluid_pairs, order.len() as u64, solid_pairs);
         (paddle_power, visc_power)
     }
 
@@ -2166,4 +2125,35 @@ pub struct SlotRates {
     pub drho: Vec<f64>,
     /// Extra drift velocities (XSPH and shifting) [m/s].
     pub drift: Vec<Vec3>,
+}
+
+/// The boundary kind's rates into the slots (`order`: place → slot): Dρ/Dt by place into
+/// `drho`, and where it is non-zero (and dt ≠ 0) the density `new(place, ρ + dt·Dρ/Dt floored
+/// at ρ0)` and its pressure, in parallel (a cell list's order lists each slot once).
+fn write_back_solid(
+    order: &[u32],
+    rates: &[f64],
+    (drho, rho, pressure): (&mut [f64], &mut [f64], &mut [f64]),
+    dt: f64,
+    eos: Tait,
+    new: impl Fn(usize, f64) -> f64 + Sync,
+) {
+    let (drho, rho, pressure) = (
+        Scatter::new(drho),
+        Scatter::new(rho),
+        Scatter::new(pressure),
+    );
+    order.par_iter().enumerate().for_each(|(s, &i)| {
+        let i = i as usize;
+        let d = rates[s];
+        // SAFETY: `order` lists slot i once.
+        unsafe {
+            *drho.at(i) = d;
+            if d != 0.0 && dt != 0.0 {
+                let rho = rho.at(i);
+                *rho = new(s, (*rho + dt * d).max(eos.rho0));
+                *pressure.at(i) = eos.pressure(*rho);
+            }
+        }
+    });
 }

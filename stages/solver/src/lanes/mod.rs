@@ -623,6 +623,23 @@ pub(crate) struct Slots<'a> {
     pub powers: Scatter<'a, [f64; 2]>,
 }
 
+impl<'a> Slots<'a> {
+    /// Writes into `drho` and `acc` (by slot) and `powers` (by place of `order`).
+    pub fn new(
+        order: &'a [u32],
+        drho: &'a mut [f64],
+        acc: &'a mut [Vec3],
+        powers: &'a mut [[f64; 2]],
+    ) -> Self {
+        Self {
+            order,
+            drho: Scatter::new(drho),
+            acc: Scatter::new(acc),
+            powers: Scatter::new(powers),
+        }
+    }
+}
+
 impl Sink for Slots<'_> {
     #[inline(always)]
     unsafe fn continuity(&self, s: usize, drho: f64, _: u32) {
