@@ -784,7 +784,7 @@ pub(crate) struct Scatter<'a, T> {
     _slice: std::marker::PhantomData<&'a mut [T]>,
 }
 
-// SAFETY: `write`'s contract keeps the threads to distinct elements, and `T: Send` lets a
+// SAFETY: `at`'s contract keeps the threads to distinct elements, and `T: Send` lets a
 // value be moved into the slice from another thread.
 unsafe impl<T: Send> Sync for Scatter<'_, T> {}
 

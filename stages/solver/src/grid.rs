@@ -17,6 +17,8 @@ pub struct CellList {
     pub start: Vec<u32>,
     /// Particle slots in cell order.
     pub order: Vec<u32>,
+    /// The prefix sum's block totals (storage reused from build to build).
+    blocks: Vec<u32>,
 }
 
 impl CellList {
@@ -45,7 +47,7 @@ impl CellList {
                 self.start[cell_of[slot] as usize + 2] += 1;
             }
         }
-        prefix_sum(&mut self.start);
+        prefix_sum(&mut self.start, &mut self.blocks);
         self.order.resize(self.start[ncell + 1] as usize, 0);
         for slot in lo..hi {
             if member[slot] == want {
@@ -58,23 +60,20 @@ impl CellList {
 }
 
 /// The inclusive prefix sum of `v` in place, in parallel over fixed blocks (integers: the
-/// same result in any order).
-fn prefix_sum(v: &mut [u32]) {
+/// same result in any order); `blocks` holds the blocks' offsets (storage reused).
+fn prefix_sum(v: &mut [u32], blocks: &mut Vec<u32>) {
     use rayon::prelude::*;
     const BLOCK: usize = 1 << 15;
-    let totals: Vec<u32> = v.par_chunks(BLOCK).map(|b| b.iter().sum()).collect();
+    blocks.clear();
+    blocks.par_extend(v.par_chunks(BLOCK).map(|b| b.iter().sum::<u32>()));
     let mut offset = 0u32;
-    let offsets: Vec<u32> = totals
-        .iter()
-        .map(|&t| {
-            let o = offset;
-            offset += t;
-            o
-        })
-        .collect();
+    for t in blocks.iter_mut() {
+        (*t, offset) = (offset, offset + *t);
+    }
     v.par_chunks_mut(BLOCK)
-        .zip(offsets)
-        .for_each(|(b, mut acc)| {
+        .zip(blocks.par_iter())
+        .for_each(|(b, &start)| {
+            let mut acc = start;
             for x in b {
                 acc += *x;
                 *x = acc;
