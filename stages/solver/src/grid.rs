@@ -323,13 +323,18 @@ mod tests {
 
     /// `n` points spread over the box [0, 5] × [0, 3] × [0, 2] (a fixed quasi-random set).
     fn scattered(n: usize) -> Vec<Vec3> {
+        scattered_in(n, Vec3::new(5.0, 3.0, 2.0))
+    }
+
+    /// `n` points spread over the box [0, size] (a fixed quasi-random set).
+    fn scattered_in(n: usize, size: Vec3) -> Vec<Vec3> {
         (0..n)
             .map(|i| {
                 let t = i as f64;
                 Vec3::new(
-                    (t * 0.618).fract() * 5.0,
-                    (t * 0.414).fract() * 3.0,
-                    (t * 0.732).fract() * 2.0,
+                    (t * 0.618).fract() * size.x,
+                    (t * 0.414).fract() * size.y,
+                    (t * 0.732).fract() * size.z,
                 )
             })
             .collect()
@@ -415,16 +420,7 @@ mod tests {
     #[test]
     fn lists_are_stable_sorts_by_cell() {
         let (min, max) = (Vec3::zeros(), Vec3::new(60.0, 40.0, 8.0));
-        let pts: Vec<Vec3> = (0..3000)
-            .map(|i| {
-                let t = i as f64;
-                Vec3::new(
-                    (t * 0.618).fract() * 60.0,
-                    (t * 0.414).fract() * 40.0,
-                    (t * 0.732).fract() * 8.0,
-                )
-            })
-            .collect();
+        let pts = scattered_in(3000, max);
         let tail = |i: usize| i >= 1000;
         let every = |i: usize| i % 3 == 1;
         let all = |_: usize| true;
