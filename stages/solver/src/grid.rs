@@ -11,24 +11,49 @@ use runup_state::Vec3;
 
 /// One kind's particles sorted by cell (stable: within a cell by slot, so the order is
 /// deterministic whatever the thread count).
+///
+/// The cells' ranges of `order` are kept in 2 bytes a cell: cells are grouped in segments of
+/// 2^`shift` consecutive cells, each segment's first place is kept as a u32, and each cell's
+/// end as a u16 offset from it. Segments are 64 cells unless one holds more than 65,535
+/// particles; then they shrink until none does.
 #[derive(Debug, Clone, Default)]
 pub struct CellList {
-    /// `start[c]..start[c + 1]` indexes `order` for cell c.
-    pub start: Vec<u32>,
+    /// Cell c ends at place `base[c >> shift] + end[c]` of `order`.
+    end: Vec<u16>,
+    /// Each segment's first place, and the count after the last.
+    base: Vec<u32>,
+    /// log2 of the cells per segment.
+    shift: u32,
     /// Particle slots in cell order.
     pub order: Vec<u32>,
-    /// The prefix sum's block totals (storage reused from build to build).
-    blocks: Vec<u32>,
 }
 
+/// log2 of the cells per segment of a [`CellList`] (when no segment overflows).
+const SEGMENT_SHIFT: u32 = 6;
+
 impl CellList {
+    /// The place in `order` after cell c's last particle.
+    #[inline(always)]
+    pub fn end(&self, c: usize) -> usize {
+        self.base[c >> self.shift] as usize + self.end[c] as usize
+    }
+
+    /// The place in `order` of cell c's first particle.
+    #[inline(always)]
+    pub fn start(&self, c: usize) -> usize {
+        if c == 0 {
+            0
+        } else {
+            self.end(c - 1)
+        }
+    }
+
     /// Sorts the slots whose `member` entry is `want` by `cell_of` (a stable counting sort).
     ///
-    /// The counts go to `start[c + 2]`; an inclusive prefix sum then leaves `start[c + 1]` at
-    /// cell c's first place, the cursor the scatter moves on to its end, which is where
-    /// `start[c + 1]` must end: no pass shifts the starts back. `start` has `ncell + 2`
-    /// entries (the last one the count). Only the slots between the first and the last
-    /// member are visited (the fluid is the slots' tail on one rank, the boundary their head).
+    /// The counts go to `end[c]` (and each segment's to `base`); an exclusive prefix sum
+    /// within each segment leaves `end[c]` at cell c's first place, the cursor the scatter
+    /// moves on to the cell's end. Only the slots between the first and the last member are
+    /// visited (the fluid is the slots' tail on one rank, the boundary their head).
     fn build(&mut self, cell_of: &[u32], ncell: usize, member: &[bool], want: bool) {
         use rayon::prelude::*;
         // Serial: rayon's position_first is far slower here than a plain scan.
@@ -40,45 +65,68 @@ impl CellList {
             .iter()
             .rposition(|&m| m == want)
             .map_or(lo, |i| i + 1);
-        self.start.resize(ncell + 2, 0);
-        self.start.par_iter_mut().for_each(|s| *s = 0);
-        for slot in lo..hi {
-            if member[slot] == want {
-                self.start[cell_of[slot] as usize + 2] += 1;
+        let members = || (lo..hi).filter(|&slot| member[slot] == want);
+        self.end.resize(ncell, 0);
+        let mut shift = SEGMENT_SHIFT;
+        loop {
+            self.shift = shift;
+            self.end.par_iter_mut().for_each(|e| *e = 0);
+            self.base.clear();
+            self.base.resize(ncell.div_ceil(1 << shift) + 1, 0);
+            for slot in members() {
+                let c = cell_of[slot] as usize;
+                // Wraps only where the segment's count (checked below) overflows too.
+                self.end[c] = self.end[c].wrapping_add(1);
+                self.base[(c >> shift) + 1] += 1;
             }
-        }
-        prefix_sum(&mut self.start, &mut self.blocks);
-        self.order.resize(self.start[ncell + 1] as usize, 0);
-        for slot in lo..hi {
-            if member[slot] == want {
-                let k = &mut self.start[cell_of[slot] as usize + 1];
-                self.order[*k as usize] = slot as u32;
-                *k += 1;
+            if self.base.iter().all(|&n| n <= u32::from(u16::MAX)) {
+                break;
             }
+            assert!(
+                shift > 0,
+                "one cell holds more than {} particles: the particles collapsed",
+                u16::MAX
+            );
+            shift -= 1;
         }
-    }
-}
-
-/// The inclusive prefix sum of `v` in place, in parallel over fixed blocks (integers: the
-/// same result in any order); `blocks` holds the blocks' offsets (storage reused).
-fn prefix_sum(v: &mut [u32], blocks: &mut Vec<u32>) {
-    use rayon::prelude::*;
-    const BLOCK: usize = 1 << 15;
-    blocks.clear();
-    blocks.par_extend(v.par_chunks(BLOCK).map(|b| b.iter().sum::<u32>()));
-    let mut offset = 0u32;
-    for t in blocks.iter_mut() {
-        (*t, offset) = (offset, offset + *t);
-    }
-    v.par_chunks_mut(BLOCK)
-        .zip(blocks.par_iter())
-        .for_each(|(b, &start)| {
-            let mut acc = start;
-            for x in b {
-                acc += *x;
-                *x = acc;
+        let mut total = 0;
+        for b in &mut self.base {
+            total += *b;
+            *b = total;
+        }
+        self.end.par_chunks_mut(1 << shift).for_each(|segment| {
+            let mut place = 0u16;
+            for e in segment {
+                (*e, place) = (place, place + *e);
             }
         });
+        self.order.resize(total as usize, 0);
+        for slot in members() {
+            let c = cell_of[slot] as usize;
+            let k = &mut self.end[c];
+            self.order[self.base[c >> shift] as usize + *k as usize] = slot as u32;
+            *k += 1;
+        }
+    }
+
+    /// Whether this list is what [`CellList::build`] would sort now from `cell_of` for the
+    /// slots whose `fluid` entry is false: the same slots, each within its cell's range, in
+    /// slot order within a cell.
+    fn sorts_boundary(&self, cell_of: &[u32], fluid: &[bool]) -> bool {
+        use rayon::prelude::*;
+        let n = self.order.len();
+        n == fluid.par_iter().filter(|&&f| !f).count()
+            && (0..n).into_par_iter().all(|k| {
+                let slot = self.order[k] as usize;
+                if slot >= fluid.len() || fluid[slot] {
+                    return false;
+                }
+                let c = cell_of[slot] as usize;
+                let first = self.start(c);
+                (first..self.end(c)).contains(&k)
+                    && (k == first || (self.order[k - 1] as usize) < slot)
+            })
+    }
 }
 
 /// The most cells a window scans along each axis (reach ≤ 3).
@@ -130,9 +178,6 @@ pub struct CellGrid {
     pub solid: CellList,
     cell_of: Vec<u32>,
     is_fluid: Vec<bool>,
-    /// The cells and kinds of the last build's slots (the boundary list's key).
-    last_cell_of: Vec<u32>,
-    last_fluid: Vec<bool>,
     solid_built: bool,
     solid_sorts: u64,
 }
@@ -202,8 +247,9 @@ impl CellGrid {
 
     /// Sorts the particle slots by cell into the fluid and boundary lists (O(N + cells)).
     ///
-    /// The boundary list is sorted again only when it would change: when a boundary slot's
-    /// cell, or which slots are fluid, differs from the last build. Fixed walls never move,
+    /// The boundary list is sorted again only when it would change: when it no longer lists
+    /// exactly the boundary slots, each in its new cell's range (checked against the new
+    /// cells, so no copy of the last build's is kept). Fixed walls never move,
     /// so between changes of the slots (particles removed, ranks' migrations) only a moving
     /// boundary particle crossing into another cell re-sorts them.
     pub fn build(&mut self, pos: &[Vec3], is_fluid: impl Fn(usize) -> bool + Sync) {
@@ -223,22 +269,11 @@ impl CellGrid {
             });
         let n = self.ncell();
         self.fluid.build(&cell_of, n, &fluid, true);
-        let same_solid = self.solid_built
-            && fluid == self.last_fluid
-            && cell_of.len() == self.last_cell_of.len()
-            && cell_of
-                .par_iter()
-                .zip(&self.last_cell_of[..])
-                .zip(&fluid[..])
-                .all(|((a, b), &f)| f || a == b);
-        if !same_solid {
+        if !(self.solid_built && self.solid.sorts_boundary(&cell_of, &fluid)) {
             self.solid.build(&cell_of, n, &fluid, false);
             self.solid_built = true;
             self.solid_sorts += 1;
         }
-        // Keep this build's cells and kinds to compare the next build with.
-        std::mem::swap(&mut self.last_cell_of, &mut cell_of);
-        std::mem::swap(&mut self.last_fluid, &mut fluid);
         self.cell_of = cell_of;
         self.is_fluid = fluid;
     }
@@ -269,8 +304,8 @@ impl CellGrid {
         let x1 = (i[0] + r).min(self.dims[0] - 1);
         for z in i[2].saturating_sub(r)..=(i[2] + r).min(self.dims[2] - 1) {
             for y in i[1].saturating_sub(r)..=(i[1] + r).min(self.dims[1] - 1) {
-                let a = list.start[self.index([x0, y, z])] as usize;
-                let b = list.start[self.index([x1, y, z]) + 1] as usize;
+                let a = list.start(self.index([x0, y, z]));
+                let b = list.end(self.index([x1, y, z]));
                 if b > a {
                     f(a, b, y, z);
                 }
@@ -388,14 +423,16 @@ mod tests {
         let fresh = |pts: &[Vec3], fluid: &(dyn Fn(usize) -> bool + Sync)| {
             let mut g = CellGrid::with_reach(min, max, 0.7, 2);
             g.build(pts, fluid);
-            (g.fluid.order, g.solid.order, g.solid.start)
+            let ends: Vec<usize> = (0..g.ncell()).map(|c| g.solid.end(c)).collect();
+            (g.fluid.order, g.solid.order, ends)
         };
         let fluid = |i: usize| i.is_multiple_of(3);
         let mut check = |pts: &[Vec3], fluid: &(dyn Fn(usize) -> bool + Sync), sorts: u64| {
             kept.build(pts, fluid);
             let (f, s, st) = fresh(pts, fluid);
             assert_eq!((&kept.fluid.order, &kept.solid.order), (&f, &s));
-            assert_eq!(kept.solid.start, st);
+            let ends: Vec<usize> = (0..kept.ncell()).map(|c| kept.solid.end(c)).collect();
+            assert_eq!(ends, st);
             assert_eq!(kept.solid_sorts(), sorts);
         };
         check(&pts, &fluid, 1);
@@ -411,12 +448,21 @@ mod tests {
         check(&pts, &fluid, 2);
         // A slot removed (the slots after it shift): sorted again.
         pts.remove(0);
-        check(&pts, &|i: usize| (i + 1).is_multiple_of(3), 3);
+        let shifted = |i: usize| (i + 1).is_multiple_of(3);
+        check(&pts, &shifted, 3);
+        // A boundary slot added after the others: sorted again; a fluid one: kept.
+        pts.push(Vec3::new(2.5, 1.5, 1.0));
+        assert!(!shifted(pts.len() - 1));
+        check(&pts, &shifted, 4);
+        pts.push(Vec3::new(2.5, 1.5, 1.0));
+        pts.push(Vec3::new(2.5, 1.5, 1.0));
+        assert!(shifted(pts.len() - 1));
+        check(&pts, &|i: usize| shifted(i) || i == pts.len() - 2, 4);
     }
 
-    /// Each list is the stable sort of its slots by cell, and `start[c]` counts the slots
-    /// in cells below c, on a grid of more cells than one block of the parallel prefix sum,
-    /// with the fluid as the slots' tail (the solver's layout), interleaved, all or none.
+    /// Each list is the stable sort of its slots by cell, and `start(c)` counts the slots
+    /// in cells below c, on a grid of many segments, with the fluid as the slots' tail (the
+    /// solver's layout), interleaved, all or none.
     #[test]
     fn lists_are_stable_sorts_by_cell() {
         let (min, max) = (Vec3::zeros(), Vec3::new(60.0, 40.0, 8.0));
@@ -429,23 +475,55 @@ mod tests {
         for fluid in kinds {
             let mut g = CellGrid::with_reach(min, max, 1.0, 2);
             g.build(&pts, fluid);
-            let ncell = g.ncell();
-            assert!(ncell > 1 << 15, "one prefix block only: {ncell} cells");
-            let cell = |i: usize| g.index(g.coords(&pts[i]));
-            for (list, want) in [(&g.fluid, true), (&g.solid, false)] {
-                let mut slots: Vec<usize> = (0..pts.len()).filter(|&i| fluid(i) == want).collect();
-                slots.sort_by_key(|&i| cell(i));
-                let order: Vec<usize> = list.order.iter().map(|&i| i as usize).collect();
-                assert_eq!(order, slots);
-                assert_eq!(list.start.len(), ncell + 2);
-                let mut below = vec![0u32; ncell + 1];
-                for &i in &slots {
-                    below[cell(i) + 1] += 1;
-                }
-                for c in 1..=ncell {
-                    below[c] += below[c - 1];
-                }
-                assert_eq!(&list.start[..=ncell], &below[..]);
+            assert!(g.ncell() > 1 << 15, "few segments: {} cells", g.ncell());
+            assert_stable_sorts(&g, &pts, fluid);
+            assert_eq!(g.fluid.shift, SEGMENT_SHIFT);
+        }
+    }
+
+    /// More particles than a u16 counts in one segment: the segments shrink (to two cells
+    /// here) and the lists stay exact.
+    #[test]
+    fn crowded_segments_shrink() {
+        let max = Vec3::new(8.0, 1.0, 1.0);
+        // 100,000 points in x < 2: the first two cells of eight, one segment at 64 cells.
+        let pts = scattered_in(100_000, Vec3::new(1.999, 1.0, 1.0));
+        let every = |i: usize| i % 5 != 0;
+        let mut g = CellGrid::with_reach(Vec3::zeros(), max, 1.0, 1);
+        g.build(&pts, every);
+        assert_eq!(g.ncell(), 8);
+        assert_eq!(g.fluid.order.len(), 80_000);
+        assert_eq!(
+            g.fluid.shift, 0,
+            "40,000 a cell fits, 80,000 a segment does not"
+        );
+        assert_eq!(g.solid.shift, SEGMENT_SHIFT);
+        assert_stable_sorts(&g, &pts, every);
+    }
+
+    /// Each of `g`'s lists is the stable sort by cell of its slots of `pts`, with the cells'
+    /// ranges counting the slots in the cells below.
+    fn assert_stable_sorts(g: &CellGrid, pts: &[Vec3], fluid: impl Fn(usize) -> bool) {
+        let ncell = g.ncell();
+        let cell = |i: usize| g.index(g.coords(&pts[i]));
+        for (list, want) in [(&g.fluid, true), (&g.solid, false)] {
+            let mut slots: Vec<usize> = (0..pts.len()).filter(|&i| fluid(i) == want).collect();
+            slots.sort_by_key(|&i| cell(i));
+            let order: Vec<usize> = list.order.iter().map(|&i| i as usize).collect();
+            assert_eq!(order, slots);
+            let mut below = vec![0usize; ncell + 1];
+            for &i in &slots {
+                below[cell(i) + 1] += 1;
+            }
+            for c in 1..=ncell {
+                below[c] += below[c - 1];
+            }
+            for c in 0..ncell {
+                assert_eq!(
+                    (list.start(c), list.end(c)),
+                    (below[c], below[c + 1]),
+                    "cell {c}"
+                );
             }
         }
     }
