@@ -488,7 +488,7 @@ mod tests {
         let max = Vec3::new(8.0, 1.0, 1.0);
         // 100,000 points in x < 2: the first two cells of eight, one segment at 64 cells.
         let pts = scattered_in(100_000, Vec3::new(1.999, 1.0, 1.0));
-        let every = |i: usize| i % 5 != 0;
+        let every = |i: usize| !i.is_multiple_of(5);
         let mut g = CellGrid::with_reach(Vec3::zeros(), max, 1.0, 1);
         g.build(&pts, every);
         assert_eq!(g.ncell(), 8);

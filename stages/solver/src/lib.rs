@@ -46,6 +46,20 @@ use runup_state::{DtLimit, EnergyLedger, Kind, Particles, Snapshot, Vec3};
 use shifting::SunShift;
 use subdomain::{Read, Record, Sub, Wire};
 
+/// The lanes' sink on one rank: the rates straight into the slots (a macro, so only the
+/// fields it names are borrowed).
+macro_rules! slot_sink {
+    ($s:ident) => {
+        lanes::Slots::new(
+            (&$s.grid.fluid.order, &$s.grid.solid.order),
+            &mut $s.drho,
+            &mut $s.acc,
+            &$s.p.mass,
+            &mut $s.powers,
+        )
+    };
+}
+
 /// Whether the scene has XSPH or shifting (an extra drift velocity per particle).
 fn drifts(cfg: &SolverConfig) -> bool {
     cfg.xsph.is_some() || cfg.shifting.is_some()
@@ -279,7 +293,7 @@ pub struct Solver {
     dimensions: u8,
     domain: Domain,
     p: Particles,
-    acc: Vec<Vec3>,
+    acc: SlotAcc,
     /// Dρ/dt of every slot from the last evaluation (the symplectic and predictor–corrector
     /// integrators' predictor uses it).
     drho: Vec<f64>,
@@ -305,8 +319,8 @@ pub struct Solver {
     /// The pair passes' rates by packed fluid place (the f64 passes, and the f32 lanes on
     /// several ranks; on one rank the lanes write the slots and `powers`).
     rates: Vec<Rates>,
-    /// (boundary power, viscous power) per unit mass by packed fluid place, from the f32
-    /// lanes on one rank.
+    /// (boundary power, viscous power) by chunk of `forces::CHUNK` packed fluid places,
+    /// from the f32 lanes on one rank.
     powers: Vec<[f64; 2]>,
     aux: Vec<Aux>,
     drho_solid: Vec<f64>,
@@ -536,7 +550,7 @@ impl Solver {
             viscosity,
             dimensions: dim,
             domain: gen.domain,
-            acc: vec![Vec3::zeros(); n],
+            acc: SlotAcc::zeros(&p.kind),
             drho: vec![0.0; n],
             // Only XSPH and shifting drift particles: without them the array stays empty.
             drift: if drifts(cfg) {
@@ -629,7 +643,7 @@ impl Solver {
         }
         s.own = vec![true; particles.len()];
         s.p = particles;
-        s.acc = rates.acc;
+        s.acc = SlotAcc::from_vec(rates.acc, &s.p.kind);
         s.drho = rates.drho;
         if s.drifts() {
             s.drift = rates.drift;
@@ -642,14 +656,14 @@ impl Solver {
     }
 
     /// Accelerations from the last evaluation (what a checkpoint stores besides the particles).
-    pub fn accelerations(&self) -> &[Vec3] {
+    pub fn accelerations(&self) -> &SlotAcc {
         &self.acc
     }
 
     /// Per-slot rates of the last evaluation (what a checkpoint stores besides the particles).
     pub fn slot_rates(&self) -> SlotRates {
         SlotRates {
-            acc: self.acc.clone(),
+            acc: self.acc.to_vec(),
             drho: self.drho.clone(),
             drift: if self.drift.is_empty() {
                 vec![Vec3::zeros(); self.p.len()]
@@ -986,10 +1000,10 @@ impl Solver {
     /// Keeps the slots marked in `keep` (in order) in every per-slot array.
     fn retain_slots(&mut self, keep: &[bool]) {
         self.p.retain(|i| keep[i]);
+        self.acc.retain(keep, &self.p.kind);
         let mut j = 0;
         for (i, &k) in keep.iter().enumerate() {
             if k {
-                self.acc[j] = self.acc[i];
                 self.drho[j] = self.drho[i];
                 if !self.drift.is_empty() {
                     self.drift[j] = self.drift[i];
@@ -998,7 +1012,6 @@ impl Solver {
                 j += 1;
             }
         }
-        self.acc.truncate(j);
         self.drho.truncate(j);
         if !self.drift.is_empty() {
             self.drift.truncate(j);
@@ -1144,36 +1157,35 @@ impl Solver {
         macro_rules! go {
             ($k:expr) => {{
                 let inp = lanes::LaneIn::new($k, &self.grid, l, self.eos.rho0, self.model.r0);
-                let solid = &mut self.drho_solid;
                 let sph = self.cfg.boundary.model != BoundaryModel::Repulsive;
                 macro_rules! pass {
-                    ($d:expr, $out:expr) => {
+                    ($d:expr, $out:expr, $solid:expr) => {
                         if sph {
-                            lanes::continuity::<_, _, _, true>(&inp, $d, $out, solid)
+                            lanes::continuity::<_, _, _, _, true>(&inp, $d, $out, $solid)
                         } else {
-                            lanes::continuity::<_, _, _, false>(&inp, $d, $out, solid)
+                            lanes::continuity::<_, _, _, _, false>(&inp, $d, $out, $solid)
                         }
                     };
                 }
                 macro_rules! diff {
-                    ($out:expr) => {
+                    ($out:expr, $solid:expr) => {
                         match self.diffusion {
-                            DiffusionImpl::None => pass!(lanes::NoDiff8, $out),
+                            DiffusionImpl::None => pass!(lanes::NoDiff8, $out, $solid),
                             DiffusionImpl::Molteni(d) => {
-                                pass!(lanes::Delta8::molteni(&d, rho0), $out)
+                                pass!(lanes::Delta8::molteni(&d, rho0), $out, $solid)
                             }
                             DiffusionImpl::Fourtakas(d) => {
-                                pass!(lanes::Delta8::fourtakas(&d, rho0), $out)
+                                pass!(lanes::Delta8::fourtakas(&d, rho0), $out, $solid)
                             }
                         }
                     };
                 }
                 if direct {
-                    let (order, powers) = (&self.grid.fluid.order, &mut self.powers);
-                    let out = lanes::Slots::new(order, &mut self.drho, &mut self.acc, powers);
-                    diff!(&out)
+                    let out = slot_sink!(self);
+                    diff!(&out, &out)
                 } else {
-                    diff!(&Scatter::new(&mut self.rates))
+                    let solid = Scatter::new(&mut self.drho_solid);
+                    diff!(&Scatter::new(&mut self.rates), &solid)
                 }
             }};
         }
@@ -1221,9 +1233,7 @@ impl Solver {
                     };
                 }
                 if direct {
-                    let (order, powers) = (&self.grid.fluid.order, &mut self.powers);
-                    let out = lanes::Slots::new(order, &mut self.drho, &mut self.acc, powers);
-                    visc!(&out)
+                    visc!(&slot_sink!(self))
                 } else {
                     visc!(&Scatter::new(&mut self.rates))
                 }
@@ -1368,16 +1378,19 @@ impl Solver {
         let direct = self.lanes_direct();
         let nf = self.grid.fluid.order.len();
         if direct {
-            // The lanes write the slots (`Slots`); only the powers are kept by place.
-            self.powers.resize(nf, [0.0; 2]);
+            // The lanes write the slots (`Slots`) and add the powers by chunk of places.
+            self.powers.clear();
+            self.powers.resize(nf.div_ceil(CHUNK), [0.0; 2]);
         } else {
             self.rates.resize(nf, Rates::default());
         }
         if self.aux_on() {
             self.aux.resize(nf, Aux::default());
         }
-        self.drho_solid.resize(self.grid.solid.order.len(), 0.0);
         let lanes = self.lanes.is_some();
+        if !direct {
+            self.drho_solid.resize(self.grid.solid.order.len(), 0.0);
+        }
         if self.cfg.neighbour_lists && !lanes {
             self.lists
                 .resize_with(nf.div_ceil(CHUNK), ListChunk::default);
@@ -1404,7 +1417,7 @@ impl Solver {
                 rho0,
             );
             if dt != 0.0 {
-                l.1.advance_solid(&grid.solid.order, p, &self.drho_solid, dt, pressure, rho0);
+                l.1.advance_solid(&grid.solid.order, p, &self.drho, dt, pressure, rho0);
             }
             self.momentum_lanes();
         } else {
@@ -1471,7 +1484,8 @@ impl Solver {
         let (rates, packed) = (&self.rates, &self.packed_fluid);
         // The slots in parallel: each is reached once (a cell list's order lists it once).
         {
-            let (acc, drho) = (Scatter::new(&mut self.acc), Scatter::new(&mut self.drho));
+            let (head, acc) = self.acc.tail_mut();
+            let (acc, drho) = (Scatter::new(acc), Scatter::new(&mut self.drho));
             let (rho, pressure) = (
                 Scatter::new(&mut self.p.rho),
                 Scatter::new(&mut self.p.pressure),
@@ -1484,7 +1498,7 @@ impl Solver {
                     let rho = rho.at(i);
                     *rho = packed.state[s].rho;
                     *pressure.at(i) = eos.pressure(*rho);
-                    *acc.at(i) = r.acc;
+                    *acc.at(i - head) = r.acc;
                     *drho.at(i) = r.drho;
                 }
             });
@@ -1505,7 +1519,7 @@ impl Solver {
             let packed = &self.packed_solid;
             write_back_solid(
                 &self.grid.solid.order,
-                &self.drho_solid,
+                Some(&self.drho_solid),
                 (&mut self.drho, &mut self.p.rho, &mut self.p.pressure),
                 dt,
                 eos,
@@ -1553,17 +1567,16 @@ impl Solver {
                 }
             });
         let order = &self.grid.fluid.order;
-        // The sums in place order (deterministic), as `write_back` sums them.
+        // The chunks' sums in chunk order (deterministic: the chunks are fixed).
         let (mut paddle_power, mut visc_power) = (0.0, 0.0);
-        for (w, &i) in self.powers.iter().zip(order) {
-            let mass = self.p.mass[i as usize];
-            paddle_power += mass * w[0];
-            visc_power += mass * w[1];
+        for w in &self.powers {
+            paddle_power += w[0];
+            visc_power += w[1];
         }
         if self.sph_solid() {
             write_back_solid(
                 &self.grid.solid.order,
-                &self.drho_solid,
+                None,
                 (&mut self.drho, &mut self.p.rho, &mut self.p.pressure),
                 dt,
                 eos,
@@ -1987,7 +2000,7 @@ impl Solver {
         }
         self.sub.send = send;
         self.p = slots.p;
-        self.acc = slots.acc;
+        self.acc = SlotAcc::from_vec(slots.acc, &self.p.kind);
         self.drho = slots.drho;
         if self.drifts() {
             self.drift = slots.drift;
@@ -2116,6 +2129,97 @@ impl Solver {
     }
 }
 
+/// Accelerations by slot [m/s²], stored from the first fluid slot on: the slots before it are
+/// boundary particles (the slots' head, on one rank all of them), whose acceleration is never
+/// computed; they read as zero and hold no memory.
+#[derive(Debug, Clone, Default)]
+pub struct SlotAcc {
+    /// Slots without storage (before the first fluid slot).
+    head: usize,
+    /// The accelerations of slots `head..`.
+    tail: Vec<Vec3>,
+    /// What the head's slots read as.
+    zero: Vec3,
+}
+
+impl SlotAcc {
+    /// Zero accelerations for slots of these kinds.
+    fn zeros(kind: &[Kind]) -> Self {
+        let head = Self::head_of(kind);
+        Self {
+            head,
+            tail: vec![Vec3::zeros(); kind.len() - head],
+            zero: Vec3::zeros(),
+        }
+    }
+
+    /// `acc` (one per slot) for slots of these kinds (the head's entries are dropped: they
+    /// are zero, as nothing writes them).
+    fn from_vec(mut acc: Vec<Vec3>, kind: &[Kind]) -> Self {
+        debug_assert_eq!(acc.len(), kind.len());
+        let head = Self::head_of(kind).min(acc.len());
+        acc.drain(..head);
+        acc.shrink_to_fit();
+        Self {
+            head,
+            tail: acc,
+            zero: Vec3::zeros(),
+        }
+    }
+
+    /// The boundary slots before the first fluid slot.
+    fn head_of(kind: &[Kind]) -> usize {
+        kind.iter().take_while(|k| !k.is_fluid()).count()
+    }
+
+    /// Slots.
+    pub fn len(&self) -> usize {
+        self.head + self.tail.len()
+    }
+
+    /// Whether there are no slots.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// One acceleration per slot.
+    pub fn to_vec(&self) -> Vec<Vec3> {
+        let mut v = vec![Vec3::zeros(); self.head];
+        v.extend_from_slice(&self.tail);
+        v
+    }
+
+    /// The stored part: slots `head..` as a slice, with `head`.
+    fn tail_mut(&mut self) -> (usize, &mut [Vec3]) {
+        (self.head, &mut self.tail)
+    }
+
+    /// Keeps the slots marked in `keep` (in order); `kind` are the kept slots' kinds.
+    fn retain(&mut self, keep: &[bool], kind: &[Kind]) {
+        let head = Self::head_of(kind);
+        let mut tail = Vec::with_capacity(kind.len() - head);
+        let kept = (0..keep.len()).filter(|&i| keep[i]);
+        tail.extend(kept.skip(head).map(|i| self[i]));
+        *self = Self {
+            head,
+            tail,
+            zero: Vec3::zeros(),
+        };
+    }
+}
+
+impl std::ops::Index<usize> for SlotAcc {
+    type Output = Vec3;
+    #[inline(always)]
+    fn index(&self, i: usize) -> &Vec3 {
+        if i < self.head {
+            &self.zero
+        } else {
+            &self.tail[i - self.head]
+        }
+    }
+}
+
 /// The per-slot rates of the last evaluation that a restart needs.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SlotRates {
@@ -2127,12 +2231,13 @@ pub struct SlotRates {
     pub drift: Vec<Vec3>,
 }
 
-/// The boundary kind's rates into the slots (`order`: place → slot): Dρ/Dt by place into
-/// `drho`, and where it is non-zero (and dt ≠ 0) the density `new(place, ρ + dt·Dρ/Dt floored
-/// at ρ0)` and its pressure, in parallel (a cell list's order lists each slot once).
+/// The boundary kind's rates into the slots (`order`: place → slot): Dρ/Dt by place (`rates`)
+/// into `drho` (`None`: already there, by slot), and where it is non-zero (and dt ≠ 0) the
+/// density `new(place, ρ + dt·Dρ/Dt floored at ρ0)` and its pressure, in parallel (a cell
+/// list's order lists each slot once).
 fn write_back_solid(
     order: &[u32],
-    rates: &[f64],
+    rates: Option<&[f64]>,
     (drho, rho, pressure): (&mut [f64], &mut [f64], &mut [f64]),
     dt: f64,
     eos: Tait,
@@ -2145,10 +2250,15 @@ fn write_back_solid(
     );
     order.par_iter().enumerate().for_each(|(s, &i)| {
         let i = i as usize;
-        let d = rates[s];
         // SAFETY: `order` lists slot i once.
         unsafe {
-            *drho.at(i) = d;
+            let d = match rates {
+                Some(r) => {
+                    *drho.at(i) = r[s];
+                    r[s]
+                }
+                None => *drho.at(i),
+            };
             if d != 0.0 && dt != 0.0 {
                 let rho = rho.at(i);
                 *rho = new(s, (*rho + dt * d).max(eos.rho0));

@@ -29,6 +29,7 @@
 //! (`MPI_Alltoallv`, the `mpi` feature of the `runup` binary) and [`ThreadComm`] provides
 //! between threads of one process (tests).
 
+use crate::SlotAcc;
 use runup_state::{Kind, Particles, Vec3};
 
 /// What the ranks of a run exchange: one collective, a personalised all-to-all of bytes.
@@ -210,7 +211,7 @@ pub const REFRESH_BYTES: usize = 8 + 24 + 8;
 impl Record {
     /// Slot `i` of the arrays.
     /// `drift` may be empty (no XSPH or shifting: zero drift).
-    pub fn of(p: &Particles, acc: &[Vec3], drho: &[f64], drift: &[Vec3], i: usize) -> Self {
+    pub fn of(p: &Particles, acc: &SlotAcc, drho: &[f64], drift: &[Vec3], i: usize) -> Self {
         Self {
             id: p.id[i],
             kind: p.kind[i],

@@ -110,11 +110,17 @@ include!("passes.rs");
 /// # Safety
 /// The CPU has AVX2 and FMA.
 #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
-pub(crate) unsafe fn continuity<K: Grad8, D: Diff8, O: Sink, const SPH_SOLID: bool>(
+pub(crate) unsafe fn continuity<
+    K: Grad8,
+    D: Diff8,
+    O: Sink,
+    S: SolidSink,
+    const SPH_SOLID: bool,
+>(
     inp: &LaneIn<'_, K>,
     diff: D,
     out_fluid: &O,
-    out_solid: &mut [f64],
+    out_solid: &S,
 ) -> (u64, u64) {
     continuity_body!(inp, diff, out_fluid, out_solid)
 }

@@ -30,9 +30,10 @@
 //! [`crate::SolverConfig::validate`]).
 
 use crate::forces::{Artificial, Cleary, Fourtakas, Laminar, Molteni, PackedSet, PairModel};
-use crate::forces::{Rates, Scatter};
+use crate::forces::{Rates, Scatter, CHUNK};
 use crate::grid::{CellGrid, CellList};
 use crate::kernel::{CubicSpline, WendlandC2};
+use crate::SlotAcc;
 use rayon::prelude::*;
 use runup_state::{Particles, Vec3};
 
@@ -173,7 +174,7 @@ impl LaneSet {
         &mut self,
         order: &[u32],
         p: &Particles,
-        acc: &[Vec3],
+        acc: &SlotAcc,
         drho: &[f64],
         dt: f64,
         half_dt: f64,
@@ -188,8 +189,9 @@ impl LaneSet {
         });
     }
 
-    /// The densities and P/ρ² of a boundary kind after the continuity pass: ρ + dt·Dρ/Dt,
-    /// floored at ρ0, where Dρ/Dt ≠ 0 (as the packed f64 set computes them).
+    /// The densities and P/ρ² of a boundary kind after the continuity pass: ρ + dt·Dρ/Dt
+    /// (`drho` by slot), floored at ρ0, where Dρ/Dt ≠ 0 (as the packed f64 set computes
+    /// them).
     pub fn advance_solid(
         &mut self,
         order: &[u32],
@@ -200,9 +202,9 @@ impl LaneSet {
         rho0: f64,
     ) {
         self.state_mut().enumerate().for_each(|(s, st)| {
-            let d = drho[s];
+            let i = order[s] as usize;
+            let d = drho[i];
             if d != 0.0 {
-                let i = order[s] as usize;
                 let rho = (p.rho[i] + dt * d).max(rho0);
                 write_state(st, &p.vel[i], rho, pressure(rho) / (rho * rho), rho0);
             }
@@ -586,8 +588,27 @@ pub(crate) trait Sink: Sync {
     /// The acceleration of place `s` and its powers per unit mass (boundary, viscous).
     ///
     /// # Safety
-    /// Called at most once per place and pass.
+    /// Called at most once per place and pass, and for the places of one chunk of
+    /// [`CHUNK`] by one thread, in increasing order.
     unsafe fn momentum(&self, s: usize, acc: Vec3, boundary_power: f64, visc_power: f64);
+}
+
+/// Where the continuity pass puts the boundary particles' Dρ/Dt.
+pub(crate) trait SolidSink: Sync {
+    /// Dρ/Dt of boundary place `s`.
+    ///
+    /// # Safety
+    /// Called at most once per place and pass.
+    unsafe fn solid(&self, s: usize, drho: f64);
+}
+
+/// By place, as the packed f64 sets use them.
+impl SolidSink for Scatter<'_, f64> {
+    #[inline(always)]
+    unsafe fn solid(&self, s: usize, drho: f64) {
+        // SAFETY: place s once (the contract).
+        unsafe { *self.at(s) = drho };
+    }
 }
 
 /// Rates by place, as the packed f64 sets use them.
@@ -610,31 +631,46 @@ impl Sink for Scatter<'_, Rates> {
 }
 
 /// Rates straight into the particle slots (one rank): Dρ/Dt and the acceleration at slot
-/// `order[s]`, the powers by place (summed in place order afterwards); the neighbour counts
-/// only summed (the continuity pass returns the sum).
+/// `order[s]` (a boundary particle's Dρ/Dt at `solid_order[s]`), the powers (times the
+/// mass) summed in place order within each chunk of [`CHUNK`] places (the chunks' sums then
+/// added in chunk order); the neighbour counts only summed (the continuity pass returns the
+/// sum).
 pub(crate) struct Slots<'a> {
-    /// The packed order (place → slot).
+    /// The packed fluid order (place → slot).
     pub order: &'a [u32],
+    /// The packed boundary order (place → slot).
+    pub solid_order: &'a [u32],
     /// Dρ/Dt by slot.
     pub drho: Scatter<'a, f64>,
-    /// The acceleration by slot.
+    /// The acceleration by slot, from slot `head` on.
     pub acc: Scatter<'a, Vec3>,
-    /// (boundary power, viscous power) per unit mass by place.
+    /// The first slot `acc` stores.
+    pub head: usize,
+    /// The masses by slot.
+    pub mass: &'a [f64],
+    /// (boundary power, viscous power) by chunk of places, zero before the pass.
     pub powers: Scatter<'a, [f64; 2]>,
 }
 
 impl<'a> Slots<'a> {
-    /// Writes into `drho` and `acc` (by slot) and `powers` (by place of `order`).
+    /// Writes into `drho` and `acc` (by slot) and adds into `powers` (by chunk of places
+    /// of `order`, one entry per chunk, zero to start with).
     pub fn new(
-        order: &'a [u32],
+        (order, solid_order): (&'a [u32], &'a [u32]),
         drho: &'a mut [f64],
-        acc: &'a mut [Vec3],
+        acc: &'a mut SlotAcc,
+        mass: &'a [f64],
         powers: &'a mut [[f64; 2]],
     ) -> Self {
+        let (head, acc) = acc.tail_mut();
+        assert_eq!(powers.len(), order.len().div_ceil(CHUNK));
         Self {
             order,
+            solid_order,
             drho: Scatter::new(drho),
             acc: Scatter::new(acc),
+            head,
+            mass,
             powers: Scatter::new(powers),
         }
     }
@@ -648,31 +684,47 @@ impl Sink for Slots<'_> {
     }
     #[inline(always)]
     unsafe fn momentum(&self, s: usize, acc: Vec3, boundary_power: f64, visc_power: f64) {
-        // SAFETY: as above.
+        let i = self.order[s] as usize;
+        let m = self.mass[i];
+        // SAFETY: as above (fluid slots are never in the head); a chunk's places come from
+        // one thread, one after the other (the contract), so its sums are not shared.
         unsafe {
-            *self.acc.at(self.order[s] as usize) = acc;
-            *self.powers.at(s) = [boundary_power, visc_power];
+            *self.acc.at(i - self.head) = acc;
+            let p = self.powers.at(s / CHUNK);
+            p[0] += m * boundary_power;
+            p[1] += m * visc_power;
         }
+    }
+}
+
+impl SolidSink for Slots<'_> {
+    #[inline(always)]
+    unsafe fn solid(&self, s: usize, drho: f64) {
+        // SAFETY: the boundary order lists each slot once (none of them fluid), and place s
+        // comes once (the contract).
+        unsafe { *self.drho.at(self.solid_order[s] as usize) = drho };
     }
 }
 
 /// The continuity pass on lanes (see [`crate::forces::continuity`]; no
 /// [`crate::forces::Aux`] sums, no lists). Returns the numbers of (fluid, neighbour) pairs
 /// and of (boundary, fluid) pairs.
-pub(crate) fn continuity<K: Grad8, D: Diff8, O: Sink, const SPH_SOLID: bool>(
+pub(crate) fn continuity<K: Grad8, D: Diff8, O: Sink, S: SolidSink, const SPH_SOLID: bool>(
     inp: &LaneIn<'_, K>,
     diff: D,
     out_fluid: &O,
-    out_solid: &mut [f64],
+    out_solid: &S,
 ) -> (u64, u64) {
     inp.fluid.check();
     inp.solid.check();
     #[cfg(target_arch = "x86_64")]
     if crate::forces::x86_v3() {
         // SAFETY: the CPU has AVX2 and FMA (checked by x86_v3).
-        return unsafe { avx::continuity::<K, D, O, SPH_SOLID>(inp, diff, out_fluid, out_solid) };
+        return unsafe {
+            avx::continuity::<K, D, O, S, SPH_SOLID>(inp, diff, out_fluid, out_solid)
+        };
     }
-    portable::continuity::<K, D, O, SPH_SOLID>(inp, diff, out_fluid, out_solid)
+    portable::continuity::<K, D, O, S, SPH_SOLID>(inp, diff, out_fluid, out_solid)
 }
 
 /// The momentum pass on lanes (see [`crate::forces::momentum`]; no tensile control, the

@@ -423,17 +423,17 @@ macro_rules! continuity_body {
         if !SPH_SOLID {
             return (fluid_pairs, 0);
         }
-        let solid_pairs = out_solid
-            .par_chunks_mut(CHUNK)
-            .enumerate()
-            .map(|(c, out)| {
+        let ns = solid.n;
+        let solid_pairs = (0..ns.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
                 let mut w = Rows::default();
                 let mut n = 0u64;
-                for (kk, o) in out.iter_mut().enumerate() {
-                    let s = c * CHUNK + kk;
+                for s in c * CHUNK..((c + 1) * CHUNK).min(ns) {
                     w.fill(grid, &grid.fluid, solid.coords(grid, s), side);
                     if w.n == 0 {
-                        *o = 0.0;
+                        // SAFETY: each boundary place s is in one chunk, visited once.
+                        unsafe { out_solid.solid(s, 0.0) };
                         continue;
                     }
                     let a = A::of(solid, s);
@@ -446,7 +446,8 @@ macro_rules! continuity_body {
                         drho = drho + b.m * vdotr * f;
                         n += u64::from(blk.m.count());
                     });
-                    *o = drho.sum();
+                    // SAFETY: as above.
+                    unsafe { out_solid.solid(s, drho.sum()) };
                 }
                 n
             })

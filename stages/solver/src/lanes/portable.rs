@@ -125,11 +125,11 @@ impl M8 {
 include!("passes.rs");
 
 /// The continuity pass (see [`super::continuity`]).
-pub(crate) fn continuity<K: Grad8, D: Diff8, O: Sink, const SPH_SOLID: bool>(
+pub(crate) fn continuity<K: Grad8, D: Diff8, O: Sink, S: SolidSink, const SPH_SOLID: bool>(
     inp: &LaneIn<'_, K>,
     diff: D,
     out_fluid: &O,
-    out_solid: &mut [f64],
+    out_solid: &S,
 ) -> (u64, u64) {
     continuity_body!(inp, diff, out_fluid, out_solid)
 }
