@@ -2267,3 +2267,42 @@ fn write_back_solid(
         }
     });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A `SlotAcc` reads as the full per-slot array it was made from, stores nothing for
+    /// the leading boundary slots, and keeps that through removals that lengthen or empty
+    /// the head (as ranks' slot changes do).
+    #[test]
+    fn slot_acc_reads_as_the_full_array() {
+        use Kind::{Boundary as B, Fluid as F, Piston as P};
+        let kind = [B, P, B, F, B, F, F];
+        // Only fluid slots get accelerations (a boundary slot's stays zero).
+        let a = |i: usize, k: Kind| {
+            if k.is_fluid() {
+                Vec3::new(i as f64, 1.0, -2.0)
+            } else {
+                Vec3::zeros()
+            }
+        };
+        let full: Vec<Vec3> = kind.iter().enumerate().map(|(i, &k)| a(i, k)).collect();
+        let mut acc = SlotAcc::from_vec(full.clone(), &kind);
+        assert_eq!((acc.head, acc.tail.len(), acc.len()), (3, 4, 7));
+        assert_eq!(acc.to_vec(), full);
+        assert!((0..7).all(|i| acc[i] == full[i]));
+        // Drop slots 1 and 3 (the first fluid): the head grows to 3 of the 5 kept.
+        let keep = [true, false, true, false, true, true, true];
+        let kept: Vec<usize> = (0..7).filter(|&i| keep[i]).collect();
+        let kinds: Vec<Kind> = kept.iter().map(|&i| kind[i]).collect();
+        acc.retain(&keep, &kinds);
+        assert_eq!((acc.head, acc.len()), (3, 5));
+        assert!(kept.iter().enumerate().all(|(j, &i)| acc[j] == full[i]));
+        // Keep only fluid: no head.
+        let keep = [false, false, false, true, true];
+        acc.retain(&keep, &[F, F]);
+        assert_eq!((acc.head, acc.to_vec()), (0, vec![full[5], full[6]]));
+        assert_eq!(SlotAcc::zeros(&[B, B]).tail.len(), 0);
+    }
+}
