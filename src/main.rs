@@ -151,9 +151,6 @@ fn source(scene: Option<PathBuf>) -> Source {
     scene.map_or(Source::Builtin, Source::File)
 }
 
-/// Resident bytes per particle of the solver's arrays (state, rates, packed copy, cell list).
-const BYTES_PER_PARTICLE: usize = 4 + 1 + 24 + 24 + 8 + 8 + 8 + 24 + 8 + 72 + 40 + 8;
-
 fn check(p: &Prepared, with_solver: bool) {
     let g = &p.generated;
     let n = g.particles.len();
@@ -192,12 +189,6 @@ fn check(p: &Prepared, with_solver: bool) {
     if !p.scene.solver.damping.is_empty() {
         println!("damping zones: {}", p.scene.solver.damping.len());
     }
-    let mem = n * BYTES_PER_PARTICLE;
-    println!(
-        "memory estimate: {:.1} MiB ({} B/particle)",
-        mem as f64 / 1048576.0,
-        BYTES_PER_PARTICLE
-    );
     if with_solver {
         let solver = runup_solver::Solver::new(&p.scene.solver, g.clone());
         let st = solver.state();
@@ -211,6 +202,13 @@ fn check(p: &Prepared, with_solver: bool) {
             "projected steps to {end} s: {:.0} (at the first dt); neighbours per fluid particle: {:.1}",
             (end / st.dt).ceil(),
             solver.neighbours_mean()
+        );
+        let mem = solver.resident_bytes();
+        println!(
+            "solver arrays: {:.1} MiB ({:.0} B/particle) after the first evaluation (the whole \
+             process's resident memory per particle: `runup bench`)",
+            mem as f64 / 1048576.0,
+            mem as f64 / n as f64
         );
     }
     let (raw, packed) = logs::log_size_estimate(p);

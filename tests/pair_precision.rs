@@ -324,3 +324,33 @@ fn kept_boundary_packs_equal_packing_afresh_every_step() {
         );
     }
 }
+
+/// The f32 path's arrays hold what their layout says and no more (issue #9's memory
+/// target): per slot the state (77 B), Dρ/Dt (8), the f32 lanes (48), the cell list's entry
+/// and the slot's cell (8), its kind flag and owner flag (2); per fluid slot its
+/// acceleration (24); per cell 2 B in each of the two lists. Within 3% (the lanes' padding,
+/// the powers by chunk); measured 151.8 B/particle on this tank, against 151.6.
+#[test]
+fn f32_arrays_match_their_layout() {
+    let p = dam_break_3d("pair_precision = \"f32\"");
+    let (min, max) = (p.generated.domain.min, p.generated.domain.max);
+    let s = Solver::new(&p.scene.solver, p.generated);
+    let n = s.particles().len() as f64;
+    let nf = fluid(&s).len() as f64;
+    let d = s.derived();
+    let radius = (2.0 * d.h).max(d.r0);
+    let dims = runup_solver::CellGrid::with_reach(min, max, radius, 2).dims();
+    let cells = (dims[0] * dims[1] * dims[2]) as f64;
+    let layout = n * (77.0 + 8.0 + 48.0 + 8.0 + 2.0) + nf * 24.0 + cells * 4.0;
+    let got = s.resident_bytes() as f64;
+    println!(
+        "f32 arrays: {got:.0} B = {:.1} B/particle; layout {:.1} ({n} slots, {nf} fluid, \
+         {cells} cells)",
+        got / n,
+        layout / n
+    );
+    assert!(
+        (got - layout).abs() < 0.03 * layout,
+        "{got} B against the layout's {layout}"
+    );
+}

@@ -15,6 +15,7 @@
 
 use crate::grid::{CellGrid, CellList, Window};
 use crate::kernel::Kernel;
+use crate::HeapBytes;
 use rayon::prelude::*;
 use runup_state::{Particles, Vec3};
 
@@ -35,6 +36,18 @@ pub(crate) struct Packed {
 pub(crate) struct PackedSet {
     pub pos: Vec<Vec3>,
     pub state: Vec<Packed>,
+}
+
+impl HeapBytes for PackedSet {
+    fn heap_bytes(&self) -> usize {
+        self.pos.heap_bytes() + self.state.heap_bytes()
+    }
+}
+
+impl HeapBytes for ListChunk {
+    fn heap_bytes(&self) -> usize {
+        self.start.heap_bytes() + self.index.heap_bytes() + self.f.heap_bytes()
+    }
 }
 
 impl PackedSet {

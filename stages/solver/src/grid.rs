@@ -7,6 +7,7 @@
 //! ranges instead of 9. Fluid and boundary particles are sorted into separate lists, so a
 //! boundary particle scans only fluid candidates and a fluid particle scans each kind once.
 
+use crate::HeapBytes;
 use runup_state::Vec3;
 
 /// One kind's particles sorted by cell (stable: within a cell by slot, so the order is
@@ -30,6 +31,21 @@ pub struct CellList {
 
 /// log2 of the cells per segment of a [`CellList`] (when no segment overflows).
 const SEGMENT_SHIFT: u32 = 6;
+
+impl HeapBytes for CellList {
+    fn heap_bytes(&self) -> usize {
+        self.end.heap_bytes() + self.base.heap_bytes() + self.order.heap_bytes()
+    }
+}
+
+impl HeapBytes for CellGrid {
+    fn heap_bytes(&self) -> usize {
+        self.fluid.heap_bytes()
+            + self.solid.heap_bytes()
+            + self.cell_of.heap_bytes()
+            + self.is_fluid.heap_bytes()
+    }
+}
 
 impl CellList {
     /// The place in `order` after cell c's last particle.

@@ -655,6 +655,33 @@ impl Solver {
         Ok(s)
     }
 
+    /// The bytes the solver's per-particle arrays hold on the heap now: the particles, the
+    /// rates, the cell lists, the packed copies or f32 lanes, the neighbour lists and the
+    /// integrator's saved state (what `runup check` reports; `runup bench` measures the
+    /// whole process's resident memory).
+    pub fn resident_bytes(&self) -> usize {
+        let lanes = self
+            .lanes
+            .as_deref()
+            .map_or(0, |(f, s)| f.heap_bytes() + s.heap_bytes());
+        self.p.heap_bytes()
+            + self.acc.heap_bytes()
+            + self.drho.heap_bytes()
+            + self.drift.heap_bytes()
+            + self.grid.heap_bytes()
+            + self.packed_fluid.heap_bytes()
+            + self.packed_solid.heap_bytes()
+            + self.sun_drift.heap_bytes()
+            + self.rates.heap_bytes()
+            + self.powers.heap_bytes()
+            + self.aux.heap_bytes()
+            + self.drho_solid.heap_bytes()
+            + self.lists.iter().map(HeapBytes::heap_bytes).sum::<usize>()
+            + lanes
+            + self.saved.as_ref().map_or(0, HeapBytes::heap_bytes)
+            + self.own.heap_bytes()
+    }
+
     /// Accelerations from the last evaluation (what a checkpoint stores besides the particles).
     pub fn accelerations(&self) -> &SlotAcc {
         &self.acc
@@ -2126,6 +2153,37 @@ impl Solver {
             }
         }
         best
+    }
+}
+
+/// Bytes a value holds on the heap in its buffers (their capacities, one level deep).
+pub(crate) trait HeapBytes {
+    /// The bytes.
+    fn heap_bytes(&self) -> usize;
+}
+
+impl<T> HeapBytes for Vec<T> {
+    fn heap_bytes(&self) -> usize {
+        self.capacity() * std::mem::size_of::<T>()
+    }
+}
+
+impl HeapBytes for Particles {
+    fn heap_bytes(&self) -> usize {
+        let p = self;
+        p.id.heap_bytes()
+            + p.kind.heap_bytes()
+            + p.pos.heap_bytes()
+            + p.vel.heap_bytes()
+            + p.rho.heap_bytes()
+            + p.pressure.heap_bytes()
+            + p.mass.heap_bytes()
+    }
+}
+
+impl HeapBytes for SlotAcc {
+    fn heap_bytes(&self) -> usize {
+        self.tail.heap_bytes()
     }
 }
 

@@ -33,7 +33,7 @@ use crate::forces::{Artificial, Cleary, Fourtakas, Laminar, Molteni, PackedSet, 
 use crate::forces::{Rates, Scatter, CHUNK};
 use crate::grid::{CellGrid, CellList};
 use crate::kernel::{CubicSpline, WendlandC2};
-use crate::SlotAcc;
+use crate::{HeapBytes, SlotAcc};
 use rayon::prelude::*;
 use runup_state::{Particles, Vec3};
 
@@ -70,6 +70,26 @@ pub(crate) struct LaneSet {
     /// packed whole by [`LaneSet::pack_boundary`], and the lane slots of the moving (piston)
     /// particles then.
     whole: Option<(u64, Vec<u32>)>,
+}
+
+impl HeapBytes for LaneSet {
+    fn heap_bytes(&self) -> usize {
+        let f32s = [
+            &self.cx,
+            &self.ox,
+            &self.oy,
+            &self.oz,
+            &self.vx,
+            &self.vy,
+            &self.vz,
+            &self.dr,
+            &self.pr,
+            &self.m,
+            &self.inv_rho,
+        ];
+        let moving = self.whole.as_ref().map_or(0, |(_, m)| m.heap_bytes());
+        self.cell.heap_bytes() + f32s.iter().map(|v| v.heap_bytes()).sum::<usize>() + moving
+    }
 }
 
 impl LaneSet {
