@@ -27,6 +27,30 @@ pub struct CellList {
     shift: u32,
     /// Particle slots in cell order.
     pub order: Vec<u32>,
+    /// Bit c clear: no particle of the list within the grid's reach of cell c (in cells,
+    /// along each axis; set: there may be one), so a window can be known empty without
+    /// reading the ends.
+    near: Vec<u64>,
+    /// The occupied cells' bits, then the dilation's other buffer (storage reused).
+    scratch: Vec<u64>,
+}
+
+/// Bits p..p + 64 of the bitset `v` as one word (zero outside it).
+#[inline(always)]
+fn bits_at(v: &[u64], p: i64) -> u64 {
+    let word = |i: i64| {
+        if i >= 0 && (i as usize) < v.len() {
+            v[i as usize]
+        } else {
+            0
+        }
+    };
+    let (q, r) = (p.div_euclid(64), p.rem_euclid(64) as u32);
+    if r == 0 {
+        word(q)
+    } else {
+        (word(q) >> r) | (word(q + 1) << (64 - r))
+    }
 }
 
 /// log2 of the cells per segment of a [`CellList`] (when no segment overflows).
@@ -34,7 +58,11 @@ const SEGMENT_SHIFT: u32 = 6;
 
 impl HeapBytes for CellList {
     fn heap_bytes(&self) -> usize {
-        self.end.heap_bytes() + self.base.heap_bytes() + self.order.heap_bytes()
+        self.end.heap_bytes()
+            + self.base.heap_bytes()
+            + self.order.heap_bytes()
+            + self.near.heap_bytes()
+            + self.scratch.heap_bytes()
     }
 }
 
@@ -70,7 +98,14 @@ impl CellList {
     /// within each segment leaves `end[c]` at cell c's first place, the cursor the scatter
     /// moves on to the cell's end. Only the slots between the first and the last member are
     /// visited (the fluid is the slots' tail on one rank, the boundary their head).
-    fn build(&mut self, cell_of: &[u32], ncell: usize, member: &[bool], want: bool) {
+    fn build(
+        &mut self,
+        cell_of: &[u32],
+        (dims, reach): ([usize; 3], usize),
+        member: &[bool],
+        want: bool,
+    ) {
+        let ncell = dims[0] * dims[1] * dims[2];
         use rayon::prelude::*;
         // Serial: rayon's position_first is far slower here than a plain scan.
         let lo = member
@@ -83,6 +118,8 @@ impl CellList {
             .map_or(lo, |i| i + 1);
         let members = || (lo..hi).filter(|&slot| member[slot] == want);
         self.end.resize(ncell, 0);
+        self.scratch.clear();
+        self.scratch.resize(ncell.div_ceil(64), 0);
         let mut shift = SEGMENT_SHIFT;
         loop {
             self.shift = shift;
@@ -94,6 +131,7 @@ impl CellList {
                 // Wraps only where the segment's count (checked below) overflows too.
                 self.end[c] = self.end[c].wrapping_add(1);
                 self.base[(c >> shift) + 1] += 1;
+                self.scratch[c >> 6] |= 1 << (c & 63);
             }
             if self.base.iter().all(|&n| n <= u32::from(u16::MAX)) {
                 break;
@@ -123,6 +161,40 @@ impl CellList {
             self.order[self.base[c >> shift] as usize + *k as usize] = slot as u32;
             *k += 1;
         }
+        self.dilate(dims, reach);
+    }
+
+    /// `near` from the occupied cells' bits (in `scratch`): their dilation by `reach` cells
+    /// along x, then y, then z, as shifts of the linear bit index by multiples of 1,
+    /// nx and nx·ny. A shift also carries bits across a row's or a plane's end: cells
+    /// marked near that are not (a window then read and found empty), never the reverse.
+    fn dilate(&mut self, dims: [usize; 3], reach: usize) {
+        use rayon::prelude::*;
+        let (mut a, mut b) = (
+            std::mem::take(&mut self.scratch),
+            std::mem::take(&mut self.near),
+        );
+        for step in [1, dims[0], dims[0] * dims[1]] {
+            b.resize(a.len(), 0);
+            b.par_iter_mut().enumerate().for_each(|(w, out)| {
+                let mut bits = a[w];
+                for k in 1..=reach as i64 {
+                    let s = k * step as i64;
+                    bits |= bits_at(&a, 64 * w as i64 + s) | bits_at(&a, 64 * w as i64 - s);
+                }
+                *out = bits;
+            });
+            std::mem::swap(&mut a, &mut b);
+        }
+        self.near = a;
+        self.scratch = b;
+    }
+
+    /// Whether a particle of the list may lie within the grid's reach of cell `c` (false:
+    /// certainly none; the windows of [`CellGrid::for_each_range`] are empty there).
+    #[inline(always)]
+    pub fn near(&self, c: usize) -> bool {
+        (self.near[c >> 6] >> (c & 63)) & 1 != 0
     }
 
     /// Whether this list is what [`CellList::build`] would sort now from `cell_of` for the
@@ -233,6 +305,7 @@ impl CellGrid {
         self.dims
     }
 
+    #[cfg(test)]
     fn ncell(&self) -> usize {
         self.dims[0] * self.dims[1] * self.dims[2]
     }
@@ -283,7 +356,7 @@ impl CellGrid {
                 *c = self.index(self.coords(p)) as u32;
                 *f = is_fluid(i);
             });
-        let n = self.ncell();
+        let n = (self.dims, self.reach);
         self.fluid.build(&cell_of, n, &fluid, true);
         if !(self.solid_built && self.solid.sorts_boundary(&cell_of, &fluid)) {
             self.solid.build(&cell_of, n, &fluid, false);
@@ -351,6 +424,9 @@ impl CellGrid {
         }
         w.cell = cell;
         w.n = 0;
+        if !list.near(cell) {
+            return;
+        }
         let mut n = 0;
         self.for_each_range(list, i, |lo, hi| {
             w.ranges[n] = (lo as u32, hi as u32);
@@ -400,6 +476,34 @@ mod tests {
         let fluid = |i: usize| i.is_multiple_of(3);
         for reach in [1, 2, 3] {
             check_all_pairs(&pts, r, reach, fluid);
+        }
+    }
+
+    /// `near` is set for every cell whose window holds a particle of the list, at each
+    /// reach, and clear for most cells of a sparse list (so it prunes): a clustered fluid
+    /// and a thin boundary layer, on a grid whose rows and planes are not whole words.
+    #[test]
+    fn near_bits_cover_every_nonempty_window() {
+        let max = Vec3::new(7.3, 5.1, 4.7);
+        let mut pts = scattered_in(300, Vec3::new(2.0, 1.5, 1.2));
+        pts.extend(scattered_in(300, Vec3::new(7.3, 5.1, 0.2)));
+        pts.push(Vec3::new(7.29, 5.09, 4.69)); // the last cell
+        pts.push(Vec3::zeros()); // the first
+        let fluid = |i: usize| i < 300 || i == 600;
+        for reach in [1, 2, 3] {
+            let mut g = CellGrid::with_reach(Vec3::zeros(), max, 0.9, reach);
+            g.build(&pts, fluid);
+            let [nx, ny, nz] = g.dims();
+            for list in [&g.fluid, &g.solid] {
+                let mut clear = 0;
+                for c in 0..nx * ny * nz {
+                    let mut any = false;
+                    g.for_each_range(list, g.coords_of(c), |_, _| any = true);
+                    assert!(list.near(c) || !any, "reach {reach}, cell {c}");
+                    clear += usize::from(!list.near(c));
+                }
+                assert!(clear * 4 > nx * ny * nz, "reach {reach}: {clear} cells clear");
+            }
         }
     }
 

@@ -313,10 +313,10 @@ impl LaneSet {
             })
     }
 
-    /// Cell coordinates of packed slot `s`.
+    /// The linear cell index of place `s`.
     #[inline(always)]
-    fn coords(&self, grid: &CellGrid, s: usize) -> [usize; 3] {
-        grid.coords_of(self.cell[s] as usize)
+    fn cell_of(&self, s: usize) -> usize {
+        self.cell[s] as usize
     }
 
     /// Copies the velocities, densities and P/ρ² of `set` again (after they changed).
@@ -401,13 +401,21 @@ impl Default for Rows {
 }
 
 impl Rows {
+    /// The rows of `list` around linear cell `cell`, unless these are already that cell's
+    /// (consecutive places share cells: the cell's coordinates, two integer divisions, are
+    /// worked out only on a change), or none where [`CellList::near`] says the window is
+    /// empty.
     #[inline(always)]
-    fn fill(&mut self, grid: &CellGrid, list: &CellList, c: [usize; 3], side: [f64; 3]) {
-        let cell = grid.index(c);
+    fn fill(&mut self, grid: &CellGrid, list: &CellList, cell: usize, side: [f64; 3]) {
         if cell == self.cell {
             return;
         }
         self.cell = cell;
+        if !list.near(cell) {
+            self.n = 0;
+            return;
+        }
+        let c = grid.coords_of(cell);
         let mut n = 0;
         let rows = &mut self.rows;
         grid.for_each_row(list, c, |lo, hi, y, z| {

@@ -387,7 +387,7 @@ macro_rules! continuity_body {
                 let (mut wf, mut ws) = (Rows::default(), Rows::default());
                 let mut pairs = 0u64;
                 for s in c * CHUNK..((c + 1) * CHUNK).min(nf) {
-                    let cell = fluid.coords(grid, s);
+                    let cell = fluid.cell_of(s);
                     wf.fill(grid, &grid.fluid, cell, side);
                     ws.fill(grid, &grid.solid, cell, side);
                     let a = A::of(fluid, s);
@@ -430,7 +430,7 @@ macro_rules! continuity_body {
                 let mut w = Rows::default();
                 let mut n = 0u64;
                 for s in c * CHUNK..((c + 1) * CHUNK).min(ns) {
-                    w.fill(grid, &grid.fluid, solid.coords(grid, s), side);
+                    w.fill(grid, &grid.fluid, solid.cell_of(s), side);
                     if w.n == 0 {
                         // SAFETY: each boundary place s is in one chunk, visited once.
                         unsafe { out_solid.solid(s, 0.0) };
@@ -478,7 +478,7 @@ macro_rules! momentum_body {
         (0..nf.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
             let (mut wf, mut ws) = (Rows::default(), Rows::default());
             for s in c * CHUNK..((c + 1) * CHUNK).min(nf) {
-                let cell = fluid.coords(grid, s);
+                let cell = fluid.cell_of(s);
                 wf.fill(grid, &grid.fluid, cell, side);
                 ws.fill(grid, &grid.solid, cell, side);
                 let a = A::of(fluid, s);
