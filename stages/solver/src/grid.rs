@@ -79,7 +79,10 @@ impl CellList {
     /// The place in `order` after cell c's last particle.
     #[inline(always)]
     pub fn end(&self, c: usize) -> usize {
-        self.base[c >> self.shift] as usize + self.end[c] as usize
+        let e = self.end[c];
+        // SAFETY: `base` has ⌈end.len() / 2^shift⌉ + 1 entries (`build`), and c < end.len().
+        let b = unsafe { *self.base.get_unchecked(c >> self.shift) };
+        b as usize + e as usize
     }
 
     /// The place in `order` of cell c's first particle.
@@ -502,7 +505,10 @@ mod tests {
                     assert!(list.near(c) || !any, "reach {reach}, cell {c}");
                     clear += usize::from(!list.near(c));
                 }
-                assert!(clear * 4 > nx * ny * nz, "reach {reach}: {clear} cells clear");
+                assert!(
+                    clear * 4 > nx * ny * nz,
+                    "reach {reach}: {clear} cells clear"
+                );
             }
         }
     }
