@@ -74,21 +74,9 @@ pub(crate) struct LaneSet {
 
 impl HeapBytes for LaneSet {
     fn heap_bytes(&self) -> usize {
-        let f32s = [
-            &self.cx,
-            &self.ox,
-            &self.oy,
-            &self.oz,
-            &self.vx,
-            &self.vy,
-            &self.vz,
-            &self.dr,
-            &self.pr,
-            &self.m,
-            &self.inv_rho,
-        ];
+        let f32s: usize = self.lanes().iter().map(|v| v.heap_bytes()).sum();
         let moving = self.whole.as_ref().map_or(0, |(_, m)| m.heap_bytes());
-        self.cell.heap_bytes() + f32s.iter().map(|v| v.heap_bytes()).sum::<usize>() + moving
+        self.cell.heap_bytes() + f32s + moving
     }
 }
 
@@ -332,7 +320,14 @@ impl LaneSet {
     /// an eight-lane load from any slot below the particle count in bounds.
     fn check(&self) {
         let n = self.n + L;
-        for v in [
+        for v in self.lanes() {
+            assert_eq!(v.len(), n, "lane arrays out of step with the packed set");
+        }
+    }
+
+    /// The f32 arrays (padded by [`L`]).
+    fn lanes(&self) -> [&Vec<f32>; 11] {
+        [
             &self.cx,
             &self.ox,
             &self.oy,
@@ -344,9 +339,7 @@ impl LaneSet {
             &self.pr,
             &self.m,
             &self.inv_rho,
-        ] {
-            assert_eq!(v.len(), n, "lane arrays out of step with the packed set");
-        }
+        ]
     }
 }
 
