@@ -2,7 +2,7 @@
 //! a table or as JSON (one object per line).
 //!
 //! Each case in [`CASES`] is a scene text prepared like any scene
-//! ([`scene::prepare`](crate::scene::prepare)); `--particles N` rescales its spacings to reach
+//! ([`scene::prepare`]); `--particles N` rescales its spacings to reach
 //! about N fluid particles. A run builds the solver inside a rayon pool of `--threads` threads,
 //! takes `--warmup` steps, then times `--repeat` blocks of `--steps` steps and reports the
 //! fastest block. What it reports:
@@ -353,7 +353,7 @@ pub struct Report {
     pub case: String,
     /// Particle counts.
     pub particles: Counts,
-    /// Fluid spacing dp [m].
+    /// Fluid spacing dp \[m\].
     pub fluid_spacing: f64,
     /// h / dp.
     pub h_over_dp: f64,
@@ -366,17 +366,17 @@ pub struct Report {
     pub steps: u64,
     /// Blocks of `steps` steps timed; the figures are the fastest block's.
     pub repeat: u64,
-    /// Wall time of every block, in order [s].
+    /// Wall time of every block, in order \[s\].
     pub block_wall_s: Vec<f64>,
-    /// Simulated time covered by the reported block [s].
+    /// Simulated time covered by the reported block \[s\].
     pub sim_time_s: f64,
-    /// Wall time of the reported block [s].
+    /// Wall time of the reported block \[s\].
     pub wall_s: f64,
-    /// CPU time (user + system, all threads) of the reported block [s].
+    /// CPU time (user + system, all threads) of the reported block \[s\].
     pub cpu_s: f64,
     /// cpu_s / (wall_s · threads): how busy the pool's cores were.
     pub cpu_utilisation: f64,
-    /// wall_s / steps [s].
+    /// wall_s / steps \[s\].
     pub time_per_step_s: f64,
     /// Fluid particle-steps per second of wall time.
     pub particle_steps_per_s: f64,
@@ -400,18 +400,18 @@ pub struct Report {
     pub phase_s: Phases,
     /// phase_s / wall_s: the fraction of step time per phase.
     pub fractions: Phases,
-    /// One `Solver::snapshot()` (the copy handed to writers) [s], timed after the steps.
+    /// One `Solver::snapshot()` (the copy handed to writers) \[s\], timed after the steps.
     pub snapshot_s: f64,
     /// snapshot_s / time_per_step_s: what a snapshot every step would add.
     pub snapshot_per_step_fraction: f64,
     /// Fluid particles lost during the reported block.
     pub lost: u64,
-    /// RSS before the scene was generated [bytes].
+    /// RSS before the scene was generated \[bytes\].
     pub baseline_rss_bytes: u64,
-    /// RSS after the measured steps [bytes].
+    /// RSS after the measured steps \[bytes\].
     pub rss_bytes: u64,
     /// Peak RSS since the baseline (VmHWM, reset before generation where the kernel allows)
-    /// [bytes].
+    /// \[bytes\].
     pub peak_rss_bytes: u64,
     /// Whether the peak was reset before generation (otherwise it may include earlier work).
     pub peak_rss_reset: bool,
@@ -442,7 +442,7 @@ fn proc_status_bytes(key: &str) -> Option<u64> {
     Some(kib * 1024)
 }
 
-/// Current resident set size [bytes] (0 where /proc is absent).
+/// Current resident set size \[bytes\] (0 where /proc is absent).
 fn rss_now() -> u64 {
     proc_status_bytes("VmRSS:").unwrap_or(0)
 }

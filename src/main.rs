@@ -34,7 +34,7 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        /// Stop at this simulated time [s].
+        /// Stop at this simulated time \[s\].
         #[arg(long)]
         until: Option<f64>,
         /// Solver threads (0: all cores).
@@ -77,7 +77,7 @@ enum Command {
         /// is `run-from-STEP.mcap`. Default: the checkpoint's folder.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Stop at this simulated time [s].
+        /// Stop at this simulated time \[s\].
         #[arg(long)]
         until: Option<f64>,
         /// Solver threads (0: all cores).

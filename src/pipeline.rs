@@ -143,11 +143,11 @@ pub struct Summary {
     pub particles_lost: u64,
     /// Steps taken.
     pub steps: u64,
-    /// Simulated time reached [s].
+    /// Simulated time reached \[s\].
     pub sim_time: f64,
-    /// Wall-clock time of the stepping loop [s].
+    /// Wall-clock time of the stepping loop \[s\].
     pub wall_s: f64,
-    /// CPU time of the process (all threads) [s].
+    /// CPU time of the process (all threads) \[s\].
     pub cpu_s: f64,
     /// Solver threads (per rank).
     pub threads: usize,
@@ -197,7 +197,7 @@ pub struct Summary {
     pub inundation: Option<runup_writers::InundationStats>,
 }
 
-/// Process CPU time (user + system, all threads) [s].
+/// Process CPU time (user + system, all threads) \[s\].
 pub fn cpu_time() -> f64 {
     // SAFETY: getrusage writes into the struct we pass; RUSAGE_SELF is always valid.
     let mut u: libc::rusage = unsafe { std::mem::zeroed() };

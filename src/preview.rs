@@ -23,18 +23,18 @@ const PLOT_PIXELS: f64 = 900.0;
 pub struct Preview {
     /// RGB bytes, row-major from the top-left pixel.
     pub rgb: Vec<u8>,
-    /// Image width [pixels].
+    /// Image width \[pixels\].
     pub width: u32,
-    /// Image height [pixels].
+    /// Image height \[pixels\].
     pub height: u32,
     /// Pixel rectangle of the map: `(left, top, right, bottom)`, right/bottom exclusive.
     pub plot: (i32, i32, i32, i32),
-    /// Local extent shown: `(xmin, xmax, ymin, ymax)` [m].
+    /// Local extent shown: `(xmin, xmax, ymin, ymax)` \[m\].
     pub extent: (f64, f64, f64, f64),
 }
 
 impl Preview {
-    /// The pixel that shows local `(x, y)` [m].
+    /// The pixel that shows local `(x, y)` \[m\].
     pub fn pixel_of(&self, x: f64, y: f64) -> (i32, i32) {
         let (l, t, r, b) = self.plot;
         let (x0, x1, y0, y1) = self.extent;

@@ -19,12 +19,12 @@ const DEFAULT_DEM_NAME: &str = "coast_default.asc";
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunConfig {
-    /// Simulated time to reach [s] (paper: 200).
+    /// Simulated time to reach \[s\] (paper: 200).
     pub end_time: f64,
-    /// Interval between diagnostics rows [s]. Default end_time / 400.
+    /// Interval between diagnostics rows \[s\]. Default end_time / 400.
     #[serde(default)]
     pub diagnostics_interval: Option<f64>,
-    /// Interval between particle frames in the MCAP log [s]; 0 writes none. Default
+    /// Interval between particle frames in the MCAP log \[s\]; 0 writes none. Default
     /// end_time / 100.
     #[serde(default)]
     pub frame_interval: Option<f64>,
@@ -59,7 +59,7 @@ pub struct Scene {
 }
 
 impl Scene {
-    /// Sampling intervals of records, gauges and inundation [s] (defaults: the diagnostics
+    /// Sampling intervals of records, gauges and inundation \[s\] (defaults: the diagnostics
     /// interval).
     pub fn intervals(&self) -> runup_diagnostics::Intervals {
         let d = self.run.diagnostics_interval();

@@ -380,7 +380,7 @@ pub fn expand(sweep: &Sweep, dir: &Path) -> Result<Vec<Scenario>> {
 /// `runup sweep`'s arguments.
 #[derive(Debug, clap::Args)]
 pub struct SweepArgs {
-    /// Sweep file (TOML: [sweep] base, [set], [grid], [[scenario]]).
+    /// Sweep file (TOML: \[sweep\] base, \[set\], \[grid\], \[\[scenario\]\]).
     pub file: PathBuf,
     /// Scenarios run at the same time on this machine.
     #[arg(long, default_value_t = 1)]

@@ -11,21 +11,21 @@ use std::time::Instant;
 pub struct Calibration {
     /// Solver threads.
     pub threads: usize,
-    /// Building the solver (cell lists, first neighbour search, first dt) [s].
+    /// Building the solver (cell lists, first neighbour search, first dt) \[s\].
     pub setup_s: f64,
     /// Steps timed (after one untimed warm-up step).
     pub steps: u64,
-    /// Mean wall time per timed step [s].
+    /// Mean wall time per timed step \[s\].
     pub s_per_step: f64,
-    /// Mean CPU time of the process per timed step [s].
+    /// Mean CPU time of the process per timed step \[s\].
     pub cpu_s_per_step: f64,
-    /// Mean dt over the timed steps [s].
+    /// Mean dt over the timed steps \[s\].
     pub mean_dt: f64,
     /// Steps to the scene's end time at that mean dt.
     pub projected_steps: f64,
-    /// projected_steps × s_per_step [s].
+    /// projected_steps × s_per_step \[s\].
     pub projected_wall_s: f64,
-    /// projected_steps × cpu_s_per_step / threads [s]: the wall time if the threads had
+    /// projected_steps × cpu_s_per_step / threads \[s\]: the wall time if the threads had
     /// their cores to themselves.
     pub projected_idle_s: f64,
 }

@@ -46,7 +46,7 @@ pub const KOSHIZUKA_OKA: [(f64, f64); 8] = [
     (3.096, 3.624),
 ];
 
-/// Lobovsky et al. (2014) water-level probes: name, x [m], file under the reference data.
+/// Lobovsky et al. (2014) water-level probes: name, x \[m\], file under the reference data.
 const LOBOVSKY_PROBES: [(&str, f64, &str); 4] = [
     ("h1", 0.300, "Fig16_WaterLevels_H1_2.dat"),
     ("h2", 0.865, "Fig16_WaterLevels_H2_3.dat"),
@@ -54,7 +54,7 @@ const LOBOVSKY_PROBES: [(&str, f64, &str); 4] = [
     ("h4", 1.3625, "Fig16_WaterLevels_H4_4.dat"),
 ];
 
-/// Lobovsky et al. (2014) pressure sensor 1 on the downstream wall: x, z [m].
+/// Lobovsky et al. (2014) pressure sensor 1 on the downstream wall: x, z \[m\].
 const LOBOVSKY_SENSOR1: (f64, f64) = (1.6043, 0.003);
 
 /// A study's `[reference]`: the case and its parameters.
@@ -89,9 +89,9 @@ pub enum Reference {
 pub struct Solitary {
     /// Wave height A as a fraction of the still-water depth h.
     pub height: f64,
-    /// Initial crest position x₀ [m].
+    /// Initial crest position x₀ \[m\].
     pub crest: f64,
-    /// Propagation distance of the gauges past x₀ [m].
+    /// Propagation distance of the gauges past x₀ \[m\].
     pub distance: f64,
 }
 
@@ -104,9 +104,9 @@ pub struct DamBreak {}
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Hydrostatic {
-    /// First sampled instant [s].
+    /// First sampled instant \[s\].
     pub from: f64,
-    /// Last sampled instant [s].
+    /// Last sampled instant \[s\].
     pub to: f64,
     /// Instants sampled, evenly from `from` to `to` (≥ 1).
     #[serde(default = "default_samples")]
@@ -154,7 +154,7 @@ fn default_lobovsky_end() -> f64 {
 pub trait Probe {
     /// Sets the initial state before the solver is built (e.g. a velocity field).
     fn initialise(&self, _gen: &mut Generated) {}
-    /// The instants to observe, ascending [s].
+    /// The instants to observe, ascending \[s\].
     fn times(&self) -> Vec<f64>;
     /// Observes the solver, which stands at the instant `times()[k]`.
     fn observe(&mut self, k: usize, s: &Solver);
@@ -521,7 +521,7 @@ impl Probe for SloshProbe {
             None => vec![f64::NAN, f64::NAN],
         }
     }
-    /// The centre of mass x [m] at each instant [s].
+    /// The centre of mass x \[m\] at each instant \[s\].
     fn series(&self) -> Vec<(f64, f64)> {
         self.xcm.clone()
     }
@@ -638,7 +638,7 @@ impl LobovskyProbe {
         })
     }
 
-    /// Kernel-weighted (Shepard) mean fluid pressure around a wall point (x, z) [Pa], by the
+    /// Kernel-weighted (Shepard) mean fluid pressure around a wall point (x, z) \[Pa\], by the
     /// distance in the x–z plane (in 3D every y counts: the tank is read as a slab).
     fn wall_pressure(&self, q: &Particles, (x, z): (f64, f64)) -> f64 {
         let (mut w, mut wp) = (0.0, 0.0);
@@ -838,7 +838,7 @@ impl Probe for SolitaryProbe {
             last.map_or(f64::NAN, |(_, h)| 1.0 - (h - self.depth) / self.amp),
         ]
     }
-    /// The last gauge's surface elevation [m] against time [s].
+    /// The last gauge's surface elevation \[m\] against time \[s\].
     fn series(&self) -> Vec<(f64, f64)> {
         self.readings.last().cloned().unwrap_or_default()
     }

@@ -257,7 +257,7 @@ impl Study {
 pub struct Row {
     /// The run.
     pub spec: RunSpec,
-    /// Fluid spacing in force [m].
+    /// Fluid spacing in force \[m\].
     pub dp: f64,
     /// Spatial dimensions.
     pub dimensions: u8,
@@ -267,11 +267,11 @@ pub struct Row {
     pub particles: usize,
     /// Steps taken.
     pub steps: u64,
-    /// Simulated time reached [s].
+    /// Simulated time reached \[s\].
     pub sim_time: f64,
-    /// Wall time of the run: scene generation, stepping and probing [s].
+    /// Wall time of the run: scene generation, stepping and probing \[s\].
     pub wall_s: f64,
-    /// CPU time of the process over the run [s].
+    /// CPU time of the process over the run \[s\].
     pub cpu_s: f64,
     /// Particles lost.
     pub lost: u64,

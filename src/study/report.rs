@@ -9,7 +9,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Size of the study's PNG figures [px].
+/// Size of the study's PNG figures \[px\].
 pub const FIGURE_SIZE: (u32, u32) = (900, 600);
 
 /// The fixed columns of `study.csv` after `id`, `sweep` and the knobs; the case's metrics

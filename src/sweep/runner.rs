@@ -46,7 +46,7 @@ pub struct Status {
     pub resumes: u32,
     /// Exit code of the last child (None: killed by a signal, or never run).
     pub exit_code: Option<i32>,
-    /// Wall time of all its children together [s].
+    /// Wall time of all its children together \[s\].
     pub wall_s: f64,
     /// "done", "failed" or "interrupted".
     pub state: String,
@@ -72,9 +72,9 @@ pub struct RunSummary {
     pub scene_hash: String,
     /// "completed", "until" or "interrupted".
     pub exit_reason: String,
-    /// Simulated time reached [s].
+    /// Simulated time reached \[s\].
     pub sim_time: f64,
-    /// Wall time of the (last part of the) run's stepping loop [s].
+    /// Wall time of the (last part of the) run's stepping loop \[s\].
     pub wall_s: f64,
     /// Particles lost.
     pub particles_lost: u64,

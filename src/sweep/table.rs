@@ -24,15 +24,15 @@ pub struct Row {
     pub exit_code: Option<i32>,
     /// `summary.json`'s exit reason.
     pub exit_reason: Option<String>,
-    /// Simulated time reached [s].
+    /// Simulated time reached \[s\].
     pub sim_time: Option<f64>,
-    /// Max runup above still water [m].
+    /// Max runup above still water \[m\].
     pub max_runup: Option<f64>,
-    /// Where (local x, y) [m].
+    /// Where (local x, y) \[m\].
     pub runup_at: Option<[f64; 2]>,
-    /// First arrival on land [s].
+    /// First arrival on land \[s\].
     pub first_arrival: Option<f64>,
-    /// Inundated (wet land) area [m²].
+    /// Inundated (wet land) area \[m²\].
     pub area: Option<f64>,
     /// Wet land cells.
     pub wet_cells: Option<usize>,
@@ -40,7 +40,7 @@ pub struct Row {
     pub lost: Option<u64>,
     /// Fluid particles at the start.
     pub fluid: Option<u64>,
-    /// Wall time [s]: of all its child processes when the sweep ran it, else the run's own
+    /// Wall time \[s\]: of all its child processes when the sweep ran it, else the run's own
     /// stepping wall time from `summary.json` (e.g. a Slurm task).
     pub wall: Option<f64>,
     /// Processes started for it by the sweep, and how many of them resumed.

@@ -105,7 +105,7 @@ pub fn any_nan(p: &Particles) -> bool {
 }
 
 /// Fluid particles beyond the faces of the box `lo`–`hi` (the tank's inner faces; `None`
-/// components are unbounded): how many, and the deepest excursion beyond a face [m].
+/// components are unbounded): how many, and the deepest excursion beyond a face \[m\].
 pub fn outside(p: &Particles, lo: [Option<f64>; 3], hi: [Option<f64>; 3]) -> (usize, f64) {
     let mut n = 0;
     let mut deepest: f64 = 0.0;

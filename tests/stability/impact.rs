@@ -11,7 +11,7 @@ pub struct Impact {
     pub density: f64,
     /// Smallest dt / the first dt.
     pub dt_ratio: f64,
-    /// Smallest dt [s].
+    /// Smallest dt \[s\].
     pub dt_min: f64,
     /// Most fluid particles found beyond the tank's inner faces at once.
     pub out: usize,

@@ -9,7 +9,7 @@ use std::collections::HashMap;
 /// t·sqrt(g/H) = `tn` at the origin and translated by `offset`: the largest difference of a
 /// particle's position (relative to the offset) / dp, and the relative difference of the KE;
 /// and the same two for a control: the scene at the origin with each fluid particle moved by
-/// `nudge` [m] (± along x and z, by id), the rounding an f64 position has at the offset.
+/// `nudge` \[m\] (± along x and z, by id), the rounding an f64 position has at the offset.
 fn compare(dim: u8, offset: Vec3, tn: f64, nudge: f64) -> ((f64, f64), (f64, f64)) {
     let hh = 0.2;
     let dp = hh / 12.0;

@@ -18,7 +18,7 @@ pub struct Runup {
     pub density: f64,
     /// Most fluid particles found below the beach at once.
     pub below: usize,
-    /// Highest fluid particle beyond the initial waterline over the run, above still water [m].
+    /// Highest fluid particle beyond the initial waterline over the run, above still water \[m\].
     pub runup: f64,
     /// Farthest the front (the largest x of the fluid) advanced beyond the initial waterline,
     /// in dp.
@@ -43,7 +43,7 @@ pub struct Setup {
     pub per_depth: f64,
     /// Boundary spacing over dp (1: the tank's default).
     pub boundary_over_dp: f64,
-    /// `[solver.settle] time` [s], if any.
+    /// `[solver.settle] time` \[s\], if any.
     pub settle: Option<f64>,
     /// The repulsion radius r0 over dp (`None`: the default, 0.75 max(dp, bs)).
     pub repulsion_over_dp: Option<f64>,

@@ -18,7 +18,7 @@ pub struct Terrain {
     pub inside: usize,
     /// Fluid particles resting on the cliff face at the end (see [`cliff`]).
     pub stuck: usize,
-    /// Drop of the fluid's centre of mass over the run [m].
+    /// Drop of the fluid's centre of mass over the run \[m\].
     pub drop: f64,
     /// Particles lost.
     pub lost: u64,

@@ -6,9 +6,9 @@ use runup_state::{Kind, Particles};
 /// reach over all z.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rect {
-    /// Lower corner (x, y) [m].
+    /// Lower corner (x, y) \[m\].
     pub min: [f64; 2],
-    /// Upper corner (x, y) [m].
+    /// Upper corner (x, y) \[m\].
     pub max: [f64; 2],
 }
 

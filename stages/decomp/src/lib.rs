@@ -79,7 +79,7 @@ impl HaloFields {
 pub struct Subdomain {
     /// Rank number (0..R).
     pub rank: usize,
-    /// Its rectangle (x, y) [m]; outer sides are infinite.
+    /// Its rectangle (x, y) \[m\]; outer sides are infinite.
     pub rect: Option<Rect>,
     /// Owned fluid particles.
     pub fluid: usize,
@@ -113,7 +113,7 @@ impl Subdomain {
 pub struct Decomposition {
     /// Rank owning each particle (by slot).
     pub owner: Vec<u32>,
-    /// Kernel support 2h [m] the halos are measured with.
+    /// Kernel support 2h \[m\] the halos are measured with.
     pub support: f64,
     tree: bisect::Node,
 }

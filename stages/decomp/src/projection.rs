@@ -8,7 +8,7 @@ use crate::{HaloFields, Subdomain};
 pub struct Network {
     /// Name for tables.
     pub name: &'static str,
-    /// Latency per message [s].
+    /// Latency per message \[s\].
     pub latency_s: f64,
     /// Bandwidth available to one rank [B/s].
     pub bandwidth: f64,
@@ -36,10 +36,10 @@ impl Network {
 pub struct Cost {
     /// Name for tables.
     pub name: &'static str,
-    /// Per owned fluid particle-step [s].
+    /// Per owned fluid particle-step \[s\].
     pub fluid_s: f64,
     /// Per owned boundary particle and per halo particle and step (binned and packed with
-    /// the cell lists, no pair sums of its own) [s].
+    /// the cell lists, no pair sums of its own) \[s\].
     pub other_s: f64,
 }
 
@@ -64,15 +64,15 @@ impl Cost {
 /// What one step costs on R ranks against one rank.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Projection {
-    /// One rank, no halo, no communication [s].
+    /// One rank, no halo, no communication \[s\].
     pub serial_s: f64,
-    /// The slowest rank's compute [s].
+    /// The slowest rank's compute \[s\].
     pub compute_s: f64,
-    /// The slowest rank's communication: halo exchange plus the dt reduction [s].
+    /// The slowest rank's communication: halo exchange plus the dt reduction \[s\].
     pub comm_s: f64,
-    /// The slowest rank's step without overlap (compute + communication) [s].
+    /// The slowest rank's step without overlap (compute + communication) \[s\].
     pub step_s: f64,
-    /// With the halo exchange hidden behind the interior computation (the reduction is not) [s].
+    /// With the halo exchange hidden behind the interior computation (the reduction is not) \[s\].
     pub overlapped_s: f64,
     /// serial / (R · step).
     pub efficiency: f64,

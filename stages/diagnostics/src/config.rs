@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DiagnosticsConfig {
-    /// Interval between gauge samples [s]. Default: the diagnostics interval.
+    /// Interval between gauge samples \[s\]. Default: the diagnostics interval.
     #[serde(default)]
     pub gauge_interval: Option<f64>,
     /// Wave gauges.
@@ -47,7 +47,7 @@ pub enum Frame {
 pub struct GaugeConfig {
     /// Name (column in `gauges.csv`, key in MCAP `/gauges`): letters, digits, `_` and `-`.
     pub name: String,
-    /// Horizontal position [x, y] [m].
+    /// Horizontal position [x, y] \[m\].
     pub xy: [f64; 2],
     /// Frame of `xy`. Default `"local"`.
     #[serde(default)]
@@ -60,11 +60,11 @@ pub struct GaugeConfig {
 pub struct InundationConfig {
     /// Compute the inundation maps (over the DEM, or a tank's floor). Default true.
     pub enabled: bool,
-    /// Grid cell size [m]. Default: the DEM's cell size (a tank: dp).
+    /// Grid cell size \[m\]. Default: the DEM's cell size (a tank: dp).
     pub cell: Option<f64>,
-    /// Interval between samples [s]. Default: the diagnostics interval.
+    /// Interval between samples \[s\]. Default: the diagnostics interval.
     pub interval: Option<f64>,
-    /// A cell is wet when its kernel-interpolated water column is at least this deep [m].
+    /// A cell is wet when its kernel-interpolated water column is at least this deep \[m\].
     /// Default dp/2 (an isolated spray particle gives about 0.27·dp at h = 1.3·dp).
     pub wet_depth: Option<f64>,
 }

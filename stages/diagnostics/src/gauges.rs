@@ -28,11 +28,11 @@ use runup_state::{GaugeReading, GaugeSample, Kind, Snapshot};
 pub struct Gauge {
     /// Name from the scene.
     pub name: String,
-    /// Local x [m].
+    /// Local x \[m\].
     pub x: f64,
-    /// Local y [m].
+    /// Local y \[m\].
     pub y: f64,
-    /// Bed elevation under the gauge [m] (the DEM there, or the tank floor z = 0).
+    /// Bed elevation under the gauge \[m\] (the DEM there, or the tank floor z = 0).
     pub bed: f64,
 }
 

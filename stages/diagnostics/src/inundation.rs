@@ -28,7 +28,7 @@ pub struct Inundation {
     origin: (f64, f64),
     ground: Vec<f64>,
     land: Vec<bool>,
-    /// Distance from the initial shoreline (nearest non-land cell centre) [m]; NaN off land.
+    /// Distance from the initial shoreline (nearest non-land cell centre) \[m\]; NaN off land.
     inland: Vec<f64>,
     kernel: CubicSpline,
     wet_depth: f64,
@@ -52,7 +52,7 @@ const SECTION_VERSION: u32 = 1;
 impl Inundation {
     /// A grid of `cell`-sized cells covering the DEM (its lower-left corner to its upper-right
     /// corner, whole cells), land where the ground is above `sea_level`. `h` is the smoothing
-    /// length and `wet_depth` the wet threshold [m].
+    /// length and `wet_depth` the wet threshold \[m\].
     pub fn new(dem: &Dem, sea_level: f64, cell: f64, h: f64, wet_depth: f64) -> Self {
         let (cx, cy) = (dem.x0 - dem.cell / 2.0, dem.y0 - dem.cell / 2.0);
         let width = dem.ncols as f64 * dem.cell;
@@ -138,7 +138,7 @@ impl Inundation {
         self.samples
     }
 
-    /// Flow depth [m] at every cell centre of the snapshot (land or not), as used by
+    /// Flow depth \[m\] at every cell centre of the snapshot (land or not), as used by
     /// [`Inundation::sample`]; row-major from the south row.
     pub fn flow_depth(&mut self, s: &Snapshot) -> &[f64] {
         self.interpolate(s);

@@ -62,11 +62,11 @@ pub struct Diagnostics {
 /// Fluid energy sums of one particle set.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Energies {
-    /// Σ ½ m |v|² [J].
+    /// Σ ½ m |v|² \[J\].
     pub kinetic: f64,
-    /// Σ m g z [J] (absolute, z = 0 datum).
+    /// Σ m g z \[J\] (absolute, z = 0 datum).
     pub potential_abs: f64,
-    /// Σ m [kg].
+    /// Σ m \[kg\].
     pub mass: f64,
 }
 
@@ -88,7 +88,7 @@ pub fn energies(p: &Particles, gravity: f64) -> Energies {
     e
 }
 
-/// Σ m e(ρ) over all particles (fluid and boundary) [J]: the elastic energy of the Tait
+/// Σ m e(ρ) over all particles (fluid and boundary) \[J\]: the elastic energy of the Tait
 /// equation of state, which the pressure terms exchange with kinetic energy.
 pub fn internal_energy(p: &Particles, eos: &Tait) -> f64 {
     (0..p.len())
@@ -120,12 +120,12 @@ impl Diagnostics {
         }
     }
 
-    /// The PE zero [J].
+    /// The PE zero \[J\].
     pub fn initial_potential(&self) -> f64 {
         self.initial_potential
     }
 
-    /// The energy the budget starts from [J] (kinetic + absolute potential + internal), once
+    /// The energy the budget starts from \[J\] (kinetic + absolute potential + internal), once
     /// known.
     pub fn initial_energy(&self) -> Option<f64> {
         self.initial_energy

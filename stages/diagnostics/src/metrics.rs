@@ -95,9 +95,9 @@ pub struct TaitHydrostatic {
     pub gravity: f64,
     /// Tait exponent γ.
     pub gamma: f64,
-    /// B = ρ0 c²/γ [Pa].
+    /// B = ρ0 c²/γ \[Pa\].
     pub b: f64,
-    /// Pressure at the bed z = 0 [Pa].
+    /// Pressure at the bed z = 0 \[Pa\].
     pub bed_pressure: f64,
 }
 
@@ -114,7 +114,7 @@ impl TaitHydrostatic {
         }
     }
 
-    /// Pressure at height `z` above the bed [Pa]; 0 above the surface.
+    /// Pressure at height `z` above the bed \[Pa\]; 0 above the surface.
     pub fn pressure(&self, z: f64) -> f64 {
         let e = 1.0 - 1.0 / self.gamma;
         let u0 = 1.0 + self.bed_pressure / self.b;
@@ -129,7 +129,7 @@ impl TaitHydrostatic {
 /// Period of an oscillation from its zero crossings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PeriodFit {
-    /// The fitted period [s]: twice the slope of crossing time against crossing number.
+    /// The fitted period \[s\]: twice the slope of crossing time against crossing number.
     pub period: f64,
     /// Crossings used.
     pub crossings: usize,

@@ -9,7 +9,7 @@ pub const SECTION_DIAGNOSTICS: &str = "diagnostics";
 /// Name of the checkpoint section holding the inundation accumulators.
 pub const SECTION_INUNDATION: &str = "inundation";
 
-/// Sampling intervals of the stage's products [s].
+/// Sampling intervals of the stage's products \[s\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Intervals {
     /// Diagnostics records.
@@ -47,7 +47,7 @@ pub struct Stage {
     gauges: Gauges,
     inundation: Option<Inundation>,
     intervals: Intervals,
-    /// Next instants of records, gauges, inundation [s].
+    /// Next instants of records, gauges, inundation \[s\].
     next: [f64; 3],
 }
 

@@ -8,21 +8,21 @@ use std::path::PathBuf;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ParticlesConfig {
-    /// Fluid lattice spacing dp [m] (paper: 13 m). Particle mass is ρ0·dp³.
+    /// Fluid lattice spacing dp \[m\] (paper: 13 m). Particle mass is ρ0·dp³.
     pub fluid_spacing: f64,
-    /// Boundary particle spacing [m] (paper: 10 m). Default: dp in a tank, dp·10/13 on a coast.
+    /// Boundary particle spacing \[m\] (paper: 10 m). Default: dp in a tank, dp·10/13 on a coast.
     #[serde(default)]
     pub boundary_spacing: Option<f64>,
     /// Reference density ρ0 [kg/m³]. Default 1000.
     #[serde(default = "default_rho0")]
     pub rho0: f64,
-    /// Boundary repulsion radius r0 [m]: boundary particles push fluid closer than this, and
+    /// Boundary repulsion radius r0 \[m\]: boundary particles push fluid closer than this, and
     /// fluid is placed no closer. Default 0.75·max(dp, boundary spacing); in
     /// [boundary spacing/2, 2·dp].
     #[serde(default)]
     pub repulsion_radius: Option<f64>,
     /// Extra height above the highest water or terrain that fluid may reach before it is
-    /// counted as lost [m]. Default: 4× the water depth.
+    /// counted as lost \[m\]. Default: 4× the water depth.
     #[serde(default)]
     pub headroom: Option<f64>,
     /// The set-up: `"coast"` (ocean on the scene's DEM) or `"tank"` (needs `[particles.tank]`).
@@ -30,7 +30,7 @@ pub struct ParticlesConfig {
     /// Still-water level of the ocean on a coast [m, same datum as the DEM]. Default 0.
     #[serde(default)]
     pub sea_level: f64,
-    /// A local `[x, y]` [m] in the sea: on a coast, fluid fills only the water connected to it
+    /// A local `[x, y]` \[m\] in the sea: on a coast, fluid fills only the water connected to it
     /// (inland basins below sea level stay dry). Default: the deepest water column on the
     /// wave-maker's stroke side (or anywhere, without a wave-maker).
     #[serde(default)]
@@ -69,7 +69,7 @@ pub enum Setup {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TankConfig {
-    /// Tank size [Lx, Ly, Lz] [m].
+    /// Tank size [Lx, Ly, Lz] \[m\].
     pub size: [f64; 3],
     /// Blocks of water; each is at hydrostatic density below its own top.
     pub fluid: Vec<FluidBox>,
@@ -79,9 +79,9 @@ pub struct TankConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FluidBox {
-    /// Lower corner [m].
+    /// Lower corner \[m\].
     pub min: [f64; 3],
-    /// Upper corner [m].
+    /// Upper corner \[m\].
     pub max: [f64; 3],
 }
 
@@ -91,7 +91,7 @@ pub struct FluidBox {
 pub struct WallsConfig {
     /// Generate the walls. Default true.
     pub enabled: bool,
-    /// Walls rise to sea level plus this height [m] (or the terrain, if higher). Default 100 m.
+    /// Walls rise to sea level plus this height \[m\] (or the terrain, if higher). Default 100 m.
     pub height: f64,
 }
 
@@ -126,7 +126,7 @@ pub struct WavemakerConfig {
     #[serde(default)]
     pub aim: Option<AimConfig>,
     /// The piston spans from below the lowest seabed on its line up to this height above the
-    /// water surface [m]. Default 100 m.
+    /// water surface \[m\]. Default 100 m.
     #[serde(default = "default_piston_top")]
     pub top: f64,
     /// The motion law: `"sinusoidal"` (eq. 7, the default), `"series"`, `"solitary"` or
@@ -139,28 +139,28 @@ pub struct WavemakerConfig {
     /// Sinusoidal: frequency parameter f of eq. (7) (paper: 0.2). Required for that motion.
     #[serde(default)]
     pub f: Option<f64>,
-    /// The motion is frozen at this time [s] (position held, at rest after it). Default 10 s
+    /// The motion is frozen at this time \[s\] (position held, at rest after it). Default 10 s
     /// (the paper) for sinusoidal and flap; none for series and solitary.
     #[serde(default)]
     pub stop_time: Option<f64>,
-    /// Series: file of piston displacement [m] against time [s] (two columns). A relative
+    /// Series: file of piston displacement \[m\] against time \[s\] (two columns). A relative
     /// path is resolved from the scene file's folder and stored absolute.
     #[serde(default)]
     pub series: Option<PathBuf>,
-    /// Solitary: wave height H [m]. Required for that motion.
+    /// Solitary: wave height H \[m\]. Required for that motion.
     #[serde(default)]
     pub height: Option<f64>,
-    /// Solitary: still-water depth d [m]. Default: the water depth at the paddle.
+    /// Solitary: still-water depth d \[m\]. Default: the water depth at the paddle.
     #[serde(default)]
     pub depth: Option<f64>,
-    /// Flap: depth of the hinge line below the still water [m]. Default: the water depth at
+    /// Flap: depth of the hinge line below the still water \[m\]. Default: the water depth at
     /// the paddle (hinged on the bed).
     #[serde(default)]
     pub hinge_depth: Option<f64>,
-    /// Flap: angle amplitude θ_max [rad], in (0, π/2). Required for that motion.
+    /// Flap: angle amplitude θ_max \[rad\], in (0, π/2). Required for that motion.
     #[serde(default)]
     pub amplitude: Option<f64>,
-    /// Flap: period of θ(t) = θ_max sin(2π t / period) [s]. Required for that motion.
+    /// Flap: period of θ(t) = θ_max sin(2π t / period) \[s\]. Required for that motion.
     #[serde(default)]
     pub period: Option<f64>,
     /// Fill the water behind the piston too (a wave-maker standing in open water, as the
@@ -196,11 +196,11 @@ pub struct AimConfig {
     /// Default 0.
     #[serde(default)]
     pub angle: f64,
-    /// Distance of the piston line from the aim point, offshore [m].
+    /// Distance of the piston line from the aim point, offshore \[m\].
     pub distance: f64,
-    /// Length of the piston line [m].
+    /// Length of the piston line \[m\].
     pub length: f64,
-    /// Local [x, y] the wave is aimed at [m]. Default: the mean position of the shoreline.
+    /// Local [x, y] the wave is aimed at \[m\]. Default: the mean position of the shoreline.
     #[serde(default)]
     pub target: Option<[f64; 2]>,
 }

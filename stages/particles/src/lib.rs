@@ -27,9 +27,9 @@ use runup_state::{Kind, Particles, Vec3};
 /// Axis-aligned box of the simulated domain; fluid particles leaving it are removed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Domain {
-    /// Lower corner [m].
+    /// Lower corner \[m\].
     pub min: Vec3,
-    /// Upper corner [m].
+    /// Upper corner \[m\].
     pub max: Vec3,
 }
 
@@ -60,15 +60,15 @@ pub struct Generated {
     pub particles: Particles,
     /// Simulation domain.
     pub domain: Domain,
-    /// Fluid lattice spacing dp [m].
+    /// Fluid lattice spacing dp \[m\].
     pub fluid_spacing: f64,
-    /// Boundary particle spacing [m].
+    /// Boundary particle spacing \[m\].
     pub boundary_spacing: f64,
-    /// Distance r0 at which boundary particles start to repel fluid [m].
+    /// Distance r0 at which boundary particles start to repel fluid \[m\].
     pub repulsion_radius: f64,
     /// Reference density ρ0 [kg/m³].
     pub rho0: f64,
-    /// Height of the water column (largest depth below the initial free surface) [m].
+    /// Height of the water column (largest depth below the initial free surface) \[m\].
     pub water_depth: f64,
     /// Spatial dimensions: 3, or 2 for a flume in the x–z plane (one particle layer at y = 0).
     pub dimensions: u8,
@@ -99,9 +99,9 @@ pub enum GenerateError {
 /// Generates the particles of a scene. `dem` is required for [`Setup::Coast`]; `wavemaker`
 /// is the scene's section with its motion (from [`motion`]).
 ///
-/// `hydrostatic` maps a depth below the free surface [m] to the initial density (the solver's
+/// `hydrostatic` maps a depth below the free surface \[m\] to the initial density (the solver's
 /// equation of state inverted at ρ0·g·depth), so this stage does not depend on the solver.
-/// `support` is the kernel's support radius 2h [m]: walls, seabed and piston are stacked that
+/// `support` is the kernel's support radius 2h \[m\]: walls, seabed and piston are stacked that
 /// deep so fluid next to them has a full kernel support.
 pub fn generate(
     cfg: &ParticlesConfig,
@@ -199,7 +199,7 @@ pub(crate) fn push_wall(p: &mut Particles, kind: Kind, q: Vec3, cfg: &ParticlesC
     p.push(kind, q, Vec3::zeros(), cfg.rho0, mass);
 }
 
-/// Height of the water column the scene starts with [m]: for a coast, sea level above the
+/// Height of the water column the scene starts with \[m\]: for a coast, sea level above the
 /// lowest terrain; for a tank, the highest fluid box top. [`Generated::water_depth`] holds it.
 pub fn water_depth(cfg: &ParticlesConfig, dem: Option<&Dem>) -> f64 {
     match (cfg.setup, &cfg.tank, dem) {

@@ -5,12 +5,12 @@ use runup_dem::Dem;
 
 use crate::{GenerateError, LineFrame, WavemakerConfig};
 
-/// The piston's line in the local frame [m]; the piston moves to the left of start → end.
+/// The piston's line in the local frame \[m\]; the piston moves to the left of start → end.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PistonLine {
-    /// First end, local [x, y] [m].
+    /// First end, local [x, y] \[m\].
     pub start: [f64; 2],
-    /// Second end, local [x, y] [m].
+    /// Second end, local [x, y] \[m\].
     pub end: [f64; 2],
 }
 

@@ -71,11 +71,11 @@ pub enum WavemakerError {
 /// Where the paddle stands: what the laws need besides their own keys.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Paddle {
-    /// A point of the paddle's line (its rest face) at the still-water level [m].
+    /// A point of the paddle's line (its rest face) at the still-water level \[m\].
     pub origin: Vec3,
     /// Stroke direction: horizontal unit normal of the paddle, into the fluid.
     pub normal: Vec3,
-    /// Still-water depth in front of the paddle [m].
+    /// Still-water depth in front of the paddle \[m\].
     pub depth: f64,
 }
 
@@ -84,7 +84,7 @@ pub struct Paddle {
 pub struct Motion {
     /// The law.
     pub law: Law,
-    /// The law is held at its value at this time [s] (∞: never).
+    /// The law is held at its value at this time \[s\] (∞: never).
     pub stop_time: f64,
 }
 
@@ -111,18 +111,18 @@ pub enum Law {
 pub enum Pose {
     /// Translation by `d` with velocity `v` (pistons).
     Translate {
-        /// Displacement from rest [m].
+        /// Displacement from rest \[m\].
         d: Vec3,
         /// Velocity [m/s].
         v: Vec3,
     },
     /// Rotation by `angle` about the axis through `hinge` along `axis`, at angular rate `rate`.
     Rotate {
-        /// A point of the hinge line [m].
+        /// A point of the hinge line \[m\].
         hinge: Vec3,
         /// Unit hinge axis (positive angles tip the top along the stroke normal).
         axis: Vec3,
-        /// Rotation angle θ [rad].
+        /// Rotation angle θ \[rad\].
         angle: f64,
         /// dθ/dt [rad/s].
         rate: f64,
@@ -233,7 +233,7 @@ impl Motion {
         self.pose(t, normal).place(rest)
     }
 
-    /// Displacement along the stroke normal at time `t` [m] (flap: of the paddle's top).
+    /// Displacement along the stroke normal at time `t` \[m\] (flap: of the paddle's top).
     pub fn displacement(&self, t: f64) -> f64 {
         let t = t.min(self.stop_time);
         match &self.law {
@@ -329,9 +329,9 @@ impl std::fmt::Display for Motion {
 /// (at rest) from the last time on.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {
-    /// Times [s], strictly increasing.
+    /// Times \[s\], strictly increasing.
     pub t: Vec<f64>,
-    /// Displacements along the stroke normal [m]; the first is 0.
+    /// Displacements along the stroke normal \[m\]; the first is 0.
     pub x: Vec<f64>,
 }
 
@@ -346,7 +346,7 @@ impl Series {
         Series::parse(&String::from_utf8_lossy(&text), &file)
     }
 
-    /// Parses two columns, time [s] and displacement [m], separated by whitespace or a
+    /// Parses two columns, time \[s\] and displacement \[m\], separated by whitespace or a
     /// comma; `#` starts a comment; blank lines are skipped. Times must increase strictly,
     /// there must be at least two rows and the first displacement must be 0 (the paddle starts
     /// where it was generated). Errors name `file` and the line.
@@ -429,7 +429,7 @@ impl Series {
         (j > 0 && j < self.t.len()).then(|| j - 1)
     }
 
-    /// Displacement at `t` [m] (linear interpolation).
+    /// Displacement at `t` \[m\] (linear interpolation).
     pub fn displacement(&self, t: f64) -> f64 {
         match self.segment(t) {
             Some(j) => {
@@ -476,9 +476,9 @@ impl Series {
 /// (2H/(kd)) tanh s_a = S·tanh s_a, held after T.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Solitary {
-    /// Wave height H [m].
+    /// Wave height H \[m\].
     pub height: f64,
-    /// Still-water depth d [m].
+    /// Still-water depth d \[m\].
     pub depth: f64,
     /// Wave number k = sqrt(3H/(4d³)) [1/m].
     pub k: f64,
@@ -488,7 +488,7 @@ pub struct Solitary {
     pub s_a: f64,
     /// φ0: the right-hand side at t = 0.
     phi0: f64,
-    /// X at t = 0 in Goring's coordinate [m].
+    /// X at t = 0 in Goring's coordinate \[m\].
     x_start: f64,
 }
 
@@ -515,17 +515,17 @@ impl Solitary {
         }
     }
 
-    /// Duration T of the motion [s].
+    /// Duration T of the motion \[s\].
     pub fn duration(&self) -> f64 {
         2.0 * (self.s_a + self.height / self.depth * self.s_a.tanh()) / (self.k * self.c)
     }
 
-    /// Stroke of the motion, (2H/(kd)) tanh s_a [m].
+    /// Stroke of the motion, (2H/(kd)) tanh s_a \[m\].
     pub fn stroke(&self) -> f64 {
         2.0 * self.height / (self.k * self.depth) * self.s_a.tanh()
     }
 
-    /// Time at which the crest passes the paddle (s = 0) [s].
+    /// Time at which the crest passes the paddle (s = 0) \[s\].
     pub fn crest_time(&self) -> f64 {
         0.5 * self.duration()
     }
@@ -559,12 +559,12 @@ impl Solitary {
         s
     }
 
-    /// Goring's X at time `t` (X → 0 as t → −∞) [m].
+    /// Goring's X at time `t` (X → 0 as t → −∞) \[m\].
     pub fn position(&self, t: f64) -> f64 {
         self.height / (self.k * self.depth) * (1.0 + self.phase(t).tanh())
     }
 
-    /// Displacement from the start, X(t) − X(0) [m].
+    /// Displacement from the start, X(t) − X(0) \[m\].
     pub fn displacement(&self, t: f64) -> f64 {
         let s = self.phase(t);
         // (H/(kd))(tanh s + tanh s_a), written to avoid cancelling 1 + tanh s.
@@ -581,12 +581,12 @@ impl Solitary {
     }
 
     /// Where the target wave's crest is at time `t`: its distance from the paddle's rest
-    /// position along the stroke [m] (it moves at c, and passes the paddle at `crest_time`).
+    /// position along the stroke \[m\] (it moves at c, and passes the paddle at `crest_time`).
     pub fn crest_position(&self, t: f64) -> f64 {
         self.c * t + self.phi0 / self.k - self.x_start
     }
 
-    /// The target surface elevation η(x, t) [m] at distance `x` from the paddle's mean rest
+    /// The target surface elevation η(x, t) \[m\] at distance `x` from the paddle's mean rest
     /// position along the stroke (the generated paddle sits at x = 0 at t = 0).
     pub fn elevation(&self, x: f64, t: f64) -> f64 {
         // s = k(ct − X − x0) with X measured in Goring's coordinate.
@@ -598,20 +598,20 @@ impl Solitary {
 /// A flap hinged on a horizontal line: θ(t) = θ_max sin(ωt).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Flap {
-    /// A point of the hinge line [m].
+    /// A point of the hinge line \[m\].
     pub hinge: Vec3,
     /// Unit hinge axis, z × normal (positive θ tips the top along the stroke normal).
     pub axis: Vec3,
-    /// Amplitude θ_max [rad].
+    /// Amplitude θ_max \[rad\].
     pub amplitude: f64,
     /// ω = 2π / period [rad/s].
     pub omega: f64,
-    /// Height of the paddle's top above the hinge [m] (for the reported displacement).
+    /// Height of the paddle's top above the hinge \[m\] (for the reported displacement).
     pub arm: f64,
 }
 
 impl Flap {
-    /// θ(t) [rad].
+    /// θ(t) \[rad\].
     pub fn angle(&self, t: f64) -> f64 {
         self.amplitude * (self.omega * t).sin()
     }

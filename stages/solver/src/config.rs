@@ -29,7 +29,7 @@ pub struct SolverConfig {
     pub force_factor: f64,
     /// Viscous condition: dt ≤ viscous_factor · h² / ν. Default 0.125.
     pub viscous_factor: f64,
-    /// Largest allowed step [s]. Default: none.
+    /// Largest allowed step \[s\]. Default: none.
     pub max_dt: Option<f64>,
     /// Smoothing kernel: `cubic_spline` (the paper) or `wendland_c2`.
     pub kernel: KernelChoice,
@@ -141,7 +141,7 @@ impl Default for ViscosityConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SettleConfig {
-    /// Simulated time of the settling run [s]: a few fall times sqrt(dp/g) and sound
+    /// Simulated time of the settling run \[s\]: a few fall times sqrt(dp/g) and sound
     /// crossings of the depth.
     pub time: f64,
     /// Damping rate κ [1/s]. Default 10/time (free motion decays by e⁻¹⁰ over the run).

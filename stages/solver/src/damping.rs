@@ -21,24 +21,24 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DampingConfig {
-    /// Box: lower corner, local [x, y, z] [m].
+    /// Box: lower corner, local [x, y, z] \[m\].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min: Option<[f64; 3]>,
-    /// Box: upper corner, local [x, y, z] [m].
+    /// Box: upper corner, local [x, y, z] \[m\].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max: Option<[f64; 3]>,
     /// Box: the direction in which damping grows, `"+x"`, `"-x"`, `"+y"`, `"-y"`, `"+z"` or
     /// `"-z"`: the inner edge is the box face opposite it, the outer edge the face it points to.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub direction: Option<String>,
-    /// Strip: first end of its inner edge, local [x, y] [m].
+    /// Strip: first end of its inner edge, local [x, y] \[m\].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start: Option<[f64; 2]>,
-    /// Strip: second end of its inner edge, local [x, y] [m]. The zone lies on the left of
+    /// Strip: second end of its inner edge, local [x, y] \[m\]. The zone lies on the left of
     /// start → end (the side a wave-maker on that line would push to), at every height.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub end: Option<[f64; 2]>,
-    /// Strip: its width from the inner to the outer edge [m].
+    /// Strip: its width from the inner to the outer edge \[m\].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub width: Option<f64>,
     /// κ [1/s]: the relaxation rate at the outer edge (DualSPHysics' `redumax`, ~10 in its

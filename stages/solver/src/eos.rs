@@ -7,7 +7,7 @@ pub struct Tait {
     pub rho0: f64,
     /// Exponent γ (7 for water).
     pub gamma: f64,
-    /// Pressure scale P0 = ρ0 c_s²/γ [Pa].
+    /// Pressure scale P0 = ρ0 c_s²/γ \[Pa\].
     pub p0: f64,
     /// Speed of sound c_s [m/s].
     pub sound_speed: f64,

@@ -23,12 +23,12 @@ pub struct CubicSpline {
 }
 
 impl CubicSpline {
-    /// 3D kernel of smoothing length `h` [m].
+    /// 3D kernel of smoothing length `h` \[m\].
     pub fn new(h: f64) -> Self {
         Self::with_dimensions(h, 3)
     }
 
-    /// Kernel of smoothing length `h` [m] normalised in `dim` (2 or 3) dimensions.
+    /// Kernel of smoothing length `h` \[m\] normalised in `dim` (2 or 3) dimensions.
     pub fn with_dimensions(h: f64, dim: u8) -> Self {
         let sigma = if dim == 2 {
             10.0 / (7.0 * PI * h * h)
@@ -111,7 +111,7 @@ pub struct WendlandC2 {
 }
 
 impl WendlandC2 {
-    /// Kernel of smoothing length `h` [m] normalised in `dim` (2 or 3) dimensions.
+    /// Kernel of smoothing length `h` \[m\] normalised in `dim` (2 or 3) dimensions.
     pub fn with_dimensions(h: f64, dim: u8) -> Self {
         let sigma = if dim == 2 {
             7.0 / (4.0 * PI * h * h)

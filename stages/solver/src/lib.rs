@@ -75,7 +75,7 @@ fn drift_at(drift: &[Vec3], i: usize) -> Vec3 {
 /// Constants derived from the scene that the run reports (what `runup check` prints).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Derived {
-    /// Smoothing length h [m].
+    /// Smoothing length h \[m\].
     pub h: f64,
     /// Characteristic velocity V [m/s].
     pub velocity: f64,
@@ -83,7 +83,7 @@ pub struct Derived {
     pub sound_speed: f64,
     /// Boundary repulsion strength D [m²/s²].
     pub strength: f64,
-    /// Boundary repulsion radius r0 [m].
+    /// Boundary repulsion radius r0 \[m\].
     pub r0: f64,
     /// Dynamic viscosity μ in force [Pa·s].
     pub mu: f64,
@@ -188,11 +188,11 @@ pub fn hydrostatic_density(cfg: &SolverConfig, rho0: f64, sound_speed: f64, dept
 pub struct Profile {
     /// Steps profiled.
     pub steps: u64,
-    /// Cell lists: binning, counting sort, packing particles in cell order [s].
+    /// Cell lists: binning, counting sort, packing particles in cell order \[s\].
     pub search: f64,
-    /// Pair loops: continuity and momentum passes (neighbour candidates, kernel maths) [s].
+    /// Pair loops: continuity and momentum passes (neighbour candidates, kernel maths) \[s\].
     pub interactions: f64,
-    /// Everything else in a step: kicks, drift, wave-maker, escape check, dt [s].
+    /// Everything else in a step: kicks, drift, wave-maker, escape check, dt \[s\].
     pub integration: f64,
 }
 
@@ -201,7 +201,7 @@ pub struct Profile {
 pub struct Settled {
     /// Steps taken.
     pub steps: u64,
-    /// Its simulated duration [s].
+    /// Its simulated duration \[s\].
     pub time: f64,
     /// The damping rate κ [1/s].
     pub rate: f64,
@@ -216,9 +216,9 @@ pub struct Settled {
 /// What one step did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepInfo {
-    /// The step just taken [s].
+    /// The step just taken \[s\].
     pub dt: f64,
-    /// Time after the step [s].
+    /// Time after the step \[s\].
     pub time: f64,
     /// Fluid particles removed during this step (left the domain, became non-finite or left
     /// `solver.density_range`).
@@ -228,11 +228,11 @@ pub struct StepInfo {
 /// State carried from one step to the next besides the particles (what a restart needs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct IntegratorState {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub time: f64,
     /// Steps completed.
     pub step: u64,
-    /// The next time step [s].
+    /// The next time step \[s\].
     pub dt: f64,
     /// Condition that limited it.
     pub dt_limit: DtLimit,
@@ -1395,7 +1395,7 @@ impl Solver {
     /// Builds the cell lists, advances density by `dt` with the continuity equation at the
     /// current positions and velocities, then evaluates accelerations with velocities
     /// predicted `half_dt` ahead (for the viscous term). Returns the paddle power and the
-    /// viscous power (≤ 0) of this evaluation [W].
+    /// viscous power (≤ 0) of this evaluation \[W\].
     fn evaluate(&mut self, dt: f64, half_dt: f64) -> (f64, f64) {
         let t0 = std::time::Instant::now();
         self.pack();
@@ -1501,7 +1501,7 @@ impl Solver {
 
     /// The rates and the new densities and pressures back into the slots from the packed f64
     /// state; the pair counts and the powers. Returns the paddle power and the viscous power
-    /// (≤ 0) [W].
+    /// (≤ 0) \[W\].
     fn write_back(&mut self, dt: f64, solid_pairs: u64) -> (f64, f64) {
         let eos = self.eos;
         let mut pairs = 0u64;

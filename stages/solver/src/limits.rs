@@ -24,7 +24,7 @@ pub struct Limits {
     pub sound_speed: f64,
     /// scene_velocity / sound_speed.
     pub mach: f64,
-    /// Upper bound on every time step [s]: the acoustic CFL step at rest, the viscous step and
+    /// Upper bound on every time step \[s\]: the acoustic CFL step at rest, the viscous step and
     /// `solver.max_dt` (the force condition can only make steps shorter).
     pub dt_max: f64,
     /// Fewest steps `end_time` (and the settling run) can take: (end_time + settle) / dt_max.

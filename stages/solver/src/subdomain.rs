@@ -363,7 +363,7 @@ pub(crate) struct Sub {
     pub comm: Box<dyn Comm>,
     /// The rectangles (None with one rank).
     pub decomp: Option<runup_decomp::Decomposition>,
-    /// Halo reach: the neighbour radius max(2h, r0) [m].
+    /// Halo reach: the neighbour radius max(2h, r0) \[m\].
     pub radius: f64,
     /// Per rank: local slots whose refreshed values go there (in the order sent).
     pub send: Vec<Vec<u32>>,

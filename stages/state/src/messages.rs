@@ -47,15 +47,15 @@ impl DtLimit {
 pub struct Snapshot {
     /// Step number (steps completed).
     pub step: u64,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub time: f64,
-    /// Last time step [s].
+    /// Last time step \[s\].
     pub dt: f64,
     /// Condition that limited `dt`.
     pub dt_limit: DtLimit,
     /// Particles that have left the domain so far (removed).
     pub lost: u64,
-    /// Wave-maker displacement along its normal [m].
+    /// Wave-maker displacement along its normal \[m\].
     pub piston_displacement: f64,
     /// Wave-maker velocity along its normal [m/s].
     pub piston_velocity: f64,
@@ -68,19 +68,19 @@ pub struct Snapshot {
 /// One row of scalar diagnostics (the paper's Fig. 4 and 5 and the health of the run).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DiagnosticsRecord {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub sim_time: f64,
     /// Steps completed.
     pub step: u64,
-    /// Last time step [s].
+    /// Last time step \[s\].
     pub dt: f64,
     /// Condition that limited `dt`.
     pub dt_limit: DtLimit,
-    /// Fluid kinetic energy Σ ½ m v² [J].
+    /// Fluid kinetic energy Σ ½ m v² \[J\].
     pub kinetic_energy: f64,
-    /// Fluid potential energy Σ m g z relative to the initial state [J] (as in the paper's Fig. 4).
+    /// Fluid potential energy Σ m g z relative to the initial state \[J\] (as in the paper's Fig. 4).
     pub potential_energy: f64,
-    /// Kinetic plus potential energy [J].
+    /// Kinetic plus potential energy \[J\].
     pub total_energy: f64,
     /// Average wave speed sqrt(2·KE/M) [m/s] (the paper's Fig. 5).
     pub wave_speed: f64,
@@ -96,19 +96,19 @@ pub struct DiagnosticsRecord {
     pub boundary_particles: u64,
     /// Particles removed because they left the domain, so far.
     pub lost_particles: u64,
-    /// Wave-maker displacement [m].
+    /// Wave-maker displacement \[m\].
     pub piston_displacement: f64,
     /// Wave-maker velocity [m/s].
     pub piston_velocity: f64,
-    /// Elastic (Tait) internal energy Σ m e(ρ) of fluid and boundary particles [J].
+    /// Elastic (Tait) internal energy Σ m e(ρ) of fluid and boundary particles \[J\].
     pub internal_energy: f64,
-    /// Work done on the fluid by the wave-maker so far [J].
+    /// Work done on the fluid by the wave-maker so far \[J\].
     pub paddle_work: f64,
-    /// Energy dissipated by viscosity and removed by damping zones so far [J].
+    /// Energy dissipated by viscosity and removed by damping zones so far \[J\].
     pub dissipated: f64,
-    /// Viscous dissipation rate [W].
+    /// Viscous dissipation rate \[W\].
     pub dissipation_rate: f64,
-    /// Energy-budget residual |E(0) + paddle work − dissipated − E(t)| [J], with
+    /// Energy-budget residual |E(0) + paddle work − dissipated − E(t)| \[J\], with
     /// E = kinetic + absolute potential + internal energy (energy carried off by lost particles
     /// is not tracked and shows up here).
     pub budget_residual: f64,
@@ -117,7 +117,7 @@ pub struct DiagnosticsRecord {
 /// One sample of the scene's wave gauges, all at the same instant.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GaugeSample {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub sim_time: f64,
     /// One reading per gauge, in scene order.
     pub readings: Vec<GaugeReading>,
@@ -130,7 +130,7 @@ pub struct GaugeReading {
     pub name: String,
     /// Free-surface elevation [m, same datum as z]; NaN when the gauge is dry.
     pub eta: f64,
-    /// Water depth above the bed at the gauge [m]; 0 when dry.
+    /// Water depth above the bed at the gauge \[m\]; 0 when dry.
     pub depth: f64,
     /// Depth-averaged velocity, east component [m/s]; 0 when dry.
     pub u: f64,
@@ -143,38 +143,38 @@ pub struct GaugeReading {
 /// or "never reached".
 #[derive(Debug, Clone, PartialEq)]
 pub struct InundationMaps {
-    /// Simulated time the maps are complete to [s].
+    /// Simulated time the maps are complete to \[s\].
     pub sim_time: f64,
     /// Cell columns (west to east).
     pub ncols: usize,
     /// Cell rows (south to north).
     pub nrows: usize,
-    /// Cell size [m].
+    /// Cell size \[m\].
     pub cell: f64,
-    /// Local x of the centre of cell (0, 0) [m].
+    /// Local x of the centre of cell (0, 0) \[m\].
     pub x0: f64,
-    /// Local y of the centre of cell (0, 0) [m].
+    /// Local y of the centre of cell (0, 0) \[m\].
     pub y0: f64,
     /// Map coordinates of the local frame's origin (as the DEM's `origin`), to write the
     /// maps back in map coordinates.
     pub origin: (f64, f64),
-    /// Ground elevation at cell centres [m]; NaN where the DEM has no data.
+    /// Ground elevation at cell centres \[m\]; NaN where the DEM has no data.
     pub ground: Vec<f64>,
     /// Whether each cell is land (dry ground at the start, where inundation is measured).
     pub land: Vec<bool>,
-    /// Maximum flow depth [m] on land cells; NaN where never wet or not land.
+    /// Maximum flow depth \[m\] on land cells; NaN where never wet or not land.
     pub max_depth: Vec<f64>,
     /// Maximum depth-averaged speed [m/s] on land cells; NaN where never wet or not land.
     pub max_speed: Vec<f64>,
-    /// First time the cell was wet [s]; NaN where never wet or not land.
+    /// First time the cell was wet \[s\]; NaN where never wet or not land.
     pub arrival: Vec<f64>,
-    /// Total time the cell was wet [s]; 0 on dry land; NaN where not land.
+    /// Total time the cell was wet \[s\]; 0 on dry land; NaN where not land.
     pub time_wet: Vec<f64>,
     /// Runup: the highest ground elevation of a cell that was wet, and that cell's local
-    /// centre (x, y, elevation) [m]; None if no land cell was wet.
+    /// centre (x, y, elevation) \[m\]; None if no land cell was wet.
     pub runup: Option<(f64, f64, f64)>,
     /// Maximum inland penetration: the largest horizontal distance from the initial shoreline
-    /// of a wet land cell, and that cell's local centre (x, y, distance) [m].
+    /// of a wet land cell, and that cell's local centre (x, y, distance) \[m\].
     pub penetration: Option<(f64, f64, f64)>,
 }
 
@@ -182,17 +182,17 @@ pub struct InundationMaps {
 /// initial + paddle work − viscous dissipation ≈ current mechanical + internal energy.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct EnergyLedger {
-    /// Work done on the fluid by moving boundary particles (the wave-maker) so far [J]:
+    /// Work done on the fluid by moving boundary particles (the wave-maker) so far \[J\]:
     /// ∫ Σ F_boundary→fluid · v_boundary dt (trapezoidal in time).
     pub paddle_work: f64,
-    /// Energy dissipated by viscosity so far [J]: ∫ −Σ m_a a_visc,a · v_a dt over fluid pairs
+    /// Energy dissipated by viscosity so far \[J\]: ∫ −Σ m_a a_visc,a · v_a dt over fluid pairs
     /// and relative velocity at the boundary.
     pub viscous_dissipation: f64,
-    /// Paddle power at the last evaluation [W].
+    /// Paddle power at the last evaluation \[W\].
     pub paddle_power: f64,
-    /// Viscous dissipation rate at the last evaluation [W].
+    /// Viscous dissipation rate at the last evaluation \[W\].
     pub dissipation_rate: f64,
-    /// Kinetic energy removed by damping zones so far [J].
+    /// Kinetic energy removed by damping zones so far \[J\].
     pub damping_loss: f64,
 }
 
@@ -208,19 +208,19 @@ pub struct Checkpoint {
     pub code_version: String,
     /// Steps completed.
     pub step: u64,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub time: f64,
-    /// The next time step [s].
+    /// The next time step \[s\].
     pub dt: f64,
     /// Condition that limited it.
     pub dt_limit: DtLimit,
     /// Particles removed so far.
     pub lost: u64,
-    /// Next diagnostics instant [s].
+    /// Next diagnostics instant \[s\].
     pub next_diagnostics: f64,
-    /// Next frame instant [s].
+    /// Next frame instant \[s\].
     pub next_frame: f64,
-    /// Zero of the potential energy (diagnostics accumulator) [J].
+    /// Zero of the potential energy (diagnostics accumulator) \[J\].
     pub initial_potential: f64,
     /// Work and dissipation integrated so far.
     pub energy: EnergyLedger,

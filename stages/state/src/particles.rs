@@ -31,15 +31,15 @@ pub struct Particles {
     pub id: Vec<u32>,
     /// Kind of each particle.
     pub kind: Vec<Kind>,
-    /// Position [m].
+    /// Position \[m\].
     pub pos: Vec<Vec3>,
     /// Velocity [m/s].
     pub vel: Vec<Vec3>,
     /// Density [kg/m³].
     pub rho: Vec<f64>,
-    /// Pressure [Pa] (from the equation of state; zero for boundary particles).
+    /// Pressure \[Pa\] (from the equation of state; zero for boundary particles).
     pub pressure: Vec<f64>,
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: Vec<f64>,
 }
 

@@ -344,9 +344,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CheckpointConfig {
-    /// Write one every this much simulated time [s]. Default: none (only at the end).
+    /// Write one every this much simulated time \[s\]. Default: none (only at the end).
     pub interval: Option<f64>,
-    /// Write one every this much wall-clock time [s]. Default: none.
+    /// Write one every this much wall-clock time \[s\]. Default: none.
     pub wall_interval: Option<f64>,
     /// Checkpoints kept on disk (oldest removed). Default 2.
     pub keep: usize,

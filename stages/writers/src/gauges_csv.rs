@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 /// Header of `gauges.csv`.
 pub const GAUGES_HEADER: &str = "sim_time,gauge,eta,depth,u,v";
 
-/// Writes [`GaugeSample`]s as CSV with the header [`GAUGES_HEADER`]: simulated time [s], the
-/// gauge's name, free-surface elevation [m] (`NaN` when dry), depth [m] and depth-averaged
+/// Writes [`GaugeSample`]s as CSV with the header [`GAUGES_HEADER`]: simulated time \[s\], the
+/// gauge's name, free-surface elevation \[m\] (`NaN` when dry), depth \[m\] and depth-averaged
 /// velocity east and north [m/s]. Floats are written with `{}` (they parse back bit for bit);
 /// each sample is flushed when written.
 #[derive(Debug)]

@@ -33,14 +33,14 @@ pub struct TopicInfo {
     pub messages: u64,
     /// Bytes of message data (uncompressed).
     pub bytes: u64,
-    /// Log time of the first and last message [ns].
+    /// Log time of the first and last message \[ns\].
     pub time_range: (u64, u64),
 }
 
 /// What a log holds, as read from start to end.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct LogInfo {
-    /// Size of the file [bytes].
+    /// Size of the file \[bytes\].
     pub file_bytes: u64,
     /// Topics, by name.
     pub topics: Vec<TopicInfo>,
@@ -50,7 +50,7 @@ pub struct LogInfo {
     pub chunk_bytes: (u64, u64),
     /// Compression of the chunks (e.g. "zstd"; several joined by ",").
     pub compression: String,
-    /// Log time of the first and last message [ns] (0, 0 without messages).
+    /// Log time of the first and last message \[ns\] (0, 0 without messages).
     pub time_range: (u64, u64),
     /// Whether the log ends properly (summary and footer present).
     pub complete: bool,

@@ -21,7 +21,7 @@ pub struct OutputConfig {
     /// zstd worker threads. 0 (the default) compresses on the writer thread itself, so
     /// compression never competes with the solver's threads for cores.
     pub compression_threads: u32,
-    /// Uncompressed MCAP chunk size [bytes]. Default 1 MiB.
+    /// Uncompressed MCAP chunk size \[bytes\]. Default 1 MiB.
     pub chunk_size: u64,
 }
 

@@ -15,7 +15,7 @@ pub enum PointField {
     Speed,
     /// `vx`, `vy`, `vz`: velocity [m/s], FLOAT32 each.
     Velocity,
-    /// `pressure` [Pa], FLOAT32.
+    /// `pressure` \[Pa\], FLOAT32.
     Pressure,
     /// `density` [kg/m³], FLOAT32.
     Density,
@@ -188,7 +188,7 @@ impl Column {
 /// One point cloud as columns: positions plus every other packed field by name.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointFrame {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub time: f64,
     /// Positions (f32, as packed).
     pub points: Vec<[f32; 3]>,

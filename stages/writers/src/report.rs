@@ -8,9 +8,9 @@ use runup_state::InundationMaps;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Size of the line charts [px].
+/// Size of the line charts \[px\].
 pub const CHART_SIZE: (u32, u32) = (900, 500);
-/// Size of the inundation maps [px].
+/// Size of the inundation maps \[px\].
 pub const MAP_SIZE: (u32, u32) = (800, 900);
 
 /// The layers written for the inundation maps: (file stem, title, unit label).
@@ -113,20 +113,20 @@ impl OutputSink for InundationFiles {
 /// carries them (`inundation`), so a sweep can tabulate them.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct InundationStats {
-    /// Max runup: the highest ground of a wet land cell above still water [m]; None if no land
+    /// Max runup: the highest ground of a wet land cell above still water \[m\]; None if no land
     /// cell was wet.
     pub max_runup_m: Option<f64>,
-    /// Local (x, y) centre of that cell [m].
+    /// Local (x, y) centre of that cell \[m\].
     pub runup_at: Option<[f64; 2]>,
-    /// First time any land cell was wet [s].
+    /// First time any land cell was wet \[s\].
     pub first_arrival_s: Option<f64>,
     /// Land cells that were ever wet.
     pub wet_cells: usize,
     /// Land cells of the grid.
     pub land_cells: usize,
-    /// Area of the wet land cells (cells × cell²) [m²].
+    /// Area of the wet land cells (cells × cell²) \[m²\].
     pub wet_area_m2: f64,
-    /// Largest horizontal distance of a wet land cell from the initial shoreline [m].
+    /// Largest horizontal distance of a wet land cell from the initial shoreline \[m\].
     pub max_penetration_m: Option<f64>,
 }
 
@@ -157,7 +157,7 @@ impl InundationStats {
 pub struct ReportInput {
     /// Scene name.
     pub scene: String,
-    /// Still-water level [m].
+    /// Still-water level \[m\].
     pub sea_level: f64,
     /// Fluid particles at the start.
     pub fluid_initial: u64,

@@ -7,7 +7,7 @@ use runup_state::{Kind, Particles, Vec3};
 /// The terrain surface as an indexed triangle list, decimated to a bounded triangle count.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TerrainMesh {
-    /// Vertices, local [m].
+    /// Vertices, local \[m\].
     pub points: Vec<[f64; 3]>,
     /// Per-vertex colours, RGBA in [0, 1]: sand below sea level, green, brown, grey and white
     /// with height above it.
@@ -112,9 +112,9 @@ fn color(h: f64) -> [f64; 4] {
 /// direction it moves in.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PistonBox {
-    /// Centre at displacement 0, local [m].
+    /// Centre at displacement 0, local \[m\].
     pub centre: [f64; 3],
-    /// Extent along the piston's line, along its stroke and vertically [m].
+    /// Extent along the piston's line, along its stroke and vertically \[m\].
     pub size: [f64; 3],
     /// Unit stroke direction (horizontal); the box at displacement d is centred at
     /// `centre + d · normal`.
@@ -158,12 +158,12 @@ impl PistonBox {
         (-self.normal[0]).atan2(self.normal[1])
     }
 
-    /// Centre at displacement `d` [m].
+    /// Centre at displacement `d` \[m\].
     pub fn centre_at(&self, d: f64) -> [f64; 3] {
         [0, 1, 2].map(|c| self.centre[c] + d * self.normal[c])
     }
 
-    /// Whether `q` lies in the box at displacement `d`, allowing `tol` [m] on every side.
+    /// Whether `q` lies in the box at displacement `d`, allowing `tol` \[m\] on every side.
     pub fn contains(&self, q: [f64; 3], d: f64, tol: f64) -> bool {
         let c = self.centre_at(d);
         let n = self.normal;

@@ -1,4 +1,4 @@
-//! SRTM `.hgt` tiles: a square of big-endian signed 16-bit elevations [m], north row first.
+//! SRTM `.hgt` tiles: a square of big-endian signed 16-bit elevations \[m\], north row first.
 //!
 //! The tile's size tells its resolution (1201² samples: 3″; 3601²: 1″), its name the south-west
 //! corner (`N42E139.hgt`: 42° N, 139° E). Rows and columns run from the corner nodes on whole

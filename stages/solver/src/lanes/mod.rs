@@ -52,7 +52,7 @@ pub(crate) struct LaneSet {
     cell: Vec<u32>,
     /// The cell's x coordinate.
     cx: Vec<f32>,
-    /// Offset from the cell's corner [m].
+    /// Offset from the cell's corner \[m\].
     ox: Vec<f32>,
     oy: Vec<f32>,
     oz: Vec<f32>,

@@ -251,7 +251,7 @@ pub(crate) struct Pair8<'a> {
 pub(crate) trait Visc8: Copy + Send + Sync {
     /// Whether the term has a v_ab part (laminar viscosity).
     const DV: bool;
-    /// η² [m²] of the term's 1/(r² + η²).
+    /// η² \[m²\] of the term's 1/(r² + η²).
     fn eta2(&self) -> f32;
     /// (c_r, c_v, power): the viscous acceleration of a is c_r r_ab + c_v v_ab and its power
     /// a_visc · v_ab, per lane.
