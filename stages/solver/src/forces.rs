@@ -822,4 +822,20 @@ impl<'a, T> Scatter<'a, T> {
         // SAFETY: in bounds (checked); no other call reaches place i (the contract).
         unsafe { &mut *self.ptr.add(i) }
     }
+
+    /// Places `i..i + n` (bounds-checked), to read or write through the pointer.
+    ///
+    /// # Safety
+    /// No other call reaches these places while the pointer is used.
+    #[inline(always)]
+    pub unsafe fn lanes(&self, i: usize, n: usize) -> *mut T {
+        assert!(i + n <= self.len, "scatter out of bounds");
+        // SAFETY: in bounds (checked).
+        unsafe { self.ptr.add(i) }
+    }
+
+    /// The slice's length.
+    pub fn len(&self) -> usize {
+        self.len
+    }
 }

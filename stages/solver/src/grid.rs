@@ -308,6 +308,11 @@ impl CellGrid {
         self.dims
     }
 
+    /// Cells along each axis within which neighbours lie.
+    pub fn reach(&self) -> usize {
+        self.reach
+    }
+
     #[cfg(test)]
     fn ncell(&self) -> usize {
         self.dims[0] * self.dims[1] * self.dims[2]

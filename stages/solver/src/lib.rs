@@ -49,13 +49,14 @@ use subdomain::{Read, Record, Sub, Wire};
 /// The lanes' sink on one rank: the rates straight into the slots (a macro, so only the
 /// fields it names are borrowed).
 macro_rules! slot_sink {
-    ($s:ident) => {
+    ($s:ident, $momentum:expr) => {
         lanes::Slots::new(
             (&$s.grid.fluid.order, &$s.grid.solid.order),
             &mut $s.drho,
             &mut $s.acc,
             &$s.p.mass,
             &mut $s.powers,
+            (&mut $s.recv, $momentum),
         )
     };
 }
@@ -319,9 +320,11 @@ pub struct Solver {
     /// The pair passes' rates by packed fluid place (the f64 passes, and the f32 lanes on
     /// several ranks; on one rank the lanes write the slots and `powers`).
     rates: Vec<Rates>,
-    /// (boundary power, viscous power) by chunk of `forces::CHUNK` packed fluid places,
-    /// from the f32 lanes on one rank.
+    /// (boundary power, viscous power) by slab ([`lanes::Slabs`]), from the f32 lanes on
+    /// one rank.
     powers: Vec<[f64; 2]>,
+    /// The f32 lanes' second halves of the pairs by place, on one rank.
+    recv: lanes::Recv,
     aux: Vec<Aux>,
     drho_solid: Vec<f64>,
     /// Neighbour lists by chunks of fluid particles (`solver.neighbour_lists`).
@@ -572,6 +575,7 @@ impl Solver {
             sun_drift: Vec::new(),
             rates: Vec::new(),
             powers: Vec::new(),
+            recv: lanes::Recv::default(),
             aux: Vec::new(),
             drho_solid: Vec::new(),
             lists: Vec::new(),
@@ -674,6 +678,7 @@ impl Solver {
             + self.sun_drift.heap_bytes()
             + self.rates.heap_bytes()
             + self.powers.heap_bytes()
+            + self.recv.heap_bytes()
             + self.aux.heap_bytes()
             + self.drho_solid.heap_bytes()
             + self.lists.iter().map(HeapBytes::heap_bytes).sum::<usize>()
@@ -1185,7 +1190,18 @@ impl Solver {
             ($k:expr) => {{
                 let inp = lanes::LaneIn::new($k, &self.grid, l, self.eos.rho0, self.model.r0);
                 let sph = self.cfg.boundary.model != BoundaryModel::Repulsive;
-                macro_rules! pass {
+                // One rank: each pair once (`continuity_sym`), into the slots; several:
+                // each pair from both sides, by place.
+                macro_rules! sym {
+                    ($d:expr, $out:expr, $solid:expr) => {
+                        if sph {
+                            lanes::continuity_sym::<_, _, true>(&inp, $d, $out)
+                        } else {
+                            lanes::continuity_sym::<_, _, false>(&inp, $d, $out)
+                        }
+                    };
+                }
+                macro_rules! gather {
                     ($d:expr, $out:expr, $solid:expr) => {
                         if sph {
                             lanes::continuity::<_, _, _, _, true>(&inp, $d, $out, $solid)
@@ -1195,24 +1211,23 @@ impl Solver {
                     };
                 }
                 macro_rules! diff {
-                    ($out:expr, $solid:expr) => {
+                    ($pass:ident, $out:expr, $solid:expr) => {
                         match self.diffusion {
-                            DiffusionImpl::None => pass!(lanes::NoDiff8, $out, $solid),
+                            DiffusionImpl::None => $pass!(lanes::NoDiff8, $out, $solid),
                             DiffusionImpl::Molteni(d) => {
-                                pass!(lanes::Delta8::molteni(&d, rho0), $out, $solid)
+                                $pass!(lanes::Delta8::molteni(&d, rho0), $out, $solid)
                             }
                             DiffusionImpl::Fourtakas(d) => {
-                                pass!(lanes::Delta8::fourtakas(&d, rho0), $out, $solid)
+                                $pass!(lanes::Delta8::fourtakas(&d, rho0), $out, $solid)
                             }
                         }
                     };
                 }
                 if direct {
-                    let out = slot_sink!(self);
-                    diff!(&out, &out)
+                    diff!(sym, &slot_sink!(self, false), ())
                 } else {
                     let solid = Scatter::new(&mut self.drho_solid);
-                    diff!(&Scatter::new(&mut self.rates), &solid)
+                    diff!(gather, &Scatter::new(&mut self.rates), &solid)
                 }
             }};
         }
@@ -1233,7 +1248,23 @@ impl Solver {
         macro_rules! go {
             ($k:expr) => {{
                 let inp = lanes::LaneIn::new($k, &self.grid, l, self.eos.rho0, self.model.r0);
-                macro_rules! pass {
+                // As in `continuity_lanes`: each fluid pair once on one rank.
+                macro_rules! sym {
+                    ($v:expr, $out:expr) => {
+                        match self.cfg.boundary.model {
+                            BoundaryModel::DynamicRepulsive => {
+                                lanes::momentum_sym::<_, _, true, true>(&inp, model, $v, $out)
+                            }
+                            BoundaryModel::Dynamic => {
+                                lanes::momentum_sym::<_, _, true, false>(&inp, model, $v, $out)
+                            }
+                            BoundaryModel::Repulsive => {
+                                lanes::momentum_sym::<_, _, false, true>(&inp, model, $v, $out)
+                            }
+                        }
+                    };
+                }
+                macro_rules! gather {
                     ($v:expr, $out:expr) => {
                         match self.cfg.boundary.model {
                             BoundaryModel::DynamicRepulsive => {
@@ -1249,20 +1280,20 @@ impl Solver {
                     };
                 }
                 macro_rules! visc {
-                    ($out:expr) => {
+                    ($pass:ident, $out:expr) => {
                         match self.viscosity {
-                            ViscosityImpl::Cleary(v) => pass!(lanes::Cleary8::of(&v), $out),
+                            ViscosityImpl::Cleary(v) => $pass!(lanes::Cleary8::of(&v), $out),
                             ViscosityImpl::Artificial(v) => {
-                                pass!(lanes::Artificial8::of(&v), $out)
+                                $pass!(lanes::Artificial8::of(&v), $out)
                             }
-                            ViscosityImpl::Laminar(v) => pass!(lanes::Laminar8::of(&v), $out),
+                            ViscosityImpl::Laminar(v) => $pass!(lanes::Laminar8::of(&v), $out),
                         }
                     };
                 }
                 if direct {
-                    visc!(&slot_sink!(self))
+                    visc!(sym, &slot_sink!(self, true))
                 } else {
-                    visc!(&Scatter::new(&mut self.rates))
+                    visc!(gather, &Scatter::new(&mut self.rates))
                 }
             }};
         }
@@ -1405,9 +1436,10 @@ impl Solver {
         let direct = self.lanes_direct();
         let nf = self.grid.fluid.order.len();
         if direct {
-            // The lanes write the slots (`Slots`) and add the powers by chunk of places.
+            // The lanes write the slots (`Slots`) and the powers by slab.
             self.powers.clear();
-            self.powers.resize(nf.div_ceil(CHUNK), [0.0; 2]);
+            let slabs = self.recv.plan(&self.grid);
+            self.powers.resize(slabs, [0.0; 2]);
         } else {
             self.rates.resize(nf, Rates::default());
         }
@@ -1594,7 +1626,7 @@ impl Solver {
                 }
             });
         let order = &self.grid.fluid.order;
-        // The chunks' sums in chunk order (deterministic: the chunks are fixed).
+        // The slabs' sums in slab order (deterministic: the slabs are cut from the state).
         let (mut paddle_power, mut visc_power) = (0.0, 0.0);
         for w in &self.powers {
             paddle_power += w[0];

@@ -70,6 +70,26 @@ impl F8 {
         unsafe { _mm256_storeu_ps(a.as_mut_ptr(), self.0) };
         a.iter().fold(0.0, |s, &x| s + f64::from(x))
     }
+    /// Adds the first `n` lanes into `p[..n]` (all eight at once where `n ≥ L`; masked
+    /// otherwise, so nothing past `p[n - 1]` is read or written).
+    ///
+    /// # Safety
+    /// `p[..n.min(L)]` is valid for reads and writes, and no other thread reaches it.
+    #[inline(always)]
+    unsafe fn add_into(self, p: *mut f32, n: usize) {
+        unsafe {
+            if n >= L {
+                _mm256_storeu_ps(p, _mm256_add_ps(_mm256_loadu_ps(p), self.0));
+            } else {
+                // Masked lanes are neither read nor written (`vmaskmovps`).
+                let k = _mm256_cmpgt_epi32(
+                    _mm256_set1_epi32(n as i32),
+                    _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+                );
+                _mm256_maskstore_ps(p, k, _mm256_add_ps(_mm256_maskload_ps(p, k), self.0));
+            }
+        }
+    }
 }
 
 impl M8 {
@@ -143,4 +163,36 @@ pub(crate) unsafe fn momentum<
     out: &O,
 ) {
     momentum_body!(inp, model, visc, out)
+}
+
+/// The symmetric continuity pass (see [`super::continuity_sym`]).
+///
+/// # Safety
+/// The CPU has AVX2 and FMA.
+#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
+pub(crate) unsafe fn continuity_sym<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
+    inp: &LaneIn<'_, K>,
+    diff: D,
+    out: &Slots<'_>,
+) -> (u64, u64) {
+    continuity_sym_body!(inp, diff, out)
+}
+
+/// The symmetric momentum pass (see [`super::momentum_sym`]).
+///
+/// # Safety
+/// The CPU has AVX2 and FMA.
+#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
+pub(crate) unsafe fn momentum_sym<
+    K: Grad8,
+    V: Visc8,
+    const SPH_SOLID: bool,
+    const REPULSE: bool,
+>(
+    inp: &LaneIn<'_, K>,
+    model: &PairModel,
+    visc: V,
+    out: &Slots<'_>,
+) {
+    momentum_sym_body!(inp, model, visc, out)
 }

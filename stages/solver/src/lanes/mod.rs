@@ -15,8 +15,14 @@
 //! ranks a row near a cut holds only the halo's part of its cells, so a hit may land in
 //! another lane: the same to within f32 rounding, not always bitwise.)
 //!
-//! On one rank the lanes are packed straight from the particle arrays ([`LaneSet::pack_from`]);
-//! on several, from the packed f64 sets the halo exchange works on.
+//! On one rank the lanes are packed straight from the particle arrays ([`LaneSet::pack_from`]),
+//! and each pair is evaluated once for both particles ([`continuity_sym`], [`momentum_sym`]):
+//! a particle scans the half of its window ahead of it, keeps its own terms in lanes as
+//! above and adds the other particle's eight at a time into f32 sums by place ([`Recv`]),
+//! slab by slab in two colours ([`Slabs`]) so that each sum is taken in one order whatever
+//! the thread count; the boundary particles' Dρ/Dt come from the same scans. On several
+//! ranks the lanes are packed from the packed f64 sets the halo exchange works on, and each
+//! particle sums all its pairs itself ([`continuity`], [`momentum`]).
 //!
 //! The arithmetic is written once (`passes.rs`) and compiled twice: with AVX2 intrinsics
 //! ([`avx`], picked at run time on x86-64-v3) and with plain arrays ([`portable`], any CPU,
@@ -30,7 +36,7 @@
 //! [`crate::SolverConfig::validate`]).
 
 use crate::forces::{Artificial, Cleary, Fourtakas, Laminar, Molteni, PackedSet, PairModel};
-use crate::forces::{Rates, Scatter, CHUNK};
+use crate::forces::{Rates, Scatter};
 use crate::grid::{CellGrid, CellList};
 use crate::kernel::{CubicSpline, WendlandC2};
 use crate::{HeapBytes, SlotAcc};
@@ -83,7 +89,7 @@ impl HeapBytes for LaneSet {
 impl LaneSet {
     /// Copies `set` (in cell order on `grid`): positions, masses and the state.
     pub fn pack(&mut self, grid: &CellGrid, set: &PackedSet, rho0: f64) {
-        self.positions(grid, set.len(), |s| set.pos[s], |s| set.state[s].mass);
+        self.positions(grid, set.len(), |s| set.pos[s], |s| set.state[s].mass, true);
         self.refresh(set, rho0);
     }
 
@@ -98,7 +104,14 @@ impl LaneSet {
         rho0: f64,
     ) {
         let at = |s: usize| order[s] as usize;
-        self.positions(grid, order.len(), |s| p.pos[at(s)], |s| p.mass[at(s)]);
+        // One rank: the symmetric passes walk the cells, so no cell per place is kept.
+        self.positions(
+            grid,
+            order.len(),
+            |s| p.pos[at(s)],
+            |s| p.mass[at(s)],
+            false,
+        );
         self.resize_state();
         self.state_mut().enumerate().for_each(|(s, st)| {
             let i = at(s);
@@ -143,7 +156,7 @@ impl LaneSet {
                     &mut self.inv_rho,
                 ]
                 .map(|v| Scatter::new(v));
-                let cells = Scatter::new(&mut self.cell);
+                let cells = (!self.cell.is_empty()).then(|| Scatter::new(&mut self.cell));
                 moving.par_iter().for_each(|&s| {
                     let s = s as usize;
                     let i = order[s] as usize;
@@ -153,7 +166,9 @@ impl LaneSet {
                     unsafe {
                         *cx.at(s) = c;
                         (*ox.at(s), *oy.at(s), *oz.at(s)) = (off[0], off[1], off[2]);
-                        *cells.at(s) = cell;
+                        if let Some(cells) = &cells {
+                            *cells.at(s) = cell;
+                        }
                         *m.at(s) = p.mass[i] as f32;
                         let st = StateMut {
                             vx: vx.at(s),
@@ -219,13 +234,15 @@ impl LaneSet {
         });
     }
 
-    /// Fills the positions (cell x and offsets), the cells and the masses of `n` particles.
+    /// Fills the positions (cell x and offsets), the masses and (with `cells`; else none
+    /// are kept) the cells of `n` particles.
     fn positions(
         &mut self,
         grid: &CellGrid,
         n: usize,
         pos: impl Fn(usize) -> Vec3 + Sync,
         mass: impl Fn(usize) -> f64 + Sync,
+        cells: bool,
     ) {
         assert!(
             n < i32::MAX as usize - L,
@@ -243,7 +260,6 @@ impl LaneSet {
             v.resize(n + L, 0.0);
             v[n..].fill(0.0);
         }
-        self.cell.resize(n, 0);
         // Any change of the positions ends what pack_boundary kept.
         self.whole = None;
         let (origin, side) = (grid.origin(), grid.cell_size());
@@ -252,15 +268,23 @@ impl LaneSet {
             .zip(self.ox[..n].par_iter_mut())
             .zip(self.oy[..n].par_iter_mut())
             .zip(self.oz[..n].par_iter_mut())
-            .zip(self.cell.par_iter_mut())
             .zip(self.m[..n].par_iter_mut())
             .enumerate()
-            .for_each(|(s, (((((cx, ox), oy), oz), cell), m))| {
+            .for_each(|(s, ((((cx, ox), oy), oz), m))| {
                 let off;
-                (*cx, off, *cell) = place(grid, origin, side, &pos(s));
+                (*cx, off, _) = place(grid, origin, side, &pos(s));
                 (*ox, *oy, *oz) = (off[0], off[1], off[2]);
                 *m = mass(s) as f32;
             });
+        if cells {
+            self.cell.resize(n, 0);
+            self.cell
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(s, c)| *c = grid.index(grid.coords(&pos(s))) as u32);
+        } else if !self.cell.is_empty() {
+            self.cell = Vec::new();
+        }
     }
 
     /// Sizes the state arrays for the particles and the padding.
@@ -651,11 +675,187 @@ impl Sink for Scatter<'_, Rates> {
     }
 }
 
-/// Rates straight into the particle slots (one rank): Dρ/Dt and the acceleration at slot
-/// `order[s]` (a boundary particle's Dρ/Dt at `solid_order[s]`), the powers (times the
-/// mass) summed in place order within each chunk of [`CHUNK`] places (the chunks' sums then
-/// added in chunk order); the neighbour counts only summed (the continuity pass returns the
-/// sum).
+/// Slabs of cell layers, the unit of work of the symmetric passes on one rank
+/// ([`continuity_sym`], [`momentum_sym`]), in two colours (even and odd slabs).
+///
+/// Each fluid pair is taken once, by the first of the two in this order: by layer along
+/// the slabs' axis, then by place (cell order). A fluid particle then adds into the fluid
+/// particles within reach of its layer ahead of it, and into the boundary particles within
+/// reach on both sides: a slab's writes stay within its own layers and `reach` layers on
+/// either side. Every slab but the last is 2·reach layers thick at least, so two slabs of
+/// one colour never write the same place, and each place's sum is taken in one order (the
+/// first colour's slabs, then the second's, each slab's places in order) whatever the
+/// thread count.
+///
+/// The axis is y or z, whichever more layers of fluid span, and the slabs are cut where
+/// they hold about 1/[`Slabs::TARGET`] of the fluid each (so the two colours' shares of
+/// work are about even): both from the cell lists alone.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Slabs {
+    axis: usize,
+    /// Slab k is layers `bounds[k]..bounds[k + 1]` along the axis.
+    bounds: Vec<u32>,
+    dims: [usize; 3],
+    /// The fluid particles in each layer along y and z (storage reused).
+    layers: [Vec<usize>; 2],
+}
+
+impl HeapBytes for Slabs {
+    fn heap_bytes(&self) -> usize {
+        self.bounds.heap_bytes() + self.layers.iter().map(|v| v.heap_bytes()).sum::<usize>()
+    }
+}
+
+impl Slabs {
+    /// How many slabs the cuts aim at.
+    pub const TARGET: usize = 64;
+
+    /// Cuts the slabs for the fluid list of `grid`.
+    pub fn plan(&mut self, grid: &CellGrid) {
+        let dims = grid.dims();
+        let [nx, ny, nz] = dims;
+        let reach = grid.reach();
+        let list = &grid.fluid;
+        let [ly, lz] = &mut self.layers;
+        for (v, n) in [(&mut *ly, ny), (&mut *lz, nz)] {
+            v.clear();
+            v.resize(n, 0);
+        }
+        for (z, lz) in lz.iter_mut().enumerate() {
+            for (y, ly) in ly.iter_mut().enumerate() {
+                let n = list.end(grid.index([nx - 1, y, z])) - list.start(grid.index([0, y, z]));
+                *ly += n;
+                *lz += n;
+            }
+        }
+        let span = |v: &[usize]| {
+            let first = v.iter().position(|&n| n > 0);
+            let last = v.iter().rposition(|&n| n > 0);
+            first.zip(last).map_or(0, |(a, b)| b + 1 - a)
+        };
+        self.axis = if span(ly) >= span(lz) { 1 } else { 2 };
+        self.dims = dims;
+        let counts = &self.layers[self.axis - 1];
+        let target = (list.order.len() / Self::TARGET).max(1);
+        self.bounds.clear();
+        self.bounds.push(0);
+        let (mut start, mut acc) = (0, 0);
+        for (l, &n) in counts.iter().enumerate() {
+            acc += n;
+            if l + 1 - start >= 2 * reach && acc >= target && l + 1 < counts.len() {
+                self.bounds.push(l as u32 + 1);
+                (start, acc) = (l + 1, 0);
+            }
+        }
+        self.bounds.push(counts.len() as u32);
+    }
+
+    /// How many.
+    pub fn count(&self) -> usize {
+        self.bounds.len() - 1
+    }
+
+    /// The axis (1: y, 2: z).
+    fn axis(&self) -> usize {
+        self.axis
+    }
+
+    /// How many slabs of `colour` (0: even, 1: odd; slab 2h + colour is its h-th).
+    fn of_colour(&self, colour: usize) -> usize {
+        (self.count() + 1 - colour) / 2
+    }
+
+    /// Calls `f(c, lo, hi)` for each cell c of slab `k` with places `lo..hi` of `list`
+    /// (lo < hi), in place order: one range of cells per layer along z when the slabs are
+    /// along y, one in all when along z.
+    #[inline(always)]
+    fn for_each_cell(
+        &self,
+        grid: &CellGrid,
+        list: &CellList,
+        k: usize,
+        mut f: impl FnMut(usize, usize, usize),
+    ) {
+        let (lo, hi) = (self.bounds[k] as usize, self.bounds[k + 1] as usize);
+        let mut cells = |c0: usize, c1: usize| {
+            let mut a = list.start(c0);
+            if a == list.end(c1 - 1) {
+                return;
+            }
+            for c in c0..c1 {
+                let b = list.end(c);
+                if b > a {
+                    f(c, a, b);
+                }
+                a = b;
+            }
+        };
+        if self.axis == 2 {
+            cells(grid.index([0, 0, lo]), grid.index([0, 0, hi]));
+        } else {
+            for z in 0..self.dims[2] {
+                cells(grid.index([0, lo, z]), grid.index([0, hi, z]));
+            }
+        }
+    }
+}
+
+/// What the symmetric passes add into by place for the second particle of each pair (f32):
+/// in the continuity pass one fluid array and one boundary array (Dρ/Dt), in the momentum
+/// pass three fluid arrays (the acceleration), one after the other in one buffer, each
+/// padded by [`L`]. All zero between passes.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Recv {
+    buf: Vec<f32>,
+    /// The fluid and the boundary places the buffer is cut for.
+    n: (usize, usize),
+    /// This evaluation's slabs.
+    slabs: Slabs,
+}
+
+impl HeapBytes for Recv {
+    fn heap_bytes(&self) -> usize {
+        self.buf.heap_bytes() + self.slabs.heap_bytes()
+    }
+}
+
+impl Recv {
+    /// Cuts the slabs for the cell lists of `grid` (once per evaluation, before the
+    /// passes); returns how many.
+    pub fn plan(&mut self, grid: &CellGrid) -> usize {
+        self.slabs.plan(grid);
+        self.slabs.count()
+    }
+
+    /// Sized for `nf` fluid and `ns` boundary places (zeroed where the size changes).
+    fn fit(&mut self, nf: usize, ns: usize) {
+        if self.n != (nf, ns) {
+            self.n = (nf, ns);
+            self.buf.clear();
+            self.buf.resize((3 * (nf + L)).max(nf + ns + 2 * L), 0.0);
+        }
+    }
+
+    /// The arrays of the momentum pass (`momentum`) or of the continuity pass: three fluid
+    /// ones, or one fluid and one boundary one.
+    fn arrays(
+        buf: &mut [f32],
+        (nf, ns): (usize, usize),
+        momentum: bool,
+    ) -> ([&mut [f32]; 3], &mut [f32]) {
+        let (a, rest) = buf.split_at_mut(nf + L);
+        if momentum {
+            let (b, rest) = rest.split_at_mut(nf + L);
+            ([a, b, &mut rest[..nf + L]], &mut [])
+        } else {
+            ([a, &mut [], &mut []], &mut rest[..ns + L])
+        }
+    }
+}
+
+/// The symmetric passes' output on one rank: Dρ/Dt and the acceleration straight into the
+/// slots (`order[s]` for fluid place s, `solid_order[s]` for boundary place s), the powers
+/// (times the mass) summed by slab ([`Slabs`]; the slabs' sums then added in slab order).
 pub(crate) struct Slots<'a> {
     /// The packed fluid order (place → slot).
     pub order: &'a [u32],
@@ -669,22 +869,31 @@ pub(crate) struct Slots<'a> {
     pub head: usize,
     /// The masses by slot.
     pub mass: &'a [f64],
-    /// (boundary power, viscous power) by chunk of places, zero before the pass.
+    /// (boundary power, viscous power) by slab.
     pub powers: Scatter<'a, [f64; 2]>,
+    /// [`Recv`]'s arrays.
+    recv: [Scatter<'a, f32>; 3],
+    recv_solid: Scatter<'a, f32>,
+    /// The slabs, as [`Recv::plan`] cut them.
+    slabs: &'a Slabs,
 }
 
 impl<'a> Slots<'a> {
-    /// Writes into `drho` and `acc` (by slot) and adds into `powers` (by chunk of places
-    /// of `order`, one entry per chunk, zero to start with).
+    /// Writes into `drho` and `acc` (by slot) and `powers` (one entry per slab), with
+    /// `recv` for the second particles' halves, for the momentum pass (`momentum`) or the
+    /// continuity pass.
     pub fn new(
         (order, solid_order): (&'a [u32], &'a [u32]),
         drho: &'a mut [f64],
         acc: &'a mut SlotAcc,
         mass: &'a [f64],
         powers: &'a mut [[f64; 2]],
+        (recv, momentum): (&'a mut Recv, bool),
     ) -> Self {
         let (head, acc) = acc.tail_mut();
-        assert_eq!(powers.len(), order.len().div_ceil(CHUNK));
+        recv.fit(order.len(), solid_order.len());
+        let Recv { buf, n, slabs } = recv;
+        let ([x, y, z], solid) = Recv::arrays(buf, *n, momentum);
         Self {
             order,
             solid_order,
@@ -693,37 +902,139 @@ impl<'a> Slots<'a> {
             head,
             mass,
             powers: Scatter::new(powers),
+            recv: [Scatter::new(x), Scatter::new(y), Scatter::new(z)],
+            recv_solid: Scatter::new(solid),
+            slabs,
         }
     }
-}
 
-impl Sink for Slots<'_> {
+    /// Fluid places `j..j + n` of [`Recv`]'s array `d`.
+    ///
+    /// # Safety
+    /// No other thread reaches these places while the pointer is used.
     #[inline(always)]
-    unsafe fn continuity(&self, s: usize, drho: f64, _: u32) {
+    unsafe fn fluid_lanes(&self, d: usize, j: usize, n: usize) -> *mut f32 {
+        // SAFETY: the caller's guarantee.
+        unsafe { self.recv[d].lanes(j, n) }
+    }
+
+    /// Boundary places `j..j + n` of [`Recv`]'s array.
+    ///
+    /// # Safety
+    /// As [`Slots::fluid_lanes`].
+    #[inline(always)]
+    unsafe fn solid_lanes(&self, j: usize, n: usize) -> *mut f32 {
+        // SAFETY: the caller's guarantee.
+        unsafe { self.recv_solid.lanes(j, n) }
+    }
+
+    /// Fluid place `s`'s own sum of Dρ/Dt (its half of its pairs).
+    ///
+    /// # Safety
+    /// Called at most once per place and pass.
+    #[inline(always)]
+    unsafe fn own_drho(&self, s: usize, drho: f64) {
         // SAFETY: the order lists each slot once, and place s comes once (the contract).
         unsafe { *self.drho.at(self.order[s] as usize) = drho };
     }
+
+    /// Fluid place `s`'s own sum of the acceleration; returns its mass.
+    ///
+    /// # Safety
+    /// As [`Slots::own_drho`].
     #[inline(always)]
-    unsafe fn momentum(&self, s: usize, acc: Vec3, boundary_power: f64, visc_power: f64) {
+    unsafe fn own_acc(&self, s: usize, acc: Vec3) -> f64 {
         let i = self.order[s] as usize;
-        let m = self.mass[i];
-        // SAFETY: as above (fluid slots are never in the head); a chunk's places come from
-        // one thread, one after the other (the contract), so its sums are not shared.
-        unsafe {
-            *self.acc.at(i - self.head) = acc;
-            let p = self.powers.at(s / CHUNK);
-            p[0] += m * boundary_power;
-            p[1] += m * visc_power;
+        // SAFETY: as above (fluid slots are never in the head).
+        unsafe { *self.acc.at(i - self.head) = acc };
+        self.mass[i]
+    }
+
+    /// Adds the second particles' halves of Dρ/Dt into the fluid slots, and writes the
+    /// boundary particles' (with `solid`), leaving [`Recv`] zero.
+    fn finish_continuity(&self, solid: bool) {
+        // SAFETY (both loops): each place once, and the orders list each slot once.
+        (0..self.order.len()).into_par_iter().for_each(|s| unsafe {
+            let v = std::mem::take(self.recv[0].at(s));
+            *self.drho.at(self.order[s] as usize) += f64::from(v);
+        });
+        if solid {
+            (0..self.solid_order.len())
+                .into_par_iter()
+                .for_each(|s| unsafe {
+                    let v = std::mem::take(self.recv_solid.at(s));
+                    *self.drho.at(self.solid_order[s] as usize) = f64::from(v);
+                });
         }
+    }
+
+    /// Adds the second particles' halves of the acceleration into the fluid slots, leaving
+    /// [`Recv`] zero.
+    fn finish_momentum(&self) {
+        // SAFETY: each place once, and the order lists each slot once.
+        (0..self.order.len()).into_par_iter().for_each(|s| unsafe {
+            let [x, y, z] = [0, 1, 2].map(|d| f64::from(std::mem::take(self.recv[d].at(s))));
+            *self.acc.at(self.order[s] as usize - self.head) += Vec3::new(x, y, z);
+        });
     }
 }
 
-impl SolidSink for Slots<'_> {
-    #[inline(always)]
-    unsafe fn solid(&self, s: usize, drho: f64) {
-        // SAFETY: the boundary order lists each slot once (none of them fluid), and place s
-        // comes once (the contract).
-        unsafe { *self.drho.at(self.solid_order[s] as usize) = drho };
+/// [`continuity`] on one rank, each pair once ([`Slabs`]): the rates into `out`'s slots.
+/// Returns the numbers of (fluid, neighbour) and of (boundary, fluid) pairs.
+pub(crate) fn continuity_sym<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
+    inp: &LaneIn<'_, K>,
+    diff: D,
+    out: &Slots<'_>,
+) -> (u64, u64) {
+    inp.fluid.check();
+    inp.solid.check();
+    out.check(inp);
+    let pairs = 'pass: {
+        #[cfg(target_arch = "x86_64")]
+        if crate::forces::x86_v3() {
+            // SAFETY: the CPU has AVX2 and FMA (checked by x86_v3).
+            break 'pass unsafe { avx::continuity_sym::<K, D, SPH_SOLID>(inp, diff, out) };
+        }
+        portable::continuity_sym::<K, D, SPH_SOLID>(inp, diff, out)
+    };
+    out.finish_continuity(SPH_SOLID);
+    pairs
+}
+
+/// [`momentum`] on one rank, each fluid pair once ([`Slabs`]): the accelerations into
+/// `out`'s slots.
+pub(crate) fn momentum_sym<K: Grad8, V: Visc8, const SPH_SOLID: bool, const REPULSE: bool>(
+    inp: &LaneIn<'_, K>,
+    model: &PairModel,
+    visc: V,
+    out: &Slots<'_>,
+) {
+    inp.fluid.check();
+    inp.solid.check();
+    out.check(inp);
+    'pass: {
+        #[cfg(target_arch = "x86_64")]
+        if crate::forces::x86_v3() {
+            // SAFETY: the CPU has AVX2 and FMA (checked by x86_v3).
+            unsafe { avx::momentum_sym::<K, V, SPH_SOLID, REPULSE>(inp, model, visc, out) };
+            break 'pass;
+        }
+        portable::momentum_sym::<K, V, SPH_SOLID, REPULSE>(inp, model, visc, out)
+    }
+    out.finish_momentum();
+}
+
+impl Slots<'_> {
+    /// Panics unless the lanes hold the orders' places and the powers one entry per slab.
+    fn check<K>(&self, inp: &LaneIn<'_, K>) {
+        assert_eq!(inp.fluid.n, self.order.len(), "fluid lanes out of step");
+        assert_eq!(
+            inp.solid.n,
+            self.solid_order.len(),
+            "boundary lanes out of step"
+        );
+        assert_eq!(self.powers.len(), self.slabs.count(), "powers by slab");
+        assert_eq!(self.slabs.dims, inp.grid.dims(), "slabs of another grid");
     }
 }
 
@@ -764,4 +1075,69 @@ pub(crate) fn momentum<K: Grad8, V: Visc8, O: Sink, const SPH_SOLID: bool, const
         return unsafe { avx::momentum::<K, V, O, SPH_SOLID, REPULSE>(inp, model, visc, out) };
     }
     portable::momentum::<K, V, O, SPH_SOLID, REPULSE>(inp, model, visc, out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `n` points spread over [0, size] (a fixed low-discrepancy pattern).
+    fn spread(n: usize, size: Vec3) -> Vec<Vec3> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64;
+                Vec3::new(
+                    (t * 0.618).fract() * size.x,
+                    (t * 0.414).fract() * size.y,
+                    (t * 0.732).fract() * size.z,
+                )
+            })
+            .collect()
+    }
+
+    /// What makes the symmetric passes race-free and complete: the slabs cover the axis'
+    /// layers in order, every slab but the last is 2·reach layers thick at least (so two
+    /// slabs of one colour are that far apart), and the slabs' cells list each fluid place
+    /// once, in place order. The axis is the one the fluid spans more layers of.
+    #[test]
+    fn slabs_cover_the_fluid_once_and_keep_one_colour_apart() {
+        let max = Vec3::new(3.0, 2.0, 4.0);
+        for (fluid_size, axis) in [(Vec3::new(3.0, 2.0, 0.7), 1), (Vec3::new(3.0, 0.4, 4.0), 2)] {
+            let mut pts = spread(5000, fluid_size);
+            pts.extend(spread(3000, max));
+            for reach in [1, 2, 3] {
+                let mut g = CellGrid::with_reach(Vec3::zeros(), max, 0.3, reach);
+                g.build(&pts, |i| i < 5000);
+                let mut slabs = Slabs::default();
+                slabs.plan(&g);
+                assert_eq!(slabs.axis(), axis, "reach {reach}");
+                let b = &slabs.bounds;
+                assert_eq!(b[0], 0);
+                assert_eq!(*b.last().unwrap() as usize, g.dims()[axis]);
+                assert!(slabs.count() > 2, "too few slabs to test: {b:?}");
+                for k in 0..slabs.count() {
+                    let thick = (b[k + 1] - b[k]) as usize;
+                    assert!(thick >= 1);
+                    if k + 1 < slabs.count() {
+                        assert!(thick >= 2 * reach, "slab {k} of {b:?} at reach {reach}");
+                    }
+                }
+                let mut seen = vec![0u32; g.fluid.order.len()];
+                for k in 0..slabs.count() {
+                    let mut last = None;
+                    slabs.for_each_cell(&g, &g.fluid, k, |c, lo, hi| {
+                        assert!(lo < hi && last.is_none_or(|l| l <= lo));
+                        assert_eq!((g.fluid.start(c), g.fluid.end(c)), (lo, hi));
+                        for s in lo..hi {
+                            let layer = g.coords(&pts[g.fluid.order[s] as usize])[axis];
+                            assert!((b[k] as usize..b[k + 1] as usize).contains(&layer));
+                            seen[s] += 1;
+                        }
+                        last = Some(hi);
+                    });
+                }
+                assert!(seen.iter().all(|&n| n == 1), "a place missed or seen twice");
+            }
+        }
+    }
 }

@@ -30,6 +30,7 @@ struct A {
     dr: f32,
     pr: f32,
     inv_rho: f32,
+    m: f32,
 }
 
 impl A {
@@ -42,6 +43,7 @@ impl A {
             dr: set.dr[s],
             pr: set.pr[s],
             inv_rho: set.inv_rho[s],
+            m: set.m[s],
         }
     }
 }
@@ -105,6 +107,8 @@ impl B {
 struct Block {
     /// First slot.
     j: usize,
+    /// The row's slots from `j` on (at least 1; more than [`L`] where the row goes on).
+    n: usize,
     /// Candidates within the radius (and in the row, and not at r = 0).
     m: M8,
     /// r_ab.
@@ -116,10 +120,35 @@ struct Block {
 /// `a` with r_ab ≠ 0 (a itself is at r = 0; so is a particle exactly on top of a, whose every
 /// pair term is zero or singular).
 #[inline(always)]
-fn scan(
+fn scan(rows: &Rows, set: &LaneSet, a: &A, radius2: f32, side_x: f32, f: impl FnMut(Block)) {
+    scan_from(rows, set, a, None, radius2, side_x, f)
+}
+
+/// As [`scan`] over the half of the window ahead of place `s` of `set` (`a`) along the
+/// slabs' axis `axis` (1: y, 2: z): the rows of the next layers along the axis, and in
+/// a's own layer the places after `s` (cell order, so the rows of the next layers along
+/// the other axis and the rest of a's own row). Each pair of one set is met once, by
+/// the first of the two in this order.
+#[inline(always)]
+fn scan_half(
     rows: &Rows,
     set: &LaneSet,
     a: &A,
+    (s, axis): (usize, usize),
+    radius2: f32,
+    side_x: f32,
+    f: impl FnMut(Block),
+) {
+    scan_from(rows, set, a, Some((s, axis)), radius2, side_x, f)
+}
+
+/// [`scan`], or [`scan_half`] with `half`.
+#[inline(always)]
+fn scan_from(
+    rows: &Rows,
+    set: &LaneSet,
+    a: &A,
+    half: Option<(usize, usize)>,
     radius2: f32,
     side_x: f32,
     mut f: impl FnMut(Block),
@@ -128,8 +157,18 @@ fn scan(
     let (aox, aoy, aoz) = (F8::splat(a.o[0]), F8::splat(a.o[1]), F8::splat(a.o[2]));
     let rad2 = F8::splat(radius2);
     for &(lo, hi, dy, dz) in rows.rows() {
-        let (dy, dz) = (F8::splat(dy), F8::splat(dz));
         let mut j = lo as usize;
+        if let Some((s, axis)) = half {
+            // The row's offset along the axis: (a's layer − the row's)·side, exact.
+            let d = if axis == 1 { dy } else { dz };
+            if d > 0.0 {
+                continue; // a layer behind a
+            }
+            if d == 0.0 {
+                j = j.max(s + 1);
+            }
+        }
+        let (dy, dz) = (F8::splat(dy), F8::splat(dz));
         let hi = hi as usize;
         while j < hi {
             // SAFETY: j < hi ≤ the particle count; arrays padded by L (LaneSet::check).
@@ -152,6 +191,7 @@ fn scan(
             if m.any() {
                 f(Block {
                     j,
+                    n: hi - j,
                     m,
                     r: [rx, ry, rz],
                     r2,
@@ -209,6 +249,9 @@ pub(crate) trait Diff8: Copy + Send + Sync {
     const ON: bool;
     /// The lanes' contributions to Dρ_a/dt.
     fn term8(&self, a: &A8, b: &B, r: &[F8; 3], r2: F8, f: F8) -> F8;
+    /// The term for both of a pair: (the lanes' contributions to Dρ_a/dt, g), where b's to
+    /// Dρ_b/dt is (m_a/ρ_a)·g (the term is antisymmetric but for the volume m/ρ).
+    fn split8(&self, a: &A8, b: &B, r: &[F8; 3], r2: F8, f: F8) -> (F8, F8);
 }
 
 impl Diff8 for NoDiff8 {
@@ -216,6 +259,10 @@ impl Diff8 for NoDiff8 {
     #[inline(always)]
     fn term8(&self, _: &A8, _: &B, _: &[F8; 3], _: F8, _: F8) -> F8 {
         F8::zero()
+    }
+    #[inline(always)]
+    fn split8(&self, _: &A8, _: &B, _: &[F8; 3], _: F8, _: F8) -> (F8, F8) {
+        (F8::zero(), F8::zero())
     }
 }
 
@@ -226,6 +273,13 @@ impl Diff8 for Delta8 {
         let rho_b = F8::splat(self.rho0) + b.dr;
         let dynamic = (b.dr - a.dr) - F8::splat(self.hydro) * r[2];
         F8::splat(-self.coef) * (b.m / rho_b) * dynamic * f * r2 / (r2 + F8::splat(self.eta2))
+    }
+    #[inline(always)]
+    fn split8(&self, a: &A8, b: &B, r: &[F8; 3], r2: F8, f: F8) -> (F8, F8) {
+        let rho_b = F8::splat(self.rho0) + b.dr;
+        let dynamic = (b.dr - a.dr) - F8::splat(self.hydro) * r[2];
+        let g = F8::splat(self.coef) * dynamic * f * r2 / (r2 + F8::splat(self.eta2));
+        (F8::zero() - (b.m / rho_b) * g, g)
     }
 }
 
@@ -256,6 +310,9 @@ pub(crate) trait Visc8: Copy + Send + Sync {
     /// (c_r, c_v, power): the viscous acceleration of a is c_r r_ab + c_v v_ab and its power
     /// a_visc · v_ab, per lane.
     fn pair8(&self, p: &Pair8<'_>) -> (F8, F8, F8);
+    /// [`Visc8::pair8`] per unit mass of b (the same for a and b: m_b is the only factor
+    /// of a's not symmetric in the pair).
+    fn unit8(&self, p: &Pair8<'_>) -> (F8, F8, F8);
 }
 
 impl Visc8 for Cleary8 {
@@ -268,6 +325,11 @@ impl Visc8 for Cleary8 {
     fn pair8(&self, p: &Pair8<'_>) -> (F8, F8, F8) {
         let s =
             p.b.m * F8::splat(self.k) * p.vdotr * (p.a.inv_rho * p.b.inv_rho * p.inv_e) * p.f;
+        (s, F8::zero(), s * p.vdotr)
+    }
+    #[inline(always)]
+    fn unit8(&self, p: &Pair8<'_>) -> (F8, F8, F8) {
+        let s = F8::splat(self.k) * p.vdotr * (p.a.inv_rho * p.b.inv_rho * p.inv_e) * p.f;
         (s, F8::zero(), s * p.vdotr)
     }
 }
@@ -286,6 +348,14 @@ impl Visc8 for Artificial8 {
         let s = p.vdotr.lt(F8::zero()).select(s, F8::zero());
         (s, F8::zero(), s * p.vdotr)
     }
+    #[inline(always)]
+    fn unit8(&self, p: &Pair8<'_>) -> (F8, F8, F8) {
+        let pi = F8::zero()
+            - F8::splat(self.ach) * p.vdotr * p.inv_e / (F8::splat(0.5) * (p.a.rho + p.rho_b));
+        let s = F8::zero() - pi * p.f;
+        let s = p.vdotr.lt(F8::zero()).select(s, F8::zero());
+        (s, F8::zero(), s * p.vdotr)
+    }
 }
 
 impl Visc8 for Laminar8 {
@@ -297,6 +367,13 @@ impl Visc8 for Laminar8 {
     #[inline(always)]
     fn pair8(&self, p: &Pair8<'_>) -> (F8, F8, F8) {
         let s = p.b.m * F8::splat(self.four_nu) * p.r2 * p.f * p.inv_e / (p.a.rho + p.rho_b);
+        let dv = &p.dv;
+        let dv2 = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
+        (F8::zero(), s, s * dv2)
+    }
+    #[inline(always)]
+    fn unit8(&self, p: &Pair8<'_>) -> (F8, F8, F8) {
+        let s = F8::splat(self.four_nu) * p.r2 * p.f * p.inv_e / (p.a.rho + p.rho_b);
         let dv = &p.dv;
         let dv2 = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
         (F8::zero(), s, s * dv2)
@@ -350,6 +427,34 @@ fn sph_terms<K: Grad8, V: Visc8>(
         inv_e,
     });
     (cr - b.m * (a8.pr + b.pr) * f, cv, dv, pv)
+}
+
+/// [`sph_terms`] per unit mass of b: (c, c_v, v_ab, power) with a's acceleration
+/// m_b (c r_ab + c_v v_ab) and b's −m_a (c r_ab + c_v v_ab) per lane.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn sph_unit<K: Grad8, V: Visc8>(
+    k: &K,
+    visc: &V,
+    a8: &A8,
+    b: &B,
+    blk: &Block,
+    rho0: f32,
+    (r, inv_r, inv_e): (F8, F8, F8),
+) -> (F8, F8, [F8; 3], F8) {
+    let f = blk.m.select(k.grad8(r, inv_r), F8::zero());
+    let (dv, vdotr) = dv_dot(a8, b, &blk.r);
+    let (cr, cv, pv) = visc.unit8(&Pair8 {
+        a: a8,
+        b,
+        rho_b: F8::splat(rho0) + b.dr,
+        dv,
+        r2: blk.r2,
+        vdotr,
+        f,
+        inv_e,
+    });
+    (cr - (a8.pr + b.pr) * f, cv, dv, pv)
 }
 
 /// (v_a − v_b) and its dot with r, per lane.
@@ -537,5 +642,195 @@ macro_rules! momentum_body {
                 unsafe { out.momentum(s, acc, bpow.sum(), vpow.sum()) };
             }
         });
+    }};
+}
+
+/// The body of `continuity_sym` (one per lane type): each fluid pair once, from the first
+/// of the two in [`Slabs`]' order, b's half added into `out`'s fluid places; each
+/// (fluid, boundary) pair once, from the fluid side, the boundary particle's Dρ/Dt added
+/// into `out`'s boundary places. The slabs of one colour run in parallel (their writes do
+/// not meet), the two colours one after the other, each slab's places in order: so every
+/// sum is taken in one order whatever the thread count.
+macro_rules! continuity_sym_body {
+    ($inp:ident, $diff:ident, $out:ident) => {{
+        let (inp, diff, out) = ($inp, $diff, $out);
+        let k = inp.kernel;
+        let (grid, fluid, solid) = (inp.grid, inp.fluid, inp.solid);
+        let side = grid.cell_size();
+        let sx = side[0] as f32;
+        let support2 = k.support2();
+        let solid_radius2 = solid_radius2::<K, SPH_SOLID>(inp);
+        let rho0 = inp.rho0 as f32;
+        let slabs = out.slabs;
+        let axis = slabs.axis();
+        let mut pairs = (0u64, 0u64);
+        for colour in 0..2 {
+            let (f, s) = (0..slabs.of_colour(colour))
+                .into_par_iter()
+                .map(|h| {
+                    let (mut wf, mut ws) = (Rows::default(), Rows::default());
+                    let (mut fluid_pairs, mut solid_pairs) = (0u64, 0u64);
+                    slabs.for_each_cell(grid, &grid.fluid, 2 * h + colour, |cell, lo, hi| {
+                        for s in lo..hi {
+                            wf.fill(grid, &grid.fluid, cell, side);
+                            ws.fill(grid, &grid.solid, cell, side);
+                            let a = A::of(fluid, s);
+                            let a8 = A8::of(&a, rho0);
+                            let ma = F8::splat(a.m);
+                            let ma_rho = F8::splat(a.m / (rho0 + a.dr));
+                            let mut drho = F8::zero();
+                            let (mut nf, mut ns) = (0u32, 0u32);
+                            scan_half(&wf, fluid, &a, (s, axis), support2, sx, |blk| {
+                                let b = B::of(fluid, blk.j);
+                                let f = blk.m.select(grad(&k, blk.r2), F8::zero());
+                                let (_, vdotr) = dv_dot(&a8, &b, &blk.r);
+                                let t = vdotr * f;
+                                drho = drho + b.m * t;
+                                let mut to_b = ma * t;
+                                if D::ON {
+                                    let (to_a, g) = diff.split8(&a8, &b, &blk.r, blk.r2, f);
+                                    drho = drho + to_a;
+                                    to_b = to_b + ma_rho * g;
+                                }
+                                let n = blk.n.min(L);
+                                // SAFETY: the block's places in the row are in this slab's
+                                // share (`Slabs`), which no other thread reaches now.
+                                unsafe { to_b.add_into(out.fluid_lanes(0, blk.j, n), n) };
+                                nf += blk.m.count();
+                            });
+                            scan(&ws, solid, &a, solid_radius2, sx, |blk| {
+                                if SPH_SOLID {
+                                    let b = B::of(solid, blk.j);
+                                    let f = blk.m.select(grad(&k, blk.r2), F8::zero());
+                                    let (_, vdotr) = dv_dot(&a8, &b, &blk.r);
+                                    let t = vdotr * f;
+                                    drho = drho + b.m * t;
+                                    let n = blk.n.min(L);
+                                    // SAFETY: as above.
+                                    unsafe { (ma * t).add_into(out.solid_lanes(blk.j, n), n) };
+                                }
+                                ns += blk.m.count();
+                            });
+                            // SAFETY: each fluid place is in one slab, visited once.
+                            unsafe { out.own_drho(s, drho.sum()) };
+                            fluid_pairs += 2 * u64::from(nf) + u64::from(ns);
+                            if SPH_SOLID {
+                                solid_pairs += u64::from(ns);
+                            }
+                        }
+                    });
+                    (fluid_pairs, solid_pairs)
+                })
+                .reduce(|| (0, 0), |x, y| (x.0 + y.0, x.1 + y.1));
+            pairs = (pairs.0 + f, pairs.1 + s);
+        }
+        pairs
+    }};
+}
+
+/// The body of `momentum_sym` (one per lane type): as `continuity_sym_body`, each fluid
+/// pair once (b's half of the acceleration added into `out`'s fluid places, the pair's
+/// viscous power counted with a); the boundary pairs from the fluid side only, as in
+/// `momentum_body`.
+macro_rules! momentum_sym_body {
+    ($inp:ident, $model:ident, $visc:ident, $out:ident) => {{
+        let (inp, model, visc, out) = ($inp, $model, $visc, $out);
+        let k = inp.kernel;
+        let (grid, fluid, solid) = (inp.grid, inp.fluid, inp.solid);
+        let side = grid.cell_size();
+        let sx = side[0] as f32;
+        let support2 = k.support2();
+        let solid_radius2 = solid_radius2::<K, SPH_SOLID>(inp);
+        let rho0 = inp.rho0 as f32;
+        let (p1, p2) = (model.p1, model.p2);
+        let (r02, r0, strength) = (
+            (model.r0 * model.r0) as f32,
+            model.r0 as f32,
+            model.strength as f32,
+        );
+        let eta2 = visc.eta2();
+        let slabs = out.slabs;
+        let axis = slabs.axis();
+        for colour in 0..2 {
+            (0..slabs.of_colour(colour)).into_par_iter().for_each(|h| {
+                let slab = 2 * h + colour;
+                let (mut wf, mut ws) = (Rows::default(), Rows::default());
+                let mut powers = [0.0f64; 2];
+                slabs.for_each_cell(grid, &grid.fluid, slab, |cell, lo, hi| {
+                    for s in lo..hi {
+                        wf.fill(grid, &grid.fluid, cell, side);
+                        ws.fill(grid, &grid.solid, cell, side);
+                        let a = A::of(fluid, s);
+                        let a8 = A8::of(&a, rho0);
+                        let ma = F8::splat(a.m);
+                        let mut acc = [F8::zero(); 3];
+                        let (mut bpow, mut vpow) = (F8::zero(), F8::zero());
+                        scan_half(&wf, fluid, &a, (s, axis), support2, sx, |blk| {
+                            let b = B::of(fluid, blk.j);
+                            let r = &blk.r;
+                            let inv = inverses(blk.r2, F8::splat(eta2));
+                            let (c, cv, dv, pv) = sph_unit(&k, &visc, &a8, &b, &blk, rho0, inv);
+                            let n = blk.n.min(L);
+                            for d in 0..3 {
+                                let mut t = r[d] * c;
+                                if V::DV {
+                                    t = t + dv[d] * cv;
+                                }
+                                acc[d] = acc[d] + t * b.m;
+                                // SAFETY: as in `continuity_sym_body`.
+                                unsafe {
+                                    (F8::zero() - t * ma).add_into(out.fluid_lanes(d, blk.j, n), n)
+                                };
+                            }
+                            vpow = vpow + pv * b.m;
+                        });
+                        scan(&ws, solid, &a, solid_radius2, sx, |blk| {
+                            let b = B::of(solid, blk.j);
+                            let r = &blk.r;
+                            let inv = inverses(blk.r2, F8::splat(eta2));
+                            let inv_r = inv.1;
+                            let mut pair = [F8::zero(); 3];
+                            if SPH_SOLID {
+                                let (c, cv, dv, pv) =
+                                    sph_terms(&k, &visc, &a8, &b, &blk, rho0, inv);
+                                for d in 0..3 {
+                                    pair[d] = r[d] * c;
+                                    if V::DV {
+                                        pair[d] = pair[d] + dv[d] * cv;
+                                    }
+                                }
+                                vpow = vpow + pv;
+                            }
+                            if REPULSE {
+                                let near = blk.m.and(blk.r2.lt(F8::splat(r02)));
+                                if near.any() {
+                                    let x = F8::splat(r0) * inv_r;
+                                    let rep = F8::splat(strength)
+                                        * (powi8(x, p1) - powi8(x, p2))
+                                        * (inv_r * inv_r);
+                                    let rep = near.select(rep, F8::zero());
+                                    for d in 0..3 {
+                                        pair[d] = pair[d] + r[d] * rep;
+                                    }
+                                }
+                            }
+                            bpow =
+                                bpow + (pair[0] * b.v[0] + pair[1] * b.v[1] + pair[2] * b.v[2]);
+                            for d in 0..3 {
+                                acc[d] = acc[d] + pair[d];
+                            }
+                        });
+                        let acc =
+                            Vec3::new(acc[0].sum(), acc[1].sum(), acc[2].sum() - model.gravity);
+                        // SAFETY: each fluid place is in one slab, visited once.
+                        let m = unsafe { out.own_acc(s, acc) };
+                        powers[0] += m * bpow.sum();
+                        powers[1] += m * vpow.sum();
+                    }
+                });
+                // SAFETY: one slab, one entry.
+                unsafe { *out.powers.at(slab) = powers };
+            });
+        }
     }};
 }

@@ -83,6 +83,18 @@ impl F8 {
     fn sum(self) -> f64 {
         self.0.iter().fold(0.0, |s, &x| s + f64::from(x))
     }
+    /// Adds the first `n` lanes into `p[..n]` (at most [`L`]; nothing past `p[n - 1]` is
+    /// read or written).
+    ///
+    /// # Safety
+    /// `p[..n.min(L)]` is valid for reads and writes, and no other thread reaches it.
+    #[inline(always)]
+    unsafe fn add_into(self, p: *mut f32, n: usize) {
+        for (l, x) in self.0.iter().enumerate().take(n) {
+            // SAFETY: l < n.min(L), valid and ours (the caller's guarantee).
+            unsafe { *p.add(l) += x };
+        }
+    }
 }
 
 impl M8 {
@@ -142,4 +154,23 @@ pub(crate) fn momentum<K: Grad8, V: Visc8, O: Sink, const SPH_SOLID: bool, const
     out: &O,
 ) {
     momentum_body!(inp, model, visc, out)
+}
+
+/// The symmetric continuity pass (see [`super::continuity_sym`]).
+pub(crate) fn continuity_sym<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
+    inp: &LaneIn<'_, K>,
+    diff: D,
+    out: &Slots<'_>,
+) -> (u64, u64) {
+    continuity_sym_body!(inp, diff, out)
+}
+
+/// The symmetric momentum pass (see [`super::momentum_sym`]).
+pub(crate) fn momentum_sym<K: Grad8, V: Visc8, const SPH_SOLID: bool, const REPULSE: bool>(
+    inp: &LaneIn<'_, K>,
+    model: &PairModel,
+    visc: V,
+    out: &Slots<'_>,
+) {
+    momentum_sym_body!(inp, model, visc, out)
 }
