@@ -623,6 +623,7 @@ pub fn run_case(
     drop(prepared.dem);
     pool.install(|| {
         let mut solver = Solver::new(&cfg, generated);
+        crate::trim_freed_memory();
         for _ in 0..warmup {
             solver.step(f64::INFINITY);
         }

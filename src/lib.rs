@@ -32,3 +32,15 @@ pub fn return_freed_memory() {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 1 << 20);
     }
 }
+
+/// Hands the pages of the heap's free blocks back to the system (glibc's `malloc_trim`):
+/// called once the solver is set up, so what the scene's generation freed below the
+/// heap's top (which glibc keeps resident) does not stay resident for the whole run. No
+/// effect on other C libraries.
+pub fn trim_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only releases free pages; it takes the allocator's own locks.
+    unsafe {
+        libc::malloc_trim(0);
+    }
+}

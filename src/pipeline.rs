@@ -299,6 +299,18 @@ pub fn build_solver(
     resume: Option<Checkpoint>,
     comm: Box<dyn Comm>,
 ) -> std::result::Result<(Solver, (f64, f64)), String> {
+    let built = build(cfg, generated, resume, comm);
+    crate::trim_freed_memory();
+    built
+}
+
+/// [`build_solver`]'s work.
+fn build(
+    cfg: &runup_solver::SolverConfig,
+    generated: runup_particles::Generated,
+    resume: Option<Checkpoint>,
+    comm: Box<dyn Comm>,
+) -> std::result::Result<(Solver, (f64, f64)), String> {
     match resume {
         None => Ok((Solver::new_on(cfg, generated, comm)?, (0.0, 0.0))),
         Some(c) => {
