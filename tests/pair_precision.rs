@@ -27,10 +27,10 @@ fn fluid(s: &Solver) -> Vec<usize> {
 }
 
 /// The rates agree with the f64 passes'. At release (the column at rest) the accelerations
-/// differ by parts in 10⁷ of the pressure term's scale g·2a/h (measured 4.8e-7) and the
+/// differ by parts in 10⁷ of the pressure term's scale g·2a/h (measured 4.9e-7) and the
 /// neighbour counts are the same. After 40 steps of collapse (the velocities no longer zero),
-/// the density rates differ by parts in 10⁶ of the largest (measured 1.1e-6) and the positions
-/// by parts in 10⁸ of dp (measured 2.5e-8).
+/// the density rates differ by parts in 10⁶ of the largest (measured 7.3e-7) and the positions
+/// by parts in 10⁸ of dp (measured 2.9e-8).
 #[test]
 fn f32_rates_match_f64_rates() {
     let p64 = dam_break_3d("");
@@ -330,8 +330,8 @@ fn kept_boundary_packs_equal_packing_afresh_every_step() {
 /// and the slot's cell (8), its kind flag and owner flag (2); per fluid slot its
 /// acceleration (24); the symmetric passes' second halves in f32, the larger of 3 per fluid
 /// slot (the acceleration) and 1 per slot (Dρ/Dt); per cell 2 B in each of the two lists.
-/// Within 3% (the lanes' padding, the slabs); measured 152.5 B/particle on this tank,
-/// against 151.6.
+/// Within 3% (the lanes' padding, the slabs); measured 146.8 B/particle on this tank,
+/// against 146.6.
 #[test]
 fn f32_arrays_match_their_layout() {
     let p = dam_break_3d("pair_precision = \"f32\"");
@@ -341,7 +341,7 @@ fn f32_arrays_match_their_layout() {
     let nf = fluid(&s).len() as f64;
     let d = s.derived();
     let radius = (2.0 * d.h).max(d.r0);
-    let dims = runup_solver::CellGrid::with_reach(min, max, radius, 2).dims();
+    let dims = runup_solver::CellGrid::with_reach(min, max, radius, 1).dims();
     let cells = (dims[0] * dims[1] * dims[2]) as f64;
     let halves = 4.0 * (3.0 * nf).max(n);
     let layout = n * (77.0 + 8.0 + 44.0 + 8.0 + 2.0) + nf * 24.0 + halves + cells * 4.0;

@@ -276,10 +276,16 @@ macro_rules! with_kernel {
     };
 }
 
-/// Cells per support radius of the neighbour grid: cells of half the support, so a
-/// particle's candidates fill 58% of the volume that support-sized cells scan (measured on
-/// `runup bench --case dam_break_h13`, see README's Performance section).
+/// Cells per support radius of the neighbour grid for the f64 passes: cells of half the
+/// support, so a particle's candidates fill 58% of the volume that support-sized cells scan
+/// (measured on `runup bench --case dam_break_h13`, see README's Performance section).
 const GRID_REACH: usize = 2;
+
+/// The same for the f32 lanes: support-sized cells. Their rows of three cells fill the
+/// eight-slot blocks better than rows of five half-size cells (about 11 particles, two
+/// blocks) do, and the grid has an eighth of the cells: 17% fewer instructions per fluid
+/// particle-step on `f32_dam_break_h13` and `f32_paper` with the symmetric passes.
+const LANES_REACH: usize = 1;
 
 /// The SPH stepper. Owns the particles; fluid particles are kept after all boundary and piston
 /// particles so that removing escaped fluid never moves a boundary slot.
@@ -521,7 +527,11 @@ impl Solver {
         let piston_slots: Vec<usize> = (0..n).filter(|&i| p.kind[i] == Kind::Piston).collect();
         let piston_base = piston_slots.iter().map(|&i| p.pos[i]).collect();
         let radius = (2.0 * h).max(derived.r0);
-        let grid = CellGrid::with_reach(gen.domain.min, gen.domain.max, radius, GRID_REACH);
+        let reach = match cfg.pair_precision {
+            PairPrecision::F32 => LANES_REACH,
+            PairPrecision::F64 => GRID_REACH,
+        };
+        let grid = CellGrid::with_reach(gen.domain.min, gen.domain.max, radius, reach);
         let mut sub = Sub::new(comm, radius);
         if sub.ranks() > 1 {
             // Ranks order their slots by (kind, id): that must be the order of one process.
