@@ -321,10 +321,15 @@ impl CellGrid {
     /// Integer cell coordinates of a position (clamped into the grid).
     #[inline]
     pub fn coords(&self, p: &Vec3) -> [usize; 3] {
-        // Clamped at 0 first, so truncating (`as`) is flooring; no libm call, no closure.
+        // Clamped into [0, dims − 1] first (a NaN to 0), so truncating is flooring and the
+        // value fits: one conversion instruction, not the saturating `as` (19 instructions
+        // a coordinate, 2.6% of a `f32_paper` step), no libm call, no closure.
         let c = |c: usize| {
-            let f = ((p[c] - self.origin[c]) * self.inv_cell[c]).max(0.0);
-            (f as usize).min(self.dims[c] - 1)
+            let f = ((p[c] - self.origin[c]) * self.inv_cell[c])
+                .max(0.0)
+                .min((self.dims[c] - 1) as f64);
+            // SAFETY: f is finite and in [0, dims − 1] (dims < 2³² cells in all).
+            unsafe { f.to_int_unchecked::<u32>() as usize }
         };
         [c(0), c(1), c(2)]
     }
