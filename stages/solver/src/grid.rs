@@ -458,7 +458,7 @@ impl CellGrid {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// `n` points spread over the box [0, 5] × [0, 3] × [0, 2] (a fixed quasi-random set).
@@ -467,7 +467,7 @@ mod tests {
     }
 
     /// `n` points spread over the box [0, size] (a fixed quasi-random set).
-    fn scattered_in(n: usize, size: Vec3) -> Vec<Vec3> {
+    pub(crate) fn scattered_in(n: usize, size: Vec3) -> Vec<Vec3> {
         (0..n)
             .map(|i| {
                 let t = i as f64;

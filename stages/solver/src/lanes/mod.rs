@@ -1080,20 +1080,7 @@ pub(crate) fn momentum<K: Grad8, V: Visc8, O: Sink, const SPH_SOLID: bool, const
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// `n` points spread over [0, size] (a fixed low-discrepancy pattern).
-    fn spread(n: usize, size: Vec3) -> Vec<Vec3> {
-        (0..n)
-            .map(|i| {
-                let t = i as f64;
-                Vec3::new(
-                    (t * 0.618).fract() * size.x,
-                    (t * 0.414).fract() * size.y,
-                    (t * 0.732).fract() * size.z,
-                )
-            })
-            .collect()
-    }
+    use crate::grid::tests::scattered_in as spread;
 
     /// What makes the symmetric passes race-free and complete: the slabs cover the axis'
     /// layers in order, every slab but the last is 2·reach layers thick at least (so two

@@ -402,10 +402,11 @@ fn inverses(r2: F8, eta2: F8) -> (F8, F8, F8) {
 
 /// A block's pressure and viscous terms, from `inv` = (r, 1/r, 1/(r² + η²)): the acceleration
 /// of a is c r_ab + c_v v_ab (c_v with [`Visc8::DV`] only) per lane, with the viscous power:
-/// (c, c_v, v_ab, power).
+/// (c, c_v, v_ab, power). With `UNIT`, per unit mass of b: a's acceleration is then
+/// m_b (c r_ab + c_v v_ab) and b's −m_a (c r_ab + c_v v_ab).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn sph_terms<K: Grad8, V: Visc8>(
+fn sph_terms<K: Grad8, V: Visc8, const UNIT: bool>(
     k: &K,
     visc: &V,
     a8: &A8,
@@ -416,7 +417,7 @@ fn sph_terms<K: Grad8, V: Visc8>(
 ) -> (F8, F8, [F8; 3], F8) {
     let f = blk.m.select(k.grad8(r, inv_r), F8::zero());
     let (dv, vdotr) = dv_dot(a8, b, &blk.r);
-    let (cr, cv, pv) = visc.pair8(&Pair8 {
+    let pair = Pair8 {
         a: a8,
         b,
         rho_b: F8::splat(rho0) + b.dr,
@@ -425,36 +426,84 @@ fn sph_terms<K: Grad8, V: Visc8>(
         vdotr,
         f,
         inv_e,
-    });
-    (cr - b.m * (a8.pr + b.pr) * f, cv, dv, pv)
+    };
+    if UNIT {
+        let (cr, cv, pv) = visc.unit8(&pair);
+        (cr - (a8.pr + b.pr) * f, cv, dv, pv)
+    } else {
+        let (cr, cv, pv) = visc.pair8(&pair);
+        (cr - b.m * (a8.pr + b.pr) * f, cv, dv, pv)
+    }
 }
 
-/// [`sph_terms`] per unit mass of b: (c, c_v, v_ab, power) with a's acceleration
-/// m_b (c r_ab + c_v v_ab) and b's −m_a (c r_ab + c_v v_ab) per lane.
+/// The repulsive boundary force's constants in f32.
+#[derive(Clone, Copy)]
+struct Repel {
+    /// r0² \[m²\].
+    r02: f32,
+    /// r0 \[m\].
+    r0: f32,
+    strength: f32,
+    p1: i32,
+    p2: i32,
+}
+
+impl Repel {
+    #[inline(always)]
+    fn of(model: &PairModel) -> Self {
+        Self {
+            r02: (model.r0 * model.r0) as f32,
+            r0: model.r0 as f32,
+            strength: model.strength as f32,
+            p1: model.p1,
+            p2: model.p2,
+        }
+    }
+}
+
+/// A block of boundary neighbours' acceleration of a (the SPH terms with `SPH_SOLID`, the
+/// repulsion with `REPULSE`) and the SPH terms' viscous power.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn sph_unit<K: Grad8, V: Visc8>(
+fn solid_pair<K: Grad8, V: Visc8, const SPH_SOLID: bool, const REPULSE: bool>(
     k: &K,
     visc: &V,
     a8: &A8,
     b: &B,
     blk: &Block,
     rho0: f32,
-    (r, inv_r, inv_e): (F8, F8, F8),
-) -> (F8, F8, [F8; 3], F8) {
-    let f = blk.m.select(k.grad8(r, inv_r), F8::zero());
-    let (dv, vdotr) = dv_dot(a8, b, &blk.r);
-    let (cr, cv, pv) = visc.unit8(&Pair8 {
-        a: a8,
-        b,
-        rho_b: F8::splat(rho0) + b.dr,
-        dv,
-        r2: blk.r2,
-        vdotr,
-        f,
-        inv_e,
-    });
-    (cr - (a8.pr + b.pr) * f, cv, dv, pv)
+    eta2: f32,
+    rep: &Repel,
+) -> ([F8; 3], F8) {
+    let r = &blk.r;
+    let inv = inverses(blk.r2, F8::splat(eta2));
+    let inv_r = inv.1;
+    let mut pair = [F8::zero(); 3];
+    let mut power = F8::zero();
+    if SPH_SOLID {
+        let (c, cv, dv, pv) = sph_terms::<K, V, false>(k, visc, a8, b, blk, rho0, inv);
+        for d in 0..3 {
+            pair[d] = r[d] * c;
+            if V::DV {
+                pair[d] = pair[d] + dv[d] * cv;
+            }
+        }
+        power = pv;
+    }
+    if REPULSE {
+        let near = blk.m.and(blk.r2.lt(F8::splat(rep.r02)));
+        if near.any() {
+            let x = F8::splat(rep.r0) * inv_r;
+            let f = F8::splat(rep.strength)
+                * (powi8(x, rep.p1) - powi8(x, rep.p2))
+                * (inv_r * inv_r);
+            let f = near.select(f, F8::zero());
+            for d in 0..3 {
+                pair[d] = pair[d] + r[d] * f;
+            }
+        }
+    }
+    (pair, power)
 }
 
 /// (v_a − v_b) and its dot with r, per lane.
@@ -572,12 +621,7 @@ macro_rules! momentum_body {
         let support2 = k.support2();
         let solid_radius2 = solid_radius2::<K, SPH_SOLID>(inp);
         let rho0 = inp.rho0 as f32;
-        let (p1, p2) = (model.p1, model.p2);
-        let (r02, r0, strength) = (
-            (model.r0 * model.r0) as f32,
-            model.r0 as f32,
-            model.strength as f32,
-        );
+        let repel = Repel::of(model);
         let eta2 = visc.eta2();
         let nf = fluid.n;
         (0..nf.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
@@ -594,7 +638,8 @@ macro_rules! momentum_body {
                     let b = B::of(fluid, blk.j);
                     let r = &blk.r;
                     let inv = inverses(blk.r2, F8::splat(eta2));
-                    let (c, cv, dv, pv) = sph_terms(&k, &visc, &a8, &b, &blk, rho0, inv);
+                    let (c, cv, dv, pv) =
+                        sph_terms::<K, V, false>(&k, &visc, &a8, &b, &blk, rho0, inv);
                     for d in 0..3 {
                         acc[d] = acc[d] + r[d] * c;
                         if V::DV {
@@ -605,32 +650,11 @@ macro_rules! momentum_body {
                 });
                 scan(&ws, solid, &a, solid_radius2, sx, |blk| {
                     let b = B::of(solid, blk.j);
-                    let r = &blk.r;
-                    let inv = inverses(blk.r2, F8::splat(eta2));
-                    let inv_r = inv.1;
-                    let mut pair = [F8::zero(); 3];
+                    let (pair, pv) = solid_pair::<K, V, SPH_SOLID, REPULSE>(
+                        &k, &visc, &a8, &b, &blk, rho0, eta2, &repel,
+                    );
                     if SPH_SOLID {
-                        let (c, cv, dv, pv) = sph_terms(&k, &visc, &a8, &b, &blk, rho0, inv);
-                        for d in 0..3 {
-                            pair[d] = r[d] * c;
-                            if V::DV {
-                                pair[d] = pair[d] + dv[d] * cv;
-                            }
-                        }
                         vpow = vpow + pv;
-                    }
-                    if REPULSE {
-                        let near = blk.m.and(blk.r2.lt(F8::splat(r02)));
-                        if near.any() {
-                            let x = F8::splat(r0) * inv_r;
-                            let rep = F8::splat(strength)
-                                * (powi8(x, p1) - powi8(x, p2))
-                                * (inv_r * inv_r);
-                            let rep = near.select(rep, F8::zero());
-                            for d in 0..3 {
-                                pair[d] = pair[d] + r[d] * rep;
-                            }
-                        }
                     }
                     bpow = bpow + (pair[0] * b.v[0] + pair[1] * b.v[1] + pair[2] * b.v[2]);
                     for d in 0..3 {
@@ -742,12 +766,7 @@ macro_rules! momentum_sym_body {
         let support2 = k.support2();
         let solid_radius2 = solid_radius2::<K, SPH_SOLID>(inp);
         let rho0 = inp.rho0 as f32;
-        let (p1, p2) = (model.p1, model.p2);
-        let (r02, r0, strength) = (
-            (model.r0 * model.r0) as f32,
-            model.r0 as f32,
-            model.strength as f32,
-        );
+        let repel = Repel::of(model);
         let eta2 = visc.eta2();
         let slabs = out.slabs;
         let axis = slabs.axis();
@@ -769,7 +788,8 @@ macro_rules! momentum_sym_body {
                             let b = B::of(fluid, blk.j);
                             let r = &blk.r;
                             let inv = inverses(blk.r2, F8::splat(eta2));
-                            let (c, cv, dv, pv) = sph_unit(&k, &visc, &a8, &b, &blk, rho0, inv);
+                            let (c, cv, dv, pv) =
+                                sph_terms::<K, V, true>(&k, &visc, &a8, &b, &blk, rho0, inv);
                             let n = blk.n.min(L);
                             for d in 0..3 {
                                 let mut t = r[d] * c;
@@ -786,36 +806,13 @@ macro_rules! momentum_sym_body {
                         });
                         scan(&ws, solid, &a, solid_radius2, sx, |blk| {
                             let b = B::of(solid, blk.j);
-                            let r = &blk.r;
-                            let inv = inverses(blk.r2, F8::splat(eta2));
-                            let inv_r = inv.1;
-                            let mut pair = [F8::zero(); 3];
+                            let (pair, pv) = solid_pair::<K, V, SPH_SOLID, REPULSE>(
+                                &k, &visc, &a8, &b, &blk, rho0, eta2, &repel,
+                            );
                             if SPH_SOLID {
-                                let (c, cv, dv, pv) =
-                                    sph_terms(&k, &visc, &a8, &b, &blk, rho0, inv);
-                                for d in 0..3 {
-                                    pair[d] = r[d] * c;
-                                    if V::DV {
-                                        pair[d] = pair[d] + dv[d] * cv;
-                                    }
-                                }
                                 vpow = vpow + pv;
                             }
-                            if REPULSE {
-                                let near = blk.m.and(blk.r2.lt(F8::splat(r02)));
-                                if near.any() {
-                                    let x = F8::splat(r0) * inv_r;
-                                    let rep = F8::splat(strength)
-                                        * (powi8(x, p1) - powi8(x, p2))
-                                        * (inv_r * inv_r);
-                                    let rep = near.select(rep, F8::zero());
-                                    for d in 0..3 {
-                                        pair[d] = pair[d] + r[d] * rep;
-                                    }
-                                }
-                            }
-                            bpow =
-                                bpow + (pair[0] * b.v[0] + pair[1] * b.v[1] + pair[2] * b.v[2]);
+                            bpow = bpow + (pair[0] * b.v[0] + pair[1] * b.v[1] + pair[2] * b.v[2]);
                             for d in 0..3 {
                                 acc[d] = acc[d] + pair[d];
                             }
