@@ -281,10 +281,10 @@ macro_rules! with_kernel {
 /// (measured on `runup bench --case dam_break_h13`, see README's Performance section).
 const GRID_REACH: usize = 2;
 
-/// The same for the f32 lanes: support-sized cells. Their rows of three cells fill the
-/// eight-slot blocks better than rows of five half-size cells (about 11 particles, two
-/// blocks) do, and the grid has an eighth of the cells: 17% fewer instructions per fluid
-/// particle-step on `f32_dam_break_h13` and `f32_paper` with the symmetric passes.
+/// The same for the f32 lanes on one rank (the symmetric passes): support-sized cells.
+/// Their rows of three cells fill the eight-slot blocks better than rows of five half-size
+/// cells (about 11 particles, two blocks) do, and the grid has an eighth of the cells: 17%
+/// fewer instructions per fluid particle-step on `f32_dam_break_h13` and `f32_paper`.
 const LANES_REACH: usize = 1;
 
 /// The SPH stepper. Owns the particles; fluid particles are kept after all boundary and piston
@@ -527,9 +527,11 @@ impl Solver {
         let piston_slots: Vec<usize> = (0..n).filter(|&i| p.kind[i] == Kind::Piston).collect();
         let piston_base = piston_slots.iter().map(|&i| p.pos[i]).collect();
         let radius = (2.0 * h).max(derived.r0);
+        // Support-sized cells for the symmetric passes only (f32 on one rank): the gather
+        // passes (f64, or f32 on several ranks) keep what they were measured with.
         let reach = match cfg.pair_precision {
-            PairPrecision::F32 => LANES_REACH,
-            PairPrecision::F64 => GRID_REACH,
+            PairPrecision::F32 if comm.size() == 1 => LANES_REACH,
+            _ => GRID_REACH,
         };
         let grid = CellGrid::with_reach(gen.domain.min, gen.domain.max, radius, reach);
         let mut sub = Sub::new(comm, radius);
