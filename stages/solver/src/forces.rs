@@ -392,6 +392,24 @@ pub(crate) fn x86_v3() -> bool {
     })
 }
 
+/// Whether this CPU runs the f32 lanes' AVX-512 copy (x86-64-v3 and AVX-512 F, VL, BW, DQ):
+/// `RUNUP_NO_AVX512=1` (for valgrind, which has no AVX-512) or `RUNUP_BASELINE_CPU=1` turn it
+/// off. Its results are bitwise those of the other copies (the same operations on the same
+/// 16-lane blocks).
+#[cfg(target_arch = "x86_64")]
+pub(crate) fn x86_v4() -> bool {
+    use std::sync::OnceLock;
+    static V4: OnceLock<bool> = OnceLock::new();
+    *V4.get_or_init(|| {
+        x86_v3()
+            && std::env::var_os("RUNUP_NO_AVX512").is_none()
+            && is_x86_feature_detected!("avx512f")
+            && is_x86_feature_detected!("avx512vl")
+            && is_x86_feature_detected!("avx512bw")
+            && is_x86_feature_detected!("avx512dq")
+    })
+}
+
 /// The body of [`continuity`], expanded twice (baseline and x86-64-v3 code).
 macro_rules! continuity_body {
     ($inp:ident, $diff:ident, $out_fluid:ident, $out_solid:ident, $aux:ident, $lists:ident) => {{

@@ -5,13 +5,15 @@
 use super::*;
 use std::arch::x86_64::*;
 
-/// Eight f32 lanes.
+/// Sixteen f32 lanes, as two registers (lanes 0–7, 8–15).
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct F8(__m256);
+pub(crate) struct F8(__m256, __m256);
 
-/// Eight lane masks (all bits set: true), as a float register.
+/// Sixteen lane masks (all bits set: true), as two float registers.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct M8(__m256);
+pub(crate) struct M8(__m256, __m256);
+
+const _: () = assert!(L == 16, "the AVX2 lanes are two ymm registers");
 
 // SAFETY (every `unsafe` block below): these run only inside the `#[target_feature]`
 // functions at the end of this file, which run only where `x86_v3()` found AVX2.
@@ -22,7 +24,7 @@ macro_rules! binop {
             type Output = F8;
             #[inline(always)]
             fn $f(self, o: F8) -> F8 {
-                F8(unsafe { $intr(self.0, o.0) })
+                unsafe { F8($intr(self.0, o.0), $intr(self.1, o.1)) }
             }
         }
     };
@@ -32,45 +34,83 @@ binop!(Sub, sub, _mm256_sub_ps);
 binop!(Mul, mul, _mm256_mul_ps);
 binop!(Div, div, _mm256_div_ps);
 
+/// Half a block.
+const H: usize = L / 2;
+
+/// Lanes k < n of one register, as integers.
+#[inline(always)]
+fn first_half(n: i32) -> __m256i {
+    unsafe {
+        _mm256_cmpgt_epi32(
+            _mm256_set1_epi32(n),
+            _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+        )
+    }
+}
+
+/// Adds the first `n` (< 8) lanes of `x` into `p[..n]`, masked.
+///
+/// # Safety
+/// As [`F8::add_into`].
+#[inline(always)]
+unsafe fn add_half_masked(x: __m256, p: *mut f32, n: usize) {
+    unsafe {
+        // Masked lanes are neither read nor written (`vmaskmovps`).
+        let k = first_half(n as i32);
+        _mm256_maskstore_ps(p, k, _mm256_add_ps(_mm256_maskload_ps(p, k), x));
+    }
+}
+
 impl F8 {
     #[inline(always)]
     fn splat(x: f32) -> F8 {
-        F8(unsafe { _mm256_set1_ps(x) })
+        unsafe { F8(_mm256_set1_ps(x), _mm256_set1_ps(x)) }
     }
     #[inline(always)]
     fn zero() -> F8 {
-        F8(unsafe { _mm256_setzero_ps() })
+        unsafe { F8(_mm256_setzero_ps(), _mm256_setzero_ps()) }
     }
-    /// Eight consecutive values from `v[j..]`.
+    /// Sixteen consecutive values from `v[j..]`.
     ///
     /// # Safety
     /// `j + L <= v.len()`.
     #[inline(always)]
     unsafe fn load(v: &[f32], j: usize) -> F8 {
         debug_assert!(j + L <= v.len());
-        F8(unsafe { _mm256_loadu_ps(v.as_ptr().add(j)) })
+        unsafe {
+            let p = v.as_ptr().add(j);
+            F8(_mm256_loadu_ps(p), _mm256_loadu_ps(p.add(H)))
+        }
     }
     #[inline(always)]
     fn sqrt(self) -> F8 {
-        F8(unsafe { _mm256_sqrt_ps(self.0) })
+        unsafe { F8(_mm256_sqrt_ps(self.0), _mm256_sqrt_ps(self.1)) }
     }
     /// `self` where `self > o`, else `o` (`maxps`).
     #[inline(always)]
     fn max(self, o: F8) -> F8 {
-        F8(unsafe { _mm256_max_ps(self.0, o.0) })
+        unsafe { F8(_mm256_max_ps(self.0, o.0), _mm256_max_ps(self.1, o.1)) }
     }
     #[inline(always)]
     fn lt(self, o: F8) -> M8 {
-        M8(unsafe { _mm256_cmp_ps::<_CMP_LT_OQ>(self.0, o.0) })
+        unsafe {
+            M8(
+                _mm256_cmp_ps::<_CMP_LT_OQ>(self.0, o.0),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(self.1, o.1),
+            )
+        }
     }
     /// The lanes' sum in f64, in lane order.
     #[inline(always)]
     fn sum(self) -> f64 {
         let mut a = [0f32; L];
-        unsafe { _mm256_storeu_ps(a.as_mut_ptr(), self.0) };
+        unsafe {
+            _mm256_storeu_ps(a.as_mut_ptr(), self.0);
+            _mm256_storeu_ps(a.as_mut_ptr().add(H), self.1);
+        }
         a.iter().fold(0.0, |s, &x| s + f64::from(x))
     }
-    /// Adds the first `n` lanes into `p[..n]` (all eight at once where `n ≥ L`; masked
+    /// Adds the first `n` lanes into `p[..n]` (all sixteen at once where `n ≥ L`; masked
     /// otherwise, so nothing past `p[n - 1]` is read or written).
     ///
     /// # Safety
@@ -78,15 +118,16 @@ impl F8 {
     #[inline(always)]
     unsafe fn add_into(self, p: *mut f32, n: usize) {
         unsafe {
-            if n >= L {
+            if n >= H {
                 _mm256_storeu_ps(p, _mm256_add_ps(_mm256_loadu_ps(p), self.0));
+                let q = p.add(H);
+                if n >= L {
+                    _mm256_storeu_ps(q, _mm256_add_ps(_mm256_loadu_ps(q), self.1));
+                } else if n > H {
+                    add_half_masked(self.1, q, n - H);
+                }
             } else {
-                // Masked lanes are neither read nor written (`vmaskmovps`).
-                let k = _mm256_cmpgt_epi32(
-                    _mm256_set1_epi32(n as i32),
-                    _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
-                );
-                _mm256_maskstore_ps(p, k, _mm256_add_ps(_mm256_maskload_ps(p, k), self.0));
+                add_half_masked(self.0, p, n);
             }
         }
     }
@@ -97,29 +138,33 @@ impl M8 {
     #[inline(always)]
     fn first(n: i32) -> M8 {
         unsafe {
-            let k = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-            M8(_mm256_castsi256_ps(_mm256_cmpgt_epi32(
-                _mm256_set1_epi32(n),
-                k,
-            )))
+            M8(
+                _mm256_castsi256_ps(first_half(n)),
+                _mm256_castsi256_ps(first_half(n - H as i32)),
+            )
         }
     }
     #[inline(always)]
     fn and(self, o: M8) -> M8 {
-        M8(unsafe { _mm256_and_ps(self.0, o.0) })
+        unsafe { M8(_mm256_and_ps(self.0, o.0), _mm256_and_ps(self.1, o.1)) }
     }
     #[inline(always)]
     fn any(self) -> bool {
-        unsafe { _mm256_movemask_ps(self.0) != 0 }
+        unsafe { _mm256_movemask_ps(_mm256_or_ps(self.0, self.1)) != 0 }
     }
     #[inline(always)]
     fn count(self) -> u32 {
-        unsafe { _mm256_movemask_ps(self.0).count_ones() }
+        unsafe { _mm256_movemask_ps(self.0).count_ones() + _mm256_movemask_ps(self.1).count_ones() }
     }
     /// `a` where set, `b` elsewhere.
     #[inline(always)]
     fn select(self, a: F8, b: F8) -> F8 {
-        F8(unsafe { _mm256_blendv_ps(b.0, a.0, self.0) })
+        unsafe {
+            F8(
+                _mm256_blendv_ps(b.0, a.0, self.0),
+                _mm256_blendv_ps(b.1, a.1, self.1),
+            )
+        }
     }
 }
 

@@ -45,10 +45,12 @@ use runup_state::{Particles, Vec3};
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx;
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx512;
 pub(crate) mod portable;
 
-/// Lanes per block.
-pub(crate) const L: usize = 8;
+/// Lanes per block: one AVX-512 register, two AVX2 registers.
+pub(crate) const L: usize = 16;
 
 /// One kind's packed particles in f32 lanes (structure of arrays, padded by [`L`]).
 #[derive(Debug, Clone, Default)]
@@ -604,21 +606,21 @@ impl<'a, K> LaneIn<'a, K> {
     }
 }
 
-/// A kernel both copies of the passes take.
+/// A kernel every copy of the passes takes.
 #[cfg(target_arch = "x86_64")]
-pub(crate) trait Grad8: avx::Grad8 + portable::Grad8 {}
+pub(crate) trait Grad8: avx512::Grad8 + avx::Grad8 + portable::Grad8 {}
 #[cfg(target_arch = "x86_64")]
-impl<T: avx::Grad8 + portable::Grad8> Grad8 for T {}
-/// A density diffusion both copies of the passes take.
+impl<T: avx512::Grad8 + avx::Grad8 + portable::Grad8> Grad8 for T {}
+/// A density diffusion every copy of the passes takes.
 #[cfg(target_arch = "x86_64")]
-pub(crate) trait Diff8: avx::Diff8 + portable::Diff8 {}
+pub(crate) trait Diff8: avx512::Diff8 + avx::Diff8 + portable::Diff8 {}
 #[cfg(target_arch = "x86_64")]
-impl<T: avx::Diff8 + portable::Diff8> Diff8 for T {}
-/// A viscosity both copies of the passes take.
+impl<T: avx512::Diff8 + avx::Diff8 + portable::Diff8> Diff8 for T {}
+/// A viscosity every copy of the passes takes.
 #[cfg(target_arch = "x86_64")]
-pub(crate) trait Visc8: avx::Visc8 + portable::Visc8 {}
+pub(crate) trait Visc8: avx512::Visc8 + avx::Visc8 + portable::Visc8 {}
 #[cfg(target_arch = "x86_64")]
-impl<T: avx::Visc8 + portable::Visc8> Visc8 for T {}
+impl<T: avx512::Visc8 + avx::Visc8 + portable::Visc8> Visc8 for T {}
 
 #[cfg(not(target_arch = "x86_64"))]
 pub(crate) use portable::{Diff8, Grad8, Visc8};
@@ -991,6 +993,11 @@ pub(crate) fn continuity_sym<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
     out.check(inp);
     let pairs = 'pass: {
         #[cfg(target_arch = "x86_64")]
+        if crate::forces::x86_v4() {
+            // SAFETY: the CPU has AVX-512, AVX2 and FMA (checked by x86_v4).
+            break 'pass unsafe { avx512::continuity_sym::<K, D, SPH_SOLID>(inp, diff, out) };
+        }
+        #[cfg(target_arch = "x86_64")]
         if crate::forces::x86_v3() {
             // SAFETY: the CPU has AVX2 and FMA (checked by x86_v3).
             break 'pass unsafe { avx::continuity_sym::<K, D, SPH_SOLID>(inp, diff, out) };
@@ -1013,6 +1020,12 @@ pub(crate) fn momentum_sym<K: Grad8, V: Visc8, const SPH_SOLID: bool, const REPU
     inp.solid.check();
     out.check(inp);
     'pass: {
+        #[cfg(target_arch = "x86_64")]
+        if crate::forces::x86_v4() {
+            // SAFETY: the CPU has AVX-512, AVX2 and FMA (checked by x86_v4).
+            unsafe { avx512::momentum_sym::<K, V, SPH_SOLID, REPULSE>(inp, model, visc, out) };
+            break 'pass;
+        }
         #[cfg(target_arch = "x86_64")]
         if crate::forces::x86_v3() {
             // SAFETY: the CPU has AVX2 and FMA (checked by x86_v3).
@@ -1050,6 +1063,13 @@ pub(crate) fn continuity<K: Grad8, D: Diff8, O: Sink, S: SolidSink, const SPH_SO
     inp.fluid.check();
     inp.solid.check();
     #[cfg(target_arch = "x86_64")]
+    if crate::forces::x86_v4() {
+        // SAFETY: the CPU has AVX-512, AVX2 and FMA (checked by x86_v4).
+        return unsafe {
+            avx512::continuity::<K, D, O, S, SPH_SOLID>(inp, diff, out_fluid, out_solid)
+        };
+    }
+    #[cfg(target_arch = "x86_64")]
     if crate::forces::x86_v3() {
         // SAFETY: the CPU has AVX2 and FMA (checked by x86_v3).
         return unsafe {
@@ -1069,6 +1089,11 @@ pub(crate) fn momentum<K: Grad8, V: Visc8, O: Sink, const SPH_SOLID: bool, const
 ) {
     inp.fluid.check();
     inp.solid.check();
+    #[cfg(target_arch = "x86_64")]
+    if crate::forces::x86_v4() {
+        // SAFETY: the CPU has AVX-512, AVX2 and FMA (checked by x86_v4).
+        return unsafe { avx512::momentum::<K, V, O, SPH_SOLID, REPULSE>(inp, model, visc, out) };
+    }
     #[cfg(target_arch = "x86_64")]
     if crate::forces::x86_v3() {
         // SAFETY: the CPU has AVX2 and FMA (checked by x86_v3).

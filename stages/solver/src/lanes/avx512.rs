@@ -1,0 +1,212 @@
+//! The lane passes on AVX-512 registers (x86-64-v4, picked at run time): one 16-lane `zmm`
+//! register a block, masks in mask registers, masked loads and stores at a row's end. The
+//! same operations in the same order as [`super::portable`] and [`super::avx`], so the same
+//! bits: no fused multiply–add, IEEE division and square root, `maxps`/`cmpltps` semantics
+//! written out there.
+
+use super::*;
+use std::arch::x86_64::*;
+
+/// Sixteen f32 lanes.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct F8(__m512);
+
+/// Sixteen lane masks, one bit a lane.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct M8(__mmask16);
+
+const _: () = assert!(L == 16, "the AVX-512 lanes are one zmm register");
+
+// SAFETY (every `unsafe` block below): these run only inside the `#[target_feature]`
+// functions at the end of this file, which run only where `x86_v4()` found AVX-512.
+
+macro_rules! binop {
+    ($tr:ident, $f:ident, $intr:ident) => {
+        impl std::ops::$tr for F8 {
+            type Output = F8;
+            #[inline(always)]
+            fn $f(self, o: F8) -> F8 {
+                F8(unsafe { $intr(self.0, o.0) })
+            }
+        }
+    };
+}
+binop!(Add, add, _mm512_add_ps);
+binop!(Sub, sub, _mm512_sub_ps);
+binop!(Mul, mul, _mm512_mul_ps);
+binop!(Div, div, _mm512_div_ps);
+
+/// Lanes k < n, for 0 ≤ n.
+#[inline(always)]
+fn first_bits(n: usize) -> __mmask16 {
+    if n >= L {
+        0xffff
+    } else {
+        ((1u32 << n) - 1) as __mmask16
+    }
+}
+
+impl F8 {
+    #[inline(always)]
+    fn splat(x: f32) -> F8 {
+        F8(unsafe { _mm512_set1_ps(x) })
+    }
+    #[inline(always)]
+    fn zero() -> F8 {
+        F8(unsafe { _mm512_setzero_ps() })
+    }
+    /// Sixteen consecutive values from `v[j..]`.
+    ///
+    /// # Safety
+    /// `j + L <= v.len()`.
+    #[inline(always)]
+    unsafe fn load(v: &[f32], j: usize) -> F8 {
+        debug_assert!(j + L <= v.len());
+        F8(unsafe { _mm512_loadu_ps(v.as_ptr().add(j)) })
+    }
+    #[inline(always)]
+    fn sqrt(self) -> F8 {
+        F8(unsafe { _mm512_sqrt_ps(self.0) })
+    }
+    /// `self` where `self > o`, else `o` (`maxps`).
+    #[inline(always)]
+    fn max(self, o: F8) -> F8 {
+        F8(unsafe { _mm512_max_ps(self.0, o.0) })
+    }
+    #[inline(always)]
+    fn lt(self, o: F8) -> M8 {
+        M8(unsafe { _mm512_cmp_ps_mask::<_CMP_LT_OQ>(self.0, o.0) })
+    }
+    /// The lanes' sum in f64, in lane order.
+    #[inline(always)]
+    fn sum(self) -> f64 {
+        let mut a = [0f32; L];
+        unsafe { _mm512_storeu_ps(a.as_mut_ptr(), self.0) };
+        a.iter().fold(0.0, |s, &x| s + f64::from(x))
+    }
+    /// Adds the first `n` lanes into `p[..n]` (all sixteen at once where `n ≥ L`; masked
+    /// otherwise, so nothing past `p[n - 1]` is read or written).
+    ///
+    /// # Safety
+    /// `p[..n.min(L)]` is valid for reads and writes, and no other thread reaches it.
+    #[inline(always)]
+    unsafe fn add_into(self, p: *mut f32, n: usize) {
+        unsafe {
+            if n >= L {
+                _mm512_storeu_ps(p, _mm512_add_ps(_mm512_loadu_ps(p), self.0));
+            } else {
+                // Masked lanes are neither read nor written (fault suppression).
+                let k = first_bits(n);
+                let sum = _mm512_add_ps(_mm512_maskz_loadu_ps(k, p), self.0);
+                _mm512_mask_storeu_ps(p, k, sum);
+            }
+        }
+    }
+}
+
+impl M8 {
+    /// Lanes k < n.
+    #[inline(always)]
+    fn first(n: i32) -> M8 {
+        M8(first_bits(n.max(0) as usize))
+    }
+    #[inline(always)]
+    fn and(self, o: M8) -> M8 {
+        M8(self.0 & o.0)
+    }
+    #[inline(always)]
+    fn any(self) -> bool {
+        self.0 != 0
+    }
+    #[inline(always)]
+    fn count(self) -> u32 {
+        self.0.count_ones()
+    }
+    /// `a` where set, `b` elsewhere.
+    #[inline(always)]
+    fn select(self, a: F8, b: F8) -> F8 {
+        F8(unsafe { _mm512_mask_blend_ps(self.0, b.0, a.0) })
+    }
+}
+
+include!("passes.rs");
+
+/// The continuity pass (see [`super::continuity`]).
+///
+/// # Safety
+/// The CPU has AVX-512 (F, VL, BW, DQ), AVX2 and FMA.
+#[target_feature(
+    enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2"
+)]
+pub(crate) unsafe fn continuity<
+    K: Grad8,
+    D: Diff8,
+    O: Sink,
+    S: SolidSink,
+    const SPH_SOLID: bool,
+>(
+    inp: &LaneIn<'_, K>,
+    diff: D,
+    out_fluid: &O,
+    out_solid: &S,
+) -> (u64, u64) {
+    continuity_body!(inp, diff, out_fluid, out_solid)
+}
+
+/// The momentum pass (see [`super::momentum`]).
+///
+/// # Safety
+/// The CPU has AVX-512 (F, VL, BW, DQ), AVX2 and FMA.
+#[target_feature(
+    enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2"
+)]
+pub(crate) unsafe fn momentum<
+    K: Grad8,
+    V: Visc8,
+    O: Sink,
+    const SPH_SOLID: bool,
+    const REPULSE: bool,
+>(
+    inp: &LaneIn<'_, K>,
+    model: &PairModel,
+    visc: V,
+    out: &O,
+) {
+    momentum_body!(inp, model, visc, out)
+}
+
+/// The symmetric continuity pass (see [`super::continuity_sym`]).
+///
+/// # Safety
+/// The CPU has AVX-512 (F, VL, BW, DQ), AVX2 and FMA.
+#[target_feature(
+    enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2"
+)]
+pub(crate) unsafe fn continuity_sym<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
+    inp: &LaneIn<'_, K>,
+    diff: D,
+    out: &Slots<'_>,
+) -> (u64, u64) {
+    continuity_sym_body!(inp, diff, out)
+}
+
+/// The symmetric momentum pass (see [`super::momentum_sym`]).
+///
+/// # Safety
+/// The CPU has AVX-512 (F, VL, BW, DQ), AVX2 and FMA.
+#[target_feature(
+    enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2"
+)]
+pub(crate) unsafe fn momentum_sym<
+    K: Grad8,
+    V: Visc8,
+    const SPH_SOLID: bool,
+    const REPULSE: bool,
+>(
+    inp: &LaneIn<'_, K>,
+    model: &PairModel,
+    visc: V,
+    out: &Slots<'_>,
+) {
+    momentum_sym_body!(inp, model, visc, out)
+}
