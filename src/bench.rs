@@ -216,7 +216,7 @@ pub const CASES: &[Case] = &[
     },
     Case {
         name: "f32_dam_break_h13",
-        about: "dam_break_h13 with solver.pair_precision = f32 (eight pairs at a time, no lists)",
+        about: "dam_break_h13 with solver.pair_precision = f32 (sixteen pairs at a time, no lists)",
         scene: || dam_break(1.3),
         sets: &["solver.pair_precision=f32"],
     },

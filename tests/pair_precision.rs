@@ -27,10 +27,10 @@ fn fluid(s: &Solver) -> Vec<usize> {
 }
 
 /// The rates agree with the f64 passes'. At release (the column at rest) the accelerations
-/// differ by parts in 10⁷ of the pressure term's scale g·2a/h (measured 4.9e-7) and the
+/// differ by parts in 10⁷ of the pressure term's scale g·2a/h (measured 4.9e-7 with 16-lane blocks) and the
 /// neighbour counts are the same. After 40 steps of collapse (the velocities no longer zero),
-/// the density rates differ by parts in 10⁶ of the largest (measured 7.3e-7) and the positions
-/// by parts in 10⁸ of dp (measured 2.9e-8).
+/// the density rates differ by parts in 10⁶ of the largest (measured 7.1e-7) and the positions
+/// by parts in 10⁸ of dp (measured 3.2e-8).
 #[test]
 fn f32_rates_match_f64_rates() {
     let p64 = dam_break_3d("");
@@ -203,11 +203,13 @@ fn f32_is_bitwise_the_same_on_one_and_two_threads() {
     assert_eq!(hashes[0], hashes[1]);
 }
 
-/// The AVX2 copy of the f32 passes (picked at run time) and the portable copy
-/// (`RUNUP_BASELINE_CPU=1`) give bitwise the same state: the same IEEE operations in the
-/// same order. On a CPU without AVX2 both runs take the portable copy and the test holds.
+/// The AVX-512 copy of the f32 passes (picked at run time), the AVX2 copy
+/// (`RUNUP_NO_AVX512=1`) and the portable copy (`RUNUP_BASELINE_CPU=1`) give bitwise the
+/// same state: the same IEEE operations on the same 16-lane blocks in the same order. On a
+/// CPU without AVX-512 (or AVX2) the runs that would take it take the next copy down, and
+/// the test holds.
 #[test]
-fn f32_avx_and_portable_copies_give_the_same_bits() {
+fn f32_avx512_avx_and_portable_copies_give_the_same_bits() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("scene.toml");
     let a = 0.1;
@@ -221,13 +223,15 @@ fn f32_avx_and_portable_copies_give_the_same_bits() {
     );
     std::fs::write(&scene, text).unwrap();
     let mut hashes = Vec::new();
-    for baseline in [false, true] {
-        let out = dir.path().join(format!("b{baseline}"));
-        let (hash, steps) = common::run_on_cpu(&scene, &out, &["--threads", "1"], baseline);
+    use common::Cpu;
+    for cpu in [Cpu::Best, Cpu::NoAvx512, Cpu::Baseline] {
+        let out = dir.path().join(format!("{cpu:?}"));
+        let (hash, steps) = common::run_on_cpu(&scene, &out, &["--threads", "1"], cpu);
         assert!(steps > 50, "{steps} steps");
         hashes.push(hash);
     }
-    assert_eq!(hashes[0], hashes[1]);
+    assert_eq!(hashes[0], hashes[1], "AVX-512 and AVX2 copies");
+    assert_eq!(hashes[0], hashes[2], "AVX-512 and portable copies");
 }
 
 /// A run with f32 pairs stopped with `--until` and resumed from its checkpoint ends in the

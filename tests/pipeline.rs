@@ -140,10 +140,10 @@ fn cpu_specific_pair_code_gives_the_same_bits() {
     let scene = dir.path().join("scene.toml");
     std::fs::write(&scene, small_dam_break(0.0)).unwrap();
     let mut hashes = Vec::new();
-    for baseline in [false, true] {
-        let out = dir.path().join(format!("b{baseline}"));
+    for cpu in [common::Cpu::Best, common::Cpu::Baseline] {
+        let out = dir.path().join(format!("{cpu:?}"));
         let args = ["--until", "0.05", "--threads", "1"];
-        let (hash, steps) = common::run_on_cpu(&scene, &out, &args, baseline);
+        let (hash, steps) = common::run_on_cpu(&scene, &out, &args, cpu);
         assert!(steps > 50, "{steps} steps");
         hashes.push(hash);
     }

@@ -61,21 +61,38 @@ pub const MARTIN_MOYCE: [(f64, f64); 6] = [
     (4.034, 4.944),
 ];
 
-/// Runs `runup run SCENE --out OUT ARGS` through the binary with the pair passes' x86-64-v3
-/// copy where the CPU has one, or with `baseline` the baseline copy (`RUNUP_BASELINE_CPU=1`),
-/// and returns the summary's final state hash and step count.
+/// Which copy of the pair passes a run may take.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[allow(dead_code)]
+pub enum Cpu {
+    /// The best the CPU has (the f32 lanes' AVX-512 copy, else the x86-64-v3 copies).
+    Best,
+    /// No AVX-512 (`RUNUP_NO_AVX512=1`): the x86-64-v3 copies where the CPU has them.
+    NoAvx512,
+    /// The baseline copies (`RUNUP_BASELINE_CPU=1`).
+    Baseline,
+}
+
+/// Runs `runup run SCENE --out OUT ARGS` through the binary with the pair passes' copies
+/// `cpu` allows, and returns the summary's final state hash and step count.
 pub fn run_on_cpu(
     scene: &std::path::Path,
     out: &std::path::Path,
     args: &[&str],
-    baseline: bool,
+    cpu: Cpu,
 ) -> (String, u64) {
     let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_runup"));
     cmd.arg("run").arg(scene).arg("--out").arg(out).args(args);
-    if baseline {
-        cmd.env("RUNUP_BASELINE_CPU", "1");
-    } else {
-        cmd.env_remove("RUNUP_BASELINE_CPU");
+    cmd.env_remove("RUNUP_BASELINE_CPU")
+        .env_remove("RUNUP_NO_AVX512");
+    match cpu {
+        Cpu::Best => {}
+        Cpu::NoAvx512 => {
+            cmd.env("RUNUP_NO_AVX512", "1");
+        }
+        Cpu::Baseline => {
+            cmd.env("RUNUP_BASELINE_CPU", "1");
+        }
     }
     let st = cmd.output().unwrap();
     assert!(

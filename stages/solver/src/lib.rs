@@ -282,9 +282,10 @@ macro_rules! with_kernel {
 const GRID_REACH: usize = 2;
 
 /// The same for the f32 lanes on one rank (the symmetric passes): support-sized cells.
-/// Their rows of three cells fill the eight-slot blocks better than rows of five half-size
-/// cells (about 11 particles, two blocks) do, and the grid has an eighth of the cells: 17%
-/// fewer instructions per fluid particle-step on `f32_dam_break_h13` and `f32_paper`.
+/// Their rows of three cells fill the lanes' blocks better than rows of five half-size
+/// cells (about 11 particles) do, and the grid has an eighth of the cells: with eight-lane
+/// blocks, 17% fewer instructions per fluid particle-step on `f32_dam_break_h13` and
+/// `f32_paper`.
 const LANES_REACH: usize = 1;
 
 /// The SPH stepper. Owns the particles; fluid particles are kept after all boundary and piston
@@ -1225,12 +1226,12 @@ impl Solver {
                 macro_rules! diff {
                     ($pass:ident, $out:expr, $solid:expr) => {
                         match self.diffusion {
-                            DiffusionImpl::None => $pass!(lanes::NoDiff8, $out, $solid),
+                            DiffusionImpl::None => $pass!(lanes::NoDiffV, $out, $solid),
                             DiffusionImpl::Molteni(d) => {
-                                $pass!(lanes::Delta8::molteni(&d, rho0), $out, $solid)
+                                $pass!(lanes::DeltaV::molteni(&d, rho0), $out, $solid)
                             }
                             DiffusionImpl::Fourtakas(d) => {
-                                $pass!(lanes::Delta8::fourtakas(&d, rho0), $out, $solid)
+                                $pass!(lanes::DeltaV::fourtakas(&d, rho0), $out, $solid)
                             }
                         }
                     };
@@ -1244,8 +1245,8 @@ impl Solver {
             }};
         }
         match self.kernel {
-            KernelImpl::Cubic(k) => go!(lanes::Cubic8::of(&k)),
-            KernelImpl::Wendland(k) => go!(lanes::Wendland8::of(&k)),
+            KernelImpl::Cubic(k) => go!(lanes::CubicV::of(&k)),
+            KernelImpl::Wendland(k) => go!(lanes::WendlandV::of(&k)),
         }
     }
 
@@ -1294,11 +1295,11 @@ impl Solver {
                 macro_rules! visc {
                     ($pass:ident, $out:expr) => {
                         match self.viscosity {
-                            ViscosityImpl::Cleary(v) => $pass!(lanes::Cleary8::of(&v), $out),
+                            ViscosityImpl::Cleary(v) => $pass!(lanes::ClearyV::of(&v), $out),
                             ViscosityImpl::Artificial(v) => {
-                                $pass!(lanes::Artificial8::of(&v), $out)
+                                $pass!(lanes::ArtificialV::of(&v), $out)
                             }
-                            ViscosityImpl::Laminar(v) => $pass!(lanes::Laminar8::of(&v), $out),
+                            ViscosityImpl::Laminar(v) => $pass!(lanes::LaminarV::of(&v), $out),
                         }
                     };
                 }
@@ -1310,8 +1311,8 @@ impl Solver {
             }};
         }
         match self.kernel {
-            KernelImpl::Cubic(k) => go!(lanes::Cubic8::of(&k)),
-            KernelImpl::Wendland(k) => go!(lanes::Wendland8::of(&k)),
+            KernelImpl::Cubic(k) => go!(lanes::CubicV::of(&k)),
+            KernelImpl::Wendland(k) => go!(lanes::WendlandV::of(&k)),
         }
     }
 

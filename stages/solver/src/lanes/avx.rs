@@ -1,5 +1,6 @@
-//! The lane passes on AVX2 registers (x86-64-v3, picked at run time). The same operations in
-//! the same order as [`super::portable`], so the same bits: no fused multiply–add, IEEE
+//! The lane passes on AVX2 registers (x86-64-v3, picked at run time where AVX-512 is not),
+//! a 16-lane block in two `ymm` registers. The same operations in the same order as
+//! [`super::portable`] and [`super::avx512`], so the same bits: no fused multiply–add, IEEE
 //! division and square root, `maxps`/`cmpltps` semantics written out there.
 
 use super::*;
@@ -7,11 +8,11 @@ use std::arch::x86_64::*;
 
 /// Sixteen f32 lanes, as two registers (lanes 0–7, 8–15).
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct F8(__m256, __m256);
+pub(crate) struct FV(__m256, __m256);
 
 /// Sixteen lane masks (all bits set: true), as two float registers.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct M8(__m256, __m256);
+pub(crate) struct MV(__m256, __m256);
 
 const _: () = assert!(L == 16, "the AVX2 lanes are two ymm registers");
 
@@ -20,11 +21,11 @@ const _: () = assert!(L == 16, "the AVX2 lanes are two ymm registers");
 
 macro_rules! binop {
     ($tr:ident, $f:ident, $intr:ident) => {
-        impl std::ops::$tr for F8 {
-            type Output = F8;
+        impl std::ops::$tr for FV {
+            type Output = FV;
             #[inline(always)]
-            fn $f(self, o: F8) -> F8 {
-                unsafe { F8($intr(self.0, o.0), $intr(self.1, o.1)) }
+            fn $f(self, o: FV) -> FV {
+                unsafe { FV($intr(self.0, o.0), $intr(self.1, o.1)) }
             }
         }
     };
@@ -51,7 +52,7 @@ fn first_half(n: i32) -> __m256i {
 /// Adds the first `n` (< 8) lanes of `x` into `p[..n]`, masked.
 ///
 /// # Safety
-/// As [`F8::add_into`].
+/// As [`FV::add_into`].
 #[inline(always)]
 unsafe fn add_half_masked(x: __m256, p: *mut f32, n: usize) {
     unsafe {
@@ -61,40 +62,40 @@ unsafe fn add_half_masked(x: __m256, p: *mut f32, n: usize) {
     }
 }
 
-impl F8 {
+impl FV {
     #[inline(always)]
-    fn splat(x: f32) -> F8 {
-        unsafe { F8(_mm256_set1_ps(x), _mm256_set1_ps(x)) }
+    fn splat(x: f32) -> FV {
+        unsafe { FV(_mm256_set1_ps(x), _mm256_set1_ps(x)) }
     }
     #[inline(always)]
-    fn zero() -> F8 {
-        unsafe { F8(_mm256_setzero_ps(), _mm256_setzero_ps()) }
+    fn zero() -> FV {
+        unsafe { FV(_mm256_setzero_ps(), _mm256_setzero_ps()) }
     }
     /// Sixteen consecutive values from `v[j..]`.
     ///
     /// # Safety
     /// `j + L <= v.len()`.
     #[inline(always)]
-    unsafe fn load(v: &[f32], j: usize) -> F8 {
+    unsafe fn load(v: &[f32], j: usize) -> FV {
         debug_assert!(j + L <= v.len());
         unsafe {
             let p = v.as_ptr().add(j);
-            F8(_mm256_loadu_ps(p), _mm256_loadu_ps(p.add(H)))
+            FV(_mm256_loadu_ps(p), _mm256_loadu_ps(p.add(H)))
         }
     }
     #[inline(always)]
-    fn sqrt(self) -> F8 {
-        unsafe { F8(_mm256_sqrt_ps(self.0), _mm256_sqrt_ps(self.1)) }
+    fn sqrt(self) -> FV {
+        unsafe { FV(_mm256_sqrt_ps(self.0), _mm256_sqrt_ps(self.1)) }
     }
     /// `self` where `self > o`, else `o` (`maxps`).
     #[inline(always)]
-    fn max(self, o: F8) -> F8 {
-        unsafe { F8(_mm256_max_ps(self.0, o.0), _mm256_max_ps(self.1, o.1)) }
+    fn max(self, o: FV) -> FV {
+        unsafe { FV(_mm256_max_ps(self.0, o.0), _mm256_max_ps(self.1, o.1)) }
     }
     #[inline(always)]
-    fn lt(self, o: F8) -> M8 {
+    fn lt(self, o: FV) -> MV {
         unsafe {
-            M8(
+            MV(
                 _mm256_cmp_ps::<_CMP_LT_OQ>(self.0, o.0),
                 _mm256_cmp_ps::<_CMP_LT_OQ>(self.1, o.1),
             )
@@ -133,20 +134,20 @@ impl F8 {
     }
 }
 
-impl M8 {
+impl MV {
     /// Lanes k < n.
     #[inline(always)]
-    fn first(n: i32) -> M8 {
+    fn first(n: i32) -> MV {
         unsafe {
-            M8(
+            MV(
                 _mm256_castsi256_ps(first_half(n)),
                 _mm256_castsi256_ps(first_half(n - H as i32)),
             )
         }
     }
     #[inline(always)]
-    fn and(self, o: M8) -> M8 {
-        unsafe { M8(_mm256_and_ps(self.0, o.0), _mm256_and_ps(self.1, o.1)) }
+    fn and(self, o: MV) -> MV {
+        unsafe { MV(_mm256_and_ps(self.0, o.0), _mm256_and_ps(self.1, o.1)) }
     }
     #[inline(always)]
     fn any(self) -> bool {
@@ -158,9 +159,9 @@ impl M8 {
     }
     /// `a` where set, `b` elsewhere.
     #[inline(always)]
-    fn select(self, a: F8, b: F8) -> F8 {
+    fn select(self, a: FV, b: FV) -> FV {
         unsafe {
-            F8(
+            FV(
                 _mm256_blendv_ps(b.0, a.0, self.0),
                 _mm256_blendv_ps(b.1, a.1, self.1),
             )
@@ -176,8 +177,8 @@ include!("passes.rs");
 /// The CPU has AVX2 and FMA.
 #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
 pub(crate) unsafe fn continuity<
-    K: Grad8,
-    D: Diff8,
+    K: GradV,
+    D: DiffV,
     O: Sink,
     S: SolidSink,
     const SPH_SOLID: bool,
@@ -196,8 +197,8 @@ pub(crate) unsafe fn continuity<
 /// The CPU has AVX2 and FMA.
 #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
 pub(crate) unsafe fn momentum<
-    K: Grad8,
-    V: Visc8,
+    K: GradV,
+    V: ViscV,
     O: Sink,
     const SPH_SOLID: bool,
     const REPULSE: bool,
@@ -215,7 +216,7 @@ pub(crate) unsafe fn momentum<
 /// # Safety
 /// The CPU has AVX2 and FMA.
 #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
-pub(crate) unsafe fn continuity_sym<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
+pub(crate) unsafe fn continuity_sym<K: GradV, D: DiffV, const SPH_SOLID: bool>(
     inp: &LaneIn<'_, K>,
     diff: D,
     out: &Slots<'_>,
@@ -229,8 +230,8 @@ pub(crate) unsafe fn continuity_sym<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
 /// The CPU has AVX2 and FMA.
 #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
 pub(crate) unsafe fn momentum_sym<
-    K: Grad8,
-    V: Visc8,
+    K: GradV,
+    V: ViscV,
     const SPH_SOLID: bool,
     const REPULSE: bool,
 >(

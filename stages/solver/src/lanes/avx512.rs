@@ -9,11 +9,11 @@ use std::arch::x86_64::*;
 
 /// Sixteen f32 lanes.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct F8(__m512);
+pub(crate) struct FV(__m512);
 
 /// Sixteen lane masks, one bit a lane.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct M8(__mmask16);
+pub(crate) struct MV(__mmask16);
 
 const _: () = assert!(L == 16, "the AVX-512 lanes are one zmm register");
 
@@ -22,11 +22,11 @@ const _: () = assert!(L == 16, "the AVX-512 lanes are one zmm register");
 
 macro_rules! binop {
     ($tr:ident, $f:ident, $intr:ident) => {
-        impl std::ops::$tr for F8 {
-            type Output = F8;
+        impl std::ops::$tr for FV {
+            type Output = FV;
             #[inline(always)]
-            fn $f(self, o: F8) -> F8 {
-                F8(unsafe { $intr(self.0, o.0) })
+            fn $f(self, o: FV) -> FV {
+                FV(unsafe { $intr(self.0, o.0) })
             }
         }
     };
@@ -46,36 +46,36 @@ fn first_bits(n: usize) -> __mmask16 {
     }
 }
 
-impl F8 {
+impl FV {
     #[inline(always)]
-    fn splat(x: f32) -> F8 {
-        F8(unsafe { _mm512_set1_ps(x) })
+    fn splat(x: f32) -> FV {
+        FV(unsafe { _mm512_set1_ps(x) })
     }
     #[inline(always)]
-    fn zero() -> F8 {
-        F8(unsafe { _mm512_setzero_ps() })
+    fn zero() -> FV {
+        FV(unsafe { _mm512_setzero_ps() })
     }
     /// Sixteen consecutive values from `v[j..]`.
     ///
     /// # Safety
     /// `j + L <= v.len()`.
     #[inline(always)]
-    unsafe fn load(v: &[f32], j: usize) -> F8 {
+    unsafe fn load(v: &[f32], j: usize) -> FV {
         debug_assert!(j + L <= v.len());
-        F8(unsafe { _mm512_loadu_ps(v.as_ptr().add(j)) })
+        FV(unsafe { _mm512_loadu_ps(v.as_ptr().add(j)) })
     }
     #[inline(always)]
-    fn sqrt(self) -> F8 {
-        F8(unsafe { _mm512_sqrt_ps(self.0) })
+    fn sqrt(self) -> FV {
+        FV(unsafe { _mm512_sqrt_ps(self.0) })
     }
     /// `self` where `self > o`, else `o` (`maxps`).
     #[inline(always)]
-    fn max(self, o: F8) -> F8 {
-        F8(unsafe { _mm512_max_ps(self.0, o.0) })
+    fn max(self, o: FV) -> FV {
+        FV(unsafe { _mm512_max_ps(self.0, o.0) })
     }
     #[inline(always)]
-    fn lt(self, o: F8) -> M8 {
-        M8(unsafe { _mm512_cmp_ps_mask::<_CMP_LT_OQ>(self.0, o.0) })
+    fn lt(self, o: FV) -> MV {
+        MV(unsafe { _mm512_cmp_ps_mask::<_CMP_LT_OQ>(self.0, o.0) })
     }
     /// The lanes' sum in f64, in lane order.
     #[inline(always)]
@@ -104,15 +104,15 @@ impl F8 {
     }
 }
 
-impl M8 {
+impl MV {
     /// Lanes k < n.
     #[inline(always)]
-    fn first(n: i32) -> M8 {
-        M8(first_bits(n.max(0) as usize))
+    fn first(n: i32) -> MV {
+        MV(first_bits(n.max(0) as usize))
     }
     #[inline(always)]
-    fn and(self, o: M8) -> M8 {
-        M8(self.0 & o.0)
+    fn and(self, o: MV) -> MV {
+        MV(self.0 & o.0)
     }
     #[inline(always)]
     fn any(self) -> bool {
@@ -124,8 +124,8 @@ impl M8 {
     }
     /// `a` where set, `b` elsewhere.
     #[inline(always)]
-    fn select(self, a: F8, b: F8) -> F8 {
-        F8(unsafe { _mm512_mask_blend_ps(self.0, b.0, a.0) })
+    fn select(self, a: FV, b: FV) -> FV {
+        FV(unsafe { _mm512_mask_blend_ps(self.0, b.0, a.0) })
     }
 }
 
@@ -139,8 +139,8 @@ include!("passes.rs");
     enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2"
 )]
 pub(crate) unsafe fn continuity<
-    K: Grad8,
-    D: Diff8,
+    K: GradV,
+    D: DiffV,
     O: Sink,
     S: SolidSink,
     const SPH_SOLID: bool,
@@ -161,8 +161,8 @@ pub(crate) unsafe fn continuity<
     enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2"
 )]
 pub(crate) unsafe fn momentum<
-    K: Grad8,
-    V: Visc8,
+    K: GradV,
+    V: ViscV,
     O: Sink,
     const SPH_SOLID: bool,
     const REPULSE: bool,
@@ -182,7 +182,7 @@ pub(crate) unsafe fn momentum<
 #[target_feature(
     enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2"
 )]
-pub(crate) unsafe fn continuity_sym<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
+pub(crate) unsafe fn continuity_sym<K: GradV, D: DiffV, const SPH_SOLID: bool>(
     inp: &LaneIn<'_, K>,
     diff: D,
     out: &Slots<'_>,
@@ -198,8 +198,8 @@ pub(crate) unsafe fn continuity_sym<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
     enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2"
 )]
 pub(crate) unsafe fn momentum_sym<
-    K: Grad8,
-    V: Visc8,
+    K: GradV,
+    V: ViscV,
     const SPH_SOLID: bool,
     const REPULSE: bool,
 >(

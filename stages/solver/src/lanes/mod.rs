@@ -1,4 +1,4 @@
-//! The pair passes in f32, eight candidates at a time (`solver.pair_precision = "f32"`).
+//! The pair passes in f32, [`L`] = 16 candidates at a time (`solver.pair_precision = "f32"`).
 //!
 //! Positions stay f64 in the particle state. The passes read a copy of each kind's packed
 //! particles in f32, structure of arrays ([`LaneSet`]): a position as its cell's x
@@ -6,11 +6,11 @@
 //! r_ab = (cell_a − cell_b)·side + (offset_a − offset_b) keeps about seven significant digits
 //! of r whatever the size of the domain (offsets are smaller than a cell); the density as
 //! ρ − ρ0 too, so density differences keep theirs. A fluid particle scans each row of its
-//! window (one contiguous range of cells along x) eight slots at a time: separations, r², the
-//! support test, the kernel, the velocity and pressure terms are computed for eight
+//! window (one contiguous range of cells along x) sixteen slots at a time: separations, r², the
+//! support test, the kernel, the velocity and pressure terms are computed for sixteen
 //! candidates at once; candidates outside the support (or past the row, or the particle
 //! itself) contribute an exact zero, and a block with no candidate inside stops at the test.
-//! Each sum is kept in eight lanes and added in f64 in lane order at the end, so a particle's
+//! Each sum is kept in sixteen lanes and added in f64 in lane order at the end, so a particle's
 //! result depends only on its rows' contents: the same for any thread count. (On several
 //! ranks a row near a cut holds only the halo's part of its cells, so a hit may land in
 //! another lane: the same to within f32 rounding, not always bitwise.)
@@ -18,17 +18,22 @@
 //! On one rank the lanes are packed straight from the particle arrays ([`LaneSet::pack_from`]),
 //! and each pair is evaluated once for both particles ([`continuity_sym`], [`momentum_sym`]):
 //! a particle scans the half of its window ahead of it, keeps its own terms in lanes as
-//! above and adds the other particle's eight at a time into f32 sums by place ([`Recv`]),
+//! above and adds the other particle's sixteen at a time into f32 sums by place ([`Recv`]),
 //! slab by slab in two colours ([`Slabs`]) so that each sum is taken in one order whatever
 //! the thread count; the boundary particles' Dρ/Dt come from the same scans. On several
 //! ranks the lanes are packed from the packed f64 sets the halo exchange works on, and each
 //! particle sums all its pairs itself ([`continuity`], [`momentum`]).
 //!
-//! The arithmetic is written once (`passes.rs`) and compiled twice: with AVX2 intrinsics
-//! ([`avx`], picked at run time on x86-64-v3) and with plain arrays ([`portable`], any CPU,
-//! or `RUNUP_BASELINE_CPU=1`). Both do the same IEEE operations (add, subtract, multiply,
-//! divide, square root, compare; no fused multiply–add, no approximate reciprocal) in the
-//! same order, so they give the same bits.
+//! The arithmetic is written once (`passes.rs`) and compiled three times: with AVX-512
+//! intrinsics ([`avx512`], one `zmm` register a block, picked at run time on x86-64-v4 unless
+//! `RUNUP_NO_AVX512=1`), with AVX2 intrinsics ([`avx`], two `ymm` registers a block, on
+//! x86-64-v3) and with plain arrays ([`portable`], any CPU, or `RUNUP_BASELINE_CPU=1`). All
+//! do the same IEEE operations (add, subtract, multiply, divide, square root, compare; no
+//! fused multiply–add, no approximate reciprocal) on the same 16-lane blocks in the same
+//! order, so they give the same bits. Sixteen lanes, not eight, because the AVX-512 copy
+//! then scans and computes a block in one register: on `f32_paper` a step takes 0.068 s
+//! there against 0.094 s for eight-lane AVX2 blocks (1 thread), while the AVX2 copy of the
+//! sixteen-lane blocks is as fast as the eight-lane one was.
 //!
 //! No neighbour lists are kept: the momentum pass scans again, so this path holds no
 //! per-pair memory. Supported: both kernels, every density diffusion, viscosity and boundary
@@ -343,7 +348,7 @@ impl LaneSet {
     }
 
     /// Panics unless every array holds the particles and [`L`] lanes of padding: what makes
-    /// an eight-lane load from any slot below the particle count in bounds.
+    /// an [`L`]-lane load from any slot below the particle count in bounds.
     fn check(&self) {
         let n = self.n + L;
         for v in self.lanes() {
@@ -454,7 +459,7 @@ impl Rows {
 
 /// The cubic spline's constants in f32.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Cubic8 {
+pub(crate) struct CubicV {
     h: f32,
     inv_h: f32,
     /// σ/h².
@@ -462,7 +467,7 @@ pub(crate) struct Cubic8 {
     support2: f32,
 }
 
-impl Cubic8 {
+impl CubicV {
     pub fn of(k: &CubicSpline) -> Self {
         let (inv_h, sigma) = k.params();
         Self {
@@ -476,14 +481,14 @@ impl Cubic8 {
 
 /// Wendland C2's constants in f32 (F = −5σ(1 − q/2)³/h²).
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Wendland8 {
+pub(crate) struct WendlandV {
     inv_h: f32,
     /// −5σ/h².
     s: f32,
     support2: f32,
 }
 
-impl Wendland8 {
+impl WendlandV {
     pub fn of(k: &WendlandC2) -> Self {
         let (inv_h, sigma) = k.params();
         Self {
@@ -496,18 +501,18 @@ impl Wendland8 {
 
 /// No density diffusion.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct NoDiff8;
+pub(crate) struct NoDiffV;
 
 /// Molteni & Colagrossi's term, and Fourtakas' with `hydro` ≠ 0, in f32.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Delta8 {
+pub(crate) struct DeltaV {
     coef: f32,
     eta2: f32,
     hydro: f32,
     rho0: f32,
 }
 
-impl Delta8 {
+impl DeltaV {
     pub fn molteni(d: &Molteni, rho0: f64) -> Self {
         Self {
             coef: d.coef as f32,
@@ -528,12 +533,12 @@ impl Delta8 {
 
 /// Cleary's term in f32.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Cleary8 {
+pub(crate) struct ClearyV {
     k: f32,
     eta2: f32,
 }
 
-impl Cleary8 {
+impl ClearyV {
     pub fn of(v: &Cleary) -> Self {
         Self {
             k: v.k as f32,
@@ -544,12 +549,12 @@ impl Cleary8 {
 
 /// Monaghan's artificial viscosity in f32 (approaching pairs).
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Artificial8 {
+pub(crate) struct ArtificialV {
     ach: f32,
     eta2: f32,
 }
 
-impl Artificial8 {
+impl ArtificialV {
     pub fn of(v: &Artificial) -> Self {
         Self {
             ach: v.ach as f32,
@@ -560,12 +565,12 @@ impl Artificial8 {
 
 /// Laminar viscosity in f32.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Laminar8 {
+pub(crate) struct LaminarV {
     four_nu: f32,
     eta2: f32,
 }
 
-impl Laminar8 {
+impl LaminarV {
     pub fn of(v: &Laminar) -> Self {
         Self {
             four_nu: v.four_nu as f32,
@@ -608,22 +613,22 @@ impl<'a, K> LaneIn<'a, K> {
 
 /// A kernel every copy of the passes takes.
 #[cfg(target_arch = "x86_64")]
-pub(crate) trait Grad8: avx512::Grad8 + avx::Grad8 + portable::Grad8 {}
+pub(crate) trait GradV: avx512::GradV + avx::GradV + portable::GradV {}
 #[cfg(target_arch = "x86_64")]
-impl<T: avx512::Grad8 + avx::Grad8 + portable::Grad8> Grad8 for T {}
+impl<T: avx512::GradV + avx::GradV + portable::GradV> GradV for T {}
 /// A density diffusion every copy of the passes takes.
 #[cfg(target_arch = "x86_64")]
-pub(crate) trait Diff8: avx512::Diff8 + avx::Diff8 + portable::Diff8 {}
+pub(crate) trait DiffV: avx512::DiffV + avx::DiffV + portable::DiffV {}
 #[cfg(target_arch = "x86_64")]
-impl<T: avx512::Diff8 + avx::Diff8 + portable::Diff8> Diff8 for T {}
+impl<T: avx512::DiffV + avx::DiffV + portable::DiffV> DiffV for T {}
 /// A viscosity every copy of the passes takes.
 #[cfg(target_arch = "x86_64")]
-pub(crate) trait Visc8: avx512::Visc8 + avx::Visc8 + portable::Visc8 {}
+pub(crate) trait ViscV: avx512::ViscV + avx::ViscV + portable::ViscV {}
 #[cfg(target_arch = "x86_64")]
-impl<T: avx512::Visc8 + avx::Visc8 + portable::Visc8> Visc8 for T {}
+impl<T: avx512::ViscV + avx::ViscV + portable::ViscV> ViscV for T {}
 
 #[cfg(not(target_arch = "x86_64"))]
-pub(crate) use portable::{Diff8, Grad8, Visc8};
+pub(crate) use portable::{DiffV, GradV, ViscV};
 
 /// Where the lane passes put a fluid particle's rates (by its place in the packed order).
 pub(crate) trait Sink: Sync {
@@ -983,7 +988,7 @@ impl<'a> Slots<'a> {
 
 /// [`continuity`] on one rank, each pair once ([`Slabs`]): the rates into `out`'s slots.
 /// Returns the numbers of (fluid, neighbour) and of (boundary, fluid) pairs.
-pub(crate) fn continuity_sym<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
+pub(crate) fn continuity_sym<K: GradV, D: DiffV, const SPH_SOLID: bool>(
     inp: &LaneIn<'_, K>,
     diff: D,
     out: &Slots<'_>,
@@ -1010,7 +1015,7 @@ pub(crate) fn continuity_sym<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
 
 /// [`momentum`] on one rank, each fluid pair once ([`Slabs`]): the accelerations into
 /// `out`'s slots.
-pub(crate) fn momentum_sym<K: Grad8, V: Visc8, const SPH_SOLID: bool, const REPULSE: bool>(
+pub(crate) fn momentum_sym<K: GradV, V: ViscV, const SPH_SOLID: bool, const REPULSE: bool>(
     inp: &LaneIn<'_, K>,
     model: &PairModel,
     visc: V,
@@ -1054,7 +1059,7 @@ impl Slots<'_> {
 /// The continuity pass on lanes (see [`crate::forces::continuity`]; no
 /// [`crate::forces::Aux`] sums, no lists). Returns the numbers of (fluid, neighbour) pairs
 /// and of (boundary, fluid) pairs.
-pub(crate) fn continuity<K: Grad8, D: Diff8, O: Sink, S: SolidSink, const SPH_SOLID: bool>(
+pub(crate) fn continuity<K: GradV, D: DiffV, O: Sink, S: SolidSink, const SPH_SOLID: bool>(
     inp: &LaneIn<'_, K>,
     diff: D,
     out_fluid: &O,
@@ -1081,7 +1086,7 @@ pub(crate) fn continuity<K: Grad8, D: Diff8, O: Sink, S: SolidSink, const SPH_SO
 
 /// The momentum pass on lanes (see [`crate::forces::momentum`]; no tensile control, the
 /// neighbours found again).
-pub(crate) fn momentum<K: Grad8, V: Visc8, O: Sink, const SPH_SOLID: bool, const REPULSE: bool>(
+pub(crate) fn momentum<K: GradV, V: ViscV, O: Sink, const SPH_SOLID: bool, const REPULSE: bool>(
     inp: &LaneIn<'_, K>,
     model: &PairModel,
     visc: V,

@@ -1,15 +1,15 @@
-// The lane passes, written once over `F8`/`M8` and included by `avx.rs` and `portable.rs`,
-// each with its own lane types. The pass bodies are macros so that their closures are
-// defined inside the functions that enable AVX2 (closures take their defining function's
-// target features).
+// The lane passes, written once over `FV`/`MV` and included by `avx512.rs`, `avx.rs` and
+// `portable.rs`, each with its own lane types. The pass bodies are macros so that their
+// closures are defined inside the functions that enable AVX-512 or AVX2 (closures take their
+// defining function's target features).
 
 use crate::forces::CHUNK;
 use runup_state::Vec3;
 
 /// x^p for p ≥ 1 (binary powering).
 #[inline(always)]
-fn powi8(x: F8, mut p: i32) -> F8 {
-    let mut r = F8::splat(1.0);
+fn powiv(x: FV, mut p: i32) -> FV {
+    let mut r = FV::splat(1.0);
     let mut b = x;
     while p > 0 {
         if p & 1 == 1 {
@@ -50,23 +50,23 @@ impl A {
 
 /// Particle a's own terms, splatted.
 #[derive(Clone, Copy)]
-pub(crate) struct A8 {
-    v: [F8; 3],
-    dr: F8,
-    rho: F8,
-    inv_rho: F8,
-    pr: F8,
+pub(crate) struct AV {
+    v: [FV; 3],
+    dr: FV,
+    rho: FV,
+    inv_rho: FV,
+    pr: FV,
 }
 
-impl A8 {
+impl AV {
     #[inline(always)]
-    fn of(a: &A, rho0: f32) -> A8 {
-        A8 {
-            v: [F8::splat(a.v[0]), F8::splat(a.v[1]), F8::splat(a.v[2])],
-            dr: F8::splat(a.dr),
-            rho: F8::splat(rho0 + a.dr),
-            inv_rho: F8::splat(a.inv_rho),
-            pr: F8::splat(a.pr),
+    fn of(a: &A, rho0: f32) -> AV {
+        AV {
+            v: [FV::splat(a.v[0]), FV::splat(a.v[1]), FV::splat(a.v[2])],
+            dr: FV::splat(a.dr),
+            rho: FV::splat(rho0 + a.dr),
+            inv_rho: FV::splat(a.inv_rho),
+            pr: FV::splat(a.pr),
         }
     }
 }
@@ -74,11 +74,11 @@ impl A8 {
 /// What a pair term reads of b, for a block's lanes.
 #[derive(Clone, Copy)]
 pub(crate) struct B {
-    v: [F8; 3],
-    dr: F8,
-    pr: F8,
-    m: F8,
-    inv_rho: F8,
+    v: [FV; 3],
+    dr: FV,
+    pr: FV,
+    m: FV,
+    inv_rho: FV,
 }
 
 impl B {
@@ -89,20 +89,20 @@ impl B {
         unsafe {
             B {
                 v: [
-                    F8::load(&set.vx, j),
-                    F8::load(&set.vy, j),
-                    F8::load(&set.vz, j),
+                    FV::load(&set.vx, j),
+                    FV::load(&set.vy, j),
+                    FV::load(&set.vz, j),
                 ],
-                dr: F8::load(&set.dr, j),
-                pr: F8::load(&set.pr, j),
-                m: F8::load(&set.m, j),
-                inv_rho: F8::load(&set.inv_rho, j),
+                dr: FV::load(&set.dr, j),
+                pr: FV::load(&set.pr, j),
+                m: FV::load(&set.m, j),
+                inv_rho: FV::load(&set.inv_rho, j),
             }
         }
     }
 }
 
-/// A pair block: eight candidates of one row.
+/// A pair block: [`L`] candidates of one row.
 #[derive(Clone, Copy)]
 struct Block {
     /// First slot.
@@ -110,10 +110,10 @@ struct Block {
     /// The row's slots from `j` on (at least 1; more than [`L`] where the row goes on).
     n: usize,
     /// Candidates within the radius (and in the row, and not at r = 0).
-    m: M8,
+    m: MV,
     /// r_ab.
-    r: [F8; 3],
-    r2: F8,
+    r: [FV; 3],
+    r2: FV,
 }
 
 /// Calls `f` for every block of the rows with at least one candidate b within `radius2` of
@@ -153,9 +153,9 @@ fn scan_from(
     side_x: f32,
     mut f: impl FnMut(Block),
 ) {
-    let (acx, sx) = (F8::splat(a.cx), F8::splat(side_x));
-    let (aox, aoy, aoz) = (F8::splat(a.o[0]), F8::splat(a.o[1]), F8::splat(a.o[2]));
-    let rad2 = F8::splat(radius2);
+    let (acx, sx) = (FV::splat(a.cx), FV::splat(side_x));
+    let (aox, aoy, aoz) = (FV::splat(a.o[0]), FV::splat(a.o[1]), FV::splat(a.o[2]));
+    let rad2 = FV::splat(radius2);
     for &(lo, hi, dy, dz) in rows.rows() {
         let mut j = lo as usize;
         if let Some((s, axis)) = half {
@@ -168,16 +168,16 @@ fn scan_from(
                 j = j.max(s + 1);
             }
         }
-        let (dy, dz) = (F8::splat(dy), F8::splat(dz));
+        let (dy, dz) = (FV::splat(dy), FV::splat(dz));
         let hi = hi as usize;
         while j < hi {
             // SAFETY: j < hi ≤ the particle count; arrays padded by L (LaneSet::check).
             let (cx, ox, oy, oz) = unsafe {
                 (
-                    F8::load(&set.cx, j),
-                    F8::load(&set.ox, j),
-                    F8::load(&set.oy, j),
-                    F8::load(&set.oz, j),
+                    FV::load(&set.cx, j),
+                    FV::load(&set.ox, j),
+                    FV::load(&set.oy, j),
+                    FV::load(&set.oz, j),
                 )
             };
             let rx = (acx - cx) * sx + (aox - ox);
@@ -186,8 +186,8 @@ fn scan_from(
             let r2 = rx * rx + ry * ry + rz * rz;
             let m = r2
                 .lt(rad2)
-                .and(F8::zero().lt(r2))
-                .and(M8::first((hi - j) as i32));
+                .and(FV::zero().lt(r2))
+                .and(MV::first((hi - j) as i32));
             if m.any() {
                 f(Block {
                     j,
@@ -203,25 +203,25 @@ fn scan_from(
 }
 
 /// A kernel's F(r) = (dW/dr)/r on lanes.
-pub(crate) trait Grad8: Copy + Send + Sync {
+pub(crate) trait GradV: Copy + Send + Sync {
     /// F(r) from r and 1/r: lanes at or past the support give 0; at r = 0 the inner branch
     /// is taken, whatever 1/r is.
-    fn grad8(&self, r: F8, inv_r: F8) -> F8;
+    fn gradv(&self, r: FV, inv_r: FV) -> FV;
     /// (2h)².
     fn support2(&self) -> f32;
 }
 
-impl Grad8 for Cubic8 {
+impl GradV for CubicV {
     #[inline(always)]
-    fn grad8(&self, r: F8, inv_r: F8) -> F8 {
-        let q = r * F8::splat(self.inv_h);
-        let s = F8::splat(self.s);
-        let inner = s * (F8::splat(-3.0) + F8::splat(2.25) * q);
-        let t = F8::splat(2.0) - q;
+    fn gradv(&self, r: FV, inv_r: FV) -> FV {
+        let q = r * FV::splat(self.inv_h);
+        let s = FV::splat(self.s);
+        let inner = s * (FV::splat(-3.0) + FV::splat(2.25) * q);
+        let t = FV::splat(2.0) - q;
         // 1/q = h/r.
-        let outer = F8::splat(-0.75) * s * t * t * (F8::splat(self.h) * inv_r);
-        let outer = q.lt(F8::splat(2.0)).select(outer, F8::zero());
-        q.lt(F8::splat(1.0)).select(inner, outer)
+        let outer = FV::splat(-0.75) * s * t * t * (FV::splat(self.h) * inv_r);
+        let outer = q.lt(FV::splat(2.0)).select(outer, FV::zero());
+        q.lt(FV::splat(1.0)).select(inner, outer)
     }
     #[inline(always)]
     fn support2(&self) -> f32 {
@@ -229,13 +229,13 @@ impl Grad8 for Cubic8 {
     }
 }
 
-impl Grad8 for Wendland8 {
+impl GradV for WendlandV {
     #[inline(always)]
-    fn grad8(&self, r: F8, _: F8) -> F8 {
-        let q = r * F8::splat(self.inv_h);
-        let t = F8::splat(1.0) - F8::splat(0.5) * q;
-        q.lt(F8::splat(2.0))
-            .select(F8::splat(self.s) * t * t * t, F8::zero())
+    fn gradv(&self, r: FV, _: FV) -> FV {
+        let q = r * FV::splat(self.inv_h);
+        let t = FV::splat(1.0) - FV::splat(0.5) * q;
+        q.lt(FV::splat(2.0))
+            .select(FV::splat(self.s) * t * t * t, FV::zero())
     }
     #[inline(always)]
     fn support2(&self) -> f32 {
@@ -244,139 +244,139 @@ impl Grad8 for Wendland8 {
 }
 
 /// A density diffusion term on lanes (see [`crate::forces::Diffusion`]).
-pub(crate) trait Diff8: Copy + Send + Sync {
+pub(crate) trait DiffV: Copy + Send + Sync {
     /// Whether the term exists.
     const ON: bool;
     /// The lanes' contributions to Dρ_a/dt.
-    fn term8(&self, a: &A8, b: &B, r: &[F8; 3], r2: F8, f: F8) -> F8;
+    fn termv(&self, a: &AV, b: &B, r: &[FV; 3], r2: FV, f: FV) -> FV;
     /// The term for both of a pair: (the lanes' contributions to Dρ_a/dt, g), where b's to
     /// Dρ_b/dt is (m_a/ρ_a)·g (the term is antisymmetric but for the volume m/ρ).
-    fn split8(&self, a: &A8, b: &B, r: &[F8; 3], r2: F8, f: F8) -> (F8, F8);
+    fn splitv(&self, a: &AV, b: &B, r: &[FV; 3], r2: FV, f: FV) -> (FV, FV);
 }
 
-impl Diff8 for NoDiff8 {
+impl DiffV for NoDiffV {
     const ON: bool = false;
     #[inline(always)]
-    fn term8(&self, _: &A8, _: &B, _: &[F8; 3], _: F8, _: F8) -> F8 {
-        F8::zero()
+    fn termv(&self, _: &AV, _: &B, _: &[FV; 3], _: FV, _: FV) -> FV {
+        FV::zero()
     }
     #[inline(always)]
-    fn split8(&self, _: &A8, _: &B, _: &[F8; 3], _: F8, _: F8) -> (F8, F8) {
-        (F8::zero(), F8::zero())
+    fn splitv(&self, _: &AV, _: &B, _: &[FV; 3], _: FV, _: FV) -> (FV, FV) {
+        (FV::zero(), FV::zero())
     }
 }
 
-impl Diff8 for Delta8 {
+impl DiffV for DeltaV {
     const ON: bool = true;
     #[inline(always)]
-    fn term8(&self, a: &A8, b: &B, r: &[F8; 3], r2: F8, f: F8) -> F8 {
-        let rho_b = F8::splat(self.rho0) + b.dr;
-        let dynamic = (b.dr - a.dr) - F8::splat(self.hydro) * r[2];
-        F8::splat(-self.coef) * (b.m / rho_b) * dynamic * f * r2 / (r2 + F8::splat(self.eta2))
+    fn termv(&self, a: &AV, b: &B, r: &[FV; 3], r2: FV, f: FV) -> FV {
+        let rho_b = FV::splat(self.rho0) + b.dr;
+        let dynamic = (b.dr - a.dr) - FV::splat(self.hydro) * r[2];
+        FV::splat(-self.coef) * (b.m / rho_b) * dynamic * f * r2 / (r2 + FV::splat(self.eta2))
     }
     #[inline(always)]
-    fn split8(&self, a: &A8, b: &B, r: &[F8; 3], r2: F8, f: F8) -> (F8, F8) {
-        let rho_b = F8::splat(self.rho0) + b.dr;
-        let dynamic = (b.dr - a.dr) - F8::splat(self.hydro) * r[2];
-        let g = F8::splat(self.coef) * dynamic * f * r2 / (r2 + F8::splat(self.eta2));
-        (F8::zero() - (b.m / rho_b) * g, g)
+    fn splitv(&self, a: &AV, b: &B, r: &[FV; 3], r2: FV, f: FV) -> (FV, FV) {
+        let rho_b = FV::splat(self.rho0) + b.dr;
+        let dynamic = (b.dr - a.dr) - FV::splat(self.hydro) * r[2];
+        let g = FV::splat(self.coef) * dynamic * f * r2 / (r2 + FV::splat(self.eta2));
+        (FV::zero() - (b.m / rho_b) * g, g)
     }
 }
 
 /// What a pair's viscous term reads, per lane.
-pub(crate) struct Pair8<'a> {
-    a: &'a A8,
+pub(crate) struct PairV<'a> {
+    a: &'a AV,
     b: &'a B,
     /// ρ_b.
-    rho_b: F8,
+    rho_b: FV,
     /// v_a − v_b.
-    dv: [F8; 3],
-    r2: F8,
+    dv: [FV; 3],
+    r2: FV,
     /// (v_a − v_b)·r_ab.
-    vdotr: F8,
+    vdotr: FV,
     /// F(r).
-    f: F8,
+    f: FV,
     /// 1/(r² + η²).
-    inv_e: F8,
+    inv_e: FV,
 }
 
 /// A viscosity term on lanes (see [`crate::forces::Viscosity`]), as coefficients of r_ab and
 /// (with `DV`) of v_ab, so the momentum pass adds them to the pressure term's coefficient.
-pub(crate) trait Visc8: Copy + Send + Sync {
+pub(crate) trait ViscV: Copy + Send + Sync {
     /// Whether the term has a v_ab part (laminar viscosity).
     const DV: bool;
     /// η² \[m²\] of the term's 1/(r² + η²).
     fn eta2(&self) -> f32;
     /// (c_r, c_v, power): the viscous acceleration of a is c_r r_ab + c_v v_ab and its power
     /// a_visc · v_ab, per lane.
-    fn pair8(&self, p: &Pair8<'_>) -> (F8, F8, F8);
-    /// [`Visc8::pair8`] per unit mass of b (the same for a and b: m_b is the only factor
+    fn pairv(&self, p: &PairV<'_>) -> (FV, FV, FV);
+    /// [`ViscV::pairv`] per unit mass of b (the same for a and b: m_b is the only factor
     /// of a's not symmetric in the pair).
-    fn unit8(&self, p: &Pair8<'_>) -> (F8, F8, F8);
+    fn unitv(&self, p: &PairV<'_>) -> (FV, FV, FV);
 }
 
-impl Visc8 for Cleary8 {
+impl ViscV for ClearyV {
     const DV: bool = false;
     #[inline(always)]
     fn eta2(&self) -> f32 {
         self.eta2
     }
     #[inline(always)]
-    fn pair8(&self, p: &Pair8<'_>) -> (F8, F8, F8) {
+    fn pairv(&self, p: &PairV<'_>) -> (FV, FV, FV) {
         let s =
-            p.b.m * F8::splat(self.k) * p.vdotr * (p.a.inv_rho * p.b.inv_rho * p.inv_e) * p.f;
-        (s, F8::zero(), s * p.vdotr)
+            p.b.m * FV::splat(self.k) * p.vdotr * (p.a.inv_rho * p.b.inv_rho * p.inv_e) * p.f;
+        (s, FV::zero(), s * p.vdotr)
     }
     #[inline(always)]
-    fn unit8(&self, p: &Pair8<'_>) -> (F8, F8, F8) {
-        let s = F8::splat(self.k) * p.vdotr * (p.a.inv_rho * p.b.inv_rho * p.inv_e) * p.f;
-        (s, F8::zero(), s * p.vdotr)
+    fn unitv(&self, p: &PairV<'_>) -> (FV, FV, FV) {
+        let s = FV::splat(self.k) * p.vdotr * (p.a.inv_rho * p.b.inv_rho * p.inv_e) * p.f;
+        (s, FV::zero(), s * p.vdotr)
     }
 }
 
-impl Visc8 for Artificial8 {
+impl ViscV for ArtificialV {
     const DV: bool = false;
     #[inline(always)]
     fn eta2(&self) -> f32 {
         self.eta2
     }
     #[inline(always)]
-    fn pair8(&self, p: &Pair8<'_>) -> (F8, F8, F8) {
-        let pi = F8::zero()
-            - F8::splat(self.ach) * p.vdotr * p.inv_e / (F8::splat(0.5) * (p.a.rho + p.rho_b));
-        let s = F8::zero() - p.b.m * pi * p.f;
-        let s = p.vdotr.lt(F8::zero()).select(s, F8::zero());
-        (s, F8::zero(), s * p.vdotr)
+    fn pairv(&self, p: &PairV<'_>) -> (FV, FV, FV) {
+        let pi = FV::zero()
+            - FV::splat(self.ach) * p.vdotr * p.inv_e / (FV::splat(0.5) * (p.a.rho + p.rho_b));
+        let s = FV::zero() - p.b.m * pi * p.f;
+        let s = p.vdotr.lt(FV::zero()).select(s, FV::zero());
+        (s, FV::zero(), s * p.vdotr)
     }
     #[inline(always)]
-    fn unit8(&self, p: &Pair8<'_>) -> (F8, F8, F8) {
-        let pi = F8::zero()
-            - F8::splat(self.ach) * p.vdotr * p.inv_e / (F8::splat(0.5) * (p.a.rho + p.rho_b));
-        let s = F8::zero() - pi * p.f;
-        let s = p.vdotr.lt(F8::zero()).select(s, F8::zero());
-        (s, F8::zero(), s * p.vdotr)
+    fn unitv(&self, p: &PairV<'_>) -> (FV, FV, FV) {
+        let pi = FV::zero()
+            - FV::splat(self.ach) * p.vdotr * p.inv_e / (FV::splat(0.5) * (p.a.rho + p.rho_b));
+        let s = FV::zero() - pi * p.f;
+        let s = p.vdotr.lt(FV::zero()).select(s, FV::zero());
+        (s, FV::zero(), s * p.vdotr)
     }
 }
 
-impl Visc8 for Laminar8 {
+impl ViscV for LaminarV {
     const DV: bool = true;
     #[inline(always)]
     fn eta2(&self) -> f32 {
         self.eta2
     }
     #[inline(always)]
-    fn pair8(&self, p: &Pair8<'_>) -> (F8, F8, F8) {
-        let s = p.b.m * F8::splat(self.four_nu) * p.r2 * p.f * p.inv_e / (p.a.rho + p.rho_b);
+    fn pairv(&self, p: &PairV<'_>) -> (FV, FV, FV) {
+        let s = p.b.m * FV::splat(self.four_nu) * p.r2 * p.f * p.inv_e / (p.a.rho + p.rho_b);
         let dv = &p.dv;
         let dv2 = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
-        (F8::zero(), s, s * dv2)
+        (FV::zero(), s, s * dv2)
     }
     #[inline(always)]
-    fn unit8(&self, p: &Pair8<'_>) -> (F8, F8, F8) {
-        let s = F8::splat(self.four_nu) * p.r2 * p.f * p.inv_e / (p.a.rho + p.rho_b);
+    fn unitv(&self, p: &PairV<'_>) -> (FV, FV, FV) {
+        let s = FV::splat(self.four_nu) * p.r2 * p.f * p.inv_e / (p.a.rho + p.rho_b);
         let dv = &p.dv;
         let dv2 = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
-        (F8::zero(), s, s * dv2)
+        (FV::zero(), s, s * dv2)
     }
 }
 
@@ -386,41 +386,41 @@ const R2_MIN: f32 = 1e-30;
 
 /// F(r) from r² (one square root, one division).
 #[inline(always)]
-fn grad<K: Grad8>(k: &K, r2: F8) -> F8 {
-    let r = r2.max(F8::splat(R2_MIN)).sqrt();
-    k.grad8(r, F8::splat(1.0) / r)
+fn grad<K: GradV>(k: &K, r2: FV) -> FV {
+    let r = r2.max(FV::splat(R2_MIN)).sqrt();
+    k.gradv(r, FV::splat(1.0) / r)
 }
 
 /// r, 1/r and 1/(r² + η²) from r² with one division, D = 1/(r (r² + η²)).
 #[inline(always)]
-fn inverses(r2: F8, eta2: F8) -> (F8, F8, F8) {
-    let r = r2.max(F8::splat(R2_MIN)).sqrt();
+fn inverses(r2: FV, eta2: FV) -> (FV, FV, FV) {
+    let r = r2.max(FV::splat(R2_MIN)).sqrt();
     let e = r2 + eta2;
-    let d = F8::splat(1.0) / (r * e);
+    let d = FV::splat(1.0) / (r * e);
     (r, d * e, d * r)
 }
 
 /// A block's pressure and viscous terms, from `inv` = (r, 1/r, 1/(r² + η²)): the acceleration
-/// of a is c r_ab + c_v v_ab (c_v with [`Visc8::DV`] only) per lane, with the viscous power:
+/// of a is c r_ab + c_v v_ab (c_v with [`ViscV::DV`] only) per lane, with the viscous power:
 /// (c, c_v, v_ab, power). With `UNIT`, per unit mass of b: a's acceleration is then
 /// m_b (c r_ab + c_v v_ab) and b's −m_a (c r_ab + c_v v_ab).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn sph_terms<K: Grad8, V: Visc8, const UNIT: bool>(
+fn sph_terms<K: GradV, V: ViscV, const UNIT: bool>(
     k: &K,
     visc: &V,
-    a8: &A8,
+    av: &AV,
     b: &B,
     blk: &Block,
     rho0: f32,
-    (r, inv_r, inv_e): (F8, F8, F8),
-) -> (F8, F8, [F8; 3], F8) {
-    let f = blk.m.select(k.grad8(r, inv_r), F8::zero());
-    let (dv, vdotr) = dv_dot(a8, b, &blk.r);
-    let pair = Pair8 {
-        a: a8,
+    (r, inv_r, inv_e): (FV, FV, FV),
+) -> (FV, FV, [FV; 3], FV) {
+    let f = blk.m.select(k.gradv(r, inv_r), FV::zero());
+    let (dv, vdotr) = dv_dot(av, b, &blk.r);
+    let pair = PairV {
+        a: av,
         b,
-        rho_b: F8::splat(rho0) + b.dr,
+        rho_b: FV::splat(rho0) + b.dr,
         dv,
         r2: blk.r2,
         vdotr,
@@ -428,11 +428,11 @@ fn sph_terms<K: Grad8, V: Visc8, const UNIT: bool>(
         inv_e,
     };
     if UNIT {
-        let (cr, cv, pv) = visc.unit8(&pair);
-        (cr - (a8.pr + b.pr) * f, cv, dv, pv)
+        let (cr, cv, pv) = visc.unitv(&pair);
+        (cr - (av.pr + b.pr) * f, cv, dv, pv)
     } else {
-        let (cr, cv, pv) = visc.pair8(&pair);
-        (cr - b.m * (a8.pr + b.pr) * f, cv, dv, pv)
+        let (cr, cv, pv) = visc.pairv(&pair);
+        (cr - b.m * (av.pr + b.pr) * f, cv, dv, pv)
     }
 }
 
@@ -465,23 +465,23 @@ impl Repel {
 /// repulsion with `REPULSE`) and the SPH terms' viscous power.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn solid_pair<K: Grad8, V: Visc8, const SPH_SOLID: bool, const REPULSE: bool>(
+fn solid_pair<K: GradV, V: ViscV, const SPH_SOLID: bool, const REPULSE: bool>(
     k: &K,
     visc: &V,
-    a8: &A8,
+    av: &AV,
     b: &B,
     blk: &Block,
     rho0: f32,
     eta2: f32,
     rep: &Repel,
-) -> ([F8; 3], F8) {
+) -> ([FV; 3], FV) {
     let r = &blk.r;
-    let inv = inverses(blk.r2, F8::splat(eta2));
+    let inv = inverses(blk.r2, FV::splat(eta2));
     let inv_r = inv.1;
-    let mut pair = [F8::zero(); 3];
-    let mut power = F8::zero();
+    let mut pair = [FV::zero(); 3];
+    let mut power = FV::zero();
     if SPH_SOLID {
-        let (c, cv, dv, pv) = sph_terms::<K, V, false>(k, visc, a8, b, blk, rho0, inv);
+        let (c, cv, dv, pv) = sph_terms::<K, V, false>(k, visc, av, b, blk, rho0, inv);
         for d in 0..3 {
             pair[d] = r[d] * c;
             if V::DV {
@@ -491,13 +491,13 @@ fn solid_pair<K: Grad8, V: Visc8, const SPH_SOLID: bool, const REPULSE: bool>(
         power = pv;
     }
     if REPULSE {
-        let near = blk.m.and(blk.r2.lt(F8::splat(rep.r02)));
+        let near = blk.m.and(blk.r2.lt(FV::splat(rep.r02)));
         if near.any() {
-            let x = F8::splat(rep.r0) * inv_r;
-            let f = F8::splat(rep.strength)
-                * (powi8(x, rep.p1) - powi8(x, rep.p2))
+            let x = FV::splat(rep.r0) * inv_r;
+            let f = FV::splat(rep.strength)
+                * (powiv(x, rep.p1) - powiv(x, rep.p2))
                 * (inv_r * inv_r);
-            let f = near.select(f, F8::zero());
+            let f = near.select(f, FV::zero());
             for d in 0..3 {
                 pair[d] = pair[d] + r[d] * f;
             }
@@ -508,14 +508,14 @@ fn solid_pair<K: Grad8, V: Visc8, const SPH_SOLID: bool, const REPULSE: bool>(
 
 /// (v_a − v_b) and its dot with r, per lane.
 #[inline(always)]
-fn dv_dot(a: &A8, b: &B, r: &[F8; 3]) -> ([F8; 3], F8) {
+fn dv_dot(a: &AV, b: &B, r: &[FV; 3]) -> ([FV; 3], FV) {
     let dv = [a.v[0] - b.v[0], a.v[1] - b.v[1], a.v[2] - b.v[2]];
     (dv, dv[0] * r[0] + dv[1] * r[1] + dv[2] * r[2])
 }
 
 /// The radius² within which boundary particles are a fluid particle's neighbours.
 #[inline(always)]
-fn solid_radius2<K: Grad8, const SPH_SOLID: bool>(inp: &LaneIn<'_, K>) -> f32 {
+fn solid_radius2<K: GradV, const SPH_SOLID: bool>(inp: &LaneIn<'_, K>) -> f32 {
     if SPH_SOLID {
         inp.kernel.support2()
     } else {
@@ -545,24 +545,24 @@ macro_rules! continuity_body {
                     wf.fill(grid, &grid.fluid, cell, side);
                     ws.fill(grid, &grid.solid, cell, side);
                     let a = A::of(fluid, s);
-                    let a8 = A8::of(&a, rho0);
-                    let mut drho = F8::zero();
+                    let av = AV::of(&a, rho0);
+                    let mut drho = FV::zero();
                     let mut n = 0u32;
                     scan(&wf, fluid, &a, support2, sx, |blk| {
                         let b = B::of(fluid, blk.j);
-                        let f = blk.m.select(grad(&k, blk.r2), F8::zero());
-                        let (_, vdotr) = dv_dot(&a8, &b, &blk.r);
+                        let f = blk.m.select(grad(&k, blk.r2), FV::zero());
+                        let (_, vdotr) = dv_dot(&av, &b, &blk.r);
                         drho = drho + b.m * vdotr * f;
                         if D::ON {
-                            drho = drho + diff.term8(&a8, &b, &blk.r, blk.r2, f);
+                            drho = drho + diff.termv(&av, &b, &blk.r, blk.r2, f);
                         }
                         n += blk.m.count();
                     });
                     scan(&ws, solid, &a, solid_radius2, sx, |blk| {
                         if SPH_SOLID {
                             let b = B::of(solid, blk.j);
-                            let f = blk.m.select(grad(&k, blk.r2), F8::zero());
-                            let (_, vdotr) = dv_dot(&a8, &b, &blk.r);
+                            let f = blk.m.select(grad(&k, blk.r2), FV::zero());
+                            let (_, vdotr) = dv_dot(&av, &b, &blk.r);
                             drho = drho + b.m * vdotr * f;
                         }
                         n += blk.m.count();
@@ -591,12 +591,12 @@ macro_rules! continuity_body {
                         continue;
                     }
                     let a = A::of(solid, s);
-                    let a8 = A8::of(&a, rho0);
-                    let mut drho = F8::zero();
+                    let av = AV::of(&a, rho0);
+                    let mut drho = FV::zero();
                     scan(&w, fluid, &a, support2, sx, |blk| {
                         let b = B::of(fluid, blk.j);
-                        let f = blk.m.select(grad(&k, blk.r2), F8::zero());
-                        let (_, vdotr) = dv_dot(&a8, &b, &blk.r);
+                        let f = blk.m.select(grad(&k, blk.r2), FV::zero());
+                        let (_, vdotr) = dv_dot(&av, &b, &blk.r);
                         drho = drho + b.m * vdotr * f;
                         n += u64::from(blk.m.count());
                     });
@@ -631,27 +631,27 @@ macro_rules! momentum_body {
                 wf.fill(grid, &grid.fluid, cell, side);
                 ws.fill(grid, &grid.solid, cell, side);
                 let a = A::of(fluid, s);
-                let a8 = A8::of(&a, rho0);
-                let mut acc = [F8::zero(); 3];
-                let (mut bpow, mut vpow) = (F8::zero(), F8::zero());
+                let av = AV::of(&a, rho0);
+                let mut acc = [FV::zero(); 3];
+                let (mut bpow, mut vpow) = (FV::zero(), FV::zero());
                 scan(&wf, fluid, &a, support2, sx, |blk| {
                     let b = B::of(fluid, blk.j);
                     let r = &blk.r;
-                    let inv = inverses(blk.r2, F8::splat(eta2));
+                    let inv = inverses(blk.r2, FV::splat(eta2));
                     let (c, cv, dv, pv) =
-                        sph_terms::<K, V, false>(&k, &visc, &a8, &b, &blk, rho0, inv);
+                        sph_terms::<K, V, false>(&k, &visc, &av, &b, &blk, rho0, inv);
                     for d in 0..3 {
                         acc[d] = acc[d] + r[d] * c;
                         if V::DV {
                             acc[d] = acc[d] + dv[d] * cv;
                         }
                     }
-                    vpow = vpow + F8::splat(0.5) * pv;
+                    vpow = vpow + FV::splat(0.5) * pv;
                 });
                 scan(&ws, solid, &a, solid_radius2, sx, |blk| {
                     let b = B::of(solid, blk.j);
                     let (pair, pv) = solid_pair::<K, V, SPH_SOLID, REPULSE>(
-                        &k, &visc, &a8, &b, &blk, rho0, eta2, &repel,
+                        &k, &visc, &av, &b, &blk, rho0, eta2, &repel,
                     );
                     if SPH_SOLID {
                         vpow = vpow + pv;
@@ -699,20 +699,20 @@ macro_rules! continuity_sym_body {
                             wf.fill(grid, &grid.fluid, cell, side);
                             ws.fill(grid, &grid.solid, cell, side);
                             let a = A::of(fluid, s);
-                            let a8 = A8::of(&a, rho0);
-                            let ma = F8::splat(a.m);
-                            let ma_rho = F8::splat(a.m / (rho0 + a.dr));
-                            let mut drho = F8::zero();
+                            let av = AV::of(&a, rho0);
+                            let ma = FV::splat(a.m);
+                            let ma_rho = FV::splat(a.m / (rho0 + a.dr));
+                            let mut drho = FV::zero();
                             let (mut nf, mut ns) = (0u32, 0u32);
                             scan_half(&wf, fluid, &a, (s, axis), support2, sx, |blk| {
                                 let b = B::of(fluid, blk.j);
-                                let f = blk.m.select(grad(&k, blk.r2), F8::zero());
-                                let (_, vdotr) = dv_dot(&a8, &b, &blk.r);
+                                let f = blk.m.select(grad(&k, blk.r2), FV::zero());
+                                let (_, vdotr) = dv_dot(&av, &b, &blk.r);
                                 let t = vdotr * f;
                                 drho = drho + b.m * t;
                                 let mut to_b = ma * t;
                                 if D::ON {
-                                    let (to_a, g) = diff.split8(&a8, &b, &blk.r, blk.r2, f);
+                                    let (to_a, g) = diff.splitv(&av, &b, &blk.r, blk.r2, f);
                                     drho = drho + to_a;
                                     to_b = to_b + ma_rho * g;
                                 }
@@ -725,8 +725,8 @@ macro_rules! continuity_sym_body {
                             scan(&ws, solid, &a, solid_radius2, sx, |blk| {
                                 if SPH_SOLID {
                                     let b = B::of(solid, blk.j);
-                                    let f = blk.m.select(grad(&k, blk.r2), F8::zero());
-                                    let (_, vdotr) = dv_dot(&a8, &b, &blk.r);
+                                    let f = blk.m.select(grad(&k, blk.r2), FV::zero());
+                                    let (_, vdotr) = dv_dot(&av, &b, &blk.r);
                                     let t = vdotr * f;
                                     drho = drho + b.m * t;
                                     let n = blk.n.min(L);
@@ -780,16 +780,16 @@ macro_rules! momentum_sym_body {
                         wf.fill(grid, &grid.fluid, cell, side);
                         ws.fill(grid, &grid.solid, cell, side);
                         let a = A::of(fluid, s);
-                        let a8 = A8::of(&a, rho0);
-                        let ma = F8::splat(a.m);
-                        let mut acc = [F8::zero(); 3];
-                        let (mut bpow, mut vpow) = (F8::zero(), F8::zero());
+                        let av = AV::of(&a, rho0);
+                        let ma = FV::splat(a.m);
+                        let mut acc = [FV::zero(); 3];
+                        let (mut bpow, mut vpow) = (FV::zero(), FV::zero());
                         scan_half(&wf, fluid, &a, (s, axis), support2, sx, |blk| {
                             let b = B::of(fluid, blk.j);
                             let r = &blk.r;
-                            let inv = inverses(blk.r2, F8::splat(eta2));
+                            let inv = inverses(blk.r2, FV::splat(eta2));
                             let (c, cv, dv, pv) =
-                                sph_terms::<K, V, true>(&k, &visc, &a8, &b, &blk, rho0, inv);
+                                sph_terms::<K, V, true>(&k, &visc, &av, &b, &blk, rho0, inv);
                             let n = blk.n.min(L);
                             for d in 0..3 {
                                 let mut t = r[d] * c;
@@ -799,7 +799,7 @@ macro_rules! momentum_sym_body {
                                 acc[d] = acc[d] + t * b.m;
                                 // SAFETY: as in `continuity_sym_body`.
                                 unsafe {
-                                    (F8::zero() - t * ma).add_into(out.fluid_lanes(d, blk.j, n), n)
+                                    (FV::zero() - t * ma).add_into(out.fluid_lanes(d, blk.j, n), n)
                                 };
                             }
                             vpow = vpow + pv * b.m;
@@ -807,7 +807,7 @@ macro_rules! momentum_sym_body {
                         scan(&ws, solid, &a, solid_radius2, sx, |blk| {
                             let b = B::of(solid, blk.j);
                             let (pair, pv) = solid_pair::<K, V, SPH_SOLID, REPULSE>(
-                                &k, &visc, &a8, &b, &blk, rho0, eta2, &repel,
+                                &k, &visc, &av, &b, &blk, rho0, eta2, &repel,
                             );
                             if SPH_SOLID {
                                 vpow = vpow + pv;

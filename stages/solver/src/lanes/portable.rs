@@ -1,30 +1,30 @@
 //! The lane passes on plain arrays: any CPU (the compiler vectorises what it can). The same
-//! operations in the same order as [`super::avx`], so the same bits.
+//! operations in the same order as [`super::avx512`] and [`super::avx`], so the same bits.
 
 // Lane loops index two or three arrays at the same lane, as the intrinsics they mirror.
 #![allow(clippy::needless_range_loop)]
 
 use super::*;
 
-/// Eight f32 lanes.
+/// [`L`] f32 lanes.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct F8([f32; L]);
+pub(crate) struct FV([f32; L]);
 
-/// Eight lane masks (all bits set: true).
+/// [`L`] lane masks (all bits set: true).
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct M8([u32; L]);
+pub(crate) struct MV([u32; L]);
 
 macro_rules! binop {
     ($tr:ident, $f:ident, $op:tt) => {
-        impl std::ops::$tr for F8 {
-            type Output = F8;
+        impl std::ops::$tr for FV {
+            type Output = FV;
             #[inline(always)]
-            fn $f(self, o: F8) -> F8 {
+            fn $f(self, o: FV) -> FV {
                 let mut r = [0f32; L];
                 for i in 0..L {
                     r[i] = self.0[i] $op o.0[i];
                 }
-                F8(r)
+                FV(r)
             }
         }
     };
@@ -34,32 +34,32 @@ binop!(Sub, sub, -);
 binop!(Mul, mul, *);
 binop!(Div, div, /);
 
-impl F8 {
+impl FV {
     #[inline(always)]
-    fn splat(x: f32) -> F8 {
-        F8([x; L])
+    fn splat(x: f32) -> FV {
+        FV([x; L])
     }
     #[inline(always)]
-    fn zero() -> F8 {
-        F8([0.0; L])
+    fn zero() -> FV {
+        FV([0.0; L])
     }
-    /// Eight consecutive values from `v[j..]`.
+    /// [`L`] consecutive values from `v[j..]`.
     ///
     /// # Safety
     /// `j + L <= v.len()`.
     #[inline(always)]
-    unsafe fn load(v: &[f32], j: usize) -> F8 {
+    unsafe fn load(v: &[f32], j: usize) -> FV {
         debug_assert!(j + L <= v.len());
         // SAFETY: in bounds by the caller's guarantee; [f32; L] has f32's alignment.
-        F8(unsafe { std::ptr::read_unaligned(v.as_ptr().add(j).cast::<[f32; L]>()) })
+        FV(unsafe { std::ptr::read_unaligned(v.as_ptr().add(j).cast::<[f32; L]>()) })
     }
     #[inline(always)]
-    fn sqrt(self) -> F8 {
-        F8(self.0.map(f32::sqrt))
+    fn sqrt(self) -> FV {
+        FV(self.0.map(f32::sqrt))
     }
     /// Lane-wise max as `maxps` takes it: `self` where `self > o`, else `o`.
     #[inline(always)]
-    fn max(self, o: F8) -> F8 {
+    fn max(self, o: FV) -> FV {
         let mut r = [0f32; L];
         for i in 0..L {
             r[i] = if self.0[i] > o.0[i] {
@@ -68,15 +68,15 @@ impl F8 {
                 o.0[i]
             };
         }
-        F8(r)
+        FV(r)
     }
     #[inline(always)]
-    fn lt(self, o: F8) -> M8 {
+    fn lt(self, o: FV) -> MV {
         let mut r = [0u32; L];
         for i in 0..L {
             r[i] = if self.0[i] < o.0[i] { u32::MAX } else { 0 };
         }
-        M8(r)
+        MV(r)
     }
     /// The lanes' sum in f64, in lane order.
     #[inline(always)]
@@ -97,23 +97,23 @@ impl F8 {
     }
 }
 
-impl M8 {
+impl MV {
     /// Lanes k < n.
     #[inline(always)]
-    fn first(n: i32) -> M8 {
+    fn first(n: i32) -> MV {
         let mut r = [0u32; L];
         for (k, x) in r.iter_mut().enumerate() {
             *x = if (k as i32) < n { u32::MAX } else { 0 };
         }
-        M8(r)
+        MV(r)
     }
     #[inline(always)]
-    fn and(self, o: M8) -> M8 {
+    fn and(self, o: MV) -> MV {
         let mut r = [0u32; L];
         for i in 0..L {
             r[i] = self.0[i] & o.0[i];
         }
-        M8(r)
+        MV(r)
     }
     #[inline(always)]
     fn any(self) -> bool {
@@ -125,19 +125,19 @@ impl M8 {
     }
     /// `a` where set, `b` elsewhere.
     #[inline(always)]
-    fn select(self, a: F8, b: F8) -> F8 {
+    fn select(self, a: FV, b: FV) -> FV {
         let mut r = [0f32; L];
         for i in 0..L {
             r[i] = f32::from_bits((a.0[i].to_bits() & self.0[i]) | (b.0[i].to_bits() & !self.0[i]));
         }
-        F8(r)
+        FV(r)
     }
 }
 
 include!("passes.rs");
 
 /// The continuity pass (see [`super::continuity`]).
-pub(crate) fn continuity<K: Grad8, D: Diff8, O: Sink, S: SolidSink, const SPH_SOLID: bool>(
+pub(crate) fn continuity<K: GradV, D: DiffV, O: Sink, S: SolidSink, const SPH_SOLID: bool>(
     inp: &LaneIn<'_, K>,
     diff: D,
     out_fluid: &O,
@@ -147,7 +147,7 @@ pub(crate) fn continuity<K: Grad8, D: Diff8, O: Sink, S: SolidSink, const SPH_SO
 }
 
 /// The momentum pass (see [`super::momentum`]).
-pub(crate) fn momentum<K: Grad8, V: Visc8, O: Sink, const SPH_SOLID: bool, const REPULSE: bool>(
+pub(crate) fn momentum<K: GradV, V: ViscV, O: Sink, const SPH_SOLID: bool, const REPULSE: bool>(
     inp: &LaneIn<'_, K>,
     model: &PairModel,
     visc: V,
@@ -157,7 +157,7 @@ pub(crate) fn momentum<K: Grad8, V: Visc8, O: Sink, const SPH_SOLID: bool, const
 }
 
 /// The symmetric continuity pass (see [`super::continuity_sym`]).
-pub(crate) fn continuity_sym<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
+pub(crate) fn continuity_sym<K: GradV, D: DiffV, const SPH_SOLID: bool>(
     inp: &LaneIn<'_, K>,
     diff: D,
     out: &Slots<'_>,
@@ -166,7 +166,7 @@ pub(crate) fn continuity_sym<K: Grad8, D: Diff8, const SPH_SOLID: bool>(
 }
 
 /// The symmetric momentum pass (see [`super::momentum_sym`]).
-pub(crate) fn momentum_sym<K: Grad8, V: Visc8, const SPH_SOLID: bool, const REPULSE: bool>(
+pub(crate) fn momentum_sym<K: GradV, V: ViscV, const SPH_SOLID: bool, const REPULSE: bool>(
     inp: &LaneIn<'_, K>,
     model: &PairModel,
     visc: V,
