@@ -27,10 +27,10 @@ fn fluid(s: &Solver) -> Vec<usize> {
 }
 
 /// The rates agree with the f64 passes'. At release (the column at rest) the accelerations
-/// differ by parts in 10⁷ of the pressure term's scale g·2a/h (measured 4.9e-7 with 16-lane blocks) and the
-/// neighbour counts are the same. After 40 steps of collapse (the velocities no longer zero),
-/// the density rates differ by parts in 10⁶ of the largest (measured 7.1e-7) and the positions
-/// by parts in 10⁸ of dp (measured 3.2e-8).
+/// differ by parts in 10⁷ of the pressure term's scale g·2a/h (measured 4.9e-7, 16-lane
+/// blocks) and the neighbour counts are the same. After 40 steps of collapse (the velocities
+/// no longer zero), the density rates differ by parts in 10⁶ of the largest (measured
+/// 7.1e-7) and the positions by parts in 10⁸ of dp (measured 3.2e-8).
 #[test]
 fn f32_rates_match_f64_rates() {
     let p64 = dam_break_3d("");
