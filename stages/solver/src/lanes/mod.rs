@@ -47,6 +47,7 @@ use crate::kernel::{CubicSpline, WendlandC2};
 use crate::{HeapBytes, SlotAcc};
 use rayon::prelude::*;
 use runup_state::{Particles, Vec3};
+use std::sync::atomic::{AtomicU32, AtomicU8};
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx;
@@ -692,11 +693,13 @@ impl Sink for Scatter<'_, Rates> {
 /// either side. Every slab but the last is 2·reach layers thick at least, so two slabs of
 /// one colour never write the same place, and each place's sum is taken in one order (the
 /// first colour's slabs, then the second's, each slab's places in order) whatever the
-/// thread count.
+/// thread count. [`Slabs::run`] keeps that order without a barrier between the colours.
 ///
 /// The axis is y or z, whichever more layers of fluid span, and the slabs are cut where
 /// they hold about 1/[`Slabs::TARGET`] of the fluid each (so the two colours' shares of
-/// work are about even): both from the cell lists alone.
+/// work are about even): both from the cell lists alone. (`f32_paper`'s fluid spans few
+/// layers: 26 slabs of two layers. With a barrier between the colours, 13 slabs a colour
+/// left a thread idle for up to a slab's time twice a pass.)
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Slabs {
     axis: usize,
@@ -705,11 +708,31 @@ pub(crate) struct Slabs {
     dims: [usize; 3],
     /// The fluid particles in each layer along y and z (storage reused).
     layers: [Vec<usize>; 2],
+    /// [`Slabs::run`]'s schedule (storage reused).
+    ready: Ready,
+}
+
+/// [`Slabs::run`]'s schedule: the queue of slabs ready to run (slab + 1; 0: not yet
+/// published) and, for each odd slab, how many of its even neighbours are still to run.
+#[derive(Debug, Default)]
+struct Ready {
+    queue: Vec<AtomicU32>,
+    pending: Vec<AtomicU8>,
+}
+
+impl Clone for Ready {
+    /// Storage only: a clone starts empty ([`Slabs::plan`] sizes it).
+    fn clone(&self) -> Self {
+        Self::default()
+    }
 }
 
 impl HeapBytes for Slabs {
     fn heap_bytes(&self) -> usize {
-        self.bounds.heap_bytes() + self.layers.iter().map(|v| v.heap_bytes()).sum::<usize>()
+        self.bounds.heap_bytes()
+            + self.layers.iter().map(|v| v.heap_bytes()).sum::<usize>()
+            + self.ready.queue.capacity() * 4
+            + self.ready.pending.capacity()
     }
 }
 
@@ -755,6 +778,75 @@ impl Slabs {
             }
         }
         self.bounds.push(counts.len() as u32);
+        let n = self.count();
+        let r = &mut self.ready;
+        r.queue.truncate(n);
+        r.queue.resize_with(n, AtomicU32::default);
+        r.pending.truncate(n);
+        r.pending.resize_with(n, AtomicU8::default);
+    }
+
+    /// Runs `f(k)` for every slab k on the current rayon pool, each odd slab only after
+    /// both its even neighbours (`f` of two even slabs, or of two odd ones, never writes
+    /// the same place; `f` of adjacent slabs may). So every place's sum is taken in the
+    /// order of two colours run one after the other (even slabs, then odd), bitwise, with
+    /// no barrier between the colours: an odd slab starts as soon as its neighbours are
+    /// done. The workers claim places of a queue in order, the even slabs first; a worker
+    /// whose place is not yet published waits for a slab that another worker is running,
+    /// so the schedule never deadlocks.
+    fn run(&self, f: impl Fn(usize) + Sync) {
+        use std::sync::atomic::{AtomicUsize, Ordering::*};
+        let n = self.count();
+        let r = &self.ready;
+        assert!(
+            r.queue.len() == n && r.pending.len() == n,
+            "slabs not planned"
+        );
+        let evens = n.div_ceil(2);
+        for (i, q) in r.queue.iter().enumerate() {
+            q.store(if i < evens { 2 * i as u32 + 1 } else { 0 }, Relaxed);
+        }
+        for (k, p) in r.pending.iter().enumerate() {
+            p.store(
+                if k % 2 == 1 {
+                    1 + u8::from(k + 1 < n)
+                } else {
+                    0
+                },
+                Relaxed,
+            );
+        }
+        let (head, tail) = (AtomicUsize::new(0), AtomicUsize::new(evens));
+        let workers = rayon::current_num_threads().clamp(1, n.max(1));
+        (0..workers).into_par_iter().for_each(|_| loop {
+            let i = head.fetch_add(1, Relaxed);
+            if i >= n {
+                break;
+            }
+            let mut spins = 0u32;
+            let k = loop {
+                // Acquire: the even neighbours' writes happen before this slab runs.
+                let v = r.queue[i].load(Acquire);
+                if v != 0 {
+                    break v as usize - 1;
+                }
+                spins += 1;
+                if spins < 1 << 10 {
+                    std::hint::spin_loop();
+                } else {
+                    std::thread::yield_now();
+                }
+            };
+            f(k);
+            if k % 2 == 0 {
+                for o in [k.wrapping_sub(1), k + 1] {
+                    if o < n && r.pending[o].fetch_sub(1, AcqRel) == 1 {
+                        let at = tail.fetch_add(1, Relaxed);
+                        r.queue[at].store(o as u32 + 1, Release);
+                    }
+                }
+            }
+        });
     }
 
     /// How many.
@@ -765,11 +857,6 @@ impl Slabs {
     /// The axis (1: y, 2: z).
     fn axis(&self) -> usize {
         self.axis
-    }
-
-    /// How many slabs of `colour` (0: even, 1: odd; slab 2h + colour is its h-th).
-    fn of_colour(&self, colour: usize) -> usize {
-        (self.count() + 1 - colour) / 2
     }
 
     /// Calls `f(c, lo, hi)` for each cell c of slab `k` with places `lo..hi` of `list`

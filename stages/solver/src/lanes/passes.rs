@@ -672,9 +672,9 @@ macro_rules! momentum_body {
 /// The body of `continuity_sym` (one per lane type): each fluid pair once, from the first
 /// of the two in [`Slabs`]' order, b's half added into `out`'s fluid places; each
 /// (fluid, boundary) pair once, from the fluid side, the boundary particle's Dρ/Dt added
-/// into `out`'s boundary places. The slabs of one colour run in parallel (their writes do
-/// not meet), the two colours one after the other, each slab's places in order: so every
-/// sum is taken in one order whatever the thread count.
+/// into `out`'s boundary places. The slabs run in parallel in [`Slabs::run`]'s order (two
+/// slabs that write the same place never at once, and always the even one first), each
+/// slab's places in order: so every sum is taken in one order whatever the thread count.
 macro_rules! continuity_sym_body {
     ($inp:ident, $diff:ident, $out:ident) => {{
         let (inp, diff, out) = ($inp, $diff, $out);
@@ -687,68 +687,65 @@ macro_rules! continuity_sym_body {
         let rho0 = inp.rho0 as f32;
         let slabs = out.slabs;
         let axis = slabs.axis();
-        let mut pairs = (0u64, 0u64);
-        for colour in 0..2 {
-            let (f, s) = (0..slabs.of_colour(colour))
-                .into_par_iter()
-                .map(|h| {
-                    let (mut wf, mut ws) = (Rows::default(), Rows::default());
-                    let (mut fluid_pairs, mut solid_pairs) = (0u64, 0u64);
-                    slabs.for_each_cell(grid, &grid.fluid, 2 * h + colour, |cell, lo, hi| {
-                        for s in lo..hi {
-                            wf.fill(grid, &grid.fluid, cell, side);
-                            ws.fill(grid, &grid.solid, cell, side);
-                            let a = A::of(fluid, s);
-                            let av = AV::of(&a, rho0);
-                            let ma = FV::splat(a.m);
-                            let ma_rho = FV::splat(a.m / (rho0 + a.dr));
-                            let mut drho = FV::zero();
-                            let (mut nf, mut ns) = (0u32, 0u32);
-                            scan_half(&wf, fluid, &a, (s, axis), support2, sx, |blk| {
-                                let b = B::of(fluid, blk.j);
-                                let f = blk.m.select(grad(&k, blk.r2), FV::zero());
-                                let (_, vdotr) = dv_dot(&av, &b, &blk.r);
-                                let t = vdotr * f;
-                                drho = drho + b.m * t;
-                                let mut to_b = ma * t;
-                                if D::ON {
-                                    let (to_a, g) = diff.splitv(&av, &b, &blk.r, blk.r2, f);
-                                    drho = drho + to_a;
-                                    to_b = to_b + ma_rho * g;
-                                }
-                                let n = blk.n.min(L);
-                                // SAFETY: the block's places in the row are in this slab's
-                                // share (`Slabs`), which no other thread reaches now.
-                                unsafe { to_b.add_into(out.fluid_lanes(0, blk.j, n), n) };
-                                nf += blk.m.count();
-                            });
-                            scan(&ws, solid, &a, solid_radius2, sx, |blk| {
-                                if SPH_SOLID {
-                                    let b = B::of(solid, blk.j);
-                                    let f = blk.m.select(grad(&k, blk.r2), FV::zero());
-                                    let (_, vdotr) = dv_dot(&av, &b, &blk.r);
-                                    let t = vdotr * f;
-                                    drho = drho + b.m * t;
-                                    let n = blk.n.min(L);
-                                    // SAFETY: as above.
-                                    unsafe { (ma * t).add_into(out.solid_lanes(blk.j, n), n) };
-                                }
-                                ns += blk.m.count();
-                            });
-                            // SAFETY: each fluid place is in one slab, visited once.
-                            unsafe { out.own_drho(s, drho.sum()) };
-                            fluid_pairs += 2 * u64::from(nf) + u64::from(ns);
-                            if SPH_SOLID {
-                                solid_pairs += u64::from(ns);
-                            }
+        use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+        let counts = (AtomicU64::new(0), AtomicU64::new(0));
+        slabs.run(|slab| {
+            let (mut wf, mut ws) = (Rows::default(), Rows::default());
+            let (mut fluid_pairs, mut solid_pairs) = (0u64, 0u64);
+            slabs.for_each_cell(grid, &grid.fluid, slab, |cell, lo, hi| {
+                for s in lo..hi {
+                    wf.fill(grid, &grid.fluid, cell, side);
+                    ws.fill(grid, &grid.solid, cell, side);
+                    let a = A::of(fluid, s);
+                    let av = AV::of(&a, rho0);
+                    let ma = FV::splat(a.m);
+                    let ma_rho = FV::splat(a.m / (rho0 + a.dr));
+                    let mut drho = FV::zero();
+                    let (mut nf, mut ns) = (0u32, 0u32);
+                    scan_half(&wf, fluid, &a, (s, axis), support2, sx, |blk| {
+                        let b = B::of(fluid, blk.j);
+                        let f = blk.m.select(grad(&k, blk.r2), FV::zero());
+                        let (_, vdotr) = dv_dot(&av, &b, &blk.r);
+                        let t = vdotr * f;
+                        drho = drho + b.m * t;
+                        let mut to_b = ma * t;
+                        if D::ON {
+                            let (to_a, g) = diff.splitv(&av, &b, &blk.r, blk.r2, f);
+                            drho = drho + to_a;
+                            to_b = to_b + ma_rho * g;
                         }
+                        let n = blk.n.min(L);
+                        // SAFETY: the block's places in the row are in this slab's
+                        // share (`Slabs`), which no other thread reaches now.
+                        unsafe { to_b.add_into(out.fluid_lanes(0, blk.j, n), n) };
+                        nf += blk.m.count();
                     });
-                    (fluid_pairs, solid_pairs)
-                })
-                .reduce(|| (0, 0), |x, y| (x.0 + y.0, x.1 + y.1));
-            pairs = (pairs.0 + f, pairs.1 + s);
-        }
-        pairs
+                    scan(&ws, solid, &a, solid_radius2, sx, |blk| {
+                        if SPH_SOLID {
+                            let b = B::of(solid, blk.j);
+                            let f = blk.m.select(grad(&k, blk.r2), FV::zero());
+                            let (_, vdotr) = dv_dot(&av, &b, &blk.r);
+                            let t = vdotr * f;
+                            drho = drho + b.m * t;
+                            let n = blk.n.min(L);
+                            // SAFETY: as above.
+                            unsafe { (ma * t).add_into(out.solid_lanes(blk.j, n), n) };
+                        }
+                        ns += blk.m.count();
+                    });
+                    // SAFETY: each fluid place is in one slab, visited once.
+                    unsafe { out.own_drho(s, drho.sum()) };
+                    fluid_pairs += 2 * u64::from(nf) + u64::from(ns);
+                    if SPH_SOLID {
+                        solid_pairs += u64::from(ns);
+                    }
+                }
+            });
+            // Integers: the order of the adds does not matter.
+            counts.0.fetch_add(fluid_pairs, Relaxed);
+            counts.1.fetch_add(solid_pairs, Relaxed);
+        });
+        (counts.0.into_inner(), counts.1.into_inner())
     }};
 }
 
@@ -770,64 +767,61 @@ macro_rules! momentum_sym_body {
         let eta2 = visc.eta2();
         let slabs = out.slabs;
         let axis = slabs.axis();
-        for colour in 0..2 {
-            (0..slabs.of_colour(colour)).into_par_iter().for_each(|h| {
-                let slab = 2 * h + colour;
-                let (mut wf, mut ws) = (Rows::default(), Rows::default());
-                let mut powers = [0.0f64; 2];
-                slabs.for_each_cell(grid, &grid.fluid, slab, |cell, lo, hi| {
-                    for s in lo..hi {
-                        wf.fill(grid, &grid.fluid, cell, side);
-                        ws.fill(grid, &grid.solid, cell, side);
-                        let a = A::of(fluid, s);
-                        let av = AV::of(&a, rho0);
-                        let ma = FV::splat(a.m);
-                        let mut acc = [FV::zero(); 3];
-                        let (mut bpow, mut vpow) = (FV::zero(), FV::zero());
-                        scan_half(&wf, fluid, &a, (s, axis), support2, sx, |blk| {
-                            let b = B::of(fluid, blk.j);
-                            let r = &blk.r;
-                            let inv = inverses(blk.r2, FV::splat(eta2));
-                            let (c, cv, dv, pv) =
-                                sph_terms::<K, V, true>(&k, &visc, &av, &b, &blk, rho0, inv);
-                            let n = blk.n.min(L);
-                            for d in 0..3 {
-                                let mut t = r[d] * c;
-                                if V::DV {
-                                    t = t + dv[d] * cv;
-                                }
-                                acc[d] = acc[d] + t * b.m;
-                                // SAFETY: as in `continuity_sym_body`.
-                                unsafe {
-                                    (FV::zero() - t * ma).add_into(out.fluid_lanes(d, blk.j, n), n)
-                                };
+        slabs.run(|slab| {
+            let (mut wf, mut ws) = (Rows::default(), Rows::default());
+            let mut powers = [0.0f64; 2];
+            slabs.for_each_cell(grid, &grid.fluid, slab, |cell, lo, hi| {
+                for s in lo..hi {
+                    wf.fill(grid, &grid.fluid, cell, side);
+                    ws.fill(grid, &grid.solid, cell, side);
+                    let a = A::of(fluid, s);
+                    let av = AV::of(&a, rho0);
+                    let ma = FV::splat(a.m);
+                    let mut acc = [FV::zero(); 3];
+                    let (mut bpow, mut vpow) = (FV::zero(), FV::zero());
+                    scan_half(&wf, fluid, &a, (s, axis), support2, sx, |blk| {
+                        let b = B::of(fluid, blk.j);
+                        let r = &blk.r;
+                        let inv = inverses(blk.r2, FV::splat(eta2));
+                        let (c, cv, dv, pv) =
+                            sph_terms::<K, V, true>(&k, &visc, &av, &b, &blk, rho0, inv);
+                        let n = blk.n.min(L);
+                        for d in 0..3 {
+                            let mut t = r[d] * c;
+                            if V::DV {
+                                t = t + dv[d] * cv;
                             }
-                            vpow = vpow + pv * b.m;
-                        });
-                        scan(&ws, solid, &a, solid_radius2, sx, |blk| {
-                            let b = B::of(solid, blk.j);
-                            let (pair, pv) = solid_pair::<K, V, SPH_SOLID, REPULSE>(
-                                &k, &visc, &av, &b, &blk, rho0, eta2, &repel,
-                            );
-                            if SPH_SOLID {
-                                vpow = vpow + pv;
-                            }
-                            bpow = bpow + (pair[0] * b.v[0] + pair[1] * b.v[1] + pair[2] * b.v[2]);
-                            for d in 0..3 {
-                                acc[d] = acc[d] + pair[d];
-                            }
-                        });
-                        let acc =
-                            Vec3::new(acc[0].sum(), acc[1].sum(), acc[2].sum() - model.gravity);
-                        // SAFETY: each fluid place is in one slab, visited once.
-                        let m = unsafe { out.own_acc(s, acc) };
-                        powers[0] += m * bpow.sum();
-                        powers[1] += m * vpow.sum();
-                    }
-                });
-                // SAFETY: one slab, one entry.
-                unsafe { *out.powers.at(slab) = powers };
+                            acc[d] = acc[d] + t * b.m;
+                            // SAFETY: as in `continuity_sym_body`.
+                            unsafe {
+                                (FV::zero() - t * ma).add_into(out.fluid_lanes(d, blk.j, n), n)
+                            };
+                        }
+                        vpow = vpow + pv * b.m;
+                    });
+                    scan(&ws, solid, &a, solid_radius2, sx, |blk| {
+                        let b = B::of(solid, blk.j);
+                        let (pair, pv) = solid_pair::<K, V, SPH_SOLID, REPULSE>(
+                            &k, &visc, &av, &b, &blk, rho0, eta2, &repel,
+                        );
+                        if SPH_SOLID {
+                            vpow = vpow + pv;
+                        }
+                        bpow = bpow + (pair[0] * b.v[0] + pair[1] * b.v[1] + pair[2] * b.v[2]);
+                        for d in 0..3 {
+                            acc[d] = acc[d] + pair[d];
+                        }
+                    });
+                    let acc =
+                        Vec3::new(acc[0].sum(), acc[1].sum(), acc[2].sum() - model.gravity);
+                    // SAFETY: each fluid place is in one slab, visited once.
+                    let m = unsafe { out.own_acc(s, acc) };
+                    powers[0] += m * bpow.sum();
+                    powers[1] += m * vpow.sum();
+                }
             });
-        }
+            // SAFETY: one slab, one entry.
+            unsafe { *out.powers.at(slab) = powers };
+        });
     }};
 }
