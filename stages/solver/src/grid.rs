@@ -355,23 +355,58 @@ impl CellGrid {
     /// so between changes of the slots (particles removed, ranks' migrations) only a moving
     /// boundary particle crossing into another cell re-sorts them.
     pub fn build(&mut self, pos: &[Vec3], is_fluid: impl Fn(usize) -> bool + Sync) {
+        self.build_fixed(pos, is_fluid, |_| false);
+    }
+
+    /// As [`CellGrid::build`], where the caller knows that the slots for which `fixed` holds
+    /// are boundary particles that have not moved, in the same slots, since the last build
+    /// whenever the slot count is unchanged (fixed walls on one rank, where only removals
+    /// change the slots and they shorten them). Their cells are then kept rather than
+    /// computed again, and the boundary list is kept unless a boundary particle that is not
+    /// fixed changed cell: O(fluid + moving) work instead of O(all slots) for the boundary.
+    /// The lists are the same as [`CellGrid::build`]'s.
+    pub fn build_fixed(
+        &mut self,
+        pos: &[Vec3],
+        is_fluid: impl Fn(usize) -> bool + Sync,
+        fixed: impl Fn(usize) -> bool + Sync,
+    ) {
         use rayon::prelude::*;
+        use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
+        let keep = self.solid_built && self.cell_of.len() == pos.len();
         let mut cell_of = std::mem::take(&mut self.cell_of);
         let mut fluid = std::mem::take(&mut self.is_fluid);
         cell_of.resize(pos.len(), 0);
         fluid.resize(pos.len(), false);
+        // Whether a boundary particle whose cell was computed again changed cell.
+        let moved = AtomicBool::new(false);
         cell_of
             .par_iter_mut()
             .zip(fluid.par_iter_mut())
             .zip(pos.par_iter())
             .enumerate()
             .for_each(|(i, ((c, f), p))| {
-                *c = self.index(self.coords(p)) as u32;
                 *f = is_fluid(i);
+                if keep && !*f && fixed(i) {
+                    return;
+                }
+                let new = self.index(self.coords(p)) as u32;
+                if keep && !*f && new != *c {
+                    moved.store(true, Relaxed);
+                }
+                *c = new;
             });
         let n = (self.dims, self.reach);
         self.fluid.build(&cell_of, n, &fluid, true);
-        if !(self.solid_built && self.solid.sorts_boundary(&cell_of, &fluid)) {
+        let kept = if keep {
+            // The same slots, the fixed ones in their cells: the list holds unless a moving
+            // one changed cell or the boundary count changed.
+            !moved.into_inner()
+                && self.solid.order.len() == fluid.par_iter().filter(|&&f| !f).count()
+        } else {
+            self.solid_built && self.solid.sorts_boundary(&cell_of, &fluid)
+        };
+        if !kept {
             self.solid.build(&cell_of, n, &fluid, false);
             self.solid_built = true;
             self.solid_sorts += 1;
@@ -594,6 +629,47 @@ pub(crate) mod tests {
         pts.push(Vec3::new(2.5, 1.5, 1.0));
         assert!(shifted(pts.len() - 1));
         check(&pts, &|i: usize| shifted(i) || i == pts.len() - 2, 4);
+    }
+
+    /// `build_fixed` gives the lists `build` gives, computing again only the cells of the
+    /// slots not marked fixed: a moving boundary particle re-sorts the boundary list only
+    /// when it changes cell, and a change of the slot count makes it check everything.
+    #[test]
+    fn fixed_walls_keep_their_cells() {
+        let mut pts = scattered(601);
+        let (min, max) = (Vec3::zeros(), Vec3::new(5.0, 3.0, 2.0));
+        let mut kept = CellGrid::with_reach(min, max, 0.7, 1);
+        let fluid = |i: usize| i.is_multiple_of(3);
+        // Slots 1, 4, 7, ... are fixed walls; 2, 5, 8, ... move (a piston).
+        let fixed = |i: usize| i % 3 == 1;
+        let mut check = |pts: &[Vec3], sorts: u64| {
+            kept.build_fixed(pts, fluid, fixed);
+            let mut g = CellGrid::with_reach(min, max, 0.7, 1);
+            g.build(pts, fluid);
+            assert_eq!(kept.fluid.order, g.fluid.order);
+            assert_eq!(kept.solid.order, g.solid.order);
+            let ends = |g: &CellGrid| (0..g.ncell()).map(|c| g.solid.end(c)).collect::<Vec<_>>();
+            assert_eq!(ends(&kept), ends(&g));
+            assert_eq!(kept.solid_sorts(), sorts);
+        };
+        check(&pts, 1);
+        // Fluid moves: kept.
+        for p in pts.iter_mut().step_by(3) {
+            p.x = (p.x + 1.3) % 5.0;
+        }
+        check(&pts, 1);
+        // A moving boundary particle within its cell: kept; into another cell: sorted again.
+        pts[2].x += 1e-9;
+        check(&pts, 1);
+        pts[2].x = (pts[2].x + 2.0) % 5.0;
+        check(&pts, 2);
+        // A fluid slot removed from the end: everything checked again (and kept).
+        assert!(fluid(pts.len() - 1));
+        pts.pop();
+        check(&pts, 2);
+        pts.pop();
+        pts.pop();
+        check(&pts, 3);
     }
 
     /// Each list is the stable sort of its slots by cell, and `start(c)` counts the slots

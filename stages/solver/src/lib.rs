@@ -1131,7 +1131,12 @@ impl Solver {
             return self.pack_f64();
         }
         let kind = &self.p.kind;
-        self.grid.build(&self.p.pos, |i| kind[i].is_fluid());
+        // One rank: fixed walls keep their slots (removals only shorten the slots).
+        self.grid.build_fixed(
+            &self.p.pos,
+            |i| kind[i].is_fluid(),
+            |i| kind[i] == Kind::Boundary,
+        );
         let eos = self.eos;
         let l = self.lanes.as_deref_mut().expect("lanes_direct");
         let (grid, p) = (&self.grid, &self.p);
