@@ -1479,6 +1479,7 @@ impl Solver {
         };
         let rho0 = eos.rho0;
         if direct {
+            let sph_solid = self.sph_solid();
             // The same new densities and predicted velocities as below, into the lanes.
             let l = self.lanes.as_deref_mut().expect("lanes_direct");
             let (grid, p, acc) = (&self.grid, &self.p, &self.acc);
@@ -1493,8 +1494,19 @@ impl Solver {
                 pressure,
                 rho0,
             );
-            if dt != 0.0 {
-                l.1.advance_solid(&grid.solid.order, p, &self.drho, dt, pressure, rho0);
+            if sph_solid {
+                // The boundary Dρ/Dt into the slots, and the new boundary densities into the
+                // lanes and the slots, in one pass (the momentum pass reads only the lanes).
+                let p = &mut self.p;
+                l.1.finish_solid(
+                    &grid.solid.order,
+                    self.recv.solid_mut(),
+                    (&mut self.drho, &mut p.rho, &mut p.pressure),
+                    &p.vel,
+                    dt,
+                    pressure,
+                    rho0,
+                );
             }
             self.momentum_lanes();
         } else {
@@ -1650,16 +1662,7 @@ impl Solver {
             paddle_power += w[0];
             visc_power += w[1];
         }
-        if self.sph_solid() {
-            write_back_solid(
-                &self.grid.solid.order,
-                None,
-                (&mut self.drho, &mut self.p.rho, &mut self.p.pressure),
-                dt,
-                eos,
-                |_, rho| rho,
-            );
-        }
+        // The boundary densities went into the slots with their lanes (`finish_solid`).
         self.count_pairs(fluid_pairs, order.len() as u64, solid_pairs);
         (paddle_power, visc_power)
     }

@@ -220,26 +220,44 @@ impl LaneSet {
         });
     }
 
-    /// The densities and P/ρ² of a boundary kind after the continuity pass: ρ + dt·Dρ/Dt
-    /// (`drho` by slot), floored at ρ0, where Dρ/Dt ≠ 0 (as the packed f64 set computes
-    /// them).
-    pub fn advance_solid(
+    /// The boundary places' Dρ/Dt from the symmetric continuity pass (`recv`, by place,
+    /// left zero) into the slots' `drho`, and where it is not zero and `dt` is not, their new
+    /// densities (ρ + dt·Dρ/Dt, at least ρ0, with the pressure from `pressure`) into these
+    /// lanes and the slots' `rho` and `pres` at once: one pass over the places for what
+    /// the momentum pass reads and what the step keeps.
+    #[allow(clippy::too_many_arguments)]
+    pub fn finish_solid(
         &mut self,
         order: &[u32],
-        p: &Particles,
-        drho: &[f64],
+        recv: &mut [f32],
+        (drho, rho, pres): (&mut [f64], &mut [f64], &mut [f64]),
+        vel: &[Vec3],
         dt: f64,
         pressure: impl Fn(f64) -> f64 + Sync,
         rho0: f64,
     ) {
-        self.state_mut().enumerate().for_each(|(s, st)| {
-            let i = order[s] as usize;
-            let d = drho[i];
-            if d != 0.0 {
-                let rho = (p.rho[i] + dt * d).max(rho0);
-                write_state(st, &p.vel[i], rho, pressure(rho) / (rho * rho), rho0);
-            }
-        });
+        assert!(
+            order.len() == self.n && recv.len() == self.n,
+            "boundary lanes out of step"
+        );
+        let (drho, rho, pres) = (Scatter::new(drho), Scatter::new(rho), Scatter::new(pres));
+        self.state_mut()
+            .zip(recv.par_iter_mut())
+            .enumerate()
+            .for_each(|(s, (st, v))| {
+                let i = order[s] as usize;
+                let d = f64::from(std::mem::take(v));
+                // SAFETY: the order lists each slot once.
+                unsafe {
+                    *drho.at(i) = d;
+                    if d != 0.0 && dt != 0.0 {
+                        let r = (*rho.at(i) + dt * d).max(rho0);
+                        let p = pressure(r);
+                        (*rho.at(i), *pres.at(i)) = (r, p);
+                        write_state(st, &vel[i], r, p / (r * r), rho0);
+                    }
+                }
+            });
     }
 
     /// Fills the positions (cell x and offsets), the masses and (with `cells`; else none
@@ -921,6 +939,13 @@ impl Recv {
         self.slabs.count()
     }
 
+    /// The boundary places' Dρ/Dt as the continuity pass left them (zero outside a
+    /// continuity pass with dynamic boundaries, and to be left zero).
+    pub fn solid_mut(&mut self) -> &mut [f32] {
+        let (nf, ns) = self.n;
+        &mut self.buf[nf + L..nf + L + ns]
+    }
+
     /// Sized for `nf` fluid and `ns` boundary places (zeroed where the size changes).
     fn fit(&mut self, nf: usize, ns: usize) {
         if self.n != (nf, ns) {
@@ -1044,22 +1069,15 @@ impl<'a> Slots<'a> {
         self.mass[i]
     }
 
-    /// Adds the second particles' halves of Dρ/Dt into the fluid slots, and writes the
-    /// boundary particles' (with `solid`), leaving [`Recv`] zero.
-    fn finish_continuity(&self, solid: bool) {
-        // SAFETY (both loops): each place once, and the orders list each slot once.
+    /// Adds the second particles' halves of Dρ/Dt into the fluid slots, leaving [`Recv`]'s
+    /// fluid array zero. The boundary particles' sums stay in [`Recv`] for
+    /// [`LaneSet::finish_solid`].
+    fn finish_continuity(&self) {
+        // SAFETY: each place once, and the order lists each slot once.
         (0..self.order.len()).into_par_iter().for_each(|s| unsafe {
             let v = std::mem::take(self.recv[0].at(s));
             *self.drho.at(self.order[s] as usize) += f64::from(v);
         });
-        if solid {
-            (0..self.solid_order.len())
-                .into_par_iter()
-                .for_each(|s| unsafe {
-                    let v = std::mem::take(self.recv_solid.at(s));
-                    *self.drho.at(self.solid_order[s] as usize) = f64::from(v);
-                });
-        }
     }
 
     /// Adds the second particles' halves of the acceleration into the fluid slots, leaving
@@ -1073,7 +1091,9 @@ impl<'a> Slots<'a> {
     }
 }
 
-/// [`continuity`] on one rank, each pair once ([`Slabs`]): the rates into `out`'s slots.
+/// [`continuity`] on one rank, each pair once ([`Slabs`]): the fluid rates into `out`'s
+/// slots, the boundary particles' (with `SPH_SOLID`) left in [`Recv`] by place for
+/// [`LaneSet::finish_solid`], which must run before the momentum pass.
 /// Returns the numbers of (fluid, neighbour) and of (boundary, fluid) pairs.
 pub(crate) fn continuity_sym<K: GradV, D: DiffV, const SPH_SOLID: bool>(
     inp: &LaneIn<'_, K>,
@@ -1096,7 +1116,7 @@ pub(crate) fn continuity_sym<K: GradV, D: DiffV, const SPH_SOLID: bool>(
         }
         portable::continuity_sym::<K, D, SPH_SOLID>(inp, diff, out)
     };
-    out.finish_continuity(SPH_SOLID);
+    out.finish_continuity();
     pairs
 }
 
