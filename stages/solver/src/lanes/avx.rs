@@ -171,74 +171,7 @@ impl MV {
 
 include!("passes.rs");
 
-/// The continuity pass (see [`super::continuity`]).
-///
-/// # Safety
-/// The CPU has AVX2 and FMA.
-#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
-pub(crate) unsafe fn continuity<
-    K: GradV,
-    D: DiffV,
-    O: Sink,
-    S: SolidSink,
-    const SPH_SOLID: bool,
->(
-    inp: &LaneIn<'_, K>,
-    diff: D,
-    out_fluid: &O,
-    out_solid: &S,
-) -> (u64, u64) {
-    continuity_body!(inp, diff, out_fluid, out_solid)
-}
-
-/// The momentum pass (see [`super::momentum`]).
-///
-/// # Safety
-/// The CPU has AVX2 and FMA.
-#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
-pub(crate) unsafe fn momentum<
-    K: GradV,
-    V: ViscV,
-    O: Sink,
-    const SPH_SOLID: bool,
-    const REPULSE: bool,
->(
-    inp: &LaneIn<'_, K>,
-    model: &PairModel,
-    visc: V,
-    out: &O,
-) {
-    momentum_body!(inp, model, visc, out)
-}
-
-/// The symmetric continuity pass (see [`super::continuity_sym`]).
-///
-/// # Safety
-/// The CPU has AVX2 and FMA.
-#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
-pub(crate) unsafe fn continuity_sym<K: GradV, D: DiffV, const SPH_SOLID: bool>(
-    inp: &LaneIn<'_, K>,
-    diff: D,
-    out: &Slots<'_>,
-) -> (u64, u64) {
-    continuity_sym_body!(inp, diff, out)
-}
-
-/// The symmetric momentum pass (see [`super::momentum_sym`]).
-///
-/// # Safety
-/// The CPU has AVX2 and FMA.
-#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2")]
-pub(crate) unsafe fn momentum_sym<
-    K: GradV,
-    V: ViscV,
-    const SPH_SOLID: bool,
-    const REPULSE: bool,
->(
-    inp: &LaneIn<'_, K>,
-    model: &PairModel,
-    visc: V,
-    out: &Slots<'_>,
-) {
-    momentum_sym_body!(inp, model, visc, out)
-}
+simd_entry_points!(
+    "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2",
+    "The CPU has AVX2 and FMA."
+);

@@ -825,3 +825,82 @@ macro_rules! momentum_sym_body {
         });
     }};
 }
+
+/// The four passes' entry points for a lane type whose intrinsics need `$features`
+/// (`$cpu` says what the caller guarantees), for `avx.rs` and `avx512.rs`.
+#[allow(unused_macros)]
+macro_rules! simd_entry_points {
+    ($features:literal, $cpu:literal) => {
+        /// The continuity pass (see [`super::continuity`]).
+        ///
+        /// # Safety
+        #[doc = $cpu]
+        #[target_feature(enable = $features)]
+        pub(crate) unsafe fn continuity<
+            K: GradV,
+            D: DiffV,
+            O: Sink,
+            S: SolidSink,
+            const SPH_SOLID: bool,
+        >(
+            inp: &LaneIn<'_, K>,
+            diff: D,
+            out_fluid: &O,
+            out_solid: &S,
+        ) -> (u64, u64) {
+            continuity_body!(inp, diff, out_fluid, out_solid)
+        }
+
+        /// The momentum pass (see [`super::momentum`]).
+        ///
+        /// # Safety
+        #[doc = $cpu]
+        #[target_feature(enable = $features)]
+        pub(crate) unsafe fn momentum<
+            K: GradV,
+            V: ViscV,
+            O: Sink,
+            const SPH_SOLID: bool,
+            const REPULSE: bool,
+        >(
+            inp: &LaneIn<'_, K>,
+            model: &PairModel,
+            visc: V,
+            out: &O,
+        ) {
+            momentum_body!(inp, model, visc, out)
+        }
+
+        /// The symmetric continuity pass (see [`super::continuity_sym`]).
+        ///
+        /// # Safety
+        #[doc = $cpu]
+        #[target_feature(enable = $features)]
+        pub(crate) unsafe fn continuity_sym<K: GradV, D: DiffV, const SPH_SOLID: bool>(
+            inp: &LaneIn<'_, K>,
+            diff: D,
+            out: &Slots<'_>,
+        ) -> (u64, u64) {
+            continuity_sym_body!(inp, diff, out)
+        }
+
+        /// The symmetric momentum pass (see [`super::momentum_sym`]).
+        ///
+        /// # Safety
+        #[doc = $cpu]
+        #[target_feature(enable = $features)]
+        pub(crate) unsafe fn momentum_sym<
+            K: GradV,
+            V: ViscV,
+            const SPH_SOLID: bool,
+            const REPULSE: bool,
+        >(
+            inp: &LaneIn<'_, K>,
+            model: &PairModel,
+            visc: V,
+            out: &Slots<'_>,
+        ) {
+            momentum_sym_body!(inp, model, visc, out)
+        }
+    };
+}
