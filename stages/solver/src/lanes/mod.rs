@@ -915,7 +915,9 @@ impl Slabs {
 /// What the symmetric passes add into by place for the second particle of each pair (f32):
 /// in the continuity pass one fluid array and one boundary array (Dρ/Dt), in the momentum
 /// pass three fluid arrays (the acceleration), one after the other in one buffer, each
-/// padded by [`L`]. All zero between passes.
+/// padded by [`L`]. All zero between passes: the continuity pass's finish takes the fluid
+/// array, and [`LaneSet::finish_solid`] (run before the momentum pass, whose arrays overlap
+/// it) the boundary one.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Recv {
     buf: Vec<f32>,
