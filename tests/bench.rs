@@ -213,3 +213,71 @@ fn unknown_case_names_the_cases() {
         "{err}"
     );
 }
+
+/// `--speedup` on ~2,000 still-water particles, 3 pairs of 1-step blocks: 3 times a side,
+/// each pair's speed-up is its 1-thread time over its 2-thread time (1e-12), the median is
+/// the middle one, the fastest-block figure is min over min, and the 2-thread pool's
+/// utilisation is a fraction. `--threads 1` is refused with the way out.
+#[test]
+fn speedup_reports_each_pair_and_their_median() {
+    let out = bench(&[
+        "--json",
+        "--speedup",
+        "--case",
+        "still_water",
+        "--particles",
+        "2000",
+        "--threads",
+        "2",
+        "--steps",
+        "1",
+        "--repeat",
+        "3",
+        "--warmup",
+        "1",
+    ]);
+    assert!(
+        out.status.success(),
+        "runup bench --speedup failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).expect("UTF-8");
+    let r: Value = serde_json::from_str(text.trim()).expect("one JSON object");
+    let list = |k: &str| -> Vec<f64> {
+        r[k].as_array()
+            .unwrap_or_else(|| panic!("`{k}` is not a list in {r}"))
+            .iter()
+            .map(|x| x.as_f64().expect("a number"))
+            .collect()
+    };
+    let (t1, t2, s) = (
+        list("one_thread_s_per_step"),
+        list("threads_s_per_step"),
+        list("pair_speedups"),
+    );
+    assert_eq!((t1.len(), t2.len(), s.len()), (3, 3, 3), "{r}");
+    assert_eq!(num(&r, "threads"), 2.0);
+    assert_eq!(num(&r, "pairs"), 3.0);
+    let fluid = num(&r, "particles.fluid");
+    assert!((fluid - 2000.0).abs() <= 200.0, "fluid {fluid}");
+    for k in 0..3 {
+        assert!(t1[k] > 0.0 && t2[k] > 0.0, "{r}");
+        assert!(close(s[k], t1[k] / t2[k], 1e-12), "pair {k}: {r}");
+    }
+    let mut sorted = s.clone();
+    sorted.sort_by(f64::total_cmp);
+    assert!(close(num(&r, "median_speedup"), sorted[1], 1e-12), "{r}");
+    let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(close(
+        num(&r, "best_block_speedup"),
+        min(&t1) / min(&t2),
+        1e-12
+    ));
+    let busy = num(&r, "cpu_utilisation");
+    assert!(busy > 0.0 && busy <= 1.05, "utilisation {busy}");
+
+    let out = bench(&["--speedup", "--case", "still_water", "--threads", "1"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--threads 2"), "{err}");
+}
