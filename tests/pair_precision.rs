@@ -1,4 +1,4 @@
-//! `solver.pair_precision = "f32"`: the pair passes in f32, eight pairs at a time (issue #9).
+//! `solver.pair_precision = "f32"`: the pair passes in f32, sixteen pairs at a time (issue #9).
 //! What the precision costs in accuracy, against the f64 passes and against experiment, and
 //! that the path keeps the determinism promises.
 
@@ -272,7 +272,9 @@ fn f32_resumed_run_equals_the_straight_run() {
 /// give what packing every boundary particle afresh gives. A solver restored from the
 /// previous one's arrays before every step packs everything whole; with the piston moving
 /// across cells (the boundary list sorted again) and dynamic walls whose densities change,
-/// the two runs end bitwise equal, with either pair precision.
+/// the two runs end bitwise equal, with either pair precision: the state, and the slots'
+/// Dρ/Dt (which the f32 path leaves alone where a wall particle's was and stays zero, so a
+/// wall the fluid has left must have had its zero written once).
 #[test]
 fn kept_boundary_packs_equal_packing_afresh_every_step() {
     for precision in ["f32", "f64"] {
@@ -326,6 +328,9 @@ fn kept_boundary_packs_equal_packing_afresh_every_step() {
             afresh.particles().state_hash(),
             "{precision}: kept boundary packs differ from fresh ones"
         );
+        let (a, b) = (straight.slot_rates().drho, afresh.slot_rates().drho);
+        let differ = a.iter().zip(&b).filter(|(x, y)| x.to_bits() != y.to_bits());
+        assert_eq!(differ.count(), 0, "{precision}: the slots' Dρ/Dt differ");
     }
 }
 

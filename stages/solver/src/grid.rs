@@ -693,6 +693,37 @@ pub(crate) mod tests {
         }
     }
 
+    /// The lists of 60,000 slots built in pools of 1, 3 and 8 threads (the zeroing, the
+    /// per-segment prefix sums and the dilation run in parallel): for each kind of
+    /// membership they are the stable sorts by cell, and the near bits are the same words on
+    /// every pool.
+    #[test]
+    fn lists_are_the_same_on_any_pool() {
+        let (min, max) = (Vec3::zeros(), Vec3::new(30.0, 20.0, 6.0));
+        let pts = scattered_in(60_000, max);
+        let tail = |i: usize| i >= 21_000;
+        let every = |i: usize| i % 7 != 3;
+        let all = |_: usize| true;
+        let kinds: [&(dyn Fn(usize) -> bool + Sync); 3] = [&tail, &every, &all];
+        for fluid in kinds {
+            let mut near: Vec<[Vec<u64>; 2]> = Vec::new();
+            for threads in [1, 3, 8] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .expect("pool");
+                let g = pool.install(|| {
+                    let mut g = CellGrid::with_reach(min, max, 1.0, 2);
+                    g.build(&pts, fluid);
+                    g
+                });
+                assert_stable_sorts(&g, &pts, fluid);
+                near.push([g.fluid.near.clone(), g.solid.near.clone()]);
+            }
+            assert!(near.windows(2).all(|w| w[0] == w[1]), "near bits differ");
+        }
+    }
+
     /// More particles than a u16 counts in one segment: the segments shrink (to two cells
     /// here) and the lists stay exact.
     #[test]

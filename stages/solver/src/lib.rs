@@ -880,21 +880,33 @@ impl Solver {
         let half = 0.5 * dt;
         self.drop_halo();
         let (acc, drift) = (&self.acc, &self.drift);
+        let (domain, range) = (self.domain, self.density_bounds());
         let p = &mut self.p;
-        p.vel
+        // The kick and drift, and in the same pass over the fluid whether one is now
+        // excluded (the check of `remove_escaped`: the piston moves no fluid, and ρ is as is).
+        let any_excluded = p
+            .vel
             .par_iter_mut()
             .zip(p.pos.par_iter_mut())
-            .zip(p.kind.par_iter())
+            .zip(p.kind.par_iter().zip(p.rho.par_iter()))
             .enumerate()
-            .for_each(|(i, ((v, x), k))| {
+            .map(|(i, ((v, x), (k, &rho)))| {
                 if k.is_fluid() {
                     *v += acc[i] * half;
                     *x += (*v + drift_at(drift, i)) * dt;
+                    Self::excluded(&domain, range, x, v, rho)
+                } else {
+                    false
                 }
-            });
+            })
+            .reduce(|| false, |a, b| a || b);
         self.state.time = if capped { t_end } else { self.state.time + dt };
         self.move_piston(self.state.time);
-        let lost = self.remove_escaped();
+        let lost = if any_excluded {
+            self.remove_marked()
+        } else {
+            0
+        };
         self.redistribute();
         let (pp, vp) = self.evaluate(dt, half);
         let acc = &self.acc;
@@ -1019,24 +1031,45 @@ impl Solver {
         }
     }
 
+    /// Whether a fluid particle at `x` with velocity `v` and density `rho` is excluded:
+    /// outside `domain`, non-finite velocity, or density outside `range` \[kg/m³\].
+    #[inline(always)]
+    fn excluded(domain: &Domain, range: [f64; 2], x: &Vec3, v: &Vec3, rho: f64) -> bool {
+        !(domain.contains(x)
+            && v.iter().all(|c| c.is_finite())
+            && rho >= range[0]
+            && rho <= range[1])
+    }
+
+    /// The density range of `solver.density_range` in kg/m³.
+    fn density_bounds(&self) -> [f64; 2] {
+        self.cfg.density_range.map(|f| f * self.eos.rho0)
+    }
+
     /// Removes fluid particles outside the domain, with non-finite state or with a density
     /// outside `solver.density_range` (DualSPHysics' excluded particles).
     fn remove_escaped(&mut self) -> u64 {
-        let domain = self.domain;
-        let p = &self.p;
-        let [lo, hi] = self.cfg.density_range.map(|f| f * self.eos.rho0);
-        let escaped = |i: usize| {
-            p.kind[i].is_fluid()
-                && !(domain.contains(&p.pos[i])
-                    && p.vel[i].iter().all(|c| c.is_finite())
-                    && p.rho[i] >= lo
-                    && p.rho[i] <= hi)
-        };
+        let (domain, range, p) = (self.domain, self.density_bounds(), &self.p);
         // Checked in parallel without allocating; the mask is built only when a particle left.
-        if !(0..p.len()).into_par_iter().any(escaped) {
-            return 0;
+        let any = (0..p.len()).into_par_iter().any(|i| {
+            p.kind[i].is_fluid() && Self::excluded(&domain, range, &p.pos[i], &p.vel[i], p.rho[i])
+        });
+        if any {
+            self.remove_marked()
+        } else {
+            0
         }
-        let keep: Vec<bool> = (0..p.len()).map(|i| !escaped(i)).collect();
+    }
+
+    /// Removes the fluid particles [`Solver::excluded`] marks (after a check found one).
+    fn remove_marked(&mut self) -> u64 {
+        let (domain, range, p) = (self.domain, self.density_bounds(), &self.p);
+        let keep: Vec<bool> = (0..p.len())
+            .map(|i| {
+                !(p.kind[i].is_fluid()
+                    && Self::excluded(&domain, range, &p.pos[i], &p.vel[i], p.rho[i]))
+            })
+            .collect();
         let removed = keep.iter().filter(|&&k| !k).count() as u64;
         self.retain_slots(&keep);
         removed
@@ -1502,7 +1535,6 @@ impl Solver {
                     &grid.solid.order,
                     self.recv.solid_mut(),
                     (&mut self.drho, &mut p.rho, &mut p.pressure),
-                    &p.vel,
                     dt,
                     pressure,
                     rho0,

@@ -84,13 +84,17 @@ pub(crate) struct LaneSet {
     /// packed whole by [`LaneSet::pack_boundary`], and the lane slots of the moving (piston)
     /// particles then.
     whole: Option<(u64, Vec<u32>)>,
+    /// By place, whether the slot's Dρ/Dt may be non-zero ([`LaneSet::finish_solid`] wrote
+    /// a non-zero one last time); empty after a whole pack (every place then counts as
+    /// live), since the places then map to other slots.
+    live: Vec<bool>,
 }
 
 impl HeapBytes for LaneSet {
     fn heap_bytes(&self) -> usize {
         let f32s: usize = self.lanes().iter().map(|v| v.heap_bytes()).sum();
         let moving = self.whole.as_ref().map_or(0, |(_, m)| m.heap_bytes());
-        self.cell.heap_bytes() + f32s + moving
+        self.cell.heap_bytes() + f32s + moving + self.live.heap_bytes()
     }
 }
 
@@ -224,14 +228,16 @@ impl LaneSet {
     /// left zero) into the slots' `drho`, and where it is not zero and `dt` is not, their new
     /// densities (ρ + dt·Dρ/Dt, at least ρ0, with the pressure from `pressure`) into these
     /// lanes and the slots' `rho` and `pres` at once: one pass over the places for what
-    /// the momentum pass reads and what the step keeps.
-    #[allow(clippy::too_many_arguments)]
+    /// the momentum pass reads and what the step keeps. A place whose Dρ/Dt is zero now and
+    /// was zero when last written (most walls have no fluid near) leaves its slot alone, so
+    /// the slots, which are not in cell order, are reached only near the fluid. The velocity
+    /// lanes are left as packed: a boundary particle's velocity changes only by the piston's
+    /// motion, which [`LaneSet::pack_boundary`] packs again before each evaluation.
     pub fn finish_solid(
         &mut self,
         order: &[u32],
         recv: &mut [f32],
         (drho, rho, pres): (&mut [f64], &mut [f64], &mut [f64]),
-        vel: &[Vec3],
         dt: f64,
         pressure: impl Fn(f64) -> f64 + Sync,
         rho0: f64,
@@ -240,13 +246,22 @@ impl LaneSet {
             order.len() == self.n && recv.len() == self.n,
             "boundary lanes out of step"
         );
+        let mut live = std::mem::take(&mut self.live);
+        if live.len() != self.n {
+            live.clear();
+            live.resize(self.n, true);
+        }
         let (drho, rho, pres) = (Scatter::new(drho), Scatter::new(rho), Scatter::new(pres));
         self.state_mut()
-            .zip(recv.par_iter_mut())
+            .zip(recv.par_iter_mut().zip(live.par_iter_mut()))
             .enumerate()
-            .for_each(|(s, (st, v))| {
-                let i = order[s] as usize;
+            .for_each(|(s, (st, (v, live)))| {
                 let d = f64::from(std::mem::take(v));
+                if d == 0.0 && !*live {
+                    return;
+                }
+                *live = d != 0.0;
+                let i = order[s] as usize;
                 // SAFETY: the order lists each slot once.
                 unsafe {
                     *drho.at(i) = d;
@@ -254,10 +269,11 @@ impl LaneSet {
                         let r = (*rho.at(i) + dt * d).max(rho0);
                         let p = pressure(r);
                         (*rho.at(i), *pres.at(i)) = (r, p);
-                        write_state(st, &vel[i], r, p / (r * r), rho0);
+                        write_density(st, r, p / (r * r), rho0);
                     }
                 }
             });
+        self.live = live;
     }
 
     /// Fills the positions (cell x and offsets), the masses and (with `cells`; else none
@@ -275,6 +291,8 @@ impl LaneSet {
             "too many particles for 32-bit lane slots"
         );
         self.n = n;
+        // The places now map to other slots.
+        self.live.clear();
         for v in [
             &mut self.cx,
             &mut self.ox,
@@ -416,6 +434,12 @@ struct StateMut<'a> {
 #[inline(always)]
 fn write_state(st: StateMut<'_>, vel: &Vec3, rho: f64, p_over_rho2: f64, rho0: f64) {
     (*st.vx, *st.vy, *st.vz) = (vel.x as f32, vel.y as f32, vel.z as f32);
+    write_density(st, rho, p_over_rho2, rho0);
+}
+
+/// The density part of [`write_state`] (the velocity lanes left as they are).
+#[inline(always)]
+fn write_density(st: StateMut<'_>, rho: f64, p_over_rho2: f64, rho0: f64) {
     *st.dr = (rho - rho0) as f32;
     *st.pr = p_over_rho2 as f32;
     *st.inv_rho = (1.0 / rho) as f32;
