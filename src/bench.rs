@@ -552,6 +552,27 @@ fn sets_for(case: &Case, target: Option<usize>) -> Result<Vec<String>> {
     Ok(scaled_sets(case, &cfg, best.0))
 }
 
+/// Generates a case's scene with `sets` applied: its solver section, its particles (the DEM
+/// is dropped) and their counts.
+fn generate(
+    case: &Case,
+    sets: &[String],
+) -> Result<(
+    runup_solver::SolverConfig,
+    runup_particles::Generated,
+    Counts,
+)> {
+    let prepared = scene::prepare(&source(case), sets)?;
+    let g = &prepared.generated;
+    let counts = Counts {
+        fluid: g.particles.count(Kind::Fluid),
+        boundary: g.particles.count(Kind::Boundary),
+        piston: g.particles.count(Kind::Piston),
+        total: g.particles.len(),
+    };
+    Ok((prepared.scene.solver, prepared.generated, counts))
+}
+
 /// What one block of measured steps counted.
 struct Block {
     wall: f64,
@@ -618,18 +639,8 @@ pub fn run_case(
     let sets = sets_for(case, particles)?;
     let peak_rss_reset = reset_peak_rss();
     let baseline = rss_now();
-    let prepared = scene::prepare(&source(case), &sets)?;
-    let cfg = prepared.scene.solver.clone();
-    let g = &prepared.generated;
-    let counts = Counts {
-        fluid: g.particles.count(Kind::Fluid),
-        boundary: g.particles.count(Kind::Boundary),
-        piston: g.particles.count(Kind::Piston),
-        total: g.particles.len(),
-    };
-    let dp = g.fluid_spacing;
-    let generated = prepared.generated;
-    drop(prepared.dem);
+    let (cfg, generated, counts) = generate(case, &sets)?;
+    let dp = generated.fluid_spacing;
     pool.install(|| {
         let mut solver = Solver::new(&cfg, generated);
         crate::trim_freed_memory();
@@ -787,18 +798,7 @@ pub fn run_speedup(
         );
     }
     let (one, _) = crate::pipeline::thread_pool(1, "runup-bench-1")?;
-    let sets = sets_for(case, particles)?;
-    let prepared = scene::prepare(&source(case), &sets)?;
-    let cfg = prepared.scene.solver.clone();
-    let g = &prepared.generated;
-    let counts = Counts {
-        fluid: g.particles.count(Kind::Fluid),
-        boundary: g.particles.count(Kind::Boundary),
-        piston: g.particles.count(Kind::Piston),
-        total: g.particles.len(),
-    };
-    let generated = prepared.generated;
-    drop(prepared.dem);
+    let (cfg, generated, counts) = generate(case, &sets_for(case, particles)?)?;
     let mut solver = pool.install(|| Solver::new(&cfg, generated));
     crate::trim_freed_memory();
     for p in [&one, &pool] {
