@@ -5,7 +5,8 @@ use crate::helpers;
 use runup_solver::Solver;
 use runup_state::Vec3;
 
-/// A 2D tank 1 m long with 0.2 m of water (dp = 0.02 m, 500 particles) whose domain ends
+/// With each boundary model, in f64 and in f32 pairs (whose leapfrog checks for exclusion in
+/// its kick-drift pass): a 2D tank 1 m long with 0.2 m of water (dp = 0.02 m, 500 particles) whose domain ends
 /// 0.1 m above the 0.5 m walls (`particles.headroom`); the water over 0.4 < x < 0.6 is
 /// launched upward at 5 m/s (it could climb 1.27 m), and one particle starts at 1.5 ρ0,
 /// beyond `solver.density_range`. Bounds:
@@ -20,11 +21,13 @@ use runup_state::Vec3;
 #[test]
 fn escaping_particles_are_removed_and_counted() {
     for model in helpers::BOUNDARY_MODELS {
-        run(model);
+        for precision in ["f64", "f32"] {
+            run(model, precision);
+        }
     }
 }
 
-fn run(model: &str) {
+fn run(model: &str, precision: &str) {
     let (lx, depth, dp) = (1.0, 0.2, 0.02);
     let mut p = helpers::tank(
         2,
@@ -32,7 +35,8 @@ fn run(model: &str) {
         [[0.0, 0.0, 0.0], [lx, 0.1, depth]],
         dp,
         &format!(
-            "[solver]\ncharacteristic_velocity = 5.0\n[solver.viscosity]\nalpha = 0.02\n\
+            "[solver]\ncharacteristic_velocity = 5.0\npair_precision = \"{precision}\"\n\
+             [solver.viscosity]\nalpha = 0.02\n\
              [solver.boundary]\nmodel = \"{model}\"\n"
         ),
     );
@@ -55,7 +59,7 @@ fn run(model: &str) {
     assert_eq!(
         s.state().lost,
         1,
-        "{model}: the particle at 1.5 ρ0 was not excluded"
+        "{model} {precision}: the particle at 1.5 ρ0 was not excluded"
     );
     let t_end = 0.6;
     let mut stepwise = 1;
@@ -78,7 +82,7 @@ fn run(model: &str) {
             helpers::fluid(q)
                 .iter()
                 .all(|&i| domain.contains(&q.pos[i])),
-            "{model}: a fluid particle outside the domain at t = {}",
+            "{model} {precision}: a fluid particle outside the domain at t = {}",
             info.time
         );
     }
@@ -91,29 +95,36 @@ fn run(model: &str) {
         .map(|&(_, e)| e - after[0].1)
         .fold(f64::MIN, f64::max);
     println!(
-        "escape {model}: {jet} launched, {lost} lost (1 by density), last at t = {last_loss:.3} s; \
+        "escape {model} {precision}: {jet} launched, {lost} lost (1 by density), last at t = {last_loss:.3} s; \
          {left} left; deepest beyond a face {depth_out:.3} dp; after the last loss max ΔE = \
          {:+.2e} M g d",
         rise / (mass * 9.81 * depth)
     );
-    assert!(s.state().time >= t_end, "{model}: the run stopped early");
-    assert!(!helpers::any_nan(q), "{model}: NaN");
-    assert_eq!(left + lost, n0, "{model}: particles unaccounted for");
+    assert!(
+        s.state().time >= t_end,
+        "{model} {precision}: the run stopped early"
+    );
+    assert!(!helpers::any_nan(q), "{model} {precision}: NaN");
+    assert_eq!(
+        left + lost,
+        n0,
+        "{model} {precision}: particles unaccounted for"
+    );
     assert_eq!(
         stepwise, lost,
-        "{model}: the step-by-step losses do not add up"
+        "{model} {precision}: the step-by-step losses do not add up"
     );
     assert!(
         2 * (lost - 1) >= jet,
-        "{model}: only {} of {jet} launched left",
+        "{model} {precision}: only {} of {jet} launched left",
         lost - 1
     );
     assert!(
         depth_out < 0.5,
-        "{model}: a particle {depth_out} dp beyond a face"
+        "{model} {precision}: a particle {depth_out} dp beyond a face"
     );
     assert!(
         rise < 0.01 * mass * 9.81 * depth,
-        "{model}: energy rose {rise} J/m"
+        "{model} {precision}: energy rose {rise} J/m"
     );
 }

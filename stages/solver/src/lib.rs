@@ -1041,6 +1041,12 @@ impl Solver {
             && rho <= range[1])
     }
 
+    /// Whether slot `i` of `p` holds an excluded fluid particle ([`Solver::excluded`]; `range`
+    /// from [`Solver::density_bounds`]).
+    fn slot_excluded(p: &Particles, domain: &Domain, range: [f64; 2], i: usize) -> bool {
+        p.kind[i].is_fluid() && Self::excluded(domain, range, &p.pos[i], &p.vel[i], p.rho[i])
+    }
+
     /// The density range of `solver.density_range` in kg/m³.
     fn density_bounds(&self) -> [f64; 2] {
         self.cfg.density_range.map(|f| f * self.eos.rho0)
@@ -1049,11 +1055,11 @@ impl Solver {
     /// Removes fluid particles outside the domain, with non-finite state or with a density
     /// outside `solver.density_range` (DualSPHysics' excluded particles).
     fn remove_escaped(&mut self) -> u64 {
-        let (domain, range, p) = (self.domain, self.density_bounds(), &self.p);
+        let (p, domain, range) = (&self.p, &self.domain, self.density_bounds());
         // Checked in parallel without allocating; the mask is built only when a particle left.
-        let any = (0..p.len()).into_par_iter().any(|i| {
-            p.kind[i].is_fluid() && Self::excluded(&domain, range, &p.pos[i], &p.vel[i], p.rho[i])
-        });
+        let any = (0..p.len())
+            .into_par_iter()
+            .any(|i| Self::slot_excluded(p, domain, range, i));
         if any {
             self.remove_marked()
         } else {
@@ -1063,12 +1069,9 @@ impl Solver {
 
     /// Removes the fluid particles [`Solver::excluded`] marks (after a check found one).
     fn remove_marked(&mut self) -> u64 {
-        let (domain, range, p) = (self.domain, self.density_bounds(), &self.p);
+        let (p, domain, range) = (&self.p, &self.domain, self.density_bounds());
         let keep: Vec<bool> = (0..p.len())
-            .map(|i| {
-                !(p.kind[i].is_fluid()
-                    && Self::excluded(&domain, range, &p.pos[i], &p.vel[i], p.rho[i]))
-            })
+            .map(|i| !Self::slot_excluded(p, domain, range, i))
             .collect();
         let removed = keep.iter().filter(|&&k| !k).count() as u64;
         self.retain_slots(&keep);
