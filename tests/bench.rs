@@ -12,6 +12,16 @@ fn bench(args: &[&str]) -> std::process::Output {
         .expect("runup runs")
 }
 
+/// The standard output of a run that must have succeeded (`what` names it in the failure).
+fn stdout_of(out: std::process::Output, what: &str) -> String {
+    assert!(
+        out.status.success(),
+        "{what} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("UTF-8")
+}
+
 fn num(v: &Value, key: &str) -> f64 {
     let mut x = v;
     for k in key.split('.') {
@@ -52,12 +62,7 @@ fn bench_json_is_self_consistent() {
         "--repeat",
         "2",
     ]);
-    assert!(
-        out.status.success(),
-        "runup bench failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).expect("UTF-8");
+    let text = stdout_of(out, "runup bench");
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 1, "one run, one JSON line: {text}");
     let r: Value = serde_json::from_str(lines[0]).expect("valid JSON");
@@ -183,12 +188,7 @@ fn scaling_reports_one_run_per_size() {
         "--threads",
         "1",
     ]);
-    assert!(
-        out.status.success(),
-        "runup bench --scaling failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).expect("UTF-8");
+    let text = stdout_of(out, "runup bench --scaling");
     let runs: Vec<Value> = text
         .lines()
         .map(|l| serde_json::from_str(l).expect("valid JSON line"))
@@ -236,12 +236,7 @@ fn speedup_reports_each_pair_and_their_median() {
         "--warmup",
         "1",
     ]);
-    assert!(
-        out.status.success(),
-        "runup bench --speedup failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).expect("UTF-8");
+    let text = stdout_of(out, "runup bench --speedup");
     let r: Value = serde_json::from_str(text.trim()).expect("one JSON object");
     let list = |k: &str| -> Vec<f64> {
         r[k].as_array()
