@@ -169,6 +169,21 @@ fn check(p: &Prepared, with_solver: bool) {
         g.particles.count(Kind::Piston),
         n
     );
+    let parts: Vec<String> = g
+        .report
+        .parts
+        .iter()
+        .map(|(name, n)| format!("{name} {n}"))
+        .chain(
+            g.report
+                .solids
+                .iter()
+                .map(|s| format!("solid {} {} ({} faces)", s.name, s.particles, s.faces.len())),
+        )
+        .collect();
+    if !parts.is_empty() {
+        println!("boundary particles by part: {}", parts.join(", "));
+    }
     println!(
         "spacing: fluid {} m, boundary {} m; h = {:.4} m; r0 = {:.4} m",
         g.fluid_spacing, g.boundary_spacing, d.h, d.r0

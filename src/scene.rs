@@ -191,6 +191,25 @@ pub const BUILTIN_PREFIX: &str = "builtin:";
 /// (`base` None) a relative DEM path names a built-in DEM and a series resolves from the
 /// current folder.
 fn anchor_paths(table: &mut toml::Table, base: Option<&Path>) {
+    // Mesh solids' files resolve from the scene's folder (the current one for the built-in).
+    if let Some(solids) = table
+        .get_mut("particles")
+        .and_then(|p| p.as_table_mut())
+        .and_then(|p| p.get_mut("solids"))
+        .and_then(|s| s.as_array_mut())
+    {
+        for s in solids.iter_mut().filter_map(|s| s.as_table_mut()) {
+            if let Some(toml::Value::String(f)) = s.get_mut("file") {
+                if !Path::new(f.as_str()).is_absolute() {
+                    let joined = base.unwrap_or(Path::new(".")).join(f.as_str());
+                    let abs = std::fs::canonicalize(&joined)
+                        .or_else(|_| std::path::absolute(&joined))
+                        .unwrap_or(joined);
+                    *f = abs.display().to_string();
+                }
+            }
+        }
+    }
     for (section, key) in [("dem", "path"), ("wavemaker", "series")] {
         let Some(path) = table
             .get_mut(section)
@@ -320,6 +339,7 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
     let (limits, mut warnings) =
         runup_solver::limits::check_limits(&scene.solver, &generated, scene.run.end_time)
             .map_err(|e| anyhow!("{name}: {e}"))?;
+    warnings.extend(generated.report.warnings.iter().cloned());
     if scene.particles.setup == runup_particles::Setup::Coast
         && scene.solver.boundary.model == runup_solver::BoundaryModel::Repulsive
     {

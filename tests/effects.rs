@@ -164,6 +164,7 @@ fn viscosity_models_decay_a_shear_wave_at_their_rate() {
             rho0: 1000.0,
             water_depth: lz,
             wavemaker: None,
+            report: Default::default(),
             dimensions: 2,
         };
         let mut s = Solver::new(&cfg, gen);
@@ -337,6 +338,7 @@ fn xsph_smooths_transport_and_conserves_momentum() {
             rho0: 1000.0,
             water_depth: 0.6,
             wavemaker: None,
+            report: Default::default(),
             dimensions: 2,
         }
     };

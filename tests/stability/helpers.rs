@@ -59,6 +59,7 @@ pub fn free(p: Particles, dp: f64, min: Vec3, max: Vec3, depth: f64, dim: u8) ->
         rho0: 1000.0,
         water_depth: depth,
         wavemaker: None,
+        report: Default::default(),
         dimensions: dim,
     }
 }

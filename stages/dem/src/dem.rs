@@ -181,12 +181,16 @@ impl Dem {
 
 /// Index pair and weight for fractional node coordinate `f` along an axis of `n` nodes:
 /// `(i0, i1, t)` with `i1 = i0 + 1` inside the axis (the last node pairs with itself).
+/// A coordinate within a few ulps outside the first or last node (`x0 + i·cell` rounding) is
+/// taken as on it, so sampling a DEM's edge never drops its last row or column.
 pub(crate) fn bracket(f: f64, n: usize) -> Option<(usize, usize, f64)> {
     let last = n.checked_sub(1)?;
+    let slack = 16.0 * f64::EPSILON * (last as f64).max(1.0);
     // Written so that NaN fails the test.
-    if !(f >= 0.0 && f <= last as f64) {
+    if !(f >= -slack && f <= last as f64 + slack) {
         return None;
     }
+    let f = f.clamp(0.0, last as f64);
     let i0 = (f.floor() as usize).min(last);
     Some((i0, (i0 + 1).min(last), f - i0 as f64))
 }
@@ -237,6 +241,26 @@ mod tests {
         assert!(dem.height_at(2.0, 2.0).is_none()); // in the cell it corners
         assert!(dem.height_at(xmax, ymax).is_none()); // on it
         assert!(dem.height_at(1.0, 2.4).is_some()); // in the next cell west
+    }
+
+    /// Issue #27's case: 7 rows at 0.05 m from 0 put the last node at 6·0.05 = 0.3, but
+    /// 0.3 / 0.05 = 5.999999999999999 and 0.30000000000000004 / 0.05 = 6.000000000000001: the
+    /// edge node within rounding is the node.
+    #[test]
+    fn edge_nodes_within_rounding_are_on_the_grid() {
+        let dem = Dem::from_fn(7, 7, 0.05, |x, y| x + y);
+        let (x0, x1, y0, y1) = dem.extent();
+        let step = (y1 - y0) / 6.0;
+        let y = y0 + 6.0 * step;
+        assert!(dem.height_at(x0, y).is_some(), "y = {y}, y1 = {y1}");
+        for k in 0..=6 {
+            let x = x0 + k as f64 * (x1 - x0) / 6.0;
+            assert!(
+                dem.height_at(x, y1 + 2.0 * f64::EPSILON).is_some(),
+                "x = {x}"
+            );
+        }
+        assert!(dem.height_at(x1 + 1e-9, y0).is_none());
     }
 
     #[test]

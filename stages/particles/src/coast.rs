@@ -68,6 +68,10 @@ pub(crate) fn generate(
         }
     }
 
+    let mut report = crate::Report {
+        parts: vec![("seabed and terrain".into(), p.len())],
+        ..crate::Report::default()
+    };
     // Walls on the four sides, from the terrain up to sea level + walls.height.
     if cfg.walls.enabled {
         let top = sea + cfg.walls.height;
@@ -87,6 +91,18 @@ pub(crate) fn generate(
         for j in 1..ys.len() - 1 {
             wall(0, j);
             wall(nx - 1, j);
+        }
+    }
+
+    if cfg.walls.enabled {
+        let n = p.len() - report.parts[0].1;
+        report.parts.push(("walls".into(), n));
+        if n == 0 {
+            report.warnings.push(
+                "particles.walls: no wall particle was made (the DEM's edges are NODATA or above \
+                 sea level + walls.height); water reaching an edge leaves the domain"
+                    .into(),
+            );
         }
     }
 
@@ -196,6 +212,7 @@ pub(crate) fn generate(
                 line,
                 motion: m.clone(),
             }),
+        report,
     })
 }
 

@@ -1,6 +1,6 @@
 //! The `[particles]` and `[wavemaker]` scene sections.
 
-use crate::MotionKind;
+use crate::{MotionKind, SolidConfig};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -45,6 +45,9 @@ pub struct ParticlesConfig {
     /// layer at y = 0, masses per metre of width, a 2D kernel): a 2D flume costs 2D.
     #[serde(default = "default_dimensions")]
     pub dimensions: u8,
+    /// Fixed solids in a tank (`[[particles.solids]]`): boxes, cylinders, cones, STL meshes.
+    #[serde(default)]
+    pub solids: Vec<SolidConfig>,
 }
 
 fn default_dimensions() -> u8 {
@@ -71,8 +74,14 @@ pub enum Setup {
 pub struct TankConfig {
     /// Tank size [Lx, Ly, Lz] \[m\].
     pub size: [f64; 3],
-    /// Blocks of water; each is at hydrostatic density below its own top.
+    /// Blocks of water; each is at hydrostatic density below its own top. Water is placed only
+    /// above the floor and outside the solids.
     pub fluid: Vec<FluidBox>,
+    /// The floor's profile: points `[x, z]` \[m\], x increasing, the bed piecewise linear
+    /// between them and level beyond the first and last (e.g. flat, then a 1:20 beach:
+    /// `[[0, 0], [10, 0], [30, 1]]`). Default: flat at z = 0.
+    #[serde(default)]
+    pub floor: Vec<[f64; 2]>,
 }
 
 /// An axis-aligned block of water.
@@ -282,10 +291,29 @@ impl ParticlesConfig {
         if self.setup == Setup::Tank && self.tank.is_none() {
             return Err("particles.setup = \"tank\" needs a [particles.tank] section".into());
         }
+        if self.setup == Setup::Coast && !self.solids.is_empty() {
+            return Err(
+                "particles.solids: solids stand in tanks only; on a coast, raise them in \
+                        the DEM"
+                    .into(),
+            );
+        }
+        let mut names = std::collections::HashSet::new();
+        for (i, s) in self.solids.iter().enumerate() {
+            s.validate(&format!("particles.solids[{i}]"))?;
+            if !names.insert(s.name(i)) {
+                return Err(format!(
+                    "particles.solids[{i}].name = {:?}: another solid has this name; names \
+                     must be unique",
+                    s.name(i)
+                ));
+            }
+        }
         if let Some(t) = &self.tank {
             for (c, &s) in t.size.iter().enumerate() {
                 positive(&format!("particles.tank.size[{c}]"), s)?;
             }
+            crate::solids::validate_floor(&t.floor, t.size)?;
             if t.fluid.is_empty() {
                 return Err("particles.tank.fluid: give at least one fluid box".into());
             }

@@ -92,11 +92,12 @@ pub(crate) fn centred(min: f64, max: f64, dp: f64) -> impl Iterator<Item = f64> 
     (0..n).map(move |i| min + (i as f64 + 0.5) * dp)
 }
 
-/// Node coordinates from `min` to `max` inclusive at a spacing no larger than `ds`.
+/// Node coordinates from `min` to `max` inclusive at a spacing no larger than `ds`; the last
+/// node is `max` exactly (not `min + n·step`, which can land an ulp beyond it).
 pub(crate) fn nodes(min: f64, max: f64, ds: f64) -> impl Iterator<Item = f64> {
     let n = ((max - min) / ds - 1e-9).ceil().max(1.0) as usize;
     let step = (max - min) / n as f64;
-    (0..=n).map(move |i| min + i as f64 * step)
+    (0..=n).map(move |i| if i == n { max } else { min + i as f64 * step })
 }
 
 #[cfg(test)]
@@ -127,5 +128,8 @@ mod tests {
         let n: Vec<f64> = nodes(0.0, 1.0, 0.3).collect();
         assert_eq!(n.len(), 5);
         assert_eq!(*n.last().unwrap(), 1.0);
+        // The case of issue #27: 0 + 6·(0.3/6) is 0.30000000000000004 > 0.3.
+        let n: Vec<f64> = nodes(0.0, 0.3, 0.05).collect();
+        assert_eq!((n.len(), *n.last().unwrap()), (7, 0.3));
     }
 }

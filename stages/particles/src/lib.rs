@@ -5,9 +5,12 @@
 
 mod coast;
 mod config;
+mod fill;
 mod lattice;
+mod mesh;
 mod ocean;
 mod placement;
+mod solids;
 mod tank;
 mod wavemaker;
 
@@ -16,7 +19,9 @@ pub use config::{
     WavemakerConfig,
 };
 pub use lattice::Clearance;
+pub use mesh::Mesh;
 pub use placement::{mean_shoreline, PistonLine};
+pub use solids::{validate_floor, Axis, Floor, Shape, ShapeKind, SolidConfig};
 pub use wavemaker::{
     Flap, Law, Motion, MotionKind, Paddle, Pose, Series, Solitary, WavemakerError,
 };
@@ -74,6 +79,44 @@ pub struct Generated {
     pub dimensions: u8,
     /// The wave-maker, if the scene has one.
     pub wavemaker: Option<Wavemaker>,
+    /// What the generation made of the scene: counts per part, warnings, the solids' faces.
+    pub report: Report,
+}
+
+/// A face of a solid's surface as the fluid sees it: the side of one lattice cell of the
+/// solid that looks onto open space.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Face {
+    /// Centre of the face \[m\].
+    pub pos: Vec3,
+    /// Outward unit normal (along a coordinate axis).
+    pub normal: Vec3,
+    /// Area \[m²\] (in 2D, length \[m\]: per metre of width).
+    pub area: f64,
+}
+
+/// One solid of a tank as generated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolidReport {
+    /// Its name (`particles.solids[i].name`).
+    pub name: String,
+    /// Boundary particles made for it.
+    pub particles: usize,
+    /// Its surface faces looking onto open space (for pressure loads).
+    pub faces: Vec<Face>,
+}
+
+/// Counts and warnings from particle generation, for `runup check` and the run's log.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Report {
+    /// Boundary particles of each part of the scene: `("walls", n)`, `("floor", n)`,
+    /// `("seabed", n)`, ... in generation order (solids are in `solids`).
+    pub parts: Vec<(String, usize)>,
+    /// The tank's solids, in scene order.
+    pub solids: Vec<SolidReport>,
+    /// What the scene may not expect: a fluid box cut to whole layers, fluid dropped beside a
+    /// wall, a solid partly outside the tank.
+    pub warnings: Vec<String>,
 }
 
 /// Errors from particle generation.
@@ -143,6 +186,7 @@ pub fn paddle(
     let mid = (a + b) * 0.5;
     let (level, depth) = match (cfg.setup, &cfg.tank, dem) {
         (Setup::Tank, Some(t), _) => {
+            let bed = Floor::new(&t.floor).at(mid.x);
             let under = t
                 .fluid
                 .iter()
@@ -154,7 +198,7 @@ pub fn paddle(
             } else {
                 water_depth(cfg, dem)
             };
-            (level, level)
+            (level, level - bed)
         }
         (Setup::Coast, _, Some(d)) => {
             let sea = cfg.sea_level;

@@ -2,7 +2,8 @@
 
 use crate::lattice::{centred, nodes, Clearance};
 use crate::{
-    push_wall, stroke_normal, Domain, GenerateError, Generated, ParticlesConfig, TankConfig,
+    push_wall, stroke_normal, Domain, Floor, GenerateError, Generated, ParticlesConfig, Report,
+    TankConfig,
 };
 use crate::{Motion, Wavemaker, WavemakerConfig};
 use runup_state::{Kind, Particles, Vec3};
@@ -27,7 +28,13 @@ pub(crate) fn generate(
     let layers = (support / bs - 1e-9).ceil().max(1.0) as i64;
     let axis = |len: f64| -> Vec<f64> {
         let n = (len / bs).round().max(1.0) as i64;
-        let step = len / n as f64;
+        // A size that is a multiple of the spacing keeps the spacing itself as the step, so the
+        // nodes are the fluid lattice's to the bit (len / n can be an ulp off).
+        let step = if (len / n as f64 - bs).abs() <= 1e-9 * bs {
+            bs
+        } else {
+            len / n as f64
+        };
         (-layers..n + layers)
             .map(|i| (i as f64 + 0.5) * step)
             .collect()
@@ -53,6 +60,70 @@ pub(crate) fn generate(
             }
         }
     }
+    let mut report = Report {
+        parts: vec![("walls".into(), p.len())],
+        ..Report::default()
+    };
+
+    // The floor's profile and the solids, on the same lattice inside the tank.
+    let floor = Floor::new(&tank.floor);
+    let shapes = cfg
+        .solids
+        .iter()
+        .enumerate()
+        .map(|(i, s)| s.shape(&format!("particles.solids[{i}]")))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(GenerateError::Placement)?;
+    let within = |v: &[f64], len: f64| -> Vec<f64> {
+        v.iter().copied().filter(|&c| c > 0.0 && c < len).collect()
+    };
+    let iys = if two_d { vec![0.0] } else { within(&ys, ly) };
+    let filled = crate::fill::fill(
+        &within(&xs, lx),
+        &iys,
+        &within(&zs, lz),
+        &floor,
+        &shapes,
+        support,
+    );
+    for &q in &filled.pos {
+        push_wall(&mut p, Kind::Boundary, q, cfg);
+    }
+    if !floor.is_flat() {
+        let n = filled.owner.iter().filter(|&&o| o == 0).count();
+        report.parts.push(("floor".into(), n));
+    }
+    for (i, (s, faces)) in cfg.solids.iter().zip(filled.faces).enumerate() {
+        let name = s.name(i);
+        let n = filled.owner.iter().filter(|&&o| o == i + 1).count();
+        if n == 0 {
+            return Err(GenerateError::Placement(format!(
+                "particles.solids[{i}] ({name}) holds no boundary particle: no lattice node at \
+                 spacing {bs} m inside the tank lies in it{}; make it larger than the spacing or \
+                 move it into the tank [0, {lx}] × [0, {ly}] × [0, {lz}]",
+                if two_d {
+                    " (a 2D scene is the plane y = 0: the solid must cross it)"
+                } else {
+                    ""
+                }
+            )));
+        }
+        let (lo, hi) = shapes[i].bounds();
+        let size = [lx, ly, lz];
+        if (0..3).any(|c| (c != 1 || !two_d) && (lo[c] < 0.0 || hi[c] > size[c])) {
+            report.warnings.push(format!(
+                "particles.solids[{i}] ({name}) reaches outside the tank [0, {lx}] × [0, {ly}] \
+                 × [0, {lz}] (its bounds {:?} to {:?}): it is cut at the tank's faces",
+                lo.as_slice(),
+                hi.as_slice()
+            ));
+        }
+        report.solids.push(crate::SolidReport {
+            name,
+            particles: n,
+            faces,
+        });
+    }
     let layers = layers as usize;
 
     let water_top = tank.fluid.iter().map(|b| b.max[2]).fold(0.0, f64::max);
@@ -69,6 +140,14 @@ pub(crate) fn generate(
                      so that it moves along x"
                         .into(),
                 ));
+            }
+            let bed = floor.at(a.x).max(floor.at(b.x));
+            if bed > 0.0 {
+                return Err(GenerateError::Placement(format!(
+                    "the wave-maker stands where the floor profile is raised ({bed} m at x = \
+                     {} to {}); put it on the level floor z = 0 (particles.tank.floor)",
+                    a.x, b.x
+                )));
             }
             let a = if two_d { Vec3::new(a.x, 0.0, 0.0) } else { a };
             let along = if two_d {
@@ -97,20 +176,41 @@ pub(crate) fn generate(
 
     let clearance = Clearance::new(&p.pos, r0);
     let mass = cfg.rho0 * dp.powi(i32::from(cfg.dimensions));
-    for b in &tank.fluid {
+    for (i, b) in tank.fluid.iter().enumerate() {
+        warn_lattice_fit(i, b, dp, two_d, &mut report.warnings);
+        let (mut open, mut dropped) = (0usize, 0usize);
         for z in centred(b.min[2], b.max[2], dp) {
             let rho = hydrostatic(b.max[2] - z);
             for y in fluid_ys(b) {
                 for x in centred(b.min[0], b.max[0], dp) {
                     let q = Vec3::new(x, y, z);
+                    if crate::fill::owner_of(&q, &floor, &shapes).is_some() {
+                        continue;
+                    }
                     let behind = piston
                         .as_ref()
                         .is_some_and(|(a, n, w, l)| crate::shadowed(w, l, a, n, &q));
-                    if !behind && clearance.is_clear(&q) {
+                    if behind {
+                        continue;
+                    }
+                    open += 1;
+                    if clearance.is_clear(&q) {
                         p.push(Kind::Fluid, q, Vec3::zeros(), rho, mass);
+                    } else {
+                        dropped += 1;
                     }
                 }
             }
+        }
+        if dropped as f64 > 0.005 * open as f64 {
+            report.warnings.push(format!(
+                "particles.tank.fluid[{i}]: {dropped} of its {open} lattice nodes ({:.1}%) lie \
+                 closer than r0 = {r0} m to boundary particles and were left out, leaving gaps \
+                 beside walls, floor or solids; the fluid lattice is offset from the boundary's: \
+                 give the box corners on multiples of fluid_spacing and boundary_spacing = \
+                 fluid_spacing, or a tank size that is a multiple of it",
+                100.0 * dropped as f64 / open.max(1) as f64
+            ));
         }
     }
     if p.count(Kind::Fluid) == 0 {
@@ -150,7 +250,30 @@ pub(crate) fn generate(
                 line,
                 motion: m.clone(),
             }),
+        report,
     })
+}
+
+/// Warns when the lattice of fluid box `i` (whole layers of `dp`) falls short of the box by more
+/// than 0.5% along an axis, naming the sizes that fit.
+fn warn_lattice_fit(i: usize, b: &crate::FluidBox, dp: f64, two_d: bool, out: &mut Vec<String>) {
+    for (c, axis) in ["x", "y", "z"].iter().enumerate() {
+        if c == 1 && two_d {
+            continue;
+        }
+        let e = b.max[c] - b.min[c];
+        let n = (e / dp + 1e-9).floor();
+        let held = n * dp;
+        if e - held > 0.005 * e {
+            out.push(format!(
+                "particles.tank.fluid[{i}]: its {axis} extent {e} m holds {n} whole layers of \
+                 fluid_spacing {dp} m = {held:.6} m ({:.1}% less); make it {held:.6} or \
+                 {:.6} m, or pick a spacing that divides it",
+                100.0 * (e - held) / e,
+                held + dp
+            ));
+        }
+    }
 }
 
 #[cfg(test)]
@@ -177,9 +300,11 @@ mod tests {
                     min: [0.0; 3],
                     max: [1.0, 0.4, 0.3],
                 }],
+                floor: vec![],
             }),
             walls: WallsConfig::default(),
             dimensions: 3,
+            solids: vec![],
         };
         // A piston across the middle half of the tank's width at x = 0.5, moving +x.
         let w = WavemakerConfig {

@@ -123,10 +123,12 @@ fn dam_break() -> (SolverConfig, runup_particles::Generated) {
                 min: [0.0, 0.0, 0.0],
                 max: [0.1, 0.1, 0.2],
             }],
+            floor: vec![],
         }),
         walls: WallsConfig::default(),
         dimensions: 3,
         ocean_seed: None,
+        solids: vec![],
     };
     let depth = 0.2;
     let c = sound_speed(&cfg, depth, 0.0);

@@ -70,6 +70,7 @@ fn run(mut cfg: SolverConfig) -> f64 {
         water_depth: 1.0,
         dimensions: 3,
         wavemaker: None,
+        report: Default::default(),
     };
     let mut s = Solver::new(&cfg, gen);
     let eos = Tait::new(1000.0, 7.0, s.derived().sound_speed);

@@ -25,6 +25,7 @@ fn scene(p: Particles, x_max: f64) -> Generated {
         water_depth: 1.0,
         dimensions: 2,
         wavemaker: None,
+        report: Default::default(),
     }
 }
 
