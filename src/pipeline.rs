@@ -30,12 +30,14 @@ use crate::ranks::Lead;
 use crate::scene::Prepared;
 use anyhow::{anyhow, Context, Result};
 use crossbeam_channel::{bounded, select, Receiver, TrySendError};
-use runup_diagnostics::{Diagnostics, Gauges, Inundation, Stage};
+use runup_diagnostics::{Diagnostics, Gauges, Inundation, ProbeQuantity, Probes, Stage};
 use runup_solver::{Comm, IntegratorState, SingleRank, SlotRates, Solver};
-use runup_state::{Checkpoint, DiagnosticsRecord, GaugeSample, InundationMaps, Kind, Snapshot};
+use runup_state::{
+    Checkpoint, DiagnosticsRecord, GaugeSample, InundationMaps, Kind, ProbeSample, Snapshot,
+};
 use runup_writers::{
     CheckpointWriter, DiagnosticsCsv, GaugesCsv, InundationFiles, McapLog, McapOptions, OutputSink,
-    PistonBox, TerrainMesh, VtuSeries, WriteError,
+    PistonBox, ProbeCsv, TerrainMesh, VtuSeries, WriteError,
 };
 use serde::Serialize;
 use std::path::PathBuf;
@@ -220,6 +222,7 @@ enum ToDiagnostics {
 enum FromDiagnostics {
     Record(DiagnosticsRecord),
     Gauges(GaugeSample),
+    Probe(ProbeSample),
     Inundation(Box<InundationMaps>),
 }
 
@@ -363,12 +366,22 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     };
     let initial_potential = diagnostics.initial_potential();
     let intervals = scene.intervals();
-    // Snapshots reach the diagnostics stage often enough for each of its products.
-    let diag_dt = intervals.snapshots();
     let dp = prepared.generated.fluid_spacing;
     let h = prepared.derived.h;
+    let dims = prepared.generated.dimensions;
     let gauges = Gauges::new(&scene.diagnostics.gauges, prepared.dem.as_ref(), h, dp)
-        .map_err(|e| anyhow!("{}: {e}", prepared.name))?;
+        .map_err(|e| anyhow!("{}: {e}", prepared.name))?
+        .with_dimensions(dims);
+    let probes = Probes::new(
+        &scene.diagnostics.probes,
+        intervals.gauges,
+        prepared.dem.as_ref(),
+        h,
+        dp,
+        g,
+        dims,
+    )
+    .map_err(|e| anyhow!("{}: {e}", prepared.name))?;
     let inu_cfg = &scene.diagnostics.inundation;
     // The ground the maps cover: the DEM (land above sea level), or a tank's floor (z = 0,
     // all of it counted as land, cells of dp by default).
@@ -392,10 +405,12 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         )
     });
     let has_gauges = !gauges.is_empty();
-    let mut stage = Stage::new(diagnostics, gauges, inundation, intervals);
+    let mut stage = Stage::new(diagnostics, gauges, inundation, intervals).with_probes(probes);
+    // Snapshots reach the diagnostics stage often enough for each of its products.
+    let diag_dt = stage.snapshot_interval();
     if let Some(c) = &resume {
         let missing = stage
-            .restore(&c.sections)
+            .restore(&c.sections, c.time)
             .map_err(|e| anyhow!("cannot resume: {e}"))?;
         if !missing.is_empty() {
             tracing::warn!(
@@ -444,6 +459,14 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
             None => GaugesCsv::create(path)?,
         }));
     }
+    for p in stage.probes().probes() {
+        let points: Vec<[f64; 3]> = p.points.iter().map(|x| [x.x, x.y, x.z]).collect();
+        let points = (p.quantity == ProbeQuantity::Surface).then_some(&points[..]);
+        sinks.push(Box::new(match &resume {
+            Some(c) => ProbeCsv::resume(&out, &p.name, p.columns(), points, c.time)?,
+            None => ProbeCsv::create(&out, &p.name, p.columns(), points)?,
+        }));
+    }
     sinks.push(Box::new(InundationFiles::new(&out)));
     sinks.append(&mut opts.extra_sinks);
 
@@ -473,7 +496,8 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                             .record
                             .map(FromDiagnostics::Record)
                             .into_iter()
-                            .chain(out.gauges.map(FromDiagnostics::Gauges));
+                            .chain(out.gauges.map(FromDiagnostics::Gauges))
+                            .chain(out.probes.into_iter().map(FromDiagnostics::Probe));
                         for item in items {
                             if rec_tx.send(item).is_err() {
                                 return (busy, None); // the writer failed; its error is reported
@@ -894,6 +918,11 @@ fn writer(
             Item::Diagnostics(FromDiagnostics::Gauges(g)) => {
                 for s in sinks.iter_mut() {
                     s.gauges(&g)?;
+                }
+            }
+            Item::Diagnostics(FromDiagnostics::Probe(p)) => {
+                for s in sinks.iter_mut() {
+                    s.probe(&p)?;
                 }
             }
             Item::Diagnostics(FromDiagnostics::Inundation(m)) => {

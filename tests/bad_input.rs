@@ -171,3 +171,95 @@ fn f32_pairs_with_f64_only_effects_are_refused() {
         );
     }
 }
+
+/// Every `[[diagnostics.probes]]` error names its key `diagnostics.probes[i].FIELD` and what
+/// to do (`runup check` refuses them before anything is generated).
+#[test]
+fn bad_probe_keys_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("terrain.asc"),
+        format!("{HEADER}-50 -50 -50\n-50 -50 -50\n"),
+    )
+    .unwrap();
+    let scene = dir.path().join("scene.toml");
+    let probe = |body: &str| format!("[[diagnostics.probes]]\n{body}\n");
+    let p = "name = \"p\"\nquantity = \"pressure\"\n";
+    let s = "name = \"s\"\nquantity = \"surface\"\nstart = [5.0, 5.0]\nend = [15.0, 5.0]\n";
+    for (extra, want) in [
+        (
+            probe("name = \"a b\"\nquantity = \"pressure\"\npoint = [5.0, 5.0, -10.0]"),
+            vec!["diagnostics.probes[0].name", "letters, digits"],
+        ),
+        (
+            probe("name = \"p\"\nquantity = \"density\"\npoint = [5.0, 5.0, -10.0]"),
+            vec!["density", "pressure", "velocity", "surface"],
+        ),
+        (
+            probe(&format!("{p}pointt = [5.0, 5.0, -10.0]")),
+            vec!["pointt"],
+        ),
+        (probe(p), vec!["diagnostics.probes[0].point", "missing"]),
+        (
+            probe(&format!("{p}point = [5.0, 5.0, -10.0]\ninterval = -1.0")),
+            vec!["diagnostics.probes[0].interval", "positive"],
+        ),
+        (
+            probe(&format!("{p}point = [5.0, 5.0, -10.0]\ncount = 4")),
+            vec!["diagnostics.probes[0].count", "surface"],
+        ),
+        (probe(s), vec!["diagnostics.probes[0].count", "missing"]),
+        (
+            probe(&format!("{s}count = 1")),
+            vec!["diagnostics.probes[0].count = 1", "at least 2"],
+        ),
+        (
+            probe(&format!("{s}count = 3\npoint = [5.0, 5.0, -10.0]")),
+            vec!["diagnostics.probes[0].point", "start", "end"],
+        ),
+        (
+            probe("name = \"s\"\nquantity = \"surface\"\nend = [15.0, 5.0]\ncount = 3"),
+            vec!["diagnostics.probes[0].start", "missing"],
+        ),
+        (
+            format!(
+                "{}{}",
+                probe(&format!("{p}point = [5.0, 5.0, -10.0]")),
+                probe(&format!("{p}point = [6.0, 5.0, -10.0]"))
+            ),
+            vec!["diagnostics.probes[1].name", "another probe", "unique"],
+        ),
+        (
+            format!(
+                "[diagnostics]\ngauges = [ {{ name = \"p\", xy = [5.0, 5.0] }} ]\n{}",
+                probe(&format!("{p}point = [5.0, 5.0, -10.0]"))
+            ),
+            vec!["diagnostics.probes[0].name", "a gauge has this name"],
+        ),
+    ] {
+        std::fs::write(&scene, format!("{COAST}\n{extra}")).unwrap();
+        let (code, err) = runup_check(&scene);
+        assert_ne!(code, 0, "{extra}");
+        for w in want {
+            assert!(err.contains(w) && err.contains("scene.toml"), "{w}: {err}");
+        }
+    }
+    // Map coordinates without a DEM.
+    let tank = "[run]\nend_time = 0.1\n[particles]\nsetup = \"tank\"\nfluid_spacing = 0.05\n\
+                [particles.tank]\nsize = [0.5, 0.2, 0.3]\n\
+                fluid = [ { min = [0.0, 0.0, 0.0], max = [0.5, 0.2, 0.1] } ]\n";
+    std::fs::write(
+        &scene,
+        format!(
+            "{tank}\n{}",
+            probe(&format!("{p}point = [0.1, 0.1, 0.0]\nframe = \"map\""))
+        ),
+    )
+    .unwrap();
+    let (code, err) = runup_check(&scene);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("diagnostics.probes[0].frame") && err.contains("[dem]"),
+        "{err}"
+    );
+}

@@ -13,6 +13,13 @@
 //! interpolant of a half-space of particles crosses its true surface (the top particle layer
 //! plus dp/2).
 //!
+//! **2D scenes** (one particle layer at y = 0, masses and volumes per metre of width, V = dp²)
+//! use the kernels one dimension down: the column is Σ V_j W₁(|x − x_j|) (1D cubic spline),
+//! φ is Σ V_j W₂(|(x, z) − (x_j, z_j)|) (2D cubic spline) and y is ignored. (Reading them
+//! with the 3D kernels, as before, gave φ in 1/m instead of a fraction, ≈ 0.54/dp in the bulk,
+//! so φ = ½ was crossed near the edge of the kernel's support: a still 2D lattice read
+//! 1.1–1.5 dp high at dp = 5–1 cm, and 2D tank runs 0.7–0.9 dp.)
+//!
 //! **Depth-averaged velocity**: the horizontal velocity of the fluid at or below the surface
 //! (plus h), weighted by its volume and the 2D kernel of horizontal distance,
 //! Σ V_j W₂(r_xy) v_j / Σ V_j W₂(r_xy).
@@ -42,6 +49,8 @@ pub struct Gauges {
     gauges: Vec<Gauge>,
     kernel: CubicSpline,
     dp: f64,
+    /// 3, or 2 for a scene in the x–z plane.
+    dims: u8,
 }
 
 impl Gauges {
@@ -90,7 +99,25 @@ impl Gauges {
             gauges,
             kernel: CubicSpline::new(h),
             dp,
+            dims: 3,
         })
+    }
+
+    /// The same gauges reading a scene of `dims` dimensions (3, the default, or 2: one layer
+    /// of particles at y = 0 whose volumes are areas).
+    pub fn with_dimensions(mut self, dims: u8) -> Self {
+        self.dims = dims;
+        self
+    }
+
+    /// Places gauges at given local points `(name, x, y, bed)` (the probes' surface lines).
+    pub(crate) fn at(gauges: Vec<Gauge>, h: f64, dp: f64, dims: u8) -> Self {
+        Self {
+            gauges,
+            kernel: CubicSpline::new(h),
+            dp,
+            dims,
+        }
     }
 
     /// The placed gauges.
@@ -116,6 +143,15 @@ impl Gauges {
         let p = &s.particles;
         let support = self.kernel.support();
         let h = self.kernel.h();
+        let two_d = self.dims == 2;
+        // Kernels relative to the 3D one, W_d = σ_d/σ₃ · W₃ (cubic spline: σ₁ = 2/(3h),
+        // σ₂ = 10/(7π h²), σ₃ = 1/(π h³)): the column's horizontal kernel (2D in a 3D scene,
+        // 1D in a 2D one) and φ's volume kernel (3D, or 2D in the x–z plane).
+        let (to_horizontal, to_volume) = if two_d {
+            (2.0 * std::f64::consts::PI * h * h / 3.0, TO_2D * h)
+        } else {
+            (TO_2D * h, 1.0)
+        };
         // Particles within the kernel support horizontally: (dx, dy, z, volume, vx, vy, fluid).
         let mut near = Vec::new();
         for i in 0..p.len() {
@@ -124,13 +160,15 @@ impl Gauges {
             if !fluid && p.pos[i].z > g.bed + 1e-9 * (1.0 + g.bed.abs()) {
                 continue;
             }
-            let (dx, dy) = (p.pos[i].x - g.x, p.pos[i].y - g.y);
+            let dx = p.pos[i].x - g.x;
+            // 2D: the particles' y (0) is not a distance from the gauge.
+            let dy = if two_d { 0.0 } else { p.pos[i].y - g.y };
             if dx * dx + dy * dy < support * support {
                 let q = (dx, dy, p.pos[i].z, p.mass[i] / p.rho[i]);
                 near.push((q, p.vel[i].x, p.vel[i].y, fluid));
             }
         }
-        let w2 = |dx: f64, dy: f64| TO_2D * h * self.kernel.w((dx * dx + dy * dy).sqrt());
+        let w2 = |dx: f64, dy: f64| to_horizontal * self.kernel.w((dx * dx + dy * dy).sqrt());
         // Wet: the fluid column above the bed is at least dp/2 deep (an isolated spray
         // particle is about 0.27·dp).
         let column: f64 = near
@@ -152,7 +190,7 @@ impl Gauges {
             near.iter()
                 .map(|&((dx, dy, zj, vol), _, _, _)| {
                     let dz = zj - z;
-                    vol * self.kernel.w((dx * dx + dy * dy + dz * dz).sqrt())
+                    vol * to_volume * self.kernel.w((dx * dx + dy * dy + dz * dz).sqrt())
                 })
                 .sum()
         };
@@ -276,6 +314,57 @@ mod tests {
             assert!((r.u - 0.3).abs() < 1e-12 && (r.v + 0.1).abs() < 1e-12);
             assert!(s.readings[1].eta.is_nan(), "far from the water: dry");
             assert_eq!(s.readings[1].depth, 0.0);
+        }
+    }
+
+    /// Still water in the x–z plane (2D: one layer at y = 0, masses ρ dp² per metre of
+    /// width), spacing `dp`, surface at `depth`·dp, a floor of three boundary layers below.
+    fn lattice_2d(dp: f64, depth: usize) -> Snapshot {
+        let mut p = Particles::default();
+        let m = 1000.0 * dp * dp;
+        for i in 0..40 {
+            let x = (i as f64 + 0.5) * dp;
+            for k in 0..depth {
+                let q = Vec3::new(x, 0.0, (k as f64 + 0.5) * dp);
+                p.push(Kind::Fluid, q, Vec3::new(0.3, 0.0, 0.0), 1000.0, m);
+            }
+            for k in 0..3 {
+                let q = Vec3::new(x, 0.0, -(k as f64 + 0.5) * dp);
+                p.push(Kind::Boundary, q, Vec3::zeros(), 1000.0, m);
+            }
+        }
+        let mut s = lattice(0, false);
+        s.particles = p;
+        s
+    }
+
+    /// The 2D bias: gauges in 2D still water read its level within dp/10 at every spacing
+    /// (measured 0.001 dp: the φ = ½ crossing of a lattice lies at its top layer plus dp/2,
+    /// as in 3D). Read with the 3D kernels, as before the fix, the same water reads more than
+    /// dp/2 off (measured 1.51, 1.37, 1.14 dp high at dp = 1, 2, 5 cm: φ then has units of
+    /// 1/m and crosses ½ near the edge of the support), so the test fails without the 2D
+    /// kernels. The gauge's y (0.3 m, the particles are at y = 0) is ignored in 2D.
+    #[test]
+    fn still_water_in_2d_reads_its_level() {
+        for dp in [0.01, 0.02, 0.05] {
+            let h = 1.3 * dp;
+            let cfg = [gauge(20.0 * dp, 0.3), gauge(100.0 * dp, 0.0)];
+            let g2 = Gauges::new(&cfg, None, h, dp).unwrap().with_dimensions(2);
+            // The old reading (3D kernels) at the particles' y = 0.
+            let g3 = Gauges::new(&[gauge(20.0 * dp, 0.0)], None, h, dp).unwrap();
+            for depth in [1usize, 5, 12] {
+                let snap = lattice_2d(dp, depth);
+                let want = depth as f64 * dp;
+                let r = g2.sample(&snap);
+                let err = (r.readings[0].eta - want).abs() / dp;
+                let old = g3.sample(&snap).readings[0].eta;
+                let old_err = (old - want).abs() / dp;
+                println!("dp {dp}, depth {depth} dp: |eta − level| = {err:.4} dp (3D kernels: {old_err:.3} dp)");
+                assert!(err < 0.1, "dp {dp}, depth {depth}: {err} dp off");
+                assert!((r.readings[0].u - 0.3).abs() < 1e-12);
+                assert!(r.readings[1].eta.is_nan(), "far from the water: dry");
+                assert!(old_err > 0.5, "the 3D reading was {old_err} dp off");
+            }
         }
     }
 

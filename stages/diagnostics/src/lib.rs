@@ -4,9 +4,12 @@
 //!   average wave speed sqrt(2·KE/M) (the paper's Fig. 4 and 5), the health of the run, and the
 //!   energy budget (paddle work, viscous dissipation, internal energy and the residual).
 //! - [`Gauges`]: free-surface elevation and depth-averaged velocity at named points.
+//! - [`Probes`]: pressure and velocity at points (SPH interpolation over the fluid,
+//!   [`probes::pressure_at`], [`probes::pressures_at`], [`FluidIndex`]) and free-surface
+//!   elevation along lines.
 //! - [`Inundation`]: maximum flow depth and speed, arrival and wet time on a grid over the DEM,
 //!   runup and inland penetration.
-//! - [`Stage`]: the three on their own schedules, and their checkpoint sections.
+//! - [`Stage`]: each on its own schedule, and their checkpoint sections.
 //! - [`metrics`]: error metrics against references (RMS of a series, L2 of a profile, period,
 //!   celerity, convergence order, Pareto front), used by `runup study`.
 //!
@@ -16,12 +19,18 @@ mod config;
 mod gauges;
 mod inundation;
 pub mod metrics;
+pub mod probes;
 mod stage;
 
-pub use config::{DiagnosticsConfig, Frame, GaugeConfig, InundationConfig};
+pub use config::{
+    DiagnosticsConfig, Frame, GaugeConfig, InundationConfig, ProbeConfig, ProbeQuantity,
+};
 pub use gauges::{Gauge, Gauges};
 pub use inundation::Inundation;
-pub use stage::{Intervals, Outputs, Stage, SECTION_DIAGNOSTICS, SECTION_INUNDATION};
+pub use probes::{FluidIndex, Probe, Probes, DRY_SUPPORT};
+pub use stage::{
+    Intervals, Outputs, Stage, SECTION_DIAGNOSTICS, SECTION_INUNDATION, SECTION_PROBES,
+};
 
 use runup_solver::Tait;
 use runup_state::{DiagnosticsRecord, Kind, Particles, Snapshot};
@@ -29,10 +38,10 @@ use runup_state::{DiagnosticsRecord, Kind, Particles, Snapshot};
 /// Errors of the diagnostics stage (set-up and checkpoint sections).
 #[derive(Debug, thiserror::Error)]
 pub enum DiagnosticsError {
-    /// A gauge cannot be placed.
+    /// A gauge or probe cannot be placed.
     #[error("{key}: {reason}")]
     Gauge {
-        /// The scene key of the gauge.
+        /// The scene key of the gauge or probe.
         key: String,
         /// What is wrong and how to fix it.
         reason: String,

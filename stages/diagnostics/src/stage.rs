@@ -1,13 +1,16 @@
-//! The diagnostics stage as a whole: records, gauges and inundation, each on its own schedule,
-//! fed by the same stream of snapshots; and its state as checkpoint sections.
+//! The diagnostics stage as a whole: records, gauges, probes and inundation, each on its own
+//! schedule, fed by the same stream of snapshots; and its state as checkpoint sections.
 
-use crate::{Diagnostics, DiagnosticsError, Gauges, Inundation};
-use runup_state::{DiagnosticsRecord, GaugeSample, InundationMaps, Snapshot};
+use crate::{Diagnostics, DiagnosticsError, Gauges, Inundation, Probes};
+use runup_state::{DiagnosticsRecord, GaugeSample, InundationMaps, ProbeSample, Snapshot};
 
 /// Name of the checkpoint section holding the schedule and the energy budget's start.
 pub const SECTION_DIAGNOSTICS: &str = "diagnostics";
 /// Name of the checkpoint section holding the inundation accumulators.
 pub const SECTION_INUNDATION: &str = "inundation";
+/// Name of the checkpoint section holding the probes' schedules (`RUNUPPB1`, the count, then
+/// each probe's next instant, f64 little-endian).
+pub const SECTION_PROBES: &str = "probes";
 
 /// Sampling intervals of the stage's products \[s\].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,20 +38,26 @@ pub struct Outputs {
     pub record: Option<DiagnosticsRecord>,
     /// A gauge sample, when one was due (and the scene has gauges).
     pub gauges: Option<GaugeSample>,
+    /// One sample per probe that was due, in scene order.
+    pub probes: Vec<ProbeSample>,
 }
 
 /// Records, gauges and inundation on their schedules. A product is due at the first snapshot
 /// at or after its next instant (instants are multiples of its interval); records are also
-/// written for the last snapshot of a run. Gauges and inundation sample only on schedule, so
-/// a run stopped and resumed samples exactly as one that never stopped.
+/// written for the last snapshot of a run. Gauges, probes (each on its own interval) and
+/// inundation sample only on schedule, so a run stopped and resumed samples exactly as one that
+/// never stopped.
 #[derive(Debug, Clone)]
 pub struct Stage {
     diagnostics: Diagnostics,
     gauges: Gauges,
+    probes: Probes,
     inundation: Option<Inundation>,
     intervals: Intervals,
     /// Next instants of records, gauges, inundation \[s\].
     next: [f64; 3],
+    /// Next instant of each probe \[s\].
+    probe_next: Vec<f64>,
 }
 
 const TOL: f64 = 1e-12;
@@ -64,23 +73,37 @@ impl Stage {
         Self {
             diagnostics,
             gauges,
+            probes: Probes::none(),
             inundation,
             intervals,
             next: [0.0; 3],
+            probe_next: Vec::new(),
         }
+    }
+
+    /// The stage with these probes (their schedules start at t = 0).
+    pub fn with_probes(mut self, probes: Probes) -> Self {
+        self.probe_next = vec![0.0; probes.probes().len()];
+        self.probes = probes;
+        self
+    }
+
+    /// The interval at which snapshots must arrive so that every product, the probes
+    /// included, is on time \[s\].
+    pub fn snapshot_interval(&self) -> f64 {
+        self.intervals.snapshots().min(self.probes.min_interval())
+    }
+
+    /// The placed probes.
+    pub fn probes(&self) -> &Probes {
+        &self.probes
     }
 
     /// Processes one snapshot; `last`: it is the run's final one.
     pub fn process(&mut self, s: &Snapshot, last: bool) -> Outputs {
         let t = s.time;
         let mut out = Outputs::default();
-        let due = |next: &mut f64, dt: f64| {
-            let due = t >= *next - TOL;
-            while *next <= t + TOL {
-                *next += dt;
-            }
-            due
-        };
+        let due = |next: &mut f64, dt: f64| due_at(t, next, dt);
         if due(&mut self.next[0], self.intervals.records) || last {
             out.record = Some(self.diagnostics.record(s));
         }
@@ -91,6 +114,12 @@ impl Stage {
             if let Some(inu) = &mut self.inundation {
                 inu.sample(s);
             }
+        }
+        let which: Vec<usize> = (0..self.probe_next.len())
+            .filter(|&i| due(&mut self.probe_next[i], self.probes.probes()[i].interval))
+            .collect();
+        if !which.is_empty() {
+            out.probes = self.probes.sample(s, &which);
         }
         out
     }
@@ -118,15 +147,26 @@ impl Stage {
         if let Some(inu) = &self.inundation {
             v.push((SECTION_INUNDATION.to_string(), inu.encode()));
         }
+        if !self.probe_next.is_empty() {
+            let mut b = Vec::with_capacity(16 + 8 * self.probe_next.len());
+            b.extend_from_slice(PROBES_MAGIC);
+            b.extend_from_slice(&(self.probe_next.len() as u64).to_le_bytes());
+            for x in &self.probe_next {
+                b.extend_from_slice(&x.to_le_bytes());
+            }
+            v.push((SECTION_PROBES.to_string(), b));
+        }
         v
     }
 
-    /// Restores the state from a checkpoint's sections. Returns the names of the sections this
-    /// stage needs that were missing (their accumulators start afresh); a malformed section is
-    /// an error.
+    /// Restores the state from the sections of a checkpoint taken at `time`. Returns the
+    /// names of the sections this stage needs that were missing (their accumulators start
+    /// afresh; probes missing from an older checkpoint resume their schedules at the first
+    /// instant after `time`); a malformed section is an error.
     pub fn restore(
         &mut self,
         sections: &[(String, Vec<u8>)],
+        time: f64,
     ) -> Result<Vec<&'static str>, DiagnosticsError> {
         let find = |name: &str| sections.iter().find(|(n, _)| n == name).map(|(_, b)| b);
         let mut missing = Vec::new();
@@ -154,8 +194,54 @@ impl Stage {
                 None => missing.push(SECTION_INUNDATION),
             }
         }
+        if !self.probe_next.is_empty() {
+            match find(SECTION_PROBES) {
+                Some(b) => self.probe_next = decode_probes(b, self.probe_next.len())?,
+                None => {
+                    missing.push(SECTION_PROBES);
+                    for (i, next) in self.probe_next.iter_mut().enumerate() {
+                        *next = 0.0;
+                        due_at(time, next, self.probes.probes()[i].interval);
+                    }
+                }
+            }
+        }
         Ok(missing)
     }
+}
+
+const PROBES_MAGIC: &[u8; 8] = b"RUNUPPB1";
+
+/// The probes' next instants from a [`SECTION_PROBES`] section written for `count` probes.
+fn decode_probes(b: &[u8], count: usize) -> Result<Vec<f64>, DiagnosticsError> {
+    let bad = |reason: String| DiagnosticsError::Section {
+        name: SECTION_PROBES.into(),
+        reason,
+    };
+    if b.len() < 16 || &b[..8] != PROBES_MAGIC {
+        return Err(bad(format!("{} bytes of an unknown format", b.len())));
+    }
+    let n = u64::from_le_bytes(b[8..16].try_into().expect("8 bytes"));
+    if n != count as u64 || b.len() != 16 + 8 * count {
+        return Err(bad(format!(
+            "holds {n} probes' schedules in {} bytes; this scene has {count} probes",
+            b.len()
+        )));
+    }
+    Ok(b[16..]
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect())
+}
+
+/// Whether a product whose next instant is `next` is due at time `t`; advances `next` past
+/// `t` by steps of `dt`.
+fn due_at(t: f64, next: &mut f64, dt: f64) -> bool {
+    let due = t >= *next - TOL;
+    while *next <= t + TOL {
+        *next += dt;
+    }
+    due
 }
 
 #[cfg(test)]
@@ -232,7 +318,7 @@ mod tests {
         assert_eq!(s.inundation.as_ref().unwrap().samples(), 2); // 0 and 1 s
                                                                  // A restored stage continues the schedules and accumulators.
         let mut r = stage();
-        assert!(r.restore(&s.sections()).unwrap().is_empty());
+        assert!(r.restore(&s.sections(), 1.35).unwrap().is_empty());
         assert_eq!(r.next, s.next);
         assert_eq!(
             r.diagnostics.initial_energy(),
@@ -241,10 +327,73 @@ mod tests {
         assert_eq!(r.inundation.as_ref().unwrap().samples(), 2);
         let mut fresh = stage();
         assert_eq!(
-            fresh.restore(&[]).unwrap(),
+            fresh.restore(&[], 0.0).unwrap(),
             [SECTION_DIAGNOSTICS, SECTION_INUNDATION]
         );
         let bad = vec![(SECTION_DIAGNOSTICS.to_string(), vec![1, 2, 3])];
-        assert!(fresh.restore(&bad).is_err());
+        assert!(fresh.restore(&bad, 0.0).is_err());
+    }
+
+    /// Each probe samples on its own interval; a restored stage continues the probes'
+    /// schedules exactly; a checkpoint without the probes' section (older runs) resumes them
+    /// at the first instant after its time; a section for another number of probes is refused.
+    #[test]
+    fn probes_keep_their_own_schedules_across_a_restore() {
+        let probe = |name: &str, interval: f64| crate::ProbeConfig {
+            name: name.into(),
+            quantity: crate::ProbeQuantity::Pressure,
+            point: Some([1.0, 0.5, 0.5]),
+            start: None,
+            end: None,
+            count: None,
+            interval: Some(interval),
+            frame: Frame::Local,
+        };
+        let cfg = [probe("a", 0.2), probe("b", 0.5)];
+        let with =
+            |s: Stage| s.with_probes(Probes::new(&cfg, 0.25, None, 1.3, 1.0, 9.81, 3).unwrap());
+        let mut s = with(stage());
+        assert_eq!(s.snapshot_interval(), 0.2);
+        let times = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1];
+        let mut seen = Vec::new();
+        let mut restored = None;
+        for (n, &t) in times.iter().enumerate() {
+            let o = s.process(&snap(t), false);
+            seen.extend(o.probes.iter().map(|p| (p.name.clone(), t)));
+            assert!(o.probes.iter().all(|p| p.values[0].is_finite()));
+            if n == 5 {
+                let mut r = with(stage());
+                assert!(r.restore(&s.sections(), t).unwrap().is_empty());
+                let mut old = with(stage());
+                let no_probes: Vec<_> = s
+                    .sections()
+                    .into_iter()
+                    .filter(|(n, _)| n != SECTION_PROBES)
+                    .collect();
+                assert_eq!(old.restore(&no_probes, t).unwrap(), [SECTION_PROBES]);
+                assert_eq!(old.probe_next, r.probe_next, "rebuilt from the time");
+                restored = Some(r);
+            }
+        }
+        let at =
+            |name: &str| -> Vec<f64> { seen.iter().filter(|p| p.0 == name).map(|p| p.1).collect() };
+        assert_eq!(at("a"), [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]);
+        assert_eq!(at("b"), [0.0, 0.5, 1.0]);
+        let mut r = restored.unwrap();
+        let mut again = Vec::new();
+        for &t in &times[6..] {
+            again.extend(
+                r.process(&snap(t), false)
+                    .probes
+                    .iter()
+                    .map(|p| (p.name.clone(), t)),
+            );
+        }
+        let tail: Vec<_> = seen.iter().filter(|p| p.1 > 0.5).cloned().collect();
+        assert_eq!(again, tail);
+        let mut other =
+            stage().with_probes(Probes::new(&cfg[..1], 0.25, None, 1.3, 1.0, 9.81, 3).unwrap());
+        let e = other.restore(&s.sections(), 1.1).unwrap_err().to_string();
+        assert!(e.contains("probes") && e.contains("1 probes"), "{e}");
     }
 }

@@ -10,7 +10,7 @@ mod particles;
 pub use hash::Fnv64;
 pub use messages::{
     Checkpoint, DiagnosticsRecord, DtLimit, EnergyLedger, GaugeReading, GaugeSample,
-    InundationMaps, Snapshot,
+    InundationMaps, ProbeSample, Snapshot,
 };
 pub use particles::{Kind, Particles};
 

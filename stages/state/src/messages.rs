@@ -138,6 +138,20 @@ pub struct GaugeReading {
     pub v: f64,
 }
 
+/// One sample of a point probe (`[[diagnostics.probes]]`): its values at one instant, one per
+/// column; NaN where the probe is dry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProbeSample {
+    /// The probe's name in the scene.
+    pub name: String,
+    /// Simulated time \[s\].
+    pub sim_time: f64,
+    /// Column names (`p`; `vx`, `vy`, `vz`; `eta_0` … `eta_{n-1}`), shared by every sample.
+    pub columns: std::sync::Arc<[String]>,
+    /// One value per column (Pa, m/s or m); NaN when dry.
+    pub values: Vec<f64>,
+}
+
 /// The inundation maps of a run over a regular grid in the DEM's frame (GeoClaw's fgmax habit).
 /// Cells are `ncols × nrows`, row-major from the south row; NaN marks "not land" (sea, NODATA)
 /// or "never reached".

@@ -19,7 +19,7 @@
 //! - [`plot`]: PNG figures with an embedded font (headless, no system fonts).
 //! - [`GaugesCsv`]: the wave gauges' time series; [`InundationFiles`]: the inundation maps as
 //!   ESRI ASCII grids in map coordinates and PNG maps; [`write_report`]: the paper's figures
-//!   and `report.md` at the end of a run.
+//!   and `report.md` at the end of a run; [`ProbeCsv`]: one point probe's series.
 //! - [`CheckpointWriter`], [`read_checkpoint`]: versioned, checksummed, zstd-compressed
 //!   checkpoint files written atomically, and their reader.
 
@@ -33,6 +33,7 @@ mod mcap_read;
 mod output_config;
 pub mod plot;
 mod points;
+mod probes_csv;
 mod report;
 mod scenery;
 mod summary;
@@ -48,12 +49,13 @@ pub use gauges_csv::{read_gauges_csv, GaugeSeries, GaugesCsv, GAUGES_HEADER};
 pub use mcap_log::{
     sim_time_nanos, McapLog, McapOptions, McapStats, DIAGNOSTICS_SCHEMA_NAME, FRAME_ID,
     GAUGES_SCHEMA_NAME, INUNDATION_FIELDS, LOG_FORMAT_VERSION, METADATA_NAME, POINT_STRIDE,
-    TOPIC_BOUNDARY, TOPIC_DIAGNOSTICS, TOPIC_GAUGES, TOPIC_INUNDATION, TOPIC_PARTICLES,
-    TOPIC_TERRAIN, TOPIC_WAVEMAKER,
+    PROBE_SCHEMA_PREFIX, TOPIC_BOUNDARY, TOPIC_DIAGNOSTICS, TOPIC_GAUGES, TOPIC_INUNDATION,
+    TOPIC_PARTICLES, TOPIC_PROBES, TOPIC_TERRAIN, TOPIC_WAVEMAKER,
 };
 pub use mcap_read::{log_info, read_frames, LogInfo, ReadError, TopicInfo};
 pub use output_config::OutputConfig;
 pub use points::{Column, PointField, PointFrame, PointLayout};
+pub use probes_csv::{probe_csv_name, probe_points_name, read_probe_csv, ProbeCsv};
 pub use report::{
     write_inundation_files, write_report, InundationFiles, InundationStats, ReportInput,
     CHART_SIZE, INUNDATION_LAYERS, MAP_SIZE,
@@ -62,7 +64,7 @@ pub use scenery::{PistonBox, TerrainMesh};
 pub use summary::write_summary;
 pub use vtu::{vtu_name, write_csv, write_vtu, PvdIndex, VtuSeries};
 
-use runup_state::{DiagnosticsRecord, GaugeSample, InundationMaps, Snapshot};
+use runup_state::{DiagnosticsRecord, GaugeSample, InundationMaps, ProbeSample, Snapshot};
 
 /// A destination for the pipeline's outputs, driven by the writer thread.
 ///
@@ -88,6 +90,12 @@ pub trait OutputSink: Send {
 
     /// Writes one sample of the wave gauges (never skipped).
     fn gauges(&mut self, sample: &GaugeSample) -> Result<(), WriteError> {
+        let _ = sample;
+        Ok(())
+    }
+
+    /// Writes one sample of a point probe (never skipped).
+    fn probe(&mut self, sample: &ProbeSample) -> Result<(), WriteError> {
         let _ = sample;
         Ok(())
     }

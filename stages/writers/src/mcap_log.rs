@@ -14,7 +14,7 @@ use foxglove::messages::{
 use foxglove::Encode;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::write::NoSeek;
-use runup_state::{DiagnosticsRecord, GaugeSample, InundationMaps, Kind, Snapshot};
+use runup_state::{DiagnosticsRecord, GaugeSample, InundationMaps, Kind, ProbeSample, Snapshot};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
@@ -37,6 +37,11 @@ pub const DIAGNOSTICS_SCHEMA_NAME: &str = "runup.Diagnostics";
 pub const TOPIC_GAUGES: &str = "/gauges";
 /// Name of the JSON schema of the `/gauges` messages.
 pub const GAUGES_SCHEMA_NAME: &str = "runup.Gauges";
+/// Prefix of the point probes' topics, `/probes/NAME`, JSON: `{"sim_time": t, COLUMN: value
+/// or null (dry), ...}` with the probe's columns (`p`; `vx`, `vy`, `vz`; `eta_0`, …).
+pub const TOPIC_PROBES: &str = "/probes/";
+/// Prefix of the JSON schema names of the probes' messages: `runup.Probe.NAME`.
+pub const PROBE_SCHEMA_PREFIX: &str = "runup.Probe.";
 /// Topic of the inundation maps, one `foxglove.Grid` at the end of the run.
 pub const TOPIC_INUNDATION: &str = "/inundation";
 /// Float32 layers of the `/inundation` grid, in byte order within a cell.
@@ -225,6 +230,8 @@ pub struct McapLog {
     gauges: Option<Channel>,
     /// Registered with the inundation maps.
     inundation: Option<Channel>,
+    /// The probes' channels by name, each registered with its first sample.
+    probes: BTreeMap<String, Channel>,
     /// Message template: fields, frame and pose set once; timestamp and data per frame.
     cloud: PointCloud,
     /// Packed points, reused across frames (its allocation is reclaimed once `cloud.data`, the
@@ -357,6 +364,7 @@ impl McapLog {
             first_frame_written: false,
             flush_frames: stream,
             gauges: None,
+            probes: BTreeMap::new(),
             inundation: None,
             points: BytesMut::new(),
             encoded: Vec::new(),
@@ -526,6 +534,52 @@ impl McapLog {
         let mut channel = self.gauges.expect("registered above");
         let header = channel.next_header(g.sim_time);
         self.gauges = Some(channel);
+        self.write_message(&header)
+    }
+
+    /// Writes one probe sample to `/probes/NAME` ([`TOPIC_PROBES`]) as JSON at its `sim_time`:
+    /// `sim_time` and one number per column, `null` where dry. The channel and its JSON schema
+    /// (`runup.Probe.NAME`, naming the columns) are registered with the probe's first sample.
+    pub fn write_probe(&mut self, s: &ProbeSample) -> Result<(), WriteError> {
+        let path = self.path.clone();
+        let mcap_err = |source| WriteError::Mcap {
+            path: path.clone(),
+            source,
+        };
+        if !self.probes.contains_key(&s.name) {
+            let schema = probe_json_schema(s).to_string();
+            let writer = self
+                .writer
+                .as_mut()
+                .ok_or_else(|| WriteError::Finished { path: path.clone() })?;
+            let id = writer
+                .add_schema(
+                    &format!("{PROBE_SCHEMA_PREFIX}{}", s.name),
+                    "jsonschema",
+                    schema.as_bytes(),
+                )
+                .map_err(mcap_err)?;
+            let topic = format!("{TOPIC_PROBES}{}", s.name);
+            let channel = Channel::add(writer, id, &topic, "json").map_err(mcap_err)?;
+            self.probes.insert(s.name.clone(), channel);
+        }
+        let mut obj = serde_json::Map::new();
+        obj.insert("sim_time".into(), s.sim_time.into());
+        for (c, v) in s.columns.iter().zip(&s.values) {
+            let v = if v.is_finite() {
+                serde_json::Value::from(*v)
+            } else {
+                serde_json::Value::Null
+            };
+            obj.insert(c.clone(), v);
+        }
+        self.encoded.clear();
+        serde_json::to_writer(&mut self.encoded, &obj).map_err(|source| WriteError::Json {
+            path: self.path.clone(),
+            source,
+        })?;
+        let channel = self.probes.get_mut(&s.name).expect("registered above");
+        let header = channel.next_header(s.sim_time);
         self.write_message(&header)
     }
 
@@ -752,6 +806,10 @@ impl OutputSink for McapLog {
         self.write_gauges(g)
     }
 
+    fn probe(&mut self, s: &ProbeSample) -> Result<(), WriteError> {
+        self.write_probe(s)
+    }
+
     fn inundation(&mut self, m: &InundationMaps) -> Result<(), WriteError> {
         self.write_inundation(m)
     }
@@ -869,6 +927,38 @@ fn gauges_json_schema(g: &GaugeSample) -> serde_json::Value {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": GAUGES_SCHEMA_NAME,
         "description": "Wave gauges of a runup run at one instant",
+        "type": "object",
+        "properties": properties,
+        "required": required,
+        "additionalProperties": false,
+    })
+}
+
+/// JSON Schema of a probe's `/probes/NAME` messages: `sim_time` and its columns, each a number
+/// or null (dry).
+fn probe_json_schema(s: &ProbeSample) -> serde_json::Value {
+    let mut properties = serde_json::Map::new();
+    properties.insert(
+        "sim_time".into(),
+        serde_json::json!({ "type": "number", "description": "Simulated time [s]" }),
+    );
+    let mut required = vec![serde_json::Value::from("sim_time")];
+    for c in s.columns.iter() {
+        let unit = match c.as_str() {
+            "p" => "Pressure [Pa]",
+            "vx" | "vy" | "vz" => "Velocity component [m/s]",
+            _ => "Free-surface elevation [m] at the line's point of this index",
+        };
+        properties.insert(
+            c.clone(),
+            serde_json::json!({ "type": ["number", "null"], "description": format!("{unit}; null when dry") }),
+        );
+        required.push(c.clone().into());
+    }
+    serde_json::json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": format!("{PROBE_SCHEMA_PREFIX}{}", s.name),
+        "description": "A point probe of a runup run at one instant",
         "type": "object",
         "properties": properties,
         "required": required,
