@@ -11,7 +11,7 @@
 //!   never dropped (the send blocks only if the diagnostics stage is `DIAG_QUEUE` snapshots
 //!   behind; the time spent waiting is reported). At each frame instant it offers a snapshot
 //!   to the writer with `try_send`: if the writer is behind, the frame is skipped and counted.
-//! - The diagnostics thread turns snapshots into records, gauge samples and inundation
+//! - The diagnostics thread turns snapshots into records, gauge and probe samples and inundation
 //!   accumulators (each on its own schedule); the writer thread writes them to every sink (CSV,
 //!   MCAP, extras) and frames to the sinks that take frames. At the end the diagnostics thread
 //!   hands the inundation maps to the writer, and the main thread writes the figures and
