@@ -11,8 +11,8 @@
 //!   never dropped (the send blocks only if the diagnostics stage is `DIAG_QUEUE` snapshots
 //!   behind; the time spent waiting is reported). At each frame instant it offers a snapshot
 //!   to the writer with `try_send`: if the writer is behind, the frame is skipped and counted.
-//! - The diagnostics thread turns snapshots into records, gauge and probe samples and inundation
-//!   accumulators (each on its own schedule); the writer thread writes them to every sink (CSV,
+//! - The diagnostics thread turns snapshots into records, gauge and probe samples, the fixed
+//!   solids' pressure loads and inundation accumulators (each on its own schedule); the writer thread writes them to every sink (CSV,
 //!   MCAP, extras) and frames to the sinks that take frames. At the end the diagnostics thread
 //!   hands the inundation maps to the writer, and the main thread writes the figures and
 //!   `report.md`.
@@ -30,14 +30,17 @@ use crate::ranks::Lead;
 use crate::scene::Prepared;
 use anyhow::{anyhow, Context, Result};
 use crossbeam_channel::{bounded, select, Receiver, TrySendError};
-use runup_diagnostics::{Diagnostics, Gauges, Inundation, ProbeQuantity, Probes, Stage};
+use runup_diagnostics::{
+    Diagnostics, Gauges, Inundation, LoadFace, LoadSolid, Loads, ProbeQuantity, Probes, Stage,
+};
 use runup_solver::{Comm, IntegratorState, SingleRank, SlotRates, Solver};
 use runup_state::{
-    Checkpoint, DiagnosticsRecord, GaugeSample, InundationMaps, Kind, ProbeSample, Snapshot,
+    Checkpoint, DiagnosticsRecord, GaugeSample, InundationMaps, Kind, LoadSample, ProbeSample,
+    Snapshot,
 };
 use runup_writers::{
-    CheckpointWriter, DiagnosticsCsv, GaugesCsv, InundationFiles, McapLog, McapOptions, OutputSink,
-    PistonBox, ProbeCsv, TerrainMesh, VtuSeries, WriteError,
+    CheckpointWriter, DiagnosticsCsv, GaugesCsv, InundationFiles, LoadsCsv, LoadsReference,
+    McapLog, McapOptions, OutputSink, PistonBox, ProbeCsv, TerrainMesh, VtuSeries, WriteError,
 };
 use serde::Serialize;
 use std::path::PathBuf;
@@ -223,6 +226,7 @@ enum FromDiagnostics {
     Record(DiagnosticsRecord),
     Gauges(GaugeSample),
     Probe(ProbeSample),
+    Load(LoadSample),
     Inundation(Box<InundationMaps>),
 }
 
@@ -403,9 +407,29 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
             h,
             inu_cfg.wet_depth.unwrap_or(0.5 * dp),
         )
+        .with_dimensions(dims)
     });
+    // The tank's fixed solids: pressure loads over the faces the fluid sees.
+    let solids: Vec<LoadSolid> = prepared
+        .generated
+        .report
+        .solids
+        .iter()
+        .map(|s| {
+            let faces = s.faces.iter().map(|f| LoadFace {
+                pos: f.pos,
+                normal: f.normal,
+                area: f.area,
+            });
+            LoadSolid::new(s.name.clone(), faces.collect())
+        })
+        .collect();
+    let loads_dt = scene.diagnostics.loads_interval.unwrap_or(intervals.gauges);
+    let loads = Loads::new(solids, loads_dt, h, g, dims);
     let has_gauges = !gauges.is_empty();
-    let mut stage = Stage::new(diagnostics, gauges, inundation, intervals).with_probes(probes);
+    let mut stage = Stage::new(diagnostics, gauges, inundation, intervals)
+        .with_probes(probes)
+        .with_loads(loads);
     // Snapshots reach the diagnostics stage often enough for each of its products.
     let diag_dt = stage.snapshot_interval();
     if let Some(c) = &resume {
@@ -467,6 +491,17 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
             None => ProbeCsv::create(&out, &p.name, p.columns(), points)?,
         }));
     }
+    for s in stage.loads().solids() {
+        let r = LoadsReference {
+            point: [s.reference.x, s.reference.y, s.reference.z],
+            faces: s.faces.len(),
+            area: s.area,
+        };
+        sinks.push(Box::new(match &resume {
+            Some(c) => LoadsCsv::resume(&out, &s.name, &r, c.time)?,
+            None => LoadsCsv::create(&out, &s.name, &r)?,
+        }));
+    }
     sinks.push(Box::new(InundationFiles::new(&out)));
     sinks.append(&mut opts.extra_sinks);
 
@@ -497,7 +532,8 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
                             .map(FromDiagnostics::Record)
                             .into_iter()
                             .chain(out.gauges.map(FromDiagnostics::Gauges))
-                            .chain(out.probes.into_iter().map(FromDiagnostics::Probe));
+                            .chain(out.probes.into_iter().map(FromDiagnostics::Probe))
+                            .chain(out.loads.into_iter().map(FromDiagnostics::Load));
                         for item in items {
                             if rec_tx.send(item).is_err() {
                                 return (busy, None); // the writer failed; its error is reported
@@ -923,6 +959,11 @@ fn writer(
             Item::Diagnostics(FromDiagnostics::Probe(p)) => {
                 for s in sinks.iter_mut() {
                     s.probe(&p)?;
+                }
+            }
+            Item::Diagnostics(FromDiagnostics::Load(l)) => {
+                for s in sinks.iter_mut() {
+                    s.load(&l)?;
                 }
             }
             Item::Diagnostics(FromDiagnostics::Inundation(m)) => {

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 /// ```toml
 /// [diagnostics]
 /// gauge_interval = 0.5                        # default run.diagnostics_interval
+/// loads_interval = 0.01                       # solids' loads; default gauge_interval
 /// gauges = [ { name = "bay", xy = [1500.0, 3100.0] },
 ///            { name = "harbour", xy = [381000.0, 6354000.0], frame = "map" } ]
 ///
@@ -35,6 +36,11 @@ pub struct DiagnosticsConfig {
     /// Interval between gauge samples \[s\]. Default: the diagnostics interval.
     #[serde(default)]
     pub gauge_interval: Option<f64>,
+    /// Interval between samples of the pressure loads on the tank's solids
+    /// (`loads_NAME.csv`, MCAP `/loads/NAME`; see [`crate::loads`]) \[s\]. Default:
+    /// `gauge_interval`, else the diagnostics interval.
+    #[serde(default)]
+    pub loads_interval: Option<f64>,
     /// Wave gauges.
     #[serde(default)]
     pub gauges: Vec<GaugeConfig>,
@@ -164,6 +170,7 @@ impl DiagnosticsConfig {
     /// (map-frame gauges need one).
     pub fn validate(&self, has_dem: bool) -> Result<(), String> {
         positive("diagnostics.gauge_interval", self.gauge_interval)?;
+        positive("diagnostics.loads_interval", self.loads_interval)?;
         positive("diagnostics.inundation.cell", self.inundation.cell)?;
         positive("diagnostics.inundation.interval", self.inundation.interval)?;
         positive(
@@ -341,6 +348,28 @@ mod tests {
         assert!(e.contains("diagnostics.inundation.cell"), "{e}");
         let e = parse("[inundation]\ncel = 1.0").unwrap_err();
         assert!(e.contains("cel"), "{e}");
+    }
+
+    /// `loads_interval`: absent is the default (None); zero, negative, infinite or NaN are
+    /// refused naming the key; a string is refused by serde naming the key.
+    #[test]
+    fn loads_interval_is_checked() {
+        assert_eq!(parse("").unwrap().loads_interval, None);
+        assert_eq!(
+            parse("loads_interval = 0.02").unwrap().loads_interval,
+            Some(0.02)
+        );
+        for bad in ["0.0", "-0.1", "inf", "nan"] {
+            let e = parse(&format!("loads_interval = {bad}")).unwrap_err();
+            assert!(
+                e.contains("diagnostics.loads_interval") && e.contains("positive"),
+                "{bad}: {e}"
+            );
+        }
+        let e = parse("loads_interval = \"fast\"").unwrap_err();
+        assert!(e.contains("loads_interval"), "{e}");
+        let e = parse("load_interval = 0.1").unwrap_err();
+        assert!(e.contains("load_interval"), "{e}");
     }
 
     #[test]

@@ -9,6 +9,12 @@
 //! land's ground and is not counted. **Speed** is the magnitude of the depth-averaged
 //! horizontal velocity Σ V_j W₂ v_j / Σ V_j W₂ over the same particles.
 //!
+//! **2D scenes** (one particle layer at y = 0, volumes per metre of width, V = dp²) use the
+//! kernel one dimension down, as the gauges do: d = Σ_j V_j W₁(|x − x_j|) (1D cubic spline), the
+//! same at every row of cells (y is ignored). (With the 3D scene's W₂, as before, a 2D column's
+//! volumes per metre of width were summed with a kernel in 1/m²: still water 0.2 m deep at
+//! dp = 1 cm read 7.2 times its depth, so every cell a film touched read wet.)
+//!
 //! Land cells are those whose ground (the DEM, bilinear at the cell centre) is above the still
 //! water level. Sums run serially in particle-slot order (bitwise reproducible).
 
@@ -32,6 +38,8 @@ pub struct Inundation {
     inland: Vec<f64>,
     kernel: CubicSpline,
     wet_depth: f64,
+    /// 3, or 2 for a scene in the x–z plane.
+    dims: u8,
     // Accumulators (checkpointed).
     max_depth: Vec<f64>,
     max_speed: Vec<f64>,
@@ -116,6 +124,7 @@ impl Inundation {
             inland,
             kernel: CubicSpline::new(h),
             wet_depth,
+            dims: 3,
             max_depth: vec![f64::NAN; n],
             max_speed: vec![f64::NAN; n],
             arrival: vec![f64::NAN; n],
@@ -126,6 +135,14 @@ impl Inundation {
             depth: vec![0.0; n],
             mom: vec![(0.0, 0.0); n],
         }
+    }
+
+    /// The same grid reading a scene of `dims` dimensions (3, the default, or 2: one layer of
+    /// particles at y = 0 whose volumes are areas; the column then uses the 1D kernel of
+    /// |x − x_j| and is the same in every row).
+    pub fn with_dimensions(mut self, dims: u8) -> Self {
+        self.dims = dims;
+        self
     }
 
     /// Grid size `(ncols, nrows)`.
@@ -150,7 +167,15 @@ impl Inundation {
         self.mom.fill((0.0, 0.0));
         let p = &s.particles;
         let support = self.kernel.support();
-        let to_2d = crate::gauges::TO_2D * self.kernel.h();
+        let h = self.kernel.h();
+        let two_d = self.dims == 2;
+        // The horizontal kernel relative to the 3D one: W₂ = (10/7)·h·W₃ over (x, y) in a 3D
+        // scene; W₁ = (2π h²/3)·W₃ over x in a 2D one (σ₁ = 2/(3h), σ₃ = 1/(π h³)).
+        let to_horizontal = if two_d {
+            2.0 * std::f64::consts::PI * h * h / 3.0
+        } else {
+            crate::gauges::TO_2D * h
+        };
         let reach = (support / self.cell).ceil() as isize + 1;
         for i in 0..p.len() {
             if p.kind[i] != Kind::Fluid {
@@ -160,7 +185,12 @@ impl Inundation {
             let fc = ((q.x - self.x0) / self.cell).round() as isize;
             let fr = ((q.y - self.y0) / self.cell).round() as isize;
             let vol = p.mass[i] / p.rho[i];
-            for r in (fr - reach).max(0)..=(fr + reach).min(self.nrows as isize - 1) {
+            let rows = if two_d {
+                0..=self.nrows as isize - 1
+            } else {
+                (fr - reach).max(0)..=(fr + reach).min(self.nrows as isize - 1)
+            };
+            for r in rows {
                 let cy = self.y0 + r as f64 * self.cell;
                 for c in (fc - reach).max(0)..=(fc + reach).min(self.ncols as isize - 1) {
                     let cx = self.x0 + c as f64 * self.cell;
@@ -169,11 +199,15 @@ impl Inundation {
                     if q.z < self.ground[k] || self.ground[k].is_nan() {
                         continue;
                     }
-                    let d = ((q.x - cx).powi(2) + (q.y - cy).powi(2)).sqrt();
+                    let d = if two_d {
+                        (q.x - cx).abs()
+                    } else {
+                        ((q.x - cx).powi(2) + (q.y - cy).powi(2)).sqrt()
+                    };
                     if d >= support {
                         continue;
                     }
-                    let w = vol * to_2d * self.kernel.w(d);
+                    let w = vol * to_horizontal * self.kernel.w(d);
                     self.depth[k] += w;
                     self.mom[k].0 += w * p.vel[i].x;
                     self.mom[k].1 += w * p.vel[i].y;
@@ -418,6 +452,59 @@ mod tests {
         let d = inu.flow_depth(&snap(3.0, one)).to_vec();
         let k = 10 * 30 + 25;
         assert!(d[k] > 0.2 && d[k] < 0.5, "spray particle depth {}", d[k]);
+    }
+
+    /// Still water in a 2D scene (one layer at y = 0, dp = 1 cm, V = dp², 20 layers: 0.2 m
+    /// deep, h = 1.3 dp) over a tank floor at z = 0: with the 2D reading every cell at least
+    /// 3 cells from the water's ends reads the water depth within 0.1 dp in every row
+    /// (measured: 0.069 dp, the 1D spline's lattice sum Σ dp W₁ being 1 within 0.35 %); read
+    /// as a 3D scene (the old behaviour, W₂ of the horizontal distance) it reads 7.2 times
+    /// the depth, which fails the bound.
+    #[test]
+    fn flow_depth_of_still_water_in_2d() {
+        let dp = 0.01;
+        let h = 1.3 * dp;
+        let (n, layers) = (40, 20);
+        let mut p = Particles::default();
+        for i in 0..n {
+            for k in 0..layers {
+                let q = Vec3::new((i as f64 + 0.5) * dp, 0.0, (k as f64 + 0.5) * dp);
+                p.push(
+                    Kind::Fluid,
+                    q,
+                    Vec3::new(0.1, 0.0, 0.0),
+                    1000.0,
+                    1000.0 * dp * dp,
+                );
+            }
+        }
+        let depth = layers as f64 * dp;
+        let floor = Dem::from_fn(n, 3, dp, |_, _| 0.0);
+        let s = snap(0.0, p);
+        let mut inu = Inundation::new(&floor, -1.0, dp, h, 0.5 * dp).with_dimensions(2);
+        let (ncols, nrows) = inu.shape();
+        assert_eq!((ncols, nrows), (n, 3));
+        let d = inu.flow_depth(&s).to_vec();
+        let mut worst: f64 = 0.0;
+        for r in 0..nrows {
+            for c in 3..ncols - 3 {
+                worst = worst.max((d[r * ncols + c] - depth).abs());
+            }
+        }
+        println!("2D still water: worst |d − depth| = {:.2e} dp", worst / dp);
+        assert!(worst < 0.1 * dp, "{} dp", worst / dp);
+        inu.sample(&s);
+        let m = inu.maps();
+        let mid = ncols + ncols / 2;
+        assert!((m.max_depth[mid] - depth).abs() < 0.1 * dp);
+        assert!((m.max_speed[mid] - 0.1).abs() < 1e-9);
+        let mut as_3d = Inundation::new(&floor, -1.0, dp, h, 0.5 * dp);
+        let d3 = as_3d.flow_depth(&s)[mid];
+        println!(
+            "read with the 3D scene's kernel: {:.2} × the depth",
+            d3 / depth
+        );
+        assert!((d3 - depth).abs() > 0.1 * dp);
     }
 
     #[test]

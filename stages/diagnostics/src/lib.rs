@@ -7,6 +7,7 @@
 //! - [`Probes`]: pressure and velocity at points (SPH interpolation over the fluid,
 //!   [`probes::pressure_at`], [`probes::pressures_at`], [`FluidIndex`]) and free-surface
 //!   elevation along lines.
+//! - [`Loads`]: pressure force and moment on each of a tank's fixed solids ([`loads`]).
 //! - [`Inundation`]: maximum flow depth and speed, arrival and wet time on a grid over the DEM,
 //!   runup and inland penetration.
 //! - [`Stage`]: each on its own schedule, and their checkpoint sections.
@@ -18,6 +19,7 @@
 mod config;
 mod gauges;
 mod inundation;
+pub mod loads;
 pub mod metrics;
 pub mod probes;
 mod stage;
@@ -27,9 +29,11 @@ pub use config::{
 };
 pub use gauges::{Gauge, Gauges};
 pub use inundation::Inundation;
+pub use loads::{LoadFace, LoadSolid, Loads};
 pub use probes::{FluidIndex, Probe, Probes, DRY_SUPPORT};
 pub use stage::{
-    Intervals, Outputs, Stage, SECTION_DIAGNOSTICS, SECTION_INUNDATION, SECTION_PROBES,
+    Intervals, Outputs, Stage, SECTION_DIAGNOSTICS, SECTION_INUNDATION, SECTION_LOADS,
+    SECTION_PROBES,
 };
 
 use runup_solver::Tait;

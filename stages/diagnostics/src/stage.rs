@@ -1,8 +1,11 @@
-//! The diagnostics stage as a whole: records, gauges, probes and inundation, each on its own
-//! schedule, fed by the same stream of snapshots; and its state as checkpoint sections.
+//! The diagnostics stage as a whole: records, gauges, probes, solids' loads and inundation,
+//! each on its own schedule, fed by the same stream of snapshots; and its state as checkpoint
+//! sections.
 
-use crate::{Diagnostics, DiagnosticsError, Gauges, Inundation, Probes};
-use runup_state::{DiagnosticsRecord, GaugeSample, InundationMaps, ProbeSample, Snapshot};
+use crate::{Diagnostics, DiagnosticsError, Gauges, Inundation, Loads, Probes};
+use runup_state::{
+    DiagnosticsRecord, GaugeSample, InundationMaps, LoadSample, ProbeSample, Snapshot,
+};
 
 /// Name of the checkpoint section holding the schedule and the energy budget's start.
 pub const SECTION_DIAGNOSTICS: &str = "diagnostics";
@@ -11,6 +14,9 @@ pub const SECTION_INUNDATION: &str = "inundation";
 /// Name of the checkpoint section holding the probes' schedules (`RUNUPPB1`, the count, then
 /// each probe's next instant, f64 little-endian).
 pub const SECTION_PROBES: &str = "probes";
+/// Name of the checkpoint section holding the solids' loads schedule (`RUNUPLD1`, the number
+/// of solids, then the next instant, f64 little-endian).
+pub const SECTION_LOADS: &str = "loads";
 
 /// Sampling intervals of the stage's products \[s\].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,13 +46,15 @@ pub struct Outputs {
     pub gauges: Option<GaugeSample>,
     /// One sample per probe that was due, in scene order.
     pub probes: Vec<ProbeSample>,
+    /// One sample per solid when the loads were due, in scene order.
+    pub loads: Vec<LoadSample>,
 }
 
 /// Records, gauges and inundation on their schedules. A product is due at the first snapshot
 /// at or after its next instant (instants are multiples of its interval); records are also
-/// written for the last snapshot of a run. Gauges, probes (each on its own interval) and
-/// inundation sample only on schedule, so a run stopped and resumed samples exactly as one that
-/// never stopped.
+/// written for the last snapshot of a run. Gauges, probes (each on its own interval), the
+/// solids' loads and inundation sample only on schedule, so a run stopped and resumed samples
+/// exactly as one that never stopped.
 #[derive(Debug, Clone)]
 pub struct Stage {
     diagnostics: Diagnostics,
@@ -58,6 +66,9 @@ pub struct Stage {
     next: [f64; 3],
     /// Next instant of each probe \[s\].
     probe_next: Vec<f64>,
+    loads: Loads,
+    /// Next instant of the loads \[s\].
+    loads_next: f64,
 }
 
 const TOL: f64 = 1e-12;
@@ -78,6 +89,8 @@ impl Stage {
             intervals,
             next: [0.0; 3],
             probe_next: Vec::new(),
+            loads: Loads::none(),
+            loads_next: 0.0,
         }
     }
 
@@ -88,10 +101,25 @@ impl Stage {
         self
     }
 
-    /// The interval at which snapshots must arrive so that every product, the probes
-    /// included, is on time \[s\].
+    /// The stage with the loads on these solids (their schedule starts at t = 0).
+    pub fn with_loads(mut self, loads: Loads) -> Self {
+        self.loads = loads;
+        self.loads_next = 0.0;
+        self
+    }
+
+    /// The interval at which snapshots must arrive so that every product, the probes and
+    /// loads included, is on time \[s\].
     pub fn snapshot_interval(&self) -> f64 {
-        self.intervals.snapshots().min(self.probes.min_interval())
+        self.intervals
+            .snapshots()
+            .min(self.probes.min_interval())
+            .min(self.loads.interval())
+    }
+
+    /// The solids whose loads are sampled.
+    pub fn loads(&self) -> &Loads {
+        &self.loads
     }
 
     /// The placed probes.
@@ -120,6 +148,9 @@ impl Stage {
             .collect();
         if !which.is_empty() {
             out.probes = self.probes.sample(s, &which);
+        }
+        if !self.loads.is_empty() && due(&mut self.loads_next, self.loads.interval()) {
+            out.loads = self.loads.sample(s);
         }
         out
     }
@@ -156,13 +187,20 @@ impl Stage {
             }
             v.push((SECTION_PROBES.to_string(), b));
         }
+        if !self.loads.is_empty() {
+            let mut b = Vec::with_capacity(24);
+            b.extend_from_slice(LOADS_MAGIC);
+            b.extend_from_slice(&(self.loads.solids().len() as u64).to_le_bytes());
+            b.extend_from_slice(&self.loads_next.to_le_bytes());
+            v.push((SECTION_LOADS.to_string(), b));
+        }
         v
     }
 
     /// Restores the state from the sections of a checkpoint taken at `time`. Returns the
     /// names of the sections this stage needs that were missing (their accumulators start
-    /// afresh; probes missing from an older checkpoint resume their schedules at the first
-    /// instant after `time`); a malformed section is an error.
+    /// afresh; probes and loads missing from an older checkpoint resume their schedules at the
+    /// first instant after `time`); a malformed section is an error.
     pub fn restore(
         &mut self,
         sections: &[(String, Vec<u8>)],
@@ -206,8 +244,38 @@ impl Stage {
                 }
             }
         }
+        if !self.loads.is_empty() {
+            match find(SECTION_LOADS) {
+                Some(b) => self.loads_next = decode_loads(b, self.loads.solids().len())?,
+                None => {
+                    missing.push(SECTION_LOADS);
+                    self.loads_next = 0.0;
+                    due_at(time, &mut self.loads_next, self.loads.interval());
+                }
+            }
+        }
         Ok(missing)
     }
+}
+
+const LOADS_MAGIC: &[u8; 8] = b"RUNUPLD1";
+
+/// The loads' next instant from a [`SECTION_LOADS`] section written for `count` solids.
+fn decode_loads(b: &[u8], count: usize) -> Result<f64, DiagnosticsError> {
+    let bad = |reason: String| DiagnosticsError::Section {
+        name: SECTION_LOADS.into(),
+        reason,
+    };
+    if b.len() != 24 || &b[..8] != LOADS_MAGIC {
+        return Err(bad(format!("{} bytes of an unknown format", b.len())));
+    }
+    let n = u64::from_le_bytes(b[8..16].try_into().expect("8 bytes"));
+    if n != count as u64 {
+        return Err(bad(format!(
+            "holds the loads schedule of {n} solids; this scene has {count} solids"
+        )));
+    }
+    Ok(f64::from_le_bytes(b[16..24].try_into().expect("8 bytes")))
 }
 
 const PROBES_MAGIC: &[u8; 8] = b"RUNUPPB1";
@@ -395,5 +463,82 @@ mod tests {
             stage().with_probes(Probes::new(&cfg[..1], 0.25, None, 1.3, 1.0, 9.81, 3).unwrap());
         let e = other.restore(&s.sections(), 1.1).unwrap_err().to_string();
         assert!(e.contains("probes") && e.contains("1 probes"), "{e}");
+    }
+
+    /// The solids' loads sample on their own interval (one sample per solid, in order); a
+    /// restored stage continues their schedule exactly; a checkpoint without the `loads`
+    /// section (older runs) resumes it at the first instant after its time; a section for
+    /// another number of solids, or malformed, is refused; a stage without solids writes no
+    /// section and samples nothing.
+    #[test]
+    fn loads_keep_their_schedule_across_a_restore() {
+        use crate::{LoadFace, LoadSolid};
+        let face = |z: f64, nz: f64| LoadFace {
+            pos: Vec3::new(1.0, 0.5, z),
+            normal: Vec3::new(0.0, 0.0, nz),
+            area: 0.25,
+        };
+        let solids = vec![
+            LoadSolid::new("a", vec![face(0.5, 1.0)]),
+            LoadSolid::new("b", vec![face(0.5, -1.0)]),
+        ];
+        let loads = |n: usize| Loads::new(solids[..n].to_vec(), 0.3, 1.3, 9.81, 3);
+        let mut s = stage().with_loads(loads(2));
+        assert_eq!(
+            s.snapshot_interval(),
+            0.25,
+            "the gauges' interval is shorter"
+        );
+        assert_eq!(
+            stage()
+                .with_loads(Loads::new(solids.clone(), 0.1, 1.3, 9.81, 3))
+                .snapshot_interval(),
+            0.1
+        );
+        let times = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1];
+        let mut seen = Vec::new();
+        let mut restored = None;
+        for (n, &t) in times.iter().enumerate() {
+            let o = s.process(&snap(t), false);
+            if !o.loads.is_empty() {
+                let names: Vec<&str> = o.loads.iter().map(|l| l.name.as_str()).collect();
+                assert_eq!(names, ["a", "b"]);
+                assert!(o
+                    .loads
+                    .iter()
+                    .all(|l| l.force.iter().all(|f| f.is_finite())));
+                seen.push(t);
+            }
+            if n == 4 {
+                let mut r = stage().with_loads(loads(2));
+                assert!(r.restore(&s.sections(), t).unwrap().is_empty());
+                assert_eq!(r.loads_next, s.loads_next);
+                let mut old = stage().with_loads(loads(2));
+                let no_loads: Vec<_> = s
+                    .sections()
+                    .into_iter()
+                    .filter(|(n, _)| n != SECTION_LOADS)
+                    .collect();
+                assert_eq!(old.restore(&no_loads, t).unwrap(), [SECTION_LOADS]);
+                assert_eq!(old.loads_next, r.loads_next, "rebuilt from the time");
+                restored = Some(r);
+            }
+        }
+        assert_eq!(seen, [0.0, 0.3, 0.6, 0.9]);
+        let mut r = restored.unwrap();
+        let again: Vec<f64> = times[5..]
+            .iter()
+            .filter(|&&t| !r.process(&snap(t), false).loads.is_empty())
+            .copied()
+            .collect();
+        assert_eq!(again, [0.6, 0.9]);
+        let mut other = stage().with_loads(loads(1));
+        let e = other.restore(&s.sections(), 1.1).unwrap_err().to_string();
+        assert!(e.contains("loads") && e.contains("1 solids"), "{e}");
+        let bad = vec![(SECTION_LOADS.to_string(), vec![0u8; 16])];
+        assert!(stage().with_loads(loads(2)).restore(&bad, 0.0).is_err());
+        let mut none = stage();
+        assert!(none.sections().iter().all(|(n, _)| n != SECTION_LOADS));
+        assert!(none.process(&snap(0.0), false).loads.is_empty());
     }
 }

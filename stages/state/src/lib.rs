@@ -10,7 +10,7 @@ mod particles;
 pub use hash::Fnv64;
 pub use messages::{
     Checkpoint, DiagnosticsRecord, DtLimit, EnergyLedger, GaugeReading, GaugeSample,
-    InundationMaps, ProbeSample, Snapshot,
+    InundationMaps, LoadSample, ProbeSample, Snapshot,
 };
 pub use particles::{Kind, Particles};
 

@@ -152,6 +152,24 @@ pub struct ProbeSample {
     pub values: Vec<f64>,
 }
 
+/// One sample of the pressure loads on a fixed solid (`[[particles.solids]]`): the total
+/// force the water exerts on it and the moment of that force about its reference point (the
+/// area-weighted centroid of its wetted-side faces). Pressure only, no viscous shear; in 2D
+/// scenes per metre of width.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadSample {
+    /// The solid's name in the scene.
+    pub name: String,
+    /// Simulated time \[s\].
+    pub sim_time: f64,
+    /// Force [Fx, Fy, Fz] \[N\] (2D: N/m).
+    pub force: [f64; 3],
+    /// Moment [Mx, My, Mz] about `reference` \[N m\] (2D: N m/m).
+    pub moment: [f64; 3],
+    /// The moments' reference point [x, y, z] \[m\] (fixed for a solid).
+    pub reference: [f64; 3],
+}
+
 /// The inundation maps of a run over a regular grid in the DEM's frame (GeoClaw's fgmax habit).
 /// Cells are `ncols × nrows`, row-major from the south row; NaN marks "not land" (sea, NODATA)
 /// or "never reached".

@@ -19,7 +19,8 @@
 //! - [`plot`]: PNG figures with an embedded font (headless, no system fonts).
 //! - [`GaugesCsv`]: the wave gauges' time series; [`InundationFiles`]: the inundation maps as
 //!   ESRI ASCII grids in map coordinates and PNG maps; [`write_report`]: the paper's figures
-//!   and `report.md` at the end of a run; [`ProbeCsv`]: one point probe's series.
+//!   and `report.md` at the end of a run; [`ProbeCsv`]: one point probe's series;
+//!   [`LoadsCsv`]: the pressure force and moment on one fixed solid.
 //! - [`CheckpointWriter`], [`read_checkpoint`]: versioned, checksummed, zstd-compressed
 //!   checkpoint files written atomically, and their reader.
 
@@ -28,6 +29,7 @@ mod columns;
 mod csv;
 mod error;
 mod gauges_csv;
+mod loads_csv;
 mod mcap_log;
 mod mcap_read;
 mod output_config;
@@ -46,11 +48,15 @@ pub use checkpoint::{
 };
 pub use error::WriteError;
 pub use gauges_csv::{read_gauges_csv, GaugeSeries, GaugesCsv, GAUGES_HEADER};
+pub use loads_csv::{
+    loads_csv_name, loads_ref_name, read_loads_csv, read_loads_reference, LoadsCsv, LoadsReference,
+    LOADS_HEADER,
+};
 pub use mcap_log::{
     sim_time_nanos, McapLog, McapOptions, McapStats, DIAGNOSTICS_SCHEMA_NAME, FRAME_ID,
-    GAUGES_SCHEMA_NAME, INUNDATION_FIELDS, LOG_FORMAT_VERSION, METADATA_NAME, POINT_STRIDE,
-    PROBE_SCHEMA_PREFIX, TOPIC_BOUNDARY, TOPIC_DIAGNOSTICS, TOPIC_GAUGES, TOPIC_INUNDATION,
-    TOPIC_PARTICLES, TOPIC_PROBES, TOPIC_TERRAIN, TOPIC_WAVEMAKER,
+    GAUGES_SCHEMA_NAME, INUNDATION_FIELDS, LOAD_SCHEMA_PREFIX, LOG_FORMAT_VERSION, METADATA_NAME,
+    POINT_STRIDE, PROBE_SCHEMA_PREFIX, TOPIC_BOUNDARY, TOPIC_DIAGNOSTICS, TOPIC_GAUGES,
+    TOPIC_INUNDATION, TOPIC_LOADS, TOPIC_PARTICLES, TOPIC_PROBES, TOPIC_TERRAIN, TOPIC_WAVEMAKER,
 };
 pub use mcap_read::{log_info, read_frames, LogInfo, ReadError, TopicInfo};
 pub use output_config::OutputConfig;
@@ -64,7 +70,9 @@ pub use scenery::{PistonBox, TerrainMesh};
 pub use summary::write_summary;
 pub use vtu::{vtu_name, write_csv, write_vtu, PvdIndex, VtuSeries};
 
-use runup_state::{DiagnosticsRecord, GaugeSample, InundationMaps, ProbeSample, Snapshot};
+use runup_state::{
+    DiagnosticsRecord, GaugeSample, InundationMaps, LoadSample, ProbeSample, Snapshot,
+};
 
 /// A destination for the pipeline's outputs, driven by the writer thread.
 ///
@@ -96,6 +104,12 @@ pub trait OutputSink: Send {
 
     /// Writes one sample of a point probe (never skipped).
     fn probe(&mut self, sample: &ProbeSample) -> Result<(), WriteError> {
+        let _ = sample;
+        Ok(())
+    }
+
+    /// Writes one sample of the pressure loads on a fixed solid (never skipped).
+    fn load(&mut self, sample: &LoadSample) -> Result<(), WriteError> {
         let _ = sample;
         Ok(())
     }

@@ -14,7 +14,9 @@ use foxglove::messages::{
 use foxglove::Encode;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::write::NoSeek;
-use runup_state::{DiagnosticsRecord, GaugeSample, InundationMaps, Kind, ProbeSample, Snapshot};
+use runup_state::{
+    DiagnosticsRecord, GaugeSample, InundationMaps, Kind, LoadSample, ProbeSample, Snapshot,
+};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
@@ -42,6 +44,12 @@ pub const GAUGES_SCHEMA_NAME: &str = "runup.Gauges";
 pub const TOPIC_PROBES: &str = "/probes/";
 /// Prefix of the JSON schema names of the probes' messages: `runup.Probe.NAME`.
 pub const PROBE_SCHEMA_PREFIX: &str = "runup.Probe.";
+/// Prefix of the fixed solids' loads topics, `/loads/NAME`, JSON: `{"sim_time": t, "fx", "fy",
+/// "fz" [N], "mx", "my", "mz" [N m]}` (pressure only; in 2D per metre of width; moments about
+/// the reference point named in the schema's description and in `loads_NAME_ref.csv`).
+pub const TOPIC_LOADS: &str = "/loads/";
+/// Prefix of the JSON schema names of the loads' messages: `runup.Load.NAME`.
+pub const LOAD_SCHEMA_PREFIX: &str = "runup.Load.";
 /// Topic of the inundation maps, one `foxglove.Grid` at the end of the run.
 pub const TOPIC_INUNDATION: &str = "/inundation";
 /// Float32 layers of the `/inundation` grid, in byte order within a cell.
@@ -232,6 +240,8 @@ pub struct McapLog {
     inundation: Option<Channel>,
     /// The probes' channels by name, each registered with its first sample.
     probes: BTreeMap<String, Channel>,
+    /// The solids' loads channels by name, each registered with its first sample.
+    loads: BTreeMap<String, Channel>,
     /// Message template: fields, frame and pose set once; timestamp and data per frame.
     cloud: PointCloud,
     /// Packed points, reused across frames (its allocation is reclaimed once `cloud.data`, the
@@ -365,6 +375,7 @@ impl McapLog {
             flush_frames: stream,
             gauges: None,
             probes: BTreeMap::new(),
+            loads: BTreeMap::new(),
             inundation: None,
             points: BytesMut::new(),
             encoded: Vec::new(),
@@ -579,6 +590,53 @@ impl McapLog {
             source,
         })?;
         let channel = self.probes.get_mut(&s.name).expect("registered above");
+        let header = channel.next_header(s.sim_time);
+        self.write_message(&header)
+    }
+
+    /// Writes one load sample to `/loads/NAME` ([`TOPIC_LOADS`]) as JSON at its `sim_time`:
+    /// `sim_time`, `fx`, `fy`, `fz`, `mx`, `my`, `mz` (a non-finite value, which a healthy run
+    /// never has, is `null`). The channel and its JSON schema (`runup.Load.NAME`, whose
+    /// description names the reference point) are registered with the solid's first sample.
+    pub fn write_load(&mut self, s: &LoadSample) -> Result<(), WriteError> {
+        let path = self.path.clone();
+        let mcap_err = |source| WriteError::Mcap {
+            path: path.clone(),
+            source,
+        };
+        if !self.loads.contains_key(&s.name) {
+            let schema = load_json_schema(s).to_string();
+            let writer = self
+                .writer
+                .as_mut()
+                .ok_or_else(|| WriteError::Finished { path: path.clone() })?;
+            let id = writer
+                .add_schema(
+                    &format!("{LOAD_SCHEMA_PREFIX}{}", s.name),
+                    "jsonschema",
+                    schema.as_bytes(),
+                )
+                .map_err(mcap_err)?;
+            let topic = format!("{TOPIC_LOADS}{}", s.name);
+            let channel = Channel::add(writer, id, &topic, "json").map_err(mcap_err)?;
+            self.loads.insert(s.name.clone(), channel);
+        }
+        let mut obj = serde_json::Map::new();
+        obj.insert("sim_time".into(), s.sim_time.into());
+        for (c, v) in LOAD_COLUMNS.iter().zip(s.force.iter().chain(&s.moment)) {
+            let v = if v.is_finite() {
+                serde_json::Value::from(*v)
+            } else {
+                serde_json::Value::Null
+            };
+            obj.insert((*c).into(), v);
+        }
+        self.encoded.clear();
+        serde_json::to_writer(&mut self.encoded, &obj).map_err(|source| WriteError::Json {
+            path: self.path.clone(),
+            source,
+        })?;
+        let channel = self.loads.get_mut(&s.name).expect("registered above");
         let header = channel.next_header(s.sim_time);
         self.write_message(&header)
     }
@@ -810,6 +868,10 @@ impl OutputSink for McapLog {
         self.write_probe(s)
     }
 
+    fn load(&mut self, s: &LoadSample) -> Result<(), WriteError> {
+        self.write_load(s)
+    }
+
     fn inundation(&mut self, m: &InundationMaps) -> Result<(), WriteError> {
         self.write_inundation(m)
     }
@@ -959,6 +1021,48 @@ fn probe_json_schema(s: &ProbeSample) -> serde_json::Value {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": format!("{PROBE_SCHEMA_PREFIX}{}", s.name),
         "description": "A point probe of a runup run at one instant",
+        "type": "object",
+        "properties": properties,
+        "required": required,
+        "additionalProperties": false,
+    })
+}
+
+/// The loads' columns after `sim_time`, in the order of `force` then `moment`.
+const LOAD_COLUMNS: [&str; 6] = ["fx", "fy", "fz", "mx", "my", "mz"];
+
+/// JSON Schema of a solid's `/loads/NAME` messages: `sim_time` and the six components; the
+/// description names the reference point of the moments.
+fn load_json_schema(s: &LoadSample) -> serde_json::Value {
+    let mut properties = serde_json::Map::new();
+    properties.insert(
+        "sim_time".into(),
+        serde_json::json!({ "type": "number", "description": "Simulated time [s]" }),
+    );
+    let mut required = vec![serde_json::Value::from("sim_time")];
+    for c in LOAD_COLUMNS {
+        let axis = &c[1..];
+        let what = if c.starts_with('f') {
+            format!("Pressure force on the solid along {axis} [N; 2D scenes: N/m]")
+        } else {
+            format!(
+                "Moment of the pressure force about {axis} through the reference point                  [N m; 2D scenes: N m/m]"
+            )
+        };
+        properties.insert(
+            c.into(),
+            serde_json::json!({ "type": ["number", "null"], "description": what }),
+        );
+        required.push(c.into());
+    }
+    let r = s.reference;
+    serde_json::json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": format!("{LOAD_SCHEMA_PREFIX}{}", s.name),
+        "description": format!(
+            "The water's pressure force and moment on the fixed solid {} at one instant              (pressure only, no viscous shear); moments about its reference point, the              area-weighted centroid of its faces, ({}, {}, {}) m (also in loads_{}_ref.csv)",
+            s.name, r[0], r[1], r[2], s.name
+        ),
         "type": "object",
         "properties": properties,
         "required": required,
