@@ -373,9 +373,23 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let dp = prepared.generated.fluid_spacing;
     let h = prepared.derived.h;
     let dims = prepared.generated.dimensions;
+    // A tank's bed: its floor profile (z = 0 unless `particles.tank.floor` raises it).
+    let bed = runup_particles::Floor::new(
+        scene
+            .particles
+            .tank
+            .as_ref()
+            .map_or(&[][..], |t| t.floor.as_slice()),
+    );
+    let on_bed = |x: f64, _: f64| bed.at(x);
     let gauges = Gauges::new(&scene.diagnostics.gauges, prepared.dem.as_ref(), h, dp)
         .map_err(|e| anyhow!("{}: {e}", prepared.name))?
         .with_dimensions(dims);
+    let gauges = if prepared.dem.is_none() {
+        gauges.with_bed(&on_bed)
+    } else {
+        gauges
+    };
     let probes = Probes::new(
         &scene.diagnostics.probes,
         intervals.gauges,
@@ -386,13 +400,18 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         dims,
     )
     .map_err(|e| anyhow!("{}: {e}", prepared.name))?;
+    let probes = if prepared.dem.is_none() {
+        probes.with_bed(&on_bed)
+    } else {
+        probes
+    };
     let inu_cfg = &scene.diagnostics.inundation;
-    // The ground the maps cover: the DEM (land above sea level), or a tank's floor (z = 0,
-    // all of it counted as land, cells of dp by default).
+    // The ground the maps cover: the DEM (land above sea level), or a tank's floor (its
+    // profile, all of it counted as land, cells of dp by default).
     let floor = scene.particles.tank.as_ref().map(|t| {
         let cell = inu_cfg.cell.unwrap_or(dp);
         let n = |l: f64| ((l / cell + 1e-9).floor() as usize).max(1);
-        runup_dem::Dem::from_fn(n(t.size[0]), n(t.size[1]), cell, |_, _| 0.0)
+        runup_dem::Dem::from_fn(n(t.size[0]), n(t.size[1]), cell, |x, _| bed.at(x))
     });
     let ground = match (&prepared.dem, &floor) {
         (Some(dem), _) => Some((dem, scene.particles.sea_level)),

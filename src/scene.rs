@@ -249,6 +249,14 @@ pub fn parse(
     let mut table: toml::Table = toml::from_str(text).map_err(|e| anyhow!("{name}: {e}"))?;
     apply_overrides(&mut table, sets)?;
     anchor_paths(&mut table, base);
+    // The solver preset's keys, where the scene gives none (recorded in the canonical text).
+    if let Some(solver) = table
+        .entry("solver")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+        .as_table_mut()
+    {
+        runup_solver::Preset::fill(solver).map_err(|e| anyhow!("{name}: {e}"))?;
+    }
     let canonical = toml::to_string(&table)?;
     let de = toml::Deserializer::parse(&canonical).map_err(|e| anyhow!("{name}: {e}"))?;
     let scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| {
@@ -325,13 +333,19 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
             })
         }
     };
-    // Gauges must stand on the DEM: refuse them here, before anything is generated.
+    // Gauges and probes must stand on the DEM: refuse them here, before anything is generated.
     let dp = scene.particles.fluid_spacing;
-    runup_diagnostics::Gauges::new(
-        &scene.diagnostics.gauges,
+    let h = scene.solver.h_over_dp * dp;
+    runup_diagnostics::Gauges::new(&scene.diagnostics.gauges, dem.as_ref(), h, dp)
+        .map_err(|e| anyhow!("{name}: {e}"))?;
+    runup_diagnostics::Probes::new(
+        &scene.diagnostics.probes,
+        scene.intervals().gauges,
         dem.as_ref(),
-        scene.solver.h_over_dp * dp,
+        h,
         dp,
+        scene.solver.gravity,
+        scene.particles.dimensions,
     )
     .map_err(|e| anyhow!("{name}: {e}"))?;
     let generated = generate(&scene, dem.as_ref()).map_err(|e| anyhow!("{name}: {e}"))?;

@@ -49,7 +49,9 @@ fn energy_budget_closes_and_the_report_quotes_it() {
     let dir = tempfile::tempdir().unwrap();
     let mut o = RunOptions::new(dir.path());
     o.threads = 2;
-    run(common::scene(&text), o).unwrap();
+    // The paper's model: the ledger has no term for density diffusion (README, Known
+    // limitations).
+    run(common::paper_scene(&text), o).unwrap();
     let d = dir.path();
     let work = column(d, "paddle_work");
     let diss = column(d, "dissipated");

@@ -1,4 +1,5 @@
-//! Each effect a scene may name shows its physics (issue #6). 2D cases keep them cheap.
+//! Each effect a scene may name shows its physics (issue #6). 2D cases keep them cheap. Each is
+//! measured against the paper's model (`solver.preset = "debroux2001"`), which adds nothing.
 
 mod common;
 
@@ -37,7 +38,7 @@ fn dam_break_errors(dim: u8, dp: f64, width: f64, solver: &str) -> (Vec<f64>, Ve
         "setup = \"tank\"",
         &format!("setup = \"tank\"\ndimensions = {dim}"),
     );
-    let p = common::scene(&text);
+    let p = common::paper_scene(&text);
     let cfg = p.scene.solver.clone();
     let mut s = Solver::new(&cfg, p.generated);
     let scale = (2.0 * 9.81 / a).sqrt();
@@ -108,7 +109,7 @@ fn scene_2d(size: [f64; 2], water: [f64; 2], dp: f64, extra: &str) -> runup::sce
         extra,
     )
     .replace("setup = \"tank\"", "setup = \"tank\"\ndimensions = 2");
-    common::scene(&text)
+    common::paper_scene(&text)
 }
 
 /// A decaying shear wave in a free 2D block of fluid (no walls, no gravity):

@@ -64,7 +64,10 @@ fn piston_follows_equation_7_and_stops() {
 
 /// The solver's energy ledger closes the budget of a piston pushing water in a tank:
 /// E(t) − E(0) = paddle work − viscous dissipation, with E the fluid's kinetic + potential +
-/// Tait internal energy plus the internal energy of the dynamic boundary particles.
+/// Tait internal energy plus the internal energy of the dynamic boundary particles. With the
+/// paper's model: the ledger has no term for density diffusion's flux, which the default
+/// preset adds (on this tank the residual is then 8.5% of the paddle work; README, Known
+/// limitations).
 #[test]
 fn paddle_work_and_dissipation_close_the_energy_budget() {
     let text = common::tank(
@@ -74,7 +77,7 @@ fn paddle_work_and_dissipation_close_the_energy_budget() {
         1.0,
         "[wavemaker]\nstart = [0.05, 0.1]\nend = [0.05, 0.0]\nv_max = 0.4\nf = 2.5\nstop_time = 0.4\ntop = 0.1\n",
     );
-    let p = common::scene(&text);
+    let p = common::paper_scene(&text);
     let cfg = p.scene.solver.clone();
     let g = cfg.gravity;
     let mut s = Solver::new(&cfg, p.generated);

@@ -15,6 +15,19 @@ pub fn scene(text: &str) -> Prepared {
     .expect("test scene is valid")
 }
 
+/// Prepares a scene from TOML text with the paper's model (`solver.preset = "debroux2001"`:
+/// no density diffusion or viscosity added), for tests that measure an effect against it.
+pub fn paper_scene(text: &str) -> Prepared {
+    prepare(
+        &Source::Text {
+            text: text.to_string(),
+            name: "test scene".into(),
+        },
+        &["solver.preset=debroux2001".to_string()],
+    )
+    .expect("test scene is valid")
+}
+
 /// A rectangular tank with one water block.
 pub fn tank(size: [f64; 3], water: [[f64; 3]; 2], dp: f64, end_time: f64, extra: &str) -> String {
     format!(

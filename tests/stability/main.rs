@@ -12,6 +12,7 @@ mod helpers;
 
 mod escape;
 mod impact;
+mod lab;
 mod paddle;
 mod patch;
 mod precision;

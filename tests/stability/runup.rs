@@ -80,7 +80,8 @@ pub fn run(model: &str, t_end: f64, setup: Setup) -> Runup {
         ),
         &format!(
             "[wavemaker]\nmotion = \"solitary\"\nstart = [0.1, 0.1]\nend = [0.1, 0.0]\n\
-             height = {H}\ntop = 0.1\n[solver.viscosity]\nalpha = 0.02\n\
+             height = {H}\ntop = 0.1\n[solver]\npreset = \"debroux2001\"\n\
+             [solver.viscosity]\nalpha = 0.02\n\
              [solver.boundary]\nmodel = \"{model}\"\n{settle}"
         ),
     );

@@ -110,6 +110,15 @@ impl Gauges {
         self
     }
 
+    /// The same gauges standing on the bed `bed(x, y)` \[m\] (a tank's floor profile; a
+    /// coast's bed is its DEM, given to [`Gauges::new`]).
+    pub fn with_bed(mut self, bed: &dyn Fn(f64, f64) -> f64) -> Self {
+        for g in &mut self.gauges {
+            g.bed = bed(g.x, g.y);
+        }
+        self
+    }
+
     /// Places gauges at given local points `(name, x, y, bed)` (the probes' surface lines).
     pub(crate) fn at(gauges: Vec<Gauge>, h: f64, dp: f64, dims: u8) -> Self {
         Self {

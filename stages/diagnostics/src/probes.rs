@@ -358,6 +358,21 @@ impl Probes {
         })
     }
 
+    /// The same probes with their surface lines standing on the bed `bed(x, y)` \[m\] (a
+    /// tank's floor profile; on a coast the bed is the DEM given to [`Probes::new`]).
+    pub fn with_bed(mut self, bed: &dyn Fn(f64, f64) -> f64) -> Self {
+        for p in &mut self.probes {
+            if let Some(g) = p.surface.take() {
+                let g = g.with_bed(bed);
+                for (pt, gauge) in p.points.iter_mut().zip(g.gauges()) {
+                    pt.z = gauge.bed;
+                }
+                p.surface = Some(g);
+            }
+        }
+        self
+    }
+
     /// The placed probes.
     pub fn probes(&self) -> &[Probe] {
         &self.probes

@@ -28,13 +28,7 @@ pub(crate) fn generate(
     let layers = (support / bs - 1e-9).ceil().max(1.0) as i64;
     let axis = |len: f64| -> Vec<f64> {
         let n = (len / bs).round().max(1.0) as i64;
-        // A size that is a multiple of the spacing keeps the spacing itself as the step, so the
-        // nodes are the fluid lattice's to the bit (len / n can be an ulp off).
-        let step = if (len / n as f64 - bs).abs() <= 1e-9 * bs {
-            bs
-        } else {
-            len / n as f64
-        };
+        let step = len / n as f64;
         (-layers..n + layers)
             .map(|i| (i as f64 + 0.5) * step)
             .collect()
@@ -74,18 +68,16 @@ pub(crate) fn generate(
         .map(|(i, s)| s.shape(&format!("particles.solids[{i}]")))
         .collect::<Result<Vec<_>, _>>()
         .map_err(GenerateError::Placement)?;
-    let within = |v: &[f64], len: f64| -> Vec<f64> {
-        v.iter().copied().filter(|&c| c > 0.0 && c < len).collect()
+    // Inside, the lattice is the fluid's (boxes from a corner on it): nodes (i + ½)·bs from
+    // the tank's corner, whatever the tank's size.
+    let within = |len: f64| -> Vec<f64> {
+        (0..)
+            .map(|i| (i as f64 + 0.5) * bs)
+            .take_while(|&c| c < len)
+            .collect()
     };
-    let iys = if two_d { vec![0.0] } else { within(&ys, ly) };
-    let filled = crate::fill::fill(
-        &within(&xs, lx),
-        &iys,
-        &within(&zs, lz),
-        &floor,
-        &shapes,
-        support,
-    );
+    let iys = if two_d { vec![0.0] } else { within(ly) };
+    let filled = crate::fill::fill(&within(lx), &iys, &within(lz), &floor, &shapes, support);
     for &q in &filled.pos {
         push_wall(&mut p, Kind::Boundary, q, cfg);
     }

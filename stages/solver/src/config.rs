@@ -11,6 +11,11 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverConfig {
+    /// The model a scene gets for the keys it does not give: `"default"` (density diffusion
+    /// and a viscosity, right for laboratory and coastal scenes: see [`Preset`]) or
+    /// `"debroux2001"` (the paper's model, nothing added). Applied by the scene loader
+    /// ([`Preset::fill`]) before the section is read.
+    pub preset: Preset,
     /// Smoothing length over fluid spacing, h/dp. Default 1.3 (kernel support 2h = 2.6 dp,
     /// about 57 fluid neighbours in 3D).
     pub h_over_dp: f64,
@@ -68,9 +73,78 @@ pub struct SolverConfig {
     pub density_range: [f64; 2],
 }
 
+/// Scene key `solver.preset`: which keys a scene gets when it does not give them.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    /// Where the scene is silent: Fourtakas density diffusion with δ = 0.1
+    /// (`solver.density_diffusion.model = "fourtakas"`), and a viscosity of
+    /// `solver.viscosity.alpha = 0.02` unless `mu` or `alpha` is given. Measured (README,
+    /// Scene defaults): without them still water against a slope rings to 40× the kinetic
+    /// energy and a breaking bore develops −198 kPa pressures and stalls.
+    #[default]
+    Default,
+    /// Debroux, Prakash & Cleary (2001) as written: no density diffusion, μ = 10⁻³ Pa·s unless
+    /// the scene gives `mu` or `alpha`.
+    Debroux2001,
+}
+
+impl Preset {
+    /// The `alpha` the default preset gives a scene that names no viscosity.
+    pub const DEFAULT_ALPHA: f64 = 0.02;
+
+    /// Fills the preset's keys into a scene's `[solver]` table where it gives none; returns
+    /// the keys filled (dotted paths), for the record. Refuses an unknown preset by name.
+    pub fn fill(solver: &mut toml::Table) -> Result<Vec<&'static str>, String> {
+        let preset = match solver.get("preset") {
+            None => Preset::Default,
+            Some(v) => match v.as_str() {
+                Some("default") => Preset::Default,
+                Some("debroux2001") => Preset::Debroux2001,
+                _ => {
+                    return Err(format!(
+                        "solver.preset = {v}: unknown preset; use \"default\" (density diffusion \
+                         and a viscosity for lab and coastal scenes) or \"debroux2001\" (the \
+                         paper's model)"
+                    ))
+                }
+            },
+        };
+        let mut filled = Vec::new();
+        if preset == Preset::Debroux2001 {
+            return Ok(filled);
+        }
+        solver.insert("preset".into(), toml::Value::String("default".into()));
+        let table = || toml::Value::Table(toml::Table::new());
+        // (A section that is not a table is left for the section's reader to refuse.)
+        if let Some(dd) = solver
+            .entry("density_diffusion")
+            .or_insert_with(table)
+            .as_table_mut()
+        {
+            if !dd.contains_key("model") {
+                dd.insert("model".into(), toml::Value::String("fourtakas".into()));
+                filled.push("solver.density_diffusion.model = \"fourtakas\"");
+            }
+        }
+        if let Some(v) = solver
+            .entry("viscosity")
+            .or_insert_with(table)
+            .as_table_mut()
+        {
+            if !v.contains_key("alpha") && !v.contains_key("mu") {
+                v.insert("alpha".into(), toml::Value::Float(Self::DEFAULT_ALPHA));
+                filled.push("solver.viscosity.alpha = 0.02");
+            }
+        }
+        Ok(filled)
+    }
+}
+
 impl Default for SolverConfig {
     fn default() -> Self {
         Self {
+            preset: Preset::Debroux2001,
             h_over_dp: 1.3,
             gamma: 7.0,
             characteristic_velocity: None,

@@ -23,7 +23,7 @@ pub mod limits;
 mod shifting;
 pub mod subdomain;
 
-pub use config::{BoundaryConfig, SettleConfig, SolverConfig, ViscosityConfig};
+pub use config::{BoundaryConfig, Preset, SettleConfig, SolverConfig, ViscosityConfig};
 pub use damping::{DampingConfig, DampingZone};
 pub use effects::{
     BoundaryModel, DensityDiffusionConfig, DiffusionModel, EffectName, Integrator, KernelChoice,

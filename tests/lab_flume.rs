@@ -1,0 +1,110 @@
+//! A user's first flume, with the scene defaults (issue #27): `configs/flume_beach.toml`, a
+//! solitary wave H/d = 0.3 breaking on a 1:19.85 beach at dp = d/10, must carry its bore across
+//! the flume to the shore.
+
+mod common;
+
+use runup_particles::Floor;
+use runup_solver::Solver;
+use runup_state::Kind;
+
+/// What a run of the flume did by `t_end`.
+struct Bore {
+    /// Highest elevation the water's edge reached on the beach above the still water [m]: the
+    /// largest bed height under any fluid particle within 2 dp of the bed (in touch with it,
+    /// not spray), minus d.
+    runup: f64,
+    /// Highest the water rose above the still-water level within 0.5 m of the still-water
+    /// shoreline or beyond it [m].
+    rise: f64,
+    /// Largest |ρ/ρ0 − 1| of the fluid over the run.
+    density: f64,
+    lost: u64,
+    fluid: usize,
+}
+
+const D: f64 = 0.2;
+/// The still-water shoreline: the 1:19.85 beach from x = 2 m reaches z = d at x = 5.97 m.
+const SHORE: f64 = 2.0 + 19.85 * D;
+
+fn flume(preset: &str, t_end: f64) -> Bore {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/flume_beach.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let text = text.replace(
+        "[particles]",
+        &format!("[solver]\npreset = \"{preset}\"\n\n[particles]"),
+    );
+    let p = common::scene(&text);
+    let dp = p.generated.fluid_spacing;
+    let floor = Floor::new(&p.scene.particles.tank.as_ref().unwrap().floor);
+    let mut s = Solver::new(&p.scene.solver, p.generated);
+    let fluid = s.particles().count(Kind::Fluid);
+    let (mut runup, mut density, mut rise): (f64, f64, f64) = (f64::NEG_INFINITY, 0.0, 0.0);
+    while s.state().time < t_end {
+        s.step(t_end);
+        let q = s.particles();
+        for i in 0..q.len() {
+            if q.kind[i] != Kind::Fluid {
+                continue;
+            }
+            assert!(
+                q.pos[i].iter().all(|c| c.is_finite()) && q.rho[i].is_finite(),
+                "{preset}: a non-finite particle at t = {}",
+                s.state().time
+            );
+            density = density.max((q.rho[i] / 1000.0 - 1.0).abs());
+            let bed = floor.at(q.pos[i].x);
+            if q.pos[i].x > 2.0 && q.pos[i].z - bed < 2.0 * dp {
+                runup = runup.max(bed - D);
+            }
+            if q.pos[i].x > SHORE - 0.5 {
+                rise = rise.max(q.pos[i].z - D);
+            }
+        }
+    }
+    let b = Bore {
+        runup,
+        rise,
+        density,
+        lost: s.state().lost,
+        fluid,
+    };
+    println!(
+        "flume, preset {preset}: {} fluid, t = {t_end} s: water at the shoreline rose {:.4} m \
+         ({:.3} d); runup R = {:.4} m (R/d = {:.3}), max |ρ/ρ0 − 1| = {:.3}, lost {}",
+        b.fluid,
+        b.rise,
+        b.rise / D,
+        b.runup,
+        b.runup / D,
+        b.density,
+        b.lost
+    );
+    b
+}
+
+/// The bore crosses the flume and reaches the shore: with the defaults the water at the
+/// still-water shoreline rises by more than 0.1 d (measured 0.16 d at t ≈ 6 s) — the issue's
+/// flume jammed as a static step ~1 m past the paddle and never reached the beach. At dp = d/10
+/// it does not yet run up past the shoreline: the runup R is reported, not bounded (measured
+/// −0.006 m: the edge stops 0.12 m short of the shoreline, on a bed staircased in steps of one
+/// dp, with the last 2 m of water 1–2 particles deep); Synolakis' law needs finer spacings
+/// (README, Known limitations). Particle-loss budget: 0.5% of the fluid (a breaking jet may
+/// throw a few particles over the tank); density within 5% of ρ0 (Mach 0.1 keeps it near 1%;
+/// the issue's flume reached 11%); nothing non-finite.
+#[test]
+fn the_default_bore_reaches_the_shore() {
+    let b = flume("default", 8.0);
+    assert!(
+        b.rise > 0.1 * D,
+        "the bore stalled: the shore rose {} m",
+        b.rise
+    );
+    assert!(b.density < 0.05, "density deviation {}", b.density);
+    assert!(
+        (b.lost as f64) <= 0.005 * b.fluid as f64,
+        "{} of {} particles lost",
+        b.lost,
+        b.fluid
+    );
+}
