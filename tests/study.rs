@@ -25,6 +25,9 @@ fluid_spacing = 0.02
 [base.particles.tank]
 size = [0.4, 0.1, 0.5]
 fluid = [ {{ min = [0.0, 0.0, 0.0], max = [0.4, 0.1, 0.4] }} ]
+[base.solver]
+preset = "debroux2001"
+
 [base.solver.viscosity]
 alpha = 0.1
 [[sweep]]
