@@ -1,10 +1,9 @@
 //! The wave gauges' time series as CSV, one row per gauge per sample.
 
+use crate::csv_file::CsvFile;
 use crate::{OutputSink, WriteError};
 use runup_state::GaugeSample;
-use std::fs::File;
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Header of `gauges.csv`.
 pub const GAUGES_HEADER: &str = "sim_time,gauge,eta,depth,u,v";
@@ -15,41 +14,22 @@ pub const GAUGES_HEADER: &str = "sim_time,gauge,eta,depth,u,v";
 /// each sample is flushed when written.
 #[derive(Debug)]
 pub struct GaugesCsv {
-    path: PathBuf,
-    out: Option<BufWriter<File>>,
-    rows: u64,
+    file: CsvFile,
 }
 
 impl GaugesCsv {
     /// Creates (or truncates) the file and writes the header.
     pub fn create(path: impl AsRef<Path>) -> Result<Self, WriteError> {
-        let path = path.as_ref().to_path_buf();
-        let file = File::create(&path).map_err(|e| WriteError::io(&path, e))?;
-        let mut csv = Self {
-            path,
-            out: Some(BufWriter::new(file)),
-            rows: 0,
-        };
-        csv.write_text(&format!("{GAUGES_HEADER}\n"))?;
-        Ok(csv)
+        let file = CsvFile::create(path.as_ref().to_path_buf(), GAUGES_HEADER)?;
+        Ok(Self { file })
     }
 
     /// Continues the file of an interrupted run: keeps the rows with `sim_time ≤ time` (those
     /// the checkpoint at `time` had seen) and appends from there; a missing file is created.
     pub fn resume(path: impl AsRef<Path>, time: f64) -> Result<Self, WriteError> {
-        let path = path.as_ref().to_path_buf();
-        let text = match std::fs::read_to_string(&path) {
-            Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Self::create(&path),
-            Err(e) => return Err(WriteError::io(&path, e)),
-        };
-        let (kept, rows) = crate::csv::rows_up_to(&text, GAUGES_HEADER.split(',').count(), time);
-        let out = crate::csv::rewrite_for_append(&path, &kept)?;
-        Ok(Self {
-            path,
-            out: Some(out),
-            rows,
-        })
+        let fields = GAUGES_HEADER.split(',').count();
+        let file = CsvFile::resume(path.as_ref().to_path_buf(), GAUGES_HEADER, fields, time)?;
+        Ok(Self { file })
     }
 
     /// Appends one row per gauge and flushes.
@@ -61,23 +41,12 @@ impl GaugesCsv {
                 g.sim_time, r.name, r.eta, r.depth, r.u, r.v
             ));
         }
-        self.write_text(&text)?;
-        self.rows += g.readings.len() as u64;
-        Ok(())
+        self.file.write_rows(&text, g.readings.len() as u64)
     }
 
     /// Rows written (the header not counted).
     pub fn rows(&self) -> u64 {
-        self.rows
-    }
-
-    fn write_text(&mut self, text: &str) -> Result<(), WriteError> {
-        let out = self.out.as_mut().ok_or_else(|| WriteError::Finished {
-            path: self.path.clone(),
-        })?;
-        out.write_all(text.as_bytes())
-            .and_then(|()| out.flush())
-            .map_err(|e| WriteError::io(&self.path, e))
+        self.file.rows()
     }
 }
 
@@ -88,7 +57,7 @@ impl OutputSink for GaugesCsv {
     }
 
     fn finish(&mut self) -> Result<(), WriteError> {
-        crate::csv::close_synced(self.out.take(), &self.path)
+        self.file.finish()
     }
 }
 

@@ -27,6 +27,7 @@
 mod checkpoint;
 mod columns;
 mod csv;
+mod csv_file;
 mod error;
 mod gauges_csv;
 mod loads_csv;

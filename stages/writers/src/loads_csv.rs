@@ -1,11 +1,10 @@
 //! One CSV per fixed solid, `loads_NAME.csv`: the pressure force and moment on it, one row per
 //! sample; its moments' reference point in `loads_NAME_ref.csv`.
 
+use crate::csv_file::CsvFile;
 use crate::{OutputSink, WriteError};
 use runup_state::LoadSample;
-use std::fs::File;
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Header of `loads_NAME.csv`.
 pub const LOADS_HEADER: &str = "time,fx,fy,fz,mx,my,mz";
@@ -40,26 +39,19 @@ pub struct LoadsReference {
 #[derive(Debug)]
 pub struct LoadsCsv {
     name: String,
-    path: PathBuf,
-    out: Option<BufWriter<File>>,
-    rows: u64,
+    file: CsvFile,
 }
 
 impl LoadsCsv {
     /// Creates (or truncates) `dir/loads_NAME.csv` with the header, and writes
     /// `dir/loads_NAME_ref.csv`.
     pub fn create(dir: &Path, name: &str, reference: &LoadsReference) -> Result<Self, WriteError> {
-        let path = dir.join(loads_csv_name(name));
-        let file = File::create(&path).map_err(|e| WriteError::io(&path, e))?;
-        let mut csv = Self {
-            name: name.to_string(),
-            path,
-            out: Some(BufWriter::new(file)),
-            rows: 0,
-        };
-        csv.write_text(&format!("{LOADS_HEADER}\n"))?;
+        let file = CsvFile::create(dir.join(loads_csv_name(name)), LOADS_HEADER)?;
         write_reference(dir, name, reference)?;
-        Ok(csv)
+        Ok(Self {
+            name: name.to_string(),
+            file,
+        })
     }
 
     /// Continues the file of an interrupted run: keeps the rows with `time ≤ time` (those the
@@ -71,21 +63,11 @@ impl LoadsCsv {
         time: f64,
     ) -> Result<Self, WriteError> {
         let path = dir.join(loads_csv_name(name));
-        let text = match std::fs::read_to_string(&path) {
-            Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                return Self::create(dir, name, reference)
-            }
-            Err(e) => return Err(WriteError::io(&path, e)),
-        };
-        let (kept, rows) = crate::csv::rows_up_to(&text, 7, time);
-        let out = crate::csv::rewrite_for_append(&path, &kept)?;
+        let file = CsvFile::resume(path, LOADS_HEADER, 7, time)?;
         write_reference(dir, name, reference)?;
         Ok(Self {
             name: name.to_string(),
-            path,
-            out: Some(out),
-            rows,
+            file,
         })
     }
 
@@ -100,23 +82,12 @@ impl LoadsCsv {
             line.push_str(&v.to_string());
         }
         line.push('\n');
-        self.write_text(&line)?;
-        self.rows += 1;
-        Ok(())
+        self.file.write_rows(&line, 1)
     }
 
     /// Rows written (the header not counted).
     pub fn rows(&self) -> u64 {
-        self.rows
-    }
-
-    fn write_text(&mut self, text: &str) -> Result<(), WriteError> {
-        let out = self.out.as_mut().ok_or_else(|| WriteError::Finished {
-            path: self.path.clone(),
-        })?;
-        out.write_all(text.as_bytes())
-            .and_then(|()| out.flush())
-            .map_err(|e| WriteError::io(&self.path, e))
+        self.file.rows()
     }
 }
 
@@ -135,7 +106,7 @@ impl OutputSink for LoadsCsv {
     }
 
     fn finish(&mut self) -> Result<(), WriteError> {
-        crate::csv::close_synced(self.out.take(), &self.path)
+        self.file.finish()
     }
 }
 

@@ -1,11 +1,10 @@
 //! One CSV per point probe, `probe_NAME.csv`, one row per sample; a surface probe's points in
 //! `probe_NAME_points.csv`.
 
+use crate::csv_file::CsvFile;
 use crate::{OutputSink, WriteError};
 use runup_state::ProbeSample;
-use std::fs::File;
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The file name of a probe's series: `probe_NAME.csv`.
 pub fn probe_csv_name(name: &str) -> String {
@@ -25,9 +24,7 @@ pub fn probe_points_name(name: &str) -> String {
 pub struct ProbeCsv {
     name: String,
     columns: usize,
-    path: PathBuf,
-    out: Option<BufWriter<File>>,
-    rows: u64,
+    file: CsvFile,
 }
 
 impl ProbeCsv {
@@ -41,19 +38,15 @@ impl ProbeCsv {
         points: Option<&[[f64; 3]]>,
     ) -> Result<Self, WriteError> {
         let path = dir.join(probe_csv_name(name));
-        let file = File::create(&path).map_err(|e| WriteError::io(&path, e))?;
-        let mut csv = Self {
-            name: name.to_string(),
-            columns: columns.len(),
-            path,
-            out: Some(BufWriter::new(file)),
-            rows: 0,
-        };
-        csv.write_text(&format!("time,{}\n", columns.join(",")))?;
+        let file = CsvFile::create(path, &format!("time,{}", columns.join(",")))?;
         if let Some(points) = points {
             write_points(dir, name, columns, points)?;
         }
-        Ok(csv)
+        Ok(Self {
+            name: name.to_string(),
+            columns: columns.len(),
+            file,
+        })
     }
 
     /// Continues the file of an interrupted run: keeps the rows with `time ≤ time` (those the
@@ -66,24 +59,15 @@ impl ProbeCsv {
         time: f64,
     ) -> Result<Self, WriteError> {
         let path = dir.join(probe_csv_name(name));
-        let text = match std::fs::read_to_string(&path) {
-            Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                return Self::create(dir, name, columns, points)
-            }
-            Err(e) => return Err(WriteError::io(&path, e)),
-        };
-        let (kept, rows) = crate::csv::rows_up_to(&text, columns.len() + 1, time);
-        let out = crate::csv::rewrite_for_append(&path, &kept)?;
+        let header = format!("time,{}", columns.join(","));
+        let file = CsvFile::resume(path, &header, columns.len() + 1, time)?;
         if let Some(points) = points {
             write_points(dir, name, columns, points)?;
         }
         Ok(Self {
             name: name.to_string(),
             columns: columns.len(),
-            path,
-            out: Some(out),
-            rows,
+            file,
         })
     }
 
@@ -101,23 +85,12 @@ impl ProbeCsv {
             }
         }
         line.push('\n');
-        self.write_text(&line)?;
-        self.rows += 1;
-        Ok(())
+        self.file.write_rows(&line, 1)
     }
 
     /// Rows written (the header not counted).
     pub fn rows(&self) -> u64 {
-        self.rows
-    }
-
-    fn write_text(&mut self, text: &str) -> Result<(), WriteError> {
-        let out = self.out.as_mut().ok_or_else(|| WriteError::Finished {
-            path: self.path.clone(),
-        })?;
-        out.write_all(text.as_bytes())
-            .and_then(|()| out.flush())
-            .map_err(|e| WriteError::io(&self.path, e))
+        self.file.rows()
     }
 }
 
@@ -141,7 +114,7 @@ impl OutputSink for ProbeCsv {
     }
 
     fn finish(&mut self) -> Result<(), WriteError> {
-        crate::csv::close_synced(self.out.take(), &self.path)
+        self.file.finish()
     }
 }
 
