@@ -118,6 +118,15 @@ pub struct McapStats {
     pub bytes: u64,
 }
 
+/// Which per-name channels a sample goes to.
+#[derive(Clone, Copy)]
+enum Named {
+    /// `/probes/NAME`.
+    Probe,
+    /// `/loads/NAME`.
+    Load,
+}
+
 /// A channel id and the sequence number of its next message.
 #[derive(Debug, Clone, Copy)]
 struct Channel {
@@ -552,46 +561,18 @@ impl McapLog {
     /// `sim_time` and one number per column, `null` where dry. The channel and its JSON schema
     /// (`runup.Probe.NAME`, naming the columns) are registered with the probe's first sample.
     pub fn write_probe(&mut self, s: &ProbeSample) -> Result<(), WriteError> {
-        let path = self.path.clone();
-        let mcap_err = |source| WriteError::Mcap {
-            path: path.clone(),
-            source,
-        };
-        if !self.probes.contains_key(&s.name) {
-            let schema = probe_json_schema(s).to_string();
-            let writer = self
-                .writer
-                .as_mut()
-                .ok_or_else(|| WriteError::Finished { path: path.clone() })?;
-            let id = writer
-                .add_schema(
-                    &format!("{PROBE_SCHEMA_PREFIX}{}", s.name),
-                    "jsonschema",
-                    schema.as_bytes(),
-                )
-                .map_err(mcap_err)?;
-            let topic = format!("{TOPIC_PROBES}{}", s.name);
-            let channel = Channel::add(writer, id, &topic, "json").map_err(mcap_err)?;
-            self.probes.insert(s.name.clone(), channel);
-        }
-        let mut obj = serde_json::Map::new();
-        obj.insert("sim_time".into(), s.sim_time.into());
-        for (c, v) in s.columns.iter().zip(&s.values) {
-            let v = if v.is_finite() {
-                serde_json::Value::from(*v)
-            } else {
-                serde_json::Value::Null
-            };
-            obj.insert(c.clone(), v);
-        }
-        self.encoded.clear();
-        serde_json::to_writer(&mut self.encoded, &obj).map_err(|source| WriteError::Json {
-            path: self.path.clone(),
-            source,
-        })?;
-        let channel = self.probes.get_mut(&s.name).expect("registered above");
-        let header = channel.next_header(s.sim_time);
-        self.write_message(&header)
+        let values = s
+            .columns
+            .iter()
+            .map(String::as_str)
+            .zip(s.values.iter().copied());
+        self.write_named(
+            Named::Probe,
+            &s.name,
+            s.sim_time,
+            || probe_json_schema(s).to_string(),
+            values,
+        )
     }
 
     /// Writes one load sample to `/loads/NAME` ([`TOPIC_LOADS`]) as JSON at its `sim_time`:
@@ -599,45 +580,74 @@ impl McapLog {
     /// never has, is `null`). The channel and its JSON schema (`runup.Load.NAME`, whose
     /// description names the reference point) are registered with the solid's first sample.
     pub fn write_load(&mut self, s: &LoadSample) -> Result<(), WriteError> {
+        let values = LOAD_COLUMNS
+            .iter()
+            .copied()
+            .zip(s.force.iter().chain(&s.moment).copied());
+        self.write_named(
+            Named::Load,
+            &s.name,
+            s.sim_time,
+            || load_json_schema(s).to_string(),
+            values,
+        )
+    }
+
+    /// Writes `{sim_time, column: value, ...}` (non-finite values as `null`) to the channel of
+    /// `name` among the probes' or the loads', registering it and its JSON schema (`schema()`)
+    /// with the first sample.
+    fn write_named<'a>(
+        &mut self,
+        kind: Named,
+        name: &str,
+        sim_time: f64,
+        schema: impl FnOnce() -> String,
+        values: impl Iterator<Item = (&'a str, f64)>,
+    ) -> Result<(), WriteError> {
         let path = self.path.clone();
         let mcap_err = |source| WriteError::Mcap {
             path: path.clone(),
             source,
         };
-        if !self.loads.contains_key(&s.name) {
-            let schema = load_json_schema(s).to_string();
+        let (channels, schema_prefix, topic_prefix) = match kind {
+            Named::Probe => (&mut self.probes, PROBE_SCHEMA_PREFIX, TOPIC_PROBES),
+            Named::Load => (&mut self.loads, LOAD_SCHEMA_PREFIX, TOPIC_LOADS),
+        };
+        if !channels.contains_key(name) {
             let writer = self
                 .writer
                 .as_mut()
                 .ok_or_else(|| WriteError::Finished { path: path.clone() })?;
             let id = writer
                 .add_schema(
-                    &format!("{LOAD_SCHEMA_PREFIX}{}", s.name),
+                    &format!("{schema_prefix}{name}"),
                     "jsonschema",
-                    schema.as_bytes(),
+                    schema().as_bytes(),
                 )
                 .map_err(mcap_err)?;
-            let topic = format!("{TOPIC_LOADS}{}", s.name);
+            let topic = format!("{topic_prefix}{name}");
             let channel = Channel::add(writer, id, &topic, "json").map_err(mcap_err)?;
-            self.loads.insert(s.name.clone(), channel);
+            channels.insert(name.to_string(), channel);
         }
+        let header = channels
+            .get_mut(name)
+            .expect("registered above")
+            .next_header(sim_time);
         let mut obj = serde_json::Map::new();
-        obj.insert("sim_time".into(), s.sim_time.into());
-        for (c, v) in LOAD_COLUMNS.iter().zip(s.force.iter().chain(&s.moment)) {
+        obj.insert("sim_time".into(), sim_time.into());
+        for (c, v) in values {
             let v = if v.is_finite() {
-                serde_json::Value::from(*v)
+                serde_json::Value::from(v)
             } else {
                 serde_json::Value::Null
             };
-            obj.insert((*c).into(), v);
+            obj.insert(c.into(), v);
         }
         self.encoded.clear();
         serde_json::to_writer(&mut self.encoded, &obj).map_err(|source| WriteError::Json {
             path: self.path.clone(),
             source,
         })?;
-        let channel = self.loads.get_mut(&s.name).expect("registered above");
-        let header = channel.next_header(s.sim_time);
         self.write_message(&header)
     }
 
