@@ -39,7 +39,7 @@ pub struct Gauge {
     pub x: f64,
     /// Local y \[m\].
     pub y: f64,
-    /// Bed elevation under the gauge \[m\] (the DEM there, or the tank floor z = 0).
+    /// Bed elevation under the gauge \[m\] (the DEM there, or the tank floor: z = 0, or its profile with [`Gauges::with_bed`]).
     pub bed: f64,
 }
 
@@ -55,7 +55,7 @@ pub struct Gauges {
 
 impl Gauges {
     /// Places the configured gauges: map coordinates are shifted by the DEM's origin, the bed
-    /// is the DEM's height there (a tank's floor z = 0 without a DEM). `h` is the smoothing
+    /// is the DEM's height there (without a DEM z = 0; a floor profile: [`Gauges::with_bed`]). `h` is the smoothing
     /// length, `dp` the fluid spacing. A gauge outside the DEM is an error naming it.
     pub fn new(
         cfg: &[GaugeConfig],
