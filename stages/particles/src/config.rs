@@ -1,6 +1,6 @@
 //! The `[particles]` and `[wavemaker]` scene sections.
 
-use crate::{MotionKind, SolidConfig};
+use crate::{MotionKind, SolidConfig, Transfer};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -138,8 +138,8 @@ pub struct WavemakerConfig {
     /// water surface \[m\]. Default 100 m.
     #[serde(default = "default_piston_top")]
     pub top: f64,
-    /// The motion law: `"sinusoidal"` (eq. 7, the default), `"series"`, `"solitary"` or
-    /// `"flap"` (see [`crate::Motion`]). Each uses only its own keys below.
+    /// The motion law: `"sinusoidal"` (eq. 7, the default), `"series"`, `"solitary"`, `"flap"`
+    /// or `"elevation"` (see [`crate::Motion`]). Each uses only its own keys below.
     #[serde(default)]
     pub motion: MotionKind,
     /// Sinusoidal: peak piston speed v_max [m/s] (paper: 180). Required for that motion.
@@ -149,17 +149,24 @@ pub struct WavemakerConfig {
     #[serde(default)]
     pub f: Option<f64>,
     /// The motion is frozen at this time \[s\] (position held, at rest after it). Default 10 s
-    /// (the paper) for sinusoidal and flap; none for series and solitary.
+    /// (the paper) for sinusoidal and flap; none for series, solitary and elevation.
     #[serde(default)]
     pub stop_time: Option<f64>,
-    /// Series: file of piston displacement \[m\] against time \[s\] (two columns). A relative
-    /// path is resolved from the scene file's folder and stored absolute.
+    /// Series: file of piston displacement \[m\] against time \[s\] (two columns); elevation:
+    /// file of the free-surface elevation η \[m\] above the still water at the paddle against
+    /// time \[s\]. A relative path is resolved from the scene file's folder and stored absolute.
     #[serde(default)]
     pub series: Option<PathBuf>,
+    /// Elevation: how the record becomes the paddle's motion, `"long_wave"` (Goring's piston,
+    /// the default) or `"linear"` (the first-order piston transfer per frequency); see
+    /// [`crate::Elevation`].
+    #[serde(default)]
+    pub transfer: Option<Transfer>,
     /// Solitary: wave height H \[m\]. Required for that motion.
     #[serde(default)]
     pub height: Option<f64>,
-    /// Solitary: still-water depth d \[m\]. Default: the water depth at the paddle.
+    /// Solitary and elevation: still-water depth d \[m\]. Default: the water depth at the
+    /// paddle.
     #[serde(default)]
     pub depth: Option<f64>,
     /// Flap: depth of the hinge line below the still water \[m\]. Default: the water depth at
@@ -391,11 +398,11 @@ impl WavemakerConfig {
     }
 
     /// `stop_time` in force: the key, or 10 s (the paper) for sinusoidal and flap, or never
-    /// (∞) for series and solitary.
+    /// (∞) for series, solitary and elevation.
     pub fn stop_time(&self) -> f64 {
         self.stop_time.unwrap_or(match self.motion {
             MotionKind::Sinusoidal | MotionKind::Flap => 10.0,
-            MotionKind::Series | MotionKind::Solitary => f64::INFINITY,
+            MotionKind::Series | MotionKind::Solitary | MotionKind::Elevation => f64::INFINITY,
         })
     }
 }

@@ -10,6 +10,7 @@ mod lattice;
 mod mesh;
 mod ocean;
 mod placement;
+mod record;
 mod solids;
 mod tank;
 mod wavemaker;
@@ -21,6 +22,7 @@ pub use config::{
 pub use lattice::Clearance;
 pub use mesh::Mesh;
 pub use placement::{mean_shoreline, PistonLine};
+pub use record::{piston_transfer, wavenumber_depth, Elevation, Transfer};
 pub use solids::{validate_floor, Axis, Floor, Shape, ShapeKind, SolidConfig};
 pub use wavemaker::{
     Flap, Law, Motion, MotionKind, Paddle, Pose, Series, Solitary, WavemakerError,

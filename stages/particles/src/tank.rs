@@ -310,6 +310,7 @@ mod tests {
             f: Some(1.0),
             stop_time: Some(1.0),
             series: None,
+            transfer: None,
             height: None,
             depth: None,
             hinge_depth: None,

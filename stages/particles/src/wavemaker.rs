@@ -1,5 +1,6 @@
 //! Wave-maker motion laws (`wavemaker.motion`): the paper's sinusoidal piston, a piston driven
-//! by a displacement time series, Goring's solitary-wave piston and a flap.
+//! by a displacement time series, Goring's solitary-wave piston, a flap and a piston driven by
+//! an elevation record ([`crate::Elevation`]).
 //!
 //! A [`Motion`] is a pure function of time. [`Motion::pose`] gives, for one instant, the rigid
 //! motion that takes each paddle particle from its rest (generated) position to its position
@@ -7,6 +8,7 @@
 //! stroke normal reported in the diagnostics (for a flap: those of the paddle's top).
 //! Every law is frozen at its `stop_time` (position held, velocity zero after it).
 
+use crate::record::Elevation;
 use crate::WavemakerConfig;
 use runup_state::Vec3;
 use serde::{Deserialize, Serialize};
@@ -27,6 +29,9 @@ pub enum MotionKind {
     /// A flap rotating about a hinge, θ = θ_max sin(2πt/T) (keys `amplitude`, `period`,
     /// `hinge_depth`).
     Flap,
+    /// A piston driven by a record of the free-surface elevation at the paddle (keys `series`,
+    /// `transfer`, `depth`).
+    Elevation,
 }
 
 impl MotionKind {
@@ -37,6 +42,7 @@ impl MotionKind {
             MotionKind::Series => "series",
             MotionKind::Solitary => "solitary",
             MotionKind::Flap => "flap",
+            MotionKind::Elevation => "elevation",
         }
     }
 }
@@ -104,6 +110,8 @@ pub enum Law {
     Solitary(Solitary),
     /// A flap hinged on a horizontal line.
     Flap(Flap),
+    /// A piston driven by an elevation record.
+    Elevation(Elevation),
 }
 
 /// The rigid motion of the paddle at one instant: applied to each particle's rest position.
@@ -169,14 +177,8 @@ impl Motion {
                 Law::Series(Series::read(path)?)
             }
             MotionKind::Solitary => {
-                let depth = cfg.depth.unwrap_or(paddle.depth);
+                let depth = depth_and_gravity(cfg, paddle, gravity)?;
                 let h = cfg.height.unwrap_or(0.0);
-                if !(depth.is_finite() && depth > 0.0) {
-                    return Err(WavemakerError::Parameter(format!(
-                        "wavemaker.depth = {depth}: the still-water depth at the paddle must be \
-                         positive; give `wavemaker.depth` or move the paddle into the water"
-                    )));
-                }
                 if h > 0.78 * depth {
                     return Err(WavemakerError::Parameter(format!(
                         "wavemaker.height = {h}: a solitary wave higher than 0.78 × depth \
@@ -184,13 +186,13 @@ impl Motion {
                         0.78 * depth
                     )));
                 }
-                if !(gravity.is_finite() && gravity > 0.0) {
-                    return Err(WavemakerError::Parameter(format!(
-                        "wavemaker.motion = \"solitary\" needs gravity > 0 (solver.gravity = \
-                         {gravity})"
-                    )));
-                }
                 Law::Solitary(Solitary::new(h, depth, gravity))
+            }
+            MotionKind::Elevation => {
+                let depth = depth_and_gravity(cfg, paddle, gravity)?;
+                let path = cfg.series.as_deref().unwrap_or(Path::new(""));
+                let transfer = cfg.transfer.unwrap_or_default();
+                Law::Elevation(Elevation::read(path, transfer, depth, gravity)?)
             }
             MotionKind::Flap => {
                 let hinge_depth = cfg.hinge_depth.unwrap_or(paddle.depth);
@@ -241,6 +243,7 @@ impl Motion {
             Law::Series(s) => s.displacement(t),
             Law::Solitary(s) => s.displacement(t),
             Law::Flap(f) => f.arm * f.angle(t).sin(),
+            Law::Elevation(e) => e.displacement(t),
         }
     }
 
@@ -255,6 +258,7 @@ impl Motion {
             Law::Series(s) => s.velocity(t),
             Law::Solitary(s) => s.velocity(t),
             Law::Flap(f) => f.arm * f.rate(t) * f.angle(t).cos(),
+            Law::Elevation(e) => e.velocity(t),
         }
     }
 
@@ -275,8 +279,32 @@ impl Motion {
             Law::Series(s) => s.peak_speed(),
             Law::Solitary(s) => s.c * s.height / (s.depth + s.height),
             Law::Flap(f) => f.arm * f.amplitude * f.omega,
+            Law::Elevation(e) => e.peak_speed(),
         }
     }
+}
+
+/// The still-water depth at the paddle (`wavemaker.depth`, else where it stands), checked
+/// positive, and gravity checked positive: what the solitary and elevation laws need.
+fn depth_and_gravity(
+    cfg: &WavemakerConfig,
+    paddle: &Paddle,
+    gravity: f64,
+) -> Result<f64, WavemakerError> {
+    let depth = cfg.depth.unwrap_or(paddle.depth);
+    if !(depth.is_finite() && depth > 0.0) {
+        return Err(WavemakerError::Parameter(format!(
+            "wavemaker.depth = {depth}: the still-water depth at the paddle must be positive; \
+             give `wavemaker.depth` or move the paddle into the water"
+        )));
+    }
+    if !(gravity.is_finite() && gravity > 0.0) {
+        return Err(WavemakerError::Parameter(format!(
+            "wavemaker.motion = \"{}\" needs gravity > 0 (solver.gravity = {gravity})",
+            cfg.motion.name()
+        )));
+    }
+    Ok(depth)
 }
 
 /// One line for `runup check`: the law, its parameters and what they imply.
@@ -316,6 +344,7 @@ impl std::fmt::Display for Motion {
                 fl.hinge.z,
                 self.peak_speed()
             )?,
+            Law::Elevation(e) => write!(f, "{e}")?,
         }
         if self.stop_time.is_finite() {
             write!(f, "; stops at {} s", self.stop_time)?;
@@ -351,76 +380,19 @@ impl Series {
     /// there must be at least two rows and the first displacement must be 0 (the paddle starts
     /// where it was generated). Errors name `file` and the line.
     pub fn parse(text: &str, file: &str) -> Result<Series, WavemakerError> {
-        let err = |line: usize, msg: String| WavemakerError::Series {
-            file: file.to_string(),
-            line,
-            msg,
-        };
-        let (mut t, mut x) = (Vec::new(), Vec::new());
-        let mut last_line = 0;
-        for (n, raw) in text.lines().enumerate() {
-            let line = n + 1;
-            last_line = line;
-            let body = raw.split('#').next().unwrap_or("").trim();
-            if body.is_empty() {
-                continue;
-            }
-            let cols: Vec<&str> = body
-                .split(|c: char| c == ',' || c.is_whitespace())
-                .filter(|s| !s.is_empty())
-                .collect();
-            if cols.len() != 2 {
-                return Err(err(
-                    line,
-                    format!(
-                        "expected 2 columns (time [s], displacement [m]), found {}: `{body}`",
-                        cols.len()
-                    ),
-                ));
-            }
-            let mut v = [0.0; 2];
-            for (c, (tok, what)) in cols.iter().zip(["time", "displacement"]).enumerate() {
-                v[c] = tok
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| err(line, format!("{what} `{tok}` is not a finite number")))?;
-            }
-            if let Some(&prev) = t.last() {
-                if v[0] <= prev {
-                    return Err(err(
-                        line,
-                        format!(
-                            "time {} s does not increase (previous row: {prev} s); times \
-                             must be strictly increasing",
-                            v[0]
-                        ),
-                    ));
-                }
-            } else if v[1] != 0.0 {
-                return Err(err(
-                    line,
-                    format!(
-                        "the first displacement is {} m; the paddle starts where it was \
-                         generated, so the series must start at 0 (subtract {} from every \
-                         displacement)",
-                        v[1], v[1]
-                    ),
-                ));
-            }
-            t.push(v[0]);
-            x.push(v[1]);
-        }
-        if t.len() < 2 {
-            return Err(err(
-                last_line,
+        let first = |x: f64| {
+            (x != 0.0).then(|| {
                 format!(
-                    "{} data row(s); a series needs at least 2 (time, displacement) rows",
-                    t.len()
-                ),
-            ));
-        }
-        Ok(Series { t, x })
+                    "the first displacement is {x} m; the paddle starts where it was generated, \
+                     so the series must start at 0 (subtract {x} from every displacement)"
+                )
+            })
+        };
+        let rows = crate::record::parse_rows(text, file, "displacement", "series", &first)?;
+        Ok(Series {
+            t: rows.t,
+            x: rows.v,
+        })
     }
 
     /// Index j of the segment [t_j, t_{j+1}) holding `t`, or None outside [t_0, t_last).
@@ -623,12 +595,13 @@ impl Flap {
 }
 
 /// The keys each motion uses; any other motion key given is an error.
-const KEYS: [(&str, &[MotionKind]); 8] = [
+const KEYS: [(&str, &[MotionKind]); 9] = [
     ("v_max", &[MotionKind::Sinusoidal]),
     ("f", &[MotionKind::Sinusoidal]),
-    ("series", &[MotionKind::Series]),
+    ("series", &[MotionKind::Series, MotionKind::Elevation]),
+    ("transfer", &[MotionKind::Elevation]),
     ("height", &[MotionKind::Solitary]),
-    ("depth", &[MotionKind::Solitary]),
+    ("depth", &[MotionKind::Solitary, MotionKind::Elevation]),
     ("hinge_depth", &[MotionKind::Flap]),
     ("amplitude", &[MotionKind::Flap]),
     ("period", &[MotionKind::Flap]),
@@ -654,6 +627,7 @@ pub(crate) fn validate(w: &WavemakerConfig) -> Result<(), String> {
         w.v_max.is_some(),
         w.f.is_some(),
         w.series.is_some(),
+        w.transfer.is_some(),
         w.height.is_some(),
         w.depth.is_some(),
         w.hinge_depth.is_some(),
@@ -662,10 +636,14 @@ pub(crate) fn validate(w: &WavemakerConfig) -> Result<(), String> {
     ];
     for ((key, motions), given) in KEYS.iter().zip(given) {
         if given && !motions.contains(&w.motion) {
+            let names: Vec<String> = motions
+                .iter()
+                .map(|m| format!("\"{}\"", m.name()))
+                .collect();
             return Err(format!(
-                "wavemaker.{key} applies to motion = \"{}\" only, but wavemaker.motion = \
-                 \"{}\"; remove the key or change the motion",
-                motions[0].name(),
+                "wavemaker.{key} applies to motion = {} only, but wavemaker.motion = \"{}\"; \
+                 remove the key or change the motion",
+                names.join(" or "),
                 w.motion.name()
             ));
         }
@@ -700,6 +678,18 @@ pub(crate) fn validate(w: &WavemakerConfig) -> Result<(), String> {
                             file of time [s], displacement [m] rows)"
                         .into(),
                 );
+            }
+        }
+        MotionKind::Elevation => {
+            if w.series.is_none() {
+                return Err(
+                    "wavemaker.series: required for motion = \"elevation\" (path of a file of \
+                     time [s], elevation [m] rows: η above the still water at the paddle)"
+                        .into(),
+                );
+            }
+            if let Some(d) = w.depth {
+                positive("depth", Some(d), m, "still-water depth at the paddle [m]")?;
             }
         }
         MotionKind::Solitary => {
@@ -745,6 +735,7 @@ mod tests {
             f: None,
             stop_time: None,
             series: None,
+            transfer: None,
             height: None,
             depth: None,
             hinge_depth: None,
