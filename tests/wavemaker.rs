@@ -1,5 +1,6 @@
 //! The wave-maker motion laws end to end: a scene's paddle particles follow a series file, a
-//! flap and Goring's solitary piston exactly; bad wave-maker keys are named.
+//! flap, Goring's solitary piston and an elevation record's piston exactly; bad wave-maker keys
+//! are named.
 
 mod common;
 
@@ -170,6 +171,63 @@ fn solitary_piston_in_a_scene() {
     assert!(m.displacement(0.3) > 0.0);
 }
 
+/// An elevation record next to the scene: the path is anchored at the scene's folder, the depth
+/// defaults to the water at the paddle (0.2 m), `transfer` to `"long_wave"`, V of eq. (6) sees
+/// the law's peak speed, and the paddle particles follow the law's trajectory exactly.
+#[test]
+fn elevation_piston_in_a_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut file = String::from("# t [s], eta [m]\n");
+    for i in 0..=40 {
+        let t = 0.01 * i as f64;
+        let eta = 0.01 * (std::f64::consts::PI * t / 0.4).sin().powi(2);
+        file += &format!("{t:.2} {eta:.6}\n");
+    }
+    std::fs::write(dir.path().join("eta.csv"), file).unwrap();
+    let (size, water, dp) = TANK;
+    let text = common::tank(
+        size,
+        water,
+        dp,
+        0.3,
+        "[wavemaker]\nstart = [0.05, 0.1]\nend = [0.05, 0.0]\ntop = 0.1\nmotion = \"elevation\"\nseries = \"eta.csv\"\n",
+    );
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(&scene, text).unwrap();
+    let p = prepare(&Source::File(scene), &[]).unwrap();
+    let m = p.generated.wavemaker.as_ref().unwrap().motion.clone();
+    let runup_particles::Law::Elevation(rec) = &m.law else {
+        panic!("elevation law expected")
+    };
+    assert_eq!(rec.depth, 0.2);
+    assert_eq!(rec.transfer, runup_particles::Transfer::LongWave);
+    assert_eq!(rec.rows, 41);
+    // Goring's law at the crest: c η/(d + η) with c = sqrt(g(d + η_max)), η = η_max = 0.01.
+    let crest = (9.81f64 * 0.21).sqrt() * 0.01 / 0.21;
+    assert!(
+        (rec.peak_speed() / crest - 1.0).abs() < 1e-3,
+        "{}",
+        rec.peak_speed()
+    );
+    assert!(m
+        .to_string()
+        .starts_with("elevation piston (long-wave transfer"));
+    assert!((p.derived.velocity - (2.0f64 * 9.81 * 0.2).sqrt()).abs() < 1e-12);
+    let mut s = Solver::new(&p.scene.solver, p.generated);
+    let base = paddle(&s);
+    while s.state().time < 0.3 {
+        s.step(0.3);
+        let t = s.state().time;
+        let q = s.particles();
+        let d = m.displacement(t);
+        for &(i, b) in &base {
+            assert!((q.pos[i].x - b.x - d).abs() <= 1e-14);
+            assert_eq!(q.vel[i].x, m.velocity(t));
+        }
+    }
+    assert!(m.displacement(0.3) > 0.0);
+}
+
 fn check_error(extra: &str) -> String {
     let (size, water, dp) = TANK;
     let text = common::tank(size, water, dp, 0.3, extra);
@@ -222,6 +280,33 @@ fn bad_wavemaker_keys_are_named() {
         e.contains("wavemaker.height = 0.5") && e.contains("breaks"),
         "{e}"
     );
+    // Elevation records: `transfer` on another motion, an unknown transfer, a missing record,
+    // and η at or below the bed at the paddle (d = 0.2 m), named by file and line.
+    let e = check_error(&format!("{w}v_max = 0.1\nf = 1.0\ntransfer = \"linear\"\n"));
+    assert!(
+        e.contains("wavemaker.transfer applies to motion = \"elevation\" only"),
+        "{e}"
+    );
+    let e = check_error(&format!("{w}motion = \"elevation\"\n"));
+    assert!(
+        e.contains("wavemaker.series: required for motion = \"elevation\""),
+        "{e}"
+    );
+    let rec = dir.path().join("eta.csv");
+    std::fs::write(&rec, "0 0\n0.5 0.01\n1.0 -0.2\n1.5 0\n").unwrap();
+    let e = check_error(&format!(
+        "{w}motion = \"elevation\"\nseries = \"{}\"\ntransfer = \"quadratic\"\n",
+        rec.display()
+    ));
+    assert!(
+        e.contains("wavemaker.transfer") && e.contains("quadratic") && e.contains("long_wave"),
+        "{e}"
+    );
+    let e = check_error(&format!(
+        "{w}motion = \"elevation\"\nseries = \"{}\"\n",
+        rec.display()
+    ));
+    assert!(e.contains("eta.csv:3:") && e.contains("−depth"), "{e}");
 }
 
 /// A settling run (`[solver.settle]`) holds the paddle at its pose at t = 0, at rest, then
