@@ -415,6 +415,10 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     });
     let ground = match (&prepared.dem, &floor) {
         (Some(dem), _) => Some((dem, scene.particles.sea_level)),
+        // A coast's flume (particles.transect): land is the bed above its sea level.
+        (None, Some(f)) if scene.particles.transect.is_some() => {
+            Some((f, scene.particles.sea_level))
+        }
         (None, Some(f)) => Some((f, f64::NEG_INFINITY)),
         (None, None) => None,
     };

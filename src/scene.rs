@@ -315,8 +315,8 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
         }
         Source::Text { text, name } => (text.clone(), name.clone(), Some(PathBuf::from("."))),
     };
-    let (scene, canonical) = parse(&text, &name, sets, dir.as_deref())?;
-    let dem = match &scene.dem {
+    let (mut scene, canonical) = parse(&text, &name, sets, dir.as_deref())?;
+    let mut dem = match &scene.dem {
         None => None,
         Some(cfg) => {
             let path = cfg.path.to_string_lossy();
@@ -333,6 +333,15 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
             })
         }
     };
+    // A 2D coast runs as the flume along its transect: from here on the scene is that 2D tank
+    // (its bed the DEM's profile), and gauges, probes and inundation are in the flume's frame.
+    if let Some(flume) = runup_particles::flume(&scene.particles, dem.as_ref())
+        .map_err(|e| anyhow!("{name}: {e}"))?
+    {
+        refuse_off_transect(&scene).map_err(|e| anyhow!("{name}: {e}"))?;
+        scene.particles = flume;
+        dem = None;
+    }
     // Gauges and probes must stand on the DEM: refuse them here, before anything is generated.
     let dp = scene.particles.fluid_spacing;
     let h = scene.solver.h_over_dp * dp;
@@ -401,6 +410,34 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
         derived,
         scene,
     })
+}
+
+/// What a 2D coast (the flume along `particles.transect`) cannot place: a wave-maker, gauge or
+/// probe in map coordinates or aimed at the shoreline; they are given in the flume's frame (x the
+/// distance from `transect.start`, the flume the plane y = 0).
+fn refuse_off_transect(scene: &Scene) -> Result<(), String> {
+    let frame = "a 2D coast is the flume along particles.transect: give local coordinates in its \
+                 frame (x the distance from transect.start)";
+    if let Some(w) = &scene.wavemaker {
+        if w.aim.is_some() {
+            return Err(format!(
+                "wavemaker.aim: {frame}, the piston line across it, e.g. start = [x, 1.0], end = \
+                 [x, -1.0] (moving towards +x)"
+            ));
+        }
+        if w.frame == runup_particles::LineFrame::Map {
+            return Err(format!("wavemaker.frame = \"map\": {frame}"));
+        }
+    }
+    let map = runup_diagnostics::Frame::Map;
+    let d = &scene.diagnostics;
+    if let Some(i) = d.gauges.iter().position(|g| g.frame == map) {
+        return Err(format!("diagnostics.gauges[{i}].frame = \"map\": {frame}"));
+    }
+    if let Some(i) = d.probes.iter().position(|p| p.frame == map) {
+        return Err(format!("diagnostics.probes[{i}].frame = \"map\": {frame}"));
+    }
+    Ok(())
 }
 
 /// Generates the particles, with the initial density hydrostatic under the solver's EOS (whose

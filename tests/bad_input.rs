@@ -263,3 +263,44 @@ fn bad_probe_keys_are_named() {
         "{err}"
     );
 }
+
+/// A 2D coast (issue #27): without `[particles.transect]`, with a transect leaving the DEM, or
+/// with a wave-maker or gauge in map coordinates (the flume has its own frame), `check` refuses
+/// it naming the key.
+#[test]
+fn bad_coast_transects_are_named() {
+    // 3 × 2 nodes 10 m apart: x from 5 to 25 m, y from 5 to 15 m, 50 m of water.
+    let dem = format!("{HEADER}-50 -50 -50\n-50 -50 -50\n");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("terrain.asc"), &dem).unwrap();
+    let scene = dir.path().join("scene.toml");
+    let two_d = "dimensions = 2\n[particles.transect]\nstart = [5.0, 10.0]\nend = [25.0, 10.0]\n";
+    let map = "[wavemaker]\nmotion = \"solitary\"\nheight = 5.0\nframe = \"map\"\nstart = \
+               [10.0, 1.0]\nend = [10.0, -1.0]\n";
+    let gauge = "[diagnostics]\ngauges = [ { name = \"g\", xy = [10.0, 0.0], frame = \"map\" } ]\n";
+    for (extra, want) in [
+        (
+            "dimensions = 2\n".to_string(),
+            vec!["particles.dimensions = 2", "[particles.transect]"],
+        ),
+        (
+            two_d.replace("end = [25.0, 10.0]", "end = [40.0, 10.0]"),
+            vec!["particles.transect", "leaves the DEM"],
+        ),
+        (
+            format!("{two_d}{map}"),
+            vec!["wavemaker.frame", "particles.transect"],
+        ),
+        (
+            format!("{two_d}{gauge}"),
+            vec!["diagnostics.gauges[0].frame", "particles.transect"],
+        ),
+    ] {
+        std::fs::write(&scene, format!("{COAST}{extra}")).unwrap();
+        let (code, err) = runup_check(&scene);
+        assert_ne!(code, 0, "{extra}");
+        for w in want {
+            assert!(err.contains(w) && err.contains("scene.toml"), "{w}: {err}");
+        }
+    }
+}

@@ -10,6 +10,7 @@ mod common;
 
 mod helpers;
 
+mod coast_walls;
 mod escape;
 mod impact;
 mod lab;

@@ -34,6 +34,8 @@ pub(crate) fn generate(
         .flat_map(|&y| xs.iter().map(move |&x| (x, y)))
         .map(|(x, y)| dem.height_at(x, y))
         .collect();
+    // The bottom of each node's stack (its deepest layer lies above it).
+    let mut floors = vec![f64::NEG_INFINITY; heights.len()];
     for (j, &y) in ys.iter().enumerate() {
         for (i, &x) in xs.iter().enumerate() {
             let Some(z) = heights[j * nx + i] else {
@@ -65,6 +67,7 @@ pub(crate) fn generate(
                 push_wall(&mut p, Kind::Boundary, Vec3::new(x, y, zf), cfg);
                 zf -= bs;
             }
+            floors[j * nx + i] = floor;
         }
     }
 
@@ -72,25 +75,37 @@ pub(crate) fn generate(
         parts: vec![("seabed and terrain".into(), p.len())],
         ..crate::Report::default()
     };
-    // Walls on the four sides, from the terrain up to sea level + walls.height.
+    // Walls on the four sides, a kernel support thick outside the DEM's extent (layers at
+    // (l + ½)·bs beyond its edge nodes, corners included), each column from as deep as the
+    // seabed stack of the edge node beside it up to sea level + walls.height: the fluid at the
+    // wall has a full support and the bed-wall corner is closed. The first layer is (dp + bs)/2
+    // from the fluid lattice's first column (dp/2 inside the edge), beyond the default r0.
+    let layers = wall_layers(support, bs);
     if cfg.walls.enabled {
         let top = sea + cfg.walls.height;
-        let mut wall = |i: usize, j: usize| {
-            if let Some(z) = heights[j * nx + i] {
+        let (ex, ey) = (
+            beyond(xmin, xmax, &xs, layers, bs),
+            beyond(ymin, ymax, &ys, layers, bs),
+        );
+        for &(y, j, out_y) in &ey {
+            for &(x, i, out_x) in &ex {
+                let Some(z) = heights[j * nx + i].filter(|&z| z <= top) else {
+                    continue;
+                };
+                if !(out_x || out_y) {
+                    continue;
+                }
+                let mut zw = z;
+                while zw > floors[j * nx + i] {
+                    push_wall(&mut p, Kind::Boundary, Vec3::new(x, y, zw), cfg);
+                    zw -= bs;
+                }
                 let mut zw = z + bs;
                 while zw <= top {
-                    push_wall(&mut p, Kind::Boundary, Vec3::new(xs[i], ys[j], zw), cfg);
+                    push_wall(&mut p, Kind::Boundary, Vec3::new(x, y, zw), cfg);
                     zw += bs;
                 }
             }
-        };
-        for i in 0..nx {
-            wall(i, 0);
-            wall(i, ys.len() - 1);
-        }
-        for j in 1..ys.len() - 1 {
-            wall(0, j);
-            wall(nx - 1, j);
         }
     }
 
@@ -151,11 +166,14 @@ pub(crate) fn generate(
             .is_none_or(|(a, n, w, l)| !crate::shadowed(w, l, a, n, &Vec3::new(x, y, sea)))
     };
     let ocean = crate::ocean::ocean_columns(dem, &cx, &cy, sea, cfg.ocean_seed, &stroke_side)?;
+    // Per lattice column: open nodes (in the water, off the piston's back) and those filled.
+    let mut columns = vec![(0usize, 0usize); cx.len() * cy.len()];
     for (j, &y) in cy.iter().enumerate() {
         for (i, &x) in cx.iter().enumerate() {
             if !ocean[j * cx.len() + i] {
                 continue;
             }
+            let column = &mut columns[j * cx.len() + i];
             let Some(t) = dem.height_at(x, y) else {
                 continue;
             };
@@ -170,9 +188,11 @@ pub(crate) fn generate(
                 {
                     continue;
                 }
+                column.0 += 1;
                 if clearance.is_clear(&q) {
                     p.push(Kind::Fluid, q, Vec3::zeros(), hydrostatic(sea - z), mass);
                     deepest = deepest.min(t);
+                    column.1 += 1;
                 }
             }
         }
@@ -184,19 +204,26 @@ pub(crate) fn generate(
              particles.ocean_seed and the DEM's elevation sign"
         )));
     }
+    if cfg.walls.enabled {
+        report
+            .warnings
+            .extend(holes_beside_walls(&columns, cx.len(), cy.len(), dp, bs, r0));
+    }
     let top = zmax.max(sea + wavemaker.map_or(0.0, |w| w.top));
     let depth = crate::water_depth(cfg, Some(dem));
     debug_assert!(sea - deepest <= depth + 1e-9);
     let headroom = cfg.headroom.unwrap_or(4.0 * depth);
+    // The walls' layers lie inside the domain.
+    let pad = layers as f64 * bs + r0;
     Ok(Generated {
         particles: p,
         domain: Domain {
             min: Vec3::new(
-                xmin - r0,
-                ymin - r0,
+                xmin - pad,
+                ymin - pad,
                 zmin.min(sea - depth) - support - 2.0 * bs,
             ),
-            max: Vec3::new(xmax + r0, ymax + r0, top + headroom),
+            max: Vec3::new(xmax + pad, ymax + pad, top + headroom),
         },
         fluid_spacing: dp,
         boundary_spacing: bs,
@@ -214,6 +241,84 @@ pub(crate) fn generate(
             }),
         report,
     })
+}
+
+/// Wall layers a kernel support `support` thick at spacing `bs` (as a tank's).
+pub(crate) fn wall_layers(support: f64, bs: f64) -> usize {
+    (support / bs - 1e-9).ceil().max(1.0) as usize
+}
+
+/// The edge nodes `v` of one axis (from `lo` to `hi`) with `layers` wall layers beyond each end
+/// at (l + ½)·`bs`: each coordinate with the index of the edge node it continues and whether it
+/// lies outside [lo, hi].
+fn beyond(lo: f64, hi: f64, v: &[f64], layers: usize, bs: f64) -> Vec<(f64, usize, bool)> {
+    let before = (0..layers)
+        .rev()
+        .map(|l| (lo - (l as f64 + 0.5) * bs, 0, true));
+    let inside = v.iter().enumerate().map(|(i, &c)| (c, i, false));
+    let after = (0..layers).map(|l| (hi + (l as f64 + 0.5) * bs, v.len() - 1, true));
+    before.chain(inside).chain(after).collect()
+}
+
+/// Warnings for fluid missing beside a wall: the lattice line of columns next to each of the
+/// four walls filled (of its open nodes) more than 10% less than the interior's columns (two
+/// or more columns from every wall). `columns[j·nx + i]` holds (open, filled) per column.
+pub(crate) fn holes_beside_walls(
+    columns: &[(usize, usize)],
+    nx: usize,
+    ny: usize,
+    dp: f64,
+    bs: f64,
+    r0: f64,
+) -> Vec<String> {
+    let share = |cells: &mut dyn Iterator<Item = (usize, usize)>| {
+        let (open, filled) = cells.fold((0, 0), |(o, f), c| (o + c.0, f + c.1));
+        (open, filled)
+    };
+    let (open, filled) = share(&mut (0..nx * ny).filter_map(|k| {
+        let (i, j) = (k % nx, k / nx);
+        (i >= 2 && j >= 2 && i + 2 < nx && j + 2 < ny).then_some(columns[k])
+    }));
+    if open == 0 {
+        return Vec::new();
+    }
+    let interior = filled as f64 / open as f64;
+    let names = [
+        "west (x = min)",
+        "east (x = max)",
+        "south (y = min)",
+        "north (y = max)",
+    ];
+    let on = |side: usize, i: usize, j: usize| match side {
+        0 => i == 0,
+        1 => i + 1 == nx,
+        2 => j == 0,
+        _ => j + 1 == ny,
+    };
+    let mut out = Vec::new();
+    for (side, name) in names.iter().enumerate() {
+        let (o, f) =
+            share(&mut (0..nx * ny).filter_map(|k| on(side, k % nx, k / nx).then_some(columns[k])));
+        let beside = f as f64 / o.max(1) as f64;
+        // A short line (a few shallow columns) says little: the seabed alone may empty it.
+        if o >= 50 && beside < 0.9 * interior {
+            let gap = 0.5 * (dp + bs);
+            let why = if r0 > gap * (1.0 + 1e-9) {
+                format!("particles.repulsion_radius = {r0} m keeps fluid farther: lower it to at most that")
+            } else {
+                format!("particles.repulsion_radius = {r0} m is within it: the terrain beside the wall keeps it out")
+            };
+            out.push(format!(
+                "particles.walls: fluid is missing beside the {name} wall (a hole): the lattice \
+                 column next to it holds {f} of its {o} open nodes ({:.1}%), the interior {:.1}%; \
+                 the wall's first layer is (fluid_spacing + boundary_spacing)/2 = {gap:.4} m from \
+                 it, and {why}",
+                100.0 * beside,
+                100.0 * interior,
+            ));
+        }
+    }
+    out
 }
 
 #[cfg(test)]

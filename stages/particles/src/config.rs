@@ -42,12 +42,17 @@ pub struct ParticlesConfig {
     #[serde(default)]
     pub walls: WallsConfig,
     /// Spatial dimensions: 3 (default), or 2 for a tank in the x–z plane (one particle
-    /// layer at y = 0, masses per metre of width, a 2D kernel): a 2D flume costs 2D.
+    /// layer at y = 0, masses per metre of width, a 2D kernel): a 2D flume costs 2D. A coast
+    /// in 2D is its profile along `[particles.transect]`.
     #[serde(default = "default_dimensions")]
     pub dimensions: u8,
     /// Fixed solids in a tank (`[[particles.solids]]`): boxes, cylinders, cones, STL meshes.
     #[serde(default)]
     pub solids: Vec<SolidConfig>,
+    /// A coast's profile for `dimensions = 2` (`[particles.transect]`): the 2D flume along it
+    /// (see [`crate::flume`]).
+    #[serde(default)]
+    pub transect: Option<crate::TransectConfig>,
 }
 
 fn default_dimensions() -> u8 {
@@ -284,14 +289,32 @@ impl ParticlesConfig {
         if !self.sea_level.is_finite() {
             return Err("particles.sea_level: must be finite".into());
         }
-        match (self.dimensions, self.setup) {
-            (3, _) | (2, Setup::Tank) => {}
-            (2, Setup::Coast) => {
+        match (self.dimensions, self.setup, &self.transect) {
+            (3, _, None) | (2, Setup::Tank, None) => {}
+            (2, Setup::Coast, Some(t)) => t.validate()?,
+            (2, Setup::Coast, None) => {
                 return Err(
-                    "particles.dimensions = 2 needs setup = \"tank\" (a coast is 3D)".into(),
+                    "particles.dimensions = 2 on a coast needs a [particles.transect] \
+                            section (start = [x, y], end = [x, y], local metres): the 2D \
+                            flume is the DEM's profile along it; or use setup = \"tank\""
+                        .into(),
                 )
             }
-            (d, _) => {
+            (3, _, Some(_)) => {
+                return Err(
+                    "particles.transect: a transect is the line of a 2D coast; give \
+                            particles.dimensions = 2, or remove [particles.transect]"
+                        .into(),
+                )
+            }
+            (2, Setup::Tank, Some(_)) => {
+                return Err(
+                    "particles.transect: transects are for coasts (setup = \"coast\" \
+                            with a [dem]); a tank gives its bed as particles.tank.floor"
+                        .into(),
+                )
+            }
+            (d, _, _) => {
                 return Err(format!("particles.dimensions = {d}: must be 2 or 3"));
             }
         }

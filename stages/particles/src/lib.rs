@@ -13,6 +13,7 @@ mod placement;
 mod record;
 mod solids;
 mod tank;
+mod transect;
 mod wavemaker;
 
 pub use config::{
@@ -24,6 +25,7 @@ pub use mesh::Mesh;
 pub use placement::{mean_shoreline, PistonLine};
 pub use record::{piston_transfer, wavenumber_depth, Elevation, Transfer};
 pub use solids::{validate_floor, Axis, Floor, Shape, ShapeKind, SolidConfig};
+pub use transect::{flume, TransectConfig};
 pub use wavemaker::{
     Flap, Law, Motion, MotionKind, Paddle, Pose, Series, Solitary, WavemakerError,
 };
@@ -156,6 +158,9 @@ pub fn generate(
     support: f64,
 ) -> Result<Generated, GenerateError> {
     let (w, m) = (wavemaker.map(|x| x.0), wavemaker.map(|x| x.1));
+    if let Some(f) = flume(cfg, dem)? {
+        return generate(&f, wavemaker, None, hydrostatic, support);
+    }
     match (cfg.setup, &cfg.tank) {
         (Setup::Coast, _) => {
             let dem = dem.ok_or(GenerateError::MissingDem)?;
@@ -178,6 +183,9 @@ pub fn paddle(
     w: &WavemakerConfig,
     dem: Option<&Dem>,
 ) -> Result<Paddle, GenerateError> {
+    if let Some(f) = flume(cfg, dem)? {
+        return paddle(&f, w, None);
+    }
     let line = match cfg.setup {
         Setup::Coast => placement::piston_line(w, dem, cfg.sea_level)?,
         Setup::Tank => placement::piston_line(w, None, water_depth(cfg, None))?,
@@ -248,6 +256,9 @@ pub(crate) fn push_wall(p: &mut Particles, kind: Kind, q: Vec3, cfg: &ParticlesC
 /// Height of the water column the scene starts with \[m\]: for a coast, sea level above the
 /// lowest terrain; for a tank, the highest fluid box top. [`Generated::water_depth`] holds it.
 pub fn water_depth(cfg: &ParticlesConfig, dem: Option<&Dem>) -> f64 {
+    if let Ok(Some(f)) = flume(cfg, dem) {
+        return water_depth(&f, None);
+    }
     match (cfg.setup, &cfg.tank, dem) {
         (Setup::Tank, Some(t), _) => t.fluid.iter().map(|b| b.max[2]).fold(0.0, f64::max),
         (Setup::Coast, _, Some(d)) => (cfg.sea_level - d.z_range().0).max(0.0),

@@ -35,6 +35,8 @@ pub(crate) fn generate(
     };
     // 2D: one layer at y = 0, walls in x and z only.
     let two_d = cfg.dimensions == 2;
+    // A coast's profile run as a flume (see `crate::transect::flume`).
+    let from_transect = cfg.transect.is_some();
     let (xs, zs) = (axis(lx), axis(lz));
     let ys = if two_d { vec![0.0] } else { axis(ly) };
     let fluid_ys = |b: &crate::FluidBox| {
@@ -134,13 +136,19 @@ pub(crate) fn generate(
                 ));
             }
             let bed = floor.at(a.x).max(floor.at(b.x));
-            if bed > 0.0 {
+            if bed > 0.0 && !from_transect {
                 return Err(GenerateError::Placement(format!(
                     "the wave-maker stands where the floor profile is raised ({bed} m at x = \
                      {} to {}); put it on the level floor z = 0 (particles.tank.floor)",
                     a.x, b.x
                 )));
             }
+            // A coast's flume may stand its paddle on the raised bed: its sheets start a
+            // support below the bed there, on the lattice (z = 0 in a hand-written tank).
+            let low = ((floor.at(a.x).min(floor.at(b.x)) - support) / bs)
+                .floor()
+                .max(0.0)
+                * bs;
             let a = if two_d { Vec3::new(a.x, 0.0, 0.0) } else { a };
             let along = if two_d {
                 vec![0.0]
@@ -152,7 +160,7 @@ pub(crate) fn generate(
             for l in 0..layers {
                 let back = normal * (-(l as f64 + 0.5) * bs);
                 for &s in &along {
-                    for z in centred(0.0, water_top + w.top, bs) {
+                    for z in centred(low, water_top + w.top, bs) {
                         let q = a
                             + (b - a) * (s / len) * f64::from(u8::from(!two_d))
                             + Vec3::new(0.0, 0.0, z)
@@ -169,7 +177,9 @@ pub(crate) fn generate(
     let clearance = Clearance::new(&p.pos, r0);
     let mass = cfg.rho0 * dp.powi(i32::from(cfg.dimensions));
     for (i, b) in tank.fluid.iter().enumerate() {
-        warn_lattice_fit(i, b, dp, two_d, &mut report.warnings);
+        if !from_transect {
+            warn_lattice_fit(i, b, dp, two_d, &mut report.warnings);
+        }
         let (mut open, mut dropped) = (0usize, 0usize);
         for z in centred(b.min[2], b.max[2], dp) {
             let rho = hydrostatic(b.max[2] - z);
@@ -195,8 +205,13 @@ pub(crate) fn generate(
             }
         }
         if dropped as f64 > 0.005 * open as f64 {
+            let key = if from_transect {
+                "particles.transect (its water)".to_string()
+            } else {
+                format!("particles.tank.fluid[{i}]")
+            };
             report.warnings.push(format!(
-                "particles.tank.fluid[{i}]: {dropped} of its {open} lattice nodes ({:.1}%) lie \
+                "{key}: {dropped} of its {open} lattice nodes ({:.1}%) lie \
                  closer than r0 = {r0} m to boundary particles and were left out, leaving gaps \
                  beside walls, floor or solids; the fluid lattice is offset from the boundary's: \
                  give the box corners on multiples of fluid_spacing and boundary_spacing = \
@@ -297,6 +312,7 @@ mod tests {
             walls: WallsConfig::default(),
             dimensions: 3,
             solids: vec![],
+            transect: None,
         };
         // A piston across the middle half of the tank's width at x = 0.5, moving +x.
         let w = WavemakerConfig {

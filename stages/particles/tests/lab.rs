@@ -293,7 +293,9 @@ fn fluid_dropped_beside_walls_is_reported() {
 
 /// Issue #27's edge bug: a DEM of 7 × 7 nodes 0.05 m apart with its first node at 0 put its
 /// last sample at 6·0.05 = 0.30000000000000004, past the last node, so the north terrain row
-/// and the north wall vanished. Now every edge has its terrain row and its wall.
+/// and the north wall vanished. Now every edge has its terrain row (7 nodes) and its wall: 3
+/// layers (support 0.13 m at bs = 0.05 m) beyond the edge, the first bs/2 out, from the terrain
+/// down a support and up to 0.1 m above the water (at least 7 nodes × 3 heights above the bed).
 #[test]
 fn the_dems_last_row_and_its_wall_are_kept() {
     let mut text = String::from(
@@ -314,21 +316,39 @@ fn the_dems_last_row_and_its_wall_are_kept() {
     let g = generate(&pc, None, Some(&dem), &|_| 1000.0, 0.13).unwrap();
     let b = of(&g.particles, Kind::Boundary);
     let (x0, x1, y0, y1) = dem.extent();
-    for (name, on) in [
+    let inside = move |v: f64, lo: f64, hi: f64| v >= lo && v <= hi;
+    for (name, edge, first) in [
         (
             "south",
-            Box::new(move |q: &Vec3| q.y == y0) as Box<dyn Fn(&Vec3) -> bool>,
+            Box::new(move |q: &Vec3| q.y == y0 && inside(q.x, x0, x1))
+                as Box<dyn Fn(&Vec3) -> bool>,
+            Box::new(move |q: &Vec3| (q.y - (y0 - 0.025)).abs() < 1e-12 && inside(q.x, x0, x1))
+                as Box<dyn Fn(&Vec3) -> bool>,
         ),
-        ("north", Box::new(move |q: &Vec3| q.y == y1)),
-        ("west", Box::new(move |q: &Vec3| q.x == x0)),
-        ("east", Box::new(move |q: &Vec3| q.x == x1)),
+        (
+            "north",
+            Box::new(move |q: &Vec3| q.y == y1 && inside(q.x, x0, x1)),
+            Box::new(move |q: &Vec3| (q.y - (y1 + 0.025)).abs() < 1e-12 && inside(q.x, x0, x1)),
+        ),
+        (
+            "west",
+            Box::new(move |q: &Vec3| q.x == x0 && inside(q.y, y0, y1)),
+            Box::new(move |q: &Vec3| (q.x - (x0 - 0.025)).abs() < 1e-12 && inside(q.y, y0, y1)),
+        ),
+        (
+            "east",
+            Box::new(move |q: &Vec3| q.x == x1 && inside(q.y, y0, y1)),
+            Box::new(move |q: &Vec3| (q.x - (x1 + 0.025)).abs() < 1e-12 && inside(q.y, y0, y1)),
+        ),
     ] {
         let terrain = b
             .iter()
-            .filter(|q| on(q) && (q.z + 0.2).abs() < 1e-12)
+            .filter(|q| edge(q) && (q.z + 0.2).abs() < 1e-12)
             .count();
-        let wall = b.iter().filter(|q| on(q) && q.z > -0.2).count();
+        let wall = b.iter().filter(|q| first(q) && q.z > -0.2).count();
+        let deep = b.iter().filter(|q| first(q) && q.z < -0.2 - 0.07).count();
         assert_eq!(terrain, 7, "{name} terrain row");
-        assert!(wall >= 7 * 5, "{name} wall: {wall} particles");
+        assert!(wall >= 7 * 3, "{name} wall: {wall} particles");
+        assert_eq!(deep, 7, "{name} wall below the bed");
     }
 }

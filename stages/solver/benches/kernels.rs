@@ -129,6 +129,7 @@ fn dam_break() -> (SolverConfig, runup_particles::Generated) {
         dimensions: 3,
         ocean_seed: None,
         solids: vec![],
+        transect: None,
     };
     let depth = 0.2;
     let c = sound_speed(&cfg, depth, 0.0);
