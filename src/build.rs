@@ -19,6 +19,14 @@ fn git(args: &[&str]) -> Option<String> {
 }
 
 fn main() {
+    // Tests that read `../shared/data` are ignored unless RUNUP_REFERENCE_DATA names it at
+    // build time (`#[cfg_attr(not(runup_reference_data), ignore = ...)]`): listed as ignored,
+    // never "skipped" and passed.
+    println!("cargo:rustc-check-cfg=cfg(runup_reference_data)");
+    println!("cargo:rerun-if-env-changed=RUNUP_REFERENCE_DATA");
+    if std::env::var_os("RUNUP_REFERENCE_DATA").is_some_and(|d| !d.is_empty()) {
+        println!("cargo:rustc-cfg=runup_reference_data");
+    }
     let revision = match git(&["rev-parse", "--short=12", "HEAD"]) {
         Some(rev) => match git(&["status", "--porcelain", "--untracked-files=no"]) {
             Some(s) if !s.is_empty() => format!("{rev}-dirty"),
