@@ -81,6 +81,9 @@ pub enum Reference {
     /// celerity from its peak's arrival at five gauges over `distance`, and the height it
     /// keeps at the last, against sqrt(g (h + A)) and A.
     Solitary(Solitary),
+    /// Solitary-wave runup on a plane beach (a tank with a floor profile and Goring's piston):
+    /// the highest the water's edge climbs, against Synolakis' (1987) non-breaking law.
+    Runup(super::runup::Runup),
 }
 
 /// `case = "solitary"`.
@@ -175,6 +178,13 @@ impl Reference {
             Reference::Hydrostatic(_) => &["pressure_l2", "max_speed_rel"],
             Reference::Sloshing(_) => &["period_error", "period_s"],
             Reference::Solitary(_) => &["celerity_error", "height_loss"],
+            Reference::Runup(_) => &[
+                "runup_error",
+                "runup_rd",
+                "law_rd",
+                "toe_height",
+                "runup_error_toe",
+            ],
             Reference::Lobovsky(_) => &[
                 "level_rms_h1",
                 "level_rms_h2",
@@ -208,6 +218,14 @@ impl Reference {
                  peak's arrival at five gauges over the distance; height_loss: 1 − (peak − h)/A \
                  at the last gauge (gauge: top of the fluid column within dp, + dp/2)"
             }
+            Reference::Runup(_) => {
+                "runup_error: |R/R_law − 1|, R the highest elevation above still water of the \
+                 water's edge on the beach (bed under the sheet's last particle in touch with \
+                 it), R_law = 2.831 √(cot β) (H/d)^{5/4} d (Synolakis 1987) for the piston's H; \
+                 runup_rd, law_rd: R/d and R_law/d; toe_height: the highest surface at the \
+                 beach's toe over H; runup_error_toe: |R/R_law − 1| with the H measured at the \
+                 toe"
+            }
             Reference::Lobovsky(_) => {
                 "level_rms_hN: RMS of h/H against Lobovsky et al. (2014) probe HN; \
                  pressure_rms_s1: RMS of p/(ρ0 g H) at sensor 1 (x = 1.6043 m, z = 3 mm), \
@@ -220,6 +238,7 @@ impl Reference {
     pub fn validate(&self) -> Result<()> {
         match self {
             Reference::DamBreak(_) | Reference::Lobovsky(_) => Ok(()),
+            Reference::Runup(r) => r.validate(),
             Reference::Solitary(w) => {
                 if !(w.height > 0.0 && w.height <= 0.6) {
                     bail!("reference.height = {}: A/h in (0, 0.6]", w.height);
@@ -268,6 +287,7 @@ impl Reference {
             Reference::Sloshing(s) => Ok(Box::new(SloshProbe::new(p, s)?)),
             Reference::Lobovsky(l) => Ok(Box::new(LobovskyProbe::new(p, l)?)),
             Reference::Solitary(w) => Ok(Box::new(SolitaryProbe::new(p, w)?)),
+            Reference::Runup(r) => r.probe(p),
         }
     }
 }

@@ -22,6 +22,7 @@
 mod calibrate;
 pub mod cases;
 pub mod report;
+pub mod runup;
 
 pub use calibrate::{calibrate, human, Calibration};
 pub use cases::Reference;
