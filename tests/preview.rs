@@ -28,7 +28,11 @@ fn preview_puts_wave_maker_fluid_and_land_where_they_are() {
     {
         let q = st.pos[k];
         let t = dem.height_at(q.x, q.y).unwrap();
-        if (q.y - w.start[1]).abs() < 100.0 || t > -20.0 {
+        // Nor under the walls' grey frame (5 px wide on the DEM's edges): the water reaches
+        // the walls (a support deep, outside the DEM's extent), so its first column is there.
+        let (x0, x1, y0, y1) = dem.extent();
+        let edge = (q.x - x0).min(x1 - q.x).min(q.y - y0).min(y1 - q.y);
+        if (q.y - w.start[1]).abs() < 100.0 || t > -20.0 || edge < 50.0 {
             continue;
         }
         let [r, g, b] = v.rgb_at(v.pixel_of(q.x, q.y));
