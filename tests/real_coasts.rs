@@ -1,6 +1,6 @@
 //! The scenes on real coasts (`configs/okushiri_monai.toml`, `configs/kahului.toml`) load, and
 //! the Okushiri scene runs a few simulated seconds at its coarse spacing without losing fluid
-//! through the terrain. Needs the reference data: skipped when `RUNUP_REFERENCE_DATA` is unset.
+//! through the terrain. Needs the reference data: ignored unless `RUNUP_REFERENCE_DATA` was set at build time.
 
 use std::path::{Path, PathBuf};
 
@@ -11,7 +11,7 @@ use runup_state::Kind;
 fn reference() -> Option<PathBuf> {
     let dir = std::env::var_os("RUNUP_REFERENCE_DATA");
     if dir.is_none() {
-        println!("skipped: RUNUP_REFERENCE_DATA not set");
+        panic!("RUNUP_REFERENCE_DATA not set: this test reads ../shared/data");
     }
     dir.map(PathBuf::from)
 }
@@ -45,6 +45,10 @@ fn below_terrain(p: &Prepared, solver: &Solver, tol: f64) -> (usize, usize) {
 }
 
 #[test]
+#[cfg_attr(
+    not(runup_reference_data),
+    ignore = "reads ../shared/data: build and run with RUNUP_REFERENCE_DATA set"
+)]
 fn okushiri_monai_runs_without_losing_fluid_through_the_terrain() {
     let Some(root) = reference() else {
         return;
@@ -72,6 +76,10 @@ fn okushiri_monai_runs_without_losing_fluid_through_the_terrain() {
 }
 
 #[test]
+#[cfg_attr(
+    not(runup_reference_data),
+    ignore = "reads ../shared/data: build and run with RUNUP_REFERENCE_DATA set"
+)]
 fn kahului_scene_generates_an_ocean_and_runs_coarse() {
     let Some(root) = reference() else {
         return;
@@ -98,6 +106,10 @@ fn kahului_scene_generates_an_ocean_and_runs_coarse() {
 }
 
 #[test]
+#[cfg_attr(
+    not(runup_reference_data),
+    ignore = "reads ../shared/data: build and run with RUNUP_REFERENCE_DATA set"
+)]
 fn okushiri_shoreline_faces_west_and_an_aimed_piston_pushes_onshore() {
     let Some(root) = reference() else {
         return;

@@ -130,10 +130,13 @@ fn geotiff_of_every_sample_type_reads_back() {
 }
 
 #[test]
+#[cfg_attr(
+    not(runup_reference_data),
+    ignore = "reads ../shared/data: build and run with RUNUP_REFERENCE_DATA set"
+)]
 fn geotiff_of_the_merewether_lidar_reads_back() {
     let Some(root) = std::env::var_os("RUNUP_REFERENCE_DATA") else {
-        println!("skipped: RUNUP_REFERENCE_DATA not set");
-        return;
+        panic!("RUNUP_REFERENCE_DATA not set: this test reads ../shared/data");
     };
     if !have_gdal() {
         return;

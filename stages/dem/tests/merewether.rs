@@ -1,17 +1,20 @@
 //! Reads the real Merewether 1 m DEM from the reference data, when it is available.
 //!
 //! Set `RUNUP_REFERENCE_DATA` to the reference data folder (the one holding `dem/`), e.g.
-//! `RUNUP_REFERENCE_DATA=../shared/data cargo test -p runup-dem`; without it the test is skipped.
+//! `RUNUP_REFERENCE_DATA=../shared/data cargo test -p runup-dem`; without it the test is ignored.
 
 use std::path::PathBuf;
 
 use runup_dem::read_esri_ascii;
 
 #[test]
+#[cfg_attr(
+    not(runup_reference_data),
+    ignore = "reads ../shared/data: build and run with RUNUP_REFERENCE_DATA set"
+)]
 fn merewether_1m_reads_with_the_right_shape_and_values() {
     let Some(root) = std::env::var_os("RUNUP_REFERENCE_DATA") else {
-        println!("skipped: RUNUP_REFERENCE_DATA not set");
-        return;
+        panic!("RUNUP_REFERENCE_DATA not set: this test reads ../shared/data");
     };
     let path = PathBuf::from(root).join("dem/merewether/merewether_1m.asc");
     let dem = read_esri_ascii(&path).unwrap_or_else(|e| panic!("{e}"));

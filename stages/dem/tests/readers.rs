@@ -1,4 +1,4 @@
-//! Every reader on the real reference files (when `RUNUP_REFERENCE_DATA` is set; skipped
+//! Every reader on the real reference files (when `RUNUP_REFERENCE_DATA` is set; ignored
 //! otherwise), and the projection of a geographic DEM checked against geodesic distances.
 //!
 //! Independent values: read with a few lines of plain Python 3 (no numpy) from the same files:
@@ -12,8 +12,7 @@ use runup_dem::{load, read_grid, Crs, DemConfig, MapGrid};
 
 fn data(rel: &str) -> Option<PathBuf> {
     let Some(root) = std::env::var_os("RUNUP_REFERENCE_DATA") else {
-        println!("skipped: RUNUP_REFERENCE_DATA not set");
-        return None;
+        panic!("RUNUP_REFERENCE_DATA not set: this test reads ../shared/data");
     };
     Some(PathBuf::from(root).join(rel))
 }
@@ -27,6 +26,10 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 }
 
 #[test]
+#[cfg_attr(
+    not(runup_reference_data),
+    ignore = "reads ../shared/data: build and run with RUNUP_REFERENCE_DATA set"
+)]
 fn okushiri_monai_xyz_has_the_right_grid_and_values() {
     let Some(path) = data("dem/okushiri/monai_coast_MO01.xyz") else {
         return;
@@ -59,6 +62,10 @@ fn okushiri_monai_xyz_has_the_right_grid_and_values() {
 }
 
 #[test]
+#[cfg_attr(
+    not(runup_reference_data),
+    ignore = "reads ../shared/data: build and run with RUNUP_REFERENCE_DATA set"
+)]
 fn okushiri_aonae_xyz_has_non_square_cells() {
     let Some(path) = data("dem/okushiri/aonae_AO15.xyz") else {
         return;
@@ -77,6 +84,10 @@ fn okushiri_aonae_xyz_has_non_square_cells() {
 }
 
 #[test]
+#[cfg_attr(
+    not(runup_reference_data),
+    ignore = "reads ../shared/data: build and run with RUNUP_REFERENCE_DATA set"
+)]
 fn kahului_topotype_2_has_the_right_grid_and_values() {
     let Some(path) = data("dem/kahului/kahului_1arcsec.tt2") else {
         return;
@@ -102,6 +113,10 @@ fn kahului_topotype_2_has_the_right_grid_and_values() {
 }
 
 #[test]
+#[cfg_attr(
+    not(runup_reference_data),
+    ignore = "reads ../shared/data: build and run with RUNUP_REFERENCE_DATA set"
+)]
 fn etopo_topotype_with_rows_on_lines_reads_too() {
     let Some(path) = data("dem/etopo/etopo1_10min_tiny.tt2") else {
         return;
@@ -117,6 +132,10 @@ fn etopo_topotype_with_rows_on_lines_reads_too() {
 }
 
 #[test]
+#[cfg_attr(
+    not(runup_reference_data),
+    ignore = "reads ../shared/data: build and run with RUNUP_REFERENCE_DATA set"
+)]
 fn merewether_prj_says_projected() {
     let Some(path) = data("dem/merewether/merewether_1m.asc") else {
         return;
@@ -138,6 +157,10 @@ fn merewether_prj_says_projected() {
 /// (Karney's algorithm: geographiclib 2.1 for Python, `Geodesic.WGS84.Inverse(lat1, lon1,
 /// lat2, lon2)['s12']`), and heights at the same places in both frames.
 #[test]
+#[cfg_attr(
+    not(runup_reference_data),
+    ignore = "reads ../shared/data: build and run with RUNUP_REFERENCE_DATA set"
+)]
 fn okushiri_local_frame_keeps_geodesic_distances() {
     let Some(path) = data("dem/okushiri/monai_coast_MO01.xyz") else {
         return;
@@ -189,6 +212,10 @@ fn okushiri_local_frame_keeps_geodesic_distances() {
 /// `dem.format` overrides the extension; an unknown extension without it is an error naming
 /// the key.
 #[test]
+#[cfg_attr(
+    not(runup_reference_data),
+    ignore = "reads ../shared/data: build and run with RUNUP_REFERENCE_DATA set"
+)]
 fn format_key_overrides_the_extension() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("grid.dat");
