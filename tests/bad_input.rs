@@ -141,6 +141,24 @@ fn bad_settling_keys_are_named() {
     }
 }
 
+/// A wall-friction factor outside [0, 1] is refused naming the key and its range.
+#[test]
+fn wall_friction_out_of_range_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(
+        &scene,
+        format!("{COAST}\n[solver.viscosity]\nboundary_factor = 2.0\n"),
+    )
+    .unwrap();
+    let (code, err) = runup_check(&scene);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("solver.viscosity.boundary_factor = 2") && err.contains("[0, 1]"),
+        "{err}"
+    );
+}
+
 /// `pair_precision = "f32"` with an effect whose sums run only in the f64 passes is refused,
 /// naming both keys and the way out; a misspelt precision names the key.
 #[test]
@@ -161,6 +179,10 @@ fn f32_pairs_with_f64_only_effects_are_refused() {
             "[solver.tensile_control]",
         ),
         ("[solver]\npair_precision = \"f16\"\n", "pair_precision"),
+        (
+            "[solver]\npair_precision = \"f32\"\n[solver.viscosity]\nboundary_factor = 0.0\n",
+            "solver.viscosity.boundary_factor",
+        ),
     ] {
         std::fs::write(&scene, format!("{COAST}\n{extra}")).unwrap();
         let (code, err) = runup_check(&scene);

@@ -120,6 +120,7 @@ fn still_water_on_a_slope_2d() {
     for (model, preset, ke_max, v_max) in [
         ("dynamic_repulsive", "default", 2e-5, 0.02),
         ("dynamic", "default", 2e-5, 0.02),
+        ("adami", "default", 2e-5, 0.02),
         ("dynamic_repulsive", "debroux2001", 3e-4, 0.07),
     ] {
         let extra =
@@ -147,18 +148,21 @@ fn still_water_on_a_slope_2d() {
 /// sqrt(gH) (0.15%), no leak, no gap.
 #[test]
 fn still_water_on_a_slope_3d() {
-    let r = run(
-        3,
-        [0.8, 0.16, 0.35],
-        &[[0.3, 0.0], [0.8, 0.1667]],
-        0.16,
-        0.016,
-        1500,
-        "",
-    );
-    assert_eq!(r.lost, 0, "particles lost");
-    assert!(r.ke < 2e-5, "KE {:.3e} of MgH", r.ke);
-    assert!(r.speed < 0.02, "fastest {:.3e} sqrt(gH)", r.speed);
-    assert_eq!(r.leaked, 0, "fluid inside the bed");
-    assert!(r.gap < 1.5, "a {:.2} dp gap above the bed", r.gap);
+    let adami = "[solver]\npair_precision = \"f32\"\n[solver.boundary]\nmodel = \"adami\"\n";
+    for (tag, extra) in [("defaults", ""), ("adami, f32 pairs", adami)] {
+        let r = run(
+            3,
+            [0.8, 0.16, 0.35],
+            &[[0.3, 0.0], [0.8, 0.1667]],
+            0.16,
+            0.016,
+            1500,
+            extra,
+        );
+        assert_eq!(r.lost, 0, "{tag}: particles lost");
+        assert!(r.ke < 2e-5, "{tag}: KE {:.3e} of MgH", r.ke);
+        assert!(r.speed < 0.02, "{tag}: fastest {:.3e} sqrt(gH)", r.speed);
+        assert_eq!(r.leaked, 0, "{tag}: fluid inside the bed");
+        assert!(r.gap < 1.5, "{tag}: a {:.2} dp gap above the bed", r.gap);
+    }
 }

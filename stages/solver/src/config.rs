@@ -2,8 +2,8 @@
 
 use crate::damping::DampingZone;
 use crate::effects::{
-    BoundaryModel, DensityDiffusionConfig, DiffusionModel, Integrator, KernelChoice, PairPrecision,
-    ShiftingConfig, ShiftingForm, TensileControlConfig, ViscosityModel, XsphConfig,
+    BoundaryModel, DensityDiffusionConfig, DiffusionModel, EffectName, Integrator, KernelChoice,
+    PairPrecision, ShiftingConfig, ShiftingForm, TensileControlConfig, ViscosityModel, XsphConfig,
 };
 use serde::{Deserialize, Serialize};
 
@@ -191,6 +191,10 @@ pub struct ViscosityConfig {
     pub xi: Option<f64>,
     /// η² as a fraction of h² (the singularity guard). Default 0.01 (η = 0.1 h, Monaghan 1992).
     pub eta2: f64,
+    /// The factor on the viscous term between fluid and boundary particles (DualSPHysics'
+    /// `ViscoBoundFactor`): 1 (default) as between fluid particles, 0 a free-slip wall.
+    /// f64 pairs only.
+    pub boundary_factor: f64,
 }
 
 impl Default for ViscosityConfig {
@@ -201,6 +205,7 @@ impl Default for ViscosityConfig {
             alpha: None,
             xi: None,
             eta2: 0.01,
+            boundary_factor: 1.0,
         }
     }
 }
@@ -234,7 +239,7 @@ impl SettleConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BoundaryConfig {
-    /// `dynamic_repulsive` (default), `dynamic` or `repulsive`.
+    /// `dynamic_repulsive` (default), `dynamic`, `repulsive` or `adami`.
     pub model: BoundaryModel,
     /// Strength D [m²/s²]. Default V² (Monaghan: of the order of the largest velocity squared).
     pub strength: Option<f64>,
@@ -333,6 +338,13 @@ impl SolverConfig {
             1.0,
             "fraction of h²",
         )?;
+        in_range(
+            "solver.viscosity.boundary_factor",
+            self.viscosity.boundary_factor,
+            0.0,
+            1.0,
+            "0: free-slip walls, 1: walls as viscous as the fluid",
+        )?;
         if let Some(d) = self.boundary.strength {
             in_range("solver.boundary.strength", d, 0.0, 1e12, "m²/s²")?;
         }
@@ -352,6 +364,10 @@ impl SolverConfig {
         }
         if self.pair_precision == PairPrecision::F32 {
             for (key, on) in [
+                (
+                    "solver.viscosity.boundary_factor ≠ 1",
+                    self.viscosity.boundary_factor != 1.0,
+                ),
                 ("[solver.xsph]", self.xsph.is_some()),
                 ("[solver.shifting]", self.shifting.is_some()),
                 ("[solver.tensile_control]", self.tensile_control.is_some()),
@@ -499,12 +515,15 @@ impl SolverConfig {
                  keeps every particle)"
             ));
         }
-        if self.boundary.model == BoundaryModel::Dynamic && self.boundary.strength.is_some() {
-            return Err(
-                "solver.boundary.strength is set but model = \"dynamic\" has no repulsive force: \
-                 use model = \"dynamic_repulsive\" or \"repulsive\", or drop strength"
-                    .into(),
-            );
+        let m = self.boundary.model;
+        if matches!(m, BoundaryModel::Dynamic | BoundaryModel::Adami)
+            && self.boundary.strength.is_some()
+        {
+            return Err(format!(
+                "solver.boundary.strength is set but model = \"{}\" has no repulsive force: \
+                 use model = \"dynamic_repulsive\" or \"repulsive\", or drop strength",
+                m.name()
+            ));
         }
         Ok(())
     }

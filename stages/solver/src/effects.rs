@@ -94,6 +94,10 @@ pub enum BoundaryModel {
     /// Monaghan's (1994) repulsive boundary particles only: boundary particles take no part
     /// in the SPH sums and push fluid away closer than r0.
     Repulsive,
+    /// Boundary particles take the pressure of the fluid around them, extrapolated with its
+    /// hydrostatic head (Adami, Hu & Adams 2012), every evaluation; no repulsion. No standoff
+    /// from the wall: a thin sheet runs up a beach.
+    Adami,
 }
 
 /// `solver.integrator`.
@@ -296,6 +300,7 @@ impl EffectName for BoundaryModel {
             Self::DynamicRepulsive => "dynamic_repulsive",
             Self::Dynamic => "dynamic",
             Self::Repulsive => "repulsive",
+            Self::Adami => "adami",
         }
     }
 }

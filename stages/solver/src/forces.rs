@@ -311,6 +311,8 @@ pub(crate) struct PairModel {
     pub p1: i32,
     pub p2: i32,
     pub gravity: f64,
+    /// The factor on the viscous term of (fluid, boundary) pairs (1: as between fluid).
+    pub wall_viscosity: f64,
 }
 
 impl PairModel {
@@ -616,8 +618,9 @@ macro_rules! momentum_body {
                 if SPH_SOLID {
                     let vdotr = (a.vel - b.vel).dot(&r_ab);
                     let (av, p) = visc.pair(a, b, &r_ab, r2, vdotr, f);
-                    pair = av - r_ab * (b.mass * (pa + b.p_over_rho2) * f);
-                    pv = p;
+                    let wf = model.wall_viscosity;
+                    pair = av * wf - r_ab * (b.mass * (pa + b.p_over_rho2) * f);
+                    pv = p * wf;
                 }
                 if REPULSE && r2 < r02 {
                     pair += model.repulsion(&r_ab, r2);

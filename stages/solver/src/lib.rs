@@ -11,6 +11,7 @@
 //! The solver is pure compute: no I/O, no logging. Every sum is a gather over one particle's
 //! neighbours in a fixed (cell-sorted) order, so results do not depend on the thread count.
 
+mod adami;
 mod config;
 pub mod damping;
 mod effects;
@@ -316,6 +317,8 @@ pub struct Solver {
     vmax2: f64,
     piston_slots: Vec<usize>,
     piston_base: Vec<Vec3>,
+    /// The time the piston was last placed at (for its acceleration, `model = "adami"`).
+    piston_time: f64,
     grid: CellGrid,
     packed_fluid: PackedSet,
     packed_solid: PackedSet,
@@ -459,6 +462,14 @@ impl Solver {
 
     /// The solver's arrays in single-process slot order, before any rate is evaluated.
     fn build(cfg: &SolverConfig, gen: Generated, comm: Box<dyn Comm>) -> Result<Self, String> {
+        if comm.size() > 1 && cfg.boundary.model == BoundaryModel::Adami {
+            return Err(
+                "solver.boundary.model = \"adami\" runs on one rank only (its walls read the \
+                 fluid's new densities across the subdomain seams): use one rank, or \
+                 \"dynamic_repulsive\""
+                    .into(),
+            );
+        }
         if comm.size() > 1 && cfg.integrator != Integrator::Leapfrog {
             return Err(format!(
                 "solver.integrator = {:?} runs on one rank only (it evaluates twice a step; \
@@ -506,6 +517,7 @@ impl Solver {
             p1: cfg.boundary.p1,
             p2: cfg.boundary.p2,
             gravity: cfg.gravity,
+            wall_viscosity: cfg.viscosity.boundary_factor,
         };
         // Boundary and piston first, fluid last (stable within each group).
         let mut p = gen.particles;
@@ -581,6 +593,7 @@ impl Solver {
             vmax2: 0.0,
             piston_slots,
             piston_base,
+            piston_time: 0.0,
             grid,
             packed_fluid: PackedSet::default(),
             packed_solid: PackedSet::default(),
@@ -666,6 +679,7 @@ impl Solver {
             s.drift = rates.drift;
         }
         s.state = state;
+        s.piston_time = s.state.time;
         if s.sub.ranks() > 1 {
             s.localise()?;
         }
@@ -793,6 +807,41 @@ impl Solver {
 
     fn sph_solid(&self) -> bool {
         self.cfg.boundary.model != BoundaryModel::Repulsive
+    }
+
+    /// Whether boundary densities are extrapolated from the fluid (`model = "adami"`).
+    fn adami(&self) -> bool {
+        self.cfg.boundary.model == BoundaryModel::Adami
+    }
+
+    /// The extrapolated wall's densities by boundary place ([`adami`]), from the fluid by
+    /// place as `fluid` gives it.
+    fn wall_densities(&self, fluid: impl Fn(usize) -> adami::FluidState + Sync) -> Vec<f64> {
+        let acc = self.piston_accelerations();
+        let (p, order, slots) = (&self.p, &self.grid.solid.order, &self.piston_slots);
+        let wall = |s: usize| {
+            let i = order[s] as usize;
+            let a = slots.binary_search(&i).map_or(Vec3::zeros(), |k| acc[k]);
+            (p.pos[i], a)
+        };
+        let (grid, eos, g) = (&self.grid, self.eos, self.cfg.gravity);
+        with_kernel!(self.kernel, k => adami::wall_densities(k, grid, eos, g, wall, &fluid))
+    }
+
+    /// The acceleration of each piston particle (by `piston_slots`) at the time it was last
+    /// placed, by central differences of its velocity (zero while settling).
+    fn piston_accelerations(&self) -> Vec<Vec3> {
+        let n = self.piston_slots.len();
+        let Some((normal, m)) = self.wavemaker.as_ref().filter(|_| !self.settling) else {
+            return vec![Vec3::zeros(); n];
+        };
+        let (t, e) = (self.piston_time, 1e-4);
+        let (ahead, behind) = (m.pose(t + e, *normal), m.pose((t - e).max(0.0), *normal));
+        let span = t + e - (t - e).max(0.0);
+        self.piston_base
+            .iter()
+            .map(|b| (ahead.place(*b).1 - behind.place(*b).1) / span)
+            .collect()
     }
 
     /// Whether XSPH or shifting drift the particles (else `drift` is empty).
@@ -1020,6 +1069,7 @@ impl Solver {
     /// Places the paddle particles by the wave-maker's motion law at time `t`, from their
     /// rest positions (one pose a step, applied to each particle).
     fn move_piston(&mut self, t: f64) {
+        self.piston_time = t;
         if let Some((n, m)) = &self.wavemaker {
             let pose = m.pose(if self.settling { 0.0 } else { t }, *n);
             for (&i, base) in self.piston_slots.iter().zip(&self.piston_base) {
@@ -1309,7 +1359,7 @@ impl Solver {
                             BoundaryModel::DynamicRepulsive => {
                                 lanes::momentum_sym::<_, _, true, true>(&inp, model, $v, $out)
                             }
-                            BoundaryModel::Dynamic => {
+                            BoundaryModel::Dynamic | BoundaryModel::Adami => {
                                 lanes::momentum_sym::<_, _, true, false>(&inp, model, $v, $out)
                             }
                             BoundaryModel::Repulsive => {
@@ -1324,7 +1374,7 @@ impl Solver {
                             BoundaryModel::DynamicRepulsive => {
                                 lanes::momentum::<_, _, _, true, true>(&inp, model, $v, $out)
                             }
-                            BoundaryModel::Dynamic => {
+                            BoundaryModel::Dynamic | BoundaryModel::Adami => {
                                 lanes::momentum::<_, _, _, true, false>(&inp, model, $v, $out)
                             }
                             BoundaryModel::Repulsive => {
@@ -1467,7 +1517,7 @@ impl Solver {
             BoundaryModel::DynamicRepulsive => {
                 forces::momentum::<K, V, T, true, true>(&inp, model, visc, t, l, out)
             }
-            BoundaryModel::Dynamic => {
+            BoundaryModel::Dynamic | BoundaryModel::Adami => {
                 forces::momentum::<K, V, T, true, false>(&inp, model, visc, t, l, out)
             }
             BoundaryModel::Repulsive => {
@@ -1516,6 +1566,15 @@ impl Solver {
         let rho0 = eos.rho0;
         if direct {
             let sph_solid = self.sph_solid();
+            // The extrapolated wall reads the fluid's new densities, ρ + dt·Dρ/Dt.
+            let walls = self.adami().then(|| {
+                let (p, d, order) = (&self.p, &self.drho, &self.grid.fluid.order);
+                self.wall_densities(|k| {
+                    let i = order[k] as usize;
+                    let r = p.rho[i] + dt * d[i];
+                    (p.pos[i], r, eos.pressure(r))
+                })
+            });
             // The same new densities and predicted velocities as below, into the lanes.
             let l = self.lanes.as_deref_mut().expect("lanes_direct");
             let (grid, p, acc) = (&self.grid, &self.p, &self.acc);
@@ -1530,7 +1589,17 @@ impl Solver {
                 pressure,
                 rho0,
             );
-            if sph_solid {
+            if let Some(rho) = walls {
+                let p = &mut self.p;
+                l.1.set_solid(
+                    &grid.solid.order,
+                    self.recv.solid_mut(),
+                    &rho,
+                    (&mut self.drho, &mut p.rho, &mut p.pressure),
+                    pressure,
+                    rho0,
+                );
+            } else if sph_solid {
                 // The boundary Dρ/Dt into the slots, and the new boundary densities into the
                 // lanes and the slots, in one pass (the momentum pass reads only the lanes).
                 let p = &mut self.p;
@@ -1574,7 +1643,22 @@ impl Solver {
                 b.p_over_rho2 = eos.pressure(b.rho) / (b.rho * b.rho);
             });
         let rho0 = eos.rho0;
-        if dt != 0.0 {
+        if self.adami() {
+            let f = &self.packed_fluid;
+            let rho = self.wall_densities(|k| {
+                let b = &f.state[k];
+                (f.pos[k], b.rho, b.p_over_rho2 * b.rho * b.rho)
+            });
+            self.packed_solid
+                .state
+                .par_iter_mut()
+                .zip(rho.par_iter())
+                .for_each(|(b, &r)| {
+                    b.rho = r;
+                    b.p_over_rho2 = eos.pressure(r) / (r * r);
+                });
+            self.drho_solid.fill(0.0);
+        } else if dt != 0.0 {
             self.packed_solid
                 .state
                 .par_iter_mut()
@@ -1649,6 +1733,12 @@ impl Solver {
                 eos,
                 |s, _| packed.state[s].rho,
             );
+            if self.adami() {
+                for (s, &i) in self.grid.solid.order.iter().enumerate() {
+                    let r = packed.state[s].rho;
+                    (self.p.rho[i as usize], self.p.pressure[i as usize]) = (r, eos.pressure(r));
+                }
+            }
         }
         if self.aux_on() {
             self.update_drift();

@@ -276,6 +276,41 @@ impl LaneSet {
         self.live = live;
     }
 
+    /// The extrapolated wall's densities (`rho` by place, [`crate::adami`]) into the lanes and
+    /// the slots, with Dρ/Dt zero (nothing steps them) and the lanes' own rates dropped.
+    pub fn set_solid(
+        &mut self,
+        order: &[u32],
+        recv: &mut [f32],
+        rho: &[f64],
+        (drho, rho_slot, pres): (&mut [f64], &mut [f64], &mut [f64]),
+        pressure: impl Fn(f64) -> f64 + Sync,
+        rho0: f64,
+    ) {
+        assert!(
+            order.len() == self.n && recv.len() == self.n && rho.len() == self.n,
+            "boundary lanes out of step"
+        );
+        recv.fill(0.0);
+        let (drho, rho_slot, pres) = (
+            Scatter::new(drho),
+            Scatter::new(rho_slot),
+            Scatter::new(pres),
+        );
+        self.state_mut()
+            .zip(rho.par_iter())
+            .enumerate()
+            .for_each(|(s, (st, &r))| {
+                let i = order[s] as usize;
+                let p = pressure(r);
+                // SAFETY: the order lists each slot once.
+                unsafe {
+                    (*drho.at(i), *rho_slot.at(i), *pres.at(i)) = (0.0, r, p);
+                }
+                write_density(st, r, p / (r * r), rho0);
+            });
+    }
+
     /// Fills the positions (cell x and offsets), the masses and (with `cells`; else none
     /// are kept) the cells of `n` particles.
     fn positions(
