@@ -296,6 +296,29 @@ pub fn parse(
     Ok((scene, canonical))
 }
 
+/// The warning for a DEM whose file states no coordinate system, whose coordinates were
+/// guessed to be longitude/latitude (`dem.crs = "auto"`) and which starts within a unit of
+/// (0, 0): what a laboratory grid in metres from the origin looks like (a real lon/lat grid
+/// there, off West Africa, is rare).
+fn guessed_lonlat(grid: &runup_dem::MapGrid, cfg: &runup_dem::DemConfig) -> Option<String> {
+    let (x0, x1, y0, y1) = grid.extent();
+    let guessed = cfg.crs == runup_dem::CrsChoice::Auto
+        && grid.crs.is_none()
+        && grid.guess_crs() == runup_dem::Crs::Geographic
+        && x0.abs() < 1.0
+        && y0.abs() < 1.0;
+    guessed.then(|| {
+        format!(
+            "dem.crs: {} states no coordinate system (no .prj, no GeoKeys) and its nodes \
+             (x ∈ [{x0}, {x1}], y ∈ [{y0}, {y1}], spacing {}) were taken as longitude/latitude \
+             degrees; if they are metres (a laboratory grid), set dem.crs = \"projected\", \
+             else dem.crs = \"geographic\" to silence this",
+            cfg.path.display(),
+            grid.dx.min(grid.dy)
+        )
+    })
+}
+
 /// Loads a scene (file or built-in), applies overrides, reads the DEM and generates particles.
 pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
     let (text, name, dir) = match source {
@@ -316,6 +339,7 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
         Source::Text { text, name } => (text.clone(), name.clone(), Some(PathBuf::from("."))),
     };
     let (mut scene, canonical) = parse(&text, &name, sets, dir.as_deref())?;
+    let mut crs_note = None;
     let mut dem = match &scene.dem {
         None => None,
         Some(cfg) => {
@@ -329,7 +353,11 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
                     "{name}: dem.path = \"{path}\": no built-in DEM named {other:?}; the built-in \
                      one is \"{BUILTIN_PREFIX}{DEFAULT_DEM_NAME}\""
                 ),
-                None => runup_dem::load(cfg)?,
+                None => {
+                    let grid = runup_dem::read_grid(&cfg.path, cfg.format, cfg.nodata)?;
+                    crs_note = guessed_lonlat(&grid, cfg);
+                    runup_dem::prepare(grid, cfg)?
+                }
             })
         }
     };
@@ -357,12 +385,16 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
         scene.particles.dimensions,
     )
     .map_err(|e| anyhow!("{name}: {e}"))?;
-    let generated = generate(&scene, dem.as_ref()).map_err(|e| anyhow!("{name}: {e}"))?;
+    let generated = generate(&scene, dem.as_ref()).map_err(|e| match &crs_note {
+        Some(n) => anyhow!("{name}: {e}\n(warning: {n})"),
+        None => anyhow!("{name}: {e}"),
+    })?;
     let derived = runup_solver::derive(&scene.solver, &generated);
     let (limits, mut warnings) =
         runup_solver::limits::check_limits(&scene.solver, &generated, scene.run.end_time)
             .map_err(|e| anyhow!("{name}: {e}"))?;
     warnings.extend(generated.report.warnings.iter().cloned());
+    warnings.extend(crs_note);
     if scene.particles.setup == runup_particles::Setup::Coast
         && scene.solver.boundary.model == runup_solver::BoundaryModel::Repulsive
     {
@@ -456,4 +488,38 @@ fn generate(scene: &Scene, dem: Option<&Dem>) -> Result<Generated, runup_particl
     let hydro = |d: f64| runup_solver::hydrostatic_density(s, pc.rho0, c, d);
     let wm = wavemaker.as_ref().map(|(w, m)| (*w, m));
     runup_particles::generate(pc, wm, dem, &hydro, 2.0 * h)
+}
+
+#[cfg(test)]
+mod crs_note_tests {
+    use super::guessed_lonlat;
+
+    /// A lab-scale grid in metres from 0 with no CRS of its own is taken as lon/lat, with a
+    /// warning naming `dem.crs` and the fix; a stated `crs`, coordinates that cannot be
+    /// degrees, or a grid away from the origin (42° N) give none.
+    #[test]
+    fn a_guessed_lonlat_dem_is_warned() {
+        let text = "ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 0.05\n1 2 3\n4 5 6\n";
+        let grid =
+            runup_dem::MapGrid::from_dem(runup_dem::parse_esri_ascii(text, "lab.asc").unwrap());
+        let cfg = |extra: &str| -> runup_dem::DemConfig {
+            toml::from_str(&format!("path = \"lab.asc\"\n{extra}")).unwrap()
+        };
+        let note = guessed_lonlat(&grid, &cfg("")).expect("a warning");
+        assert!(
+            note.contains("lab.asc") && note.contains("dem.crs = \"projected\""),
+            "{note}"
+        );
+        assert_eq!(guessed_lonlat(&grid, &cfg("crs = \"projected\"")), None);
+        assert_eq!(guessed_lonlat(&grid, &cfg("crs = \"geographic\"")), None);
+        for (from, to) in [
+            ("xllcorner 0", "xllcorner 500000"),
+            ("yllcorner 0", "yllcorner 42"),
+        ] {
+            let other = text.replace(from, to);
+            let dem = runup_dem::parse_esri_ascii(&other, "other.asc").unwrap();
+            let grid = runup_dem::MapGrid::from_dem(dem);
+            assert_eq!(guessed_lonlat(&grid, &cfg("")), None, "{to}");
+        }
+    }
 }
