@@ -1,6 +1,7 @@
-//! A user's first flume, with the scene defaults (issue #27): `configs/flume_beach.toml`, a
-//! solitary wave H/d = 0.3 breaking on a 1:19.85 beach at dp = d/10, must carry its bore across
-//! the flume to the shore.
+//! A user's first flume (issue #27): `configs/flume_beach.toml`, a solitary wave H/d = 0.3
+//! breaking on a 1:19.85 beach at dp = d/10, must carry its bore across the flume to the shore
+//! with the scene defaults, and with extrapolated free-slip walls run up as far as Synolakis'
+//! breaking law.
 
 mod common;
 
@@ -27,12 +28,12 @@ const D: f64 = 0.2;
 /// The still-water shoreline: the 1:19.85 beach from x = 2 m reaches z = d at x = 5.97 m.
 const SHORE: f64 = 2.0 + 19.85 * D;
 
-fn flume(preset: &str, t_end: f64) -> Bore {
+fn flume(preset: &str, extra: &str, t_end: f64) -> Bore {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/flume_beach.toml");
     let text = std::fs::read_to_string(path).unwrap();
     let text = text.replace(
         "[particles]",
-        &format!("[solver]\npreset = \"{preset}\"\n\n[particles]"),
+        &format!("[solver]\npreset = \"{preset}\"\n{extra}\n[particles]"),
     );
     let p = common::scene(&text);
     let dp = p.generated.fluid_spacing;
@@ -94,11 +95,36 @@ fn flume(preset: &str, t_end: f64) -> Bore {
 /// the issue's flume reached 11%); nothing non-finite.
 #[test]
 fn the_default_bore_reaches_the_shore() {
-    let b = flume("default", 8.0);
+    let b = flume("default", "", 8.0);
     assert!(
         b.rise > 0.1 * D,
         "the bore stalled: the shore rose {} m",
         b.rise
+    );
+    assert!(b.density < 0.05, "density deviation {}", b.density);
+    assert!(
+        (b.lost as f64) <= 0.005 * b.fluid as f64,
+        "{} of {} particles lost",
+        b.lost,
+        b.fluid
+    );
+}
+
+/// The same bore with the walls of the runup study (`solver.boundary.model = "adami"`,
+/// free-slip `solver.viscosity.boundary_factor = 0`) runs up the beach as far as Synolakis'
+/// (1987, J. Fluid Mech. 185, eq. for breaking waves on 1:19.85, fitted to his laboratory
+/// runups) R/d = 1.109 (H/d)^0.582 = 0.550 for H/d = 0.3: within 15% (measured R/d = 0.553,
+/// +0.5%, at d/10; the default walls stop the edge short of the shoreline, R/d −0.03).
+/// Particle-loss budget: 0.5% of the fluid; density within 5% of ρ0; nothing non-finite.
+#[test]
+fn the_bore_with_extrapolated_free_slip_walls_runs_up_as_far_as_synolakis_law() {
+    let walls = "[solver.boundary]\nmodel = \"adami\"\n[solver.viscosity]\nboundary_factor = 0.0\n";
+    let b = flume("default", walls, 8.0);
+    let law = 1.109 * 0.3f64.powf(0.582);
+    assert!(
+        (b.runup / D / law - 1.0).abs() < 0.15,
+        "R/d = {:.3} against the breaking law's {law:.3}",
+        b.runup / D
     );
     assert!(b.density < 0.05, "density deviation {}", b.density);
     assert!(

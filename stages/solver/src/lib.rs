@@ -815,9 +815,17 @@ impl Solver {
     }
 
     /// The extrapolated wall's densities by boundary place ([`adami`]), from the fluid by
-    /// place as `fluid` gives it.
-    fn wall_densities(&self, fluid: impl Fn(usize) -> adami::FluidState + Sync) -> Vec<f64> {
-        let acc = self.piston_accelerations();
+    /// place as `fluid` gives it; with `inertia`, the paddle's acceleration in the head.
+    fn wall_densities(
+        &self,
+        fluid: impl Fn(usize) -> adami::FluidState + Sync,
+        inertia: bool,
+    ) -> Vec<f64> {
+        let acc = if inertia {
+            self.piston_accelerations()
+        } else {
+            vec![Vec3::zeros(); self.piston_slots.len()]
+        };
         let (p, order, slots) = (&self.p, &self.grid.solid.order, &self.piston_slots);
         let wall = |s: usize| {
             let i = order[s] as usize;
@@ -1155,7 +1163,14 @@ impl Solver {
     /// equilibrium instead of settling onto walls at ρ0.
     fn init_boundary_density(&mut self) {
         self.pack_f64();
-        let rho = with_kernel!(self.kernel, k => self.boundary_density(k));
+        let f = &self.packed_fluid;
+        let rho = self.wall_densities(
+            |k| {
+                let b = &f.state[k];
+                (f.pos[k], b.rho, b.p_over_rho2 * b.rho * b.rho)
+            },
+            false,
+        );
         // The packed boundary set now lags the slots' densities: the next pack is whole.
         self.solid_packed_at = None;
         let eos = self.eos;
@@ -1175,38 +1190,6 @@ impl Solver {
     /// packed f64 sets (one rank: the halo exchange of several ranks works on those).
     fn lanes_direct(&self) -> bool {
         self.lanes.is_some() && self.sub.ranks() == 1
-    }
-
-    fn boundary_density<K: Kernel>(&self, kernel: K) -> Vec<f64> {
-        let (grid, fluid) = (&self.grid, &self.packed_fluid);
-        let eos = self.eos;
-        let g = self.cfg.gravity;
-        let support2 = kernel.support().powi(2);
-        let solid = &self.packed_solid;
-        solid
-            .pos
-            .par_iter()
-            .zip(solid.state.par_iter())
-            .map(|(ap, a)| {
-                let (mut num, mut den) = (0.0, 0.0);
-                grid.for_each_range(&grid.fluid, grid.coords(ap), |lo, hi| {
-                    for (bp, b) in fluid.pos[lo..hi].iter().zip(&fluid.state[lo..hi]) {
-                        let r2 = (ap - bp).norm_squared();
-                        if r2 < support2 {
-                            let w = kernel.w(r2.sqrt());
-                            let pb = b.p_over_rho2 * b.rho * b.rho;
-                            num += (pb + b.rho * g * (bp.z - ap.z)) * w;
-                            den += w;
-                        }
-                    }
-                });
-                if den > 0.0 {
-                    eos.density((num / den).max(0.0))
-                } else {
-                    a.rho
-                }
-            })
-            .collect()
     }
 
     /// Builds the cell lists and packs both kinds in cell order: the f32 lanes straight from
@@ -1569,11 +1552,14 @@ impl Solver {
             // The extrapolated wall reads the fluid's new densities, ρ + dt·Dρ/Dt.
             let walls = self.adami().then(|| {
                 let (p, d, order) = (&self.p, &self.drho, &self.grid.fluid.order);
-                self.wall_densities(|k| {
-                    let i = order[k] as usize;
-                    let r = p.rho[i] + dt * d[i];
-                    (p.pos[i], r, eos.pressure(r))
-                })
+                self.wall_densities(
+                    |k| {
+                        let i = order[k] as usize;
+                        let r = p.rho[i] + dt * d[i];
+                        (p.pos[i], r, eos.pressure(r))
+                    },
+                    true,
+                )
             });
             // The same new densities and predicted velocities as below, into the lanes.
             let l = self.lanes.as_deref_mut().expect("lanes_direct");
@@ -1645,10 +1631,13 @@ impl Solver {
         let rho0 = eos.rho0;
         if self.adami() {
             let f = &self.packed_fluid;
-            let rho = self.wall_densities(|k| {
-                let b = &f.state[k];
-                (f.pos[k], b.rho, b.p_over_rho2 * b.rho * b.rho)
-            });
+            let rho = self.wall_densities(
+                |k| {
+                    let b = &f.state[k];
+                    (f.pos[k], b.rho, b.p_over_rho2 * b.rho * b.rho)
+                },
+                true,
+            );
             self.packed_solid
                 .state
                 .par_iter_mut()
