@@ -30,26 +30,20 @@ fn readme_snippet() -> String {
     code.to_string()
 }
 
-/// The Python to use, or `None` (skip) when no Python with the packages is there.
-fn python() -> Option<String> {
-    let (py, required) = match std::env::var("RUNUP_PYTHON") {
-        Ok(p) => (p, true),
-        Err(_) => ("python3".to_string(), false),
-    };
+/// The Python named by `RUNUP_PYTHON` (the test that needs it is ignored unless it was set at
+/// build time, `cfg(runup_python)`); a missing one, or one without the packages, fails.
+fn python() -> String {
+    let py = std::env::var("RUNUP_PYTHON")
+        .expect("RUNUP_PYTHON not set: this test runs the README's Python consumer");
     let ok = Command::new(&py)
         .args(["-c", "import mcap, foxglove_schemas_protobuf"])
         .status()
         .is_ok_and(|s| s.success());
-    match (ok, required) {
-        (true, _) => Some(py),
-        (false, true) => panic!("RUNUP_PYTHON={py} lacks mcap or foxglove-schemas-protobuf"),
-        (false, false) => {
-            println!(
-                "skipped: no Python with mcap and foxglove-schemas-protobuf (set RUNUP_PYTHON)"
-            );
-            None
-        }
-    }
+    assert!(
+        ok,
+        "RUNUP_PYTHON={py} lacks mcap or foxglove-schemas-protobuf"
+    );
+    py
 }
 
 fn tiny_scene(dir: &std::path::Path) -> std::path::PathBuf {
@@ -101,10 +95,13 @@ fn a_reader_that_quits_early_stops_the_stream_not_the_run() {
 }
 
 #[test]
+#[cfg_attr(
+    not(runup_python),
+    ignore = "runs Python: build and run with RUNUP_PYTHON naming one with mcap and \
+              foxglove-schemas-protobuf (.ci/run makes it)"
+)]
 fn readme_consumer_reads_the_stdout_stream_as_the_mcap_holds_it() {
-    let Some(py) = python() else {
-        return;
-    };
+    let py = python();
     let dir = tempfile::tempdir().unwrap();
     let scene = tiny_scene(dir.path());
     let consumer = dir.path().join("consumer.py");

@@ -24,6 +24,20 @@ struct Bore {
     fluid: usize,
 }
 
+impl Bore {
+    /// Particle-loss budget 0.5% of the fluid (a breaking jet may throw a few particles over
+    /// the tank); density within 5% of ρ0.
+    fn within_budget(&self) {
+        assert!(self.density < 0.05, "density deviation {}", self.density);
+        assert!(
+            (self.lost as f64) <= 0.005 * self.fluid as f64,
+            "{} of {} particles lost",
+            self.lost,
+            self.fluid
+        );
+    }
+}
+
 const D: f64 = 0.2;
 /// The still-water shoreline: the 1:19.85 beach from x = 2 m reaches z = d at x = 5.97 m.
 const SHORE: f64 = 2.0 + 19.85 * D;
@@ -101,13 +115,7 @@ fn the_default_bore_reaches_the_shore() {
         "the bore stalled: the shore rose {} m",
         b.rise
     );
-    assert!(b.density < 0.05, "density deviation {}", b.density);
-    assert!(
-        (b.lost as f64) <= 0.005 * b.fluid as f64,
-        "{} of {} particles lost",
-        b.lost,
-        b.fluid
-    );
+    b.within_budget();
 }
 
 /// The same bore with the walls of the runup study (`solver.boundary.model = "adami"`,
@@ -126,11 +134,5 @@ fn the_bore_with_extrapolated_free_slip_walls_runs_up_as_far_as_synolakis_law() 
         "R/d = {:.3} against the breaking law's {law:.3}",
         b.runup / D
     );
-    assert!(b.density < 0.05, "density deviation {}", b.density);
-    assert!(
-        (b.lost as f64) <= 0.005 * b.fluid as f64,
-        "{} of {} particles lost",
-        b.lost,
-        b.fluid
-    );
+    b.within_budget();
 }

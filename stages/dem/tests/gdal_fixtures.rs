@@ -1,22 +1,20 @@
 //! GeoTIFF and SRTM readers on files written by GDAL (`gdal_translate`, Debian package
 //! gdal-bin), an independent writer: each fixture is made at test time from an ESRI ASCII grid
-//! and must read back to the grid the ESRI reader gives. Skipped (with a note) when
-//! `gdal_translate` is not installed; CI installs it.
+//! and must read back to the grid the ESRI reader gives. Ignored when `gdal_translate` did not
+//! run at build time (`cfg(runup_gdal)`, see `build.rs`); CI installs it.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use runup_dem::{parse_esri_ascii, read_grid, Crs, MapGrid};
 
-fn have_gdal() -> bool {
+/// Fails unless `gdal_translate` runs (the tests are ignored where it did not at build time).
+fn need_gdal() {
     let ok = Command::new("gdal_translate")
         .arg("--version")
         .output()
         .is_ok_and(|o| o.status.success());
-    if !ok {
-        println!("skipped: gdal_translate not found (apt-get install gdal-bin)");
-    }
-    ok
+    assert!(ok, "gdal_translate not found (apt-get install gdal-bin)");
 }
 
 fn translate(args: &[&str], src: &Path, dst: &Path) {
@@ -67,10 +65,12 @@ const SMALL: &str = "ncols 3\nnrows 2\nxllcorner 139.0\nyllcorner 42.0\ncellsize
                      NODATA_value -9999\n1.5 -9999 3.25\n4 5 -6.5\n";
 
 #[test]
+#[cfg_attr(
+    not(runup_gdal),
+    ignore = "needs gdal_translate at build time (apt-get install gdal-bin)"
+)]
 fn geotiff_of_every_sample_type_reads_back() {
-    if !have_gdal() {
-        return;
-    }
+    need_gdal();
     let dir = tempfile::tempdir().unwrap();
     let asc = dir.path().join("small.asc");
     std::fs::write(&asc, SMALL).unwrap();
@@ -131,16 +131,15 @@ fn geotiff_of_every_sample_type_reads_back() {
 
 #[test]
 #[cfg_attr(
-    not(runup_reference_data),
-    ignore = "reads ../shared/data: build and run with RUNUP_REFERENCE_DATA set"
+    not(all(runup_reference_data, runup_gdal)),
+    ignore = "reads ../shared/data with gdal_translate: build and run with RUNUP_REFERENCE_DATA \
+              set and gdal-bin installed"
 )]
 fn geotiff_of_the_merewether_lidar_reads_back() {
     let Some(root) = std::env::var_os("RUNUP_REFERENCE_DATA") else {
         panic!("RUNUP_REFERENCE_DATA not set: this test reads ../shared/data");
     };
-    if !have_gdal() {
-        return;
-    }
+    need_gdal();
     let asc = PathBuf::from(root).join("dem/merewether/merewether_1m.asc");
     let want = asc_grid(&asc);
     let dir = tempfile::tempdir().unwrap();
@@ -153,10 +152,12 @@ fn geotiff_of_the_merewether_lidar_reads_back() {
 }
 
 #[test]
+#[cfg_attr(
+    not(runup_gdal),
+    ignore = "needs gdal_translate at build time (apt-get install gdal-bin)"
+)]
 fn srtm_tile_written_by_gdal_reads_back() {
-    if !have_gdal() {
-        return;
-    }
+    need_gdal();
     // A 3″ tile: 1201 × 1201 nodes on whole-degree corners, so the grid's lower-left corner is
     // half a cell south-west of 42° N 139° E.
     let n = 1201;

@@ -1164,13 +1164,7 @@ impl Solver {
     fn init_boundary_density(&mut self) {
         self.pack_f64();
         let f = &self.packed_fluid;
-        let rho = self.wall_densities(
-            |k| {
-                let b = &f.state[k];
-                (f.pos[k], b.rho, b.p_over_rho2 * b.rho * b.rho)
-            },
-            false,
-        );
+        let rho = self.wall_densities(|k| packed_state(f, k), false);
         // The packed boundary set now lags the slots' densities: the next pack is whole.
         self.solid_packed_at = None;
         let eos = self.eos;
@@ -1631,13 +1625,7 @@ impl Solver {
         let rho0 = eos.rho0;
         if self.adami() {
             let f = &self.packed_fluid;
-            let rho = self.wall_densities(
-                |k| {
-                    let b = &f.state[k];
-                    (f.pos[k], b.rho, b.p_over_rho2 * b.rho * b.rho)
-                },
-                true,
-            );
+            let rho = self.wall_densities(|k| packed_state(f, k), true);
             self.packed_solid
                 .state
                 .par_iter_mut()
@@ -2460,6 +2448,12 @@ pub struct SlotRates {
 /// into `drho` (`None`: already there, by slot), and where it is non-zero (and dt ≠ 0) the
 /// density `new(place, ρ + dt·Dρ/Dt floored at ρ0)` and its pressure, in parallel (a cell
 /// list's order lists each slot once).
+/// Place `k` of a packed fluid set as the extrapolated wall reads it: position, ρ, P.
+fn packed_state(f: &PackedSet, k: usize) -> adami::FluidState {
+    let b = &f.state[k];
+    (f.pos[k], b.rho, b.p_over_rho2 * b.rho * b.rho)
+}
+
 fn write_back_solid(
     order: &[u32],
     rates: Option<&[f64]>,
