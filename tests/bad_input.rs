@@ -179,10 +179,6 @@ fn f32_pairs_with_f64_only_effects_are_refused() {
             "[solver.tensile_control]",
         ),
         ("[solver]\npair_precision = \"f16\"\n", "pair_precision"),
-        (
-            "[solver]\npair_precision = \"f32\"\n[solver.viscosity]\nboundary_factor = 0.0\n",
-            "solver.viscosity.boundary_factor",
-        ),
     ] {
         std::fs::write(&scene, format!("{COAST}\n{extra}")).unwrap();
         let (code, err) = runup_check(&scene);

@@ -1,7 +1,6 @@
 //! A user's first flume (issue #27): `configs/flume_beach.toml`, a solitary wave H/d = 0.3
-//! breaking on a 1:19.85 beach at dp = d/10, must carry its bore across the flume to the shore
-//! with the scene defaults, and with extrapolated free-slip walls run up as far as Synolakis'
-//! breaking law.
+//! breaking on a 1:19.85 beach at dp = d/10, must run up as far as Synolakis' breaking law
+//! with the scene defaults, and still carry its bore to the shore with the paper's walls.
 
 mod common;
 
@@ -98,41 +97,39 @@ fn flume(preset: &str, extra: &str, t_end: f64) -> Bore {
     b
 }
 
-/// The bore crosses the flume and reaches the shore: with the defaults the water at the
-/// still-water shoreline rises by more than 0.1 d (measured 0.16 d at t ≈ 6 s) — the issue's
-/// flume jammed as a static step ~1 m past the paddle and never reached the beach. At dp = d/10
-/// it does not yet run up past the shoreline: the runup R is reported, not bounded (measured
-/// −0.006 m: the edge stops 0.12 m short of the shoreline, on a bed staircased in steps of one
-/// dp, with the last 2 m of water 1–2 particles deep); Synolakis' law needs finer spacings
-/// (README, Known limitations). Particle-loss budget: 0.5% of the fluid (a breaking jet may
-/// throw a few particles over the tank); density within 5% of ρ0 (Mach 0.1 keeps it near 1%;
-/// the issue's flume reached 11%); nothing non-finite.
-#[test]
-fn the_default_bore_reaches_the_shore() {
-    let b = flume("default", "", 8.0);
-    assert!(
-        b.rise > 0.1 * D,
-        "the bore stalled: the shore rose {} m",
-        b.rise
-    );
-    b.within_budget();
-}
-
-/// The same bore with the walls of the runup study (`solver.boundary.model = "adami"`,
-/// free-slip `solver.viscosity.boundary_factor = 0`) runs up the beach as far as Synolakis'
+/// With the scene defaults (extrapolated, free-slip walls: `solver.boundary.model = "adami"`,
+/// `solver.viscosity.boundary_factor = 0`) the bore runs up the beach as far as Synolakis'
 /// (1987, J. Fluid Mech. 185, eq. for breaking waves on 1:19.85, fitted to his laboratory
 /// runups) R/d = 1.109 (H/d)^0.582 = 0.550 for H/d = 0.3: within 15% (measured R/d = 0.553,
-/// +0.5%, at d/10; the default walls stop the edge short of the shoreline, R/d −0.03).
-/// Particle-loss budget: 0.5% of the fluid; density within 5% of ρ0; nothing non-finite.
+/// +0.5%, at d/10). Particle-loss budget: 0.5% of the fluid (a breaking jet may throw a few
+/// particles over the tank); density within 5% of ρ0 (Mach 0.1 keeps it near 1%; the issue's
+/// flume reached 11%); nothing non-finite.
 #[test]
-fn the_bore_with_extrapolated_free_slip_walls_runs_up_as_far_as_synolakis_law() {
-    let walls = "[solver.boundary]\nmodel = \"adami\"\n[solver.viscosity]\nboundary_factor = 0.0\n";
-    let b = flume("default", walls, 8.0);
+fn the_default_bore_runs_up_as_far_as_synolakis_law() {
+    let b = flume("default", "", 8.0);
     let law = 1.109 * 0.3f64.powf(0.582);
     assert!(
         (b.runup / D / law - 1.0).abs() < 0.15,
         "R/d = {:.3} against the breaking law's {law:.3}",
         b.runup / D
+    );
+    b.within_budget();
+}
+
+/// With the paper's walls (`dynamic_repulsive`, as viscous as the fluid) and the other
+/// defaults the bore still crosses the flume and reaches the shore: the water at the
+/// still-water shoreline rises by more than 0.1 d (measured 0.17 d at t ≈ 6 s; the issue's
+/// flume, without density diffusion, jammed as a static step ~1 m past the paddle). Its edge
+/// stops 0.12 m short of the shoreline (R/d −0.03, reported, not bounded): those walls keep
+/// the water about h off the bed. The same budget as above.
+#[test]
+fn with_the_papers_walls_the_bore_reaches_the_shore() {
+    let walls = "[solver.boundary]\nmodel = \"dynamic_repulsive\"\n";
+    let b = flume("default", walls, 8.0);
+    assert!(
+        b.rise > 0.1 * D,
+        "the bore stalled: the shore rose {} m",
+        b.rise
     );
     b.within_budget();
 }

@@ -78,11 +78,11 @@ fn mcap_topics(path: &Path) -> Vec<(String, String, usize)> {
 /// artificial viscosity α = 0.1 (as tests/still_water.rs) to damp the start's acoustic
 /// oscillation. Bounds:
 /// - the floor probe (bed, mid-tank) and the wall probe (on the side wall's face, 0.1 m =
-///   5 dp deep) read ρ0 g d within 3 % at every sample after the first 0.1 s. Measured:
-///   floor 2.4 %, wall 2.2 % (without α: 3.6 % and 2.8 %): the solver's own pressure next to
-///   dynamic boundary particles at 10 layers of depth oscillates ±0.5 % about +1.8 %, while
-///   the interpolation itself is exact to 0.02 % on a hydrostatic lattice (`probes::tests`),
-///   so the 3 % is the solver's, not the probe's;
+///   5 dp deep) read ρ0 g d within 4 % at every sample after the first 0.1 s. Measured with
+///   the default extrapolated walls: floor 3.0 %, wall 3.4 % (with DBC walls 2.4 % and 2.2 %;
+///   without α: 3.6 % and 2.8 %): the solver's own pressure oscillates about hydrostatic
+///   after the start, while the interpolation itself is exact to 0.02 % on a hydrostatic
+///   lattice (`probes::tests`), so the 4 % is the solver's, not the probe's;
 /// - the velocity probe |v| < 0.05·sqrt(g d), d = 0.2 m;
 /// - the surface line reads the still level 0.2 m within dp/10 at every point and sample (the
 ///   gauges' algorithm; all points are more than 2h from the walls);
@@ -124,7 +124,7 @@ fn probes_read_hydrostatic_pressure_and_rest_in_still_water() {
             rows.len(),
             100.0 * worst
         );
-        assert!(worst < 0.03, "{name}: {worst}");
+        assert!(worst < 0.04, "{name}: {worst}");
     }
     let (_, wall) = read("wall");
     let (_, floor) = read("floor");

@@ -157,9 +157,9 @@ fn assert_same(one: &End, many: &End, what: &str) {
     assert!(many.census_ok, "{what}: a particle was lost or duplicated");
 }
 
-/// A 3D dam break in a tank (dynamic boundaries with Monaghan's repulsion, the paper's
-/// model): 2 and 3 ranks, and 3 ranks that rebalance at every step (particles then migrate
-/// between any ranks).
+/// A 3D dam break in a tank (the scene defaults: extrapolated free-slip walls): 2 and 3
+/// ranks, and 3 ranks that rebalance at every step (particles then migrate between any
+/// ranks).
 #[test]
 fn dam_break_on_2_and_3_ranks_is_bitwise_one_process() {
     let text = common::tank(
@@ -168,6 +168,11 @@ fn dam_break_on_2_and_3_ranks_is_bitwise_one_process() {
         0.0125,
         1.0,
         "[solver.viscosity]\nalpha = 0.02\n",
+    );
+    // The scene defaults' walls: extrapolated (each evaluation refreshes the halo twice).
+    assert_eq!(
+        common::scene(&text).scene.solver.boundary.model,
+        runup_solver::BoundaryModel::Adami
     );
     let steps = 300;
     let one = run(&text, 1, steps, 1.2);

@@ -72,11 +72,14 @@ fn flume(damping: bool) -> (Vec<(f64, f64, f64)>, f64) {
 
 /// Height: the peak at each gauge is within 15% of H (measured values printed; SPH at 15
 /// particles per depth loses some height to numerical dissipation). Celerity: the crest's
-/// travel time between the gauges gives c within 5% of sqrt(g(d+H)). Measured: 97.8% and
-/// 90.0% of H, c = 1.334 m/s (−3.5%). Damping: without a zone the wave reflects off the end
-/// wall and returns to gauge 2 at 55.5% of H (it has travelled 5 m more and run up the wall);
-/// with the 1.5 m zone it returns at 31.7% of H. Bounds: ≥ 45% of H without, and below 0.7×
-/// that with the zone. This zone absorbs ~2/3 of the returning wave's energy, not all of it:
+/// travel time between the gauges (each passage midway between the half-height crossings)
+/// gives c within 5% of sqrt(g(d+H)). Measured with the default walls: 100.3% and 95.5% of H
+/// (DBC walls 97.8% and 90.0%); crest to crest c = 1.299 m/s (−6.1%; DBC 1.334), the
+/// half-height clock of the runup gauges 1.367 (−1.2%; DBC 1.365). Damping: without a zone the wave reflects off the end
+/// wall and returns to gauge 2 at 73.5% of H (it has travelled 5 m more and run up the wall;
+/// DBC walls 55.5%); with the 1.5 m zone it returns at 44.7% of H (DBC 31.7%). Bounds: ≥ 45%
+/// of H without, and below 0.7× that with the zone. This zone absorbs ~2/3 of the returning
+/// wave's energy, not all of it:
 /// a sharper or shorter zone reflected more (κ = 20/s over 0.8 m: 44% of H); tuning it is
 /// open work.
 #[test]
@@ -91,10 +94,32 @@ fn solitary_wave_height_celerity_and_damping() {
     };
     let (h1, t1) = peak(1, 0.0, 3.0);
     let (h2, t2) = peak(2, 0.0, 3.0);
-    let c = 1.0 / (t2 - t1);
+    // The crest passes midway between the two half-height crossings (linearly interpolated):
+    // the arg max of a flat-topped crest sampled every 0.01 s is a poor clock.
+    let passage = |k: usize, h: f64| {
+        let v: Vec<(f64, f64)> = rec
+            .iter()
+            .filter(|r| r.0 < 3.0)
+            .map(|r| (r.0, if k == 1 { r.1 } else { r.2 }))
+            .collect();
+        let cross = |i: usize| {
+            let ((ta, ea), (tb, eb)) = (v[i - 1], v[i]);
+            ta + (0.5 * h - ea) / (eb - ea) * (tb - ta)
+        };
+        let up = (1..v.len())
+            .find(|&i| v[i].1 >= 0.5 * h)
+            .expect("the wave arrives");
+        let down = (up..v.len())
+            .find(|&i| v[i].1 < 0.5 * h)
+            .expect("and passes");
+        0.5 * (cross(up) + cross(down))
+    };
+    let c = 1.0 / (passage(2, h2) - passage(1, h1));
     println!(
         "gauge 1: peak {h1:.4} m at {t1:.2} s; gauge 2: peak {h2:.4} m at {t2:.2} s; \
-         celerity {c:.3} m/s (target {C}), heights {:.1}% and {:.1}% of H",
+         celerity {c:.3} m/s (crest to crest {:.3}; target {C}), heights {:.1}% and {:.1}% \
+         of H",
+        1.0 / (t2 - t1),
         100.0 * h1 / H,
         100.0 * h2 / H
     );

@@ -37,6 +37,11 @@ fn flume(damping: bool, t_end: f64) -> Run {
         let b = text.find("[diagnostics]").unwrap();
         text.replace_range(a..b, "");
     }
+    // The paper's walls (see the test's note on the reflection).
+    text = text.replace(
+        "[diagnostics]",
+        "[solver.boundary]\nmodel = \"dynamic_repulsive\"\n[diagnostics]",
+    );
     let p = common::scene(&text);
     assert_eq!(p.scene.solver.damping.len(), usize::from(damping));
     let dp = p.generated.fluid_spacing;
@@ -185,7 +190,11 @@ fn linear_k() -> f64 {
 /// from the incident waves) over 9–12 s, the reflected waves established, the flume's own
 /// losses on the way to the end and back included: measured 0.180 off the bare wall, 0.083
 /// with the 1.2 m zone (κ = 10/s). Bounds: R > 0.14 without, < 0.12 and < 0.65 × the bare
-/// wall's with the zone, so a zone that stopped absorbing fails.
+/// wall's with the zone, so a zone that stopped absorbing fails. Run with the paper's walls
+/// (`dynamic_repulsive`): with the scene's default extrapolated walls the incident waves are
+/// the same (89.4% of H, 46.5% at 1.5 m) but the pair reads R = 0.100 off the bare wall and
+/// 0.096 with the zone: at d/10 the wave that returns from the far end (5.7 m further) is lost
+/// in the flume's own decay, and the pair no longer sees the zone's work.
 ///
 /// Cost (2 cores shared with other builds, load ≈ 11): 147 s and 171 s for the two runs of
 /// 30,596 steps each.

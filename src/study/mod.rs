@@ -92,6 +92,9 @@ pub struct Study {
     pub threads: usize,
     /// The reference case.
     pub reference: Reference,
+    /// Overrides every run takes before its own: `run.end_time` where the base names none
+    /// (the reference sets the instants; a scene needs the key).
+    pub base_sets: Vec<String>,
     /// Every knob any sweep varies, sorted.
     pub knobs: Vec<String>,
     /// The runs, in sweep order.
@@ -174,6 +177,20 @@ impl Study {
         knobs.sort();
         knobs.dedup();
         let reference_text = toml::to_string(&f.reference)?;
+        // The reference sets the instants a run observes and steps to; a base scene that names
+        // no `run.end_time` (which a scene needs) gets the runup case's end, else 1 s, unused.
+        let base_table: toml::Table = toml::from_str(&base_text).unwrap_or_default();
+        let no_end = !base_table
+            .get("run")
+            .and_then(|r| r.as_table())
+            .is_some_and(|r| r.contains_key("end_time"));
+        let base_sets: Vec<String> = no_end
+            .then(|| match &f.reference {
+                Reference::Runup(r) => format!("run.end_time={}", r.end),
+                _ => "run.end_time=1.0".to_string(),
+            })
+            .into_iter()
+            .collect();
         let mut runs: Vec<RunSpec> = Vec::new();
         for (si, sw) in f.sweep.iter().enumerate() {
             let mut lists: Vec<(String, Vec<String>)> = Vec::new();
@@ -208,7 +225,8 @@ impl Study {
             for settings in combos {
                 let sets: Vec<String> = settings.iter().map(|(k, v)| format!("{k}={v}")).collect();
                 let what = format!("{name}: sweep `{}` with {}", sw.name, sets.join(" "));
-                let (sc, canonical) = scene::parse(&base_text, &what, &sets, Some(&base_dir))?;
+                let all: Vec<String> = base_sets.iter().chain(&sets).cloned().collect();
+                let (sc, canonical) = scene::parse(&base_text, &what, &all, Some(&base_dir))?;
                 // Hash the scene with its defaults filled in, so two ways of writing one run
                 // are one run.
                 let full = toml::to_string(&sc).unwrap_or(canonical);
@@ -247,6 +265,7 @@ impl Study {
             source,
             threads: f.threads,
             reference: f.reference,
+            base_sets,
             knobs,
             runs,
         })
@@ -409,10 +428,8 @@ pub fn describe(settings: &[(String, String)]) -> String {
 fn execute(study: &Study, spec: &RunSpec, pb: &indicatif::ProgressBar, label: &str) -> Result<Row> {
     let t0 = Instant::now();
     let c0 = cpu_time();
-    let sets: Vec<String> = spec
-        .settings
-        .iter()
-        .map(|(k, v)| format!("{k}={v}"))
+    let sets: Vec<String> = (study.base_sets.iter().cloned())
+        .chain(spec.settings.iter().map(|(k, v)| format!("{k}={v}")))
         .collect();
     let mut prep = scene::prepare(&study.source, &sets)?;
     let mut probe = study.reference.probe(&prep)?;

@@ -78,10 +78,14 @@ pub struct SolverConfig {
 #[serde(rename_all = "snake_case")]
 pub enum Preset {
     /// Where the scene is silent: Fourtakas density diffusion with δ = 0.1
-    /// (`solver.density_diffusion.model = "fourtakas"`), and a viscosity of
-    /// `solver.viscosity.alpha = 0.02` unless `mu` or `alpha` is given. Measured (README,
-    /// Scene defaults): without them still water against a slope rings to 40× the kinetic
-    /// energy and a breaking bore develops −198 kPa pressures and stalls.
+    /// (`solver.density_diffusion.model = "fourtakas"`), a viscosity of
+    /// `solver.viscosity.alpha = 0.02` unless `mu` or `alpha` is given, and, unless the scene
+    /// names `solver.boundary.model` (or tunes the repulsion, or turns density diffusion
+    /// off), the extrapolated free-slip walls of Adami et al. (2012)
+    /// (`model = "adami"`, `solver.viscosity.boundary_factor = 0` unless given). Measured
+    /// (README, Scene defaults): without the first two, still water against a slope rings to
+    /// 40× the kinetic energy and a breaking bore develops −198 kPa pressures and stalls;
+    /// with the paper's walls a solitary wave's runup on 1:3 reaches a tenth of the law.
     #[default]
     Default,
     /// Debroux, Prakash & Cleary (2001) as written: no density diffusion, μ = 10⁻³ Pa·s unless
@@ -127,6 +131,31 @@ impl Preset {
                 filled.push("solver.density_diffusion.model = \"fourtakas\"");
             }
         }
+        // The extrapolated walls need density diffusion: without it, still water in a 3D tank
+        // rings to 1.2e-3 M g H (README, Scene defaults); such a scene keeps the paper's walls.
+        let diffusion = solver
+            .get("density_diffusion")
+            .and_then(|d| d.get("model"))
+            .and_then(|m| m.as_str())
+            != Some("none");
+        let walls = match solver
+            .entry("boundary")
+            .or_insert_with(table)
+            .as_table_mut()
+        {
+            // A scene that tunes the repulsion keeps the walls that have it.
+            Some(b)
+                if diffusion
+                    && !["model", "strength", "p1", "p2"]
+                        .iter()
+                        .any(|k| b.contains_key(*k)) =>
+            {
+                b.insert("model".into(), toml::Value::String("adami".into()));
+                filled.push("solver.boundary.model = \"adami\"");
+                true
+            }
+            _ => false,
+        };
         if let Some(v) = solver
             .entry("viscosity")
             .or_insert_with(table)
@@ -135,6 +164,10 @@ impl Preset {
             if !v.contains_key("alpha") && !v.contains_key("mu") {
                 v.insert("alpha".into(), toml::Value::Float(Self::DEFAULT_ALPHA));
                 filled.push("solver.viscosity.alpha = 0.02");
+            }
+            if walls && !v.contains_key("boundary_factor") {
+                v.insert("boundary_factor".into(), toml::Value::Float(0.0));
+                filled.push("solver.viscosity.boundary_factor = 0");
             }
         }
         Ok(filled)
@@ -192,8 +225,8 @@ pub struct ViscosityConfig {
     /// η² as a fraction of h² (the singularity guard). Default 0.01 (η = 0.1 h, Monaghan 1992).
     pub eta2: f64,
     /// The factor on the viscous term between fluid and boundary particles (DualSPHysics'
-    /// `ViscoBoundFactor`): 1 (default) as between fluid particles, 0 a free-slip wall.
-    /// f64 pairs only.
+    /// `ViscoBoundFactor`): 1 as between fluid particles, 0 a free-slip wall. Default 1;
+    /// the default preset gives 0 with the walls it chooses (see [`Preset`]).
     pub boundary_factor: f64,
 }
 
@@ -364,10 +397,6 @@ impl SolverConfig {
         }
         if self.pair_precision == PairPrecision::F32 {
             for (key, on) in [
-                (
-                    "solver.viscosity.boundary_factor ≠ 1",
-                    self.viscosity.boundary_factor != 1.0,
-                ),
                 ("[solver.xsph]", self.xsph.is_some()),
                 ("[solver.shifting]", self.shifting.is_some()),
                 ("[solver.tensile_control]", self.tensile_control.is_some()),

@@ -462,14 +462,6 @@ impl Solver {
 
     /// The solver's arrays in single-process slot order, before any rate is evaluated.
     fn build(cfg: &SolverConfig, gen: Generated, comm: Box<dyn Comm>) -> Result<Self, String> {
-        if comm.size() > 1 && cfg.boundary.model == BoundaryModel::Adami {
-            return Err(
-                "solver.boundary.model = \"adami\" runs on one rank only (its walls read the \
-                 fluid's new densities across the subdomain seams): use one rank, or \
-                 \"dynamic_repulsive\""
-                    .into(),
-            );
-        }
         if comm.size() > 1 && cfg.integrator != Integrator::Leapfrog {
             return Err(format!(
                 "solver.integrator = {:?} runs on one rank only (it evaluates twice a step; \
@@ -1624,6 +1616,9 @@ impl Solver {
             });
         let rho0 = eos.rho0;
         if self.adami() {
+            // Several ranks: the walls read the halo fluid's new state, so the halo is
+            // refreshed first, and again below for the owners' wall densities.
+            self.refresh_halo();
             let f = &self.packed_fluid;
             let rho = self.wall_densities(|k| packed_state(f, k), true);
             self.packed_solid

@@ -403,7 +403,8 @@ fn inverses(r2: FV, eta2: FV) -> (FV, FV, FV) {
 /// A block's pressure and viscous terms, from `inv` = (r, 1/r, 1/(r² + η²)): the acceleration
 /// of a is c r_ab + c_v v_ab (c_v with [`ViscV::DV`] only) per lane, with the viscous power:
 /// (c, c_v, v_ab, power). With `UNIT`, per unit mass of b: a's acceleration is then
-/// m_b (c r_ab + c_v v_ab) and b's −m_a (c r_ab + c_v v_ab).
+/// m_b (c r_ab + c_v v_ab) and b's −m_a (c r_ab + c_v v_ab). The viscous part is scaled by
+/// `wf` (1 between fluid particles, `boundary_factor` against a wall).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn sph_terms<K: GradV, V: ViscV, const UNIT: bool>(
@@ -414,6 +415,7 @@ fn sph_terms<K: GradV, V: ViscV, const UNIT: bool>(
     blk: &Block,
     rho0: f32,
     (r, inv_r, inv_e): (FV, FV, FV),
+    wf: FV,
 ) -> (FV, FV, [FV; 3], FV) {
     let f = blk.m.select(k.gradv(r, inv_r), FV::zero());
     let (dv, vdotr) = dv_dot(av, b, &blk.r);
@@ -429,14 +431,15 @@ fn sph_terms<K: GradV, V: ViscV, const UNIT: bool>(
     };
     if UNIT {
         let (cr, cv, pv) = visc.unitv(&pair);
-        (cr - (av.pr + b.pr) * f, cv, dv, pv)
+        (cr * wf - (av.pr + b.pr) * f, cv * wf, dv, pv * wf)
     } else {
         let (cr, cv, pv) = visc.pairv(&pair);
-        (cr - b.m * (av.pr + b.pr) * f, cv, dv, pv)
+        (cr * wf - b.m * (av.pr + b.pr) * f, cv * wf, dv, pv * wf)
     }
 }
 
-/// The repulsive boundary force's constants in f32.
+/// The wall terms' constants in f32: the repulsive force's and the factor on the viscous
+/// term of (fluid, boundary) pairs (`solver.viscosity.boundary_factor`).
 #[derive(Clone, Copy)]
 struct Repel {
     /// r0² \[m²\].
@@ -446,6 +449,8 @@ struct Repel {
     strength: f32,
     p1: i32,
     p2: i32,
+    /// The factor on the viscous term (0: free-slip walls).
+    visc: f32,
 }
 
 impl Repel {
@@ -457,6 +462,7 @@ impl Repel {
             strength: model.strength as f32,
             p1: model.p1,
             p2: model.p2,
+            visc: model.wall_viscosity as f32,
         }
     }
 }
@@ -481,7 +487,8 @@ fn solid_pair<K: GradV, V: ViscV, const SPH_SOLID: bool, const REPULSE: bool>(
     let mut pair = [FV::zero(); 3];
     let mut power = FV::zero();
     if SPH_SOLID {
-        let (c, cv, dv, pv) = sph_terms::<K, V, false>(k, visc, av, b, blk, rho0, inv);
+        let wf = FV::splat(rep.visc);
+        let (c, cv, dv, pv) = sph_terms::<K, V, false>(k, visc, av, b, blk, rho0, inv, wf);
         for d in 0..3 {
             pair[d] = r[d] * c;
             if V::DV {
@@ -639,7 +646,7 @@ macro_rules! momentum_body {
                     let r = &blk.r;
                     let inv = inverses(blk.r2, FV::splat(eta2));
                     let (c, cv, dv, pv) =
-                        sph_terms::<K, V, false>(&k, &visc, &av, &b, &blk, rho0, inv);
+                        sph_terms::<K, V, false>(&k, &visc, &av, &b, &blk, rho0, inv, FV::splat(1.0));
                     for d in 0..3 {
                         acc[d] = acc[d] + r[d] * c;
                         if V::DV {
@@ -784,7 +791,7 @@ macro_rules! momentum_sym_body {
                         let r = &blk.r;
                         let inv = inverses(blk.r2, FV::splat(eta2));
                         let (c, cv, dv, pv) =
-                            sph_terms::<K, V, true>(&k, &visc, &av, &b, &blk, rho0, inv);
+                            sph_terms::<K, V, true>(&k, &visc, &av, &b, &blk, rho0, inv, FV::splat(1.0));
                         let n = blk.n.min(L);
                         for d in 0..3 {
                             let mut t = r[d] * c;
