@@ -557,3 +557,42 @@ impl SolverConfig {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Preset;
+
+    /// What the default preset fills into a scene's `[solver]` text, as dotted keys.
+    fn filled(solver: &str) -> (Vec<&'static str>, toml::Table) {
+        let mut t: toml::Table = toml::from_str(solver).unwrap();
+        let keys = Preset::fill(&mut t).unwrap();
+        (keys, t)
+    }
+
+    /// A silent scene gets diffusion, viscosity and the extrapolated free-slip walls; a scene
+    /// that names its walls, tunes the repulsion or turns diffusion off keeps the paper's;
+    /// `debroux2001` fills nothing.
+    #[test]
+    fn the_default_preset_fills_the_walls_only_where_the_scene_is_silent() {
+        let (keys, t) = filled("");
+        assert_eq!(keys.len(), 4, "{keys:?}");
+        assert_eq!(t["boundary"]["model"].as_str(), Some("adami"));
+        assert_eq!(t["viscosity"]["boundary_factor"].as_float(), Some(0.0));
+        for named in [
+            "[boundary]\nmodel = \"dynamic\"",
+            "[boundary]\nstrength = 100.0",
+            "[density_diffusion]\nmodel = \"none\"",
+        ] {
+            let (keys, t) = filled(named);
+            assert!(
+                !keys.iter().any(|k| k.contains("boundary")),
+                "{named}: {keys:?}"
+            );
+            assert!(t["viscosity"].get("boundary_factor").is_none(), "{named}");
+        }
+        let (keys, t) = filled("[viscosity]\nboundary_factor = 0.5");
+        assert!(keys.contains(&"solver.boundary.model = \"adami\""));
+        assert_eq!(t["viscosity"]["boundary_factor"].as_float(), Some(0.5));
+        assert!(filled("preset = \"debroux2001\"").0.is_empty());
+    }
+}
