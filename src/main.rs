@@ -34,8 +34,8 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        /// Stop at this simulated time \[s\].
-        #[arg(long)]
+        /// Stop at this simulated time \[s\] (finite, ≥ 0).
+        #[arg(long, value_parser = finite_time)]
         until: Option<f64>,
         /// Solver threads (0: all cores).
         #[arg(long, default_value_t = 0)]
@@ -77,8 +77,8 @@ enum Command {
         /// is `run-from-STEP.mcap`. Default: the checkpoint's folder.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Stop at this simulated time \[s\].
-        #[arg(long)]
+        /// Stop at this simulated time \[s\] (finite, ≥ 0).
+        #[arg(long, value_parser = finite_time)]
         until: Option<f64>,
         /// Solver threads (0: all cores).
         #[arg(long, default_value_t = 0)]
@@ -240,6 +240,19 @@ fn check(p: &Prepared, with_solver: bool) {
 
 /// A guard that keeps MPI up to the end of the command, and this rank's communicator.
 type Ranks<G> = (G, Option<Box<dyn Comm>>);
+
+/// `--until`: a simulated time, finite and not negative.
+fn finite_time(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(t) if t.is_finite() && t >= 0.0 => Ok(t),
+        Ok(t) => Err(format!(
+            "{t} is not a time to stop at: give a finite time ≥ 0 in seconds"
+        )),
+        Err(e) => Err(format!(
+            "{s:?}: {e}: give a time in seconds, e.g. --until 2.5"
+        )),
+    }
+}
 
 /// MPI guard (kept alive to the end of the command) and this rank's communicator, when the
 /// binary has the `mpi` feature and an MPI launcher started it on several ranks.

@@ -279,12 +279,21 @@ fn send<T>(
     r
 }
 
-/// A rayon pool of `threads` threads (0: all cores) named `name-N`, and its size.
+/// A rayon pool of `threads` threads (0: all cores) named `name-N`, and its size. More
+/// threads than cores are capped at the cores, with a warning: they would only wait on each
+/// other (3,000 threads on 2 cores took minutes for a 0.5 s run).
 pub fn thread_pool(threads: usize, name: &'static str) -> Result<(rayon::ThreadPool, usize)> {
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        threads
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = match threads {
+        0 => cores,
+        t if t > cores => {
+            tracing::warn!(
+                "{t} threads asked for, but this machine has {cores} cores: using {cores} \
+                 (more would only wait on each other)"
+            );
+            cores
+        }
+        t => t,
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)

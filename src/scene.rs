@@ -426,11 +426,13 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
             warnings.push(format!(
                 "solver.boundary.model = \"repulsive\" on a DEM coast, with {}: Monaghan's \
                  repulsive-only walls hold a thin runup only with all three set (README, \
-                 Stability, case 5); or use \"dynamic_repulsive\" (the default)",
+                 Stability, case 5); or use \"adami\" (the scene default) or \
+                 \"dynamic_repulsive\"",
                 missing.join("; ")
             ));
         }
     }
+    check_intervals(&scene, limits.dt_max).map_err(|e| anyhow!("{name}: {e}"))?;
     Ok(Prepared {
         limits,
         warnings,
@@ -521,5 +523,44 @@ mod crs_note_tests {
             let grid = runup_dem::MapGrid::from_dem(dem);
             assert_eq!(guessed_lonlat(&grid, &cfg("")), None, "{to}");
         }
+    }
+}
+
+/// Refuses a sampling interval shorter than a tenth of the longest step the scene can take
+/// (`dt_max`): a row or frame is taken at most once a step, and such an interval only makes the
+/// run loop over instants it cannot sample (10⁻¹² s stalled a run at its first steps).
+fn check_intervals(scene: &Scene, dt_max: f64) -> Result<(), String> {
+    let d = &scene.diagnostics;
+    let mut named: Vec<(String, f64)> = vec![(
+        "run.diagnostics_interval".into(),
+        scene.run.diagnostics_interval(),
+    )];
+    let optional = [
+        (
+            "run.frame_interval",
+            scene.run.frame_interval.filter(|&f| f > 0.0),
+        ),
+        ("diagnostics.gauge_interval", d.gauge_interval),
+        ("diagnostics.loads_interval", d.loads_interval),
+        ("diagnostics.inundation.interval", d.inundation.interval),
+        ("checkpoint.interval", scene.checkpoint.interval),
+    ];
+    named.extend(
+        optional
+            .into_iter()
+            .filter_map(|(k, v)| v.map(|v| (k.to_string(), v))),
+    );
+    for (i, p) in d.probes.iter().enumerate() {
+        if let Some(v) = p.interval {
+            named.push((format!("diagnostics.probes[{i}].interval"), v));
+        }
+    }
+    let least = 0.1 * dt_max;
+    match named.into_iter().find(|(_, v)| *v < least) {
+        Some((key, v)) => Err(format!(
+            "{key} = {v:e}: shorter than a tenth of a time step (steps here are at most \
+             {dt_max:.3e} s, and each is sampled at most once); make it at least {least:.3e} s"
+        )),
+        None => Ok(()),
     }
 }

@@ -322,3 +322,70 @@ fn bad_coast_transects_are_named() {
         }
     }
 }
+
+/// `--until` takes a finite time ≥ 0: `nan`, `inf` and a negative time are refused before
+/// anything is generated, naming the flag's value and what to give.
+#[test]
+fn until_must_be_a_finite_time() {
+    let dir = tempfile::tempdir().unwrap();
+    for bad in ["nan", "inf", "-1", "soon"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_runup"))
+            .args(["run", "--out"])
+            .arg(dir.path())
+            .arg(format!("--until={bad}"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "--until {bad}: {err}");
+        assert!(
+            err.contains("--until") && err.contains("time"),
+            "--until {bad}: {err}"
+        );
+        assert!(
+            !dir.path().join("run.mcap").exists(),
+            "--until {bad}: a run started"
+        );
+    }
+}
+
+/// A sampling interval shorter than a tenth of the longest possible step is refused by
+/// `check` naming its key (`run.diagnostics_interval = 1e-12` used to stall a run at its
+/// first steps, deaf to Ctrl-C); an interval of a few steps is accepted.
+#[test]
+fn intervals_shorter_than_a_step_are_refused_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let dem = format!("{HEADER}-50 -50 -50\n-50 -50 -50\n");
+    std::fs::write(dir.path().join("terrain.asc"), dem).unwrap();
+    let scene = dir.path().join("scene.toml");
+    let coast = COAST.replace("end_time = 1.0", "end_time = 1.0\n{RUN}");
+    for (run, extra, key) in [
+        (
+            "diagnostics_interval = 1e-12",
+            "",
+            "run.diagnostics_interval",
+        ),
+        ("frame_interval = 1e-12", "", "run.frame_interval"),
+        ("", "[checkpoint]\ninterval = 1e-9\n", "checkpoint.interval"),
+        (
+            "",
+            "[[diagnostics.probes]]\nname = \"p\"\nquantity = \"pressure\"\n\
+             point = [5.0, 5.0, -10.0]\ninterval = 1e-10\n",
+            "diagnostics.probes[0].interval",
+        ),
+    ] {
+        std::fs::write(&scene, format!("{}\n{extra}", coast.replace("{RUN}", run))).unwrap();
+        let (code, err) = runup_check(&scene);
+        assert_ne!(code, 0, "{key}: accepted");
+        assert!(
+            err.contains(key) && err.contains("time step") && err.contains("at least"),
+            "{key}: {err}"
+        );
+    }
+    std::fs::write(
+        &scene,
+        coast.replace("{RUN}", "diagnostics_interval = 0.05"),
+    )
+    .unwrap();
+    let (code, err) = runup_check(&scene);
+    assert_eq!(code, 0, "a 0.05 s interval: {err}");
+}
