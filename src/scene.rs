@@ -5,7 +5,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use runup_dem::{Dem, DemConfig};
 use runup_particles::{Generated, ParticlesConfig, WavemakerConfig};
 use runup_solver::{Derived, SolverConfig};
-use runup_state::Fnv64;
+use runup_state::{Fnv64, Kind};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -433,6 +433,7 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
         }
     }
     check_intervals(&scene, limits.dt_max).map_err(|e| anyhow!("{name}: {e}"))?;
+    check_paddle_wet(&generated, derived.h).map_err(|e| anyhow!("{name}: {e}"))?;
     Ok(Prepared {
         limits,
         warnings,
@@ -562,5 +563,43 @@ fn check_intervals(scene: &Scene, dt_max: f64) -> Result<(), String> {
              {dt_max:.3e} s, and each is sampled at most once); make it at least {least:.3e} s"
         )),
         None => Ok(()),
+    }
+}
+
+/// Refuses a wave-maker with no fluid within a kernel support (2h) of its particles' bounding
+/// box: a paddle off the water (or off the DEM) would move through empty space and make no wave.
+fn check_paddle_wet(g: &Generated, h: f64) -> Result<(), String> {
+    let p = &g.particles;
+    let paddle: Vec<usize> = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Piston)
+        .collect();
+    if paddle.is_empty() {
+        return Ok(());
+    }
+    let (mut lo, mut hi) = (p.pos[paddle[0]], p.pos[paddle[0]]);
+    for &i in &paddle {
+        lo = lo.inf(&p.pos[i]);
+        hi = hi.sup(&p.pos[i]);
+    }
+    let reach = 2.0 * h;
+    let near = (0..p.len()).any(|i| {
+        p.kind[i] == Kind::Fluid
+            && (0..3).all(|c| p.pos[i][c] >= lo[c] - reach && p.pos[i][c] <= hi[c] + reach)
+    });
+    if near {
+        Ok(())
+    } else {
+        Err(format!(
+            "wavemaker: the paddle ({} particles, from ({:.4}, {:.4}, {:.4}) to ({:.4}, {:.4}, \
+             {:.4}) m in the local frame) has no water within 2h = {reach:.4} m: it would make \
+             no wave; move wavemaker.start and wavemaker.end into the water",
+            paddle.len(),
+            lo.x,
+            lo.y,
+            lo.z,
+            hi.x,
+            hi.y,
+            hi.z
+        ))
     }
 }

@@ -389,3 +389,31 @@ fn intervals_shorter_than_a_step_are_refused_naming_the_key() {
     let (code, err) = runup_check(&scene);
     assert_eq!(code, 0, "a 0.05 s interval: {err}");
 }
+
+/// A wave-maker with no water near it (here in the dry end of a tank, pushing back towards the
+/// water 1.5 m away) is refused by `check`, naming the keys to move; the same paddle in the
+/// water is accepted.
+#[test]
+fn a_paddle_off_the_water_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    let paddle = |x: f64| {
+        format!(
+            "[run]\nend_time = 1.0\n[particles]\nsetup = \"tank\"\ndimensions = 2\n\
+             fluid_spacing = 0.02\n[particles.tank]\nsize = [3.0, 0.1, 0.5]\n\
+             fluid = [ {{ min = [0.0, 0.0, 0.0], max = [1.0, 0.1, 0.2] }} ]\n\
+             [wavemaker]\nstart = [{x}, 0.0]\nend = [{x}, 0.1]\nv_max = 0.1\nf = 0.5\n\
+             top = 0.1\n"
+        )
+    };
+    std::fs::write(&scene, paddle(2.5)).unwrap();
+    let (code, err) = runup_check(&scene);
+    assert_ne!(code, 0, "a paddle 1.5 m past the water was accepted");
+    assert!(
+        err.contains("no water") && err.contains("wavemaker.start") && err.contains("scene.toml"),
+        "{err}"
+    );
+    std::fs::write(&scene, paddle(0.9)).unwrap();
+    let (code, err) = runup_check(&scene);
+    assert_eq!(code, 0, "a paddle in the water: {err}");
+}
