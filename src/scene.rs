@@ -493,40 +493,6 @@ fn generate(scene: &Scene, dem: Option<&Dem>) -> Result<Generated, runup_particl
     runup_particles::generate(pc, wm, dem, &hydro, 2.0 * h)
 }
 
-#[cfg(test)]
-mod crs_note_tests {
-    use super::guessed_lonlat;
-
-    /// A lab-scale grid in metres from 0 with no CRS of its own is taken as lon/lat, with a
-    /// warning naming `dem.crs` and the fix; a stated `crs`, coordinates that cannot be
-    /// degrees, or a grid away from the origin (42° N) give none.
-    #[test]
-    fn a_guessed_lonlat_dem_is_warned() {
-        let text = "ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 0.05\n1 2 3\n4 5 6\n";
-        let grid =
-            runup_dem::MapGrid::from_dem(runup_dem::parse_esri_ascii(text, "lab.asc").unwrap());
-        let cfg = |extra: &str| -> runup_dem::DemConfig {
-            toml::from_str(&format!("path = \"lab.asc\"\n{extra}")).unwrap()
-        };
-        let note = guessed_lonlat(&grid, &cfg("")).expect("a warning");
-        assert!(
-            note.contains("lab.asc") && note.contains("dem.crs = \"projected\""),
-            "{note}"
-        );
-        assert_eq!(guessed_lonlat(&grid, &cfg("crs = \"projected\"")), None);
-        assert_eq!(guessed_lonlat(&grid, &cfg("crs = \"geographic\"")), None);
-        for (from, to) in [
-            ("xllcorner 0", "xllcorner 500000"),
-            ("yllcorner 0", "yllcorner 42"),
-        ] {
-            let other = text.replace(from, to);
-            let dem = runup_dem::parse_esri_ascii(&other, "other.asc").unwrap();
-            let grid = runup_dem::MapGrid::from_dem(dem);
-            assert_eq!(guessed_lonlat(&grid, &cfg("")), None, "{to}");
-        }
-    }
-}
-
 /// Refuses a sampling interval shorter than a tenth of the longest step the scene can take
 /// (`dt_max`): a row or frame is taken at most once a step, and such an interval only makes the
 /// run loop over instants it cannot sample (10⁻¹² s stalled a run at its first steps).
@@ -601,5 +567,39 @@ fn check_paddle_wet(g: &Generated, h: f64) -> Result<(), String> {
             hi.y,
             hi.z
         ))
+    }
+}
+
+#[cfg(test)]
+mod crs_note_tests {
+    use super::guessed_lonlat;
+
+    /// A lab-scale grid in metres from 0 with no CRS of its own is taken as lon/lat, with a
+    /// warning naming `dem.crs` and the fix; a stated `crs`, coordinates that cannot be
+    /// degrees, or a grid away from the origin (42° N) give none.
+    #[test]
+    fn a_guessed_lonlat_dem_is_warned() {
+        let text = "ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 0.05\n1 2 3\n4 5 6\n";
+        let grid =
+            runup_dem::MapGrid::from_dem(runup_dem::parse_esri_ascii(text, "lab.asc").unwrap());
+        let cfg = |extra: &str| -> runup_dem::DemConfig {
+            toml::from_str(&format!("path = \"lab.asc\"\n{extra}")).unwrap()
+        };
+        let note = guessed_lonlat(&grid, &cfg("")).expect("a warning");
+        assert!(
+            note.contains("lab.asc") && note.contains("dem.crs = \"projected\""),
+            "{note}"
+        );
+        assert_eq!(guessed_lonlat(&grid, &cfg("crs = \"projected\"")), None);
+        assert_eq!(guessed_lonlat(&grid, &cfg("crs = \"geographic\"")), None);
+        for (from, to) in [
+            ("xllcorner 0", "xllcorner 500000"),
+            ("yllcorner 0", "yllcorner 42"),
+        ] {
+            let other = text.replace(from, to);
+            let dem = runup_dem::parse_esri_ascii(&other, "other.asc").unwrap();
+            let grid = runup_dem::MapGrid::from_dem(dem);
+            assert_eq!(guessed_lonlat(&grid, &cfg("")), None, "{to}");
+        }
     }
 }
