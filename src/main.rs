@@ -290,7 +290,14 @@ fn main() -> ExitCode {
     }
     runup::return_freed_memory();
     let cli = Cli::parse();
-    pipeline::install_signal_handlers();
+    // The commands that poll for Ctrl-C / SIGTERM stop cleanly on the first one (a second
+    // exits at once); the others keep the default disposition and end at once.
+    if matches!(
+        cli.command,
+        Command::Run { .. } | Command::Resume { .. } | Command::Sweep(_) | Command::Study { .. }
+    ) {
+        pipeline::install_signal_handlers();
+    }
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()

@@ -52,9 +52,12 @@ use std::time::{Duration, Instant};
 /// checkpoint, and the run ends with exit reason "interrupted".
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
-extern "C" fn on_signal(_: libc::c_int) {
-    // Only an atomic store: async-signal-safe.
-    INTERRUPTED.store(true, Ordering::SeqCst);
+extern "C" fn on_signal(sig: libc::c_int) {
+    // Only an atomic swap, and _exit on the second signal: async-signal-safe.
+    if INTERRUPTED.swap(true, Ordering::SeqCst) {
+        // SAFETY: _exit is async-signal-safe; the user asked twice.
+        unsafe { libc::_exit(128 + sig) };
+    }
 }
 
 /// Whether SIGINT or SIGTERM has arrived (after [`install_signal_handlers`]).
@@ -62,7 +65,8 @@ pub fn interrupted() -> bool {
     INTERRUPTED.load(Ordering::SeqCst)
 }
 
-/// Makes SIGINT (Ctrl-C) and SIGTERM stop the run cleanly instead of killing it.
+/// Makes SIGINT (Ctrl-C) and SIGTERM stop the run cleanly instead of killing it; a second
+/// one exits at once (status 128 + the signal).
 pub fn install_signal_handlers() {
     // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
     unsafe {

@@ -294,3 +294,32 @@ fn check_calibrate_projects_the_wall_time_from_timed_steps() {
     assert!((c.projected_wall_s - c.projected_steps * c.s_per_step).abs() < 1e-9);
     assert!(c.s_per_step > 0.0 && c.projected_idle_s > 0.0);
 }
+
+/// SIGTERM (as Ctrl-C's SIGINT) stops a study within a step: it exits non-zero saying it was
+/// interrupted and how to resume, well before the run would have ended (the runup study at
+/// d/40 takes minutes). A second signal would end it at once.
+#[test]
+fn a_study_stops_on_sigterm() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/studies/runup.toml");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_runup"))
+        .args(["study", study, "--out"])
+        .arg(dir.path())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    let t0 = std::time::Instant::now();
+    // SAFETY: signalling our own child.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
+    }
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(t0.elapsed().as_secs_f64() < 20.0, "took {:?}", t0.elapsed());
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("interrupted") && err.contains("resumes"),
+        "{err}"
+    );
+}

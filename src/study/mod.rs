@@ -445,6 +445,13 @@ fn execute(study: &Study, spec: &RunSpec, pb: &indicatif::ProgressBar, label: &s
     for (k, &t) in times.iter().enumerate() {
         let target = t - 1e-12 * t.abs().max(1.0);
         while solver.state().time < target {
+            if crate::pipeline::interrupted() {
+                bail!(
+                    "interrupted at t = {:.4} s: this run is not recorded; the runs before it \
+                     are in study.csv, and the same `runup study` resumes",
+                    solver.state().time
+                );
+            }
             solver.step(t);
             let st = solver.state();
             if st.step % 16 == 0 {
