@@ -9,6 +9,7 @@
 
 pub mod bench;
 pub mod census;
+pub mod lock;
 pub mod logs;
 #[cfg(feature = "mpi")]
 pub mod mpi_comm;

@@ -361,6 +361,8 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let out = opts.out_dir.clone();
     std::fs::create_dir_all(&out)
         .with_context(|| format!("cannot create output folder {}", out.display()))?;
+    // Held to the end of the run: a second run into this folder is refused.
+    let _lock = crate::lock::OutputLock::acquire(&out)?;
     let scene = prepared.scene.clone();
     let end = scene.run.end_time;
     // `--until` stops at the first step that reaches it without shortening that step, so a

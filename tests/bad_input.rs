@@ -417,3 +417,36 @@ fn a_paddle_off_the_water_is_refused() {
     let (code, err) = runup_check(&scene);
     assert_eq!(code, 0, "a paddle in the water: {err}");
 }
+
+/// Two runs into one folder: the second is refused while the first runs, naming the first's
+/// PID, and writes nothing there (before, both exited 0 with their logs spliced).
+#[test]
+fn a_second_run_into_a_busy_folder_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/flume_beach.toml");
+    let mut first = Command::new(env!("CARGO_BIN_EXE_runup"))
+        .args(["run", scene, "--threads", "1", "--out"])
+        .arg(dir.path())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let lock = dir.path().join(runup::lock::LOCK_FILE);
+    let t0 = std::time::Instant::now();
+    while std::fs::read_to_string(&lock).map_or(true, |s| s.trim().is_empty()) {
+        assert!(t0.elapsed().as_secs() < 60, "the first run took no lock");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let second = Command::new(env!("CARGO_BIN_EXE_runup"))
+        .args(["run", scene, "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let _ = first.kill();
+    let _ = first.wait();
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(!second.status.success(), "{err}");
+    assert!(
+        err.contains("another runup") && err.contains(&format!("PID {}", first.id())),
+        "{err}"
+    );
+}
