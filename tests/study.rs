@@ -302,7 +302,7 @@ fn check_calibrate_projects_the_wall_time_from_timed_steps() {
 fn a_study_stops_on_sigterm() {
     let dir = tempfile::tempdir().unwrap();
     let study = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/studies/runup.toml");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_runup"))
+    let child = Command::new(env!("CARGO_BIN_EXE_runup"))
         .args(["study", study, "--out"])
         .arg(dir.path())
         .stderr(std::process::Stdio::piped())
