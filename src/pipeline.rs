@@ -602,13 +602,31 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         .name("runup-checkpoint".into())
         .spawn(move || -> Result<(usize, u64, Duration)> {
             let mut busy = Duration::ZERO;
+            // A failed write (disk full) is logged and the run goes on, trying again at the
+            // next checkpoint; only a failure of the last one ends the run with an error.
+            let mut failed = None;
             for c in ck_rx {
                 let t = Instant::now();
                 let written = ck_writer.write(&c);
                 ck_done.fetch_sub(1, Ordering::SeqCst);
-                let path = written?;
                 busy += t.elapsed();
-                tracing::debug!("checkpoint {} at t = {} s", path.display(), c.time);
+                match written {
+                    Ok(path) => {
+                        failed = None;
+                        tracing::debug!("checkpoint {} at t = {} s", path.display(), c.time);
+                    }
+                    Err(e) => {
+                        tracing::warn!(
+                            "checkpoint at t = {} s not written: {e}; the run goes on and tries \
+                             again at the next checkpoint (the newest good one is kept)",
+                            c.time
+                        );
+                        failed = Some((c.time, e));
+                    }
+                }
+            }
+            if let Some((t, e)) = failed {
+                anyhow::bail!("the last checkpoint (t = {t} s) could not be written: {e}");
             }
             Ok((ck_writer.count(), ck_writer.bytes(), busy))
         })?;

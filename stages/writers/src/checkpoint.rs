@@ -318,18 +318,25 @@ pub fn read_checkpoint(path: &Path) -> Result<Checkpoint, CheckpointError> {
 }
 
 /// Writes `bytes` to `path` atomically: temp file in the same folder, fsync, rename, fsync
-/// the folder.
+/// the folder. On a failure (disk full) the temp file is removed and `path` is untouched.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| WriteError::Io { path, source }
     };
     let tmp = path.with_extension("tmp");
-    let mut f = File::create(&tmp).map_err(io(&tmp))?;
-    f.write_all(bytes).map_err(io(&tmp))?;
-    f.sync_all().map_err(io(&tmp))?;
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(io(path))?;
+    let staged = File::create(&tmp).and_then(|mut f| {
+        f.write_all(bytes)?;
+        f.sync_all()
+    });
+    if let Err(e) = staged {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io(&tmp)(e));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io(path)(e)
+    })?;
     let dir = path
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
@@ -469,6 +476,19 @@ pub fn newest_checkpoint(dir: &Path) -> Option<PathBuf> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A write that cannot finish (here the rename, onto a folder of that name) leaves no temp
+    /// file and does not touch what stands at the path.
+    #[test]
+    fn a_failed_atomic_write_leaves_no_temp_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("checkpoint-000000000001.runup");
+        std::fs::create_dir(&path).unwrap();
+        std::fs::write(path.join("inside"), b"x").unwrap();
+        assert!(write_atomic(&path, b"bytes").is_err());
+        assert!(!path.with_extension("tmp").exists(), "the temp file stayed");
+        assert!(path.join("inside").exists());
+    }
 
     fn sample() -> Checkpoint {
         let mut p = Particles::default();
