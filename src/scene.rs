@@ -433,6 +433,21 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
         }
     }
     check_intervals(&scene, limits.dt_max).map_err(|e| anyhow!("{name}: {e}"))?;
+    if let Some(h) = scene.wavemaker.as_ref().and_then(|w| w.height) {
+        // Measured (README, Laboratory validation): non-breaking solitary runup at H/dp = 1,
+        // 1.5, 2, 3, 6 came out 42%, 27%, 29%, 17%, 12% short of Synolakis' law; the breaking
+        // bore of configs/flume_beach.toml at H/dp = 3 within 1% of his breaking law.
+        let per = h / dp;
+        if per < 3.0 - 1e-9 {
+            warnings.push(format!(
+                "wavemaker.height = {h} m is {per:.1} fluid spacings: with fewer than 3 particles \
+                 over its height a non-breaking solitary wave runs up 27–42% short of the runup \
+                 law (measured, README Laboratory validation); particles.fluid_spacing ≤ {:.4} m \
+                 gives 3",
+                h / 3.0
+            ));
+        }
+    }
     check_paddle_wet(&generated, derived.h).map_err(|e| anyhow!("{name}: {e}"))?;
     Ok(Prepared {
         limits,

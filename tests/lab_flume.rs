@@ -133,3 +133,25 @@ fn with_the_papers_walls_the_bore_reaches_the_shore() {
     );
     b.within_budget();
 }
+
+/// `check` and `run` warn when a solitary wave has fewer than 3 particles over its height
+/// (the flume at dp = 2 cm has 3: no warning; at 4 cm, 1.5: the warning names the key and the
+/// spacing that gives 3).
+#[test]
+fn a_wave_under_three_spacings_high_is_warned_of() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/flume_beach.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let warned = |dp: f64| {
+        common::scene(&text.replace("fluid_spacing = 0.02", &format!("fluid_spacing = {dp}")))
+            .warnings
+            .into_iter()
+            .filter(|w| w.contains("wavemaker.height"))
+            .collect::<Vec<_>>()
+    };
+    assert!(warned(0.02).is_empty());
+    let w = warned(0.04);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].contains("1.5 fluid spacings") && w[0].contains("particles.fluid_spacing ≤ 0.0200")
+    );
+}
