@@ -241,6 +241,26 @@ fn check(p: &Prepared, with_solver: bool) {
 /// A guard that keeps MPI up to the end of the command, and this rank's communicator.
 type Ranks<G> = (G, Option<Box<dyn Comm>>);
 
+/// Refuses to resume into a folder whose `summary.json` belongs to a run of another scene:
+/// the two runs' diagnostics.csv would be spliced together.
+fn refuse_another_scenes_folder(out: &std::path::Path, hash: u64) -> Result<()> {
+    let path = out.join("summary.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(());
+    };
+    let theirs = serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| v.get("scene_hash")?.as_str().map(str::to_string));
+    match theirs {
+        Some(h) if h != format!("{hash:016x}") => anyhow::bail!(
+            "{} holds the outputs of a run of another scene (hash {h}, this checkpoint's is \
+             {hash:016x}): resume into the checkpoint's own folder, or give --out a new folder",
+            out.display()
+        ),
+        _ => Ok(()),
+    }
+}
+
 /// `--until`: a simulated time, finite and not negative.
 fn finite_time(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
@@ -524,7 +544,8 @@ fn main_inner(cli: Cli) -> Result<()> {
             if p.hash != ck.scene_hash {
                 anyhow::bail!(
                     "{}: the stored scene hashes to {:016x} here but {:016x} when written; \
-                     refusing to resume a different scene",
+                     refusing to resume a different scene (a newer runup may fill scene \
+                     defaults the writing one did not: see solver.preset)",
                     checkpoint.display(),
                     p.hash,
                     ck.scene_hash
@@ -542,6 +563,7 @@ fn main_inner(cli: Cli) -> Result<()> {
                     .parent()
                     .map_or(PathBuf::from("."), PathBuf::from)
             });
+            refuse_another_scenes_folder(&out, ck.scene_hash)?;
             tracing::info!(
                 "resuming {} at t = {} s (step {}) into {}",
                 checkpoint.display(),

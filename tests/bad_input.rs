@@ -450,3 +450,45 @@ fn a_second_run_into_a_busy_folder_is_refused() {
         "{err}"
     );
 }
+
+/// `resume` into a folder that holds another scene's run is refused, naming both hashes
+/// (before, the two diagnostics.csv were spliced together); into its own folder it runs.
+#[test]
+fn resume_into_another_scenes_folder_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let cfg = concat!(env!("CARGO_MANIFEST_DIR"), "/configs");
+    let run = |scene: &str, out: &Path| {
+        let o = Command::new(env!("CARGO_BIN_EXE_runup"))
+            .args(["run", &format!("{cfg}/{scene}"), "--until", "0.01", "--out"])
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run("flume_beach.toml", &a);
+    run("dam_break_wall.toml", &b);
+    let ck = std::fs::read_dir(&a)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|x| x == "runup"))
+        .expect("a checkpoint at the end");
+    let resume = |out: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_runup"))
+            .arg("resume")
+            .arg(&ck)
+            .args(["--until", "0.02", "--out"])
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    let o = resume(&b);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("another scene") && err.contains("--out"),
+        "{err}"
+    );
+    let o = resume(&a);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
