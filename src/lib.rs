@@ -13,6 +13,7 @@ pub mod lock;
 pub mod logs;
 #[cfg(feature = "mpi")]
 pub mod mpi_comm;
+pub mod outdir;
 pub mod pipeline;
 pub mod preview;
 pub mod ranks;

@@ -43,6 +43,10 @@ enum Command {
         /// Override a scene key, e.g. --set solver.cfl=0.2 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Remove an earlier run's checkpoints, logs and summary from --out first (a folder
+        /// holding them is refused otherwise).
+        #[arg(long)]
+        overwrite: bool,
         /// Also stream the log's frames as MCAP (one chunk per frame) to this file or pipe;
         /// `-` is stdout (messages then all go to stderr).
         #[arg(long, value_name = "PATH|-")]
@@ -241,26 +245,6 @@ fn check(p: &Prepared, with_solver: bool) {
 /// A guard that keeps MPI up to the end of the command, and this rank's communicator.
 type Ranks<G> = (G, Option<Box<dyn Comm>>);
 
-/// Refuses to resume into a folder whose `summary.json` belongs to a run of another scene:
-/// the two runs' diagnostics.csv would be spliced together.
-fn refuse_another_scenes_folder(out: &std::path::Path, hash: u64) -> Result<()> {
-    let path = out.join("summary.json");
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        return Ok(());
-    };
-    let theirs = serde_json::from_str::<serde_json::Value>(&text)
-        .ok()
-        .and_then(|v| v.get("scene_hash")?.as_str().map(str::to_string));
-    match theirs {
-        Some(h) if h != format!("{hash:016x}") => anyhow::bail!(
-            "{} holds the outputs of a run of another scene (hash {h}, this checkpoint's is \
-             {hash:016x}): resume into the checkpoint's own folder, or give --out a new folder",
-            out.display()
-        ),
-        _ => Ok(()),
-    }
-}
-
 /// `--until`: a simulated time, finite and not negative.
 fn finite_time(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
@@ -423,6 +407,7 @@ fn main_inner(cli: Cli) -> Result<()> {
             until,
             threads,
             sets,
+            overwrite,
             frames,
             rebalance,
         } => {
@@ -434,6 +419,13 @@ fn main_inner(cli: Cli) -> Result<()> {
                 }
                 c => c,
             };
+            // The folder's lock first: no other run may be writing what --overwrite removes.
+            std::fs::create_dir_all(&out)
+                .with_context(|| format!("cannot create output folder {}", out.display()))?;
+            let lock = runup::lock::OutputLock::acquire(&out)?;
+            for gone in runup::outdir::fresh(&out, overwrite)? {
+                tracing::info!("--overwrite: removed {}", gone.display());
+            }
             for w in &p.warnings {
                 tracing::warn!("{}: {w}", p.name);
             }
@@ -451,6 +443,7 @@ fn main_inner(cli: Cli) -> Result<()> {
             opts.progress = std::io::stderr().is_terminal();
             opts.comm = comm;
             opts.rebalance = rebalance;
+            opts.lock = Some(lock);
             let to_stdout = frames.as_deref() == Some(std::path::Path::new("-"));
             if frames.is_some() {
                 // A reader that quits early is a broken pipe the writer handles (streaming
@@ -563,7 +556,7 @@ fn main_inner(cli: Cli) -> Result<()> {
                     .parent()
                     .map_or(PathBuf::from("."), PathBuf::from)
             });
-            refuse_another_scenes_folder(&out, ck.scene_hash)?;
+            runup::outdir::same_scene(&out, ck.scene_hash)?;
             tracing::info!(
                 "resuming {} at t = {} s (step {}) into {}",
                 checkpoint.display(),

@@ -104,6 +104,8 @@ pub struct RunOptions {
     pub comm: Option<Box<dyn Comm>>,
     /// Rebalance the ranks' rectangles when one owns more than this × the mean fluid count.
     pub rebalance: f64,
+    /// The output folder's lock, when the caller took it first (else the run takes it).
+    pub lock: Option<crate::lock::OutputLock>,
 }
 
 impl RunOptions {
@@ -120,6 +122,7 @@ impl RunOptions {
             frames_stream: None,
             comm: None,
             rebalance: 1.2,
+            lock: None,
         }
     }
 }
@@ -362,7 +365,10 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     std::fs::create_dir_all(&out)
         .with_context(|| format!("cannot create output folder {}", out.display()))?;
     // Held to the end of the run: a second run into this folder is refused.
-    let _lock = crate::lock::OutputLock::acquire(&out)?;
+    let _lock = match opts.lock.take() {
+        Some(l) => l,
+        None => crate::lock::OutputLock::acquire(&out)?,
+    };
     let scene = prepared.scene.clone();
     let end = scene.run.end_time;
     // `--until` stops at the first step that reaches it without shortening that step, so a

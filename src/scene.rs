@@ -448,7 +448,8 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
             ));
         }
     }
-    check_paddle_wet(&generated, derived.h).map_err(|e| anyhow!("{name}: {e}"))?;
+    check_paddle_wet(&generated, derived.h, scene.run.end_time)
+        .map_err(|e| anyhow!("{name}: {e}"))?;
     Ok(Prepared {
         limits,
         warnings,
@@ -547,9 +548,20 @@ fn check_intervals(scene: &Scene, dt_max: f64) -> Result<(), String> {
     }
 }
 
-/// Refuses a wave-maker with no fluid within a kernel support (2h) of its particles' bounding
-/// box: a paddle off the water (or off the DEM) would move through empty space and make no wave.
-fn check_paddle_wet(g: &Generated, h: f64) -> Result<(), String> {
+/// Refuses a wave-maker with no fluid within a kernel support (2h) plus its largest
+/// displacement (sampled over the run) of its particles' bounding box: a paddle off the water
+/// (or off the DEM) would move through empty space and make no wave.
+fn check_paddle_wet(g: &Generated, h: f64, end_time: f64) -> Result<(), String> {
+    let Some(w) = &g.wavemaker else {
+        return Ok(());
+    };
+    let stroke = (0..=2000)
+        .map(|k| {
+            w.motion
+                .displacement(end_time * f64::from(k) / 2000.0)
+                .abs()
+        })
+        .fold(0.0, f64::max);
     let p = &g.particles;
     let paddle: Vec<usize> = (0..p.len())
         .filter(|&i| p.kind[i] == Kind::Piston)
@@ -562,7 +574,7 @@ fn check_paddle_wet(g: &Generated, h: f64) -> Result<(), String> {
         lo = lo.inf(&p.pos[i]);
         hi = hi.sup(&p.pos[i]);
     }
-    let reach = 2.0 * h;
+    let reach = 2.0 * h + stroke;
     let near = (0..p.len()).any(|i| {
         p.kind[i] == Kind::Fluid
             && (0..3).all(|c| p.pos[i][c] >= lo[c] - reach && p.pos[i][c] <= hi[c] + reach)
@@ -572,8 +584,8 @@ fn check_paddle_wet(g: &Generated, h: f64) -> Result<(), String> {
     } else {
         Err(format!(
             "wavemaker: the paddle ({} particles, from ({:.4}, {:.4}, {:.4}) to ({:.4}, {:.4}, \
-             {:.4}) m in the local frame) has no water within 2h = {reach:.4} m: it would make \
-             no wave; move wavemaker.start and wavemaker.end into the water",
+             {:.4}) m in the local frame) has no water within 2h plus its stroke = {reach:.4} m: \
+             it would make no wave; move wavemaker.start and wavemaker.end into the water",
             paddle.len(),
             lo.x,
             lo.y,
