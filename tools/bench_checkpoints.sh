@@ -7,7 +7,7 @@ R=${RUNUP:-target/release/runup}
 out=$(mktemp -d)
 for lvl in 1 3 9 19; do
   rm -rf "$out/cb"
-  "$R" run --until 3 --out "$out/cb" --set checkpoint.interval=0.1 --set checkpoint.level=$lvl >/dev/null 2>&1
+  "$R" run --overwrite --until 3 --out "$out/cb" --set checkpoint.interval=0.1 --set checkpoint.level=$lvl >/dev/null 2>&1
   python3 - "$out/cb/summary.json" "$lvl" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1])); lvl = sys.argv[2]
@@ -18,6 +18,6 @@ print(f"level {lvl}: {s['checkpoints_written']} checkpoints, {per / n:.1f} B/par
 PY
 done
 rm -rf "$out/cb"
-"$R" run --until 3 --out "$out/cb" --set checkpoint.at_end=false >/dev/null 2>&1
+"$R" run --overwrite --until 3 --out "$out/cb" --set checkpoint.at_end=false >/dev/null 2>&1
 python3 -c "import json; s=json.load(open('$out/cb/summary.json')); print(f\"no checkpoints: {s['steps'] / s['wall_s']:.1f} steps/s\")"
 rm -rf "$out"

@@ -37,9 +37,9 @@ if [ $# -gt 0 ]; then
   exit 0
 fi
 out=$(mktemp -d)
-"$R" run --until 10 --out "$out/default" >/dev/null 2>&1
+"$R" run --overwrite --until 10 --out "$out/default" >/dev/null 2>&1
 report "$out/default" "default scene, default output (a frame per simulated s), 10 s"
-"$R" run --until 4 --out "$out/fast" --set run.frame_interval=0.02 >/dev/null 2>&1
+"$R" run --overwrite --until 4 --out "$out/fast" --set run.frame_interval=0.02 >/dev/null 2>&1
 report "$out/fast" "default scene, 50 frames per simulated s, 4 s"
 "$R" run configs/debroux2001.toml --until 0.05 --out "$out/full" --set run.frame_interval=0.001 \
   --set checkpoint.at_end=false >/dev/null 2>&1

@@ -21,7 +21,7 @@ MPIRUN=(mpirun --oversubscribe)
 compare() { python3 tools/compare_runs.py "$@"; }
 
 echo "-- dam break: 1 process vs 2 ranks, to t = 0.1 s"
-DB=(run configs/dam_break.toml --until 0.1 --threads 1)
+DB=(run --overwrite configs/dam_break.toml --until 0.1 --threads 1)
 "$BIN" "${DB[@]}" --out "$OUT/db1" >/dev/null
 RUNUP_CENSUS=1 "${MPIRUN[@]}" -np 2 "$BIN" "${DB[@]}" --out "$OUT/db2" >/dev/null
 compare "$OUT/db1" "$OUT/db2" 2
@@ -31,8 +31,8 @@ RUNUP_CENSUS=1 "${MPIRUN[@]}" -np 3 "$BIN" "${DB[@]}" --rebalance 0 --out "$OUT/
 compare "$OUT/db1" "$OUT/db3" 3
 
 echo "-- the default coast: 1 process vs 2 ranks, to t = 1 s"
-"$BIN" run --until 1 --threads 1 --out "$OUT/coast1" >/dev/null
-RUNUP_CENSUS=1 "${MPIRUN[@]}" -np 2 "$BIN" run --until 1 --threads 1 --out "$OUT/coast2" >/dev/null
+"$BIN" run --overwrite --until 1 --threads 1 --out "$OUT/coast1" >/dev/null
+RUNUP_CENSUS=1 "${MPIRUN[@]}" -np 2 "$BIN" run --overwrite --until 1 --threads 1 --out "$OUT/coast2" >/dev/null
 compare "$OUT/coast1" "$OUT/coast2" 2
 
 echo "-- kill -9 one rank mid-run, then resume the last checkpoint on 2 ranks"

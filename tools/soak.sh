@@ -17,7 +17,7 @@ if [ -z "${SOAK_REPORT_ONLY:-}" ]; then
   start=$(date +%s)
   extra=()
   if [ -n "${SOAK_SET:-}" ]; then extra=(--set "$SOAK_SET"); fi
-  target/release/runup run --out "$out" --threads "${SOAK_THREADS:-0}" \
+  target/release/runup run --overwrite --out "$out" --threads "${SOAK_THREADS:-0}" \
     --set run.end_time="$end" --set run.frame_interval=0 "${extra[@]}" \
     > "$out.log" 2>&1 || { tail -20 "$out.log"; exit 1; }
   echo "soak: default scene to t = $end s in $(( $(date +%s) - start )) s wall"
