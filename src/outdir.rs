@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 /// The files and folders of an earlier run in `dir` that a fresh run would not replace, or
 /// that mark the folder as a run's: checkpoints (and their temp files), the resumed parts'
-/// logs and VTU folders, `run.mcap` and `summary.json`.
+/// logs, the VTU folders, `run.mcap` and `summary.json`.
 fn leftovers(dir: &Path) -> Result<Vec<PathBuf>> {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return Ok(Vec::new());
@@ -22,6 +22,7 @@ fn leftovers(dir: &Path) -> Result<Vec<PathBuf>> {
             && (name.ends_with(".runup") || name.ends_with(".tmp")))
             || (name.starts_with("run-from-") && name.ends_with(".mcap"))
             || name.starts_with("vtu-from-")
+            || name == "vtu"
             || name == "run.mcap"
             || name == "summary.json";
         if stale {

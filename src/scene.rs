@@ -548,9 +548,10 @@ fn check_intervals(scene: &Scene, dt_max: f64) -> Result<(), String> {
     }
 }
 
-/// Refuses a wave-maker with no fluid within a kernel support (2h) plus its largest
+/// Refuses a wave-maker with no fluid within two kernel supports (4h) plus its largest
 /// displacement (sampled over the run) of its particles' bounding box: a paddle off the water
-/// (or off the DEM) would move through empty space and make no wave.
+/// (or off the DEM) would move through empty space and make no wave. (A gap of a few spacings
+/// between a paddle and its water is a scene's own business.)
 fn check_paddle_wet(g: &Generated, h: f64, end_time: f64) -> Result<(), String> {
     let Some(w) = &g.wavemaker else {
         return Ok(());
@@ -574,7 +575,7 @@ fn check_paddle_wet(g: &Generated, h: f64, end_time: f64) -> Result<(), String> 
         lo = lo.inf(&p.pos[i]);
         hi = hi.sup(&p.pos[i]);
     }
-    let reach = 2.0 * h + stroke;
+    let reach = 4.0 * h + stroke;
     let near = (0..p.len()).any(|i| {
         p.kind[i] == Kind::Fluid
             && (0..3).all(|c| p.pos[i][c] >= lo[c] - reach && p.pos[i][c] <= hi[c] + reach)
@@ -584,7 +585,7 @@ fn check_paddle_wet(g: &Generated, h: f64, end_time: f64) -> Result<(), String> 
     } else {
         Err(format!(
             "wavemaker: the paddle ({} particles, from ({:.4}, {:.4}, {:.4}) to ({:.4}, {:.4}, \
-             {:.4}) m in the local frame) has no water within 2h plus its stroke = {reach:.4} m: \
+             {:.4}) m in the local frame) has no water within 4h plus its stroke = {reach:.4} m: \
              it would make no wave; move wavemaker.start and wavemaker.end into the water",
             paddle.len(),
             lo.x,

@@ -15,7 +15,7 @@ use std::process::Command;
 fn piston_tank(extra: &str) -> String {
     common::tank(
         [0.6, 0.1, 0.3],
-        [[0.06, 0.0, 0.0], [0.6, 0.1, 0.15]],
+        [[0.1, 0.0, 0.0], [0.6, 0.1, 0.15]],
         0.02,
         0.08,
         &format!(

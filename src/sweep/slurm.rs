@@ -68,9 +68,11 @@ pub fn script(
     let _ = writeln!(s, ")");
     let _ = writeln!(s, "SCENE=\"${{SCENES[$SLURM_ARRAY_TASK_ID]}}\"");
     let _ = writeln!(s, "OUT=\"$(dirname \"$SCENE\")/out\"");
+    // A requeued task starts its scenario afresh (resuming it is issue #30's work).
     let _ = writeln!(
         s,
-        "exec \"$RUNUP\" run \"$SCENE\" --out \"$OUT\" --threads \"${{SLURM_CPUS_PER_TASK:-1}}\""
+        "exec \"$RUNUP\" run \"$SCENE\" --overwrite --out \"$OUT\" \
+         --threads \"${{SLURM_CPUS_PER_TASK:-1}}\""
     );
     s
 }
