@@ -86,7 +86,8 @@ pub enum DiffusionModel {
 #[serde(rename_all = "snake_case")]
 pub enum BoundaryModel {
     /// Dynamic boundary particles (Crespo et al. 2007) plus Monaghan's repulsion closer than
-    /// r0: the default, no fluid crosses a wall.
+    /// r0: the library's default and the paper preset's; no fluid crosses a wall, but the
+    /// water keeps about h off it.
     #[default]
     DynamicRepulsive,
     /// Dynamic boundary particles only (DualSPHysics' DBC).
@@ -96,7 +97,9 @@ pub enum BoundaryModel {
     Repulsive,
     /// Boundary particles take the pressure of the fluid around them, extrapolated with its
     /// hydrostatic head (Adami, Hu & Adams 2012), every evaluation; no repulsion. No standoff
-    /// from the wall: a thin sheet runs up a beach.
+    /// from the wall: a thin sheet runs up a beach. The scene default (`solver.preset =
+    /// "default"`, see [`crate::Preset`]); a violent splash may land a fraction of a spacing
+    /// past a wall's face.
     Adami,
 }
 
