@@ -245,6 +245,68 @@ fn check(p: &Prepared, with_solver: bool) {
 /// A guard that keeps MPI up to the end of the command, and this rank's communicator.
 type Ranks<G> = (G, Option<Box<dyn Comm>>);
 
+/// Opens `--frames PATH`. A named pipe is opened without blocking and waited on for a reader
+/// (up to [`FRAMES_READER_WAIT_S`], Ctrl-C ends the wait): opening one that nobody reads used
+/// to block the run before its first step, deaf to Ctrl-C. Anything else is created.
+fn open_frames(path: &std::path::Path) -> Result<std::fs::File> {
+    use std::os::fd::AsRawFd;
+    use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
+    let fifo = std::fs::metadata(path).is_ok_and(|m| m.file_type().is_fifo());
+    if !fifo {
+        return std::fs::File::create(path)
+            .with_context(|| format!("cannot create {}", path.display()));
+    }
+    let t0 = std::time::Instant::now();
+    let mut said = false;
+    loop {
+        let opened = std::fs::OpenOptions::new()
+            .write(true)
+            .custom_flags(libc::O_NONBLOCK)
+            .open(path);
+        match opened {
+            Ok(f) => {
+                // Back to blocking writes: the writer thread waits on a slow reader.
+                // SAFETY: fcntl on a descriptor this function owns.
+                unsafe {
+                    let fl = libc::fcntl(f.as_raw_fd(), libc::F_GETFL);
+                    libc::fcntl(f.as_raw_fd(), libc::F_SETFL, fl & !libc::O_NONBLOCK);
+                }
+                return Ok(f);
+            }
+            Err(e) if e.raw_os_error() == Some(libc::ENXIO) => {
+                if pipeline::interrupted() {
+                    anyhow::bail!(
+                        "--frames {}: interrupted while waiting for a reader",
+                        path.display()
+                    );
+                }
+                if t0.elapsed().as_secs_f64() > FRAMES_READER_WAIT_S {
+                    anyhow::bail!(
+                        "--frames {}: nobody opened the pipe for reading in {FRAMES_READER_WAIT_S} \
+                         s; start the reader first",
+                        path.display()
+                    );
+                }
+                if !said {
+                    tracing::info!(
+                        "--frames {}: waiting for a reader on the pipe (up to \
+                         {FRAMES_READER_WAIT_S} s)",
+                        path.display()
+                    );
+                    said = true;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(50));
+            }
+            Err(e) => {
+                return Err(e).with_context(|| format!("cannot open {}", path.display()));
+            }
+        }
+    }
+}
+
+/// How long `--frames PIPE` waits for a reader \[s\].
+const FRAMES_READER_WAIT_S: f64 = 60.0;
+
 /// `--until`: a simulated time, finite and not negative.
 fn finite_time(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
@@ -460,10 +522,7 @@ fn main_inner(cli: Cli) -> Result<()> {
                     "<stdout>".to_string(),
                 )),
                 Some(path) => Some((
-                    Box::new(
-                        std::fs::File::create(path)
-                            .with_context(|| format!("cannot create {}", path.display()))?,
-                    ) as Box<dyn std::io::Write + Send>,
+                    Box::new(open_frames(path)?) as Box<dyn std::io::Write + Send>,
                     path.display().to_string(),
                 )),
             };

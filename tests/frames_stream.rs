@@ -1,9 +1,9 @@
 //! `runup run SCENE --frames -`: the README's Python consumer, fed the binary's stdout, reads
 //! the same positions as the run's MCAP log holds, frame for frame.
 //!
-//! Needs a Python with the `mcap` and `foxglove-schemas-protobuf` packages: `RUNUP_PYTHON`
-//! names it (CI sets it to its venv); without it the test tries `python3` and skips, with a
-//! note, if that lacks the packages.
+//! The consumer test needs a Python with the `mcap` and `foxglove-schemas-protobuf` packages:
+//! `RUNUP_PYTHON` names it at build time (CI sets it to its venv); without it that test is
+//! ignored. Also: `--frames` into a named pipe waits for its reader and stops on SIGTERM.
 
 mod common;
 
@@ -164,4 +164,51 @@ fn readme_consumer_reads_the_stdout_stream_as_the_mcap_holds_it() {
             }
         }
     }
+}
+
+/// `--frames` on a named pipe nobody reads: the run waits for a reader without blocking, and
+/// SIGTERM (as Ctrl-C) ends the wait at once, saying so (it used to block before the first
+/// step, deaf to Ctrl-C). With a reader the same pipe carries the log's frames.
+#[test]
+fn frames_into_a_pipe_nobody_reads_wait_and_stop_on_sigterm() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("frames.pipe");
+    let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: mkfifo on a path in our own temp folder.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/flume_beach.toml");
+    let start = |out: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_runup"))
+            .args(["run", scene, "--until", "0.05", "--frames"])
+            .arg(&fifo)
+            .arg("--out")
+            .arg(dir.path().join(out))
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let child = start("a");
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let t0 = std::time::Instant::now();
+    // SAFETY: signalling our own child.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
+    }
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(t0.elapsed().as_secs() < 5, "took {:?}", t0.elapsed());
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("waiting for a reader") && err.contains("interrupted"),
+        "{err}"
+    );
+    let child = start("b");
+    let bytes = std::fs::read(&fifo).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(bytes.starts_with(b"\x89MCAP0\r\n"), "{} bytes", bytes.len());
 }
