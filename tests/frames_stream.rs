@@ -187,16 +187,9 @@ fn frames_into_a_pipe_nobody_reads_wait_and_stop_on_sigterm() {
             .spawn()
             .unwrap()
     };
-    let child = start("a");
-    std::thread::sleep(std::time::Duration::from_millis(1500));
-    let t0 = std::time::Instant::now();
-    // SAFETY: signalling our own child.
-    unsafe {
-        libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
-    }
-    let out = child.wait_with_output().unwrap();
+    let (took, out) = common::sigterm_after(start("a"), std::time::Duration::from_millis(1500));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(t0.elapsed().as_secs() < 5, "took {:?}", t0.elapsed());
+    assert!(took.as_secs() < 5, "took {took:?}");
     assert!(!out.status.success(), "{err}");
     assert!(
         err.contains("waiting for a reader") && err.contains("interrupted"),

@@ -1,6 +1,8 @@
 //! `runup study`: a tiny study end to end (CSV, Markdown, PNGs, resume), and the convergence
 //! of the dam-break front and the hydrostatic pressure with the particle spacing.
 
+mod common;
+
 use runup::study::{self, Options, Study};
 use std::path::Path;
 use std::process::Command;
@@ -308,15 +310,9 @@ fn a_study_stops_on_sigterm() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_secs(2));
-    let t0 = std::time::Instant::now();
-    // SAFETY: signalling our own child.
-    unsafe {
-        libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
-    }
-    let out = child.wait_with_output().unwrap();
+    let (took, out) = common::sigterm_after(child, std::time::Duration::from_secs(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(t0.elapsed().as_secs_f64() < 20.0, "took {:?}", t0.elapsed());
+    assert!(took.as_secs_f64() < 20.0, "took {took:?}");
     assert!(!out.status.success(), "{err}");
     assert!(
         err.contains("interrupted") && err.contains("resumes"),

@@ -329,15 +329,7 @@ pub fn run(study: &Study, opts: &Options) -> Result<Outcome> {
         .with_context(|| format!("cannot create {}", opts.out.display()))?;
     let csv_path = opts.out.join("study.csv");
     let previous = report::read_csv(&csv_path, study)?;
-    let threads = if study.threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        study.threads
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .thread_name(|i| format!("runup-study-{i}"))
-        .build()?;
+    let (pool, _) = crate::pipeline::thread_pool(study.threads, "runup-study")?;
     let n = study.runs.len();
     let pb = if opts.progress {
         indicatif::ProgressBar::new(1000)

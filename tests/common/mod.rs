@@ -120,3 +120,19 @@ pub fn run_on_cpu(
         v["steps"].as_u64().unwrap(),
     )
 }
+
+/// Lets `child` run for `after`, sends it SIGTERM (as Ctrl-C's SIGINT) and waits for it:
+/// how long it took to end after the signal, and its output.
+pub fn sigterm_after(
+    child: std::process::Child,
+    after: std::time::Duration,
+) -> (std::time::Duration, std::process::Output) {
+    std::thread::sleep(after);
+    let t0 = std::time::Instant::now();
+    // SAFETY: signalling our own child.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
+    }
+    let out = child.wait_with_output().unwrap();
+    (t0.elapsed(), out)
+}
