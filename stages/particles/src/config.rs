@@ -87,6 +87,21 @@ pub struct TankConfig {
     /// `[[0, 0], [10, 0], [30, 1]]`). Default: flat at z = 0.
     #[serde(default)]
     pub floor: Vec<[f64; 2]>,
+    /// How the floor profile becomes boundary particles (default `"fitted"`).
+    #[serde(default)]
+    pub floor_sampling: FloorSampling,
+}
+
+/// How a tank's floor profile is sampled to boundary particles.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FloorSampling {
+    /// Layers parallel to the bed, half a spacing and then whole spacings below it: a smooth
+    /// slope.
+    #[default]
+    Fitted,
+    /// The tank's lattice nodes under the bed: a staircase of steps one spacing high.
+    Lattice,
 }
 
 /// An axis-aligned block of water.

@@ -3,6 +3,7 @@
 //!
 //! The stage owns the scene's `[particles]` and `[wavemaker]` sections.
 
+mod bed;
 mod coast;
 mod config;
 mod fill;
@@ -17,7 +18,7 @@ mod transect;
 mod wavemaker;
 
 pub use config::{
-    AimConfig, FluidBox, LineFrame, ParticlesConfig, Setup, TankConfig, WallsConfig,
+    AimConfig, FloorSampling, FluidBox, LineFrame, ParticlesConfig, Setup, TankConfig, WallsConfig,
     WavemakerConfig,
 };
 pub use lattice::Clearance;

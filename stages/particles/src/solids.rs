@@ -252,6 +252,11 @@ impl Floor {
         }
     }
 
+    /// The profile's points `[x, z]`.
+    pub fn points(&self) -> &[[f64; 2]] {
+        &self.points
+    }
+
     /// The highest bed \[m\].
     pub fn top(&self) -> f64 {
         self.points.iter().map(|p| p[1]).fold(0.0, f64::max)

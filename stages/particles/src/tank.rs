@@ -2,8 +2,8 @@
 
 use crate::lattice::{centred, nodes, Clearance};
 use crate::{
-    push_wall, stroke_normal, Domain, Floor, GenerateError, Generated, ParticlesConfig, Report,
-    TankConfig,
+    push_wall, stroke_normal, Domain, Floor, FloorSampling, GenerateError, Generated,
+    ParticlesConfig, Report, TankConfig,
 };
 use crate::{Motion, Wavemaker, WavemakerConfig};
 use runup_state::{Kind, Particles, Vec3};
@@ -46,11 +46,15 @@ pub(crate) fn generate(
             centred(b.min[1], b.max[1], dp).collect()
         }
     };
+    // A profile sampled along itself replaces the lattice's floor under the tank's interior.
+    let floor = Floor::new(&tank.floor);
+    let fitted = tank.floor_sampling == FloorSampling::Fitted && !floor.is_flat();
     for &z in zs.iter().filter(|&&z| z < lz) {
         for &y in &ys {
             for &x in &xs {
-                let inside = x > 0.0 && x < lx && (two_d || (y > 0.0 && y < ly)) && z > 0.0;
-                if !inside {
+                let within = x > 0.0 && x < lx && (two_d || (y > 0.0 && y < ly));
+                let inside = within && z > 0.0;
+                if !inside && !(fitted && within) {
                     push_wall(&mut p, Kind::Boundary, Vec3::new(x, y, z), cfg);
                 }
             }
@@ -61,8 +65,7 @@ pub(crate) fn generate(
         ..Report::default()
     };
 
-    // The floor's profile and the solids, on the same lattice inside the tank.
-    let floor = Floor::new(&tank.floor);
+    // The floor's profile (unless fitted) and the solids, on the same lattice inside the tank.
     let shapes = cfg
         .solids
         .iter()
@@ -80,10 +83,21 @@ pub(crate) fn generate(
     };
     let iys = if two_d { vec![0.0] } else { within(ly) };
     let filled = crate::fill::fill(&within(lx), &iys, &within(lz), &floor, &shapes, support);
-    for &q in &filled.pos {
-        push_wall(&mut p, Kind::Boundary, q, cfg);
+    for (&q, &o) in filled.pos.iter().zip(&filled.owner) {
+        if !(fitted && o == 0) {
+            push_wall(&mut p, Kind::Boundary, q, cfg);
+        }
     }
-    if !floor.is_flat() {
+    let profile = crate::bed::polyline(&floor, lx);
+    if fitted {
+        let start = p.len();
+        for q in crate::bed::fitted(&profile, bs, layers as usize) {
+            for &y in &iys {
+                push_wall(&mut p, Kind::Boundary, Vec3::new(q[0], y, q[1]), cfg);
+            }
+        }
+        report.parts.push(("floor".into(), p.len() - start));
+    } else if !floor.is_flat() {
         let n = filled.owner.iter().filter(|&&o| o == 0).count();
         report.parts.push(("floor".into(), n));
     }
@@ -187,6 +201,11 @@ pub(crate) fn generate(
                 for x in centred(b.min[0], b.max[0], dp) {
                     let q = Vec3::new(x, y, z);
                     if crate::fill::owner_of(&q, &floor, &shapes).is_some() {
+                        continue;
+                    }
+                    // A fitted bed's first layer is half a spacing down: fluid keeps (nearly)
+                    // half a spacing above it, as on a level floor.
+                    if fitted && crate::bed::distance(&profile, q.x, q.z) < 0.4 * dp {
                         continue;
                     }
                     let behind = piston
@@ -308,6 +327,7 @@ mod tests {
                     max: [1.0, 0.4, 0.3],
                 }],
                 floor: vec![],
+                floor_sampling: Default::default(),
             }),
             walls: WallsConfig::default(),
             dimensions: 3,

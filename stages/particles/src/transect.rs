@@ -155,6 +155,7 @@ pub fn flume(
                 max: [x1, cfg.fluid_spacing, sea - low],
             }],
             floor,
+            floor_sampling: Default::default(),
         }),
         ..cfg.clone()
     }))

@@ -38,12 +38,23 @@ fn nearest(a: &[Vec3], b: &[Vec3]) -> Vec<f64> {
         .collect()
 }
 
-/// A 2D flume with a 1:4 beach: no fluid under the bed, every open lattice node under the
-/// water filled (no hole), the bed a full support deep under every fluid particle (every
-/// fluid particle near the bed sees bed particles all round its support's lower half), and the
-/// fluid just above the bed one spacing from it (the lattices continue each other).
+/// Distance from `(x, z)` to the bed of `floor` between x = 0 and `lx` (sampled finely).
+fn bed_distance(floor: &runup_particles::Floor, lx: f64, x: f64, z: f64) -> f64 {
+    (0..=20_000)
+        .map(|i| {
+            let u = lx * i as f64 / 20_000.0;
+            (u - x).hypot(floor.at(u) - z)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// A 2D flume with a 1:4 beach, its bed fitted (the default): no fluid under the bed or
+/// nearer it than 0.4 spacings, every lattice node farther than that filled (no hole), the
+/// closest fluid–bed pair at least 0.9 spacings apart, and under every fluid particle beside
+/// the bed boundary particles at depths ½, 1½ and 2½ spacings along the bed's normal (a full
+/// support deep, no staircase).
 #[test]
-fn a_sloping_floor_is_watertight_and_hole_free_in_2d() {
+fn a_sloping_floor_is_fitted_watertight_and_hole_free_in_2d() {
     let dp = 0.02;
     let g = gen(&format!(
         "setup = \"tank\"\nfluid_spacing = {dp}\ndimensions = 2\n[tank]\nsize = [2.0, 0.1, \
@@ -54,26 +65,76 @@ fn a_sloping_floor_is_watertight_and_hole_free_in_2d() {
     let p = &g.particles;
     let (fluid, solid) = (of(p, Kind::Fluid), of(p, Kind::Boundary));
     let floor = runup_particles::Floor::new(&[[0.8, 0.0], [2.0, 0.3]]);
-    let bed = |x: f64| floor.at(x);
-    // Open nodes under the water: the cell-centred lattice above the bed.
+    let clear = |x: f64, z: f64| z >= floor.at(x) && bed_distance(&floor, 2.0, x, z) >= 0.4 * dp;
     let mut open = 0;
     for i in 0..100 {
         for k in 0..10 {
             let (x, z) = ((i as f64 + 0.5) * dp, (k as f64 + 0.5) * dp);
-            if z >= bed(x) {
-                open += 1;
-            }
+            open += usize::from(clear(x, z));
+        }
+    }
+    assert_eq!(fluid.len(), open, "every clear node holds fluid");
+    assert!(fluid.iter().all(|q| clear(q.x, q.z) && q.y == 0.0));
+    let least = nearest(&fluid, &solid)
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        least >= 0.9 * dp - 1e-12,
+        "closest fluid-boundary pair {least}"
+    );
+    // The slope's inward normal (1:4 rising in x).
+    let n = Vec3::new(0.25, 0.0, -1.0).normalize();
+    for q in fluid
+        .iter()
+        .filter(|q| q.x > 0.9 && q.x < 1.9 && q.z < floor.at(q.x) + dp)
+    {
+        let above = bed_distance(&floor, 2.0, q.x, q.z);
+        for k in 0..3 {
+            let under = q + n * (above + (k as f64 + 0.5) * dp);
+            let gap = solid
+                .iter()
+                .map(|s| (s - under).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(gap < 0.75 * dp, "no bed {k}½ spacings under {q:?} ({gap})");
+        }
+    }
+    let parts = &g.report.parts;
+    assert_eq!(parts[1].0, "floor");
+    assert!(parts[1].1 > 100, "{parts:?}");
+    assert!(g.report.warnings.is_empty(), "{:?}", g.report.warnings);
+}
+
+/// `floor_sampling = "lattice"` keeps the staircase: the bed is the lattice's nodes under the
+/// profile, every open node filled, and the fluid one spacing from it (the lattices continue
+/// each other), the column under each fluid particle boundary down to 2 spacings.
+#[test]
+fn a_lattice_floor_is_a_watertight_staircase() {
+    let dp = 0.02;
+    let g = gen(&format!(
+        "setup = \"tank\"\nfluid_spacing = {dp}\ndimensions = 2\n[tank]\nsize = [2.0, 0.1, \
+         0.6]\nfloor = [[0.8, 0.0], [2.0, 0.3]]\nfloor_sampling = \"lattice\"\nfluid = [{{ min \
+         = [0, 0, 0], max = [2.0, 0.1, 0.2] }}]"
+    ))
+    .unwrap();
+    let p = &g.particles;
+    let (fluid, solid) = (of(p, Kind::Fluid), of(p, Kind::Boundary));
+    let floor = runup_particles::Floor::new(&[[0.8, 0.0], [2.0, 0.3]]);
+    let bed = |x: f64| floor.at(x);
+    let mut open = 0;
+    for i in 0..100 {
+        for k in 0..10 {
+            let (x, z) = ((i as f64 + 0.5) * dp, (k as f64 + 0.5) * dp);
+            open += usize::from(z >= bed(x));
         }
     }
     assert_eq!(fluid.len(), open, "every open node holds fluid");
-    assert!(fluid.iter().all(|q| q.z >= bed(q.x) && q.y == 0.0));
-    let gap = nearest(&fluid, &solid);
-    let least = gap.iter().copied().fold(f64::INFINITY, f64::min);
+    let least = nearest(&fluid, &solid)
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
     assert!(
         (least - dp).abs() < 1e-12,
         "closest fluid-boundary pair {least}"
     );
-    // Below each fluid particle within the support, the column is boundary down to 2h.
     for q in fluid.iter().filter(|q| q.z < bed(q.x) + dp) {
         for k in 1..=2 {
             let below = q - Vec3::new(0.0, 0.0, k as f64 * dp);
@@ -83,13 +144,11 @@ fn a_sloping_floor_is_watertight_and_hole_free_in_2d() {
             );
         }
     }
-    let parts = &g.report.parts;
-    assert_eq!(parts[1].0, "floor");
-    assert!(parts[1].1 > 100, "{parts:?}");
     assert!(g.report.warnings.is_empty(), "{:?}", g.report.warnings);
 }
 
-/// The same beach in 3D: no fluid within r0 of the bed, none under it, and no hole.
+/// The same beach in 3D, fitted: no fluid under the bed or within 0.4 spacings of it, none
+/// nearer a boundary particle than 0.9 spacings, and no hole.
 #[test]
 fn a_sloping_floor_is_watertight_and_hole_free_in_3d() {
     let dp = 0.05;
@@ -101,17 +160,17 @@ fn a_sloping_floor_is_watertight_and_hole_free_in_3d() {
     let p = &g.particles;
     let (fluid, solid) = (of(p, Kind::Fluid), of(p, Kind::Boundary));
     let floor = runup_particles::Floor::new(&[[0.5, 0.0], [2.0, 0.5]]);
-    let bed = |x: f64| floor.at(x);
+    let clear = |x: f64, z: f64| z >= floor.at(x) && bed_distance(&floor, 2.0, x, z) >= 0.4 * dp;
     let open = (0..40)
         .flat_map(|i| (0..6).map(move |k| ((i as f64 + 0.5) * dp, (k as f64 + 0.5) * dp)))
-        .filter(|&(x, z)| z >= bed(x))
+        .filter(|&(x, z)| clear(x, z))
         .count()
         * 6;
     assert_eq!(fluid.len(), open);
     let least = nearest(&fluid, &solid)
         .into_iter()
         .fold(f64::INFINITY, f64::min);
-    assert!((least - dp).abs() < 1e-12, "{least}");
+    assert!(least >= 0.9 * dp - 1e-12, "{least}");
 }
 
 /// A box standing in the water: no fluid inside or within r0, its particles one support deep,

@@ -66,10 +66,19 @@ fn a_transect_is_the_tank_with_the_dems_profile() {
     assert_eq!(a.len(), b.len());
     assert!(a.iter().zip(&b).all(|(p, q)| (p - q).norm() < 1e-12));
     // 0.2 m of water, 10 layers, over 50 dp of flat bed and the wedge up to the shore at
-    // s = 2.6 m: every open node filled (the tank's lattices continue each other).
+    // s = 2.6 m: every node above the bed and 0.4 dp clear of it filled (the bed is fitted).
+    let clear = |x: f64, z: f64| {
+        let d = (0..=30_000)
+            .map(|i| {
+                let u = 3.0 * i as f64 / 30_000.0;
+                (u - x).hypot(floor.at(u) - z)
+            })
+            .fold(f64::INFINITY, f64::min);
+        z >= floor.at(x) && d >= 0.4 * 0.02
+    };
     let open = (0..150)
         .flat_map(|i| (0..10).map(move |k| ((i as f64 + 0.5) * 0.02, (k as f64 + 0.5) * 0.02)))
-        .filter(|&(x, z)| z >= floor.at(x))
+        .filter(|&(x, z)| clear(x, z))
         .count();
     assert_eq!(a.len(), open);
 }

@@ -124,6 +124,7 @@ fn dam_break() -> (SolverConfig, runup_particles::Generated) {
                 max: [0.1, 0.1, 0.2],
             }],
             floor: vec![],
+            floor_sampling: Default::default(),
         }),
         walls: WallsConfig::default(),
         dimensions: 3,
