@@ -53,8 +53,9 @@ pub(crate) fn generate(
         for &y in &ys {
             for &x in &xs {
                 let within = x > 0.0 && x < lx && (two_d || (y > 0.0 && y < ly));
-                let inside = within && z > 0.0;
-                if !inside && !(fitted && within) {
+                // Inside the tank, or under its interior where the fitted bed stands instead.
+                let skip = within && (z > 0.0 || fitted);
+                if !skip {
                     push_wall(&mut p, Kind::Boundary, Vec3::new(x, y, z), cfg);
                 }
             }
