@@ -319,3 +319,45 @@ fn a_study_stops_on_sigterm() {
         "{err}"
     );
 }
+
+/// Solitary-wave runup on the 1:3 beach of `configs/studies/runup.toml` (H/d = 0.15, not
+/// breaking) with the scene defaults, at d/10 and d/20: the runup approaches Synolakis' (1987)
+/// law R/d = 2.831 √(cot β) (H/d)^{5/4} = 0.458 as dp falls and is within 10% of it at d/20
+/// (measured 2026-12-24: R/d 0.354 and 0.442, −23% and −3.5%; 0.448 at d/40). Particle-loss
+/// budget: none.
+#[test]
+fn solitary_runup_approaches_synolakis_law() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("runup.toml");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/studies/runup.toml"),
+    )
+    .unwrap();
+    let cut = text.find("\n[[sweep]]\n").unwrap() + 1;
+    let text = format!(
+        "{}[[sweep]]\nname = \"spacing\"\nvary = {{ \"particles.fluid_spacing\" = [0.02, 0.01] \
+         }}\n",
+        &text[..cut]
+    );
+    std::fs::write(&file, text).unwrap();
+    let st = Study::load(&file).unwrap();
+    let o = study::run(
+        &st,
+        &Options {
+            out: dir.path().join("out"),
+            progress: false,
+        },
+    )
+    .unwrap();
+    for r in &o.rows {
+        println!(
+            "dp = {}: R/d = {:.3} (law {:.3}), error {:.3}, {:.1} s",
+            r.dp, r.metrics[1], r.metrics[2], r.metrics[0], r.wall_s
+        );
+        assert!(r.metrics.iter().all(|m| m.is_finite()), "{:?}", r.metrics);
+        assert_eq!(r.lost, 0, "dp = {}: particles lost", r.dp);
+    }
+    let err: Vec<f64> = o.rows.iter().map(|r| r.metrics[0]).collect();
+    assert!(err[1] < err[0], "the error falls with dp: {err:?}");
+    assert!(err[1] < 0.10, "d/20: {:.1}% from the law", 100.0 * err[1]);
+}

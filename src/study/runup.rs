@@ -68,6 +68,32 @@ impl Runup {
     }
 }
 
+/// The x of the water's edge on a beach rising from `toe`: of the fluid particles `(x, z)` in
+/// touch with the bed (less than `contact` above `floor`) beyond the toe, walking up the beach
+/// while the next lies within 2 `dp` (in x) of the last (one beyond a gap is spray or a
+/// detached droplet). `None` when none touches.
+pub fn sheet_edge(
+    fluid: impl Iterator<Item = (f64, f64)>,
+    floor: &Floor,
+    toe: f64,
+    contact: f64,
+    dp: f64,
+) -> Option<f64> {
+    let mut touching: Vec<f64> = fluid
+        .filter(|&(x, z)| x > toe && z - floor.at(x) < contact)
+        .map(|(x, _)| x)
+        .collect();
+    touching.sort_by(f64::total_cmp);
+    let mut edge: Option<f64> = None;
+    for x in touching {
+        if edge.is_some_and(|xe| x - xe > 2.0 * dp) {
+            break;
+        }
+        edge = Some(x);
+    }
+    edge
+}
+
 /// Synolakis' (1987) runup law: R/d for a solitary wave of H/d on a beach of slope 1:cot β.
 pub fn synolakis(h_over_d: f64, cot_beta: f64) -> f64 {
     2.831 * cot_beta.sqrt() * h_over_d.powf(1.25)
@@ -155,22 +181,13 @@ impl Probe for RunupProbe {
         let q = s.particles();
         let dp = self.dp;
         let fluid: Vec<usize> = (0..q.len()).filter(|&i| q.kind[i] == Kind::Fluid).collect();
-        // Fluid particles on the beach in touch with the bed, by x.
-        let mut touching: Vec<(f64, f64)> = fluid
-            .iter()
-            .map(|&i| (q.pos[i].x, q.pos[i].z))
-            .filter(|&(x, z)| x > self.toe && z - self.floor.at(x) < self.contact * dp)
-            .collect();
-        touching.sort_by(|a, b| a.0.total_cmp(&b.0));
-        // The edge of the sheet: walk up the beach while the next touching particle lies within
-        // 2 dp (in x) of the last one (a particle beyond a gap is spray or a detached droplet).
-        let mut edge: Option<f64> = None;
-        for &(x, _) in &touching {
-            if edge.is_some_and(|xe| x - xe > 2.0 * dp) {
-                break;
-            }
-            edge = Some(x);
-        }
+        let edge = sheet_edge(
+            fluid.iter().map(|&i| (q.pos[i].x, q.pos[i].z)),
+            &self.floor,
+            self.toe,
+            self.contact * dp,
+            dp,
+        );
         let r = edge.map_or(f64::NAN, |x| self.floor.at(x) - self.depth);
         self.edge.push((self.times[k], r / self.depth));
         // The surface at the toe: the top of the column within dp of it, + dp/2.

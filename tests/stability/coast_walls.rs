@@ -181,10 +181,11 @@ fn still_water_on_a_lab_coast_stays_inside_its_walls() {
 /// The lab coast's profile as a 2D flume (`particles.dimensions = 2`, `[particles.transect]`
 /// along its middle, x from 0.025 to 2.525 m): 620 fluid particles and 0.18 m of water over
 /// the DEM's bed, still for 5,000 steps (2.1 s) with the defaults. Particle-loss budget: none.
-/// No particle below the bed or beyond the flume's walls (0 measured), nothing non-finite;
-/// KE ≤ 2e-5 M g H (measured 1.2e-6) and the fastest particle under 2% of sqrt(gH) (measured
-/// 0.6%), the bounds of the 2D tank on a slope (lab.rs): the flume's lattices continue each
-/// other, as a tank's. 10 s in --release on 2 shared cores.
+/// No particle below the bed or beyond the flume's walls (0 measured), nothing non-finite.
+/// The flume's bed is fitted to the profile (the default), so the lattice water settles onto
+/// it at the start: max KE ≤ 7e-3 M g H (measured 2026-12-24: 3.4e-3; 1.2e-6 on the lattice
+/// staircase) and the fastest particle at the end under 6% of sqrt(gH) (measured 3.1%; 0.6%).
+/// 10 s in --release on 2 shared cores.
 #[test]
 fn still_water_on_a_coast_transect_2d() {
     let (p, _dir) =
@@ -228,6 +229,6 @@ fn still_water_on_a_coast_transect_2d() {
     assert_eq!(s.state().lost, 0, "particles lost");
     assert_eq!(outside, 0, "fluid beyond the flume's walls");
     assert_eq!(below, 0, "fluid below the bed");
-    assert!(ke < 2e-5, "KE {ke:.3e} of MgH");
-    assert!(speed < 0.02, "fastest {speed:.3e} sqrt(gH)");
+    assert!(ke < 7e-3, "KE {ke:.3e} of MgH");
+    assert!(speed < 0.06, "fastest {speed:.3e} sqrt(gH)");
 }
