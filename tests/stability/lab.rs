@@ -40,10 +40,10 @@ fn largest_gap(p: &Particles, floor: &Floor, dp: f64, hw: f64) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Still water `hw` deep over `floor` in a tank `size`, `steps` steps.
+/// Still water `hw` deep over `floor` (sampled `sampling`) in a `dim`-D tank `size`, `steps`
+/// steps.
 fn run(
-    dim: u8,
-    sampling: &str,
+    (dim, sampling): (u8, &str),
     size: [f64; 3],
     floor: &[[f64; 2]],
     hw: f64,
@@ -145,8 +145,7 @@ fn still_water_on_a_slope_2d() {
         let extra =
             format!("[solver]\npreset = \"{preset}\"\n[solver.boundary]\nmodel = \"{model}\"\n");
         let r = run(
-            2,
-            sampling,
+            (2, sampling),
             [1.2, 0.1, 0.5],
             &[[0.4, 0.0], [1.2, 0.4]],
             0.2,
@@ -183,8 +182,7 @@ fn still_water_on_a_slope_3d() {
         ("defaults", "fitted", "", (3e-3, 0.2, 4.0)),
     ] {
         let r = run(
-            3,
-            sampling,
+            (3, sampling),
             [0.8, 0.16, 0.35],
             &[[0.3, 0.0], [0.8, 0.1667]],
             0.16,
