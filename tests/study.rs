@@ -194,6 +194,34 @@ fn hydrostatic_pressure_error_falls_with_resolution() {
     assert!(fit.order > 1.5, "observed order {}", fit.order);
 }
 
+/// Runs the shipped study `configs/studies/NAME` with its sweeps replaced by one over
+/// `particles.fluid_spacing` = `spacings` (a TOML list's contents), in a temporary folder.
+fn shipped_study_over_spacings(name: &str, spacings: &str) -> study::Outcome {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join(name);
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("configs/studies")
+            .join(name),
+    )
+    .unwrap();
+    let cut = text.find("\n[[sweep]]\n").unwrap() + 1;
+    let text = format!(
+        "{}[[sweep]]\nname = \"spacing\"\nvary = {{ \"particles.fluid_spacing\" = [{spacings}] }}\n",
+        &text[..cut]
+    );
+    std::fs::write(&file, text).unwrap();
+    let st = Study::load(&file).unwrap();
+    study::run(
+        &st,
+        &Options {
+            out: dir.path().join("out"),
+            progress: false,
+        },
+    )
+    .unwrap()
+}
+
 /// The dam-break front converges with resolution, and stays near the experiments.
 ///
 /// 2D, a = 0.1 m, dp = a/8, a/12, a/16, a/24. Against Martin & Moyce the front error does
@@ -207,28 +235,10 @@ fn hydrostatic_pressure_error_falls_with_resolution() {
 /// half the measured order.
 #[test]
 fn dam_break_front_converges_with_resolution() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("dam.toml");
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/studies/dam_break.toml"),
-    )
-    .unwrap();
-    let cut = text.find("\n[[sweep]]\n").unwrap() + 1;
-    let text = format!(
-        "{}[[sweep]]\nname = \"spacing\"\nvary = {{ \"particles.fluid_spacing\" = [0.0125, \
-         0.00833333333333, 0.00625, 0.00416666666667] }}\n",
-        &text[..cut]
+    let o = shipped_study_over_spacings(
+        "dam_break.toml",
+        "0.0125, 0.00833333333333, 0.00625, 0.00416666666667",
     );
-    std::fs::write(&file, text).unwrap();
-    let st = Study::load(&file).unwrap();
-    let o = study::run(
-        &st,
-        &Options {
-            out: dir.path().join("out"),
-            progress: false,
-        },
-    )
-    .unwrap();
     for r in &o.rows {
         println!(
             "dp = {:.5}: MM {:.4}, KO {:.4}, {:.1} s",
@@ -327,28 +337,7 @@ fn a_study_stops_on_sigterm() {
 /// budget: none.
 #[test]
 fn solitary_runup_approaches_synolakis_law() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("runup.toml");
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/studies/runup.toml"),
-    )
-    .unwrap();
-    let cut = text.find("\n[[sweep]]\n").unwrap() + 1;
-    let text = format!(
-        "{}[[sweep]]\nname = \"spacing\"\nvary = {{ \"particles.fluid_spacing\" = [0.02, 0.01] \
-         }}\n",
-        &text[..cut]
-    );
-    std::fs::write(&file, text).unwrap();
-    let st = Study::load(&file).unwrap();
-    let o = study::run(
-        &st,
-        &Options {
-            out: dir.path().join("out"),
-            progress: false,
-        },
-    )
-    .unwrap();
+    let o = shipped_study_over_spacings("runup.toml", "0.02, 0.01");
     for r in &o.rows {
         println!(
             "dp = {}: R/d = {:.3} (law {:.3}), error {:.3}, {:.1} s",
