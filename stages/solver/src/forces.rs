@@ -15,7 +15,7 @@
 
 use crate::grid::{CellGrid, CellList, Window};
 use crate::kernel::Kernel;
-use crate::HeapBytes;
+use crate::memory::HeapBytes;
 use rayon::prelude::*;
 use runup_state::{Particles, Vec3};
 

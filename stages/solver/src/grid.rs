@@ -7,7 +7,7 @@
 //! ranges instead of 9. Fluid and boundary particles are sorted into separate lists, so a
 //! boundary particle scans only fluid candidates and a fluid particle scans each kind once.
 
-use crate::HeapBytes;
+use crate::memory::HeapBytes;
 use runup_state::Vec3;
 
 /// One kind's particles sorted by cell (stable: within a cell by slot, so the order is

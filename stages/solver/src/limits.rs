@@ -2,7 +2,9 @@
 //! for the scene's velocities, or a time step that would need more than 10⁹ steps. (h below
 //! the spacing is refused by [`SolverConfig::validate`]: `solver.h_over_dp` ≥ 1.)
 
-use crate::{derive, SolverConfig, ViscosityModel};
+use crate::config::SolverConfig;
+use crate::derived::derive;
+use crate::effects::ViscosityModel;
 use runup_particles::Generated;
 
 /// Mach number V/c_s above which `runup check` and `runup run` warn: the density varies by

@@ -44,7 +44,8 @@ use crate::forces::{Artificial, Cleary, Fourtakas, Laminar, Molteni, PackedSet, 
 use crate::forces::{Rates, Scatter};
 use crate::grid::{CellGrid, CellList};
 use crate::kernel::{CubicSpline, WendlandC2};
-use crate::{HeapBytes, SlotAcc};
+use crate::memory::HeapBytes;
+use crate::slots::SlotAcc;
 use rayon::prelude::*;
 use runup_state::{Particles, Vec3};
 use std::sync::atomic::{AtomicU32, AtomicU8};

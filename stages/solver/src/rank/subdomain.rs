@@ -29,7 +29,7 @@
 //! (`MPI_Alltoallv`, the `mpi` feature of the `runup` binary) and [`ThreadComm`] provides
 //! between threads of one process (tests).
 
-use crate::SlotAcc;
+use crate::slots::SlotAcc;
 use runup_state::{Kind, Particles, Vec3};
 
 /// What the ranks of a run exchange: one collective, a personalised all-to-all of bytes.
