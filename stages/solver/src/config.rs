@@ -1,6 +1,6 @@
 //! The `[solver]` scene section.
 
-use crate::damping::DampingZone;
+use crate::effects::damping::DampingZone;
 use crate::effects::{
     BoundaryModel, DensityDiffusionConfig, DiffusionModel, EffectName, Integrator, KernelChoice,
     PairPrecision, ShiftingConfig, ShiftingForm, TensileControlConfig, ViscosityModel, XsphConfig,

@@ -2,13 +2,15 @@
 
 use crate::config::SolverConfig;
 use crate::derived::derive;
+use crate::effects::diffusion::{Fourtakas, Molteni};
+use crate::effects::kernel::{CubicSpline, WendlandC2};
+use crate::effects::viscosity::{Artificial, Cleary, Laminar};
 use crate::effects::{DiffusionModel, Integrator, KernelChoice, PairPrecision, ViscosityModel};
 use crate::eos::Tait;
 use crate::evaluate::{DiffusionImpl, KernelImpl, ViscosityImpl};
-use crate::forces::{Artificial, Cleary, Fourtakas, Laminar, Molteni, PackedSet, PairModel};
+use crate::forces::{PackedSet, PairModel};
 use crate::grid::CellGrid;
 use crate::integrate::drifts;
-use crate::kernel::{CubicSpline, WendlandC2};
 use crate::lanes;
 use crate::rank::subdomain::{Comm, SingleRank, Sub};
 use crate::slots::{packed_state, SlotAcc, SlotRates};

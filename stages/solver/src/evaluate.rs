@@ -1,15 +1,19 @@
 //! Evaluation: the pair passes (continuity, momentum) dispatched to the kernel, viscosity, diffusion and tensile terms in force, in f64 or in f32 lanes.
 
-use crate::adami;
+use crate::effects::adami;
+use crate::effects::diffusion::{DeltaV, Diffusion, Fourtakas, Molteni, NoDiffV, NoDiffusion};
+use crate::effects::kernel::{CubicSpline, Kernel, WendlandC2};
+use crate::effects::kernel::{CubicV, WendlandV};
+use crate::effects::tensile::{NoTensile, Tensile, Tic};
+use crate::effects::viscosity::{
+    Artificial, ArtificialV, Cleary, ClearyV, Laminar, LaminarV, Viscosity,
+};
 use crate::effects::{BoundaryModel, ShiftingForm};
 use crate::forces;
 use crate::forces::{
-    Artificial, Aux, Cleary, Diffusion, Fourtakas, Laminar, ListChunk, Molteni, NoDiffusion,
-    NoTensile, PassIn, Rates, Scatter, Tensile, Tic, Viscosity, AUX_ALL, AUX_CLUMP, AUX_DIV_R,
-    AUX_NONE, CHUNK,
+    Aux, ListChunk, PassIn, Rates, Scatter, AUX_ALL, AUX_CLUMP, AUX_DIV_R, AUX_NONE, CHUNK,
 };
 use crate::integrate::drifts;
-use crate::kernel::{CubicSpline, Kernel, WendlandC2};
 use crate::lanes;
 use crate::Solver;
 use runup_state::Vec3;
@@ -114,12 +118,12 @@ impl Solver {
                 macro_rules! diff {
                     ($pass:ident, $out:expr, $solid:expr) => {
                         match self.diffusion {
-                            DiffusionImpl::None => $pass!(lanes::NoDiffV, $out, $solid),
+                            DiffusionImpl::None => $pass!(NoDiffV, $out, $solid),
                             DiffusionImpl::Molteni(d) => {
-                                $pass!(lanes::DeltaV::molteni(&d, rho0), $out, $solid)
+                                $pass!(DeltaV::molteni(&d, rho0), $out, $solid)
                             }
                             DiffusionImpl::Fourtakas(d) => {
-                                $pass!(lanes::DeltaV::fourtakas(&d, rho0), $out, $solid)
+                                $pass!(DeltaV::fourtakas(&d, rho0), $out, $solid)
                             }
                         }
                     };
@@ -133,8 +137,8 @@ impl Solver {
             }};
         }
         match self.kernel {
-            KernelImpl::Cubic(k) => go!(lanes::CubicV::of(&k)),
-            KernelImpl::Wendland(k) => go!(lanes::WendlandV::of(&k)),
+            KernelImpl::Cubic(k) => go!(CubicV::of(&k)),
+            KernelImpl::Wendland(k) => go!(WendlandV::of(&k)),
         }
     }
 
@@ -183,11 +187,11 @@ impl Solver {
                 macro_rules! visc {
                     ($pass:ident, $out:expr) => {
                         match self.viscosity {
-                            ViscosityImpl::Cleary(v) => $pass!(lanes::ClearyV::of(&v), $out),
+                            ViscosityImpl::Cleary(v) => $pass!(ClearyV::of(&v), $out),
                             ViscosityImpl::Artificial(v) => {
-                                $pass!(lanes::ArtificialV::of(&v), $out)
+                                $pass!(ArtificialV::of(&v), $out)
                             }
-                            ViscosityImpl::Laminar(v) => $pass!(lanes::LaminarV::of(&v), $out),
+                            ViscosityImpl::Laminar(v) => $pass!(LaminarV::of(&v), $out),
                         }
                     };
                 }
@@ -199,8 +203,8 @@ impl Solver {
             }};
         }
         match self.kernel {
-            KernelImpl::Cubic(k) => go!(lanes::CubicV::of(&k)),
-            KernelImpl::Wendland(k) => go!(lanes::WendlandV::of(&k)),
+            KernelImpl::Cubic(k) => go!(CubicV::of(&k)),
+            KernelImpl::Wendland(k) => go!(WendlandV::of(&k)),
         }
     }
 

@@ -13,8 +13,11 @@
 //! (1994) repulsive force, the paper's boundary model, acts closer than r0 so no fluid crosses
 //! a wall. Boundary particles with no fluid in the 27 cells around them do no work.
 
+use crate::effects::diffusion::Diffusion;
+use crate::effects::kernel::Kernel;
+use crate::effects::tensile::Tensile;
+use crate::effects::viscosity::Viscosity;
 use crate::grid::{CellGrid, CellList, Window};
-use crate::kernel::Kernel;
 use crate::memory::HeapBytes;
 use rayon::prelude::*;
 use runup_state::{Particles, Vec3};
@@ -130,178 +133,6 @@ impl ListChunk {
     }
 }
 
-/// A density diffusion term of the continuity equation (fluid–fluid pairs).
-pub(crate) trait Diffusion: Copy + Send + Sync {
-    /// Whether the term exists (folds the call away when not).
-    const ON: bool;
-    /// The pair's contribution to Dρ_a/dt (r_ab = x_a − x_b).
-    fn term(&self, a: &Packed, b: &Packed, r_ab: &Vec3, r2: f64, f: f64) -> f64;
-}
-
-/// No density diffusion (the paper).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct NoDiffusion;
-
-impl Diffusion for NoDiffusion {
-    const ON: bool = false;
-    #[inline(always)]
-    fn term(&self, _: &Packed, _: &Packed, _: &Vec3, _: f64, _: f64) -> f64 {
-        0.0
-    }
-}
-
-/// Molteni & Colagrossi (2009): 2δhc_s Σ (m_b/ρ_b)(ρ_b − ρ_a)(−r_ab·∇W)/(r² + η²).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Molteni {
-    /// 2δhc_s.
-    pub coef: f64,
-    pub eta2: f64,
-}
-
-impl Diffusion for Molteni {
-    const ON: bool = true;
-    #[inline(always)]
-    fn term(&self, a: &Packed, b: &Packed, _: &Vec3, r2: f64, f: f64) -> f64 {
-        -self.coef * (b.mass / b.rho) * (b.rho - a.rho) * f * r2 / (r2 + self.eta2)
-    }
-}
-
-/// Fourtakas et al. (2019): Molteni's term on the dynamic density difference
-/// (ρ_b − ρ_a) − ρ0 g (z_a − z_b)/c_s² (the hydrostatic difference, linearised Tait).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Fourtakas {
-    pub coef: f64,
-    pub eta2: f64,
-    /// ρ0 g / c_s².
-    pub hydro: f64,
-}
-
-impl Diffusion for Fourtakas {
-    const ON: bool = true;
-    #[inline(always)]
-    fn term(&self, a: &Packed, b: &Packed, r_ab: &Vec3, r2: f64, f: f64) -> f64 {
-        let dynamic = (b.rho - a.rho) - self.hydro * r_ab.z;
-        -self.coef * (b.mass / b.rho) * dynamic * f * r2 / (r2 + self.eta2)
-    }
-}
-
-/// A viscosity term of the momentum equation.
-pub(crate) trait Viscosity: Copy + Send + Sync {
-    /// The viscous acceleration of a due to b and its power a_visc · v_ab (≤ 0).
-    fn pair(&self, a: &Packed, b: &Packed, r_ab: &Vec3, r2: f64, vdotr: f64, f: f64)
-        -> (Vec3, f64);
-}
-
-/// Cleary's term of eq. (4) for a uniform μ: ξ·2μ (v_ab·r_ab)/(ρaρb(r² + η²)) · r_ab F.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Cleary {
-    /// ξ · 4μaμb/(μa+μb) = ξ·2μ.
-    pub k: f64,
-    pub eta2: f64,
-}
-
-impl Viscosity for Cleary {
-    #[inline(always)]
-    fn pair(
-        &self,
-        a: &Packed,
-        b: &Packed,
-        r_ab: &Vec3,
-        r2: f64,
-        vdotr: f64,
-        f: f64,
-    ) -> (Vec3, f64) {
-        let s = b.mass * self.k * vdotr / (a.rho * b.rho * (r2 + self.eta2)) * f;
-        (r_ab * s, s * vdotr)
-    }
-}
-
-/// Monaghan's artificial viscosity, approaching pairs only:
-/// Π = −α c_s h (v_ab·r_ab)/((r² + η²) ρ̄), a = −m_b Π ∇W.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Artificial {
-    /// α c_s h.
-    pub ach: f64,
-    pub eta2: f64,
-}
-
-impl Viscosity for Artificial {
-    #[inline(always)]
-    fn pair(
-        &self,
-        a: &Packed,
-        b: &Packed,
-        r_ab: &Vec3,
-        r2: f64,
-        vdotr: f64,
-        f: f64,
-    ) -> (Vec3, f64) {
-        if vdotr < 0.0 {
-            let pi = -self.ach * vdotr / ((r2 + self.eta2) * 0.5 * (a.rho + b.rho));
-            let s = -b.mass * pi * f;
-            (r_ab * s, s * vdotr)
-        } else {
-            (Vec3::zeros(), 0.0)
-        }
-    }
-}
-
-/// Laminar viscosity (Lo & Shao 2002): m_b 4ν r²F/((ρa+ρb)(r² + η²)) v_ab.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Laminar {
-    /// 4ν.
-    pub four_nu: f64,
-    pub eta2: f64,
-}
-
-impl Viscosity for Laminar {
-    #[inline(always)]
-    fn pair(&self, a: &Packed, b: &Packed, _: &Vec3, r2: f64, _: f64, f: f64) -> (Vec3, f64) {
-        let vab = a.vel - b.vel;
-        let s = b.mass * self.four_nu * r2 * f / ((a.rho + b.rho) * (r2 + self.eta2));
-        (vab * s, s * vab.norm_squared())
-    }
-}
-
-/// A tensile-instability control of the momentum equation: what a fluid particle's own
-/// pressure term P_a/ρ_a² is in its momentum sum.
-pub(crate) trait Tensile: Copy + Send + Sync {
-    /// Particle a's own term (packed slot `s`) in its pair terms (P_a/ρ_a² + P_b/ρ_b²).
-    fn own(&self, a: &Packed, s: usize) -> f64;
-}
-
-/// No control (the paper): P_a/ρ_a².
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct NoTensile;
-
-impl Tensile for NoTensile {
-    #[inline(always)]
-    fn own(&self, a: &Packed, _: usize) -> f64 {
-        a.p_over_rho2
-    }
-}
-
-/// δ+-SPH's tensile instability control (Sun et al. 2018, eq. 9): |P_a|/ρ_a² where ∇·r ≥
-/// the surface threshold (away from the free surface), P_a/ρ_a² in the free-surface region.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Tic<'a> {
-    /// The continuity pass's sums by packed fluid slot (∇·r).
-    pub aux: &'a [Aux],
-    /// ∇·r below which a particle is in the free-surface region.
-    pub threshold: f64,
-}
-
-impl Tensile for Tic<'_> {
-    #[inline(always)]
-    fn own(&self, a: &Packed, s: usize) -> f64 {
-        if self.aux[s].div_r >= self.threshold {
-            a.p_over_rho2.abs()
-        } else {
-            a.p_over_rho2
-        }
-    }
-}
-
 /// Monaghan's (1994) repulsive boundary force and gravity.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct PairModel {
@@ -371,45 +202,6 @@ impl<K: Kernel> PassIn<'_, K> {
             self.r02.min(support2)
         }
     }
-}
-
-/// Whether this CPU runs x86-64-v3 code (AVX2, FMA, BMI1/2, LZCNT): the pair passes then run
-/// a copy compiled for it (about 14% faster on the benchmark; `RUNUP_BASELINE_CPU=1` forces
-/// the baseline copy). Both copies do the same IEEE operations in the same order (no
-/// fused multiply–add is introduced: Rust never contracts a·b + c), so results are bitwise
-/// identical whichever runs.
-#[cfg(target_arch = "x86_64")]
-pub(crate) fn x86_v3() -> bool {
-    use std::sync::OnceLock;
-    static V3: OnceLock<bool> = OnceLock::new();
-    *V3.get_or_init(|| {
-        std::env::var_os("RUNUP_BASELINE_CPU").is_none()
-            && is_x86_feature_detected!("avx2")
-            && is_x86_feature_detected!("fma")
-            && is_x86_feature_detected!("bmi1")
-            && is_x86_feature_detected!("bmi2")
-            && is_x86_feature_detected!("lzcnt")
-            && is_x86_feature_detected!("popcnt")
-            && is_x86_feature_detected!("sse4.2")
-    })
-}
-
-/// Whether this CPU runs the f32 lanes' AVX-512 copy (x86-64-v3 and AVX-512 F, VL, BW, DQ):
-/// `RUNUP_NO_AVX512=1` (for valgrind, which has no AVX-512) or `RUNUP_BASELINE_CPU=1` turn it
-/// off. Its results are bitwise those of the other copies (the same operations on the same
-/// 16-lane blocks).
-#[cfg(target_arch = "x86_64")]
-pub(crate) fn x86_v4() -> bool {
-    use std::sync::OnceLock;
-    static V4: OnceLock<bool> = OnceLock::new();
-    *V4.get_or_init(|| {
-        x86_v3()
-            && std::env::var_os("RUNUP_NO_AVX512").is_none()
-            && is_x86_feature_detected!("avx512f")
-            && is_x86_feature_detected!("avx512vl")
-            && is_x86_feature_detected!("avx512bw")
-            && is_x86_feature_detected!("avx512dq")
-    })
 }
 
 /// The body of [`continuity`], expanded twice (baseline and x86-64-v3 code).
@@ -571,7 +363,7 @@ pub(crate) fn continuity<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const A
     lists: Option<&mut [ListChunk]>,
 ) -> u64 {
     #[cfg(target_arch = "x86_64")]
-    if x86_v3() {
+    if crate::cpu::x86_v3() {
         // SAFETY: the CPU has the features continuity_v3 is compiled for (checked above).
         return unsafe {
             continuity_v3::<K, D, SPH_SOLID, AUX>(inp, diff, out_fluid, out_solid, aux, lists)
@@ -726,7 +518,7 @@ pub(crate) fn momentum<
     out: &mut [Rates],
 ) {
     #[cfg(target_arch = "x86_64")]
-    if x86_v3() {
+    if crate::cpu::x86_v3() {
         // SAFETY: the CPU has the features momentum_v3 is compiled for (checked above).
         return unsafe {
             momentum_v3::<K, V, T, SPH_SOLID, REPULSE>(inp, model, visc, tensile, lists, out)

@@ -1,9 +1,9 @@
 //! Time integration: one step of the leapfrog or the midpoint (symplectic / predictor–corrector) integrator, the energy ledger and the XSPH/shifting drift.
 
 use crate::config::SolverConfig;
-use crate::damping;
+use crate::effects::damping;
+use crate::effects::shifting::SunShift;
 use crate::effects::{Integrator, ShiftingForm};
-use crate::shifting::SunShift;
 use crate::{Solver, StepInfo};
 use rayon::prelude::*;
 use runup_state::{DtLimit, Particles, Vec3};

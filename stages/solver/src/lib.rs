@@ -14,10 +14,9 @@
 #[macro_use]
 mod macros;
 
-mod adami;
 mod config;
 mod construct;
-pub mod damping;
+mod cpu;
 mod derived;
 mod dt;
 mod effects;
@@ -27,28 +26,27 @@ mod forces;
 mod grid;
 mod inspect;
 mod integrate;
-mod kernel;
 mod lanes;
 pub mod limits;
 mod memory;
 mod piston;
 mod rank;
 mod removal;
-mod shifting;
 mod slots;
 
 pub use config::{BoundaryConfig, Preset, SettleConfig, SolverConfig, ViscosityConfig};
-pub use damping::{DampingConfig, DampingZone};
 pub use derived::{
     characteristic_velocity, derive, effects_in_force, hydrostatic_density, sound_speed, Derived,
 };
+pub use effects::damping;
+pub use effects::damping::{DampingConfig, DampingZone};
+pub use effects::kernel::{CubicSpline, Kernel, WendlandC2};
 pub use effects::{
     BoundaryModel, DensityDiffusionConfig, DiffusionModel, EffectName, Integrator, KernelChoice,
     PairPrecision, ShiftingConfig, ShiftingForm, TensileControlConfig, ViscosityModel, XsphConfig,
 };
 pub use eos::Tait;
 pub use grid::CellGrid;
-pub use kernel::{CubicSpline, Kernel, WendlandC2};
 pub use rank::subdomain;
 pub use slots::{SlotAcc, SlotRates};
 pub use subdomain::{Comm, ExchangeStats, SingleRank, ThreadComm};

@@ -1,6 +1,6 @@
 //! Slots and packing: per-slot storage, packing particles in cell order for the passes and writing the rates back.
 
-use crate::adami;
+use crate::effects::adami;
 use crate::effects::Integrator;
 use crate::eos::Tait;
 use crate::forces;

@@ -170,6 +170,7 @@ impl MV {
 }
 
 include!("passes.rs");
+include!("bodies.rs");
 
 simd_entry_points!(
     "avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2",

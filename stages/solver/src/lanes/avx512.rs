@@ -130,6 +130,7 @@ impl MV {
 }
 
 include!("passes.rs");
+include!("bodies.rs");
 
 simd_entry_points!(
     "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma,bmi1,bmi2,lzcnt,popcnt,sse4.1,sse4.2",

@@ -135,6 +135,7 @@ impl MV {
 }
 
 include!("passes.rs");
+include!("bodies.rs");
 
 /// The continuity pass (see [`super::continuity`]).
 pub(crate) fn continuity<K: GradV, D: DiffV, O: Sink, S: SolidSink, const SPH_SOLID: bool>(

@@ -3,6 +3,14 @@
 //! enabled terms and monomorphised per combination (see `forces.rs`), so a disabled term
 //! leaves no branch in the loop.
 
+pub(crate) mod adami;
+pub mod damping;
+pub(crate) mod diffusion;
+pub(crate) mod kernel;
+pub(crate) mod shifting;
+pub(crate) mod tensile;
+pub(crate) mod viscosity;
+
 use serde::{Deserialize, Serialize};
 
 /// `solver.kernel`: the smoothing kernel (support 2h for both).

@@ -10,9 +10,9 @@
 //! fluid keeps among itself, with no compression layer and no repulsion: no standoff, which is
 //! what lets a thin sheet run up a beach.
 
+use crate::effects::kernel::Kernel;
 use crate::eos::Tait;
 use crate::grid::CellGrid;
-use crate::kernel::Kernel;
 use rayon::prelude::*;
 use runup_state::Vec3;
 
@@ -62,7 +62,7 @@ pub(crate) fn wall_densities<K: Kernel>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::kernel::CubicSpline;
+    use crate::effects::kernel::CubicSpline;
 
     /// Under a still, hydrostatic fluid the wall takes the pressure the fluid would have at
     /// the wall's depth (exact for a linear field with a symmetric neighbourhood).
