@@ -16,13 +16,6 @@ impl<T> HeapBytes for Vec<T> {
 
 impl HeapBytes for Particles {
     fn heap_bytes(&self) -> usize {
-        let p = self;
-        p.id.heap_bytes()
-            + p.kind.heap_bytes()
-            + p.pos.heap_bytes()
-            + p.vel.heap_bytes()
-            + p.rho.heap_bytes()
-            + p.pressure.heap_bytes()
-            + p.mass.heap_bytes()
+        self.columns().iter().map(|c| c.heap_bytes()).sum()
     }
 }

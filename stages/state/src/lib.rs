@@ -3,6 +3,7 @@
 //! Every stage depends on this crate and on nothing downstream of it. Positions and time are
 //! `f64` (km-scale domains); SI units; x east, y north, z up.
 
+pub mod codec;
 mod hash;
 mod messages;
 mod particles;
@@ -12,7 +13,7 @@ pub use messages::{
     Checkpoint, DiagnosticsRecord, DtLimit, EnergyLedger, GaugeReading, GaugeSample,
     InundationMaps, LoadSample, ProbeSample, Snapshot,
 };
-pub use particles::{Kind, Particles};
+pub use particles::{Column, Kind, Particles};
 
 /// Three-component `f64` vector used for positions, velocities and accelerations.
 pub type Vec3 = nalgebra::Vector3<f64>;

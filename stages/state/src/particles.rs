@@ -1,5 +1,6 @@
 //! The particle arrays (structure of arrays) owned by the solver.
 
+use crate::codec::{Codec, Decoder, Encoder};
 use crate::{Fnv64, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -88,23 +89,42 @@ impl Particles {
     /// Keeps only the particles for which `keep(slot)` is true, preserving order.
     pub fn retain(&mut self, keep: impl Fn(usize) -> bool) {
         let mask: Vec<bool> = (0..self.len()).map(keep).collect();
-        fn filter<T: Copy>(v: &mut Vec<T>, mask: &[bool]) {
-            let mut j = 0;
-            for i in 0..v.len() {
-                if mask[i] {
-                    v[j] = v[i];
-                    j += 1;
-                }
-            }
-            v.truncate(j);
+        for c in self.columns_mut() {
+            c.retain_mask(&mask);
         }
-        filter(&mut self.id, &mask);
-        filter(&mut self.kind, &mask);
-        filter(&mut self.pos, &mask);
-        filter(&mut self.vel, &mask);
-        filter(&mut self.rho, &mask);
-        filter(&mut self.pressure, &mask);
-        filter(&mut self.mass, &mask);
+    }
+
+    /// The names of the per-particle arrays, in their declared order (that of
+    /// [`Particles::columns`]).
+    pub const FIELDS: [&'static str; 7] = ["id", "kind", "pos", "vel", "rho", "pressure", "mass"];
+
+    /// The per-particle arrays in their declared order: the one list that memory
+    /// accounting, checkpoints, reservations and [`Particles::retain`] iterate.
+    pub fn columns(&self) -> [&dyn Column; 7] {
+        let Particles {
+            id,
+            kind,
+            pos,
+            vel,
+            rho,
+            pressure,
+            mass,
+        } = self;
+        [id, kind, pos, vel, rho, pressure, mass]
+    }
+
+    /// [`Particles::columns`], mutable.
+    pub fn columns_mut(&mut self) -> [&mut dyn Column; 7] {
+        let Particles {
+            id,
+            kind,
+            pos,
+            vel,
+            rho,
+            pressure,
+            mass,
+        } = self;
+        [id, kind, pos, vel, rho, pressure, mass]
     }
 
     /// A hash of the bits of every array (ids, kinds, positions, velocities, densities, masses).
@@ -122,6 +142,46 @@ impl Particles {
             h.write_f64(self.mass[i]);
         }
         h.finish()
+    }
+}
+
+/// One per-particle array of [`Particles`], whatever its element type.
+pub trait Column {
+    /// Bytes the array holds on the heap (its capacity).
+    fn heap_bytes(&self) -> usize;
+    /// Appends every value ([`Codec`]).
+    fn encode(&self, e: &mut Encoder);
+    /// Replaces the values by the next `n` read (`None`: cut short or damaged).
+    fn decode(&mut self, d: &mut Decoder<'_>, n: usize) -> Option<()>;
+    /// Keeps the values where `mask` is true, in order.
+    fn retain_mask(&mut self, mask: &[bool]);
+    /// Reserves room for `n` more values.
+    fn reserve_more(&mut self, n: usize);
+}
+
+impl<T: Codec> Column for Vec<T> {
+    fn heap_bytes(&self) -> usize {
+        self.capacity() * std::mem::size_of::<T>()
+    }
+    fn encode(&self, e: &mut Encoder) {
+        e.put_all(self);
+    }
+    fn decode(&mut self, d: &mut Decoder<'_>, n: usize) -> Option<()> {
+        *self = d.get_n(n)?;
+        Some(())
+    }
+    fn retain_mask(&mut self, mask: &[bool]) {
+        let mut j = 0;
+        for i in 0..self.len() {
+            if mask[i] {
+                self[j] = self[i];
+                j += 1;
+            }
+        }
+        self.truncate(j);
+    }
+    fn reserve_more(&mut self, n: usize) {
+        self.reserve(n);
     }
 }
 

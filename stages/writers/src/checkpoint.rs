@@ -24,7 +24,8 @@
 //! folder is fsynced, so a crash at any instant leaves every earlier checkpoint intact.
 
 use crate::WriteError;
-use runup_state::{Checkpoint, DtLimit, EnergyLedger, Fnv64, Kind, Particles, Vec3};
+use runup_state::codec::{Decoder, Encoder};
+use runup_state::{Checkpoint, DtLimit, EnergyLedger, Fnv64, Particles};
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -67,174 +68,96 @@ pub enum CheckpointError {
     },
 }
 
-struct Out(Vec<u8>);
-
-impl Out {
-    fn u8(&mut self, v: u8) {
-        self.0.push(v);
-    }
-    fn u32(&mut self, v: u32) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn u64(&mut self, v: u64) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn f64(&mut self, v: f64) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn str(&mut self, s: &str) {
-        self.u64(s.len() as u64);
-        self.0.extend_from_slice(s.as_bytes());
-    }
-    fn vecs(&mut self, v: &[Vec3]) {
-        for p in v {
-            for c in 0..3 {
-                self.f64(p[c]);
-            }
-        }
-    }
-}
-
 /// Serialises a checkpoint to the bytes of a file (header + compressed body).
 pub fn encode_checkpoint(c: &Checkpoint, level: i32) -> Result<Vec<u8>, std::io::Error> {
-    let mut b = Out(Vec::new());
-    b.u64(c.scene_hash);
+    let mut b = Encoder::new();
+    b.put(c.scene_hash);
     b.str(&c.scene_text);
     b.str(&c.code_version);
-    b.u64(c.step);
-    b.f64(c.time);
-    b.f64(c.dt);
-    b.u8(c.dt_limit.code());
-    b.u64(c.lost);
-    b.f64(c.next_diagnostics);
-    b.f64(c.next_frame);
-    b.f64(c.initial_potential);
+    b.put(c.step);
+    b.put(c.time);
+    b.put(c.dt);
+    b.put(c.dt_limit.code());
+    b.put(c.lost);
+    b.put(c.next_diagnostics);
+    b.put(c.next_frame);
+    b.put(c.initial_potential);
     let e = &c.energy;
-    for v in [
+    b.put_all(&[
         e.paddle_work,
         e.viscous_dissipation,
         e.paddle_power,
         e.dissipation_rate,
         e.damping_loss,
-    ] {
-        b.f64(v);
-    }
+    ]);
     let p = &c.particles;
-    b.u64(p.len() as u64);
-    p.id.iter().for_each(|&v| b.u32(v));
-    p.kind.iter().for_each(|&k| b.u8(k as u8));
-    b.vecs(&p.pos);
-    b.vecs(&p.vel);
-    p.rho.iter().for_each(|&v| b.f64(v));
-    p.pressure.iter().for_each(|&v| b.f64(v));
-    p.mass.iter().for_each(|&v| b.f64(v));
-    b.vecs(&c.acc);
-    c.drho.iter().for_each(|&v| b.f64(v));
-    b.vecs(&c.drift);
-    b.u64(c.sections.len() as u64);
+    b.put(p.len() as u64);
+    for column in p.columns() {
+        column.encode(&mut b);
+    }
+    b.put_all(&c.acc);
+    b.put_all(&c.drho);
+    b.put_all(&c.drift);
+    b.put(c.sections.len() as u64);
     for (name, bytes) in &c.sections {
         b.str(name);
-        b.u64(bytes.len() as u64);
-        b.0.extend_from_slice(bytes);
+        b.put(bytes.len() as u64);
+        b.bytes(bytes);
     }
-    let body = b.0;
-    let mut out = Vec::with_capacity(HEADER + body.len() / 2);
-    out.extend_from_slice(MAGIC);
-    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-    out.extend_from_slice(&(body.len() as u64).to_le_bytes());
-    out.extend_from_slice(&Fnv64::of(&body).to_le_bytes());
+    let body = b.into_bytes();
+    let mut out = Encoder(Vec::with_capacity(HEADER + body.len() / 2));
+    out.bytes(MAGIC);
+    out.put(FORMAT_VERSION);
+    out.put(body.len() as u64);
+    out.put(Fnv64::of(&body));
     // Single-threaded zstd: compression runs on the checkpoint thread, not the solver's cores.
-    out.extend_from_slice(&zstd::bulk::compress(&body, level)?);
-    Ok(out)
-}
-
-struct In<'a> {
-    b: &'a [u8],
-    at: usize,
-}
-
-impl<'a> In<'a> {
-    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
-        let s = self.b.get(self.at..self.at.checked_add(n)?)?;
-        self.at += n;
-        Some(s)
-    }
-    fn u8(&mut self) -> Option<u8> {
-        Some(self.take(1)?[0])
-    }
-    fn u32(&mut self) -> Option<u32> {
-        Some(u32::from_le_bytes(self.take(4)?.try_into().ok()?))
-    }
-    fn u64(&mut self) -> Option<u64> {
-        Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
-    }
-    fn f64(&mut self) -> Option<f64> {
-        Some(f64::from_le_bytes(self.take(8)?.try_into().ok()?))
-    }
-    fn str(&mut self) -> Option<String> {
-        let n = usize::try_from(self.u64()?).ok()?;
-        String::from_utf8(self.take(n)?.to_vec()).ok()
-    }
-    fn vecs(&mut self, n: usize) -> Option<Vec<Vec3>> {
-        (0..n)
-            .map(|_| Some(Vec3::new(self.f64()?, self.f64()?, self.f64()?)))
-            .collect()
-    }
+    out.bytes(&zstd::bulk::compress(&body, level)?);
+    Ok(out.into_bytes())
 }
 
 fn decode_body(body: &[u8]) -> Option<Checkpoint> {
-    let mut r = In { b: body, at: 0 };
-    let scene_hash = r.u64()?;
+    let mut r = Decoder::new(body);
+    let scene_hash = r.get()?;
     let scene_text = r.str()?;
     let code_version = r.str()?;
-    let step = r.u64()?;
-    let time = r.f64()?;
-    let dt = r.f64()?;
-    let dt_limit = DtLimit::from_code(r.u8()?)?;
-    let lost = r.u64()?;
-    let next_diagnostics = r.f64()?;
-    let next_frame = r.f64()?;
-    let initial_potential = r.f64()?;
+    let step = r.get()?;
+    let time = r.get()?;
+    let dt = r.get()?;
+    let dt_limit = DtLimit::from_code(r.get()?)?;
+    let lost = r.get()?;
+    let next_diagnostics = r.get()?;
+    let next_frame = r.get()?;
+    let initial_potential = r.get()?;
     let energy = EnergyLedger {
-        paddle_work: r.f64()?,
-        viscous_dissipation: r.f64()?,
-        paddle_power: r.f64()?,
-        dissipation_rate: r.f64()?,
-        damping_loss: r.f64()?,
+        paddle_work: r.get()?,
+        viscous_dissipation: r.get()?,
+        paddle_power: r.get()?,
+        dissipation_rate: r.get()?,
+        damping_loss: r.get()?,
     };
-    let n = usize::try_from(r.u64()?).ok()?;
+    let n = usize::try_from(r.get::<u64>()?).ok()?;
     // Every particle takes 129 bytes; refuse counts the body cannot hold before allocating.
     if n.checked_mul(129)? > body.len() {
         return None;
     }
-    let id = (0..n).map(|_| r.u32()).collect::<Option<Vec<_>>>()?;
-    let kind = (0..n)
-        .map(|_| match r.u8()? {
-            0 => Some(Kind::Fluid),
-            1 => Some(Kind::Boundary),
-            2 => Some(Kind::Piston),
-            _ => None,
-        })
-        .collect::<Option<Vec<_>>>()?;
-    let pos = r.vecs(n)?;
-    let vel = r.vecs(n)?;
-    let rho = (0..n).map(|_| r.f64()).collect::<Option<Vec<_>>>()?;
-    let pressure = (0..n).map(|_| r.f64()).collect::<Option<Vec<_>>>()?;
-    let mass = (0..n).map(|_| r.f64()).collect::<Option<Vec<_>>>()?;
-    let acc = r.vecs(n)?;
-    let drho = (0..n).map(|_| r.f64()).collect::<Option<Vec<_>>>()?;
-    let drift = r.vecs(n)?;
-    let count = usize::try_from(r.u64()?).ok()?;
+    let mut particles = Particles::default();
+    for column in particles.columns_mut() {
+        column.decode(&mut r, n)?;
+    }
+    let acc = r.get_n(n)?;
+    let drho = r.get_n(n)?;
+    let drift = r.get_n(n)?;
+    let count = usize::try_from(r.get::<u64>()?).ok()?;
     if count > body.len() {
         return None;
     }
     let mut sections = Vec::with_capacity(count);
     for _ in 0..count {
         let name = r.str()?;
-        let len = usize::try_from(r.u64()?).ok()?;
+        let len = usize::try_from(r.get::<u64>()?).ok()?;
         sections.push((name, r.take(len)?.to_vec()));
     }
-    if r.at != body.len() {
+    if r.position() != body.len() {
         return None;
     }
     Some(Checkpoint {
@@ -251,15 +174,7 @@ fn decode_body(body: &[u8]) -> Option<Checkpoint> {
         initial_potential,
         energy,
         sections,
-        particles: Particles {
-            id,
-            kind,
-            pos,
-            vel,
-            rho,
-            pressure,
-            mass,
-        },
+        particles,
         acc,
         drho,
         drift,
@@ -281,15 +196,16 @@ pub fn decode_checkpoint(bytes: &[u8], path: &Path) -> Result<Checkpoint, Checkp
             bytes.len()
         )));
     }
-    let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+    let mut header = Decoder::new(&bytes[8..HEADER]);
+    let version: u32 = header.get().expect("4 bytes");
     if version != FORMAT_VERSION {
         return Err(CheckpointError::Version {
             path: path.to_path_buf(),
             found: version,
         });
     }
-    let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
-    let sum = u64::from_le_bytes(bytes[20..28].try_into().expect("8 bytes"));
+    let len: u64 = header.get().expect("8 bytes");
+    let sum: u64 = header.get().expect("8 bytes");
     let len = usize::try_from(len).map_err(|_| corrupt("impossible body length".into()))?;
     if len > 64 * bytes.len().max(1 << 20) {
         return Err(corrupt(format!("header claims a {len}-byte body")));
@@ -476,6 +392,7 @@ pub fn newest_checkpoint(dir: &Path) -> Option<PathBuf> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use runup_state::{Kind, Vec3};
 
     /// A write that cannot finish (here the rename, onto a folder of that name) leaves no temp
     /// file and does not touch what stands at the path.

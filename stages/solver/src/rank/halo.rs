@@ -84,11 +84,11 @@ impl Solver {
                     } else {
                         &ps.state[at[i] as usize]
                     };
-                    w.f64(st.rho);
-                    w.vec3(&st.vel);
-                    w.f64(st.p_over_rho2);
+                    w.put(st.rho);
+                    w.put(st.vel);
+                    w.put(st.p_over_rho2);
                     if grad_c && kind[i].is_fluid() {
-                        w.vec3(&aux[at[i] as usize].grad_c);
+                        w.put(aux[at[i] as usize].grad_c);
                     }
                 }
                 w.0
@@ -104,11 +104,11 @@ impl Solver {
                 } else {
                     &mut ps.state[at[i] as usize]
                 };
-                st.rho = r.f64();
-                st.vel = r.vec3();
-                st.p_over_rho2 = r.f64();
+                st.rho = r.next();
+                st.vel = r.next();
+                st.p_over_rho2 = r.next();
                 if grad_c && kind[i].is_fluid() {
-                    aux[at[i] as usize].grad_c = r.vec3();
+                    aux[at[i] as usize].grad_c = r.next();
                 }
             }
         }

@@ -19,16 +19,16 @@ impl Solver {
         if self.sub.rebalance_due {
             let mut w = Wire::default();
             for ([x, y], wt) in self.weighted_points() {
-                w.f64(x);
-                w.f64(y);
-                w.f64(wt);
+                w.put(x);
+                w.put(y);
+                w.put(wt);
             }
             let all = subdomain::all_gather(&mut *self.sub.comm, w.0);
             let mut pts = Vec::new();
             for b in &all {
                 let mut r = Read::new(b);
                 while !r.done() {
-                    pts.push(([r.f64(), r.f64()], r.f64()));
+                    pts.push(([r.next(), r.next()], r.next()));
                 }
             }
             if let Ok(d) = runup_decomp::decompose_points(&pts, n, self.sub.radius) {

@@ -8,7 +8,7 @@ pub mod subdomain;
 use crate::rank::subdomain::{ExchangeStats, Read, Record, Wire};
 use crate::slots::SlotRates;
 use crate::Solver;
-use runup_state::{Particles, Snapshot};
+use runup_state::{Kind, Particles, Snapshot};
 
 impl Solver {
     /// Number of ranks of the run.
@@ -83,8 +83,8 @@ impl Solver {
     pub fn census(&mut self) -> Option<(u64, bool)> {
         let mut w = Wire::default();
         for i in (0..self.p.len()).filter(|&i| self.own[i]) {
-            w.u32(self.p.id[i]);
-            w.kind(self.p.kind[i]);
+            w.put(self.p.id[i]);
+            w.put(self.p.kind[i]);
         }
         let mut out = vec![Vec::new(); self.sub.ranks()];
         out[0] = w.0;
@@ -96,8 +96,8 @@ impl Solver {
         for b in &got {
             let mut r = Read::new(b);
             while !r.done() {
-                let id = r.u32();
-                ids.push((r.kind().is_fluid(), id));
+                let id: u32 = r.next();
+                ids.push((r.next::<Kind>().is_fluid(), id));
             }
         }
         let n = ids.len();

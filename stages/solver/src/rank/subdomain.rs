@@ -30,6 +30,7 @@
 //! between threads of one process (tests).
 
 use crate::slots::SlotAcc;
+use runup_state::codec::{Codec, Decoder};
 use runup_state::{Kind, Particles, Vec3};
 
 /// What the ranks of a run exchange: one collective, a personalised all-to-all of bytes.
@@ -125,63 +126,24 @@ pub fn all_gather(comm: &mut dyn Comm, bytes: Vec<u8>) -> Vec<Vec<u8>> {
     comm.all_to_all(vec![bytes; n])
 }
 
-/// Little-endian encoder of the exchanged records.
-#[derive(Debug, Default, Clone)]
-pub(crate) struct Wire(pub Vec<u8>);
+/// The encoder of the exchanged records (the one byte codec, [`runup_state::codec`]).
+pub(crate) use runup_state::codec::Encoder as Wire;
 
-impl Wire {
-    pub fn f64(&mut self, v: f64) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    pub fn u32(&mut self, v: u32) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    pub fn vec3(&mut self, v: &Vec3) {
-        for c in v.iter() {
-            self.f64(*c);
-        }
-    }
-    pub fn kind(&mut self, k: Kind) {
-        self.0.push(k as u8);
-    }
-}
-
-/// Decoder of [`Wire`] bytes (the peer is this same program: malformed bytes are a bug).
-pub(crate) struct Read<'a> {
-    b: &'a [u8],
-    at: usize,
-}
+/// Reader of [`Wire`] bytes: the peer is this same program, so malformed bytes are a bug
+/// (a panic), not an error.
+pub(crate) struct Read<'a>(Decoder<'a>);
 
 impl<'a> Read<'a> {
     pub fn new(b: &'a [u8]) -> Self {
-        Self { b, at: 0 }
+        Self(Decoder::new(b))
     }
     pub fn done(&self) -> bool {
-        self.at >= self.b.len()
+        self.0.done()
     }
-    fn take<const N: usize>(&mut self) -> [u8; N] {
-        let s: [u8; N] = self.b[self.at..self.at + N]
-            .try_into()
-            .expect("exchanged record cut short");
-        self.at += N;
-        s
-    }
-    pub fn f64(&mut self) -> f64 {
-        f64::from_le_bytes(self.take())
-    }
-    pub fn u32(&mut self) -> u32 {
-        u32::from_le_bytes(self.take())
-    }
-    pub fn vec3(&mut self) -> Vec3 {
-        Vec3::new(self.f64(), self.f64(), self.f64())
-    }
-    pub fn kind(&mut self) -> Kind {
-        match self.take::<1>()[0] {
-            0 => Kind::Fluid,
-            1 => Kind::Boundary,
-            2 => Kind::Piston,
-            k => panic!("exchanged record with particle kind {k}"),
-        }
+    /// The next value.
+    #[inline]
+    pub fn next<T: Codec>(&mut self) -> T {
+        self.0.get().expect("exchanged record cut short or damaged")
     }
 }
 
@@ -232,25 +194,25 @@ impl Record {
     }
 
     pub fn put(&self, w: &mut Wire, full: bool) {
-        w.u32(self.id);
-        w.kind(self.kind);
-        w.vec3(&self.pos);
-        w.vec3(&self.vel);
-        w.f64(self.rho);
-        w.f64(self.pressure);
-        w.f64(self.mass);
+        w.put(self.id);
+        w.put(self.kind);
+        w.put(self.pos);
+        w.put(self.vel);
+        w.put(self.rho);
+        w.put(self.pressure);
+        w.put(self.mass);
         if full {
-            w.vec3(&self.acc);
-            w.f64(self.drho);
-            w.vec3(&self.drift);
+            w.put(self.acc);
+            w.put(self.drho);
+            w.put(self.drift);
         }
     }
 
     pub fn get(r: &mut Read<'_>, full: bool) -> Self {
-        let (id, kind, pos, vel) = (r.u32(), r.kind(), r.vec3(), r.vec3());
-        let (rho, pressure, mass) = (r.f64(), r.f64(), r.f64());
+        let (id, kind, pos, vel) = (r.next(), r.next(), r.next(), r.next());
+        let (rho, pressure, mass) = (r.next(), r.next(), r.next());
         let (acc, drho, drift) = if full {
-            (r.vec3(), r.f64(), r.vec3())
+            (r.next(), r.next(), r.next())
         } else {
             (Vec3::zeros(), 0.0, Vec3::zeros())
         };
@@ -282,14 +244,9 @@ pub(crate) struct Slots {
 impl Slots {
     pub fn with_capacity(n: usize) -> Self {
         let mut s = Self::default();
-        let p = &mut s.p;
-        p.id.reserve(n);
-        p.kind.reserve(n);
-        p.pos.reserve(n);
-        p.vel.reserve(n);
-        p.rho.reserve(n);
-        p.pressure.reserve(n);
-        p.mass.reserve(n);
+        for c in s.p.columns_mut() {
+            c.reserve_more(n);
+        }
         s.acc.reserve(n);
         s.drho.reserve(n);
         s.drift.reserve(n);
@@ -427,14 +384,14 @@ impl Sub {
         }
         let mut w = Wire::default();
         for x in v {
-            w.f64(*x);
+            w.put(*x);
         }
         let n = self.ranks();
         self.exchange(vec![w.0; n])
             .iter()
             .map(|b| {
                 let mut r = Read::new(b);
-                (0..v.len()).map(|_| r.f64()).collect()
+                (0..v.len()).map(|_| r.next()).collect()
             })
             .collect()
     }
