@@ -135,7 +135,7 @@ fn dam_break() -> (SolverConfig, runup_particles::Generated) {
     let depth = 0.2;
     let c = sound_speed(&cfg, depth, 0.0);
     let hydro = |d: f64| hydrostatic_density(&cfg, pc.rho0, c, d);
-    let support = 2.0 * cfg.h_over_dp * pc.fluid_spacing;
+    let support = 2.0 * cfg.smoothing_length(pc.fluid_spacing);
     let gen = runup_particles::generate(&pc, None, None, &hydro, support)
         .expect("the bench's dam break is a valid tank");
     (cfg, gen)

@@ -59,9 +59,9 @@ pub struct SolverConfig {
     /// Keep each fluid particle's neighbours (slot and kernel gradient factor, 12 bytes a
     /// pair) from the continuity pass for the momentum pass. Default true: faster; false finds
     /// the neighbours again in the momentum pass, for about 900 bytes less per fluid
-    /// particle (see README, Performance).
+    /// particle (see docs/performance.md).
     pub neighbour_lists: bool,
-    /// The arithmetic of the pair passes: `f64` (default) or `f32` (eight pairs at a time,
+    /// The arithmetic of the pair passes: `f64` (default) or `f32` (sixteen pairs at a time,
     /// positions and the particle state still f64; no neighbour lists are kept). `f32` does
     /// not take XSPH, shifting or the tensile control.
     pub pair_precision: PairPrecision,
@@ -83,7 +83,7 @@ pub enum Preset {
     /// names `solver.boundary.model` (or tunes the repulsion, or turns density diffusion
     /// off), the extrapolated free-slip walls of Adami et al. (2012)
     /// (`model = "adami"`, `solver.viscosity.boundary_factor = 0` unless given). Measured
-    /// (README, Scene defaults): without the first two, still water against a slope rings to
+    /// (docs/scene-reference.md, Scene defaults): without the first two, still water against a slope rings to
     /// 40× the kinetic energy and a breaking bore develops −198 kPa pressures and stalls;
     /// with the paper's walls a solitary wave's runup on 1:3 reaches a tenth of the law.
     #[default]
@@ -132,7 +132,7 @@ impl Preset {
             }
         }
         // The extrapolated walls need density diffusion: without it, still water in a 3D tank
-        // rings to 1.2e-3 M g H (README, Scene defaults); such a scene keeps the paper's walls.
+        // rings to 1.2e-3 M g H (docs/limitations.md, Laboratory scenes); such a scene keeps the paper's walls.
         let diffusion = solver
             .get("density_diffusion")
             .and_then(|d| d.get("model"))
@@ -312,6 +312,12 @@ impl ViscosityConfig {
 }
 
 impl SolverConfig {
+    /// The smoothing length h = `h_over_dp` · dp for fluid spacing `dp` \[m\]: the one place
+    /// it is derived.
+    pub fn smoothing_length(&self, dp: f64) -> f64 {
+        self.h_over_dp * dp
+    }
+
     /// Checks ranges; the message names the key, the allowed range and why.
     pub fn validate(&self) -> Result<(), String> {
         in_range(

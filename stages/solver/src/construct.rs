@@ -21,7 +21,7 @@ use runup_state::{DtLimit, EnergyLedger, Kind, Particles, Vec3};
 
 /// Cells per support radius of the neighbour grid for the f64 passes: cells of half the
 /// support, so a particle's candidates fill 58% of the volume that support-sized cells scan
-/// (measured on `runup bench --case dam_break_h13`, see README's Performance section).
+/// (measured on `runup bench --case dam_break_h13`, see docs/performance.md, History).
 const GRID_REACH: usize = 2;
 
 /// The same for the f32 lanes on one rank (the symmetric passes): support-sized cells.

@@ -40,7 +40,7 @@ pub fn sound_speed(cfg: &SolverConfig, water_depth: f64, v_piston: f64) -> f64 {
 
 /// Derives h, V, c_s and D for a generated scene.
 pub fn derive(cfg: &SolverConfig, gen: &Generated) -> Derived {
-    let h = cfg.h_over_dp * gen.fluid_spacing;
+    let h = cfg.smoothing_length(gen.fluid_spacing);
     let v_piston = gen
         .wavemaker
         .as_ref()

@@ -32,8 +32,8 @@ pub enum PairPrecision {
     /// f64 throughout (default).
     #[default]
     F64,
-    /// f32 pair arithmetic, eight pairs at a time, with f64 positions and state: faster, at
-    /// about seven significant digits per pair term (see README, Performance).
+    /// f32 pair arithmetic, sixteen pairs at a time (`lanes::L`), with f64 positions and state: faster, at
+    /// about seven significant digits per pair term (see docs/performance.md, "The f32 pair passes").
     F32,
 }
 

@@ -293,7 +293,7 @@ pub struct ExchangeStats {
 }
 
 /// What a boundary particle costs a step against a fluid particle: 0.13 µs (binned, packed,
-/// its density pass) against 3.7 µs (README, "Idle boundary particles"). Rectangles balance
+/// its density pass) against 3.7 µs (docs/effects.md, "Idle boundary particles"). Rectangles balance
 /// fluid + this × boundary, so a rank is not handed the dry land behind a shoreline for free.
 pub const SOLID_WEIGHT: f64 = 0.13 / 3.7;
 
