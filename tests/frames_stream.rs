@@ -1,5 +1,5 @@
-//! `runup run SCENE --frames -`: the README's Python consumer, fed the binary's stdout, reads
-//! the same positions as the run's MCAP log holds, frame for frame.
+//! `runup run SCENE --frames -`: the Python consumer of `docs/outputs.md`, fed the binary's
+//! stdout, reads the same positions as the run's MCAP log holds, frame for frame.
 //!
 //! The consumer test needs a Python with the `mcap` and `foxglove-schemas-protobuf` packages:
 //! `RUNUP_PYTHON` names it at build time (CI sets it to its venv); without it that test is
@@ -11,17 +11,17 @@ use foxglove::messages::PointCloud;
 use foxglove::Decode;
 use std::process::{Command, Stdio};
 
-/// The Python snippet between the README's `frames-consumer` markers.
-fn readme_snippet() -> String {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
-        .expect("README.md");
-    let start = readme
+/// The Python snippet between the `frames-consumer` markers of `docs/outputs.md`.
+fn consumer_snippet() -> String {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/outputs.md"))
+        .expect("docs/outputs.md");
+    let start = doc
         .find("<!-- frames-consumer: begin -->")
-        .expect("README has the frames-consumer begin marker");
-    let end = readme
+        .expect("docs/outputs.md has the frames-consumer begin marker");
+    let end = doc
         .find("<!-- frames-consumer: end -->")
-        .expect("README has the end marker");
-    let block = &readme[start..end];
+        .expect("docs/outputs.md has the end marker");
+    let block = &doc[start..end];
     let code = block
         .split("```python\n")
         .nth(1)
@@ -34,7 +34,7 @@ fn readme_snippet() -> String {
 /// build time, `cfg(runup_python)`); a missing one, or one without the packages, fails.
 fn python() -> String {
     let py = std::env::var("RUNUP_PYTHON")
-        .expect("RUNUP_PYTHON not set: this test runs the README's Python consumer");
+        .expect("RUNUP_PYTHON not set: this test runs the Python consumer of docs/outputs.md");
     let ok = Command::new(&py)
         .args(["-c", "import mcap, foxglove_schemas_protobuf"])
         .status()
@@ -105,7 +105,7 @@ fn readme_consumer_reads_the_stdout_stream_as_the_mcap_holds_it() {
     let dir = tempfile::tempdir().unwrap();
     let scene = tiny_scene(dir.path());
     let consumer = dir.path().join("consumer.py");
-    std::fs::write(&consumer, readme_snippet()).unwrap();
+    std::fs::write(&consumer, consumer_snippet()).unwrap();
 
     let out = dir.path().join("out");
     let mut runup = Command::new(env!("CARGO_BIN_EXE_runup"))
