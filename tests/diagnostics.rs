@@ -49,8 +49,7 @@ fn energy_budget_closes_and_the_report_quotes_it() {
     let dir = tempfile::tempdir().unwrap();
     let mut o = RunOptions::new(dir.path());
     o.threads = 2;
-    // The paper's model: the ledger has no term for density diffusion (README, Known
-    // limitations).
+    // The paper's model: the ledger has no term for density diffusion (docs/limitations.md).
     run(common::paper_scene(&text), o).unwrap();
     let d = dir.path();
     let work = column(d, "paddle_work");

@@ -123,7 +123,7 @@ fn flume(preset: &str, extra: &str, dp: f64, t_end: f64) -> Bore {
 /// spacing, the bore crosses the flume and its sheet runs up the beach past the still-water
 /// shoreline: R/d > 0.1 (measured 0.233; Synolakis' breaking law, fitted to his laboratory
 /// runups, gives 1.109 (H/d)^0.582 = 0.550; at d/10, H = 3 dp, the sheet breaks up short of it;
-/// d/20 and d/40 give 0.49 and 0.65, README Laboratory validation). Particle-loss budget: 0.5% of the fluid (a breaking jet may
+/// d/20 and d/40 give 0.49 and 0.65, docs/accuracy.md, Laboratory validation). Particle-loss budget: 0.5% of the fluid (a breaking jet may
 /// throw a few particles over the tank); density within 5% of ρ0 (Mach 0.1 keeps it near
 /// 2%; the flume reached 11%); nothing non-finite.
 #[test]

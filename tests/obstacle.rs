@@ -72,7 +72,7 @@ fn impact(s: &[(f64, f64)]) -> Impact {
 ///   viscous as the fluid read 4–8% low but let the flood arrive 0.28 late; the paper's walls,
 ///   probes h off the face, 16–22% low);
 /// - the RMS of p/(ρ0 g H) over the record to T = 7 below 0.9 (the paper's walls 0.82–0.93,
-///   its model 1.49–1.86 at sensor 1 on the tank wall, README studies).
+///   its model 1.49–1.86 at sensor 1 on the tank wall, docs/accuracy.md, the studies).
 ///
 /// The impact peak is reported, not bounded: the first contact rings at 5–12 ρ0 g H for a
 /// few steps (the measured peaks are 3.0, 2.0, 1.5, sampled at 20 kHz), the acoustic spike of

@@ -66,8 +66,8 @@ fn piston_follows_equation_7_and_stops() {
 /// E(t) − E(0) = paddle work − viscous dissipation, with E the fluid's kinetic + potential +
 /// Tait internal energy plus the internal energy of the dynamic boundary particles. With the
 /// paper's model: the ledger has no term for density diffusion's flux, which the default
-/// preset adds (on this tank the residual is then 8.5% of the paddle work; README, Known
-/// limitations).
+/// preset adds (on this tank the residual is then 8.5% of the paddle work;
+/// docs/limitations.md).
 #[test]
 fn paddle_work_and_dissipation_close_the_energy_budget() {
     let text = common::tank(

@@ -5,8 +5,8 @@ use std::process::Command;
 
 /// The study at d/10 only (its base scene as shipped: extrapolated, free-slip walls), run by
 /// the binary. R/d measured 0.333 against the law's 0.4575 (−27%; −17% at d/20 and −12% at
-/// d/40, README Laboratory validation): the band [0.30, 0.37] holds it within ±10% of itself,
-/// so a change that holds the sheet back again (the default walls give 0.044) fails. The run's
+/// d/40, docs/accuracy.md, Laboratory validation): the band [0.30, 0.37] holds it within ±10%
+/// of itself, so a change that holds the sheet back again (the default walls give 0.044) fails. The run's
 /// particle-loss budget: none; every metric finite.
 #[test]
 fn solitary_runup_on_a_plane_beach_at_d10() {

@@ -2,7 +2,7 @@
 # Per-effect cost and idle-boundary cost (issue #6): CPU µs per fluid particle-step of
 # dam_break_h13 with each effect switched on, against the case itself, and of still water in
 # taller tanks (more idle wall particles above the water), in one run so the ratios compare.
-# CPU time, because wall time on a shared machine measures the scheduler (README, Performance).
+# CPU time, because wall time on a shared machine measures the scheduler (docs/performance.md).
 # Usage: tools/bench_effects.sh [PARTICLES] [STEPS]   (defaults 3e4 fluid, 3 blocks of 5 steps)
 set -euo pipefail
 cd "$(dirname "$0")/.."

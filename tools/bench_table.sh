@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# The README's performance table: every `runup bench` case at 1 and 2 threads, each 1-thread
-# run followed at once by its 2-thread run (so the ratio compares runs minutes apart, not an
-# hour), as a Markdown table on stdout; the JSON lines go to $OUT (default target/bench.jsonl).
+# The table of docs/performance.md, "Before the hot-loop work": every `runup bench` case at 1 and 2
+# threads, each 1-thread run followed at once by its 2-thread run (so the ratio compares runs
+# minutes apart, not an hour), as a Markdown table on stdout; the JSON lines go to $OUT (default
+# target/bench.jsonl).
 # Usage: tools/bench_table.sh [runup bench args; default --steps 5 --repeat 3]  (~5 min on 2
 # cores). Not a test: wall-clock figures move with whatever else the machine runs; the fastest
 # of the --repeat blocks is the least disturbed.

@@ -83,7 +83,7 @@ fn coast_walls_leave_no_hole_beside_them() {
     }
     let fluid = g.particles.count(Kind::Fluid);
     // The wet volume (0.15 m × ∫(SEA − bed)⁺ dx over [0.025, 2.525]) in dp³: the bottom layer
-    // over the flat bed lies within r0 of the bed and stays empty (README: Real coasts).
+    // over the flat bed lies within r0 of the bed and stays empty (docs/accuracy.md: Real coasts).
     let wet = 0.15 * (SEA * 0.475 + 0.5 * SEA * 1.8) / DP.powi(3);
     println!(
         "lab coast: {fluid} fluid ({:.3} of the wet volume / dp³ = {wet:.0}), parts {:?}",

@@ -1,7 +1,7 @@
 //! Hard cases stay numerically stable (issue #7): small but genuinely hard scenes, each run
 //! long enough to show its failure mode, each asserting measured bounds. The bounds, what was
 //! measured and why each bound is what it is are written next to each test. The table of cases
-//! × bounds × measured values is README's "Stability" section.
+//! × bounds × measured values is docs/stability.md.
 //!
 //! Run with `cargo test --release --test stability -- --nocapture` to see the measurements.
 

@@ -87,7 +87,7 @@ fn run(model: &str, t_end: f64) {
     // Repulsive-only walls (Monaghan's force alone, no pressure from the paddle's particles)
     // hold the 180 m/s paddle only marginally: 1 particle of 507 got behind it (at 788 m/s
     // peak) once the pair summation order changed with the half-support cells, none before.
-    // A known weakness of that model (README, Stability); the dynamic models must hold fully.
+    // A known weakness of that model (docs/stability.md); the dynamic models must hold fully.
     let allowed = if model == "repulsive" { 1 } else { 0 };
     assert!(
         behind <= allowed,
@@ -116,7 +116,7 @@ fn run(model: &str, t_end: f64) {
     );
 }
 
-/// Bounds, for each boundary model (measured values in README's Stability table):
+/// Bounds, for each boundary model (measured values in the table of docs/stability.md):
 /// - no fluid particle ever behind the paddle's face (x below its front row);
 /// - every particle accounted for: fluid left + lost = initial (most of the water is thrown
 ///   out of the 400 m domain at up to 300–630 m/s: the paddle moves 1,146 m through a

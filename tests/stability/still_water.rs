@@ -115,7 +115,7 @@ fn run(dim: u8, lx: f64, ly: f64, hw: f64, dp: f64, steps: u64, extra: &str) -> 
 
 /// 2D still water, H = 0.5 m in a 1 m tank, dp = H/20 (800 fluid particles), 6,000 steps
 /// (≈ 1.9 s, ≈ 115 passes of sound over the depth), for each boundary model, without and
-/// with Fourtakas density diffusion. Bounds (measured values in README's Stability table):
+/// with Fourtakas density diffusion. Bounds (measured values in the table of docs/stability.md):
 /// - max KE ≤ 1e-4 · M g H over the whole run: the column starts hydrostatic, so all KE is
 ///   noise; 1e-4 is the energy of a speed of 1.4% of sqrt(gH) everywhere;
 /// - the free surface moves less than 0.5 dp (a layer sinking into a wall or the column

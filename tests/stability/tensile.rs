@@ -132,7 +132,7 @@ fn tensile_control_removes_the_pull_of_uniform_tension_in_the_bulk() {
 /// nothing: 2D still water (0.3 m, dp = 1.5 cm) with dynamic boundaries, 400 steps with and
 /// without `[solver.tensile_control]`, gives the same bits. The premise is checked: the least
 /// pressure deeper than 2h stays positive (measured 504 Pa). Not with repulsive-only walls:
-/// their still water is far from still (README, Stability) and its interior goes under
+/// their still water is far from still (docs/stability.md) and its interior goes under
 /// tension (measured −12 kPa), where the control does act.
 #[test]
 fn tensile_control_changes_nothing_without_tension() {

@@ -214,7 +214,7 @@ fn rough(model: &str) -> Terrain {
 ///   in front of a column: raising the strength D 4× or 16× does not remove them), bound 10;
 /// - no particle clings to the cliff face at the end (count 0, see [`cliff`]);
 /// - the water goes down: the centre of mass drops by more than 0.1 m on the cliff (of the
-///   ~0.3 m fall to the pool) and 0.15 m on the rough ramp (measured: README table);
+///   ~0.3 m fall to the pool) and 0.15 m on the rough ramp (measured: docs/stability.md's table);
 /// - none lost, max |ρ/ρ0 − 1| below 20% (the landing is an impact at ~2.5 m/s with
 ///   c_s = 30 m/s: water hammer 8%).
 #[test]

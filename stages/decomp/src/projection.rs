@@ -44,9 +44,9 @@ pub struct Cost {
 }
 
 impl Cost {
-    /// Measured on this project's 2-core machine (README, "Cost of each effect" and "Idle
-    /// boundary particles"): 3.7 µs CPU per fluid particle-step (the paper's model), 0.13 µs
-    /// per idle boundary particle-step.
+    /// Measured on this project's 2-core machine (docs/effects.md, "Cost of each effect" and
+    /// "Idle boundary particles"): 3.7 µs CPU per fluid particle-step (the paper's model),
+    /// 0.13 µs per idle boundary particle-step.
     pub const MEASURED: Cost = Cost {
         name: "3.7 µs/fluid-step (measured)",
         fluid_s: 3.7e-6,
