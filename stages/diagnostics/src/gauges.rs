@@ -27,7 +27,7 @@
 use crate::config::{Frame, GaugeConfig};
 use crate::DiagnosticsError;
 use runup_dem::Dem;
-use runup_solver::CubicSpline;
+use runup_sph::CubicSpline;
 use runup_state::{GaugeReading, GaugeSample, Kind, Snapshot};
 
 /// One gauge placed in the local frame.

@@ -20,7 +20,7 @@
 
 use crate::DiagnosticsError;
 use runup_dem::Dem;
-use runup_solver::CubicSpline;
+use runup_sph::CubicSpline;
 use runup_state::{InundationMaps, Kind, Snapshot};
 
 /// Accumulators of the inundation maps.

@@ -36,7 +36,7 @@ pub use stage::{
     SECTION_PROBES,
 };
 
-use runup_solver::Tait;
+use runup_sph::Tait;
 use runup_state::{DiagnosticsRecord, Kind, Particles, Snapshot};
 
 /// Errors of the diagnostics stage (set-up and checkpoint sections).

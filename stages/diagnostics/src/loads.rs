@@ -23,7 +23,7 @@
 //! are per metre of width (F_y = 0, and of M only M_y is non-zero).
 
 use crate::probes::FluidIndex;
-use runup_solver::CubicSpline;
+use runup_sph::CubicSpline;
 use runup_state::{LoadSample, Snapshot, Vec3};
 
 /// One face of a solid's surface, as the fluid sees it.
@@ -171,7 +171,7 @@ impl Loads {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use runup_solver::Tait;
+    use runup_sph::Tait;
     use runup_state::{DtLimit, Kind, Particles};
 
     const RHO0: f64 = 1000.0;

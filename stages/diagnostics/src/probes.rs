@@ -28,7 +28,7 @@ use crate::config::{Frame, ProbeConfig, ProbeQuantity};
 use crate::gauges::{Gauge, Gauges};
 use crate::DiagnosticsError;
 use runup_dem::Dem;
-use runup_solver::{CubicSpline, Kernel};
+use runup_sph::{CubicSpline, Kernel};
 use runup_state::{Kind, Particles, ProbeSample, Snapshot, Vec3};
 use std::sync::Arc;
 
@@ -430,7 +430,7 @@ impl Probes {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use runup_solver::Tait;
+    use runup_sph::Tait;
     use runup_state::DtLimit;
 
     const RHO0: f64 = 1000.0;

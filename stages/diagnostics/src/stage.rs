@@ -317,7 +317,7 @@ mod tests {
     use super::*;
     use crate::{Frame, GaugeConfig};
     use runup_dem::Dem;
-    use runup_solver::Tait;
+    use runup_sph::Tait;
     use runup_state::{DtLimit, Kind, Particles, Vec3};
 
     fn snap(time: f64) -> Snapshot {

@@ -3,10 +3,8 @@
 use crate::config::SolverConfig;
 use crate::derived::derive;
 use crate::effects::diffusion::{Fourtakas, Molteni};
-use crate::effects::kernel::{CubicSpline, WendlandC2};
 use crate::effects::viscosity::{Artificial, Cleary, Laminar};
 use crate::effects::{DiffusionModel, Integrator, KernelChoice, PairPrecision, ViscosityModel};
-use crate::eos::Tait;
 use crate::evaluate::{DiffusionImpl, KernelImpl, ViscosityImpl};
 use crate::forces::{PackedSet, PairModel};
 use crate::grid::CellGrid;
@@ -17,6 +15,8 @@ use crate::slots::{packed_state, SlotAcc, SlotRates};
 use crate::{IntegratorState, Profile, Settled, Solver};
 use rayon::prelude::*;
 use runup_particles::Generated;
+use runup_sph::Tait;
+use runup_sph::{CubicSpline, WendlandC2};
 use runup_state::{DtLimit, EnergyLedger, Kind, Particles, Vec3};
 
 /// Cells per support radius of the neighbour grid for the f64 passes: cells of half the

@@ -2,7 +2,6 @@
 
 use crate::effects::adami;
 use crate::effects::diffusion::{DeltaV, Diffusion, Fourtakas, Molteni, NoDiffV, NoDiffusion};
-use crate::effects::kernel::{CubicSpline, Kernel, WendlandC2};
 use crate::effects::kernel::{CubicV, WendlandV};
 use crate::effects::tensile::{NoTensile, Tensile, Tic};
 use crate::effects::viscosity::{
@@ -16,6 +15,7 @@ use crate::forces::{
 use crate::integrate::drifts;
 use crate::lanes;
 use crate::Solver;
+use runup_sph::{CubicSpline, Kernel, WendlandC2};
 use runup_state::Vec3;
 
 /// The kernel in force.

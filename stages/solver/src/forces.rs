@@ -14,12 +14,12 @@
 //! a wall. Boundary particles with no fluid in the 27 cells around them do no work.
 
 use crate::effects::diffusion::Diffusion;
-use crate::effects::kernel::Kernel;
 use crate::effects::tensile::Tensile;
 use crate::effects::viscosity::Viscosity;
 use crate::grid::{CellGrid, CellList, Window};
 use crate::memory::HeapBytes;
 use rayon::prelude::*;
+use runup_sph::Kernel;
 use runup_state::{Particles, Vec3};
 
 /// One particle's state as the pair loop reads it on a hit, packed in cell order for

@@ -20,7 +20,6 @@ mod cpu;
 mod derived;
 mod dt;
 mod effects;
-mod eos;
 mod evaluate;
 mod forces;
 mod grid;
@@ -40,14 +39,14 @@ pub use derived::{
 };
 pub use effects::damping;
 pub use effects::damping::{DampingConfig, DampingZone};
-pub use effects::kernel::{CubicSpline, Kernel, WendlandC2};
 pub use effects::{
     BoundaryModel, DensityDiffusionConfig, DiffusionModel, EffectName, Integrator, KernelChoice,
     PairPrecision, ShiftingConfig, ShiftingForm, TensileControlConfig, ViscosityModel, XsphConfig,
 };
-pub use eos::Tait;
 pub use grid::CellGrid;
 pub use rank::subdomain;
+pub use runup_sph::Tait;
+pub use runup_sph::{CubicSpline, Kernel, WendlandC2};
 pub use slots::{SlotAcc, SlotRates};
 pub use subdomain::{Comm, ExchangeStats, SingleRank, ThreadComm};
 

@@ -2,11 +2,11 @@
 
 use crate::effects::adami;
 use crate::effects::Integrator;
-use crate::eos::Tait;
 use crate::forces;
 use crate::forces::{PackedSet, Scatter};
 use crate::Solver;
 use rayon::prelude::*;
+use runup_sph::Tait;
 use runup_state::{Kind, Vec3};
 
 /// Accelerations by slot [m/s²], stored from the first fluid slot on: the slots before it are

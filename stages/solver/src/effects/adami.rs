@@ -10,10 +10,10 @@
 //! fluid keeps among itself, with no compression layer and no repulsion: no standoff, which is
 //! what lets a thin sheet run up a beach.
 
-use crate::effects::kernel::Kernel;
-use crate::eos::Tait;
 use crate::grid::CellGrid;
 use rayon::prelude::*;
+use runup_sph::Kernel;
+use runup_sph::Tait;
 use runup_state::Vec3;
 
 /// One fluid particle as the extrapolation reads it: position, density, pressure.
@@ -62,7 +62,7 @@ pub(crate) fn wall_densities<K: Kernel>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::effects::kernel::CubicSpline;
+    use runup_sph::CubicSpline;
 
     /// Under a still, hydrostatic fluid the wall takes the pressure the fluid would have at
     /// the wall's depth (exact for a linear field with a symmetric neighbourhood).

@@ -43,6 +43,7 @@ impl Tait {
     /// e(ρ) = ∫_ρ0^ρ P/ρ'² dρ' = P0/(γ−1)·[(ρ/ρ0)^(γ−1) − 1]/ρ0 + P0·(1/ρ − 1/ρ0) [J/kg].
     /// The pressure work of the SPH momentum and continuity equations moves energy between
     /// the kinetic and this form, so an energy budget includes Σ m e(ρ).
+    #[inline]
     pub fn internal_energy(&self, rho: f64) -> f64 {
         let x = rho / self.rho0;
         self.p0 / self.rho0
@@ -50,6 +51,7 @@ impl Tait {
     }
 
     /// Density at pressure P (inverse of [`Tait::pressure`]).
+    #[inline]
     pub fn density(&self, p: f64) -> f64 {
         self.rho0 * (1.0 + p / self.p0).powf(1.0 / self.gamma)
     }
