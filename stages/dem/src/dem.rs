@@ -1,5 +1,6 @@
 //! The terrain height field and its queries.
 
+use crate::axis::{bracket, index_range};
 use crate::TransverseMercator;
 
 /// Terrain height field in a local metric frame. Nodes are cell centres.
@@ -157,8 +158,8 @@ impl Dem {
     /// no node is inside.
     pub fn crop(&self, x: (f64, f64), y: (f64, f64)) -> Option<Dem> {
         let half = self.cell / 2.0;
-        let cols = crate::grid::index_range(x.0, x.1, self.x0, self.cell, self.ncols)?;
-        let rows = crate::grid::index_range(y.0, y.1, self.y0, self.cell, self.nrows)?;
+        let cols = index_range(x.0, x.1, self.x0, self.cell, self.ncols)?;
+        let rows = index_range(y.0, y.1, self.y0, self.cell, self.nrows)?;
         let z = rows
             .clone()
             .flat_map(|r| &self.z[r * self.ncols + cols.start..r * self.ncols + cols.end])
@@ -177,22 +178,6 @@ impl Dem {
             projection: self.projection,
         })
     }
-}
-
-/// Index pair and weight for fractional node coordinate `f` along an axis of `n` nodes:
-/// `(i0, i1, t)` with `i1 = i0 + 1` inside the axis (the last node pairs with itself).
-/// A coordinate within a few ulps outside the first or last node (`x0 + i·cell` rounding) is
-/// taken as on it, so sampling a DEM's edge never drops its last row or column.
-pub(crate) fn bracket(f: f64, n: usize) -> Option<(usize, usize, f64)> {
-    let last = n.checked_sub(1)?;
-    let slack = 16.0 * f64::EPSILON * (last as f64).max(1.0);
-    // Written so that NaN fails the test.
-    if !(f >= -slack && f <= last as f64 + slack) {
-        return None;
-    }
-    let f = f.clamp(0.0, last as f64);
-    let i0 = (f.floor() as usize).min(last);
-    Some((i0, (i0 + 1).min(last), f - i0 as f64))
 }
 
 #[cfg(test)]

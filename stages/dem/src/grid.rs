@@ -1,5 +1,6 @@
 //! A grid as a file holds it: nodes in the file's own map coordinates, before any projection.
 
+use crate::axis::{bracket, index_range};
 use crate::{Dem, DemError};
 
 /// What the map coordinates of a [`MapGrid`] are.
@@ -84,8 +85,8 @@ impl MapGrid {
         };
         let fx = snap((x - self.west) / self.dx, self.ncols);
         let fy = snap((y - self.south) / self.dy, self.nrows);
-        let (i0, i1, tx) = crate::dem::bracket(fx, self.ncols)?;
-        let (j0, j1, ty) = crate::dem::bracket(fy, self.nrows)?;
+        let (i0, i1, tx) = bracket(fx, self.ncols)?;
+        let (j0, j1, ty) = bracket(fy, self.nrows)?;
         let at = |i: usize, j: usize| self.z[j * self.ncols + i];
         let (z00, z10, z01, z11) = (at(i0, j0), at(i1, j0), at(i0, j1), at(i1, j1));
         if [z00, z10, z01, z11].iter().any(|z| z.is_nan()) {
@@ -179,20 +180,6 @@ impl MapGrid {
         }
         Ok(())
     }
-}
-
-/// Indices `i` of an axis of `n` nodes at `start + i·step` with `a ≤ coordinate ≤ b`
-/// (a tolerance of 1e-9 steps keeps nodes exactly on an edge).
-pub(crate) fn index_range(
-    a: f64,
-    b: f64,
-    start: f64,
-    step: f64,
-    n: usize,
-) -> Option<std::ops::Range<usize>> {
-    let lo = ((a - start) / step - 1e-9).ceil().max(0.0);
-    let hi = ((b - start) / step + 1e-9).floor().min(n as f64 - 1.0);
-    (lo.is_finite() && hi.is_finite() && lo <= hi).then(|| lo as usize..hi as usize + 1)
 }
 
 #[cfg(test)]

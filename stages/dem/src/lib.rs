@@ -22,6 +22,7 @@
 
 #![warn(missing_docs)]
 
+mod axis;
 mod config;
 mod dem;
 mod error;
