@@ -31,24 +31,12 @@ pub use wavemaker::{
     Flap, Law, Motion, MotionKind, Paddle, Pose, Series, Solitary, WavemakerError,
 };
 
+// The simulated domain's box lives in `runup-state` (where the solver sees it); re-exported at
+// its old path.
+pub use runup_state::Domain;
+
 use runup_dem::Dem;
 use runup_state::{Kind, Particles, Vec3};
-
-/// Axis-aligned box of the simulated domain; fluid particles leaving it are removed.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Domain {
-    /// Lower corner \[m\].
-    pub min: Vec3,
-    /// Upper corner \[m\].
-    pub max: Vec3,
-}
-
-impl Domain {
-    /// Whether `p` lies inside the box.
-    pub fn contains(&self, p: &Vec3) -> bool {
-        (0..3).all(|c| p[c] >= self.min[c] && p[c] <= self.max[c])
-    }
-}
 
 /// The generated wave-maker: its particles move by `motion` from their rest positions.
 #[derive(Debug, Clone, PartialEq)]

@@ -6,6 +6,7 @@
 mod hash;
 mod messages;
 mod particles;
+mod scene;
 
 pub use hash::Fnv64;
 pub use messages::{
@@ -13,6 +14,7 @@ pub use messages::{
     InundationMaps, LoadSample, ProbeSample, Snapshot,
 };
 pub use particles::{Kind, Particles};
+pub use scene::Domain;
 
 /// Three-component `f64` vector used for positions, velocities and accelerations.
 pub type Vec3 = nalgebra::Vector3<f64>;
