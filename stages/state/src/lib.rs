@@ -14,7 +14,8 @@ pub use messages::{
     InundationMaps, LoadSample, ProbeSample, Snapshot,
 };
 pub use particles::{Kind, Particles};
-pub use scene::Domain;
 
 /// Three-component `f64` vector used for positions, velocities and accelerations.
 pub type Vec3 = nalgebra::Vector3<f64>;
+
+pub use scene::Domain;
