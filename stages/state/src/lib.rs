@@ -7,6 +7,7 @@ pub mod codec;
 mod hash;
 mod messages;
 mod particles;
+mod scene;
 
 pub use hash::Fnv64;
 pub use messages::{
@@ -17,3 +18,5 @@ pub use particles::{Column, Kind, Particles};
 
 /// Three-component `f64` vector used for positions, velocities and accelerations.
 pub type Vec3 = nalgebra::Vector3<f64>;
+
+pub use scene::Domain;
