@@ -21,6 +21,7 @@
 use crate::DiagnosticsError;
 use runup_dem::Dem;
 use runup_sph::CubicSpline;
+use runup_state::codec::{Decoder, Encoder};
 use runup_state::{InundationMaps, Kind, Snapshot};
 
 /// Accumulators of the inundation maps.
@@ -304,25 +305,23 @@ impl Inundation {
     /// The accumulators as bytes for a checkpoint section (little-endian, versioned).
     pub fn encode(&self) -> Vec<u8> {
         let n = self.ncols * self.nrows;
-        let mut b = Vec::with_capacity(44 + 33 * n);
-        b.extend_from_slice(SECTION_MAGIC);
-        b.extend_from_slice(&SECTION_VERSION.to_le_bytes());
-        b.extend_from_slice(&(self.ncols as u64).to_le_bytes());
-        b.extend_from_slice(&(self.nrows as u64).to_le_bytes());
-        b.extend_from_slice(&self.last_time.to_le_bytes());
-        b.extend_from_slice(&self.samples.to_le_bytes());
+        let mut b = Encoder(Vec::with_capacity(44 + 33 * n));
+        b.bytes(SECTION_MAGIC);
+        b.put(SECTION_VERSION);
+        b.put(self.ncols as u64);
+        b.put(self.nrows as u64);
+        b.put(self.last_time);
+        b.put(self.samples);
         for v in [
             &self.max_depth,
             &self.max_speed,
             &self.arrival,
             &self.time_wet,
         ] {
-            for x in v.iter() {
-                b.extend_from_slice(&x.to_le_bytes());
-            }
+            b.put_all(v);
         }
-        b.extend(self.wet.iter().map(|&w| u8::from(w)));
-        b
+        b.0.extend(self.wet.iter().map(|&w| u8::from(w)));
+        b.into_bytes()
     }
 
     /// Restores the accumulators from [`Inundation::encode`]'s bytes; refuses bytes of another
@@ -337,7 +336,8 @@ impl Inundation {
         if bytes.len() < 12 || &bytes[..8] != SECTION_MAGIC {
             return Err(bad("not an inundation section".into()));
         }
-        let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+        let mut r = Decoder::new(&bytes[8..]);
+        let version: u32 = r.get().expect("4 bytes");
         if version != SECTION_VERSION {
             return Err(bad(format!(
                 "format version {version}, this build reads {SECTION_VERSION}"
@@ -351,33 +351,26 @@ impl Inundation {
                 self.nrows
             )));
         }
-        let u = |at: usize| u64::from_le_bytes(bytes[at..at + 8].try_into().expect("8 bytes"));
-        let f = |at: usize| f64::from_le_bytes(bytes[at..at + 8].try_into().expect("8 bytes"));
-        if (u(12) as usize, u(20) as usize) != (self.ncols, self.nrows) {
+        // The length is checked above: every read below is there.
+        let (ncols, nrows): (u64, u64) = (r.get().expect("8 bytes"), r.get().expect("8 bytes"));
+        if (ncols as usize, nrows as usize) != (self.ncols, self.nrows) {
             return Err(bad(format!(
-                "grid {}×{}, the scene's is {}×{}",
-                u(12),
-                u(20),
-                self.ncols,
-                self.nrows
+                "grid {ncols}×{nrows}, the scene's is {}×{}",
+                self.ncols, self.nrows
             )));
         }
-        self.last_time = f(28);
-        self.samples = u(36);
-        let mut at = 44;
+        self.last_time = r.get().expect("8 bytes");
+        self.samples = r.get().expect("8 bytes");
         for v in [
             &mut self.max_depth,
             &mut self.max_speed,
             &mut self.arrival,
             &mut self.time_wet,
         ] {
-            for x in v.iter_mut() {
-                *x = f(at);
-                at += 8;
-            }
+            *v = r.get_n(v.len()).expect("checked length");
         }
-        for (w, &b) in self.wet.iter_mut().zip(&bytes[at..]) {
-            *w = b != 0;
+        for (w, b) in self.wet.iter_mut().zip(r.take(n).expect("checked length")) {
+            *w = *b != 0;
         }
         Ok(())
     }

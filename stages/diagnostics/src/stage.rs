@@ -3,6 +3,7 @@
 //! sections.
 
 use crate::{Diagnostics, DiagnosticsError, Gauges, Inundation, Loads, Probes};
+use runup_state::codec::{Decoder, Encoder};
 use runup_state::{
     DiagnosticsRecord, GaugeSample, InundationMaps, LoadSample, ProbeSample, Snapshot,
 };
@@ -167,32 +168,27 @@ impl Stage {
 
     /// The stage's state as named checkpoint sections.
     pub fn sections(&self) -> Vec<(String, Vec<u8>)> {
-        let mut d = Vec::with_capacity(48);
-        d.extend_from_slice(b"RUNUPDG1");
-        for x in self.next {
-            d.extend_from_slice(&x.to_le_bytes());
-        }
-        let e0 = self.diagnostics.initial_energy().unwrap_or(f64::NAN);
-        d.extend_from_slice(&e0.to_le_bytes());
-        let mut v = vec![(SECTION_DIAGNOSTICS.to_string(), d)];
+        let mut d = Encoder(Vec::with_capacity(48));
+        d.bytes(b"RUNUPDG1");
+        d.put_all(&self.next);
+        d.put(self.diagnostics.initial_energy().unwrap_or(f64::NAN));
+        let mut v = vec![(SECTION_DIAGNOSTICS.to_string(), d.into_bytes())];
         if let Some(inu) = &self.inundation {
             v.push((SECTION_INUNDATION.to_string(), inu.encode()));
         }
         if !self.probe_next.is_empty() {
-            let mut b = Vec::with_capacity(16 + 8 * self.probe_next.len());
-            b.extend_from_slice(PROBES_MAGIC);
-            b.extend_from_slice(&(self.probe_next.len() as u64).to_le_bytes());
-            for x in &self.probe_next {
-                b.extend_from_slice(&x.to_le_bytes());
-            }
-            v.push((SECTION_PROBES.to_string(), b));
+            let mut b = Encoder(Vec::with_capacity(16 + 8 * self.probe_next.len()));
+            b.bytes(PROBES_MAGIC);
+            b.put(self.probe_next.len() as u64);
+            b.put_all(&self.probe_next);
+            v.push((SECTION_PROBES.to_string(), b.into_bytes()));
         }
         if !self.loads.is_empty() {
-            let mut b = Vec::with_capacity(24);
-            b.extend_from_slice(LOADS_MAGIC);
-            b.extend_from_slice(&(self.loads.solids().len() as u64).to_le_bytes());
-            b.extend_from_slice(&self.loads_next.to_le_bytes());
-            v.push((SECTION_LOADS.to_string(), b));
+            let mut b = Encoder(Vec::with_capacity(24));
+            b.bytes(LOADS_MAGIC);
+            b.put(self.loads.solids().len() as u64);
+            b.put(self.loads_next);
+            v.push((SECTION_LOADS.to_string(), b.into_bytes()));
         }
         v
     }
@@ -216,12 +212,10 @@ impl Stage {
                         reason: format!("{} bytes of an unknown format", b.len()),
                     });
                 }
-                let f = |i: usize| {
-                    f64::from_le_bytes(b[8 + 8 * i..16 + 8 * i].try_into().expect("8 bytes"))
-                };
-                self.next = [f(0), f(1), f(2)];
-                if f(3).is_finite() {
-                    self.diagnostics.set_initial_energy(f(3));
+                let v: Vec<f64> = Decoder::new(&b[8..]).get_n(4).expect("40 bytes");
+                self.next = [v[0], v[1], v[2]];
+                if v[3].is_finite() {
+                    self.diagnostics.set_initial_energy(v[3]);
                 }
             }
             None => missing.push(SECTION_DIAGNOSTICS),
@@ -269,13 +263,14 @@ fn decode_loads(b: &[u8], count: usize) -> Result<f64, DiagnosticsError> {
     if b.len() != 24 || &b[..8] != LOADS_MAGIC {
         return Err(bad(format!("{} bytes of an unknown format", b.len())));
     }
-    let n = u64::from_le_bytes(b[8..16].try_into().expect("8 bytes"));
+    let mut r = Decoder::new(&b[8..]);
+    let n: u64 = r.get().expect("8 bytes");
     if n != count as u64 {
         return Err(bad(format!(
             "holds the loads schedule of {n} solids; this scene has {count} solids"
         )));
     }
-    Ok(f64::from_le_bytes(b[16..24].try_into().expect("8 bytes")))
+    Ok(r.get().expect("8 bytes"))
 }
 
 const PROBES_MAGIC: &[u8; 8] = b"RUNUPPB1";
@@ -289,17 +284,15 @@ fn decode_probes(b: &[u8], count: usize) -> Result<Vec<f64>, DiagnosticsError> {
     if b.len() < 16 || &b[..8] != PROBES_MAGIC {
         return Err(bad(format!("{} bytes of an unknown format", b.len())));
     }
-    let n = u64::from_le_bytes(b[8..16].try_into().expect("8 bytes"));
+    let mut r = Decoder::new(&b[8..]);
+    let n: u64 = r.get().expect("8 bytes");
     if n != count as u64 || b.len() != 16 + 8 * count {
         return Err(bad(format!(
             "holds {n} probes' schedules in {} bytes; this scene has {count} probes",
             b.len()
         )));
     }
-    Ok(b[16..]
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
-        .collect())
+    Ok(r.get_n(count).expect("checked length"))
 }
 
 /// Whether a product whose next instant is `next` is due at time `t`; advances `next` past

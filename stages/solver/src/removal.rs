@@ -2,7 +2,7 @@
 
 use crate::Solver;
 use rayon::prelude::*;
-use runup_particles::Domain;
+use runup_state::Domain;
 use runup_state::{Particles, Vec3};
 
 impl Solver {
