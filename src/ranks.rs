@@ -9,7 +9,8 @@
 //! run, in the one-process format: a run restarts on any number of ranks). With one rank
 //! every command is free and the gathers are copies.
 
-use crate::pipeline;
+use crate::process::thread_pool;
+use crate::resume::build_solver;
 use crate::scene::Prepared;
 use anyhow::{anyhow, Result};
 use runup_solver::{Comm, IntegratorState, SlotRates, Solver, StepInfo};
@@ -148,10 +149,10 @@ pub fn follow_run(
     comm: Box<dyn Comm>,
 ) -> Result<()> {
     let rank = comm.rank();
-    let (pool, _) = pipeline::thread_pool(threads, "runup-solver")?;
+    let (pool, _) = thread_pool(threads, "runup-solver")?;
     pool.install(|| {
         let (mut solver, _) =
-            pipeline::build_solver(&prepared.scene.solver, prepared.generated, resume, comm)
+            build_solver(&prepared.scene.solver, prepared.generated, resume, comm)
                 .map_err(|e| anyhow!("rank {}: {e}", rank))?;
         solver.set_rebalance_threshold(rebalance);
         let t = std::time::Instant::now();

@@ -1,0 +1,246 @@
+//! The pipeline: which thread runs which stage, the channels between them, and what happens
+//! under back-pressure.
+//!
+//! ```text
+//!  solver thread ──(Arc<Snapshot> | Checkpoint, bounded, blocking)──▶ diagnostics thread ──(records,
+//!        │                                                            │  gauges, inundation)──▶ writer thread
+//!        │                                                            └──(Checkpoint + sections)──▶ checkpoint thread
+//!        └────────(Arc<Snapshot>, bounded, try_send: skipped when full)──────────────────────────▶ writer thread
+//! ```
+//! - The solver owns the particles. At each diagnostics instant it sends a snapshot that is
+//!   never dropped (the send blocks only if the diagnostics stage is `DIAG_QUEUE` snapshots
+//!   behind; the time spent waiting is reported). At each frame instant it offers a snapshot
+//!   to the writer with `try_send`: if the writer is behind, the frame is skipped and counted.
+//! - The diagnostics thread turns snapshots into records, gauge and probe samples, the fixed
+//!   solids' pressure loads and inundation accumulators (each on its own schedule); the writer thread writes them to every sink (CSV,
+//!   MCAP, extras) and frames to the sinks that take frames. At the end the diagnostics thread
+//!   hands the inundation maps to the writer, and the main thread writes the figures and
+//!   `report.md`.
+//! - Checkpoints travel from the solver through the diagnostics thread, in order with the
+//!   snapshots, so the diagnostics stage attaches its accumulators as of the same step; it
+//!   forwards them to the checkpoint thread. The solver never waits for a checkpoint: while one
+//!   is still on its way or being written, the next is deferred.
+//! - The `--frames` stream is detachable: if its reader goes away (broken pipe), streaming
+//!   stops with a warning and the run goes on. Every frame sink (MCAP, the stream, VTU) gets
+//!   the same frames: one skipped is skipped in all.
+//! - Shutdown: the solver drops its senders when done; each stage drains and ends; the first
+//!   error of any stage ends the run with that error.
+
+mod checkpoint_thread;
+mod diagnostics_stage;
+mod diagnostics_thread;
+mod progress;
+mod signals;
+mod sinks;
+mod solver_thread;
+mod summary;
+mod writer;
+
+pub use crate::process::{cpu_time, thread_pool};
+pub use crate::resume::build_solver;
+pub use signals::{install_signal_handlers, interrupted};
+pub use sinks::mcap_options;
+pub use summary::{Counts, Summary};
+
+use crate::scene::Prepared;
+use anyhow::{anyhow, Context, Result};
+use crossbeam_channel::bounded;
+use progress::{report_progress, Progress};
+use runup_solver::Comm;
+use runup_state::{
+    Checkpoint, DiagnosticsRecord, GaugeSample, InundationMaps, Kind, LoadSample, ProbeSample,
+    Snapshot,
+};
+use runup_writers::{CheckpointWriter, OutputSink};
+use std::path::PathBuf;
+use std::sync::atomic::AtomicUsize;
+use std::sync::Arc;
+
+/// Snapshots the diagnostics stage may fall behind before the solver waits.
+const DIAG_QUEUE: usize = 64;
+/// Records queued for the writer.
+const RECORD_QUEUE: usize = 4096;
+
+/// How to run.
+pub struct RunOptions {
+    /// Output folder (created).
+    pub out_dir: PathBuf,
+    /// Stop at this simulated time instead of the scene's end time.
+    pub until: Option<f64>,
+    /// Solver threads (0: all cores).
+    pub threads: usize,
+    /// Show a progress bar (else log a line every 10 s).
+    pub progress: bool,
+    /// Extra sinks fed by the writer thread (post-processors, tests).
+    pub extra_sinks: Vec<Box<dyn OutputSink>>,
+    /// Frames that may wait for the writer before new ones are skipped.
+    pub frame_queue: usize,
+    /// Continue from this checkpoint (of the same scene) instead of the initial state.
+    pub resume: Option<Checkpoint>,
+    /// Also write the log, as an MCAP stream closed chunk by chunk after every frame, here
+    /// (`runup run --frames -`: stdout), named by the string in errors.
+    pub frames_stream: Option<(Box<dyn std::io::Write + Send>, String)>,
+    /// The ranks of the run, this process being rank 0 (None: one process). The other ranks
+    /// run [`crate::ranks::follow_run`].
+    pub comm: Option<Box<dyn Comm>>,
+    /// Rebalance the ranks' rectangles when one owns more than this × the mean fluid count.
+    pub rebalance: f64,
+    /// The output folder's lock, when the caller took it first (else the run takes it).
+    pub lock: Option<crate::lock::OutputLock>,
+}
+
+impl RunOptions {
+    /// Defaults: `out/`, the scene's end time, all cores, no progress bar, no extra sinks.
+    pub fn new(out_dir: impl Into<PathBuf>) -> Self {
+        Self {
+            out_dir: out_dir.into(),
+            until: None,
+            threads: 0,
+            progress: false,
+            extra_sinks: Vec::new(),
+            frame_queue: 2,
+            resume: None,
+            frames_stream: None,
+            comm: None,
+            rebalance: 1.2,
+            lock: None,
+        }
+    }
+}
+
+/// What the solver thread sends the diagnostics thread, in step order.
+enum ToDiagnostics {
+    /// A snapshot at a sampling instant; `last`: the run's final one.
+    Snapshot { snap: Arc<Snapshot>, last: bool },
+    /// A checkpoint on its way to the checkpoint thread; the stage attaches its sections.
+    Checkpoint(Box<Checkpoint>),
+}
+
+/// What the diagnostics thread sends the writer thread (never skipped).
+enum FromDiagnostics {
+    Record(DiagnosticsRecord),
+    Gauges(GaugeSample),
+    Probe(ProbeSample),
+    Load(LoadSample),
+    Inundation(Box<InundationMaps>),
+}
+
+/// Runs a prepared scene to the end (or `--until`) and writes `diagnostics.csv`, `run.mcap`
+/// (`run-from-STEP.mcap` when resuming), VTU files if asked in `vtu/` (`vtu-from-STEP/`),
+/// checkpoints and `summary.json` into the output folder.
+pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
+    let out = opts.out_dir.clone();
+    std::fs::create_dir_all(&out)
+        .with_context(|| format!("cannot create output folder {}", out.display()))?;
+    // Held to the end of the run: a second run into this folder is refused.
+    let _lock = match opts.lock.take() {
+        Some(l) => l,
+        None => crate::lock::OutputLock::acquire(&out)?,
+    };
+    let scene = prepared.scene.clone();
+    let end = scene.run.end_time;
+    // `--until` stops at the first step that reaches it without shortening that step, so a
+    // run stopped there and resumed is bitwise the run that never stopped.
+    let stop = opts.until.map_or(end, |u| u.min(end));
+    let frame_dt = scene.run.frame_interval();
+    let ck_cfg = scene.checkpoint.clone();
+    let p0 = &prepared.generated.particles;
+    let counts = Counts {
+        fluid: p0.count(Kind::Fluid),
+        boundary: p0.count(Kind::Boundary),
+        piston: p0.count(Kind::Piston),
+    };
+    let resume = opts.resume.take();
+    let (mut stage, initial_potential, has_gauges) = diagnostics_stage::build(&prepared, &resume)?;
+    // Snapshots reach the diagnostics stage often enough for each of its products.
+    let diag_dt = stage.snapshot_interval();
+    diagnostics_stage::restore(&mut stage, &resume)?;
+    let (sinks, mcap_path) = sinks::open(&prepared, &out, &resume, &stage, has_gauges, &mut opts)?;
+
+    let (pool, threads) = thread_pool(opts.threads, "runup-solver")?;
+
+    let (diag_tx, diag_rx) = bounded::<ToDiagnostics>(DIAG_QUEUE);
+    let (rec_tx, rec_rx) = bounded::<FromDiagnostics>(RECORD_QUEUE);
+    let (frame_tx, frame_rx) = bounded::<Arc<Snapshot>>(opts.frame_queue.max(1));
+    let (ck_tx, ck_rx) = bounded::<Checkpoint>(1);
+    let progress = Arc::new(Progress::default());
+    let cpu0 = cpu_time();
+
+    // Checkpoints sent by the solver and not yet written (on their way or being written).
+    let ck_pending = Arc::new(AtomicUsize::new(0));
+    let diag_ck_tx = ck_tx.clone();
+    let diag_thread = std::thread::Builder::new()
+        .name("runup-diagnostics".into())
+        .spawn(move || diagnostics_thread::run(stage, diag_rx, rec_tx, diag_ck_tx))?;
+    drop(ck_tx);
+    let writer_thread = std::thread::Builder::new()
+        .name("runup-writer".into())
+        .spawn(move || writer::writer(sinks, rec_rx, frame_rx))?;
+    let ck_writer = CheckpointWriter::new(&out, ck_cfg.keep, ck_cfg.level);
+    let ck_done = Arc::clone(&ck_pending);
+    let ck_thread = std::thread::Builder::new()
+        .name("runup-checkpoint".into())
+        .spawn(move || checkpoint_thread::run(ck_writer, ck_rx, ck_done))?;
+
+    let prog = Arc::clone(&progress);
+    let generated = prepared.generated;
+    let (comm, rebalance) = (opts.comm.take(), opts.rebalance);
+    let solver_cfg = scene.solver.clone();
+    let (scene_text, scene_hash) = (prepared.text.clone(), prepared.hash);
+    let job = solver_thread::Job {
+        prog,
+        pool,
+        comm,
+        solver_cfg,
+        generated,
+        resume,
+        rebalance,
+        ck_cfg,
+        scene_text,
+        scene_hash,
+        initial_potential,
+        stop,
+        end,
+        frame_dt,
+        diag_dt,
+        diag_tx,
+        frame_tx,
+        ck_pending,
+    };
+    let solver_thread = std::thread::Builder::new()
+        .name("runup-stepper".into())
+        .spawn(move || solver_thread::run(job))?;
+
+    report_progress(&progress, stop, counts.fluid, opts.progress);
+    let outcome = solver_thread
+        .join()
+        .map_err(|_| anyhow!("the solver thread panicked"))??;
+    let (diagnostics_busy, maps) = diag_thread
+        .join()
+        .map_err(|_| anyhow!("the diagnostics thread panicked"))?;
+    let (checkpoints, checkpoint_bytes, checkpoint_busy) = ck_thread
+        .join()
+        .map_err(|_| anyhow!("the checkpoint thread panicked"))??;
+    let written = writer_thread
+        .join()
+        .map_err(|_| anyhow!("the writer thread panicked"))??;
+    summary::summarize(summary::Ends {
+        out: &out,
+        name: prepared.name,
+        hash: prepared.hash,
+        sea_level: scene.particles.sea_level,
+        counts,
+        threads,
+        cpu0,
+        mcap_path: &mcap_path,
+        end,
+        stop,
+        outcome,
+        diagnostics_busy,
+        maps,
+        checkpoints,
+        checkpoint_bytes,
+        checkpoint_busy,
+        written,
+    })
+}

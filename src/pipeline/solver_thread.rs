@@ -1,0 +1,262 @@
+//! The solver thread: steps the run, sends snapshots to the diagnostics thread (blocking) and
+//! frames to the writer (skipped when it is behind), and checkpoints without waiting for them.
+
+use super::progress::Progress;
+use super::signals::INTERRUPTED;
+use super::ToDiagnostics;
+use crate::ranks::Lead;
+use crate::resume::build_solver;
+use anyhow::{anyhow, Result};
+use crossbeam_channel::{Sender, TrySendError};
+use runup_solver::{Comm, SingleRank};
+use runup_state::{Checkpoint, Kind, Snapshot};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// What the solver thread hands back.
+pub(super) struct SolverOutcome {
+    pub ranks: usize,
+    pub exchange: runup_solver::ExchangeStats,
+    pub steps: u64,
+    pub time: f64,
+    pub lost: u64,
+    pub fluid: usize,
+    pub hash: u64,
+    pub neighbours: f64,
+    pub skipped: u64,
+    pub waits: Waits,
+    pub wall: Duration,
+    pub steps_run: u64,
+}
+
+/// Times the solver spent waiting on a full channel.
+#[derive(Debug, Default, Clone, Copy)]
+pub(super) struct Waits {
+    pub count: u64,
+    pub time: Duration,
+}
+
+/// A blocking send from the solver thread (the only sender on each of its channels): if the
+/// channel has room it cannot block and is not timed (its time is the scheduler's, not a
+/// downstream stage's); if it is full, the wait for room is counted and timed.
+fn send<T>(
+    tx: &crossbeam_channel::Sender<T>,
+    item: T,
+    waits: &mut Waits,
+) -> Result<(), crossbeam_channel::SendError<T>> {
+    if !tx.is_full() {
+        return tx.send(item);
+    }
+    let w = Instant::now();
+    let r = tx.send(item);
+    waits.time += w.elapsed();
+    waits.count += 1;
+    r
+}
+
+/// Whether the run has several ranks (their exchange counters are then logged).
+fn exchange_stats_wanted(lead: &Lead) -> bool {
+    lead.solver().ranks() > 1
+}
+
+/// What the solver thread is given.
+pub(super) struct Job {
+    pub prog: Arc<Progress>,
+    pub pool: rayon::ThreadPool,
+    pub comm: Option<Box<dyn Comm>>,
+    pub solver_cfg: runup_solver::SolverConfig,
+    pub generated: runup_particles::Generated,
+    pub resume: Option<Checkpoint>,
+    pub rebalance: f64,
+    pub ck_cfg: runup_writers::CheckpointConfig,
+    pub scene_text: String,
+    pub scene_hash: u64,
+    pub initial_potential: f64,
+    pub stop: f64,
+    pub end: f64,
+    pub frame_dt: f64,
+    pub diag_dt: f64,
+    pub diag_tx: Sender<ToDiagnostics>,
+    pub frame_tx: Sender<Arc<Snapshot>>,
+    pub ck_pending: Arc<AtomicUsize>,
+}
+
+/// Steps the run to its end, `--until` or a signal, feeding the downstream stages.
+pub(super) fn run(job: Job) -> Result<SolverOutcome> {
+    let Job {
+        prog,
+        pool,
+        comm,
+        solver_cfg,
+        generated,
+        resume,
+        rebalance,
+        ck_cfg,
+        scene_text,
+        scene_hash,
+        initial_potential,
+        stop,
+        end,
+        frame_dt,
+        diag_dt,
+        diag_tx,
+        frame_tx,
+        ck_pending,
+    } = job;
+    /// Marks the run done for the progress reporter on every way out, errors included.
+    struct Done(Arc<Progress>);
+    impl Drop for Done {
+        fn drop(&mut self) {
+            self.0.done.store(true, Ordering::Relaxed);
+        }
+    }
+    let _done = Done(Arc::clone(&prog));
+    pool.install(|| {
+        let comm = comm.unwrap_or_else(|| Box::new(SingleRank));
+        let (mut solver, (mut next_diag, mut next_frame)) =
+            build_solver(&solver_cfg, generated, resume, comm).map_err(|e| anyhow!(e))?;
+        if let Some(st) = solver.settled() {
+            tracing::info!(
+                "settled for {} s before t = 0 ({} steps, κ = {:.4} 1/s): fastest \
+                 particle {:.4} m/s during it, {:.4} m/s at its end; {} lost",
+                st.time,
+                st.steps,
+                st.rate,
+                st.peak_speed,
+                st.final_speed,
+                st.lost
+            );
+        }
+        solver.set_rebalance_threshold(rebalance);
+        let mut solver = Lead::new(solver);
+        let ck_interval = ck_cfg.interval.unwrap_or(f64::INFINITY);
+        let t_start = solver.state().time;
+        let start_step = solver.state().step;
+        let mut next_ck = ((t_start / ck_interval).floor() + 1.0) * ck_interval;
+        let mut last_ck_wall = Instant::now();
+        let t0 = Instant::now();
+        let mut waits = Waits::default();
+        let (mut skipped, mut deferred) = (0u64, 0u64);
+        let checkpoint = |solver: &mut Lead, next_diag: f64, next_frame: f64| {
+            let (particles, rates) = solver.gather();
+            let st = solver.state();
+            Checkpoint {
+                scene_hash,
+                scene_text: scene_text.clone(),
+                code_version: env!("CARGO_PKG_VERSION").to_string(),
+                step: st.step,
+                time: st.time,
+                dt: st.dt,
+                dt_limit: st.dt_limit,
+                lost: st.lost,
+                next_diagnostics: next_diag,
+                next_frame,
+                initial_potential,
+                energy: st.energy,
+                sections: Vec::new(),
+                particles,
+                acc: rates.acc,
+                drho: rates.drho,
+                drift: rates.drift,
+            }
+        };
+        loop {
+            let t = solver.state().time;
+            let last = t >= stop || INTERRUPTED.load(Ordering::Relaxed);
+            let diag_due = t >= next_diag - 1e-12 || last;
+            let frame_due = frame_dt > 0.0 && (t >= next_frame - 1e-12 || last);
+            if diag_due || frame_due {
+                let snap = Arc::new(solver.snapshot());
+                if diag_due {
+                    let msg = ToDiagnostics::Snapshot {
+                        snap: Arc::clone(&snap),
+                        last,
+                    };
+                    if send(&diag_tx, msg, &mut waits).is_err() {
+                        break;
+                    }
+                    while next_diag <= t + 1e-12 {
+                        next_diag += diag_dt;
+                    }
+                }
+                if frame_due {
+                    if last {
+                        let _ = send(&frame_tx, snap, &mut waits);
+                    } else {
+                        match frame_tx.try_send(snap) {
+                            Ok(()) => {}
+                            Err(TrySendError::Full(_)) => skipped += 1,
+                            Err(TrySendError::Disconnected(_)) => break,
+                        }
+                    }
+                    while next_frame <= t + 1e-12 {
+                        next_frame += frame_dt;
+                    }
+                }
+            }
+            if last {
+                if ck_cfg.at_end {
+                    ck_pending.fetch_add(1, Ordering::SeqCst);
+                    let c = checkpoint(&mut solver, next_diag, next_frame);
+                    let _ = send(&diag_tx, ToDiagnostics::Checkpoint(Box::new(c)), &mut waits);
+                }
+                break;
+            }
+            let wall_due = ck_cfg
+                .wall_interval
+                .is_some_and(|w| last_ck_wall.elapsed().as_secs_f64() >= w);
+            if t >= next_ck - 1e-12 || wall_due {
+                // Never wait for the checkpoint writer: if the previous checkpoint is
+                // still on its way or being written, try again after the next step.
+                if ck_pending.load(Ordering::SeqCst) > 0 {
+                    deferred += 1;
+                } else {
+                    ck_pending.fetch_add(1, Ordering::SeqCst);
+                    let c = checkpoint(&mut solver, next_diag, next_frame);
+                    if diag_tx
+                        .send(ToDiagnostics::Checkpoint(Box::new(c)))
+                        .is_err()
+                    {
+                        break;
+                    }
+                    while next_ck <= t + 1e-12 {
+                        next_ck += ck_interval;
+                    }
+                    last_ck_wall = Instant::now();
+                }
+            }
+            solver.step(end);
+            prog.time_us
+                .store((solver.state().time * 1e6) as u64, Ordering::Relaxed);
+            prog.steps.store(solver.state().step, Ordering::Relaxed);
+        }
+        if exchange_stats_wanted(&solver) {
+            tracing::info!("rank 0: {}", solver.solver().exchange_stats().summary());
+        }
+        if deferred > 0 {
+            tracing::info!("{deferred} checkpoint instants were deferred by a busy writer");
+        }
+        let (particles, _) = solver.gather();
+        solver.stop();
+        if let Some(e) = solver.census_error() {
+            return Err(anyhow!("{e}"));
+        }
+        let exchange = solver.solver().exchange_stats();
+        let st = solver.state();
+        Ok(SolverOutcome {
+            steps: st.step,
+            time: st.time,
+            lost: st.lost,
+            fluid: particles.count(Kind::Fluid),
+            hash: particles.state_hash(),
+            neighbours: solver.solver().neighbours_mean(),
+            ranks: solver.solver().ranks(),
+            exchange,
+            skipped,
+            waits,
+            wall: t0.elapsed(),
+            steps_run: st.step - start_step,
+        })
+    })
+}

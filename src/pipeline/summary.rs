@@ -1,0 +1,198 @@
+//! `summary.json`: the particle counts at the start and what the run did, assembled from what
+//! its threads handed back.
+
+use super::solver_thread::SolverOutcome;
+use super::writer::Written;
+use crate::process::cpu_time;
+use anyhow::Result;
+use runup_state::InundationMaps;
+use serde::Serialize;
+use std::path::Path;
+use std::time::Duration;
+
+/// Particle counts at the start.
+#[derive(Debug, Clone, Serialize)]
+pub struct Counts {
+    /// Fluid particles.
+    pub fluid: usize,
+    /// Fixed boundary particles.
+    pub boundary: usize,
+    /// Wave-maker particles.
+    pub piston: usize,
+}
+
+/// `summary.json`: what the run did and where its time went.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// FNV-1a hash of the scene text (after overrides), hex.
+    pub scene_hash: String,
+    /// runup version.
+    pub code_version: String,
+    /// Particles at the start.
+    pub particles: Counts,
+    /// Fluid particles at the end.
+    pub fluid_particles_final: usize,
+    /// Particles removed because they left the domain.
+    pub particles_lost: u64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time reached \[s\].
+    pub sim_time: f64,
+    /// Wall-clock time of the stepping loop \[s\].
+    pub wall_s: f64,
+    /// CPU time of the process (all threads) \[s\].
+    pub cpu_s: f64,
+    /// Solver threads (per rank).
+    pub threads: usize,
+    /// Ranks (processes) of the run: 1 without MPI.
+    pub ranks: usize,
+    /// Bytes rank 0 sent to the other ranks per step (migration, halo, refresh, reductions;
+    /// 0 with one rank).
+    pub exchange_bytes_per_step: f64,
+    /// Halo copies rank 0 received per step (0 with one rank).
+    pub halo_particles_per_step: f64,
+    /// Seconds rank 0 spent in exchanges with the other ranks, waiting for them included.
+    pub exchange_s: f64,
+    /// Mean neighbours per fluid particle (within 2h, fluid and boundary), last step.
+    pub neighbours_per_particle: f64,
+    /// Fluid particle-steps per wall second.
+    pub particle_steps_per_s: f64,
+    /// Particle frames written.
+    pub frames_written: u64,
+    /// Bytes of the run's MCAP log.
+    pub mcap_bytes: u64,
+    /// Particle frames skipped because the writer was behind.
+    pub frames_skipped: u64,
+    /// Diagnostics rows written.
+    pub diagnostics_rows: u64,
+    /// Seconds the solver waited on downstream stages (should be ~0): time in the sends that
+    /// found their channel full (a diagnostics snapshot or the final frame or checkpoint).
+    pub solver_wait_s: f64,
+    /// Sends that found their channel full and waited (should be 0).
+    pub solver_waits: u64,
+    /// Seconds the writer thread spent writing.
+    pub writer_busy_s: f64,
+    /// Seconds the diagnostics thread spent computing records.
+    pub diagnostics_busy_s: f64,
+    /// FNV-1a hash of the bits of the final particle state, hex.
+    pub final_state_hash: String,
+    /// Checkpoints written by this run.
+    pub checkpoints_written: u64,
+    /// Bytes of checkpoint files written.
+    pub checkpoint_bytes: u64,
+    /// Seconds the checkpoint thread spent compressing and writing.
+    pub checkpoint_busy_s: f64,
+    /// Why the run ended: "completed" (scene end time), "until" (--until) or "interrupted"
+    /// (SIGINT/SIGTERM).
+    pub exit_reason: String,
+    /// The inundation numbers `report.md` states (max runup above still water, first
+    /// arrival on land, wet area); null without inundation maps.
+    pub inundation: Option<runup_writers::InundationStats>,
+}
+
+/// What the run's threads handed back and the run's facts [`summarize`] needs besides.
+pub(super) struct Ends<'a> {
+    pub out: &'a Path,
+    pub name: String,
+    pub hash: u64,
+    pub sea_level: f64,
+    pub counts: Counts,
+    pub threads: usize,
+    pub cpu0: f64,
+    pub mcap_path: &'a Path,
+    pub end: f64,
+    pub stop: f64,
+    pub outcome: SolverOutcome,
+    pub diagnostics_busy: Duration,
+    pub maps: Option<InundationMaps>,
+    pub checkpoints: usize,
+    pub checkpoint_bytes: u64,
+    pub checkpoint_busy: Duration,
+    pub written: Written,
+}
+
+/// Writes `report.md` and `summary.json` into the output folder and returns the summary.
+pub(super) fn summarize(ends: Ends) -> Result<Summary> {
+    let Ends {
+        out,
+        name,
+        hash,
+        sea_level,
+        counts,
+        threads,
+        cpu0,
+        mcap_path,
+        end,
+        stop,
+        outcome,
+        diagnostics_busy,
+        maps,
+        checkpoints,
+        checkpoint_bytes,
+        checkpoint_busy,
+        written,
+    } = ends;
+    let inundation = maps
+        .as_ref()
+        .map(|m| runup_writers::InundationStats::of(m, sea_level));
+    runup_writers::write_report(
+        out,
+        &runup_writers::ReportInput {
+            scene: name.clone(),
+            sea_level,
+            fluid_initial: counts.fluid as u64,
+            inundation: maps,
+        },
+    )?;
+    let wall = outcome.wall.as_secs_f64();
+    let summary = Summary {
+        scene: name,
+        scene_hash: format!("{:016x}", hash),
+        code_version: env!("CARGO_PKG_VERSION").to_string(),
+        particles: counts,
+        fluid_particles_final: outcome.fluid,
+        particles_lost: outcome.lost,
+        steps: outcome.steps,
+        sim_time: outcome.time,
+        wall_s: wall,
+        cpu_s: cpu_time() - cpu0,
+        threads,
+        ranks: outcome.ranks,
+        exchange_bytes_per_step: outcome.exchange.bytes_sent as f64
+            / outcome.exchange.steps.max(1) as f64,
+        halo_particles_per_step: outcome.exchange.halo_particles as f64
+            / outcome.exchange.steps.max(1) as f64,
+        exchange_s: outcome.exchange.exchange_s,
+        neighbours_per_particle: outcome.neighbours,
+        particle_steps_per_s: if wall > 0.0 {
+            outcome.fluid as f64 * outcome.steps_run as f64 / wall
+        } else {
+            0.0
+        },
+        frames_written: written.frames,
+        mcap_bytes: std::fs::metadata(mcap_path).map_or(0, |m| m.len()),
+        frames_skipped: outcome.skipped,
+        diagnostics_rows: written.records,
+        solver_wait_s: outcome.waits.time.as_secs_f64(),
+        solver_waits: outcome.waits.count,
+        writer_busy_s: written.busy.as_secs_f64(),
+        diagnostics_busy_s: diagnostics_busy.as_secs_f64(),
+        final_state_hash: format!("{:016x}", outcome.hash),
+        checkpoints_written: checkpoints as u64,
+        checkpoint_bytes,
+        checkpoint_busy_s: checkpoint_busy.as_secs_f64(),
+        exit_reason: if outcome.time >= end {
+            "completed"
+        } else if outcome.time >= stop {
+            "until"
+        } else {
+            "interrupted"
+        }
+        .to_string(),
+        inundation,
+    };
+    runup_writers::write_summary(out.join("summary.json"), &summary)?;
+    Ok(summary)
+}
