@@ -33,7 +33,7 @@ pub struct Calibration {
 /// Times `steps` steps of the prepared scene (after one warm-up step) in a pool of `threads`
 /// threads (0: all cores) and projects the wall time to `run.end_time`.
 pub fn calibrate(p: &Prepared, steps: u64, threads: usize) -> Result<Calibration> {
-    let (pool, threads) = crate::pipeline::thread_pool(threads, "runup-calibrate")?;
+    let (pool, threads) = crate::process::thread_pool(threads, "runup-calibrate")?;
     let steps = steps.max(1);
     let end = p.scene.run.end_time;
     let cfg = p.scene.solver.clone();
@@ -43,12 +43,12 @@ pub fn calibrate(p: &Prepared, steps: u64, threads: usize) -> Result<Calibration
         let mut s = Solver::new(&cfg, gen);
         let setup_s = t0.elapsed().as_secs_f64();
         s.step(end);
-        let (time0, t1, c1) = (s.state().time, Instant::now(), crate::pipeline::cpu_time());
+        let (time0, t1, c1) = (s.state().time, Instant::now(), crate::process::cpu_time());
         for _ in 0..steps {
             s.step(end);
         }
         let wall = t1.elapsed().as_secs_f64();
-        let cpu = crate::pipeline::cpu_time() - c1;
+        let cpu = crate::process::cpu_time() - c1;
         let mean_dt = (s.state().time - time0) / steps as f64;
         let s_per_step = wall / steps as f64;
         let projected_steps = if mean_dt > 0.0 {

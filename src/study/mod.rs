@@ -27,7 +27,7 @@ pub mod runup;
 pub use calibrate::{calibrate, human, Calibration};
 pub use cases::Reference;
 
-use crate::pipeline::cpu_time;
+use crate::process::cpu_time;
 use crate::scene::{self, Source};
 use anyhow::{anyhow, bail, Context, Result};
 use runup_solver::Solver;
@@ -329,7 +329,7 @@ pub fn run(study: &Study, opts: &Options) -> Result<Outcome> {
         .with_context(|| format!("cannot create {}", opts.out.display()))?;
     let csv_path = opts.out.join("study.csv");
     let previous = report::read_csv(&csv_path, study)?;
-    let (pool, _) = crate::pipeline::thread_pool(study.threads, "runup-study")?;
+    let (pool, _) = crate::process::thread_pool(study.threads, "runup-study")?;
     let n = study.runs.len();
     let pb = if opts.progress {
         indicatif::ProgressBar::new(1000)
