@@ -1,8 +1,11 @@
 //! Where a run starts: the solver built from the generated particles, or restored from a
-//! checkpoint so that the run continues bit for bit.
+//! checkpoint so that the run continues bit for bit; and which checkpoints may be resumed.
 
+use crate::scene::{self, Prepared, Source};
+use anyhow::Result;
 use runup_solver::{Comm, IntegratorState, SlotRates, Solver};
 use runup_state::Checkpoint;
+use std::path::{Path, PathBuf};
 
 /// The solver of a run: from the generated particles, or continuing `resume`; as one rank of
 /// `comm` (collective). Returns it with the next diagnostics and frame instants.
@@ -45,4 +48,55 @@ fn build(
             Ok((s, (c.next_diagnostics, c.next_frame)))
         }
     }
+}
+
+/// The scene to resume `ck` (read from the file `checkpoint`) with: the one stored in it,
+/// prepared here. Refused when `scene` (`--scene`) is another scene, when another runup
+/// version wrote it (unless `force`), or when the stored scene hashes differently here.
+pub fn scene_of(
+    checkpoint: &Path,
+    ck: &Checkpoint,
+    scene: &Option<PathBuf>,
+    force: bool,
+) -> Result<Prepared> {
+    if let Some(path) = scene {
+        let given = scene::prepare(&Source::File(path.clone()), &[])?;
+        if given.hash != ck.scene_hash {
+            anyhow::bail!(
+                "{} was written by a run of another scene (hash {:016x}), not of {} \
+                 (hash {:016x}); resume it without --scene, or pass the scene it came from",
+                checkpoint.display(),
+                ck.scene_hash,
+                path.display(),
+                given.hash
+            );
+        }
+    }
+    let here = env!("CARGO_PKG_VERSION");
+    if ck.code_version != here && !force {
+        anyhow::bail!(
+            "{}: written by runup {}, this is runup {here}; a different version may step \
+             differently, so the run would not continue bit for bit. Pass --force to \
+             resume anyway (safe when the checkpoint format version matches, which was \
+             checked)",
+            checkpoint.display(),
+            ck.code_version
+        );
+    }
+    let src = Source::Text {
+        text: ck.scene_text.clone(),
+        name: format!("scene stored in {}", checkpoint.display()),
+    };
+    let p = scene::prepare(&src, &[])?;
+    if p.hash != ck.scene_hash {
+        anyhow::bail!(
+            "{}: the stored scene hashes to {:016x} here but {:016x} when written; \
+             refusing to resume a different scene (a newer runup may fill scene \
+             defaults the writing one did not: see solver.preset)",
+            checkpoint.display(),
+            p.hash,
+            ck.scene_hash
+        );
+    }
+    Ok(p)
 }

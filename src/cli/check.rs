@@ -1,0 +1,171 @@
+//! `runup check`: validate a scene and print what a run of it would hold and cost.
+
+use super::source;
+use anyhow::Result;
+use clap::Args;
+use runup::logs;
+use runup::scene::{self, Prepared};
+use runup::study;
+use runup_state::Kind;
+use std::path::PathBuf;
+
+/// Arguments of `runup check`.
+#[derive(Args)]
+pub struct CheckArgs {
+    /// Scene file (TOML); the built-in default scene if omitted.
+    pub scene: Option<PathBuf>,
+    /// Override a scene key (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Also draw the set-up (shaded relief, sea level, fluid, wave-maker, walls) to this PNG.
+    #[arg(long, value_name = "OUT.png")]
+    pub preview: Option<PathBuf>,
+    /// Print the domain decomposition census for R ranks (a list: 8,64,512) and the
+    /// parallel efficiency projected from it; skips the solver set-up (first dt,
+    /// neighbours), whose neighbour lists would not fit for large scenes.
+    #[arg(long, value_name = "R[,R...]", value_delimiter = ',')]
+    pub ranks: Vec<usize>,
+    /// Also time N steps (default 10, after one warm-up step) of the generated scene and
+    /// print the projected wall time to run.end_time.
+    #[arg(long, value_name = "N", num_args = 0..=1, default_missing_value = "10")]
+    pub calibrate: Option<u64>,
+    /// Solver threads of the calibration (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
+/// `runup check`: the scene's particles, spacing and effects, the solver's first dt (unless
+/// `--ranks`), the decomposition census, the preview and the calibration asked for.
+pub fn main(args: CheckArgs) -> Result<()> {
+    let CheckArgs {
+        scene,
+        sets,
+        preview,
+        ranks,
+        calibrate,
+        threads,
+    } = args;
+    let p = scene::prepare(&source(scene), &sets)?;
+    check(&p, ranks.is_empty());
+    if !ranks.is_empty() {
+        runup::census::print(&p, &ranks)?;
+    }
+    if let Some(out) = preview {
+        runup::preview::write(&p, &out)?;
+        println!("preview: {}", out.display());
+    }
+    if let Some(n) = calibrate {
+        let c = study::calibrate(&p, n, threads)?;
+        println!(
+            "projected wall time to {} s: ≈ {} — a projection, not a measurement: {} \
+             timed steps of this scene (after 1 warm-up) took {:.3} s/step on {} \
+             thread(s), × {:.0} steps at their mean dt {:.3e} s (setup {:.2} s; dt \
+             shrinks as the flow speeds up, and output is not counted)",
+            p.scene.run.end_time,
+            study::human(c.projected_wall_s),
+            c.steps,
+            c.s_per_step,
+            c.threads,
+            c.projected_steps,
+            c.mean_dt,
+            c.setup_s
+        );
+        println!(
+            "  from CPU time ({:.3} CPU s/step): ≈ {} if the {} thread(s) had their \
+             cores to themselves (the wall figure above includes other jobs' load)",
+            c.cpu_s_per_step,
+            study::human(c.projected_idle_s),
+            c.threads
+        );
+    }
+    Ok(())
+}
+
+/// Prints what a prepared scene holds; `with_solver`: also builds the solver (first dt,
+/// neighbours, memory).
+fn check(p: &Prepared, with_solver: bool) {
+    let g = &p.generated;
+    let n = g.particles.len();
+    let d = p.derived;
+    println!("scene: {}", p.name);
+    for w in &p.warnings {
+        println!("warning: {w}");
+    }
+    if let Some(dem) = &p.dem {
+        println!("dem: {}", dem.describe());
+    }
+    println!(
+        "particles: {} fluid, {} boundary, {} piston ({} total)",
+        g.particles.count(Kind::Fluid),
+        g.particles.count(Kind::Boundary),
+        g.particles.count(Kind::Piston),
+        n
+    );
+    let parts: Vec<String> = g
+        .report
+        .parts
+        .iter()
+        .map(|(name, n)| format!("{name} {n}"))
+        .chain(
+            g.report
+                .solids
+                .iter()
+                .map(|s| format!("solid {} {} ({} faces)", s.name, s.particles, s.faces.len())),
+        )
+        .collect();
+    if !parts.is_empty() {
+        println!("boundary particles by part: {}", parts.join(", "));
+    }
+    println!(
+        "spacing: fluid {} m, boundary {} m; h = {:.4} m; r0 = {:.4} m",
+        g.fluid_spacing, g.boundary_spacing, d.h, d.r0
+    );
+    println!(
+        "V = {:.3} m/s, c_s = {:.3} m/s (Mach {:.3} for the scene's {:.3} m/s), boundary \
+         strength D = {:.4e} m²/s²",
+        d.velocity, d.sound_speed, p.limits.mach, p.limits.scene_velocity, d.strength
+    );
+    println!(
+        "effects in force: {}",
+        runup_solver::effects_in_force(&p.scene.solver, g.dimensions, g.wavemaker.is_some())
+            .join(", ")
+    );
+    if let Some(w) = &g.wavemaker {
+        println!("wave-maker: {}", w.motion);
+    }
+    if !p.scene.solver.damping.is_empty() {
+        println!("damping zones: {}", p.scene.solver.damping.len());
+    }
+    if with_solver {
+        let solver = runup_solver::Solver::new(&p.scene.solver, g.clone());
+        let st = solver.state();
+        let end = p.scene.run.end_time;
+        println!(
+            "first dt: {:.4e} s (limited by {})",
+            st.dt,
+            st.dt_limit.as_str()
+        );
+        println!(
+            "projected steps to {end} s: {:.0} (at the first dt); neighbours per fluid particle: {:.1}",
+            (end / st.dt).ceil(),
+            solver.neighbours_mean()
+        );
+        let mem = solver.resident_bytes();
+        println!(
+            "solver arrays: {:.1} MiB ({:.0} B/particle) after the first evaluation (the whole \
+             process's resident memory per particle: `runup bench`)",
+            mem as f64 / 1048576.0,
+            mem as f64 / n as f64
+        );
+    }
+    let (raw, packed) = logs::log_size_estimate(p);
+    println!(
+        "MCAP log estimate: {:.1} MB uncompressed, ~{:.1} MB with zstd ({} frames of {} B/point; \
+         zstd ratio {} as measured on the default scene's log)",
+        raw as f64 / 1e6,
+        packed as f64 / 1e6,
+        logs::frame_count(p),
+        p.scene.output.layout().stride(),
+        logs::ZSTD_RATIO
+    );
+}

@@ -1,0 +1,84 @@
+//! `runup resume`: continue a run from a checkpoint.
+
+use super::{finite_time, ranks};
+use anyhow::Result;
+use clap::Args;
+use runup::pipeline::{self, RunOptions};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+/// Arguments of `runup resume`.
+#[derive(Args)]
+pub struct ResumeArgs {
+    /// Checkpoint file (`checkpoint-STEP.runup`).
+    pub checkpoint: PathBuf,
+    /// Output folder: the diagnostics CSV there is continued, the MCAP log of this part
+    /// is `run-from-STEP.mcap`. Default: the checkpoint's folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Stop at this simulated time \[s\] (finite, ≥ 0).
+    #[arg(long, value_parser = finite_time)]
+    pub until: Option<f64>,
+    /// Solver threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Resume a checkpoint written by another runup version (its format must still match).
+    #[arg(long)]
+    pub force: bool,
+    /// The scene the run was started from: refused unless it is the checkpoint's scene.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Under mpirun: rebalance the ranks' rectangles when one owns more than this × the
+    /// mean fluid count.
+    #[arg(long, default_value_t = 1.2)]
+    pub rebalance: f64,
+}
+
+/// `runup resume`: the checkpoint's own scene, checked ([`runup::resume::scene_of`]), run on
+/// into `--out` (default: the checkpoint's folder).
+pub fn main(args: ResumeArgs) -> Result<()> {
+    let ResumeArgs {
+        checkpoint,
+        out,
+        until,
+        threads,
+        force,
+        scene,
+        rebalance,
+    } = args;
+    let ck = runup_writers::read_checkpoint(&checkpoint)?;
+    let p = runup::resume::scene_of(&checkpoint, &ck, &scene, force)?;
+    let (_mpi, comm) = ranks()?;
+    let comm = match comm {
+        Some(c) if c.rank() > 0 => {
+            return runup::ranks::follow_run(p, Some(ck), threads, rebalance, c);
+        }
+        c => c,
+    };
+    let out = out.unwrap_or_else(|| {
+        checkpoint
+            .parent()
+            .map_or(PathBuf::from("."), PathBuf::from)
+    });
+    runup::outdir::same_scene(&out, ck.scene_hash)?;
+    tracing::info!(
+        "resuming {} at t = {} s (step {}) into {}",
+        checkpoint.display(),
+        ck.time,
+        ck.step,
+        out.display()
+    );
+    let mut opts = RunOptions::new(&out);
+    opts.until = until;
+    opts.threads = threads;
+    opts.progress = std::io::stderr().is_terminal();
+    opts.resume = Some(ck);
+    opts.comm = comm;
+    opts.rebalance = rebalance;
+    let s = pipeline::run(p, opts)?;
+    println!(
+        "done: step {} at t = {:.3} s, {:.1} s wall, {} particles lost, final state {}",
+        s.steps, s.sim_time, s.wall_s, s.particles_lost, s.final_state_hash
+    );
+    Ok(())
+}
