@@ -27,6 +27,7 @@
 
 pub mod runner;
 pub mod slurm;
+pub mod status;
 pub mod table;
 
 use crate::scene;

@@ -1,7 +1,7 @@
 //! The sweep's summary table, gathered from each scenario's `out/summary.json` (and
 //! `status.json` where the sweep ran it): `DIR/summary.csv` and `DIR/summary.md`.
 
-use super::runner::{RunSummary, Status};
+use super::status::{RunSummary, Status};
 use super::Scenario;
 use anyhow::Result;
 use std::fmt::Write as _;
