@@ -160,7 +160,7 @@ pub fn run_case(
     if steps == 0 || repeat == 0 {
         bail!("--steps {steps} --repeat {repeat}: measure at least 1 step in at least 1 block");
     }
-    let (pool, threads) = crate::pipeline::thread_pool(threads, "runup-bench")?;
+    let (pool, threads) = crate::process::thread_pool(threads, "runup-bench")?;
     let sets = sets_for(case, particles)?;
     let peak_rss_reset = reset_peak_rss();
     let baseline = rss_now();

@@ -1,7 +1,7 @@
 //! What a measured run reports (`--json`: one object per line) and its table row.
 
+use super::args::BenchArgs;
 use super::machine::Machine;
-use super::BenchArgs;
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 use std::io::Write;

@@ -1,10 +1,10 @@
 //! `runup bench --speedup`: one solver's blocks alternately on 1 thread and on N threads.
 
+use super::args::BenchArgs;
 use super::cases::Case;
 use super::machine::{machine, Machine};
 use super::measure::{block, generate, sets_for, Block};
 use super::report::Counts;
-use super::BenchArgs;
 use anyhow::{bail, Result};
 use runup_solver::Solver;
 use serde::{Deserialize, Serialize};
@@ -76,14 +76,14 @@ pub fn run_speedup(
     if steps == 0 || pairs == 0 {
         bail!("--steps {steps} --repeat {pairs}: measure at least 1 step in at least 1 pair");
     }
-    let (pool, threads) = crate::pipeline::thread_pool(threads, "runup-bench")?;
+    let (pool, threads) = crate::process::thread_pool(threads, "runup-bench")?;
     if threads < 2 {
         bail!(
             "--speedup compares 1 thread with --threads {threads}: give --threads 2 or more \
              (or 0, all cores, on a machine with several)"
         );
     }
-    let (one, _) = crate::pipeline::thread_pool(1, "runup-bench-1")?;
+    let (one, _) = crate::process::thread_pool(1, "runup-bench-1")?;
     let (cfg, generated, counts) = generate(case, &sets_for(case, particles)?)?;
     let mut solver = pool.install(|| Solver::new(&cfg, generated));
     crate::trim_freed_memory();

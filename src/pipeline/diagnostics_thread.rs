@@ -1,7 +1,7 @@
 //! The diagnostics thread: snapshots into records, gauge, probe and load samples for the
 //! writer; checkpoints on to the checkpoint thread with the stage's sections attached.
 
-use super::{FromDiagnostics, ToDiagnostics};
+use super::messages::{FromDiagnostics, ToDiagnostics};
 use crossbeam_channel::{Receiver, Sender};
 use runup_diagnostics::Stage;
 use runup_state::{Checkpoint, InundationMaps};

@@ -29,6 +29,8 @@
 mod checkpoint_thread;
 mod diagnostics_stage;
 mod diagnostics_thread;
+mod messages;
+mod options;
 mod progress;
 mod signals;
 mod sinks;
@@ -38,6 +40,7 @@ mod writer;
 
 pub use crate::process::{cpu_time, thread_pool};
 pub use crate::resume::build_solver;
+pub use options::RunOptions;
 pub use signals::{install_signal_handlers, interrupted};
 pub use sinks::mcap_options;
 pub use summary::{Counts, Summary};
@@ -45,14 +48,10 @@ pub use summary::{Counts, Summary};
 use crate::scene::Prepared;
 use anyhow::{anyhow, Context, Result};
 use crossbeam_channel::bounded;
+use messages::{FromDiagnostics, ToDiagnostics};
 use progress::{report_progress, Progress};
-use runup_solver::Comm;
-use runup_state::{
-    Checkpoint, DiagnosticsRecord, GaugeSample, InundationMaps, Kind, LoadSample, ProbeSample,
-    Snapshot,
-};
-use runup_writers::{CheckpointWriter, OutputSink};
-use std::path::PathBuf;
+use runup_state::{Checkpoint, Kind, Snapshot};
+use runup_writers::CheckpointWriter;
 use std::sync::atomic::AtomicUsize;
 use std::sync::Arc;
 
@@ -60,70 +59,6 @@ use std::sync::Arc;
 const DIAG_QUEUE: usize = 64;
 /// Records queued for the writer.
 const RECORD_QUEUE: usize = 4096;
-
-/// How to run.
-pub struct RunOptions {
-    /// Output folder (created).
-    pub out_dir: PathBuf,
-    /// Stop at this simulated time instead of the scene's end time.
-    pub until: Option<f64>,
-    /// Solver threads (0: all cores).
-    pub threads: usize,
-    /// Show a progress bar (else log a line every 10 s).
-    pub progress: bool,
-    /// Extra sinks fed by the writer thread (post-processors, tests).
-    pub extra_sinks: Vec<Box<dyn OutputSink>>,
-    /// Frames that may wait for the writer before new ones are skipped.
-    pub frame_queue: usize,
-    /// Continue from this checkpoint (of the same scene) instead of the initial state.
-    pub resume: Option<Checkpoint>,
-    /// Also write the log, as an MCAP stream closed chunk by chunk after every frame, here
-    /// (`runup run --frames -`: stdout), named by the string in errors.
-    pub frames_stream: Option<(Box<dyn std::io::Write + Send>, String)>,
-    /// The ranks of the run, this process being rank 0 (None: one process). The other ranks
-    /// run [`crate::ranks::follow_run`].
-    pub comm: Option<Box<dyn Comm>>,
-    /// Rebalance the ranks' rectangles when one owns more than this × the mean fluid count.
-    pub rebalance: f64,
-    /// The output folder's lock, when the caller took it first (else the run takes it).
-    pub lock: Option<crate::lock::OutputLock>,
-}
-
-impl RunOptions {
-    /// Defaults: `out/`, the scene's end time, all cores, no progress bar, no extra sinks.
-    pub fn new(out_dir: impl Into<PathBuf>) -> Self {
-        Self {
-            out_dir: out_dir.into(),
-            until: None,
-            threads: 0,
-            progress: false,
-            extra_sinks: Vec::new(),
-            frame_queue: 2,
-            resume: None,
-            frames_stream: None,
-            comm: None,
-            rebalance: 1.2,
-            lock: None,
-        }
-    }
-}
-
-/// What the solver thread sends the diagnostics thread, in step order.
-enum ToDiagnostics {
-    /// A snapshot at a sampling instant; `last`: the run's final one.
-    Snapshot { snap: Arc<Snapshot>, last: bool },
-    /// A checkpoint on its way to the checkpoint thread; the stage attaches its sections.
-    Checkpoint(Box<Checkpoint>),
-}
-
-/// What the diagnostics thread sends the writer thread (never skipped).
-enum FromDiagnostics {
-    Record(DiagnosticsRecord),
-    Gauges(GaugeSample),
-    Probe(ProbeSample),
-    Load(LoadSample),
-    Inundation(Box<InundationMaps>),
-}
 
 /// Runs a prepared scene to the end (or `--until`) and writes `diagnostics.csv`, `run.mcap`
 /// (`run-from-STEP.mcap` when resuming), VTU files if asked in `vtu/` (`vtu-from-STEP/`),

@@ -1,7 +1,7 @@
 //! The output sinks of a run (diagnostics CSV, MCAP log, `--frames` stream, VTU, gauge, probe
 //! and load CSVs, inundation files, extras), the MCAP log's options, and the detachable stream.
 
-use super::RunOptions;
+use super::options::RunOptions;
 use crate::scene::Prepared;
 use anyhow::Result;
 use runup_diagnostics::{ProbeQuantity, Stage};

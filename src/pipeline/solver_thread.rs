@@ -1,9 +1,9 @@
 //! The solver thread: steps the run, sends snapshots to the diagnostics thread (blocking) and
 //! frames to the writer (skipped when it is behind), and checkpoints without waiting for them.
 
+use super::messages::ToDiagnostics;
 use super::progress::Progress;
 use super::signals::INTERRUPTED;
-use super::ToDiagnostics;
 use crate::ranks::Lead;
 use crate::resume::build_solver;
 use anyhow::{anyhow, Result};

@@ -1,6 +1,6 @@
 //! The writer thread: diagnostics records and particle frames to every output sink.
 
-use super::FromDiagnostics;
+use super::messages::FromDiagnostics;
 use anyhow::Result;
 use crossbeam_channel::{select, Receiver};
 use runup_state::Snapshot;

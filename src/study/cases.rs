@@ -7,8 +7,6 @@
 
 use crate::scene::Prepared;
 use anyhow::{anyhow, bail, Result};
-use runup_particles::Generated;
-use runup_solver::Solver;
 use runup_state::{Kind, Particles};
 use serde::{Deserialize, Serialize};
 
@@ -16,6 +14,7 @@ mod lobovsky;
 mod solitary;
 mod tank;
 
+pub use super::probe::Probe;
 pub use lobovsky::lobovsky_folder;
 
 use lobovsky::LobovskyProbe;
@@ -159,23 +158,6 @@ pub struct Lobovsky {
 
 fn default_lobovsky_end() -> f64 {
     7.0
-}
-
-/// What one case measures in one run.
-pub trait Probe {
-    /// Sets the initial state before the solver is built (e.g. a velocity field).
-    fn initialise(&self, _gen: &mut Generated) {}
-    /// The instants to observe, ascending \[s\].
-    fn times(&self) -> Vec<f64>;
-    /// Observes the solver, which stands at the instant `times()[k]`.
-    fn observe(&mut self, k: usize, s: &Solver);
-    /// The metrics, in the order of [`Reference::metric_names`] (NaN where not computable).
-    fn metrics(&self) -> Vec<f64>;
-    /// The observed series behind the first metric, (instant, value) in the case's units,
-    /// for the self-convergence against the finest run (empty: none).
-    fn series(&self) -> Vec<(f64, f64)> {
-        Vec::new()
-    }
 }
 
 impl Reference {

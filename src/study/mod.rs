@@ -21,6 +21,7 @@
 
 mod calibrate;
 pub mod cases;
+pub mod probe;
 pub mod report;
 pub mod runup;
 

@@ -13,7 +13,7 @@
 //! Synolakis, C. E. (1987), "The runup of solitary waves", J. Fluid Mech. 185, 523–545, eq.
 //! (4.5): valid for non-breaking waves, H/d < 0.818 (cot β)^{−10/9}, and √(H/d) ≫ 0.288 tan β.
 
-use super::cases::Probe;
+use super::probe::Probe;
 use crate::scene::Prepared;
 use anyhow::{anyhow, bail, Result};
 use runup_particles::Floor;

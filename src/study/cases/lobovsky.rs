@@ -1,10 +1,9 @@
 //! The Lobovsky et al. (2014) dam break: water levels at four probes and the pressure on the
 //! downstream wall, against the experiment's files.
 
-use super::{
-    column_level, fluid, tank_and_block, Lobovsky, Probe, LOBOVSKY_PROBES, LOBOVSKY_SENSOR1,
-};
+use super::{column_level, fluid, tank_and_block, Lobovsky, LOBOVSKY_PROBES, LOBOVSKY_SENSOR1};
 use crate::scene::Prepared;
+use crate::study::probe::Probe;
 use anyhow::{anyhow, bail, Context, Result};
 use runup_diagnostics::metrics;
 use runup_solver::{CubicSpline, Solver};

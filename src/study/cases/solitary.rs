@@ -1,7 +1,8 @@
 //! The solitary wave's probe: celerity and height along the flume.
 
-use super::{column_level, tank_and_block, Probe, Solitary};
+use super::{column_level, tank_and_block, Solitary};
 use crate::scene::Prepared;
+use crate::study::probe::Probe;
 use anyhow::{bail, Result};
 use runup_diagnostics::metrics;
 use runup_particles::Generated;

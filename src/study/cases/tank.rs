@@ -1,7 +1,8 @@
 //! The tank cases' probes: the dam-break surge front, hydrostatic pressure, sloshing.
 
-use super::{fluid, tank_and_block, Hydrostatic, Probe, Sloshing, KOSHIZUKA_OKA, MARTIN_MOYCE};
+use super::{fluid, tank_and_block, Hydrostatic, Sloshing, KOSHIZUKA_OKA, MARTIN_MOYCE};
 use crate::scene::Prepared;
+use crate::study::probe::Probe;
 use anyhow::{bail, Result};
 use runup_diagnostics::metrics;
 use runup_particles::Generated;
