@@ -26,6 +26,7 @@
 //! `DIR/summary.csv` and `DIR/summary.md`; [`slurm`] writes a job-array script instead.
 
 pub mod runner;
+mod scenario;
 pub mod slurm;
 pub mod status;
 pub mod table;
@@ -37,6 +38,9 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 pub use runner::{run_local, LocalOptions};
+pub use scenario::{value_text, Scenario, Setting};
+
+use scenario::sanitize;
 
 /// `[sweep]` of a sweep file.
 #[derive(Debug, Clone, Deserialize)]
@@ -60,44 +64,6 @@ struct SweepFile {
     grid: toml::Table,
     #[serde(default)]
     scenario: Vec<toml::Table>,
-}
-
-/// One scene key and the value it is set to.
-pub type Setting = (String, toml::Value);
-
-/// One scenario of a sweep: its folder name, the settings that make it differ from the
-/// others, and its scene.
-#[derive(Debug, Clone)]
-pub struct Scenario {
-    /// Folder name, made from the settings (stable: the same settings give the same name).
-    pub name: String,
-    /// The scenario's own settings (its `[[scenario]]` entry and grid point), in order.
-    pub settings: Vec<Setting>,
-    /// The expanded scene file, `DIR/NAME/scene.toml`.
-    pub scene: PathBuf,
-    /// The scene's canonical text (what `runup run` hashes).
-    pub text: String,
-    /// FNV-1a hash of the canonical text: the `scene_hash` of its `summary.json`.
-    pub hash: u64,
-}
-
-impl Scenario {
-    /// The scenario's folder.
-    pub fn dir(&self) -> &Path {
-        self.scene.parent().expect("scene.toml lies in a folder")
-    }
-    /// Where its run writes (`DIR/NAME/out`).
-    pub fn out(&self) -> PathBuf {
-        self.dir().join("out")
-    }
-    /// The settings as `key=value; ...`.
-    pub fn settings_text(&self) -> String {
-        self.settings
-            .iter()
-            .map(|(k, v)| format!("{k}={}", value_text(v)))
-            .collect::<Vec<_>>()
-            .join("; ")
-    }
 }
 
 /// A parsed sweep: its name and scenarios (not yet written).
@@ -128,28 +94,6 @@ fn flatten(prefix: &str, t: &toml::Table, out: &mut Vec<Setting>) {
             v => out.push((key, v.clone())),
         }
     }
-}
-
-/// A value as written in a sweep file or table: strings bare, others as TOML.
-pub fn value_text(v: &toml::Value) -> String {
-    match v {
-        toml::Value::String(s) => s.clone(),
-        toml::Value::Float(f) => format!("{f}"),
-        v => v.to_string(),
-    }
-}
-
-/// Keeps the characters a folder name may safely hold; the rest become `-`.
-fn sanitize(s: &str) -> String {
-    s.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || "._+-=".contains(c) {
-                c
-            } else {
-                '-'
-            }
-        })
-        .collect()
 }
 
 /// Reads a sweep file and lists its scenarios (nothing is written).

@@ -1,7 +1,7 @@
 //! Checks on a scene that span stages, made after generation: what a 2D coast cannot place,
 //! sampling intervals shorter than the scene's steps, and a wave-maker paddle left dry.
 
-use super::Scene;
+use super::config::Scene;
 use runup_particles::Generated;
 use runup_state::Kind;
 

@@ -17,7 +17,8 @@
 
 pub use super::status::{is_done, Counts, RunSummary, Status};
 
-use super::{table, Scenario};
+use super::scenario::Scenario;
+use super::table;
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};

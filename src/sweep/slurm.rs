@@ -1,7 +1,7 @@
 //! `runup sweep SWEEP.toml --slurm FILE`: a Slurm job-array script that runs the expanded
 //! scene files on a cluster, one array task per scenario, each through `runup run`.
 
-use super::Scenario;
+use super::scenario::{sanitize, Scenario};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -48,7 +48,7 @@ pub fn script(
         s,
         "# Each task writes DIR/NAME/out/ (summary.json, report.md, inundation grids, ...)."
     );
-    let _ = writeln!(s, "#SBATCH --job-name=runup-{}", super::sanitize(name));
+    let _ = writeln!(s, "#SBATCH --job-name=runup-{}", sanitize(name));
     let _ = writeln!(s, "#SBATCH --array=0-{}", n.saturating_sub(1));
     if let Some(t) = threads {
         let _ = writeln!(s, "#SBATCH --cpus-per-task={t}");

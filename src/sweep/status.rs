@@ -1,7 +1,7 @@
 //! What the sweep records and reads per scenario: its `status.json`, and the fields of its
 //! run's `summary.json` that say whether it is done.
 
-use super::Scenario;
+use super::scenario::Scenario;
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 use std::path::Path;

@@ -1,8 +1,8 @@
 //! The sweep's summary table, gathered from each scenario's `out/summary.json` (and
 //! `status.json` where the sweep ran it): `DIR/summary.csv` and `DIR/summary.md`.
 
+use super::scenario::Scenario;
 use super::status::{RunSummary, Status};
-use super::Scenario;
 use anyhow::Result;
 use std::fmt::Write as _;
 use std::path::Path;
