@@ -6,63 +6,22 @@
 //! solver there and turns its samples into metrics with [`runup_diagnostics::metrics`].
 
 use crate::scene::Prepared;
-use anyhow::{anyhow, bail, Result};
-use runup_state::{Kind, Particles};
+use anyhow::{bail, Result};
 use serde::{Deserialize, Serialize};
 
+mod geometry;
 mod lobovsky;
 mod solitary;
 mod tank;
 
 pub use super::probe::Probe;
-pub use lobovsky::lobovsky_folder;
+pub use lobovsky::{lobovsky_folder, Lobovsky};
+pub use solitary::Solitary;
+pub use tank::{DamBreak, Hydrostatic, Sloshing, KOSHIZUKA_OKA, MARTIN_MOYCE};
 
 use lobovsky::LobovskyProbe;
 use solitary::SolitaryProbe;
 use tank::{FrontProbe, PressureProbe, SloshProbe};
-
-/// Martin & Moyce (1952), Fig. 3, n² = 2 (column height 2a), a = 2.25 in: surge front,
-/// T = t·sqrt(2g/a), Z = x/a. Digitised by the PySPH authors (pypr/pysph,
-/// `pysph/examples/db_exp_data.py`, BSD-3), as in
-/// `shared/data/dam_break/martin_moyce_1952_a225in.txt` (its first 10 points, to Z = 10).
-pub const MARTIN_MOYCE: [(f64, f64); 10] = [
-    (0.832, 1.217),
-    (1.219, 1.474),
-    (1.997, 2.292),
-    (2.547, 2.995),
-    (3.345, 4.134),
-    (4.034, 4.944),
-    (4.418, 5.881),
-    (5.091, 6.980),
-    (5.685, 7.945),
-    (6.306, 8.966),
-];
-
-/// Koshizuka & Oka (1996), the MPS paper's dam-break experiment (column width L, height 2L):
-/// surge front, T = t·sqrt(2g/L), Z = x/L. Digitised by the PySPH authors (pypr/pysph,
-/// `pysph/examples/db_exp_data.py`, BSD-3), as in
-/// `shared/data/dam_break/koshizuka_oka_1996_front.txt` (without the T = 0 point).
-pub const KOSHIZUKA_OKA: [(f64, f64); 8] = [
-    (0.381, 1.111),
-    (0.769, 1.252),
-    (1.153, 1.505),
-    (1.537, 1.892),
-    (1.935, 2.241),
-    (2.323, 2.615),
-    (2.719, 3.003),
-    (3.096, 3.624),
-];
-
-/// Lobovsky et al. (2014) water-level probes: name, x \[m\], file under the reference data.
-const LOBOVSKY_PROBES: [(&str, f64, &str); 4] = [
-    ("h1", 0.300, "Fig16_WaterLevels_H1_2.dat"),
-    ("h2", 0.865, "Fig16_WaterLevels_H2_3.dat"),
-    ("h3", 1.114, "Fig16_WaterLevels_H3_3.dat"),
-    ("h4", 1.3625, "Fig16_WaterLevels_H4_4.dat"),
-];
-
-/// Lobovsky et al. (2014) pressure sensor 1 on the downstream wall: x, z \[m\].
-const LOBOVSKY_SENSOR1: (f64, f64) = (1.6043, 0.003);
 
 /// A study's `[reference]`: the case and its parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -91,73 +50,6 @@ pub enum Reference {
     /// Solitary-wave runup on a plane beach (a tank with a floor profile and Goring's piston):
     /// the highest the water's edge climbs, against Synolakis' (1987) non-breaking law.
     Runup(super::runup::Runup),
-}
-
-/// `case = "solitary"`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Solitary {
-    /// Wave height A as a fraction of the still-water depth h.
-    pub height: f64,
-    /// Initial crest position x₀ \[m\].
-    pub crest: f64,
-    /// Propagation distance of the gauges past x₀ \[m\].
-    pub distance: f64,
-}
-
-/// `case = "dam_break"`: no parameters (the column is the scene's first fluid block).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DamBreak {}
-
-/// `case = "hydrostatic"`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Hydrostatic {
-    /// First sampled instant \[s\].
-    pub from: f64,
-    /// Last sampled instant \[s\].
-    pub to: f64,
-    /// Instants sampled, evenly from `from` to `to` (≥ 1).
-    #[serde(default = "default_samples")]
-    pub samples: usize,
-}
-
-fn default_samples() -> usize {
-    5
-}
-
-/// `case = "sloshing"`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Sloshing {
-    /// Wave amplitude at the walls as a fraction of the depth (linear: small).
-    #[serde(default = "default_amplitude")]
-    pub amplitude: f64,
-    /// Linear periods simulated (≥ 1.5, for three zero crossings).
-    #[serde(default = "default_periods")]
-    pub periods: f64,
-}
-
-fn default_amplitude() -> f64 {
-    0.05
-}
-
-fn default_periods() -> f64 {
-    3.0
-}
-
-/// `case = "lobovsky"`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Lobovsky {
-    /// Simulated until t·sqrt(g/H) = this (the pressure record ends at 7.15).
-    #[serde(default = "default_lobovsky_end")]
-    pub end: f64,
-}
-
-fn default_lobovsky_end() -> f64 {
-    7.0
 }
 
 impl Reference {
@@ -280,39 +172,4 @@ impl Reference {
             Reference::Runup(r) => r.probe(p),
         }
     }
-}
-
-/// The scene's tank and its first water block: (tank size, block min, block max).
-fn tank_and_block(p: &Prepared, case: &str) -> Result<([f64; 3], [f64; 3], [f64; 3])> {
-    let tank = p.scene.particles.tank.as_ref().ok_or_else(|| {
-        anyhow!("reference case {case} needs a tank scene (particles.setup = \"tank\")")
-    })?;
-    let b = tank
-        .fluid
-        .first()
-        .ok_or_else(|| anyhow!("reference case {case}: particles.tank.fluid is empty"))?;
-    Ok((tank.size, b.min, b.max))
-}
-
-fn fluid(q: &Particles) -> impl Iterator<Item = usize> + '_ {
-    (0..q.len()).filter(|&i| q.kind[i] == Kind::Fluid)
-}
-
-/// Water level at x over a floor at z = 0: the top of the fluid column connected to the floor
-/// (particles within dp of x in x, stacked with gaps under 1.5 dp), plus dp/2; 0 if dry.
-fn column_level(q: &Particles, x: f64, dp: f64) -> f64 {
-    let mut z: Vec<f64> = fluid(q)
-        .filter(|&i| (q.pos[i].x - x).abs() < dp)
-        .map(|i| q.pos[i].z)
-        .collect();
-    z.sort_by(f64::total_cmp);
-    let mut top = None;
-    for &zi in &z {
-        let limit = top.map_or(1.5 * dp, |t: f64| t + 1.5 * dp);
-        if zi > limit {
-            break;
-        }
-        top = Some(zi);
-    }
-    top.map_or(0.0, |t| t + 0.5 * dp)
 }

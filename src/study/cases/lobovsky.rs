@@ -1,14 +1,39 @@
-//! The Lobovsky et al. (2014) dam break: water levels at four probes and the pressure on the
-//! downstream wall, against the experiment's files.
+//! The Lobovsky et al. (2014) dam break: its parameters, and its probe (water levels at four
+//! probes and the pressure on the downstream wall, against the experiment's files).
 
-use super::{column_level, fluid, tank_and_block, Lobovsky, LOBOVSKY_PROBES, LOBOVSKY_SENSOR1};
+use super::geometry::{column_level, fluid, tank_and_block};
 use crate::scene::Prepared;
 use crate::study::probe::Probe;
 use anyhow::{anyhow, bail, Context, Result};
 use runup_diagnostics::metrics;
 use runup_solver::{CubicSpline, Solver};
 use runup_state::Particles;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+
+/// Lobovsky et al. (2014) water-level probes: name, x \[m\], file under the reference data.
+const LOBOVSKY_PROBES: [(&str, f64, &str); 4] = [
+    ("h1", 0.300, "Fig16_WaterLevels_H1_2.dat"),
+    ("h2", 0.865, "Fig16_WaterLevels_H2_3.dat"),
+    ("h3", 1.114, "Fig16_WaterLevels_H3_3.dat"),
+    ("h4", 1.3625, "Fig16_WaterLevels_H4_4.dat"),
+];
+
+/// Lobovsky et al. (2014) pressure sensor 1 on the downstream wall: x, z \[m\].
+const LOBOVSKY_SENSOR1: (f64, f64) = (1.6043, 0.003);
+
+/// `case = "lobovsky"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Lobovsky {
+    /// Simulated until t·sqrt(g/H) = this (the pressure record ends at 7.15).
+    #[serde(default = "default_lobovsky_end")]
+    pub end: f64,
+}
+
+fn default_lobovsky_end() -> f64 {
+    7.0
+}
 
 /// The folder of the Lobovsky et al. (2014) files, from `RUNUP_REFERENCE_DATA`.
 pub fn lobovsky_folder() -> Option<PathBuf> {

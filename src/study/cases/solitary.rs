@@ -1,6 +1,6 @@
-//! The solitary wave's probe: celerity and height along the flume.
+//! The solitary wave: its parameters and its probe (celerity and height along the flume).
 
-use super::{column_level, tank_and_block, Solitary};
+use super::geometry::{column_level, tank_and_block};
 use crate::scene::Prepared;
 use crate::study::probe::Probe;
 use anyhow::{bail, Result};
@@ -8,6 +8,19 @@ use runup_diagnostics::metrics;
 use runup_particles::Generated;
 use runup_solver::Solver;
 use runup_state::{Kind, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// `case = "solitary"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Solitary {
+    /// Wave height A as a fraction of the still-water depth h.
+    pub height: f64,
+    /// Initial crest position x₀ \[m\].
+    pub crest: f64,
+    /// Propagation distance of the gauges past x₀ \[m\].
+    pub distance: f64,
+}
 
 /// Solitary-wave celerity and height.
 pub(super) struct SolitaryProbe {

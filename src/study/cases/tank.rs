@@ -1,6 +1,7 @@
-//! The tank cases' probes: the dam-break surge front, hydrostatic pressure, sloshing.
+//! The tank cases (dam break, hydrostatic, sloshing): their parameters, the measured dam-break
+//! surge fronts, and their probes.
 
-use super::{fluid, tank_and_block, Hydrostatic, Sloshing, KOSHIZUKA_OKA, MARTIN_MOYCE};
+use super::geometry::{fluid, tank_and_block};
 use crate::scene::Prepared;
 use crate::study::probe::Probe;
 use anyhow::{bail, Result};
@@ -8,6 +9,81 @@ use runup_diagnostics::metrics;
 use runup_particles::Generated;
 use runup_solver::Solver;
 use runup_state::{Kind, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// Martin & Moyce (1952), Fig. 3, n² = 2 (column height 2a), a = 2.25 in: surge front,
+/// T = t·sqrt(2g/a), Z = x/a. Digitised by the PySPH authors (pypr/pysph,
+/// `pysph/examples/db_exp_data.py`, BSD-3), as in
+/// `shared/data/dam_break/martin_moyce_1952_a225in.txt` (its first 10 points, to Z = 10).
+pub const MARTIN_MOYCE: [(f64, f64); 10] = [
+    (0.832, 1.217),
+    (1.219, 1.474),
+    (1.997, 2.292),
+    (2.547, 2.995),
+    (3.345, 4.134),
+    (4.034, 4.944),
+    (4.418, 5.881),
+    (5.091, 6.980),
+    (5.685, 7.945),
+    (6.306, 8.966),
+];
+
+/// Koshizuka & Oka (1996), the MPS paper's dam-break experiment (column width L, height 2L):
+/// surge front, T = t·sqrt(2g/L), Z = x/L. Digitised by the PySPH authors (pypr/pysph,
+/// `pysph/examples/db_exp_data.py`, BSD-3), as in
+/// `shared/data/dam_break/koshizuka_oka_1996_front.txt` (without the T = 0 point).
+pub const KOSHIZUKA_OKA: [(f64, f64); 8] = [
+    (0.381, 1.111),
+    (0.769, 1.252),
+    (1.153, 1.505),
+    (1.537, 1.892),
+    (1.935, 2.241),
+    (2.323, 2.615),
+    (2.719, 3.003),
+    (3.096, 3.624),
+];
+
+/// `case = "dam_break"`: no parameters (the column is the scene's first fluid block).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DamBreak {}
+
+/// `case = "hydrostatic"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hydrostatic {
+    /// First sampled instant \[s\].
+    pub from: f64,
+    /// Last sampled instant \[s\].
+    pub to: f64,
+    /// Instants sampled, evenly from `from` to `to` (≥ 1).
+    #[serde(default = "default_samples")]
+    pub samples: usize,
+}
+
+fn default_samples() -> usize {
+    5
+}
+
+/// `case = "sloshing"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sloshing {
+    /// Wave amplitude at the walls as a fraction of the depth (linear: small).
+    #[serde(default = "default_amplitude")]
+    pub amplitude: f64,
+    /// Linear periods simulated (≥ 1.5, for three zero crossings).
+    #[serde(default = "default_periods")]
+    pub periods: f64,
+}
+
+fn default_amplitude() -> f64 {
+    0.05
+}
+
+fn default_periods() -> f64 {
+    3.0
+}
 
 /// Dam-break surge front.
 pub(super) struct FrontProbe {
