@@ -13,7 +13,7 @@ pub trait Probe {
     fn observe(&mut self, k: usize, s: &Solver);
     /// The metrics, in the order of [`Reference::metric_names`] (NaN where not computable).
     ///
-    /// [`Reference::metric_names`]: super::Reference::metric_names
+    /// [`Reference::metric_names`]: super::cases::Reference::metric_names
     fn metrics(&self) -> Vec<f64>;
     /// The observed series behind the first metric, (instant, value) in the case's units,
     /// for the self-convergence against the finest run (empty: none).

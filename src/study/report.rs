@@ -1,7 +1,7 @@
 //! A study's outputs: `study.csv` (read back to resume), `study.md`, `error_vs_wall.png`
 //! and `error_vs_dp.png`.
 
-use super::{Row, RunSpec, Study, SPACING_KEY};
+use super::spec::{Row, RunSpec, Study, SPACING_KEY};
 use anyhow::{bail, Context, Result};
 use runup_diagnostics::metrics;
 use runup_writers::plot::{self, Layer, Mark};
@@ -11,8 +11,10 @@ use std::path::Path;
 
 /// Size of the study's PNG figures \[px\].
 mod convergence;
+mod format;
 
 pub use convergence::{convergence, Fit};
+pub use format::fmt_metric;
 
 pub const FIGURE_SIZE: (u32, u32) = (900, 600);
 
@@ -209,28 +211,6 @@ pub fn read_csv(path: &Path, study: &Study) -> Result<HashMap<String, Row>> {
         );
     }
     Ok(out)
-}
-
-/// A metric for tables: 3 significant digits.
-pub fn fmt_metric(v: f64) -> String {
-    if !v.is_finite() {
-        return "n/a".into();
-    }
-    let a = v.abs();
-    if a != 0.0 && !(1e-3..1e4).contains(&a) {
-        format!("{v:.2e}")
-    } else {
-        let digits = if a >= 100.0 {
-            0
-        } else if a >= 10.0 {
-            1
-        } else if a >= 1.0 {
-            2
-        } else {
-            (2 - a.log10().floor() as i32).max(0) as usize
-        };
-        format!("{v:.digits$}")
-    }
 }
 
 /// The UTC date (YYYY-MM-DD) of the system clock.

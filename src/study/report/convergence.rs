@@ -1,8 +1,8 @@
 //! The observed orders of convergence: runs grouped by everything but the spacing, each
 //! metric, the wall and the CPU time fitted against dp.
 
-use super::fmt_metric;
-use crate::study::{Row, Study, SPACING_KEY};
+use super::format::fmt_metric;
+use crate::study::spec::{Row, Study, SPACING_KEY};
 use runup_diagnostics::metrics;
 use std::collections::BTreeMap;
 
