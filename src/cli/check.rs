@@ -1,6 +1,6 @@
 //! `runup check`: validate a scene and print what a run of it would hold and cost.
 
-use super::source;
+use super::shared::source;
 use anyhow::Result;
 use clap::Args;
 use runup::logs;

@@ -1,6 +1,6 @@
 //! `runup resume`: continue a run from a checkpoint.
 
-use super::{finite_time, ranks};
+use super::shared::{finite_time, ranks};
 use anyhow::Result;
 use clap::Args;
 use runup::pipeline::{self, RunOptions};

@@ -1,6 +1,6 @@
 //! `runup run`: run a scene into an output folder, optionally streaming its frames.
 
-use super::{finite_time, ranks, source};
+use super::shared::{finite_time, ranks, source};
 use anyhow::{Context, Result};
 use clap::Args;
 use runup::pipeline::{self, RunOptions};
