@@ -5,7 +5,8 @@
 //! ([`mod@bench`]), and scenario ensembles ([`sweep`]). The physics lives in the `stages/` crates.
 //! [`logs`] holds `runup info`, `runup export` and the log size estimate; [`study`] runs
 //! `runup study` (error against cost over a grid of settings) and the calibration of
-//! `runup check --calibrate`.
+//! `runup check --calibrate`. [`resume`] builds a run's solver, fresh or from a checkpoint,
+//! and decides which checkpoints may be resumed; [`process`] holds the thread pools and CPU time.
 
 pub mod bench;
 pub mod census;

@@ -9,13 +9,13 @@ use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Size of the study's PNG figures \[px\].
 mod convergence;
 mod format;
 
 pub use convergence::{convergence, Fit};
 pub use format::fmt_metric;
 
+/// Size of the study's PNG figures \[px\].
 pub const FIGURE_SIZE: (u32, u32) = (900, 600);
 
 /// The fixed columns of `study.csv` after `id`, `sweep` and the knobs; the case's metrics
