@@ -23,7 +23,7 @@ fn main() {
     // build time (`#[cfg_attr(not(runup_reference_data), ignore = ...)]`): listed as ignored,
     // never "skipped" and passed.
     println!("cargo:rustc-check-cfg=cfg(runup_reference_data)");
-    // The same for the test that runs the README's Python consumer (`cfg(runup_python)`).
+    // The same for the test that runs the Python consumer of docs/outputs.md (`cfg(runup_python)`).
     println!("cargo:rustc-check-cfg=cfg(runup_python)");
     println!("cargo:rerun-if-env-changed=RUNUP_PYTHON");
     if std::env::var_os("RUNUP_PYTHON").is_some_and(|d| !d.is_empty()) {

@@ -119,7 +119,7 @@ pub fn print(p: &Prepared, ranks: &[usize]) -> Result<()> {
     }
     println!(
         "(a census and a projection, not a run: measure with `mpirun -np R runup run` (the \
-         `mpi` build); see README, \"Scaling beyond one machine\")"
+         `mpi` build); see docs/scaling.md, \"Scaling beyond one machine\")"
     );
     Ok(())
 }

@@ -7,7 +7,7 @@ use runup_state::Kind;
 use std::path::PathBuf;
 
 /// Compressed / uncompressed size of the default scene's MCAP log, measured on its 100 s run
-/// (10.48 MB of chunks from 22.44 MB; README "Output cost").
+/// (10.48 MB of chunks from 22.44 MB; docs/outputs.md, "Output cost").
 pub const ZSTD_RATIO: f64 = 0.47;
 
 /// Frames a full run writes.

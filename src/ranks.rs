@@ -14,6 +14,7 @@ use crate::resume::build_solver;
 use crate::scene::Prepared;
 use anyhow::{anyhow, Result};
 use runup_solver::{Comm, IntegratorState, SlotRates, Solver, StepInfo};
+use runup_state::codec::{Decoder, Encoder};
 use runup_state::{Particles, Snapshot};
 
 const STEP: u8 = 1;
@@ -64,9 +65,9 @@ impl Lead {
 
     /// One step on every rank.
     pub fn step(&mut self, t_end: f64) -> StepInfo {
-        let mut cmd = vec![STEP];
-        cmd.extend_from_slice(&t_end.to_le_bytes());
-        self.solver.broadcast(cmd);
+        let mut cmd = Encoder(vec![STEP]);
+        cmd.put(t_end);
+        self.solver.broadcast(cmd.into_bytes());
         let info = self.solver.step(t_end);
         if let Some(total) = self.census {
             self.solver.broadcast(vec![CENSUS]);
@@ -124,7 +125,7 @@ pub fn follow(solver: &mut Solver) {
         let cmd = solver.broadcast(Vec::new());
         match cmd.first().copied() {
             Some(STEP) => {
-                let t_end = f64::from_le_bytes(cmd[1..9].try_into().expect("step command"));
+                let t_end = Decoder::new(&cmd[1..]).get().expect("step command");
                 solver.step(t_end);
             }
             Some(GATHER) => {

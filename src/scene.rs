@@ -203,7 +203,7 @@ pub fn parse(
         bail!("{name}: particles.setup = \"coast\" needs a [dem] section with the terrain's path");
     }
     let r0 = scene.particles.repulsion_radius();
-    let support = 2.0 * scene.solver.h_over_dp * scene.particles.fluid_spacing;
+    let support = 2.0 * scene.solver.smoothing_length(scene.particles.fluid_spacing);
     if r0 > support {
         bail!(
             "{name}: particles.repulsion_radius = {r0} exceeds the kernel support 2h = {support}; \
@@ -289,7 +289,7 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
     }
     // Gauges and probes must stand on the DEM: refuse them here, before anything is generated.
     let dp = scene.particles.fluid_spacing;
-    let h = scene.solver.h_over_dp * dp;
+    let h = scene.solver.smoothing_length(dp);
     runup_diagnostics::Gauges::new(&scene.diagnostics.gauges, dem.as_ref(), h, dp)
         .map_err(|e| anyhow!("{name}: {e}"))?;
     runup_diagnostics::Probes::new(
@@ -342,8 +342,8 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
         if !missing.is_empty() {
             warnings.push(format!(
                 "solver.boundary.model = \"repulsive\" on a DEM coast, with {}: Monaghan's \
-                 repulsive-only walls hold a thin runup only with all three set (README, \
-                 Stability, case 5); or use \"adami\" (the scene default) or \
+                 repulsive-only walls hold a thin runup only with all three set \
+                 (docs/stability.md, case 5); or use \"adami\" (the scene default) or \
                  \"dynamic_repulsive\"",
                 missing.join("; ")
             ));
@@ -351,7 +351,7 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
     }
     check_intervals(&scene, limits.dt_max).map_err(|e| anyhow!("{name}: {e}"))?;
     if let Some(h) = scene.wavemaker.as_ref().and_then(|w| w.height) {
-        // Measured (README, Laboratory validation): non-breaking solitary runup at H/dp = 1,
+        // Measured (docs/accuracy.md, Laboratory validation): non-breaking solitary runup at H/dp = 1,
         // 1.5, 2, 3, 6 came out 42%, 27%, 29%, 17%, 12% short of Synolakis' law; the breaking
         // bore of configs/flume_beach.toml at H/dp = 3 within 1% of his breaking law.
         let per = h / dp;
@@ -359,7 +359,7 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
             warnings.push(format!(
                 "wavemaker.height = {h} m is {per:.1} fluid spacings: with fewer than 3 particles \
                  over its height a non-breaking solitary wave runs up 27–42% short of the runup \
-                 law (measured, README Laboratory validation); particles.fluid_spacing ≤ {:.4} m \
+                 law (measured, docs/accuracy.md, Laboratory validation); particles.fluid_spacing ≤ {:.4} m \
                  gives 3",
                 h / 3.0
             ));
@@ -385,7 +385,7 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
 fn generate(scene: &Scene, dem: Option<&Dem>) -> Result<Generated, runup_particles::GenerateError> {
     let s = &scene.solver;
     let pc = &scene.particles;
-    let h = s.h_over_dp * pc.fluid_spacing;
+    let h = s.smoothing_length(pc.fluid_spacing);
     let depth = runup_particles::water_depth(pc, dem);
     let wavemaker = match &scene.wavemaker {
         Some(w) => Some((w, runup_particles::motion(pc, w, dem, s.gravity)?)),
