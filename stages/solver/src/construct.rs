@@ -38,7 +38,7 @@ impl Solver {
     }
 
     /// As [`Solver::new`], as one rank of `comm` (collective: every rank calls it with the same
-    /// scene). Each rank keeps the particles of its rectangle (see [`subdomain`]). Refused
+    /// scene). Each rank keeps the particles of its rectangle (see [`crate::subdomain`]). Refused
     /// with several ranks: the two-evaluation integrators (symplectic, predictor–corrector)
     /// and more ranks than fluid particles.
     pub fn new_on(cfg: &SolverConfig, gen: Generated, comm: Box<dyn Comm>) -> Result<Self, String> {
