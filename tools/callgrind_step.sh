@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Instruction-count guard for the solver's step (not run in CI by default): valgrind's callgrind
-# counts the instructions executed inside runup_solver::Solver::step during
+# counts the instructions executed inside `Solver::step` (stages/solver/src/integrate.rs) during
 # `runup bench --case still_water --steps 20` on one thread, and this prints them per fluid
 # particle-step. Unlike wall time, the count barely moves with machine load (≈0.1%), so a
 # regression guard can use it with a generous margin.
@@ -22,7 +22,7 @@ trap 'rm -rf "$out"' EXIT
 # Collection is on only inside Solver::step, so scene generation and set-up are not counted;
 # warm-up steps are, hence the (STEPS + WARMUP) below.
 RUNUP_NO_AVX512=1 valgrind --tool=callgrind --callgrind-out-file="$out/cg.out" --collect-atstart=no \
-  --toggle-collect='runup_solver::Solver::step*' \
+  --toggle-collect='*<impl runup_solver::Solver>::step' \
   target/release/runup bench --json --case still_water --particles "$N" --steps "$STEPS" \
   --warmup "$WARMUP" --threads 1 >"$out/bench.json" 2>"$out/valgrind.log" \
   || { cat "$out/valgrind.log" >&2; exit 1; }
