@@ -26,15 +26,16 @@ const CENSUS: u8 = 4;
 pub struct Lead {
     solver: Solver,
     stopped: bool,
-    /// With `RUNUP_CENSUS=1`: particles at the start (owned + lost), checked after every step.
+    /// With `--census`: particles at the start (owned + lost), checked after every step.
     census: Option<u64>,
     census_error: Option<String>,
 }
 
 impl Lead {
-    /// Leads `solver` (rank 0 of its ranks, or the only rank).
-    pub fn new(mut solver: Solver) -> Self {
-        let census = (std::env::var_os("RUNUP_CENSUS").is_some_and(|v| v == "1")).then(|| {
+    /// Leads `solver` (rank 0 of its ranks, or the only rank); with `census`, checks the
+    /// particles' ownership after every step.
+    pub fn new(mut solver: Solver, census: bool) -> Self {
+        let census = census.then(|| {
             solver.broadcast(vec![CENSUS]);
             let (n, _) = solver.census().expect("rank 0 receives the census");
             n + solver.state().lost
@@ -47,7 +48,7 @@ impl Lead {
         }
     }
 
-    /// The first failed id census (`RUNUP_CENSUS=1`: after every step, every particle owned
+    /// The first failed id census (`--census`: after every step, every particle owned
     /// by exactly one rank, and owned + lost = the count at the start).
     pub fn census_error(&self) -> Option<&str> {
         self.census_error.as_deref()

@@ -23,16 +23,16 @@ compare() { python3 tools/compare_runs.py "$@"; }
 echo "-- dam break: 1 process vs 2 ranks, to t = 0.1 s"
 DB=(run --overwrite configs/dam_break.toml --until 0.1 --threads 1)
 "$BIN" "${DB[@]}" --out "$OUT/db1" >/dev/null
-RUNUP_CENSUS=1 "${MPIRUN[@]}" -np 2 "$BIN" "${DB[@]}" --out "$OUT/db2" >/dev/null
+"${MPIRUN[@]}" -np 2 "$BIN" "${DB[@]}" --census --out "$OUT/db2" >/dev/null
 compare "$OUT/db1" "$OUT/db2" 2
 
 echo "-- dam break: 3 ranks rebalancing at every step"
-RUNUP_CENSUS=1 "${MPIRUN[@]}" -np 3 "$BIN" "${DB[@]}" --rebalance 0 --out "$OUT/db3" >/dev/null
+"${MPIRUN[@]}" -np 3 "$BIN" "${DB[@]}" --census --rebalance 0 --out "$OUT/db3" >/dev/null
 compare "$OUT/db1" "$OUT/db3" 3
 
 echo "-- the default coast: 1 process vs 2 ranks, to t = 1 s"
 "$BIN" run --overwrite --until 1 --threads 1 --out "$OUT/coast1" >/dev/null
-RUNUP_CENSUS=1 "${MPIRUN[@]}" -np 2 "$BIN" run --overwrite --until 1 --threads 1 --out "$OUT/coast2" >/dev/null
+"${MPIRUN[@]}" -np 2 "$BIN" run --overwrite --census --until 1 --threads 1 --out "$OUT/coast2" >/dev/null
 compare "$OUT/coast1" "$OUT/coast2" 2
 
 echo "-- kill -9 one rank mid-run, then resume the last checkpoint on 2 ranks"

@@ -32,6 +32,11 @@ pub struct ResumeArgs {
     /// mean fluid count.
     #[arg(long, default_value_t = 1.2)]
     pub rebalance: f64,
+    /// Check after every step that each particle is owned by exactly one rank and owned +
+    /// lost is the count at the start; a failure ends the run with an error (a test of the
+    /// rank machinery: one all-gather a step).
+    #[arg(long)]
+    pub census: bool,
 }
 
 /// `runup resume`: the checkpoint's own scene, checked ([`runup::resume::scene_of`]), run on
@@ -45,6 +50,7 @@ pub fn main(args: ResumeArgs) -> Result<()> {
         force,
         scene,
         rebalance,
+        census,
     } = args;
     let ck = runup_writers::read_checkpoint(&checkpoint)?;
     let p = runup::resume::scene_of(&checkpoint, &ck, &scene, force)?;
@@ -75,6 +81,7 @@ pub fn main(args: ResumeArgs) -> Result<()> {
     opts.resume = Some(ck);
     opts.comm = comm;
     opts.rebalance = rebalance;
+    opts.census = census;
     let s = pipeline::run(p, opts)?;
     println!(
         "done: step {} at t = {:.3} s, {:.1} s wall, {} particles lost, final state {}",

@@ -38,6 +38,11 @@ pub struct RunArgs {
     /// mean fluid count.
     #[arg(long, default_value_t = 1.2)]
     pub rebalance: f64,
+    /// Check after every step that each particle is owned by exactly one rank and owned +
+    /// lost is the count at the start; a failure ends the run with an error (a test of the
+    /// rank machinery: one all-gather a step).
+    #[arg(long)]
+    pub census: bool,
 }
 
 /// `runup run`: rank 0 runs the pipeline, the other ranks follow it.
@@ -51,6 +56,7 @@ pub fn main(args: RunArgs) -> Result<()> {
         overwrite,
         frames,
         rebalance,
+        census,
     } = args;
     let p = scene::prepare(&source(scene), &sets)?;
     let (_mpi, comm) = ranks()?;
@@ -84,6 +90,7 @@ pub fn main(args: RunArgs) -> Result<()> {
     opts.progress = std::io::stderr().is_terminal();
     opts.comm = comm;
     opts.rebalance = rebalance;
+    opts.census = census;
     opts.lock = Some(lock);
     let to_stdout = frames.as_deref() == Some(std::path::Path::new("-"));
     if frames.is_some() {

@@ -119,7 +119,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
 
     let prog = Arc::clone(&progress);
     let generated = prepared.generated;
-    let (comm, rebalance) = (opts.comm.take(), opts.rebalance);
+    let (comm, rebalance, census) = (opts.comm.take(), opts.rebalance, opts.census);
     let solver_cfg = scene.solver.clone();
     let (scene_text, scene_hash) = (prepared.text.clone(), prepared.hash);
     let job = solver_thread::Job {
@@ -130,6 +130,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         generated,
         resume,
         rebalance,
+        census,
         ck_cfg,
         scene_text,
         scene_hash,

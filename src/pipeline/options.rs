@@ -31,6 +31,9 @@ pub struct RunOptions {
     pub rebalance: f64,
     /// The output folder's lock, when the caller took it first (else the run takes it).
     pub lock: Option<crate::lock::OutputLock>,
+    /// Check after every step that each particle is owned by exactly one rank and that
+    /// owned + lost is the count at the start (`--census`; one all-gather a step).
+    pub census: bool,
 }
 
 impl RunOptions {
@@ -48,6 +51,7 @@ impl RunOptions {
             comm: None,
             rebalance: 1.2,
             lock: None,
+            census: false,
         }
     }
 }

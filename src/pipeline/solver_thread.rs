@@ -69,6 +69,7 @@ pub(super) struct Job {
     pub generated: runup_particles::Generated,
     pub resume: Option<Checkpoint>,
     pub rebalance: f64,
+    pub census: bool,
     pub ck_cfg: runup_writers::CheckpointConfig,
     pub scene_text: String,
     pub scene_hash: u64,
@@ -92,6 +93,7 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
         generated,
         resume,
         rebalance,
+        census,
         ck_cfg,
         scene_text,
         scene_hash,
@@ -129,7 +131,7 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
             );
         }
         solver.set_rebalance_threshold(rebalance);
-        let mut solver = Lead::new(solver);
+        let mut solver = Lead::new(solver, census);
         let ck_interval = ck_cfg.interval.unwrap_or(f64::INFINITY);
         let t_start = solver.state().time;
         let start_step = solver.state().step;
