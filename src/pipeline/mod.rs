@@ -38,13 +38,12 @@ mod solver_thread;
 mod summary;
 mod writer;
 
-pub use crate::process::{cpu_time, thread_pool};
-pub use crate::resume::build_solver;
 pub use options::RunOptions;
 pub use signals::{install_signal_handlers, interrupted};
 pub use sinks::mcap_options;
 pub use summary::{Counts, Summary};
 
+use crate::process::{cpu_time, thread_pool};
 use crate::scene::Prepared;
 use anyhow::{anyhow, Context, Result};
 use crossbeam_channel::bounded;

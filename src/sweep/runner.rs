@@ -15,7 +15,7 @@
 //! outputs and a checkpoint and exits as "interrupted"), waits for them, writes the tables and
 //! stops. A child also gets SIGTERM if the sweep dies (Linux `PR_SET_PDEATHSIG`).
 
-pub use super::status::{is_done, Counts, RunSummary, Status};
+use super::status::{is_done, RunSummary, Status};
 
 use super::scenario::Scenario;
 use super::table;
