@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 /// `comm` (collective). Returns it with the next diagnostics and frame instants.
 pub fn build_solver(
     cfg: &runup_solver::SolverConfig,
-    generated: runup_particles::Generated,
+    generated: runup_state::Generated,
     resume: Option<Checkpoint>,
     comm: Box<dyn Comm>,
 ) -> std::result::Result<(Solver, (f64, f64)), String> {
@@ -23,7 +23,7 @@ pub fn build_solver(
 /// [`build_solver`]'s work.
 fn build(
     cfg: &runup_solver::SolverConfig,
-    generated: runup_particles::Generated,
+    generated: runup_state::Generated,
     resume: Option<Checkpoint>,
     comm: Box<dyn Comm>,
 ) -> std::result::Result<(Solver, (f64, f64)), String> {

@@ -3,9 +3,9 @@
 
 use anyhow::{anyhow, bail, Context, Result};
 use runup_dem::Dem;
-use runup_particles::Generated;
 use runup_solver::Derived;
 use runup_state::Fnv64;
+use runup_state::Generated;
 use std::path::{Path, PathBuf};
 
 mod checks;

@@ -124,7 +124,7 @@ fn scene_2d(size: [f64; 2], water: [f64; 2], dp: f64, extra: &str) -> runup::sce
 /// at ν = 0.01 and 0.44ν at 0.05). The 20% covers the kernel truncation at the free surfaces.
 #[test]
 fn viscosity_models_decay_a_shear_wave_at_their_rate() {
-    use runup_particles::{Domain, Generated};
+    use runup_state::{Domain, Generated};
     use runup_state::{Particles, Vec3};
     let (lx, lz, dp, nu, u0) = (3.0, 1.0, 1.0 / 40.0, 0.01, 0.01);
     let h = 1.3 * dp;
@@ -308,7 +308,7 @@ fn boundary_models_hold_still_water_and_diffusion_removes_pressure_noise() {
 /// 0.8× their velocity spread (measured 0.716: the smoothing) — and equals it without XSPH.
 #[test]
 fn xsph_smooths_transport_and_conserves_momentum() {
-    use runup_particles::{Domain, Generated};
+    use runup_state::{Domain, Generated};
     use runup_state::{Particles, Vec3};
     let dp = 0.02;
     let make = || {

@@ -151,7 +151,7 @@ fn solitary_piston_in_a_scene() {
     );
     let p = common::scene(&text);
     let m = p.generated.wavemaker.as_ref().unwrap().motion.clone();
-    let runup_particles::Law::Solitary(sol) = m.law else {
+    let runup_state::Law::Solitary(sol) = m.law else {
         panic!("solitary law expected")
     };
     assert_eq!(sol.depth, 0.2);
@@ -196,11 +196,11 @@ fn elevation_piston_in_a_scene() {
     std::fs::write(&scene, text).unwrap();
     let p = prepare(&Source::File(scene), &[]).unwrap();
     let m = p.generated.wavemaker.as_ref().unwrap().motion.clone();
-    let runup_particles::Law::Elevation(rec) = &m.law else {
+    let runup_state::Law::Elevation(rec) = &m.law else {
         panic!("elevation law expected")
     };
     assert_eq!(rec.depth, 0.2);
-    assert_eq!(rec.transfer, runup_particles::Transfer::LongWave);
+    assert_eq!(rec.transfer, runup_state::Transfer::LongWave);
     assert_eq!(rec.rows, 41);
     // Goring's law at the crest: c η/(d + η) with c = sqrt(g(d + η_max)), η = η_max = 0.01.
     let crest = (9.81f64 * 0.21).sqrt() * 0.01 / 0.21;

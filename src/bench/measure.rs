@@ -82,11 +82,7 @@ pub(super) fn sets_for(case: &Case, target: Option<usize>) -> Result<Vec<String>
 pub(super) fn generate(
     case: &Case,
     sets: &[String],
-) -> Result<(
-    runup_solver::SolverConfig,
-    runup_particles::Generated,
-    Counts,
-)> {
+) -> Result<(runup_solver::SolverConfig, runup_state::Generated, Counts)> {
     let prepared = scene::prepare(&source(case), sets)?;
     let g = &prepared.generated;
     let counts = Counts {

@@ -66,7 +66,7 @@ pub(super) struct Job {
     pub pool: rayon::ThreadPool,
     pub comm: Option<Box<dyn Comm>>,
     pub solver_cfg: runup_solver::SolverConfig,
-    pub generated: runup_particles::Generated,
+    pub generated: runup_state::Generated,
     pub resume: Option<Checkpoint>,
     pub rebalance: f64,
     pub census: bool,

@@ -2,7 +2,7 @@
 //! sampling intervals shorter than the scene's steps, and a wave-maker paddle left dry.
 
 use super::config::Scene;
-use runup_particles::Generated;
+use runup_state::Generated;
 use runup_state::Kind;
 
 /// What a 2D coast (the flume along `particles.transect`) cannot place: a wave-maker, gauge or

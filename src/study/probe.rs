@@ -1,7 +1,7 @@
 //! What a reference case measures in one run: the trait every case's probe implements.
 
-use runup_particles::Generated;
 use runup_solver::Solver;
+use runup_state::Generated;
 
 /// What one case measures in one run.
 pub trait Probe {

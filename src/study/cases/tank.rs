@@ -6,8 +6,8 @@ use crate::scene::Prepared;
 use crate::study::probe::Probe;
 use anyhow::{bail, Result};
 use runup_diagnostics::metrics;
-use runup_particles::Generated;
 use runup_solver::Solver;
+use runup_state::Generated;
 use runup_state::{Kind, Vec3};
 use serde::{Deserialize, Serialize};
 

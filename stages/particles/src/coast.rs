@@ -2,10 +2,12 @@
 //! (only the water connected to the ocean seed: see [`crate::ocean`]).
 
 use crate::lattice::{centred, nodes, Clearance};
-use crate::{push_wall, stroke_normal, Domain, GenerateError, Generated, ParticlesConfig};
-use crate::{Motion, Wavemaker, WavemakerConfig};
+use crate::WavemakerConfig;
+use crate::{push_wall, stroke_normal, GenerateError, ParticlesConfig};
 use runup_dem::Dem;
+use runup_state::{Domain, Generated};
 use runup_state::{Kind, Particles, Vec3};
+use runup_state::{Motion, Wavemaker};
 
 pub(crate) fn generate(
     cfg: &ParticlesConfig,
@@ -71,9 +73,9 @@ pub(crate) fn generate(
         }
     }
 
-    let mut report = crate::Report {
+    let mut report = runup_state::Report {
         parts: vec![("seabed and terrain".into(), p.len())],
-        ..crate::Report::default()
+        ..runup_state::Report::default()
     };
     // Walls on the four sides, a kernel support thick outside the DEM's extent (layers at
     // (l + ½)·bs beyond its edge nodes, corners included), each column from as deep as the
@@ -233,9 +235,8 @@ pub(crate) fn generate(
         dimensions: 3,
         wavemaker: piston
             .zip(motion)
-            .map(|((_, normal, config, line), m)| Wavemaker {
+            .map(|((_, normal, _, line), m)| Wavemaker {
                 normal,
-                config,
                 line,
                 motion: m.clone(),
             }),

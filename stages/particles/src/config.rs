@@ -1,6 +1,7 @@
 //! The `[particles]` and `[wavemaker]` scene sections.
 
-use crate::{MotionKind, SolidConfig, Transfer};
+use crate::{MotionKind, SolidConfig};
+use runup_state::Transfer;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -159,7 +160,7 @@ pub struct WavemakerConfig {
     #[serde(default = "default_piston_top")]
     pub top: f64,
     /// The motion law: `"sinusoidal"` (eq. 7, the default), `"series"`, `"solitary"`, `"flap"`
-    /// or `"elevation"` (see [`crate::Motion`]). Each uses only its own keys below.
+    /// or `"elevation"` (see [`runup_state::Motion`]). Each uses only its own keys below.
     #[serde(default)]
     pub motion: MotionKind,
     /// Sinusoidal: peak piston speed v_max [m/s] (paper: 180). Required for that motion.
@@ -179,7 +180,7 @@ pub struct WavemakerConfig {
     pub series: Option<PathBuf>,
     /// Elevation: how the record becomes the paddle's motion, `"long_wave"` (Goring's piston,
     /// the default) or `"linear"` (the first-order piston transfer per frequency); see
-    /// [`crate::Elevation`].
+    /// [`runup_state::Elevation`].
     #[serde(default)]
     pub transfer: Option<Transfer>,
     /// Solitary: wave height H \[m\]. Required for that motion.

@@ -17,7 +17,7 @@ pub(crate) struct Filled {
     pub owner: Vec<usize>,
     /// For solid k − 1 at index k − 1: the faces of its nodes' lattice cells that look onto
     /// open space (the staircase surface the fluid sees).
-    pub faces: Vec<Vec<crate::Face>>,
+    pub faces: Vec<Vec<runup_state::Face>>,
 }
 
 /// Which region holds `q`: `Some(0)` the floor (below `floor(q.x)`), `Some(k)` solid k − 1
@@ -130,7 +130,7 @@ pub(crate) fn fill(
                         if open {
                             let mut normal = Vec3::zeros();
                             normal[axis] = side as f64;
-                            f.faces[o - 1].push(crate::Face {
+                            f.faces[o - 1].push(runup_state::Face {
                                 pos: q + normal * (0.5 * steps[axis]),
                                 normal,
                                 area: area(axis),

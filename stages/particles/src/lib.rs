@@ -23,94 +23,14 @@ pub use config::{
 };
 pub use lattice::Clearance;
 pub use mesh::Mesh;
-pub use placement::{mean_shoreline, PistonLine};
-pub use record::{piston_transfer, wavenumber_depth, Elevation, Transfer};
+pub use placement::mean_shoreline;
+pub use record::{parse_elevation, piston_transfer, read_elevation, wavenumber_depth};
 pub use solids::{validate_floor, Axis, Floor, Shape, ShapeKind, SolidConfig};
 pub use transect::{flume, TransectConfig};
-pub use wavemaker::{
-    Flap, Law, Motion, MotionKind, Paddle, Pose, Series, Solitary, WavemakerError,
-};
-
-// The simulated domain's box lives in `runup-state` (where the solver sees it); re-exported at
-// its old path.
-pub use runup_state::Domain;
+pub use wavemaker::{build_motion, parse_series, read_series, MotionKind, Paddle, WavemakerError};
 
 use runup_dem::Dem;
-use runup_state::{Kind, Particles, Vec3};
-
-/// The generated wave-maker: its particles move by `motion` from their rest positions.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Wavemaker {
-    /// Direction of the piston's stroke, into the fluid (unit, horizontal).
-    pub normal: Vec3,
-    /// The scene's wave-maker section (motion parameters).
-    pub config: WavemakerConfig,
-    /// The motion law, built by [`motion`].
-    pub motion: Motion,
-    /// The piston's line in the local frame, as placed (see [`WavemakerConfig::aim`]).
-    pub line: PistonLine,
-}
-
-/// Everything the solver needs to start: particles, the domain, spacings and the wave-maker.
-#[derive(Debug, Clone)]
-pub struct Generated {
-    /// All particles (fluid, boundary, piston).
-    pub particles: Particles,
-    /// Simulation domain.
-    pub domain: Domain,
-    /// Fluid lattice spacing dp \[m\].
-    pub fluid_spacing: f64,
-    /// Boundary particle spacing \[m\].
-    pub boundary_spacing: f64,
-    /// Distance r0 at which boundary particles start to repel fluid \[m\].
-    pub repulsion_radius: f64,
-    /// Reference density ρ0 [kg/m³].
-    pub rho0: f64,
-    /// Height of the water column (largest depth below the initial free surface) \[m\].
-    pub water_depth: f64,
-    /// Spatial dimensions: 3, or 2 for a flume in the x–z plane (one particle layer at y = 0).
-    pub dimensions: u8,
-    /// The wave-maker, if the scene has one.
-    pub wavemaker: Option<Wavemaker>,
-    /// What the generation made of the scene: counts per part, warnings, the solids' faces.
-    pub report: Report,
-}
-
-/// A face of a solid's surface as the fluid sees it: the side of one lattice cell of the
-/// solid that looks onto open space.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Face {
-    /// Centre of the face \[m\].
-    pub pos: Vec3,
-    /// Outward unit normal (along a coordinate axis).
-    pub normal: Vec3,
-    /// Area \[m²\] (in 2D, length \[m\]: per metre of width).
-    pub area: f64,
-}
-
-/// One solid of a tank as generated.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SolidReport {
-    /// Its name (`particles.solids[i].name`).
-    pub name: String,
-    /// Boundary particles made for it.
-    pub particles: usize,
-    /// Its surface faces looking onto open space (for pressure loads).
-    pub faces: Vec<Face>,
-}
-
-/// Counts and warnings from particle generation, for `runup check` and the run's log.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Report {
-    /// Boundary particles of each part of the scene: `("walls", n)`, `("floor", n)`,
-    /// `("seabed", n)`, ... in generation order (solids are in `solids`).
-    pub parts: Vec<(String, usize)>,
-    /// The tank's solids, in scene order.
-    pub solids: Vec<SolidReport>,
-    /// What the scene may not expect: a fluid box cut to whole layers, fluid dropped beside a
-    /// wall, a solid partly outside the tank.
-    pub warnings: Vec<String>,
-}
+use runup_state::{Generated, Kind, Motion, Particles, PistonLine, Vec3};
 
 /// Errors from particle generation.
 #[derive(Debug, thiserror::Error)]
@@ -233,7 +153,7 @@ pub fn motion(
     gravity: f64,
 ) -> Result<Motion, GenerateError> {
     let paddle = paddle(cfg, w, dem)?;
-    Ok(Motion::new(w, &paddle, gravity)?)
+    Ok(build_motion(w, &paddle, gravity)?)
 }
 
 /// Appends a boundary or piston particle at rest at `q`, at density ρ0 and mass ρ0·bs³.

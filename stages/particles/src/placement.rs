@@ -4,15 +4,7 @@
 use runup_dem::Dem;
 
 use crate::{GenerateError, LineFrame, WavemakerConfig};
-
-/// The piston's line in the local frame \[m\]; the piston moves to the left of start → end.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PistonLine {
-    /// First end, local [x, y] \[m\].
-    pub start: [f64; 2],
-    /// Second end, local [x, y] \[m\].
-    pub end: [f64; 2],
-}
+use runup_state::PistonLine;
 
 /// The coast's shoreline: mean position of the shoreline nodes and their mean seaward unit
 /// normal (local frame), or `None` if no node below `sea` has a neighbour at or above it.

@@ -39,30 +39,9 @@
 //! speed c η/(d + η) of the record's first and last rows.
 
 use crate::wavemaker::WavemakerError;
-use serde::{Deserialize, Serialize};
+use runup_state::{Elevation, Transfer};
 use std::f64::consts::PI;
 use std::path::Path;
-
-/// Scene key `wavemaker.transfer`: how an elevation record becomes a paddle motion.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Transfer {
-    /// Goring's nonlinear long-wave piston, dX/dt = c η/(d + η). The default.
-    #[default]
-    LongWave,
-    /// The first-order piston transfer H/S = 2(cosh 2kd − 1)/(sinh 2kd + 2kd) per frequency.
-    Linear,
-}
-
-impl Transfer {
-    /// The scene name of the transfer.
-    pub fn name(self) -> &'static str {
-        match self {
-            Transfer::LongWave => "long_wave",
-            Transfer::Linear => "linear",
-        }
-    }
-}
 
 /// Rows of a two-column file: times, values and the 1-based line of each row.
 #[derive(Debug, Clone, PartialEq)]
@@ -175,221 +154,101 @@ const MAX_SAMPLES: usize = 8192;
 /// Fraction of the record tapered to still water at each end (linear transfer).
 const TAPER: f64 = 0.05;
 
-/// A piston driven by an elevation record (see the module documentation): the record's summary
-/// and the paddle trajectory on a uniform grid.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Elevation {
-    /// The transfer that made the trajectory.
-    pub transfer: Transfer,
-    /// Still-water depth d at the paddle \[m\].
-    pub depth: f64,
-    /// Long wave: the celerity c = sqrt(g(d + η_max)) of the law [m/s] (linear: sqrt(g d)).
-    pub celerity: f64,
-    /// Number of rows of the record.
-    pub rows: usize,
-    /// The record's first and last time \[s\].
-    pub span: [f64; 2],
-    /// Highest and lowest η of the record \[m\].
-    pub range: [f64; 2],
-    /// First node's time \[s\] (the record's first time).
-    t0: f64,
-    /// Grid step \[s\].
-    h: f64,
-    /// Displacement at the nodes \[m\]; the first is 0.
-    x: Vec<f64>,
-    /// Velocity at the nodes [m/s].
-    v: Vec<f64>,
+/// Reads the record file `path` (see [`parse_elevation`]).
+pub fn read_elevation(
+    path: &Path,
+    transfer: Transfer,
+    depth: f64,
+    gravity: f64,
+) -> Result<Elevation, WavemakerError> {
+    let file = path.display().to_string();
+    let text = std::fs::read(path).map_err(|err| WavemakerError::Io {
+        file: file.clone(),
+        err,
+    })?;
+    parse_elevation(
+        &String::from_utf8_lossy(&text),
+        &file,
+        transfer,
+        depth,
+        gravity,
+    )
 }
 
-impl Elevation {
-    /// Reads the record file `path` (see [`Elevation::parse`]).
-    pub fn read(
-        path: &Path,
-        transfer: Transfer,
-        depth: f64,
-        gravity: f64,
-    ) -> Result<Elevation, WavemakerError> {
-        let file = path.display().to_string();
-        let text = std::fs::read(path).map_err(|err| WavemakerError::Io {
-            file: file.clone(),
-            err,
-        })?;
-        Elevation::parse(
-            &String::from_utf8_lossy(&text),
-            &file,
-            transfer,
-            depth,
-            gravity,
-        )
+/// Parses a record, two columns time \[s\] and η \[m\] above the still water (the series
+/// file's rules: `#` comments, comma or whitespace, at least two rows, strictly increasing
+/// times), and builds the paddle's trajectory in depth `depth` \[m\] under gravity `gravity`
+/// [m/s²]. Times must be ≥ 0 and η > −depth; errors name `file` and the line.
+pub fn parse_elevation(
+    text: &str,
+    file: &str,
+    transfer: Transfer,
+    depth: f64,
+    gravity: f64,
+) -> Result<Elevation, WavemakerError> {
+    let rows = parse_rows(text, file, "elevation", "record", &|_| None)?;
+    let err = |i: usize, msg: String| WavemakerError::Series {
+        file: file.to_string(),
+        line: rows.line[i],
+        msg,
+    };
+    if rows.t[0] < 0.0 {
+        return Err(err(
+            0,
+            format!(
+                "time {} s is negative: the run starts at t = 0; shift the record's times \
+                 (add {} s to every time)",
+                rows.t[0], -rows.t[0]
+            ),
+        ));
     }
-
-    /// Parses a record, two columns time \[s\] and η \[m\] above the still water (the series
-    /// file's rules: `#` comments, comma or whitespace, at least two rows, strictly increasing
-    /// times), and builds the paddle's trajectory in depth `depth` \[m\] under gravity `gravity`
-    /// [m/s²]. Times must be ≥ 0 and η > −depth; errors name `file` and the line.
-    pub fn parse(
-        text: &str,
-        file: &str,
-        transfer: Transfer,
-        depth: f64,
-        gravity: f64,
-    ) -> Result<Elevation, WavemakerError> {
-        let rows = parse_rows(text, file, "elevation", "record", &|_| None)?;
-        let err = |i: usize, msg: String| WavemakerError::Series {
-            file: file.to_string(),
-            line: rows.line[i],
-            msg,
-        };
-        if rows.t[0] < 0.0 {
-            return Err(err(
-                0,
-                format!(
-                    "time {} s is negative: the run starts at t = 0; shift the record's times \
-                     (add {} s to every time)",
-                    rows.t[0], -rows.t[0]
-                ),
-            ));
-        }
-        if let Some(i) = rows.v.iter().position(|&e| e <= -depth) {
-            return Err(err(
-                i,
-                format!(
-                    "elevation {} m is at or below −depth (d = {depth} m at the paddle, from \
-                     `wavemaker.depth` or the water there): the paddle would stand dry; η is \
-                     measured above the still water",
-                    rows.v[i]
-                ),
-            ));
-        }
-        Ok(Elevation::from_rows(&rows, transfer, depth, gravity, true))
+    if let Some(i) = rows.v.iter().position(|&e| e <= -depth) {
+        return Err(err(
+            i,
+            format!(
+                "elevation {} m is at or below −depth (d = {depth} m at the paddle, from \
+                 `wavemaker.depth` or the water there): the paddle would stand dry; η is \
+                 measured above the still water",
+                rows.v[i]
+            ),
+        ));
     }
-
-    /// Builds the trajectory of validated rows; `shift` evaluates the long-wave law at the
-    /// moving paddle (false: at the rest position, for the unit test's comparison).
-    fn from_rows(r: &Rows, transfer: Transfer, d: f64, g: f64, shift: bool) -> Elevation {
-        let n = r.t.len();
-        let peak = r.v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let low = r.v.iter().copied().fold(f64::INFINITY, f64::min);
-        let duration = r.t[n - 1] - r.t[0];
-        let min_dt =
-            r.t.windows(2)
-                .map(|w| w[1] - w[0])
-                .fold(f64::INFINITY, f64::min);
-        let (celerity, h, x, v) = match transfer {
-            Transfer::LongWave => {
-                let c = (g * (d + peak.max(0.0))).sqrt();
-                let (h, x, v) = long_wave(r, d, c, min_dt, shift);
-                (c, h, x, v)
-            }
-            Transfer::Linear => {
-                let (h, x, v) = linear(r, d, g, duration, min_dt);
-                ((g * d).sqrt(), h, x, v)
-            }
-        };
-        Elevation {
-            transfer,
-            depth: d,
-            celerity,
-            rows: n,
-            span: [r.t[0], r.t[n - 1]],
-            range: [peak, low],
-            t0: r.t[0],
-            h,
-            x,
-            v,
-        }
-    }
-
-    /// Node j and the fraction s ∈ [0, 1) of the step holding `t`, or None outside the grid.
-    fn locate(&self, t: f64) -> Option<(usize, f64)> {
-        let u = (t - self.t0) / self.h;
-        if u.is_nan() || u < 0.0 || u >= (self.x.len() - 1) as f64 {
-            return None;
-        }
-        let j = (u.floor() as usize).min(self.x.len() - 2);
-        Some((j, u - j as f64))
-    }
-
-    /// Displacement from the rest position at time `t` \[m\]: 0 before the record, held after
-    /// the motion ends.
-    pub fn displacement(&self, t: f64) -> f64 {
-        match self.locate(t) {
-            Some((j, s)) => {
-                let (s2, s3) = (s * s, s * s * s);
-                (2.0 * s3 - 3.0 * s2 + 1.0) * self.x[j]
-                    + (s3 - 2.0 * s2 + s) * self.h * self.v[j]
-                    + (3.0 * s2 - 2.0 * s3) * self.x[j + 1]
-                    + (s3 - s2) * self.h * self.v[j + 1]
-            }
-            None if t < self.t0 => 0.0,
-            None => self.x[self.x.len() - 1],
-        }
-    }
-
-    /// Velocity at time `t` [m/s] (the derivative of [`Elevation::displacement`]); 0 outside
-    /// the motion.
-    pub fn velocity(&self, t: f64) -> f64 {
-        match self.locate(t) {
-            Some((j, s)) => {
-                let s2 = s * s;
-                6.0 * (s - s2) * (self.x[j + 1] - self.x[j]) / self.h
-                    + (3.0 * s2 - 4.0 * s + 1.0) * self.v[j]
-                    + (3.0 * s2 - 2.0 * s) * self.v[j + 1]
-            }
-            None => 0.0,
-        }
-    }
-
-    /// Largest paddle speed over the grid's nodes [m/s].
-    pub fn peak_speed(&self) -> f64 {
-        self.v.iter().fold(0.0, |m, v| m.max(v.abs()))
-    }
-
-    /// Stroke: the largest minus the smallest displacement over the grid's nodes \[m\].
-    pub fn stroke(&self) -> f64 {
-        let hi = self.x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let lo = self.x.iter().copied().fold(f64::INFINITY, f64::min);
-        hi - lo
-    }
-
-    /// Time at which the paddle stops and is held \[s\].
-    pub fn end_time(&self) -> f64 {
-        self.t0 + self.h * (self.x.len() - 1) as f64
-    }
-
-    /// Final displacement, held after [`Elevation::end_time`] \[m\].
-    pub fn final_displacement(&self) -> f64 {
-        self.x[self.x.len() - 1]
-    }
+    Ok(from_rows(&rows, transfer, depth, gravity, true))
 }
 
-/// One line for `runup check`.
-impl std::fmt::Display for Elevation {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.transfer {
-            Transfer::LongWave => write!(
-                f,
-                "elevation piston (long-wave transfer, Goring 1978, c = {:.4} m/s)",
-                self.celerity
-            )?,
-            Transfer::Linear => write!(f, "elevation piston (linear piston transfer)")?,
+/// Builds the trajectory of validated rows; `shift` evaluates the long-wave law at the
+/// moving paddle (false: at the rest position, for the unit test's comparison).
+pub(crate) fn from_rows(r: &Rows, transfer: Transfer, d: f64, g: f64, shift: bool) -> Elevation {
+    let n = r.t.len();
+    let peak = r.v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let low = r.v.iter().copied().fold(f64::INFINITY, f64::min);
+    let duration = r.t[n - 1] - r.t[0];
+    let min_dt =
+        r.t.windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min);
+    let (celerity, h, x, v) = match transfer {
+        Transfer::LongWave => {
+            let c = (g * (d + peak.max(0.0))).sqrt();
+            let (h, x, v) = long_wave(r, d, c, min_dt, shift);
+            (c, h, x, v)
         }
-        write!(
-            f,
-            ", {} rows over [{}, {}] s ({:.4} s), peak η = {:.4} m (lowest {:.4} m) in d = {} \
-             m: stroke {:.4} m, final displacement {:.4} m at {:.4} s, peak {:.4} m/s",
-            self.rows,
-            self.span[0],
-            self.span[1],
-            self.span[1] - self.span[0],
-            self.range[0],
-            self.range[1],
-            self.depth,
-            self.stroke(),
-            self.final_displacement(),
-            self.end_time(),
-            self.peak_speed()
-        )
+        Transfer::Linear => {
+            let (h, x, v) = linear(r, d, g, duration, min_dt);
+            ((g * d).sqrt(), h, x, v)
+        }
+    };
+    Elevation {
+        transfer,
+        depth: d,
+        celerity,
+        rows: n,
+        span: [r.t[0], r.t[n - 1]],
+        range: [peak, low],
+        t0: r.t[0],
+        h,
+        x,
+        v,
     }
 }
 

@@ -2,11 +2,10 @@
 
 use crate::lattice::{centred, nodes, Clearance};
 use crate::{
-    push_wall, stroke_normal, Domain, Floor, FloorSampling, GenerateError, Generated,
-    ParticlesConfig, Report, TankConfig,
+    push_wall, stroke_normal, Floor, FloorSampling, GenerateError, ParticlesConfig, TankConfig,
+    WavemakerConfig,
 };
-use crate::{Motion, Wavemaker, WavemakerConfig};
-use runup_state::{Kind, Particles, Vec3};
+use runup_state::{Domain, Generated, Kind, Motion, Particles, Report, Vec3, Wavemaker};
 
 pub(crate) fn generate(
     cfg: &ParticlesConfig,
@@ -127,7 +126,7 @@ pub(crate) fn generate(
                 hi.as_slice()
             ));
         }
-        report.solids.push(crate::SolidReport {
+        report.solids.push(runup_state::SolidReport {
             name,
             particles: n,
             faces,
@@ -271,9 +270,8 @@ pub(crate) fn generate(
         dimensions: cfg.dimensions,
         wavemaker: piston
             .zip(motion)
-            .map(|((_, normal, config, line), m)| Wavemaker {
+            .map(|((_, normal, _, line), m)| Wavemaker {
                 normal,
-                config,
                 line,
                 motion: m.clone(),
             }),

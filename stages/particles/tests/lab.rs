@@ -1,7 +1,8 @@
 //! Laboratory geometry: floor profiles, solids and their checks (issue #27), and the DEM edge
 //! that rounding used to drop.
 
-use runup_particles::{generate, Generated, ParticlesConfig};
+use runup_particles::{generate, ParticlesConfig};
+use runup_state::Generated;
 use runup_state::{Kind, Particles, Vec3};
 
 /// Generates `[particles]` TOML `text` with a support of 2.6 dp, density ρ0 everywhere.

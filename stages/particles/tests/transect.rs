@@ -2,7 +2,8 @@
 //! floor (issue #27).
 
 use runup_dem::Dem;
-use runup_particles::{flume, generate, Floor, Generated, ParticlesConfig};
+use runup_particles::{flume, generate, Floor, ParticlesConfig};
+use runup_state::Generated;
 use runup_state::Kind;
 
 /// A DEM 61 × 5 nodes 0.05 m apart (x from 0.025 to 3.025 m): flat at z = −0.2 m to the node

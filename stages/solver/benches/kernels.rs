@@ -107,7 +107,7 @@ fn grid(c: &mut Criterion) {
 
 /// A small 3D dam break: a 0.1 × 0.1 × 0.2 m column (dp = 1 cm, 2,000 fluid particles) in a
 /// 0.4 × 0.1 × 0.3 m tank with its walls, the paper's model, h = 1.3 dp.
-fn dam_break() -> (SolverConfig, runup_particles::Generated) {
+fn dam_break() -> (SolverConfig, runup_state::Generated) {
     let cfg = SolverConfig::default();
     let pc = ParticlesConfig {
         fluid_spacing: 0.01,

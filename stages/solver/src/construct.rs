@@ -14,9 +14,9 @@ use crate::rank::subdomain::{Comm, SingleRank, Sub};
 use crate::slots::{packed_state, SlotAcc, SlotRates};
 use crate::{IntegratorState, Profile, Settled, Solver};
 use rayon::prelude::*;
-use runup_particles::Generated;
 use runup_sph::Tait;
 use runup_sph::{CubicSpline, WendlandC2};
+use runup_state::Generated;
 use runup_state::{DtLimit, EnergyLedger, Kind, Particles, Vec3};
 
 /// Cells per support radius of the neighbour grid for the f64 passes: cells of half the

@@ -3,8 +3,8 @@
 use crate::config::SolverConfig;
 use crate::effects::EffectName;
 use crate::effects::{DiffusionModel, PairPrecision};
-use runup_particles::Generated;
 use runup_sph::Tait;
+use runup_state::Generated;
 
 /// Constants derived from the scene that the run reports (what `runup check` prints).
 #[derive(Debug, Clone, Copy, PartialEq)]

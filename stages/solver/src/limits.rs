@@ -5,7 +5,7 @@
 use crate::config::SolverConfig;
 use crate::derived::derive;
 use crate::effects::ViscosityModel;
-use runup_particles::Generated;
+use runup_state::Generated;
 
 /// Mach number V/c_s above which `runup check` and `runup run` warn: the density varies by
 /// more than ~1% (Δρ/ρ0 ≈ M²), the paper's c_s = 10 V.

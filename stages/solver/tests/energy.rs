@@ -1,8 +1,8 @@
 //! The integrator conserves energy: a free block of fluid in zero gravity with a smooth
 //! velocity field keeps kinetic + internal (Tait) energy constant.
 
-use runup_particles::{Domain, Generated};
 use runup_solver::{EffectName, Integrator, Solver, SolverConfig, Tait};
+use runup_state::{Domain, Generated};
 use runup_state::{Kind, Particles, Vec3};
 
 /// 12³ particles, |v| ≈ 0.1 m/s, c_s = 10 m/s, inviscid, 1500 steps (≈ 2.9 s, ~40 acoustic

@@ -2,8 +2,8 @@
 //! free-surface treatment keeps the shift along the surface, so a fluid at rest on a lattice
 //! is not pulled apart across it.
 
-use runup_particles::{Domain, Generated};
 use runup_solver::{ShiftingConfig, ShiftingForm, Solver, SolverConfig, ThreadComm};
+use runup_state::{Domain, Generated};
 use runup_state::{Kind, Particles, Vec3};
 
 const NX: usize = 24;

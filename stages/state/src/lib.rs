@@ -6,6 +6,7 @@
 pub mod codec;
 mod hash;
 mod messages;
+mod motion;
 mod particles;
 mod scene;
 
@@ -19,4 +20,5 @@ pub use particles::{Column, Kind, Particles};
 /// Three-component `f64` vector used for positions, velocities and accelerations.
 pub type Vec3 = nalgebra::Vector3<f64>;
 
-pub use scene::Domain;
+pub use motion::{Elevation, Flap, Law, Motion, Pose, Series, Solitary, Transfer};
+pub use scene::{Domain, Face, Generated, PistonLine, Report, SolidReport, Wavemaker};

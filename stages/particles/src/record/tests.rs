@@ -1,8 +1,8 @@
 //! Unit tests of the elevation-record piston.
 
 use super::*;
-use crate::{Motion, MotionKind, Paddle, Solitary, WavemakerConfig};
-use runup_state::Vec3;
+use crate::{build_motion, MotionKind, Paddle, WavemakerConfig};
+use runup_state::{Solitary, Vec3};
 
 const G: f64 = 9.81;
 
@@ -35,7 +35,7 @@ fn long_wave_reproduces_the_solitary_piston() {
     for (h, d) in [(0.1, 0.5), (0.045, 0.15)] {
         let sol = Solitary::new(h, d, G);
         let tt = sol.duration();
-        let r = Elevation::parse(
+        let r = parse_elevation(
             &text(|t| sol.elevation(0.0, t), tt, 4000),
             "sol.csv",
             Transfer::LongWave,
@@ -87,7 +87,7 @@ fn long_wave_reproduces_the_solitary_piston() {
                 .collect(),
             line: (2..=4002).collect(),
         };
-        let plain = Elevation::from_rows(&rr, Transfer::LongWave, d, G, false);
+        let plain = from_rows(&rr, Transfer::LongWave, d, G, false);
         let off = plain.stroke() / stroke - 1.0;
         println!(
             "H/d = {}: without the shift the stroke is {:+.2}%",
@@ -110,7 +110,7 @@ fn linear_transfer_gives_the_textbook_stroke() {
         let period = 2.0 * PI / omega;
         let a = 0.01;
         let n = 30 * 40;
-        let r = Elevation::parse(
+        let r = parse_elevation(
             &text(|t| a * (omega * t).sin(), 30.0 * period, n),
             "mono.csv",
             Transfer::Linear,
@@ -172,8 +172,8 @@ fn the_transfers_agree_for_long_low_waves() {
         }
     };
     let rec = text(f, 2.0 * period, 800);
-    let lin = Elevation::parse(&rec, "r.csv", Transfer::Linear, d, G).unwrap();
-    let lw = Elevation::parse(&rec, "r.csv", Transfer::LongWave, d, G).unwrap();
+    let lin = parse_elevation(&rec, "r.csv", Transfer::Linear, d, G).unwrap();
+    let lw = parse_elevation(&rec, "r.csv", Transfer::LongWave, d, G).unwrap();
     let (a, b) = (lin.final_displacement(), lw.final_displacement());
     println!("long low hump: linear {a:.6e} m, long wave {b:.6e} m");
     assert!((a / b - 1.0).abs() < 5e-3, "{a} vs {b}");
@@ -182,7 +182,7 @@ fn the_transfers_agree_for_long_low_waves() {
 #[test]
 fn hermite_grid_is_consistent() {
     // Velocity is the derivative of displacement between nodes (central differences).
-    let r = Elevation::from_rows(
+    let r = from_rows(
         &rows(&[0.0, 0.3, 0.7, 1.0], &[0.0, 0.02, -0.01, 0.0]),
         Transfer::LongWave,
         0.3,
@@ -201,7 +201,7 @@ fn hermite_grid_is_consistent() {
 #[test]
 fn bad_records_name_file_and_line() {
     let msg = |t: &str| {
-        Elevation::parse(t, "rec.csv", Transfer::LongWave, 0.2, G)
+        parse_elevation(t, "rec.csv", Transfer::LongWave, 0.2, G)
             .unwrap_err()
             .to_string()
     };
@@ -222,7 +222,7 @@ fn bad_records_name_file_and_line() {
     let e = msg("0 0\n1 0.1\n1 0.2\n");
     assert!(e.starts_with("rec.csv:3:") && e.contains("increas"), "{e}");
     // A record may start at a non-zero η (unlike a displacement series).
-    assert!(Elevation::parse("0 0.01\n1 0\n", "r", Transfer::Linear, 0.2, G).is_ok());
+    assert!(parse_elevation("0 0.01\n1 0\n", "r", Transfer::Linear, 0.2, G).is_ok());
 }
 
 fn cfg(motion: MotionKind) -> WavemakerConfig {
@@ -282,9 +282,9 @@ fn elevation_motion_from_its_keys() {
         series: Some(path.clone()),
         ..cfg(MotionKind::Elevation)
     };
-    let m = Motion::new(&w, &paddle, G).unwrap();
+    let m = build_motion(&w, &paddle, G).unwrap();
     assert_eq!(m.stop_time, f64::INFINITY);
-    let crate::Law::Elevation(r) = &m.law else {
+    let runup_state::Law::Elevation(r) = &m.law else {
         panic!()
     };
     assert_eq!((r.transfer, r.depth, r.rows), (Transfer::LongWave, 0.3, 3));
@@ -305,11 +305,11 @@ fn elevation_motion_from_its_keys() {
         depth: Some(0.2),
         ..w
     };
-    let m = Motion::new(&w, &paddle, G).unwrap();
+    let m = build_motion(&w, &paddle, G).unwrap();
     assert!(m
         .to_string()
         .starts_with("elevation piston (linear piston transfer)"));
-    let crate::Law::Elevation(r) = &m.law else {
+    let runup_state::Law::Elevation(r) = &m.law else {
         panic!()
     };
     assert_eq!(r.depth, 0.2);
@@ -319,7 +319,7 @@ fn elevation_motion_from_its_keys() {
         series: Some(path.clone()),
         ..cfg(MotionKind::Elevation)
     };
-    let err = Motion::new(&w, &paddle, G).unwrap_err().to_string();
+    let err = build_motion(&w, &paddle, G).unwrap_err().to_string();
     assert!(err.contains("r.csv:2:") && err.contains("−depth"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

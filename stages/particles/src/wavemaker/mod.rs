@@ -1,30 +1,20 @@
-//! Wave-maker motion laws (`wavemaker.motion`): the paper's sinusoidal piston, a piston driven
-//! by a displacement time series, Goring's solitary-wave piston, a flap and a piston driven by
-//! an elevation record ([`crate::Elevation`]).
+//! The scene's wave-maker motion (`wavemaker.motion`): its keys checked and turned into a
+//! [`runup_state::Motion`] (the laws themselves, pure functions of time that the solver
+//! evaluates, live in `runup-state`).
 //!
-//! A [`Motion`] is a pure function of time. [`Motion::pose`] gives, for one instant, the rigid
-//! motion that takes each paddle particle from its rest (generated) position to its position
-//! and velocity; [`Motion::displacement`] and [`Motion::velocity`] are the scalars along the
-//! stroke normal reported in the diagnostics (for a flap: those of the paddle's top).
-//! Every law is frozen at its `stop_time` (position held, velocity zero after it).
-//!
-//! Split by concept: `motion` the [`Motion`] and its laws, `series` the displacement series,
-//! `solitary` Goring's solitary-wave piston, `flap` the flap, `validation` the checks of the
-//! section's motion keys.
+//! Split by concept: `motion` builds the law from the section and the paddle's place, `series`
+//! reads the displacement series file, `validation` checks the section's motion keys (the
+//! elevation record is read by `crate::record`).
 
-mod flap;
 mod motion;
 mod series;
-mod solitary;
 mod validation;
 
 #[cfg(test)]
 mod tests;
 
-pub use flap::Flap;
-pub use motion::{Law, Motion, Pose};
-pub use series::Series;
-pub use solitary::Solitary;
+pub use motion::build_motion;
+pub use series::{parse_series, read_series};
 pub(crate) use validation::validate;
 
 use runup_state::Vec3;

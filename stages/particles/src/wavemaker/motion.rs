@@ -1,211 +1,67 @@
-//! The [`Motion`]: which law moves the paddle, its pose, displacement and velocity at a time,
-//! frozen after `stop_time`.
+//! Building the [`Motion`] of a scene's `[wavemaker]` section: the law's parameters from its
+//! keys and where the paddle stands, the series and record files read.
 
+use super::series::read_series;
 use super::validation::validate;
-use super::{Flap, MotionKind, Paddle, Series, Solitary, WavemakerError};
-use crate::record::Elevation;
+use super::{MotionKind, Paddle, WavemakerError};
+use crate::record::read_elevation;
 use crate::WavemakerConfig;
-use runup_state::Vec3;
+use runup_state::{Flap, Law, Motion, Solitary, Vec3};
 use std::f64::consts::PI;
 use std::path::Path;
 
-/// A wave-maker motion law, frozen after `stop_time`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Motion {
-    /// The law.
-    pub law: Law,
-    /// The law is held at its value at this time \[s\] (∞: never).
-    pub stop_time: f64,
-}
-
-/// The motion laws.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Law {
-    /// Eq. (7) of Debroux et al. (2001): a piston with v = v_max·sin(ωt), ω = π f / 2.
-    Sinusoidal {
-        /// Peak speed v_max [m/s].
-        v_max: f64,
-        /// ω = π f / 2 [rad/s].
-        omega: f64,
-    },
-    /// A piston following a displacement time series.
-    Series(Series),
-    /// Goring's (1978) solitary-wave piston.
-    Solitary(Solitary),
-    /// A flap hinged on a horizontal line.
-    Flap(Flap),
-    /// A piston driven by an elevation record.
-    Elevation(Elevation),
-}
-
-/// The rigid motion of the paddle at one instant: applied to each particle's rest position.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Pose {
-    /// Translation by `d` with velocity `v` (pistons).
-    Translate {
-        /// Displacement from rest \[m\].
-        d: Vec3,
-        /// Velocity [m/s].
-        v: Vec3,
-    },
-    /// Rotation by `angle` about the axis through `hinge` along `axis`, at angular rate `rate`.
-    Rotate {
-        /// A point of the hinge line \[m\].
-        hinge: Vec3,
-        /// Unit hinge axis (positive angles tip the top along the stroke normal).
-        axis: Vec3,
-        /// Rotation angle θ \[rad\].
-        angle: f64,
-        /// dθ/dt [rad/s].
-        rate: f64,
-    },
-}
-
-impl Pose {
-    /// Position and velocity of the particle whose rest position is `rest`.
-    pub fn place(&self, rest: Vec3) -> (Vec3, Vec3) {
-        match *self {
-            Pose::Translate { d, v } => (rest + d, v),
-            Pose::Rotate {
-                hinge,
-                axis,
-                angle,
-                rate,
-            } => {
-                // Rodrigues' rotation of r = rest − hinge; velocity ω × r' with ω = rate·axis.
-                let r = rest - hinge;
-                let (s, c) = angle.sin_cos();
-                let r1 = r * c + axis.cross(&r) * s + axis * (axis.dot(&r) * (1.0 - c));
-                (hinge + r1, axis.cross(&r1) * rate)
+/// Builds the motion of a validated `[wavemaker]` section at `paddle`. `gravity` [m/s²]
+/// sets the solitary wave's celerity. Reads the series file for `motion = "series"`.
+pub fn build_motion(
+    cfg: &WavemakerConfig,
+    paddle: &Paddle,
+    gravity: f64,
+) -> Result<Motion, WavemakerError> {
+    validate(cfg).map_err(WavemakerError::Parameter)?;
+    let law = match cfg.motion {
+        MotionKind::Sinusoidal => Law::Sinusoidal {
+            v_max: cfg.v_max.unwrap_or(0.0),
+            omega: 0.5 * PI * cfg.f.unwrap_or(1.0),
+        },
+        MotionKind::Series => {
+            let path = cfg.series.as_deref().unwrap_or(Path::new(""));
+            Law::Series(read_series(path)?)
+        }
+        MotionKind::Solitary => {
+            let depth = depth_and_gravity(cfg, paddle, gravity)?;
+            let h = cfg.height.unwrap_or(0.0);
+            if h > 0.78 * depth {
+                return Err(WavemakerError::Parameter(format!(
+                    "wavemaker.height = {h}: a solitary wave higher than 0.78 × depth \
+                     ({:.4} m) breaks; lower the height",
+                    0.78 * depth
+                )));
             }
+            Law::Solitary(Solitary::new(h, depth, gravity))
         }
-    }
-}
-
-impl Motion {
-    /// Builds the motion of a validated `[wavemaker]` section at `paddle`. `gravity` [m/s²]
-    /// sets the solitary wave's celerity. Reads the series file for `motion = "series"`.
-    pub fn new(
-        cfg: &WavemakerConfig,
-        paddle: &Paddle,
-        gravity: f64,
-    ) -> Result<Motion, WavemakerError> {
-        validate(cfg).map_err(WavemakerError::Parameter)?;
-        let law = match cfg.motion {
-            MotionKind::Sinusoidal => Law::Sinusoidal {
-                v_max: cfg.v_max.unwrap_or(0.0),
-                omega: 0.5 * PI * cfg.f.unwrap_or(1.0),
-            },
-            MotionKind::Series => {
-                let path = cfg.series.as_deref().unwrap_or(Path::new(""));
-                Law::Series(Series::read(path)?)
-            }
-            MotionKind::Solitary => {
-                let depth = depth_and_gravity(cfg, paddle, gravity)?;
-                let h = cfg.height.unwrap_or(0.0);
-                if h > 0.78 * depth {
-                    return Err(WavemakerError::Parameter(format!(
-                        "wavemaker.height = {h}: a solitary wave higher than 0.78 × depth \
-                         ({:.4} m) breaks; lower the height",
-                        0.78 * depth
-                    )));
-                }
-                Law::Solitary(Solitary::new(h, depth, gravity))
-            }
-            MotionKind::Elevation => {
-                let depth = depth_and_gravity(cfg, paddle, gravity)?;
-                let path = cfg.series.as_deref().unwrap_or(Path::new(""));
-                let transfer = cfg.transfer.unwrap_or_default();
-                Law::Elevation(Elevation::read(path, transfer, depth, gravity)?)
-            }
-            MotionKind::Flap => {
-                let hinge_depth = cfg.hinge_depth.unwrap_or(paddle.depth);
-                let amplitude = cfg.amplitude.unwrap_or(0.0);
-                let period = cfg.period.unwrap_or(1.0);
-                Law::Flap(Flap {
-                    hinge: paddle.origin - Vec3::new(0.0, 0.0, hinge_depth),
-                    axis: Vec3::z().cross(&paddle.normal),
-                    amplitude,
-                    omega: 2.0 * PI / period,
-                    arm: cfg.top + hinge_depth,
-                })
-            }
-        };
-        Ok(Motion {
-            law,
-            stop_time: cfg.stop_time(),
-        })
-    }
-
-    /// The rigid motion at time `t` for a paddle whose stroke normal is `normal`.
-    pub fn pose(&self, t: f64, normal: Vec3) -> Pose {
-        let (te, moving) = (t.min(self.stop_time), t <= self.stop_time);
-        match &self.law {
-            Law::Flap(f) => Pose::Rotate {
-                hinge: f.hinge,
-                axis: f.axis,
-                angle: f.angle(te),
-                rate: if moving { f.rate(te) } else { 0.0 },
-            },
-            _ => Pose::Translate {
-                d: normal * self.displacement(t),
-                v: normal * self.velocity(t),
-            },
+        MotionKind::Elevation => {
+            let depth = depth_and_gravity(cfg, paddle, gravity)?;
+            let path = cfg.series.as_deref().unwrap_or(Path::new(""));
+            let transfer = cfg.transfer.unwrap_or_default();
+            Law::Elevation(read_elevation(path, transfer, depth, gravity)?)
         }
-    }
-
-    /// Position and velocity at time `t` of the paddle particle at rest at `rest`.
-    pub fn place(&self, t: f64, normal: Vec3, rest: Vec3) -> (Vec3, Vec3) {
-        self.pose(t, normal).place(rest)
-    }
-
-    /// Displacement along the stroke normal at time `t` \[m\] (flap: of the paddle's top).
-    pub fn displacement(&self, t: f64) -> f64 {
-        let t = t.min(self.stop_time);
-        match &self.law {
-            Law::Sinusoidal { v_max, omega } => v_max / omega * (1.0 - (omega * t).cos()),
-            Law::Series(s) => s.displacement(t),
-            Law::Solitary(s) => s.displacement(t),
-            Law::Flap(f) => f.arm * f.angle(t).sin(),
-            Law::Elevation(e) => e.displacement(t),
+        MotionKind::Flap => {
+            let hinge_depth = cfg.hinge_depth.unwrap_or(paddle.depth);
+            let amplitude = cfg.amplitude.unwrap_or(0.0);
+            let period = cfg.period.unwrap_or(1.0);
+            Law::Flap(Flap {
+                hinge: paddle.origin - Vec3::new(0.0, 0.0, hinge_depth),
+                axis: Vec3::z().cross(&paddle.normal),
+                amplitude,
+                omega: 2.0 * PI / period,
+                arm: cfg.top + hinge_depth,
+            })
         }
-    }
-
-    /// Velocity along the stroke normal at time `t` [m/s] (flap: of the paddle's top); zero
-    /// after `stop_time`.
-    pub fn velocity(&self, t: f64) -> f64 {
-        if t > self.stop_time {
-            return 0.0;
-        }
-        match &self.law {
-            Law::Sinusoidal { v_max, omega } => v_max * (omega * t).sin(),
-            Law::Series(s) => s.velocity(t),
-            Law::Solitary(s) => s.velocity(t),
-            Law::Flap(f) => f.arm * f.rate(t) * f.angle(t).cos(),
-            Law::Elevation(e) => e.velocity(t),
-        }
-    }
-
-    /// The solitary-wave law's parameters and target wave, if this is one (for checks of the
-    /// generated wave's height and celerity).
-    pub fn solitary(&self) -> Option<&Solitary> {
-        match &self.law {
-            Law::Solitary(s) => Some(s),
-            _ => None,
-        }
-    }
-
-    /// Largest paddle speed of the law [m/s] (flap: of the top), for the characteristic
-    /// velocity V of eq. (6).
-    pub fn peak_speed(&self) -> f64 {
-        match &self.law {
-            Law::Sinusoidal { v_max, .. } => v_max.abs(),
-            Law::Series(s) => s.peak_speed(),
-            Law::Solitary(s) => s.c * s.height / (s.depth + s.height),
-            Law::Flap(f) => f.arm * f.amplitude * f.omega,
-            Law::Elevation(e) => e.peak_speed(),
-        }
-    }
+    };
+    Ok(Motion {
+        law,
+        stop_time: cfg.stop_time(),
+    })
 }
 
 /// The still-water depth at the paddle (`wavemaker.depth`, else where it stands), checked
@@ -229,50 +85,4 @@ fn depth_and_gravity(
         )));
     }
     Ok(depth)
-}
-
-/// One line for `runup check`: the law, its parameters and what they imply.
-impl std::fmt::Display for Motion {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match &self.law {
-            Law::Sinusoidal { v_max, omega } => write!(
-                f,
-                "sinusoidal piston (eq. 7), v_max = {v_max} m/s, f = {:.4}",
-                omega * 2.0 / PI
-            )?,
-            Law::Series(s) => write!(
-                f,
-                "series piston, {} rows over [{}, {}] s, final displacement {:.4} m, peak {:.4} m/s",
-                s.t.len(),
-                s.t[0],
-                s.t[s.t.len() - 1],
-                s.x[s.x.len() - 1],
-                s.peak_speed()
-            )?,
-            Law::Solitary(s) => write!(
-                f,
-                "solitary piston (Goring 1978), H = {} m in d = {} m: c = {:.4} m/s, stroke \
-                 {:.4} m over {:.4} s, crest leaves the paddle at {:.4} s",
-                s.height,
-                s.depth,
-                s.c,
-                s.stroke(),
-                s.duration(),
-                s.crest_time()
-            )?,
-            Law::Flap(fl) => write!(
-                f,
-                "flap, θ_max = {} rad, period {:.4} s, hinge at z = {:.4} m, top speed {:.4} m/s",
-                fl.amplitude,
-                2.0 * PI / fl.omega,
-                fl.hinge.z,
-                self.peak_speed()
-            )?,
-            Law::Elevation(e) => write!(f, "{e}")?,
-        }
-        if self.stop_time.is_finite() {
-            write!(f, "; stops at {} s", self.stop_time)?;
-        }
-        Ok(())
-    }
 }

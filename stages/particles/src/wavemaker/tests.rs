@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::WavemakerConfig;
-use runup_state::Vec3;
+use runup_state::{Law, Motion, Vec3};
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -41,7 +41,7 @@ fn paper_piston() {
         f: Some(0.2),
         ..cfg(MotionKind::Sinusoidal)
     };
-    let m = Motion::new(&w, &PADDLE, 9.81).unwrap();
+    let m = build_motion(&w, &PADDLE, 9.81).unwrap();
     assert_eq!(m.stop_time, 10.0);
     // Peaks at 5 s (paper: "reaches a maximum of 180 m/s 5 seconds into the simulation").
     assert!((m.velocity(5.0) - 180.0).abs() < 1e-12);
@@ -71,7 +71,7 @@ fn paper_piston() {
 #[test]
 fn series_interpolates_and_holds() {
     let text = "# t [s], x [m]\n0 0\n0.5, 0.1 # ramp\n\n1.5\t0.3\n2.0 0.25\n";
-    let s = Series::parse(text, "p.txt").unwrap();
+    let s = parse_series(text, "p.txt").unwrap();
     assert_eq!(s.t, vec![0.0, 0.5, 1.5, 2.0]);
     // Knots exactly, midpoints linearly, velocity = the segment's slope.
     for (t, x) in [(0.0, 0.0), (0.5, 0.1), (1.5, 0.3), (2.0, 0.25)] {
@@ -104,7 +104,7 @@ fn series_interpolates_and_holds() {
 
 #[test]
 fn series_errors_name_file_and_line() {
-    let msg = |t: &str| Series::parse(t, "paddle.csv").unwrap_err().to_string();
+    let msg = |t: &str| parse_series(t, "paddle.csv").unwrap_err().to_string();
     let e = msg("0 0\n1 abc\n");
     assert!(e.starts_with("paddle.csv:2:") && e.contains("`abc`"), "{e}");
     let e = msg("# head\n0 0\n1 0.1\n1 0.2\n");
@@ -131,7 +131,7 @@ fn series_errors_name_file_and_line() {
     );
     let e = msg("0 0\n1 inf\n");
     assert!(e.starts_with("paddle.csv:2:"), "{e}");
-    let e = Series::read(Path::new("/nonexistent/paddle.csv"))
+    let e = read_series(Path::new("/nonexistent/paddle.csv"))
         .unwrap_err()
         .to_string();
     assert!(e.contains("/nonexistent/paddle.csv") && e.contains("wavemaker.series"));
@@ -148,7 +148,7 @@ fn solitary_follows_goring() {
         ..cfg(MotionKind::Solitary)
     };
     let paddle = Paddle { depth: d, ..PADDLE };
-    let m = Motion::new(&w, &paddle, g).unwrap();
+    let m = build_motion(&w, &paddle, g).unwrap();
     let Law::Solitary(s) = m.law else { panic!() };
     assert_eq!(m.stop_time, f64::INFINITY);
     let k = (3.0 * h / (4.0 * d * d * d)).sqrt();
@@ -220,7 +220,7 @@ fn flap_rotates_about_its_hinge() {
         stop_time: Some(2.5),
         ..cfg(MotionKind::Flap)
     };
-    let m = Motion::new(&w, &PADDLE, 9.81).unwrap();
+    let m = build_motion(&w, &PADDLE, 9.81).unwrap();
     let Law::Flap(f) = m.law else { panic!() };
     // Hinged on the bed (depth 1 below the level z = 1): hinge z = 0, axis z × x = y.
     assert_eq!(f.hinge, Vec3::new(0.0, 0.0, 0.0));
@@ -288,7 +288,7 @@ fn every_law_starts_at_rest_place_and_stops_continuously() {
     ];
     let rest = Vec3::new(-0.02, -0.4, 0.6);
     for w in &laws {
-        let m = Motion::new(w, &PADDLE, 9.81).unwrap();
+        let m = build_motion(w, &PADDLE, 9.81).unwrap();
         let n = PADDLE.normal;
         assert_eq!(m.displacement(0.0), 0.0, "{:?}", w.motion);
         assert!(
@@ -341,6 +341,6 @@ fn keys_are_checked_per_motion() {
         height: Some(0.9),
         ..cfg(MotionKind::Solitary)
     };
-    let err = Motion::new(&sol, &PADDLE, 9.81).unwrap_err().to_string();
+    let err = build_motion(&sol, &PADDLE, 9.81).unwrap_err().to_string();
     assert!(err.starts_with("wavemaker.height = 0.9"), "{err}");
 }

@@ -1,6 +1,6 @@
 //! A flap hinged on a horizontal line.
 
-use runup_state::Vec3;
+use crate::Vec3;
 
 /// A flap hinged on a horizontal line: θ(t) = θ_max sin(ωt).
 #[derive(Debug, Clone, Copy, PartialEq)]
