@@ -1,9 +1,9 @@
 //! `runup check SCENE --ranks R[,R...]`: the decomposition census of a scene's generated
 //! particles (see `runup-decomp`) and the parallel efficiency projected from it.
 
-use crate::scene::Prepared;
 use anyhow::Result;
 use runup_decomp::{decompose_weighted, imbalance, project, Cost, HaloFields, Network};
+use runup_scene::Prepared;
 
 /// Prints, for each rank count and two balancing rules (fluid count; work = fluid + w ×
 /// boundary with w = [`Cost::MEASURED`]'s other/fluid cost ratio), the census totals, the halo bytes per step and the

@@ -1,7 +1,7 @@
 //! runup: a 3D SPH simulator of tsunamis running up real coastlines.
 //!
-//! This crate is the wiring: scene loading and validation ([`scene`]) and the threaded
-//! pipeline that joins the stages with bounded channels ([`pipeline`]), and the benchmark
+//! This crate is the wiring: the threaded pipeline that joins the stages with bounded channels
+//! ([`pipeline`]) around a scene that `runup-scene` loads and prepares, and the benchmark
 //! ([`mod@bench`]), and scenario ensembles ([`sweep`]). The physics lives in the `stages/` crates.
 //! [`logs`] holds `runup info`, `runup export` and the log size estimate; [`study`] runs
 //! `runup study` (error against cost over a grid of settings) and the calibration of
@@ -20,7 +20,6 @@ pub mod preview;
 pub mod process;
 pub mod ranks;
 pub mod resume;
-pub mod scene;
 pub mod study;
 pub mod sweep;
 

@@ -1,8 +1,8 @@
 //! `runup info`, `runup export` and the log size estimate of `runup check`: the binary's
 //! side of reading and sizing MCAP logs (the formats themselves live in `runup-writers`).
 
-use crate::scene::Prepared;
 use anyhow::{Context, Result};
+use runup_scene::Prepared;
 use runup_state::Kind;
 use std::path::PathBuf;
 

@@ -14,7 +14,7 @@ use runup_dem::Dem;
 use runup_state::Kind;
 use runup_writers::plot::{register_fonts, FONT};
 
-use crate::scene::Prepared;
+use runup_scene::Prepared;
 
 /// Pixels along the plot's longer side.
 const PLOT_PIXELS: f64 = 900.0;

@@ -11,8 +11,8 @@
 
 use crate::process::thread_pool;
 use crate::resume::build_solver;
-use crate::scene::Prepared;
 use anyhow::{anyhow, Result};
+use runup_scene::Prepared;
 use runup_solver::{Comm, IntegratorState, SlotRates, Solver, StepInfo};
 use runup_state::codec::{Decoder, Encoder};
 use runup_state::{Particles, Snapshot};

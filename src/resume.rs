@@ -1,8 +1,8 @@
 //! Where a run starts: the solver built from the generated particles, or restored from a
 //! checkpoint so that the run continues bit for bit; and which checkpoints may be resumed.
 
-use crate::scene::{self, Prepared, Source};
 use anyhow::Result;
+use runup_scene::{self, Prepared, Source};
 use runup_solver::{Comm, IntegratorState, SlotRates, Solver};
 use runup_state::Checkpoint;
 use std::path::{Path, PathBuf};
@@ -60,7 +60,7 @@ pub fn scene_of(
     force: bool,
 ) -> Result<Prepared> {
     if let Some(path) = scene {
-        let given = scene::prepare(&Source::File(path.clone()), &[])?;
+        let given = runup_scene::prepare(&Source::File(path.clone()), &[])?;
         if given.hash != ck.scene_hash {
             anyhow::bail!(
                 "{} was written by a run of another scene (hash {:016x}), not of {} \
@@ -87,7 +87,7 @@ pub fn scene_of(
         text: ck.scene_text.clone(),
         name: format!("scene stored in {}", checkpoint.display()),
     };
-    let p = scene::prepare(&src, &[])?;
+    let p = runup_scene::prepare(&src, &[])?;
     if p.hash != ck.scene_hash {
         anyhow::bail!(
             "{}: the stored scene hashes to {:016x} here but {:016x} when written; \

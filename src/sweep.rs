@@ -31,8 +31,8 @@ pub mod slurm;
 pub mod status;
 pub mod table;
 
-use crate::scene;
 use anyhow::{anyhow, bail, Context, Result};
+use runup_scene as scene;
 use runup_state::Fnv64;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};

@@ -3,7 +3,7 @@
 
 mod common;
 
-use runup::scene::{prepare, Source};
+use runup_scene::{prepare, Source};
 use runup_solver::Solver;
 use runup_state::{Kind, Vec3};
 

@@ -100,7 +100,7 @@ fn two_d_and_thin_three_d_slab_agree() {
 }
 
 /// A 2D tank scene from TOML pieces, `dimensions = 2`.
-fn scene_2d(size: [f64; 2], water: [f64; 2], dp: f64, extra: &str) -> runup::scene::Prepared {
+fn scene_2d(size: [f64; 2], water: [f64; 2], dp: f64, extra: &str) -> runup_scene::Prepared {
     let text = common::tank(
         [size[0], 0.1, size[1]],
         [[0.0, 0.0, 0.0], [water[0], 0.1, water[1]]],

@@ -6,7 +6,7 @@
 mod common;
 
 use runup::pipeline::{run, RunOptions};
-use runup::scene::{prepare, Source};
+use runup_scene::{prepare, Source};
 use runup_writers::{read_checkpoint, read_loads_csv, read_loads_reference};
 use std::path::Path;
 

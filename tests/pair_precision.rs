@@ -10,7 +10,7 @@ use runup_state::Kind;
 
 /// A 3D dam break (column a × a/2 × 2a, a = 0.1 m, dp = a/12) in a tank 4a long, with the
 /// scene's solver section extended by `extra`.
-fn dam_break_3d(extra: &str) -> runup::scene::Prepared {
+fn dam_break_3d(extra: &str) -> runup_scene::Prepared {
     let a = 0.1;
     common::scene(&common::tank(
         [4.0 * a, 0.5 * a, 2.5 * a],

@@ -4,7 +4,7 @@
 mod common;
 
 use runup::preview::{render, write};
-use runup::scene::{prepare, Source};
+use runup_scene::{prepare, Source};
 use runup_state::Kind;
 
 #[test]

@@ -222,7 +222,7 @@ fn piston_flume_with_effects_on_4_ranks_is_bitwise_one_process() {
 /// boundary particles) on 2 ranks.
 #[test]
 fn default_coast_on_2_ranks_is_bitwise_one_process() {
-    let prepared = runup::scene::prepare(&runup::scene::Source::Builtin, &[]).unwrap();
+    let prepared = runup_scene::prepare(&runup_scene::Source::Builtin, &[]).unwrap();
     let text = prepared.text.clone();
     let steps = 25;
     let one = run(&text, 1, steps, 1.2);

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use runup::scene::{prepare, Prepared, Source};
+use runup_scene::{prepare, Prepared, Source};
 use runup_solver::Solver;
 use runup_state::Kind;
 

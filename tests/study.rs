@@ -292,7 +292,7 @@ fn check_calibrate_projects_the_wall_time_from_timed_steps() {
             && o.contains("a projection, not a measurement: 3 timed steps"),
         "{o}"
     );
-    let p = runup::scene::prepare(&runup::scene::Source::File(scene), &[]).unwrap();
+    let p = runup_scene::prepare(&runup_scene::Source::File(scene), &[]).unwrap();
     let first_dt = runup_solver::Solver::new(&p.scene.solver, p.generated.clone())
         .state()
         .dt;

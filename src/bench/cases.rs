@@ -1,7 +1,7 @@
 //! The benchmark cases: each a scene as text plus what it stands for.
 
-use crate::scene;
 use anyhow::{Context, Result};
+use runup_scene as scene;
 
 /// One benchmark case: a scene as text plus what it stands for. Adding a case is one entry
 /// of [`CASES`].

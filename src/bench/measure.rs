@@ -5,8 +5,8 @@ use super::cases::Case;
 use super::machine::{machine, reset_peak_rss, rss_now, rss_peak};
 use super::report::{Counts, Phases, Report};
 use crate::process::cpu_time;
-use crate::scene::{self, Prepared, Source};
 use anyhow::{bail, Result};
+use runup_scene::{self, Prepared, Source};
 use runup_solver::Solver;
 use runup_state::Kind;
 use std::time::Instant;
@@ -52,7 +52,7 @@ pub(super) fn sets_for(case: &Case, target: Option<usize>) -> Result<Vec<String>
         return Ok(sets);
     };
     let src = source(case);
-    let base = scene::prepare(&src, &sets)?;
+    let base = runup_scene::prepare(&src, &sets)?;
     let cfg = base.scene.particles.clone();
     let have = fluid(&base);
     drop(base);
@@ -68,7 +68,10 @@ pub(super) fn sets_for(case: &Case, target: Option<usize>) -> Result<Vec<String>
             break;
         }
         let scale = last.0 * (last.1 as f64 / target as f64).cbrt();
-        let n = fluid(&scene::prepare(&src, &scaled_sets(case, &cfg, scale))?);
+        let n = fluid(&runup_scene::prepare(
+            &src,
+            &scaled_sets(case, &cfg, scale),
+        )?);
         last = (scale, n);
         if miss(n) < miss(best.1) {
             best = last;
@@ -83,7 +86,7 @@ pub(super) fn generate(
     case: &Case,
     sets: &[String],
 ) -> Result<(runup_solver::SolverConfig, runup_state::Generated, Counts)> {
-    let prepared = scene::prepare(&source(case), sets)?;
+    let prepared = runup_scene::prepare(&source(case), sets)?;
     let g = &prepared.generated;
     let counts = Counts {
         fluid: g.particles.count(Kind::Fluid),

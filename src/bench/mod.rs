@@ -24,7 +24,7 @@
 //! When several runs are asked for (no `--case`, or `--scaling`), each runs in a child
 //! `runup bench --json --case …` process, so its RSS starts clean.
 //!
-//! [`scene::prepare`]: crate::scene::prepare
+//! [`scene::prepare`]: runup_scene::prepare
 //! [`Solver::pairs`]: runup_solver::Solver::pairs
 //! [`Solver::profile`]: runup_solver::Solver::profile
 //! [`Solver::snapshot`]: runup_solver::Solver::snapshot

@@ -4,8 +4,8 @@ use super::shared::source;
 use anyhow::Result;
 use clap::Args;
 use runup::logs;
-use runup::scene::{self, Prepared};
 use runup::study;
+use runup_scene::{self as scene, Prepared};
 use runup_state::Kind;
 use std::path::PathBuf;
 

@@ -4,7 +4,7 @@ use super::shared::{finite_time, ranks, source};
 use anyhow::{Context, Result};
 use clap::Args;
 use runup::pipeline::{self, RunOptions};
-use runup::scene;
+use runup_scene as scene;
 use runup_state::Kind;
 use std::io::IsTerminal;
 use std::path::PathBuf;

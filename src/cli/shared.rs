@@ -1,7 +1,7 @@
 //! What the subcommands share: the scene source, the `--until` parser and the MPI ranks.
 
 use anyhow::Result;
-use runup::scene::Source;
+use runup_scene::Source;
 use runup_solver::Comm;
 use std::path::PathBuf;
 

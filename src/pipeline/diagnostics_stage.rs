@@ -1,11 +1,11 @@
 //! The run's diagnostics stage: the energy budget, gauges and probes (on a tank's bed where
 //! there is no DEM), inundation maps over the ground, and the fixed solids' pressure loads.
 
-use crate::scene::Prepared;
 use anyhow::{anyhow, Result};
 use runup_diagnostics::{
     Diagnostics, Gauges, Inundation, LoadFace, LoadSolid, Loads, Probes, Stage,
 };
+use runup_scene::Prepared;
 use runup_state::Checkpoint;
 
 /// The diagnostics stage of `prepared` (continuing `resume`: its initial potential energy),

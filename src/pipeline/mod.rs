@@ -44,11 +44,11 @@ pub use sinks::mcap_options;
 pub use summary::{Counts, Summary};
 
 use crate::process::{cpu_time, thread_pool};
-use crate::scene::Prepared;
 use anyhow::{anyhow, Context, Result};
 use crossbeam_channel::bounded;
 use messages::{FromDiagnostics, ToDiagnostics};
 use progress::{report_progress, Progress};
+use runup_scene::Prepared;
 use runup_state::{Checkpoint, Kind, Snapshot};
 use runup_writers::CheckpointWriter;
 use std::sync::atomic::AtomicUsize;

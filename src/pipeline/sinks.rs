@@ -2,9 +2,9 @@
 //! and load CSVs, inundation files, extras), the MCAP log's options, and the detachable stream.
 
 use super::options::RunOptions;
-use crate::scene::Prepared;
 use anyhow::Result;
 use runup_diagnostics::{ProbeQuantity, Stage};
+use runup_scene::Prepared;
 use runup_state::{Checkpoint, DiagnosticsRecord, Snapshot};
 use runup_writers::{
     DiagnosticsCsv, GaugesCsv, InundationFiles, LoadsCsv, LoadsReference, McapLog, McapOptions,

@@ -1,8 +1,8 @@
 //! `runup check --calibrate [N]`: the projected wall time of a scene, from timing N steps of
 //! the actual generated scene.
 
-use crate::scene::Prepared;
 use anyhow::Result;
+use runup_scene::Prepared;
 use runup_solver::Solver;
 use std::time::Instant;
 

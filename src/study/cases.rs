@@ -5,8 +5,8 @@
 //! the initial state ([`Probe::initialise`]), names the instants it samples, observes the
 //! solver there and turns its samples into metrics with [`runup_diagnostics::metrics`].
 
-use crate::scene::Prepared;
 use anyhow::{bail, Result};
+use runup_scene::Prepared;
 use serde::{Deserialize, Serialize};
 
 mod geometry;

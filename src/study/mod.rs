@@ -31,8 +31,8 @@ pub use cases::Reference;
 pub use spec::{Row, RunSpec, Study, SPACING_KEY};
 
 use crate::process::cpu_time;
-use crate::scene;
 use anyhow::{anyhow, bail, Context, Result};
+use runup_scene as scene;
 use runup_solver::Solver;
 use runup_state::Kind;
 use std::collections::HashMap;

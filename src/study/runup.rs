@@ -14,9 +14,9 @@
 //! (4.5): valid for non-breaking waves, H/d < 0.818 (cot β)^{−10/9}, and √(H/d) ≫ 0.288 tan β.
 
 use super::probe::Probe;
-use crate::scene::Prepared;
 use anyhow::{anyhow, bail, Result};
 use runup_particles::Floor;
+use runup_scene::Prepared;
 use runup_solver::Solver;
 use runup_state::Kind;
 use serde::{Deserialize, Serialize};

@@ -2,8 +2,8 @@
 //! case; and the measured row of one run.
 
 use super::cases::{self, Reference};
-use crate::scene::{self, Source};
 use anyhow::{anyhow, bail, Context, Result};
+use runup_scene::{self, Source};
 use runup_state::Fnv64;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -198,7 +198,7 @@ impl Study {
                 let sets: Vec<String> = settings.iter().map(|(k, v)| format!("{k}={v}")).collect();
                 let what = format!("{name}: sweep `{}` with {}", sw.name, sets.join(" "));
                 let all: Vec<String> = base_sets.iter().chain(&sets).cloned().collect();
-                let (sc, canonical) = scene::parse(&base_text, &what, &all, Some(&base_dir))?;
+                let (sc, canonical) = runup_scene::parse(&base_text, &what, &all, Some(&base_dir))?;
                 // Hash the scene with its defaults filled in, so two ways of writing one run
                 // are one run.
                 let full = toml::to_string(&sc).unwrap_or(canonical);

@@ -1,7 +1,7 @@
 //! Helpers shared by the end-to-end tests.
 #![allow(dead_code)]
 
-use runup::scene::{prepare, Prepared, Source};
+use runup_scene::{prepare, Prepared, Source};
 
 /// Prepares a scene from TOML text.
 pub fn scene(text: &str) -> Prepared {

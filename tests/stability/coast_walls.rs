@@ -18,7 +18,7 @@ fn bed(x: f64) -> f64 {
 }
 
 /// The lab coast as a scene (defaults, walls 0.2 m above the water), with `extra` TOML.
-fn scene(extra: &str) -> (runup::scene::Prepared, tempfile::TempDir) {
+fn scene(extra: &str) -> (runup_scene::Prepared, tempfile::TempDir) {
     let dem = Dem::from_fn(51, 4, 0.05, |x, _| bed(x));
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("lab_coast.asc");

@@ -14,7 +14,7 @@ pub fn tank(
     water: [[f64; 3]; 2],
     dp: f64,
     extra: &str,
-) -> runup::scene::Prepared {
+) -> runup_scene::Prepared {
     tank_with(dim, size, water, dp, "", extra)
 }
 
@@ -26,7 +26,7 @@ pub fn tank_with(
     dp: f64,
     particles: &str,
     extra: &str,
-) -> runup::scene::Prepared {
+) -> runup_scene::Prepared {
     let text = crate::common::tank(size, water, dp, 10.0, extra).replace(
         "setup = \"tank\"",
         &format!("setup = \"tank\"\ndimensions = {dim}\n{particles}"),

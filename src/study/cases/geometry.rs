@@ -1,8 +1,8 @@
 //! What the cases measure on: the scene's tank and its water block, the fluid particles, and
 //! the level of a water column.
 
-use crate::scene::Prepared;
 use anyhow::{anyhow, Result};
+use runup_scene::Prepared;
 use runup_state::{Kind, Particles};
 
 /// The scene's tank and its first water block: (tank size, block min, block max).

@@ -2,10 +2,10 @@
 //! probes and the pressure on the downstream wall, against the experiment's files).
 
 use super::geometry::{column_level, fluid, tank_and_block};
-use crate::scene::Prepared;
 use crate::study::probe::Probe;
 use anyhow::{anyhow, bail, Context, Result};
 use runup_diagnostics::metrics;
+use runup_scene::Prepared;
 use runup_solver::{CubicSpline, Solver};
 use runup_state::Particles;
 use serde::{Deserialize, Serialize};

@@ -1,10 +1,10 @@
 //! The solitary wave: its parameters and its probe (celerity and height along the flume).
 
 use super::geometry::{column_level, tank_and_block};
-use crate::scene::Prepared;
 use crate::study::probe::Probe;
 use anyhow::{bail, Result};
 use runup_diagnostics::metrics;
+use runup_scene::Prepared;
 use runup_solver::Solver;
 use runup_state::Generated;
 use runup_state::{Kind, Vec3};

@@ -2,10 +2,10 @@
 //! surge fronts, and their probes.
 
 use super::geometry::{fluid, tank_and_block};
-use crate::scene::Prepared;
 use crate::study::probe::Probe;
 use anyhow::{bail, Result};
 use runup_diagnostics::metrics;
+use runup_scene::Prepared;
 use runup_solver::Solver;
 use runup_state::Generated;
 use runup_state::{Kind, Vec3};

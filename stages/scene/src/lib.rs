@@ -1,5 +1,10 @@
 //! Scene files: TOML, one section per stage, unknown keys and out-of-range values rejected
 //! with the key's path. `--set key=value` overrides are applied before validation.
+//!
+//! [`prepare`] loads a scene (a file, text or the built-in default), reads its DEM, generates
+//! its particles and measures the solver's limits on it: what `runup check` prints, what
+//! `runup run` runs, and what the solver's tests step. The cross-stage checks (gauges on the
+//! DEM, sampling intervals against the time step, a wet paddle) live in `checks`.
 
 use anyhow::{anyhow, bail, Context, Result};
 use runup_dem::Dem;
@@ -16,9 +21,9 @@ pub use config::{RunConfig, Scene};
 use checks::{check_intervals, check_paddle_wet, refuse_off_transect};
 
 /// The built-in default scene (the paper's setting on the project's synthetic coast).
-pub const DEFAULT_SCENE: &str = include_str!("../configs/default.toml");
+pub const DEFAULT_SCENE: &str = include_str!("../../../configs/default.toml");
 /// The default scene's DEM, made by `tools/make-coast-dem`.
-pub const DEFAULT_DEM: &str = include_str!("../configs/coast_default.asc");
+pub const DEFAULT_DEM: &str = include_str!("../../../configs/coast_default.asc");
 const DEFAULT_DEM_NAME: &str = "coast_default.asc";
 
 /// Where a scene came from.
