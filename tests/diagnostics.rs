@@ -23,11 +23,11 @@ fn column(dir: &Path, name: &str) -> Vec<f64> {
         .collect()
 }
 
-/// The piston tank of tests/piston.rs (paddle 0.4 m/s for 0.4 s, 0.6 s run), with a gauge.
+/// The piston tank of stages/solver/tests/piston.rs (paddle 0.4 m/s for 0.4 s, 0.6 s run), with a gauge.
 ///
 /// Energy budget: |E(0) + W − D − E(t)| stays below 5% of the paddle work at every
 /// diagnostics row, E = KE + PE + Tait internal energy of fluid and boundary (measured: 2.6%,
-/// as the solver's own test in tests/piston.rs measures 2.4% at every step). The remainder is
+/// as the solver's own test in stages/solver/tests/piston.rs measures 2.4% at every step). The remainder is
 /// what the budget does not hold: the repulsive boundary force's potential and the dynamic
 /// boundary's density floor. The paddle work is the only source, so a budget without it
 /// would miss by 100%.

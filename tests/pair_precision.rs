@@ -82,7 +82,7 @@ fn f32_rates_match_f64_rates() {
     assert!(worst_x < 1e-6 * dp, "positions differ by {worst_x} m");
 }
 
-/// The same 2D dam break as `tests/effects.rs` (a = 0.1 m, dp = a/32) in f32: the front
+/// The same 2D dam break as `stages/solver/tests/effects.rs` (a = 0.1 m, dp = a/32) in f32: the front
 /// passes the same Martin & Moyce check (each point within 20%, RMS below 15%) and stays
 /// within 1% of a (measured 0.0–0.3%) of the f64 run's front at every instant.
 #[test]

@@ -75,7 +75,7 @@ fn mcap_topics(path: &Path) -> Vec<(String, String, usize)> {
 }
 
 /// 0.3 s of still water (≈ 20 sound crossings of the depth at c = 10·sqrt(g·0.2)), with
-/// artificial viscosity α = 0.1 (as tests/still_water.rs) to damp the start's acoustic
+/// artificial viscosity α = 0.1 (as stages/solver/tests/still_water.rs) to damp the start's acoustic
 /// oscillation. Bounds:
 /// - the floor probe (bed, mid-tank) and the wall probe (on the side wall's face, 0.1 m =
 ///   5 dp deep) read ρ0 g d within 4 % at every sample after the first 0.1 s. Measured with

@@ -1,7 +1,7 @@
 //! Damping zones end to end: a block of water moving into a zone loses its kinetic energy there
 //! while an identical block beside it, outside the zone, keeps it.
 
-mod common;
+use runup_testkit as common;
 
 use runup_scene::{prepare, Source};
 use runup_solver::Solver;
@@ -73,7 +73,7 @@ strength = 20.0
     assert!(d0 > 0.0 && (d0 - f0).abs() < 1e-12 * d0, "two equal blocks");
     while s.state().time < 1.2 {
         s.step(1.2);
-        if s.state().step % 100 == 0 {
+        if s.state().step.is_multiple_of(100) {
             let (d, _) = ke(&s);
             println!("t={:.3}: damped block keeps {:.4}", s.state().time, d / d0);
         }

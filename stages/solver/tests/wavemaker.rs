@@ -2,7 +2,7 @@
 //! flap, Goring's solitary piston and an elevation record's piston exactly; bad wave-maker keys
 //! are named.
 
-mod common;
+use runup_testkit as common;
 
 use runup_scene::{prepare, Source};
 use runup_solver::Solver;

@@ -25,12 +25,12 @@ fn compare(dim: u8, offset: Vec3, tn: f64, nudge: f64) -> ((f64, f64), (f64, f64
         for i in 0..g.particles.len() {
             g.particles.pos[i] += off;
             if g.particles.kind[i] == runup_state::Kind::Fluid {
-                let sx = if g.particles.id[i] % 2 == 0 {
+                let sx = if g.particles.id[i].is_multiple_of(2) {
                     1.0
                 } else {
                     -1.0
                 };
-                let sz = if g.particles.id[i] % 3 == 0 {
+                let sz = if g.particles.id[i].is_multiple_of(3) {
                     1.0
                 } else {
                     -1.0

@@ -1,7 +1,7 @@
 //! A 2D flume with Goring's solitary-wave piston (issue #6): the wave's height and celerity
 //! match the target, and a damping zone at the far end absorbs it.
 
-mod common;
+use runup_testkit as common;
 
 use runup_solver::Solver;
 use runup_state::Kind;

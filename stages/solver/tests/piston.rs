@@ -1,6 +1,6 @@
 //! The wave-maker follows eq. (7) exactly and is at rest after its stop time.
 
-mod common;
+use runup_testkit as common;
 
 use runup_solver::Solver;
 use runup_state::Kind;
@@ -104,7 +104,7 @@ fn paddle_work_and_dissipation_close_the_energy_budget() {
         let led = s.state().energy;
         let residual = (f + b - f0 - s0) - (led.paddle_work - led.viscous_dissipation);
         worst = worst.max(residual.abs());
-        if s.state().step % 200 == 0 {
+        if s.state().step.is_multiple_of(200) {
             println!(
                 "t={:.3} dE_fluid={:.4e} dE_solid={:.4e} W={:.4e} D={:.4e} residual={:.3e}",
                 s.state().time,

@@ -7,7 +7,7 @@
 //! dissipation) is summed per rank and then over ranks, so it is compared to 1e-12 relative
 //! (a different order of the same terms).
 
-mod common;
+use runup_testkit as common;
 
 use runup_solver::{Comm, SingleRank, SlotRates, Solver, SolverConfig, ThreadComm};
 use runup_state::{Kind, Particles};

@@ -1,7 +1,7 @@
 //! A solitary wave along a flume, read by wave gauges, against its analytic amplitude and
 //! speed.
 
-mod common;
+use runup_testkit as common;
 
 use runup_diagnostics::{Frame, GaugeConfig, Gauges};
 use runup_solver::Solver;

@@ -22,7 +22,7 @@ fn scene(file: &str, dem: &Path, sets: &[&str]) -> Prepared {
     let mut all = vec![format!("dem.path={:?}", dem.display().to_string())];
     all.extend(sets.iter().map(|s| s.to_string()));
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("configs")
+        .join("../../configs")
         .join(file);
     prepare(&Source::File(path), &all).unwrap_or_else(|e| panic!("{file}: {e:#}"))
 }
@@ -123,7 +123,7 @@ fn okushiri_shoreline_faces_west_and_an_aimed_piston_pushes_onshore() {
     assert!(n[0] < -0.8, "{n:?}");
     // A scene aimed 20° off onshore: the piston's stroke is the onshore direction turned 20°.
     let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/okushiri_monai.toml"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/okushiri_monai.toml"),
     )
     .unwrap();
     let text = text

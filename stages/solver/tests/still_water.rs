@@ -1,6 +1,6 @@
 //! Still water in a box: the fluid must stay at rest with a hydrostatic pressure profile.
 
-mod common;
+use runup_testkit as common;
 
 use runup_solver::Solver;
 use runup_state::Kind;

@@ -1,4 +1,7 @@
-//! Case 9: extreme parameters are refused (or warned about) by `runup check`, not attempted.
+//! Stability case 9 (docs/stability.md): extreme parameters are refused (or warned about) by
+//! `runup check`, not attempted.
+
+mod common;
 
 use std::process::Command;
 
@@ -23,7 +26,7 @@ fn check(text: &str) -> (i32, String, String) {
 
 /// A 2D tank with 0.2 m of water (free-fall speed sqrt(2 g H) = 1.98 m/s) and `extra`.
 fn scene(end_time: f64, extra: &str) -> String {
-    crate::common::tank(
+    common::tank(
         [0.5, 0.1, 0.3],
         [[0.0, 0.0, 0.0], [0.2, 0.1, 0.2]],
         0.02,

@@ -3,10 +3,9 @@
 //! measured and why each bound is what it is are written next to each test. The table of cases
 //! × bounds × measured values is docs/stability.md.
 //!
-//! Run with `cargo test --release --test stability -- --nocapture` to see the measurements.
+//! Run with `cargo test --release -p runup-solver --test stability -- --nocapture` to see the measurements.
 
-#[path = "../common/mod.rs"]
-mod common;
+use runup_testkit as common;
 
 mod helpers;
 
@@ -18,7 +17,6 @@ mod paddle;
 mod patch;
 mod precision;
 mod random_scenes;
-mod refused;
 mod runup;
 mod still_water;
 mod tensile;

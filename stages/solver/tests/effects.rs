@@ -1,7 +1,7 @@
 //! Each effect a scene may name shows its physics (issue #6). 2D cases keep them cheap. Each is
 //! measured against the paper's model (`solver.preset = "debroux2001"`), which adds nothing.
 
-mod common;
+use runup_testkit as common;
 
 use common::MARTIN_MOYCE;
 use runup_solver::Solver;
@@ -69,7 +69,7 @@ fn rms(e: &[f64]) -> f64 {
 }
 
 /// Wendland C2 and the cubic spline both pass the dam-break front check of
-/// `tests/dam_break.rs` (each point within 20%, RMS below 15%), here in 2D at dp = a/32.
+/// `stages/solver/tests/dam_break.rs` (each point within 20%, RMS below 15%), here in 2D at dp = a/32.
 #[test]
 fn wendland_and_cubic_spline_both_pass_the_dam_break() {
     for kernel in ["cubic_spline", "wendland_c2"] {

@@ -1,6 +1,6 @@
 //! Dam break (column of width a, height 2a) against Martin & Moyce (1952).
 
-mod common;
+use runup_testkit as common;
 
 use runup_solver::Solver;
 use runup_state::Kind;

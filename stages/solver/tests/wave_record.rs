@@ -3,7 +3,7 @@
 //! (`wavemaker.motion = "elevation"`, `transfer = "linear"`), makes the recorded wave height
 //! down the flume, and its damping zone absorbs the wave at the far end.
 
-mod common;
+use runup_testkit as common;
 
 use runup_diagnostics::Gauges;
 use runup_solver::Solver;
@@ -26,7 +26,7 @@ struct Run {
 /// scene's three gauges every 0.02 s. Fails on any non-finite fluid particle and on any lost
 /// particle (budget: none).
 fn flume(damping: bool, t_end: f64) -> Run {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/configs");
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs");
     let mut text = std::fs::read_to_string(format!("{dir}/flume_record.toml")).unwrap();
     text = text.replace(
         "\"records/regular_wave.csv\"",
