@@ -74,8 +74,8 @@ fn dam_break_arrival_follows_the_ritter_front_and_dry_cells_stay_dry() {
     );
     // Centre-line row 0: (distance beyond the dam, arrival).
     let mut pts = Vec::new();
-    for c in 0..m.ncols {
-        let x = m.x0 + c as f64 * m.cell;
+    for c in 0..m.grid.ncols {
+        let x = m.grid.x(c);
         let a = m.arrival[c];
         if x > length && a.is_finite() {
             pts.push((x - length, a));

@@ -48,7 +48,7 @@ fn preview_puts_wave_maker_fluid_and_land_where_they_are() {
         .enumerate()
         .max_by(|a, b| a.1.total_cmp(b.1))
         .unwrap();
-    let (x, y) = dem.node_xy(i % dem.ncols, i / dem.ncols);
+    let (x, y) = dem.node_xy(i % dem.grid.ncols, i / dem.grid.ncols);
     let [r, _, b] = v.rgb_at(v.pixel_of(x, y));
     assert!(r >= b, "summit {r} {b}");
 }

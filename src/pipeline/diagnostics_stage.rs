@@ -115,7 +115,7 @@ fn inundation(
         Inundation::new(
             dem,
             sea,
-            inu_cfg.cell.unwrap_or(dem.cell),
+            inu_cfg.cell.unwrap_or(dem.grid.cell),
             h,
             inu_cfg.wet_depth.unwrap_or(0.5 * dp),
         )

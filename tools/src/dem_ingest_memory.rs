@@ -83,7 +83,7 @@ fn child(path: &Path) -> Result<()> {
     let dem = runup_dem::load(&cfg)?;
     let peak = status_kib("VmHWM")?;
     // Keep the DEM alive until the peak is read.
-    assert_eq!(dem.z.len(), dem.ncols * dem.nrows);
+    assert_eq!(dem.z.len(), dem.grid.len());
     println!("{} {}", base / 1024.0, peak / 1024.0);
     Ok(())
 }

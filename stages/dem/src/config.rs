@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 use crate::{read_grid, Crs, Dem, DemError, Format, MapGrid, TransverseMercator};
+use runup_state::Raster;
 
 /// Scene section `[dem]`: which terrain to load and how to read its values.
 ///
@@ -224,7 +225,7 @@ fn span(g: &MapGrid) -> String {
 /// result (node (0, 0) at `(s/2, s/2)` for node spacing `s`).
 ///
 /// - Projected grids with square cells and no `spacing` are used node for node (no
-///   interpolation): [`Dem::origin`] is the map position of the lower-left corner.
+///   interpolation): the grid's `origin` is the map position of the lower-left corner.
 /// - Other projected grids are resampled to `spacing` (default: the smaller of dx, dy).
 /// - Geographic grids are projected with a [`TransverseMercator`] centred at `centre`
 ///   (default: the grid's centre) and resampled to `spacing` (default: the smaller node
@@ -319,12 +320,7 @@ fn resample(
     }
     let half = s / 2.0;
     Dem {
-        ncols: nc,
-        nrows: nr,
-        cell: s,
-        x0: half,
-        y0: half,
-        origin: (x.0 - half, y.0 - half),
+        grid: Raster::from_corner(nc, nr, s, (x.0 - half, y.0 - half)),
         z,
         projection,
     }
@@ -412,7 +408,7 @@ mod tests {
     fn geographic_grids_are_projected_and_resampled_bilinearly() {
         let c = cfg("path = \"g.xyz\"\nspacing = 10.0").unwrap();
         let dem = prepare(lonlat_grid(), &c).unwrap();
-        assert_eq!(dem.cell, 10.0);
+        assert_eq!(dem.grid.cell, 10.0);
         assert!(dem.projection.is_some());
         // 0.02° of longitude at 42° N is ~1655 m, 0.012° of latitude ~1333 m; the inscribed
         // rectangle is a little smaller (node extent: half a cell in from the rectangle).
@@ -423,8 +419,8 @@ mod tests {
         );
         // Every node holds the plane at its own longitude/latitude, to what bilinear
         // interpolation of a plane in lon/lat gives (exact up to rounding).
-        for r in (0..dem.nrows).step_by(7) {
-            for col in (0..dem.ncols).step_by(7) {
+        for r in (0..dem.grid.nrows).step_by(7) {
+            for col in (0..dem.grid.ncols).step_by(7) {
                 let (x, y) = dem.node_xy(col, r);
                 let (lon, lat) = dem.local_to_map(x, y);
                 let want = 1000.0 * (lon - 139.0) - 2000.0 * (lat - 42.0);
@@ -441,14 +437,14 @@ mod tests {
         let dem = prepare(lonlat_grid(), &c);
         // Taken as projected, 0.0005 × 0.0004 cells are resampled to 0.0004 spacing.
         let dem = dem.unwrap();
-        assert_eq!(dem.cell, 0.0004);
+        assert_eq!(dem.grid.cell, 0.0004);
         let c = cfg(
             "path = \"g.xyz\"\ncrop = { frame = \"local\", x = [0.0, 500.0], y = [100.0, 300.0] }",
         )
         .unwrap();
         let full = prepare(lonlat_grid(), &cfg("path = \"g.xyz\"").unwrap()).unwrap();
         let part = prepare(lonlat_grid(), &c).unwrap();
-        assert!(part.ncols < full.ncols && part.nrows < full.nrows);
+        assert!(part.grid.ncols < full.grid.ncols && part.grid.nrows < full.grid.nrows);
         // The kept nodes are the same terrain at the same map position.
         let (x, y) = part.node_xy(0, 0);
         let (lon, lat) = part.local_to_map(x, y);

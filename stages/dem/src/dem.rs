@@ -2,32 +2,25 @@
 
 use crate::axis::{bracket, index_range};
 use crate::TransverseMercator;
+use runup_state::Raster;
 
 /// Terrain height field in a local metric frame. Nodes are cell centres.
 ///
-/// Node `(col, row)` lies at local `(x0 + col·cell, y0 + row·cell)`: columns run east, rows run
-/// north from the south row. Grids read from a file (and those made by [`Dem::from_fn`]) have
-/// `x0 = y0 = cell/2`, so the grid's lower-left corner is the local origin.
+/// Node `(col, row)` lies at local `(x0 + col·cell, y0 + row·cell)` of [`Dem::grid`]: columns
+/// run east, rows run north from the south row. Grids read from a file (and those made by
+/// [`Dem::from_fn`]) have `x0 = y0 = cell/2`, so the grid's lower-left corner is the local
+/// origin.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Dem {
-    /// Number of node columns (west to east).
-    pub ncols: usize,
-    /// Number of node rows (south to north).
-    pub nrows: usize,
-    /// Node spacing \[m\].
-    pub cell: f64,
-    /// Local x of node (col 0, row 0), the south-west node \[m\].
-    pub x0: f64,
-    /// Local y of node (col 0, row 0), the south-west node \[m\].
-    pub y0: f64,
-    /// Map coordinates of the local frame's origin (the grid's lower-left corner), kept for
-    /// writing results back in map coordinates.
-    pub origin: (f64, f64),
-    /// Elevation \[m, + up\], row-major from the south row: `z[row * ncols + col]`;
+    /// The nodes' geometry (`ncols × nrows` at spacing `cell`, node (0, 0) the south-west one)
+    /// and the map coordinates of the local frame's origin (the grid's lower-left corner),
+    /// kept for writing results back in map coordinates.
+    pub grid: Raster,
+    /// Elevation \[m, + up\], row-major from the south row: `z[grid.index(col, row)]`;
     /// `f64::NAN` where the file had NODATA.
     pub z: Vec<f64>,
     /// For DEMs read in longitude/latitude: the projection whose easting/northing
-    /// [`Dem::origin`] is in (map coordinates are then lon/lat through it). `None` for
+    /// the grid's `origin` is in (map coordinates are then lon/lat through it). `None` for
     /// projected DEMs, whose map coordinates are `origin + local`.
     pub projection: Option<TransverseMercator>,
 }
@@ -38,21 +31,19 @@ impl Dem {
     /// # Panics
     /// If `col >= ncols` or `row >= nrows`.
     pub fn node(&self, col: usize, row: usize) -> f64 {
+        let g = &self.grid;
         assert!(
-            col < self.ncols && row < self.nrows,
+            col < g.ncols && row < g.nrows,
             "node ({col}, {row}) outside a {}×{} grid",
-            self.ncols,
-            self.nrows
+            g.ncols,
+            g.nrows
         );
-        self.z[row * self.ncols + col]
+        self.z[g.index(col, row)]
     }
 
     /// Local coordinates of node `(col, row)` \[m\]. Defined for any indices (no bounds check).
     pub fn node_xy(&self, col: usize, row: usize) -> (f64, f64) {
-        (
-            self.x0 + col as f64 * self.cell,
-            self.y0 + row as f64 * self.cell,
-        )
+        self.grid.centre(col, row)
     }
 
     /// Bilinear interpolation between the 4 nodes surrounding local `(x, y)`.
@@ -60,9 +51,11 @@ impl Dem {
     /// `None` outside the node hull (see [`Dem::extent`]; its edges are inside), for non-finite
     /// coordinates, or if any of the 4 nodes is NODATA.
     pub fn height_at(&self, x: f64, y: f64) -> Option<f64> {
-        let (i0, i1, tx) = bracket((x - self.x0) / self.cell, self.ncols)?;
-        let (j0, j1, ty) = bracket((y - self.y0) / self.cell, self.nrows)?;
-        let at = |i: usize, j: usize| self.z[j * self.ncols + i];
+        let g = &self.grid;
+        let (fx, fy) = g.position(x, y);
+        let (i0, i1, tx) = bracket(fx, g.ncols)?;
+        let (j0, j1, ty) = bracket(fy, g.nrows)?;
+        let at = |i: usize, j: usize| self.z[g.index(i, j)];
         let (z00, z10, z01, z11) = (at(i0, j0), at(i1, j0), at(i0, j1), at(i1, j1));
         if [z00, z10, z01, z11].iter().any(|z| z.is_nan()) {
             return None;
@@ -74,8 +67,9 @@ impl Dem {
 
     /// `(xmin, xmax, ymin, ymax)` of the nodes, local \[m\].
     pub fn extent(&self) -> (f64, f64, f64, f64) {
-        let (xmax, ymax) = self.node_xy(self.ncols.saturating_sub(1), self.nrows.saturating_sub(1));
-        (self.x0, xmax, self.y0, ymax)
+        let g = &self.grid;
+        let (xmax, ymax) = self.node_xy(g.ncols.saturating_sub(1), g.nrows.saturating_sub(1));
+        (g.x0, xmax, g.y0, ymax)
     }
 
     /// `(min, max)` elevation over the non-NaN nodes; `(NaN, NaN)` if there are none.
@@ -98,18 +92,13 @@ impl Dem {
     ///
     /// `x0 = y0 = cell/2` (the lower-left corner is local `(0, 0)`) and `origin = (0, 0)`.
     pub fn from_fn(ncols: usize, nrows: usize, cell: f64, f: impl Fn(f64, f64) -> f64) -> Dem {
-        let half = cell / 2.0;
+        let grid = Raster::from_corner(ncols, nrows, cell, (0.0, 0.0));
         let z = (0..nrows)
             .flat_map(|row| (0..ncols).map(move |col| (col, row)))
-            .map(|(col, row)| f(half + col as f64 * cell, half + row as f64 * cell))
+            .map(|(col, row)| f(grid.x(col), grid.y(row)))
             .collect();
         Dem {
-            ncols,
-            nrows,
-            cell,
-            x0: half,
-            y0: half,
-            origin: (0.0, 0.0),
+            grid,
             z,
             projection: None,
         }
@@ -125,12 +114,15 @@ impl Dem {
                 "lon/lat projected by transverse Mercator about ({:.6}°, {:.6}°)",
                 tm.lon0, tm.lat0
             ),
-            None => format!("map = local + ({}, {})", self.origin.0, self.origin.1),
+            None => format!(
+                "map = local + ({}, {})",
+                self.grid.origin.0, self.grid.origin.1
+            ),
         };
         format!(
             "{} × {} nodes at {:.3} m; local x ∈ [{x0:.1}, {x1:.1}] m, y ∈ [{y0:.1}, {y1:.1}] m; \
              z ∈ [{z0:.2}, {z1:.2}] m; {frame}",
-            self.ncols, self.nrows, self.cell
+            self.grid.ncols, self.grid.nrows, self.grid.cell
         )
     }
 
@@ -141,12 +133,12 @@ impl Dem {
             Some(tm) => tm.forward(x, y),
             None => (x, y),
         };
-        (e - self.origin.0, n - self.origin.1)
+        (e - self.grid.origin.0, n - self.grid.origin.1)
     }
 
     /// Map coordinates of local `(x, y)` \[m\]: the inverse of [`Dem::map_to_local`].
     pub fn local_to_map(&self, x: f64, y: f64) -> (f64, f64) {
-        let (e, n) = (x + self.origin.0, y + self.origin.1);
+        let (e, n) = (x + self.grid.origin.0, y + self.grid.origin.1);
         match &self.projection {
             Some(tm) => tm.inverse(e, n),
             None => (e, n),
@@ -157,23 +149,20 @@ impl Dem {
     /// the local origin so that the kept grid's lower-left corner is `(0, 0)` again. `None` if
     /// no node is inside.
     pub fn crop(&self, x: (f64, f64), y: (f64, f64)) -> Option<Dem> {
-        let half = self.cell / 2.0;
-        let cols = index_range(x.0, x.1, self.x0, self.cell, self.ncols)?;
-        let rows = index_range(y.0, y.1, self.y0, self.cell, self.nrows)?;
+        let g = &self.grid;
+        let half = g.cell / 2.0;
+        let cols = index_range(x.0, x.1, g.x0, g.cell, g.ncols)?;
+        let rows = index_range(y.0, y.1, g.y0, g.cell, g.nrows)?;
         let z = rows
             .clone()
-            .flat_map(|r| &self.z[r * self.ncols + cols.start..r * self.ncols + cols.end])
+            .flat_map(|r| &self.z[g.index(cols.start, r)..g.index(cols.end, r)])
             .copied()
             .collect();
         let (west, south) = self.node_xy(cols.start, rows.start);
         let (lx, ly) = (west - half, south - half);
+        let origin = (g.origin.0 + lx, g.origin.1 + ly);
         Some(Dem {
-            ncols: cols.len(),
-            nrows: rows.len(),
-            cell: self.cell,
-            x0: half,
-            y0: half,
-            origin: (self.origin.0 + lx, self.origin.1 + ly),
+            grid: Raster::from_corner(cols.len(), rows.len(), g.cell, origin),
             z,
             projection: self.projection,
         })
@@ -191,7 +180,7 @@ mod tests {
     #[test]
     fn from_fn_places_nodes_at_cell_centres() {
         let dem = Dem::from_fn(4, 3, 10.0, plane);
-        assert_eq!((dem.ncols, dem.nrows, dem.z.len()), (4, 3, 12));
+        assert_eq!((dem.grid.ncols, dem.grid.nrows, dem.z.len()), (4, 3, 12));
         assert_eq!(dem.node_xy(0, 0), (5.0, 5.0));
         assert_eq!(dem.node_xy(3, 2), (35.0, 25.0));
         assert_eq!(dem.extent(), (5.0, 35.0, 5.0, 25.0));

@@ -2,6 +2,7 @@
 
 use crate::axis::{bracket, index_range};
 use crate::{Dem, DemError};
+use runup_state::Raster;
 
 /// What the map coordinates of a [`MapGrid`] are.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -134,17 +135,13 @@ impl MapGrid {
     }
 
     /// The grid as a [`Dem`] in the local frame without resampling: node (0, 0) at
-    /// `(dx/2, dx/2)`, [`Dem::origin`] at the lower-left corner. Needs square cells.
+    /// `(dx/2, dx/2)`, the grid's `origin` at the lower-left corner. Needs square cells.
     pub(crate) fn into_dem_exact(self) -> Dem {
         debug_assert!((self.dx - self.dy).abs() <= 1e-9 * self.dx);
         let half = self.dx / 2.0;
+        let origin = (self.west - half, self.south - half);
         Dem {
-            ncols: self.ncols,
-            nrows: self.nrows,
-            cell: self.dx,
-            x0: half,
-            y0: half,
-            origin: (self.west - half, self.south - half),
+            grid: Raster::from_corner(self.ncols, self.nrows, self.dx, origin),
             z: self.z,
             projection: None,
         }
@@ -153,13 +150,14 @@ impl MapGrid {
     /// The grid of a [`Dem`] in the usual local frame (as [`crate::parse_esri_ascii`] gives
     /// it), in its map coordinates `origin + local`; the coordinate system is left unknown.
     pub fn from_dem(dem: Dem) -> MapGrid {
+        let g = &dem.grid;
         MapGrid {
-            ncols: dem.ncols,
-            nrows: dem.nrows,
-            dx: dem.cell,
-            dy: dem.cell,
-            west: dem.origin.0 + dem.x0,
-            south: dem.origin.1 + dem.y0,
+            ncols: g.ncols,
+            nrows: g.nrows,
+            dx: g.cell,
+            dy: g.cell,
+            west: g.origin.0 + g.x0,
+            south: g.origin.1 + g.y0,
             z: dem.z,
             crs: None,
             crs_text: None,

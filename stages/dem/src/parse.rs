@@ -10,6 +10,7 @@
 use std::path::Path;
 
 use crate::{Dem, DemError};
+use runup_state::Raster;
 
 /// NODATA_value when the header gives none (the ESRI default).
 const DEFAULT_NODATA: f64 = -9999.0;
@@ -17,7 +18,7 @@ const DEFAULT_NODATA: f64 = -9999.0;
 /// Parses an ESRI ASCII grid held in `text`; `source` names the file in error messages.
 ///
 /// The result is in the local frame: its origin is the grid's lower-left corner (kept in
-/// [`Dem::origin`], map coordinates) and node (0, 0), the south-west node, is at
+/// the grid's `origin`, map coordinates) and node (0, 0), the south-west node, is at
 /// `(cell/2, cell/2)`. `xllcenter`/`yllcenter` give the south-west node itself, `xllcorner`/
 /// `yllcorner` the corner half a cell further south-west. NODATA values become `f64::NAN`.
 pub fn parse_esri_ascii(text: &str, source: &str) -> Result<Dem, DemError> {
@@ -29,14 +30,8 @@ pub fn parse_esri_ascii(text: &str, source: &str) -> Result<Dem, DemError> {
         .map_or_else(|| text.lines().count().max(1), |&(n, _)| n);
     let grid = header.finish(source, end_line)?;
     let z = read_values(lines, &grid, source, end_line)?;
-    let half = grid.cell / 2.0;
     Ok(Dem {
-        ncols: grid.ncols,
-        nrows: grid.nrows,
-        cell: grid.cell,
-        x0: half,
-        y0: half,
-        origin: grid.origin,
+        grid: Raster::from_corner(grid.ncols, grid.nrows, grid.cell, grid.origin),
         z,
         projection: None,
     })

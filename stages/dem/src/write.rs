@@ -11,26 +11,26 @@ const NODATA: f64 = -9999.0;
 /// Writes `dem` as an ESRI ASCII grid, in map coordinates.
 ///
 /// The header gives `xllcorner`/`yllcorner` (the map position of the grid's lower-left corner:
-/// [`Dem::origin`] for grids in the usual local frame, with `x0 = y0 = cell/2`), `cellsize` and
-/// `NODATA_value -9999`; header numbers are written exactly. Rows follow north row first, as the
-/// format requires. Elevations are rounded to 0.001 m (trailing zeros dropped), so they read back
+/// the grid's `origin` for grids in the usual local frame, with `x0 = y0 = cell/2`), `cellsize`
+/// and `NODATA_value -9999`; header numbers are written exactly. Rows follow north row first, as
+/// the format requires. Elevations are rounded to 0.001 m (trailing zeros dropped), so they read back
 /// to within 0.0005 m; NaN is written as -9999 (and so is an elevation of exactly -9999 m, which
 /// therefore reads back as NODATA). Wrap `out` in a `BufWriter` when it is a file.
 pub fn write_esri_ascii(dem: &Dem, out: &mut impl Write) -> io::Result<()> {
-    let half = dem.cell / 2.0;
-    let xll = dem.origin.0 + (dem.x0 - half);
-    let yll = dem.origin.1 + (dem.y0 - half);
-    writeln!(out, "ncols {}", dem.ncols)?;
-    writeln!(out, "nrows {}", dem.nrows)?;
+    let g = &dem.grid;
+    let (cx, cy) = g.corner();
+    let (xll, yll) = (g.origin.0 + cx, g.origin.1 + cy);
+    writeln!(out, "ncols {}", g.ncols)?;
+    writeln!(out, "nrows {}", g.nrows)?;
     writeln!(out, "xllcorner {xll}")?;
     writeln!(out, "yllcorner {yll}")?;
-    writeln!(out, "cellsize {}", dem.cell)?;
+    writeln!(out, "cellsize {}", g.cell)?;
     writeln!(out, "NODATA_value {NODATA}")?;
-    if dem.ncols == 0 {
+    if g.ncols == 0 {
         return Ok(());
     }
     let mut line = String::new();
-    for row in dem.z.chunks(dem.ncols).rev() {
+    for row in dem.z.chunks(g.ncols).rev() {
         line.clear();
         for (i, &z) in row.iter().enumerate() {
             if i > 0 {
@@ -74,7 +74,7 @@ mod tests {
     fn values_are_short_and_north_row_first() {
         let mut dem = Dem::from_fn(3, 2, 10.0, |x, y| if y > 10.0 { x } else { -0.0001 });
         dem.z[1] = f64::NAN;
-        dem.origin = (1000.5, 2000.25);
+        dem.grid.origin = (1000.5, 2000.25);
         let text = written(&dem);
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(
@@ -96,11 +96,9 @@ mod tests {
     fn write_then_parse_round_trips() {
         let mut dem = Dem::from_fn(7, 5, 2.5, |x, y| (x * 0.37).sin() * 40.0 + y * 1.234_567);
         dem.z[3] = f64::NAN;
-        dem.origin = (382_249.791_744_63, 6_354_265.432_285_8);
+        dem.grid.origin = (382_249.791_744_63, 6_354_265.432_285_8);
         let back = parse_esri_ascii(&written(&dem), "roundtrip.asc").unwrap();
-        assert_eq!((back.ncols, back.nrows), (dem.ncols, dem.nrows));
-        assert_eq!((back.cell, back.x0, back.y0), (dem.cell, dem.x0, dem.y0));
-        assert_eq!(back.origin, dem.origin);
+        assert_eq!(back.grid, dem.grid);
         for (a, b) in dem.z.iter().zip(&back.z) {
             assert!(
                 a.is_nan() && b.is_nan() || (a - b).abs() <= 0.0005 + 1e-12,

@@ -20,14 +20,17 @@ fn merewether_1m_reads_with_the_right_shape_and_values() {
     let dem = read_esri_ascii(&path).unwrap_or_else(|e| panic!("{e}"));
 
     // From the file's header.
-    assert_eq!((dem.ncols, dem.nrows), (321, 416));
+    assert_eq!((dem.grid.ncols, dem.grid.nrows), (321, 416));
     assert!(
-        (dem.cell - 0.999_936_810_000_29).abs() < 1e-12,
+        (dem.grid.cell - 0.999_936_810_000_29).abs() < 1e-12,
         "{}",
-        dem.cell
+        dem.grid.cell
     );
-    assert_eq!(dem.origin, (382_249.791_744_63, 6_354_265.432_285_8));
-    assert_eq!((dem.x0, dem.y0), (dem.cell / 2.0, dem.cell / 2.0));
+    assert_eq!(dem.grid.origin, (382_249.791_744_63, 6_354_265.432_285_8));
+    assert_eq!(
+        (dem.grid.x0, dem.grid.y0),
+        (dem.grid.cell / 2.0, dem.grid.cell / 2.0)
+    );
 
     // Independent reading with a few lines of plain Python (split the values after the header,
     // file row r is south row nrows-1-r, take vals[(nrows-1-row)*ncols + col]):

@@ -197,7 +197,7 @@ fn okushiri_local_frame_keeps_geodesic_distances() {
         );
     }
     // Resampled spacing: the smaller node spacing in metres (dx·cos φ ≈ 20.4 m).
-    assert!(close(dem.cell, 20.43, 0.02), "{}", dem.cell);
+    assert!(close(dem.grid.cell, 20.43, 0.02), "{}", dem.grid.cell);
     // The terrain at a node's position in the local frame is that node's elevation, to within
     // what bilinear resampling of a ~20 m grid moves it.
     let g = read(&path);
@@ -230,7 +230,10 @@ fn format_key_overrides_the_extension() {
     let cfg: DemConfig = toml::from_str(&text).unwrap();
     let dem = load(&cfg).unwrap();
     // Node-registered: the south-west node at map (0, 0), so the corner is half a cell out.
-    assert_eq!((dem.ncols, dem.nrows, dem.cell), (3, 2, 10.0));
-    assert_eq!(dem.origin, (-5.0, -5.0));
+    assert_eq!(
+        (dem.grid.ncols, dem.grid.nrows, dem.grid.cell),
+        (3, 2, 10.0)
+    );
+    assert_eq!(dem.grid.origin, (-5.0, -5.0));
     assert_eq!(dem.node(0, 0), 4.0);
 }

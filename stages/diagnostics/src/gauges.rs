@@ -66,7 +66,7 @@ impl Gauges {
         let mut gauges = Vec::with_capacity(cfg.len());
         for (i, g) in cfg.iter().enumerate() {
             let (x, y) = match (g.frame, dem) {
-                (Frame::Map, Some(d)) => (g.xy[0] - d.origin.0, g.xy[1] - d.origin.1),
+                (Frame::Map, Some(d)) => (g.xy[0] - d.grid.origin.0, g.xy[1] - d.grid.origin.1),
                 (Frame::Map, None) => {
                     return Err(DiagnosticsError::Gauge {
                         key: format!("diagnostics.gauges[{i}]"),
@@ -380,7 +380,7 @@ mod tests {
     #[test]
     fn map_coordinates_use_the_dem_origin() {
         let mut dem = Dem::from_fn(10, 10, 2.0, |x, _| -x);
-        dem.origin = (500_000.0, 6_000_000.0);
+        dem.grid.origin = (500_000.0, 6_000_000.0);
         let cfg = GaugeConfig {
             name: "m".into(),
             xy: [500_007.0, 6_000_005.0],

@@ -22,17 +22,13 @@ use crate::DiagnosticsError;
 use runup_dem::Dem;
 use runup_sph::CubicSpline;
 use runup_state::codec::{Decoder, Encoder};
-use runup_state::{InundationMaps, Kind, Snapshot};
+use runup_state::{InundationMaps, Kind, Raster, Snapshot};
 
 /// Accumulators of the inundation maps.
 #[derive(Debug, Clone)]
 pub struct Inundation {
-    ncols: usize,
-    nrows: usize,
-    cell: f64,
-    x0: f64,
-    y0: f64,
-    origin: (f64, f64),
+    /// The cells, in the DEM's frame (and with its map origin).
+    grid: Raster,
     ground: Vec<f64>,
     land: Vec<bool>,
     /// Distance from the initial shoreline (nearest non-land cell centre) \[m\]; NaN off land.
@@ -63,25 +59,33 @@ impl Inundation {
     /// corner, whole cells), land where the ground is above `sea_level`. `h` is the smoothing
     /// length and `wet_depth` the wet threshold \[m\].
     pub fn new(dem: &Dem, sea_level: f64, cell: f64, h: f64, wet_depth: f64) -> Self {
-        let (cx, cy) = (dem.x0 - dem.cell / 2.0, dem.y0 - dem.cell / 2.0);
-        let width = dem.ncols as f64 * dem.cell;
-        let height = dem.nrows as f64 * dem.cell;
+        let d = &dem.grid;
+        let (cx, cy) = d.corner();
+        let width = d.ncols as f64 * d.cell;
+        let height = d.nrows as f64 * d.cell;
         // Whole cells (a grid of the DEM's own cell size matches it exactly).
         let ncols = ((width / cell + 1e-9).floor() as usize).max(1);
         let nrows = ((height / cell + 1e-9).floor() as usize).max(1);
-        let (x0, y0) = (cx + cell / 2.0, cy + cell / 2.0);
+        let grid = Raster {
+            ncols,
+            nrows,
+            cell,
+            x0: cx + cell / 2.0,
+            y0: cy + cell / 2.0,
+            origin: d.origin,
+        };
         let (xmin, xmax, ymin, ymax) = dem.extent();
-        let mut ground = Vec::with_capacity(ncols * nrows);
+        let mut ground = Vec::with_capacity(grid.len());
         for r in 0..nrows {
             for c in 0..ncols {
-                let x = (x0 + c as f64 * cell).clamp(xmin, xmax);
-                let y = (y0 + r as f64 * cell).clamp(ymin, ymax);
+                let x = grid.x(c).clamp(xmin, xmax);
+                let y = grid.y(r).clamp(ymin, ymax);
                 ground.push(dem.height_at(x, y).unwrap_or(f64::NAN));
             }
         }
         let land: Vec<bool> = ground.iter().map(|&z| z > sea_level).collect();
         // Shoreline: sea cells (finite ground at or below sea level) next to land.
-        let idx = |c: usize, r: usize| r * ncols + c;
+        let idx = |c: usize, r: usize| grid.index(c, r);
         let mut shore = Vec::new();
         for r in 0..nrows {
             for c in 0..ncols {
@@ -94,16 +98,16 @@ impl Inundation {
                     || (r > 0 && land[idx(c, r - 1)])
                     || (r + 1 < nrows && land[idx(c, r + 1)]);
                 if next_to_land {
-                    shore.push((x0 + c as f64 * cell, y0 + r as f64 * cell));
+                    shore.push(grid.centre(c, r));
                 }
             }
         }
-        let mut inland = vec![f64::NAN; ncols * nrows];
+        let mut inland = vec![f64::NAN; grid.len()];
         for r in 0..nrows {
             for c in 0..ncols {
                 let i = idx(c, r);
                 if land[i] && !shore.is_empty() {
-                    let (x, y) = (x0 + c as f64 * cell, y0 + r as f64 * cell);
+                    let (x, y) = grid.centre(c, r);
                     let d2 = shore
                         .iter()
                         .map(|&(sx, sy)| (sx - x).powi(2) + (sy - y).powi(2))
@@ -112,14 +116,9 @@ impl Inundation {
                 }
             }
         }
-        let n = ncols * nrows;
+        let n = grid.len();
         Self {
-            ncols,
-            nrows,
-            cell,
-            x0,
-            y0,
-            origin: dem.origin,
+            grid,
             ground,
             land,
             inland,
@@ -148,7 +147,7 @@ impl Inundation {
 
     /// Grid size `(ncols, nrows)`.
     pub fn shape(&self) -> (usize, usize) {
-        (self.ncols, self.nrows)
+        (self.grid.ncols, self.grid.nrows)
     }
 
     /// Samples taken so far.
@@ -177,25 +176,25 @@ impl Inundation {
         } else {
             crate::gauges::TO_2D * h
         };
-        let reach = (support / self.cell).ceil() as isize + 1;
+        let g = self.grid;
+        let reach = (support / g.cell).ceil() as isize + 1;
         for i in 0..p.len() {
             if p.kind[i] != Kind::Fluid {
                 continue;
             }
             let q = p.pos[i];
-            let fc = ((q.x - self.x0) / self.cell).round() as isize;
-            let fr = ((q.y - self.y0) / self.cell).round() as isize;
+            let (fc, fr) = g.nearest(q.x, q.y);
             let vol = p.mass[i] / p.rho[i];
             let rows = if two_d {
-                0..=self.nrows as isize - 1
+                0..=g.nrows as isize - 1
             } else {
-                (fr - reach).max(0)..=(fr + reach).min(self.nrows as isize - 1)
+                (fr - reach).max(0)..=(fr + reach).min(g.nrows as isize - 1)
             };
             for r in rows {
-                let cy = self.y0 + r as f64 * self.cell;
-                for c in (fc - reach).max(0)..=(fc + reach).min(self.ncols as isize - 1) {
-                    let cx = self.x0 + c as f64 * self.cell;
-                    let k = r as usize * self.ncols + c as usize;
+                let cy = g.y(r as usize);
+                for c in (fc - reach).max(0)..=(fc + reach).min(g.ncols as isize - 1) {
+                    let cx = g.x(c as usize);
+                    let k = g.index(c as usize, r as usize);
                     // Only water above this cell's ground floods it.
                     if q.z < self.ground[k] || self.ground[k].is_nan() {
                         continue;
@@ -257,16 +256,13 @@ impl Inundation {
     pub fn maps(&self) -> InundationMaps {
         let mut runup: Option<(f64, f64, f64)> = None;
         let mut pen: Option<(f64, f64, f64)> = None;
-        for r in 0..self.nrows {
-            for c in 0..self.ncols {
-                let k = r * self.ncols + c;
+        for r in 0..self.grid.nrows {
+            for c in 0..self.grid.ncols {
+                let k = self.grid.index(c, r);
                 if self.arrival[k].is_nan() {
                     continue;
                 }
-                let (x, y) = (
-                    self.x0 + c as f64 * self.cell,
-                    self.y0 + r as f64 * self.cell,
-                );
+                let (x, y) = self.grid.centre(c, r);
                 let z = self.ground[k];
                 if runup.is_none_or(|(_, _, best)| z > best) {
                     runup = Some((x, y, z));
@@ -285,12 +281,7 @@ impl Inundation {
         };
         InundationMaps {
             sim_time: self.last_time,
-            ncols: self.ncols,
-            nrows: self.nrows,
-            cell: self.cell,
-            x0: self.x0,
-            y0: self.y0,
-            origin: self.origin,
+            grid: self.grid,
             ground: self.ground.clone(),
             land: self.land.clone(),
             max_depth: self.max_depth.clone(),
@@ -304,12 +295,12 @@ impl Inundation {
 
     /// The accumulators as bytes for a checkpoint section (little-endian, versioned).
     pub fn encode(&self) -> Vec<u8> {
-        let n = self.ncols * self.nrows;
+        let n = self.grid.len();
         let mut b = Encoder(Vec::with_capacity(44 + 33 * n));
         b.bytes(SECTION_MAGIC);
         b.put(SECTION_VERSION);
-        b.put(self.ncols as u64);
-        b.put(self.nrows as u64);
+        b.put(self.grid.ncols as u64);
+        b.put(self.grid.nrows as u64);
         b.put(self.last_time);
         b.put(self.samples);
         for v in [
@@ -331,7 +322,7 @@ impl Inundation {
             name: crate::SECTION_INUNDATION.into(),
             reason: why,
         };
-        let n = self.ncols * self.nrows;
+        let n = self.grid.len();
         let want = 8 + 4 + 8 + 8 + 8 + 8 + 33 * n;
         if bytes.len() < 12 || &bytes[..8] != SECTION_MAGIC {
             return Err(bad("not an inundation section".into()));
@@ -347,16 +338,16 @@ impl Inundation {
             return Err(bad(format!(
                 "{} bytes, a {}×{} grid needs {want}",
                 bytes.len(),
-                self.ncols,
-                self.nrows
+                self.grid.ncols,
+                self.grid.nrows
             )));
         }
         // The length is checked above: every read below is there.
         let (ncols, nrows): (u64, u64) = (r.get().expect("8 bytes"), r.get().expect("8 bytes"));
-        if (ncols as usize, nrows as usize) != (self.ncols, self.nrows) {
+        if (ncols as usize, nrows as usize) != (self.grid.ncols, self.grid.nrows) {
             return Err(bad(format!(
                 "grid {ncols}×{nrows}, the scene's is {}×{}",
-                self.ncols, self.nrows
+                self.grid.ncols, self.grid.nrows
             )));
         }
         self.last_time = r.get().expect("8 bytes");

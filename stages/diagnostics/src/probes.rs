@@ -291,7 +291,7 @@ impl Probes {
                 reason,
             };
             let shift = match (c.frame, dem) {
-                (Frame::Map, Some(d)) => d.origin,
+                (Frame::Map, Some(d)) => d.grid.origin,
                 (Frame::Map, None) => return Err(err("map coordinates need a [dem]".into())),
                 (Frame::Local, _) => (0.0, 0.0),
             };
@@ -584,7 +584,7 @@ mod tests {
     #[test]
     fn map_frame_and_lines_off_the_dem() {
         let mut dem = Dem::from_fn(10, 10, 2.0, |x, _| -x);
-        dem.origin = (500_000.0, 6_000_000.0);
+        dem.grid.origin = (500_000.0, 6_000_000.0);
         let mk = |q, end: [f64; 2]| ProbeConfig {
             name: "m".into(),
             quantity: q,

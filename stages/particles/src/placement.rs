@@ -21,8 +21,8 @@ pub struct PistonLine {
 /// seaward normal at each is its unit downhill gradient (central differences), and the mean
 /// is normalised again.
 pub fn mean_shoreline(dem: &Dem, sea: f64) -> Option<([f64; 2], [f64; 2])> {
-    let (nc, nr) = (dem.ncols, dem.nrows);
-    let z = |i: usize, j: usize| dem.z[j * nc + i];
+    let (nc, nr) = (dem.grid.ncols, dem.grid.nrows);
+    let z = |i: usize, j: usize| dem.z[dem.grid.index(i, j)];
     let (mut pos, mut dir, mut n) = ([0.0; 2], [0.0; 2], 0usize);
     for j in 0..nr {
         for i in 0..nc {
@@ -43,8 +43,8 @@ pub fn mean_shoreline(dem: &Dem, sea: f64) -> Option<([f64; 2], [f64; 2])> {
             }
             let (il, ir) = (i.saturating_sub(1), (i + 1).min(nc - 1));
             let (jd, ju) = (j.saturating_sub(1), (j + 1).min(nr - 1));
-            let gx = (z(ir, j) - z(il, j)) / ((ir - il) as f64 * dem.cell);
-            let gy = (z(i, ju) - z(i, jd)) / ((ju - jd) as f64 * dem.cell);
+            let gx = (z(ir, j) - z(il, j)) / ((ir - il) as f64 * dem.grid.cell);
+            let gy = (z(i, ju) - z(i, jd)) / ((ju - jd) as f64 * dem.grid.cell);
             let g = (gx * gx + gy * gy).sqrt();
             if g.is_nan() || g <= 0.0 {
                 continue; // NaN neighbours or flat
@@ -190,7 +190,7 @@ mod tests {
     #[test]
     fn map_coordinates_go_through_the_dem_frame() {
         let mut dem = Dem::from_fn(10, 10, 10.0, diagonal);
-        dem.origin = (5000.0, 7000.0);
+        dem.grid.origin = (5000.0, 7000.0);
         let mut w = wavemaker(None);
         w.frame = LineFrame::Map;
         w.start = Some([5100.0, 7200.0]);

@@ -77,7 +77,7 @@ pub fn flume(
         )
     };
     let mut bed = Vec::new();
-    for s in nodes(0.0, len, dem.cell.min(bs)) {
+    for s in nodes(0.0, len, dem.grid.cell.min(bs)) {
         let (x, y) = at(s);
         let (x0, x1, y0, y1) = dem.extent();
         let z = dem.height_at(x, y).ok_or_else(|| {

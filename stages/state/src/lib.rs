@@ -7,6 +7,7 @@ pub mod codec;
 mod hash;
 mod messages;
 mod particles;
+mod raster;
 mod scene;
 
 pub use hash::Fnv64;
@@ -15,6 +16,7 @@ pub use messages::{
     InundationMaps, LoadSample, ProbeSample, Snapshot,
 };
 pub use particles::{Column, Kind, Particles};
+pub use raster::Raster;
 
 /// Three-component `f64` vector used for positions, velocities and accelerations.
 pub type Vec3 = nalgebra::Vector3<f64>;

@@ -1,6 +1,6 @@
 //! Messages that flow between the pipeline stages.
 
-use crate::Particles;
+use crate::{Particles, Raster};
 use serde::{Deserialize, Serialize};
 
 /// Which stability condition limited the time step.
@@ -171,25 +171,15 @@ pub struct LoadSample {
 }
 
 /// The inundation maps of a run over a regular grid in the DEM's frame (GeoClaw's fgmax habit).
-/// Cells are `ncols × nrows`, row-major from the south row; NaN marks "not land" (sea, NODATA)
-/// or "never reached".
+/// Cells are `grid.ncols × grid.nrows`, row-major from the south row; NaN marks "not land"
+/// (sea, NODATA) or "never reached".
 #[derive(Debug, Clone, PartialEq)]
 pub struct InundationMaps {
     /// Simulated time the maps are complete to \[s\].
     pub sim_time: f64,
-    /// Cell columns (west to east).
-    pub ncols: usize,
-    /// Cell rows (south to north).
-    pub nrows: usize,
-    /// Cell size \[m\].
-    pub cell: f64,
-    /// Local x of the centre of cell (0, 0) \[m\].
-    pub x0: f64,
-    /// Local y of the centre of cell (0, 0) \[m\].
-    pub y0: f64,
-    /// Map coordinates of the local frame's origin (as the DEM's `origin`), to write the
-    /// maps back in map coordinates.
-    pub origin: (f64, f64),
+    /// The cells: their geometry in the DEM's local frame, and the frame's map origin (as the
+    /// DEM's) to write the maps back in map coordinates.
+    pub grid: Raster,
     /// Ground elevation at cell centres \[m\]; NaN where the DEM has no data.
     pub ground: Vec<f64>,
     /// Whether each cell is land (dry ground at the start, where inundation is measured).

@@ -35,19 +35,15 @@ fn layer(m: &InundationMaps, k: usize) -> &[f64] {
 /// 0.001) and a PNG map `STEM.png` of [`MAP_SIZE`]. Returns the files written.
 pub fn write_inundation_files(dir: &Path, m: &InundationMaps) -> Result<Vec<PathBuf>, WriteError> {
     let mut files = Vec::new();
+    let g = &m.grid;
     let corner = (
-        m.origin.0 + m.x0 - m.cell / 2.0,
-        m.origin.1 + m.y0 - m.cell / 2.0,
+        g.origin.0 + g.x0 - g.cell / 2.0,
+        g.origin.1 + g.y0 - g.cell / 2.0,
     );
     for (k, (stem, title, unit)) in INUNDATION_LAYERS.iter().enumerate() {
         let values = layer(m, k);
-        let grid = runup_dem::Dem {
-            ncols: m.ncols,
-            nrows: m.nrows,
-            cell: m.cell,
-            x0: m.x0,
-            y0: m.y0,
-            origin: m.origin,
+        let dem = runup_dem::Dem {
+            grid: m.grid,
             z: values.to_vec(),
             // Written in the metric frame: origin + local (for a lon/lat DEM, the transverse
             // Mercator frame about its centre, not lon/lat).
@@ -55,14 +51,14 @@ pub fn write_inundation_files(dir: &Path, m: &InundationMaps) -> Result<Vec<Path
         };
         let asc = dir.join(format!("{stem}.asc"));
         let mut text = Vec::new();
-        runup_dem::write_esri_ascii(&grid, &mut text).map_err(|e| WriteError::io(&asc, e))?;
+        runup_dem::write_esri_ascii(&dem, &mut text).map_err(|e| WriteError::io(&asc, e))?;
         crate::write_atomic(&asc, &text)?;
         files.push(asc);
         let png = dir.join(format!("{stem}.png"));
         let raster = Raster {
-            ncols: m.ncols,
-            nrows: m.nrows,
-            cell: m.cell,
+            ncols: g.ncols,
+            nrows: g.nrows,
+            cell: g.cell,
             corner,
             values,
             land: Some(&m.land),
@@ -146,7 +142,7 @@ impl InundationStats {
             first_arrival_s: first.is_finite().then_some(first),
             wet_cells: wet.len(),
             land_cells: m.land.iter().filter(|&&l| l).count(),
-            wet_area_m2: wet.len() as f64 * m.cell * m.cell,
+            wet_area_m2: wet.len() as f64 * m.grid.cell * m.grid.cell,
             max_penetration_m: m.penetration.map(|(_, _, d)| d),
         }
     }
@@ -340,7 +336,7 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteErr
             );
         }
         Some(m) => {
-            let to_map = |x: f64, y: f64| (x + m.origin.0, y + m.origin.1);
+            let to_map = |x: f64, y: f64| (x + m.grid.origin.0, y + m.grid.origin.1);
             // Coordinates to 0.1 m on a coast, 4 significant digits in a small tank.
             let c = |v: f64| {
                 if v.abs() >= 100.0 {
@@ -389,7 +385,7 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteErr
             let _ = writeln!(
                 w,
                 "- Land cells wet: {} of {} ({area} flooded; grid {}×{} cells of {} m)",
-                st.wet_cells, st.land_cells, m.ncols, m.nrows, m.cell
+                st.wet_cells, st.land_cells, m.grid.ncols, m.grid.nrows, m.grid.cell
             );
             if let Some(first) = st.first_arrival_s {
                 let _ = writeln!(w, "- First arrival on land: t = {first:.2} s");

@@ -32,15 +32,16 @@ impl TerrainMesh {
     /// `max_triangles` triangles (two per grid cell). Cells touching a NODATA node are left
     /// out. `None` if the DEM has fewer than 2×2 nodes or `max_triangles` is below 2.
     pub fn from_dem(dem: &Dem, max_triangles: usize, sea_level: f64) -> Option<Self> {
-        if dem.ncols < 2 || dem.nrows < 2 || max_triangles < 2 {
+        let g = &dem.grid;
+        if g.ncols < 2 || g.nrows < 2 || max_triangles < 2 {
             return None;
         }
-        let cells = |s: usize| 2 * (dem.ncols - 1).div_ceil(s) * (dem.nrows - 1).div_ceil(s);
+        let cells = |s: usize| 2 * (g.ncols - 1).div_ceil(s) * (g.nrows - 1).div_ceil(s);
         let mut step = 1;
         while cells(step) > max_triangles {
             step += 1;
         }
-        let (cols, rows) = (samples(dem.ncols, step), samples(dem.nrows, step));
+        let (cols, rows) = (samples(g.ncols, step), samples(g.nrows, step));
         let (_, zmax) = dem.z_range();
         let relief = (zmax - sea_level).max(1.0);
         let mut points = Vec::with_capacity(cols.len() * rows.len());

@@ -463,7 +463,7 @@ fn crashed_log_is_readable_up_to_its_last_complete_chunk() {
 #[test]
 fn gauges_and_inundation_topics_decode() {
     use foxglove::messages::Grid;
-    use runup_state::{GaugeReading, GaugeSample, InundationMaps};
+    use runup_state::{GaugeReading, GaugeSample, InundationMaps, Raster};
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("g.mcap");
     let mut log = McapLog::create(&path, &options(None)).unwrap();
@@ -496,12 +496,14 @@ fn gauges_and_inundation_topics_decode() {
     arrival[0] = f64::NAN;
     let maps = InundationMaps {
         sim_time: 2.0,
-        ncols,
-        nrows,
-        cell: 10.0,
-        x0: 5.0,
-        y0: 5.0,
-        origin: (1000.0, 2000.0),
+        grid: Raster {
+            ncols,
+            nrows,
+            cell: 10.0,
+            x0: 5.0,
+            y0: 5.0,
+            origin: (1000.0, 2000.0),
+        },
         ground: cells.clone(),
         land: vec![true; 6],
         max_depth: cells.clone(),

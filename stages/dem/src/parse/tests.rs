@@ -30,8 +30,11 @@ fn check(text: &str, line: usize, needle: &str) {
 #[test]
 fn tiny_grid_has_the_right_shape_and_orientation() {
     let dem = parse_esri_ascii(TINY, "tiny.asc").unwrap();
-    assert_eq!((dem.ncols, dem.nrows, dem.cell), (4, 3, 10.0));
-    assert_eq!(dem.origin, (1000.0, 2000.0));
+    assert_eq!(
+        (dem.grid.ncols, dem.grid.nrows, dem.grid.cell),
+        (4, 3, 10.0)
+    );
+    assert_eq!(dem.grid.origin, (1000.0, 2000.0));
     // Row 0 is the south row: the file's last line.
     assert_eq!(dem.node(0, 0), 1.0);
     assert_eq!(dem.node(3, 0), 4.0);
@@ -49,10 +52,10 @@ fn centre_registration_puts_the_sw_node_on_the_given_point() {
         .replace("yllcorner 2000", "yllCenter 2005");
     let a = parse_esri_ascii(TINY, "corner.asc").unwrap();
     let b = parse_esri_ascii(&centre, "centre.asc").unwrap();
-    assert_eq!(b.origin, a.origin);
-    assert_eq!((b.x0, b.y0), (5.0, 5.0));
+    assert_eq!(b.grid.origin, a.grid.origin);
+    assert_eq!((b.grid.x0, b.grid.y0), (5.0, 5.0));
     // Map position of the SW node = origin + local position.
-    assert_eq!(b.origin.0 + b.node_xy(0, 0).0, 1005.0);
+    assert_eq!(b.grid.origin.0 + b.node_xy(0, 0).0, 1005.0);
 }
 
 #[test]
@@ -60,7 +63,7 @@ fn header_in_any_order_and_values_wrapped_across_lines() {
     let text = "\r\nNODATA_value -1\r\nCellSize 2\r\nyllcorner 0\r\nNROWS 2\r\n\
                 xllcorner 0\r\nncols 3\r\n1 2\r\n3 -1 5\r\n\r\n6\r\n";
     let dem = parse_esri_ascii(text, "wrapped.asc").unwrap();
-    assert_eq!((dem.ncols, dem.nrows, dem.cell), (3, 2, 2.0));
+    assert_eq!((dem.grid.ncols, dem.grid.nrows, dem.grid.cell), (3, 2, 2.0));
     assert!(dem.node(0, 0).is_nan());
     assert_eq!((dem.node(1, 0), dem.node(2, 0)), (5.0, 6.0));
     assert_eq!(
@@ -72,7 +75,7 @@ fn header_in_any_order_and_values_wrapped_across_lines() {
 #[test]
 fn dx_dy_are_accepted_when_equal() {
     let text = TINY.replace("cellsize 10", "dx 10\ndy 10.0");
-    assert_eq!(parse_esri_ascii(&text, "dxdy.asc").unwrap().cell, 10.0);
+    assert_eq!(parse_esri_ascii(&text, "dxdy.asc").unwrap().grid.cell, 10.0);
     check(
         &TINY.replace("cellsize 10", "dx 10\ndy 12"),
         6,

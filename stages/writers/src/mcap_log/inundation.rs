@@ -33,7 +33,8 @@ impl McapLog {
             self.inundation =
                 Some(Channel::add(writer, id, TOPIC_INUNDATION, &encoding).map_err(mcap_err)?);
         }
-        let n = m.ncols * m.nrows;
+        let g = &m.grid;
+        let n = g.len();
         let stride = 4 * INUNDATION_FIELDS.len();
         let mut data = BytesMut::with_capacity(n * stride);
         for k in 0..n {
@@ -47,13 +48,14 @@ impl McapLog {
                 data.put_f32_le(v as f32);
             }
         }
+        let (cx, cy) = g.corner();
         let grid = Grid {
             timestamp: Some(timestamp(sim_time_nanos(m.sim_time))),
             frame_id: FRAME_ID.to_string(),
             pose: Some(Pose {
                 position: Some(Vector3 {
-                    x: m.x0 - m.cell / 2.0,
-                    y: m.y0 - m.cell / 2.0,
+                    x: cx,
+                    y: cy,
                     z: 0.0,
                 }),
                 orientation: Some(Quaternion {
@@ -63,12 +65,12 @@ impl McapLog {
                     w: 1.0,
                 }),
             }),
-            column_count: m.ncols as u32,
+            column_count: g.ncols as u32,
             cell_size: Some(Vector2 {
-                x: m.cell,
-                y: m.cell,
+                x: g.cell,
+                y: g.cell,
             }),
-            row_stride: (stride * m.ncols) as u32,
+            row_stride: (stride * g.ncols) as u32,
             cell_stride: stride as u32,
             fields: INUNDATION_FIELDS
                 .iter()
