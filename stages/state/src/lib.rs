@@ -8,6 +8,7 @@ mod hash;
 mod messages;
 mod motion;
 mod particles;
+mod raster;
 mod scene;
 
 pub use hash::Fnv64;
@@ -16,6 +17,7 @@ pub use messages::{
     InundationMaps, LoadSample, ProbeSample, Snapshot,
 };
 pub use particles::{Column, Kind, Particles};
+pub use raster::Raster;
 
 /// Three-component `f64` vector used for positions, velocities and accelerations.
 pub type Vec3 = nalgebra::Vector3<f64>;
