@@ -27,7 +27,7 @@
 //!   error of any stage ends the run with that error.
 
 mod checkpoint_thread;
-mod diagnostics_stage;
+mod diagnostics_restore;
 mod diagnostics_thread;
 mod messages;
 mod options;
@@ -85,10 +85,11 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         piston: p0.count(Kind::Piston),
     };
     let resume = opts.resume.take();
-    let (mut stage, initial_potential, has_gauges) = diagnostics_stage::build(&prepared, &resume)?;
+    let (mut stage, initial_potential, has_gauges) =
+        runup_scene::diagnostics_stage(&prepared, resume.as_ref().map(|c| c.initial_potential))?;
     // Snapshots reach the diagnostics stage often enough for each of its products.
     let diag_dt = stage.snapshot_interval();
-    diagnostics_stage::restore(&mut stage, &resume)?;
+    diagnostics_restore::restore(&mut stage, &resume)?;
     let (sinks, mcap_path) = sinks::open(&prepared, &out, &resume, &stage, has_gauges, &mut opts)?;
 
     let (pool, threads) = thread_pool(opts.threads, "runup-solver")?;

@@ -15,8 +15,10 @@ use std::path::{Path, PathBuf};
 
 mod checks;
 mod config;
+mod diagnostics;
 
 pub use config::{RunConfig, Scene};
+pub use diagnostics::diagnostics_stage;
 
 use checks::{check_intervals, check_paddle_wet, refuse_off_transect};
 

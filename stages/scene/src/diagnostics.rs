@@ -1,25 +1,26 @@
-//! The run's diagnostics stage: the energy budget, gauges and probes (on a tank's bed where
-//! there is no DEM), inundation maps over the ground, and the fixed solids' pressure loads.
+//! The diagnostics stage a scene calls for: the energy budget, gauges and probes (on a tank's
+//! bed where there is no DEM), inundation maps over the ground, and the fixed solids' pressure
+//! loads.
 
+use crate::Prepared;
 use anyhow::{anyhow, Result};
 use runup_diagnostics::{
     Diagnostics, Gauges, Inundation, LoadFace, LoadSolid, Loads, Probes, Stage,
 };
-use runup_scene::Prepared;
-use runup_state::Checkpoint;
 
-/// The diagnostics stage of `prepared` (continuing `resume`: its initial potential energy),
-/// with the initial potential energy and whether it has gauges.
-pub(super) fn build(
+/// The diagnostics stage of `prepared`, with the initial potential energy and whether it has
+/// gauges. `initial_potential` continues a run (the checkpoint's reference energy); `None`
+/// measures it on the generated particles.
+pub fn diagnostics_stage(
     prepared: &Prepared,
-    resume: &Option<Checkpoint>,
+    initial_potential: Option<f64>,
 ) -> Result<(Stage, f64, bool)> {
     let scene = &prepared.scene;
     let p0 = &prepared.generated.particles;
     let (g, rho0) = (scene.solver.gravity, prepared.generated.rho0);
     let eos = runup_solver::Tait::new(rho0, scene.solver.gamma, prepared.derived.sound_speed);
-    let diagnostics = match resume {
-        Some(c) => Diagnostics::with_initial_potential(g, eos, c.initial_potential),
+    let diagnostics = match initial_potential {
+        Some(e0) => Diagnostics::with_initial_potential(g, eos, e0),
         None => Diagnostics::new(p0, g, eos),
     };
     let initial_potential = diagnostics.initial_potential();
@@ -121,22 +122,4 @@ fn inundation(
         )
         .with_dimensions(dims)
     })
-}
-
-/// Restores the stage's accumulators from the checkpoint being resumed, if any; those the
-/// checkpoint lacks start afresh (with a warning).
-pub(super) fn restore(stage: &mut Stage, resume: &Option<Checkpoint>) -> Result<()> {
-    if let Some(c) = resume {
-        let missing = stage
-            .restore(&c.sections, c.time)
-            .map_err(|e| anyhow!("cannot resume: {e}"))?;
-        if !missing.is_empty() {
-            tracing::warn!(
-                "the checkpoint has no {} section: those diagnostics start afresh at t = {} s",
-                missing.join(", "),
-                c.time
-            );
-        }
-    }
-    Ok(())
 }
