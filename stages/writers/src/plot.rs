@@ -296,7 +296,7 @@ pub fn log_log_chart(
 /// row, cell (0, 0) with its lower-left corner at `corner`. NaN cells are drawn sand where
 /// `land` is true (dry land) and pale blue where it is false (sea); grey without a mask.
 #[derive(Debug, Clone)]
-pub struct Raster<'a> {
+pub struct HeatGrid<'a> {
     /// Cell columns.
     pub ncols: usize,
     /// Cell rows.
@@ -337,7 +337,7 @@ pub fn heat_map(
     title: &str,
     (x_label, y_label): (&str, &str),
     value_label: &str,
-    raster: &Raster<'_>,
+    raster: &HeatGrid<'_>,
 ) -> Result<(), WriteError> {
     register_fonts();
     let err = |e: String| WriteError::Io {
@@ -494,7 +494,7 @@ mod tests {
                 }
             })
             .collect();
-        let raster = Raster {
+        let raster = HeatGrid {
             ncols: 40,
             nrows: 30,
             cell: 10.0,

@@ -2,7 +2,7 @@
 //! maps), the paper's figures as PNGs and `report.md` with the run's key numbers.
 
 use crate::gauges_csv::read_gauges_csv;
-use crate::plot::{heat_map, line_chart, Raster, Series};
+use crate::plot::{heat_map, line_chart, HeatGrid, Series};
 use crate::{OutputSink, WriteError};
 use runup_state::InundationMaps;
 use std::fmt::Write as _;
@@ -55,7 +55,7 @@ pub fn write_inundation_files(dir: &Path, m: &InundationMaps) -> Result<Vec<Path
         crate::write_atomic(&asc, &text)?;
         files.push(asc);
         let png = dir.join(format!("{stem}.png"));
-        let raster = Raster {
+        let raster = HeatGrid {
             ncols: g.ncols,
             nrows: g.nrows,
             cell: g.cell,
