@@ -51,12 +51,15 @@ fn build(
 }
 
 /// The scene to resume `ck` (read from the file `checkpoint`) with: the one stored in it,
-/// prepared here. Refused when `scene` (`--scene`) is another scene, when another runup
-/// version wrote it (unless `force`), or when the stored scene hashes differently here.
+/// with the overrides `sets` (`--set`), prepared here. Refused when `scene` (`--scene`) is
+/// another scene, when another runup version wrote it (unless `force`), or when the stored
+/// scene with `sets` hashes differently here: `sets` may change only what the scene hash
+/// leaves out ([`scene::scene_hash`]: `solver.simd`, which copy of the pair passes runs).
 pub fn scene_of(
     checkpoint: &Path,
     ck: &Checkpoint,
     scene: &Option<PathBuf>,
+    sets: &[String],
     force: bool,
 ) -> Result<Prepared> {
     if let Some(path) = scene {
@@ -83,11 +86,28 @@ pub fn scene_of(
             ck.code_version
         );
     }
+    let name = format!("scene stored in {}", checkpoint.display());
     let src = Source::Text {
         text: ck.scene_text.clone(),
-        name: format!("scene stored in {}", checkpoint.display()),
+        name: name.clone(),
     };
-    let p = scene::prepare(&src, &[])?;
+    if !sets.is_empty() {
+        // Checked on the text first: preparing generates the particles.
+        let hash = |sets: &[String]| -> Result<u64> {
+            let (_, text) = scene::parse(&ck.scene_text, &name, sets, Some(Path::new(".")))?;
+            Ok(scene::scene_hash(&text))
+        };
+        if hash(sets)? != hash(&[])? {
+            anyhow::bail!(
+                "{}: --set {} changes the checkpoint's scene; a resumed run continues the \
+                 scene it was started with, so only a key the scene hash leaves out may be \
+                 set: solver.simd (which copy of the pair passes runs)",
+                checkpoint.display(),
+                sets.join(" --set ")
+            );
+        }
+    }
+    let p = scene::prepare(&src, sets)?;
     if p.hash != ck.scene_hash {
         anyhow::bail!(
             "{}: the stored scene hashes to {:016x} here but {:016x} when written; \

@@ -43,7 +43,7 @@ pub struct Prepared {
     pub scene: Scene,
     /// The scene as TOML text (after overrides), stored in the MCAP metadata.
     pub text: String,
-    /// FNV-1a hash of `text`.
+    /// The scene hash: FNV-1a of `text` without `solver.simd` ([`scene_hash`]).
     pub hash: u64,
     /// Name for messages.
     pub name: String,
@@ -66,6 +66,21 @@ fn parse_value(value: &str) -> toml::Value {
         .ok()
         .and_then(|mut t| t.remove("v"))
         .unwrap_or_else(|| toml::Value::String(value.to_string()))
+}
+
+/// The scene hash of a canonical scene text (as [`parse`] returns it): FNV-1a of the text
+/// without `solver.simd`. That key picks which compiled copy of the pair passes runs, and
+/// every copy gives the same bits, so it is no part of what a scene computes: a run may
+/// resume, or a sweep scenario count as done, under another setting. A text without the key
+/// hashes as it is.
+pub fn scene_hash(canonical: &str) -> u64 {
+    let without = toml::from_str::<toml::Table>(canonical)
+        .ok()
+        .and_then(|mut t| {
+            t.get_mut("solver")?.as_table_mut()?.remove("simd")?;
+            toml::to_string(&t).ok()
+        });
+    Fnv64::of(without.as_deref().unwrap_or(canonical).as_bytes())
 }
 
 /// Applies `key.path=value` overrides to a TOML table.
@@ -370,7 +385,7 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
     Ok(Prepared {
         limits,
         warnings,
-        hash: Fnv64::of(canonical.as_bytes()),
+        hash: scene_hash(&canonical),
         text: canonical,
         name,
         dem,
@@ -396,6 +411,40 @@ fn generate(scene: &Scene, dem: Option<&Dem>) -> Result<Generated, runup_particl
     let hydro = |d: f64| runup_solver::hydrostatic_density(s, pc.rho0, c, d);
     let wm = wavemaker.as_ref().map(|(w, m)| (*w, m));
     runup_particles::generate(pc, wm, dem, &hydro, 2.0 * h)
+}
+
+#[cfg(test)]
+mod hash_tests {
+    use super::{parse, scene_hash, DEFAULT_SCENE};
+    use runup_state::Fnv64;
+
+    /// `solver.simd`, by `--set` or in the text, leaves the scene hash as without it; any
+    /// other key changes it; a text without the key hashes as its bytes.
+    #[test]
+    fn the_scene_hash_leaves_out_solver_simd_only() {
+        let hash = |text: &str, sets: &[&str]| {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            scene_hash(&parse(text, "test", &sets, None).unwrap().1)
+        };
+        let plain = parse(DEFAULT_SCENE, "test", &[], None).unwrap().1;
+        assert_eq!(scene_hash(&plain), Fnv64::of(plain.as_bytes()));
+        let base = hash(DEFAULT_SCENE, &[]);
+        for simd in ["auto", "avx2", "portable"] {
+            assert_eq!(hash(DEFAULT_SCENE, &[&format!("solver.simd={simd}")]), base);
+        }
+        // (`avx512` is refused by validation where the CPU lacks it.)
+        match parse(DEFAULT_SCENE, "test", &["solver.simd=avx512".into()], None) {
+            Ok((_, text)) => assert_eq!(scene_hash(&text), base),
+            Err(e) => assert!(e.to_string().contains("solver.simd"), "{e}"),
+        }
+        let in_text = DEFAULT_SCENE.replace("[solver]\n", "[solver]\nsimd = \"portable\"\n");
+        assert_ne!(
+            in_text, DEFAULT_SCENE,
+            "the default scene has a [solver] section"
+        );
+        assert_eq!(hash(&in_text, &[]), base);
+        assert_ne!(hash(DEFAULT_SCENE, &["solver.cfl=0.2"]), base);
+    }
 }
 
 #[cfg(test)]

@@ -302,7 +302,7 @@ pub fn expand(sweep: &Sweep, dir: &Path) -> Result<Vec<Scenario>> {
             name,
             settings: settings.clone(),
             scene: path,
-            hash: Fnv64::of(reparsed.as_bytes()),
+            hash: scene::scene_hash(&reparsed),
             text: reparsed,
         });
     }

@@ -108,6 +108,69 @@ fn until_then_resume_equals_the_straight_run() {
     assert_eq!(rest.exit_reason, "completed");
 }
 
+/// `solver.simd` is no part of the scene hash: a run on the portable copies stopped at 0.1 s
+/// resumes with `--set solver.simd=auto`, offered its scene with `simd = "avx2"` as
+/// `--scene`, and ends in the straight run's state under the straight run's scene hash; any
+/// other `--set` on resume is refused, naming the one key allowed.
+#[test]
+fn a_checkpoint_resumes_under_another_simd_setting() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(&scene, piston_scene()).unwrap();
+    let other = dir.path().join("avx2.toml");
+    let with_key = piston_scene().replace(
+        "[solver.viscosity]",
+        "[solver]\nsimd = \"avx2\"\n\n[solver.viscosity]",
+    );
+    assert_ne!(with_key, piston_scene());
+    std::fs::write(&other, with_key).unwrap();
+    let (s, d) = (scene.to_str().unwrap(), |n: &str| dir.path().join(n));
+    let ok = |o: std::process::Output| {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    ok(runup(&["run", s, "--out", d("a").to_str().unwrap()]));
+    let b = d("b");
+    let b = b.to_str().unwrap();
+    ok(runup(&[
+        "run",
+        s,
+        "--out",
+        b,
+        "--until",
+        "0.1",
+        "--set",
+        "solver.simd=portable",
+    ]));
+    let ck = newest_checkpoint(&d("b")).unwrap();
+    assert!(read_checkpoint(&ck)
+        .unwrap()
+        .scene_text
+        .contains("simd = \"portable\""));
+    let ck = ck.to_str().unwrap();
+    let refused = runup(&["resume", ck, "--set", "solver.cfl=0.2"]);
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        !refused.status.success() && err.contains("solver.simd"),
+        "{err}"
+    );
+    let o = other.to_str().unwrap();
+    ok(runup(&[
+        "resume",
+        ck,
+        "--scene",
+        o,
+        "--set",
+        "solver.simd=auto",
+    ]));
+    let summary = |n: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(d(n).join("summary.json")).unwrap()).unwrap()
+    };
+    let (a, b) = (summary("a"), summary("b"));
+    assert_eq!(b["exit_reason"], "completed");
+    assert_eq!(a["final_state_hash"], b["final_state_hash"]);
+    assert_eq!(a["scene_hash"], b["scene_hash"]);
+}
+
 fn runup(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_runup"))
         .args(args)

@@ -204,8 +204,8 @@ fn f32_is_bitwise_the_same_on_one_and_two_threads() {
 }
 
 /// The AVX-512 copy of the f32 passes (picked at run time), the AVX2 copy
-/// (`RUNUP_NO_AVX512=1`) and the portable copy (`RUNUP_BASELINE_CPU=1`) give bitwise the
-/// same state: the same IEEE operations on the same 16-lane blocks in the same order. On a
+/// (`solver.simd = "avx2"`) and the portable copy (`solver.simd = "portable"`) give bitwise
+/// the same state: the same IEEE operations on the same 16-lane blocks in the same order. On a
 /// CPU without AVX-512 (or AVX2) the runs that would take it take the next copy down, and
 /// the test holds.
 #[test]

@@ -131,7 +131,7 @@ fn run_writes_a_readable_mcap_and_summary() {
 }
 
 /// The pair passes' x86-64-v3 copy (picked at run time on CPUs with AVX2 and FMA) and the
-/// baseline copy (`RUNUP_BASELINE_CPU=1`) give bitwise identical states: same operations in
+/// baseline copy (`solver.simd = "portable"`) give bitwise identical states: same operations in
 /// the same order, only other instructions. On a CPU without AVX2 both runs take the
 /// baseline copy and the test still holds.
 #[test]

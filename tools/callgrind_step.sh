@@ -9,7 +9,7 @@
 #        MAX_IR=60000 tools/callgrind_step.sh    fails (exit 1) above 60,000 instructions per
 #                                                particle-step
 # Needs valgrind (apt-get install valgrind) and python3. Valgrind has no AVX-512, so the f32
-# lanes run their AVX2 copy here (RUNUP_NO_AVX512=1; the same bits, more instructions).
+# lanes run their AVX2 copy here (--set solver.simd=avx2; the same bits, more instructions).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v valgrind >/dev/null || { echo "callgrind_step.sh: valgrind is not installed (apt-get install valgrind)" >&2; exit 1; }
@@ -21,10 +21,10 @@ out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 # Collection is on only inside Solver::step, so scene generation and set-up are not counted;
 # warm-up steps are, hence the (STEPS + WARMUP) below.
-RUNUP_NO_AVX512=1 valgrind --tool=callgrind --callgrind-out-file="$out/cg.out" --collect-atstart=no \
+valgrind --tool=callgrind --callgrind-out-file="$out/cg.out" --collect-atstart=no \
   --toggle-collect='*<impl runup_solver::Solver>::step' \
   target/release/runup bench --json --case still_water --particles "$N" --steps "$STEPS" \
-  --warmup "$WARMUP" --threads 1 >"$out/bench.json" 2>"$out/valgrind.log" \
+  --warmup "$WARMUP" --threads 1 --set solver.simd=avx2 >"$out/bench.json" 2>"$out/valgrind.log" \
   || { cat "$out/valgrind.log" >&2; exit 1; }
 python3 - "$out/cg.out" "$out/bench.json" "$STEPS" "$WARMUP" "${MAX_IR:-}" <<'PY'
 import json, sys

@@ -40,6 +40,10 @@ pub struct BenchArgs {
     /// that of two separate runs on a shared machine.
     #[arg(long, conflicts_with = "scaling")]
     pub speedup: bool,
+    /// Override a scene key of the case (repeatable), after the case's own overrides, e.g.
+    /// --set solver.simd=avx2 (under valgrind, which has no AVX-512).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
     /// List the cases and exit.
     #[arg(long)]
     pub list: bool,

@@ -18,13 +18,24 @@ pub(super) fn source(case: &Case) -> Source {
     }
 }
 
-/// `sets` plus the spacings of `base` multiplied by `scale` (those the scene sets explicitly).
+/// The case's `sets`, then `extra` (`--set`).
+fn case_sets(case: &Case, extra: &[String]) -> Vec<String> {
+    case.sets
+        .iter()
+        .map(|s| s.to_string())
+        .chain(extra.iter().cloned())
+        .collect()
+}
+
+/// The case's `sets` and `extra`, plus the spacings of `base` multiplied by `scale` (those
+/// the scene sets explicitly).
 pub(super) fn scaled_sets(
     case: &Case,
+    extra: &[String],
     base: &runup_particles::ParticlesConfig,
     scale: f64,
 ) -> Vec<String> {
-    let mut sets: Vec<String> = case.sets.iter().map(|s| s.to_string()).collect();
+    let mut sets = case_sets(case, extra);
     sets.push(format!(
         "particles.fluid_spacing={}",
         base.fluid_spacing * scale
@@ -45,9 +56,13 @@ pub(super) fn fluid(p: &Prepared) -> usize {
 /// The overrides that bring `case` to about `target` fluid particles: the spacings scaled by
 /// (N/target)^(1/3), then once more from the count that gave, keeping whichever scale comes
 /// closer (lattices round to whole rows, so the count jumps). The trial scenes are generated
-/// and dropped here.
-pub(super) fn sets_for(case: &Case, target: Option<usize>) -> Result<Vec<String>> {
-    let sets: Vec<String> = case.sets.iter().map(|s| s.to_string()).collect();
+/// and dropped here. `extra` (`--set`) follows the case's own overrides.
+pub(super) fn sets_for(
+    case: &Case,
+    target: Option<usize>,
+    extra: &[String],
+) -> Result<Vec<String>> {
+    let sets = case_sets(case, extra);
     let Some(target) = target else {
         return Ok(sets);
     };
@@ -68,13 +83,16 @@ pub(super) fn sets_for(case: &Case, target: Option<usize>) -> Result<Vec<String>
             break;
         }
         let scale = last.0 * (last.1 as f64 / target as f64).cbrt();
-        let n = fluid(&scene::prepare(&src, &scaled_sets(case, &cfg, scale))?);
+        let n = fluid(&scene::prepare(
+            &src,
+            &scaled_sets(case, extra, &cfg, scale),
+        )?);
         last = (scale, n);
         if miss(n) < miss(best.1) {
             best = last;
         }
     }
-    Ok(scaled_sets(case, &cfg, best.0))
+    Ok(scaled_sets(case, extra, &cfg, best.0))
 }
 
 /// Generates a case's scene with `sets` applied: its solver section, its particles (the DEM
@@ -149,6 +167,7 @@ pub(super) fn block(solver: &mut Solver, solid: usize, steps: u64) -> Block {
 
 /// Runs one case: generation, solver set-up, warm-up, then `repeat` blocks of `steps`
 /// measured steps (the fastest is reported), in a pool of `threads` threads (0: all cores).
+/// `sets` overrides the case's scene keys (`--set`).
 pub fn run_case(
     case: &Case,
     particles: Option<usize>,
@@ -156,12 +175,13 @@ pub fn run_case(
     warmup: u64,
     steps: u64,
     repeat: u64,
+    sets: &[String],
 ) -> Result<Report> {
     if steps == 0 || repeat == 0 {
         bail!("--steps {steps} --repeat {repeat}: measure at least 1 step in at least 1 block");
     }
     let (pool, threads) = crate::process::thread_pool(threads, "runup-bench")?;
-    let sets = sets_for(case, particles)?;
+    let sets = sets_for(case, particles, sets)?;
     let peak_rss_reset = reset_peak_rss();
     let baseline = rss_now();
     let (cfg, generated, counts) = generate(case, &sets)?;

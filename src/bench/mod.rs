@@ -3,7 +3,7 @@
 //!
 //! Each case in [`CASES`] is a scene text prepared like any scene
 //! ([`scene::prepare`]); `--particles N` rescales its spacings to reach
-//! about N fluid particles. A run builds the solver inside a rayon pool of `--threads` threads,
+//! about N fluid particles, and `--set` overrides its keys as `runup run --set` does. A run builds the solver inside a rayon pool of `--threads` threads,
 //! takes `--warmup` steps, then times `--repeat` blocks of `--steps` steps and reports the
 //! fastest block. What it reports:
 //!
@@ -62,6 +62,9 @@ fn run_child(case: &Case, particles: Option<usize>, args: &BenchArgs) -> Result<
     if let Some(n) = particles {
         cmd.args(["--particles", &n.to_string()]);
     }
+    for s in &args.sets {
+        cmd.args(["--set", s]);
+    }
     let out = cmd
         .stderr(Stdio::inherit())
         .output()
@@ -100,6 +103,7 @@ pub fn main(args: &BenchArgs) -> Result<()> {
             args.warmup,
             args.steps,
             args.repeat,
+            &args.sets,
         )?;
         return emit_speedup(args, &r, &mut out);
     }
@@ -137,7 +141,9 @@ pub fn main(args: &BenchArgs) -> Result<()> {
         let r = if isolated {
             run_child(c, n, args)?
         } else {
-            run_case(c, n, args.threads, args.warmup, args.steps, args.repeat)?
+            let (threads, warmup, steps, repeat) =
+                (args.threads, args.warmup, args.steps, args.repeat);
+            run_case(c, n, threads, warmup, steps, repeat, &args.sets)?
         };
         emit(args, &r, &mut out)?;
         reports.push(r);

@@ -63,7 +63,8 @@ fn median(v: &[f64]) -> f64 {
 /// `--speedup`: one solver, built in a pool of `threads` threads (0: all cores; at least 2),
 /// takes `warmup` steps in a 1-thread pool and `warmup` in the other, then `pairs` pairs of
 /// `steps`-step blocks, one block on each pool, in ABBA order (1, N, N, 1, 1, N, …) so that
-/// a load that grows or fades through the run favours neither. The solver's results do not
+/// a load that grows or fades through the run favours neither. `sets` overrides the case's
+/// scene keys (`--set`). The solver's results do not
 /// depend on the thread count (bitwise), so both pools step the same flow.
 pub fn run_speedup(
     case: &Case,
@@ -72,6 +73,7 @@ pub fn run_speedup(
     warmup: u64,
     steps: u64,
     pairs: u64,
+    sets: &[String],
 ) -> Result<SpeedupReport> {
     if steps == 0 || pairs == 0 {
         bail!("--steps {steps} --repeat {pairs}: measure at least 1 step in at least 1 pair");
@@ -84,7 +86,7 @@ pub fn run_speedup(
         );
     }
     let (one, _) = crate::process::thread_pool(1, "runup-bench-1")?;
-    let (cfg, generated, counts) = generate(case, &sets_for(case, particles)?)?;
+    let (cfg, generated, counts) = generate(case, &sets_for(case, particles, sets)?)?;
     let mut solver = pool.install(|| Solver::new(&cfg, generated));
     crate::trim_freed_memory();
     for p in [&one, &pool] {

@@ -6,6 +6,7 @@ use clap::Args;
 use runup::logs;
 use runup::scene::{self, Prepared};
 use runup::study;
+use runup_solver::EffectName;
 use runup_state::Kind;
 use std::path::PathBuf;
 
@@ -130,6 +131,13 @@ fn check(p: &Prepared, with_solver: bool) {
         runup_solver::effects_in_force(&p.scene.solver, g.dimensions, g.wavemaker.is_some())
             .join(", ")
     );
+    // (A setting this CPU cannot run was refused with the scene.)
+    if let Ok(copy) = runup_solver::pair_copy(&p.scene.solver) {
+        println!(
+            "pair passes: the {copy} copy (solver.simd = \"{}\"; every copy gives the same bits)",
+            p.scene.solver.simd.name()
+        );
+    }
     if let Some(w) = &g.wavemaker {
         println!("wave-maker: {}", w.motion);
     }

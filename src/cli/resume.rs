@@ -28,6 +28,10 @@ pub struct ResumeArgs {
     /// The scene the run was started from: refused unless it is the checkpoint's scene.
     #[arg(long)]
     pub scene: Option<PathBuf>,
+    /// Override a key of the checkpoint's scene (repeatable): only one the scene hash leaves
+    /// out, which is `solver.simd` alone (e.g. --set solver.simd=avx2 under valgrind).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
     /// Under mpirun: rebalance the ranks' rectangles when one owns more than this × the
     /// mean fluid count.
     #[arg(long, default_value_t = 1.2)]
@@ -49,11 +53,12 @@ pub fn main(args: ResumeArgs) -> Result<()> {
         threads,
         force,
         scene,
+        sets,
         rebalance,
         census,
     } = args;
     let ck = runup_writers::read_checkpoint(&checkpoint)?;
-    let p = runup::resume::scene_of(&checkpoint, &ck, &scene, force)?;
+    let p = runup::resume::scene_of(&checkpoint, &ck, &scene, &sets, force)?;
     let (_mpi, comm) = ranks()?;
     let comm = match comm {
         Some(c) if c.rank() > 0 => {

@@ -26,7 +26,8 @@ pub struct Counts {
 pub struct Summary {
     /// Scene name.
     pub scene: String,
-    /// FNV-1a hash of the scene text (after overrides), hex.
+    /// The scene hash of the scene text after overrides (FNV-1a, `solver.simd` left out:
+    /// [`crate::scene::scene_hash`]), hex.
     pub scene_hash: String,
     /// runup version.
     pub code_version: String,

@@ -198,9 +198,11 @@ impl Study {
                 let sets: Vec<String> = settings.iter().map(|(k, v)| format!("{k}={v}")).collect();
                 let what = format!("{name}: sweep `{}` with {}", sw.name, sets.join(" "));
                 let all: Vec<String> = base_sets.iter().chain(&sets).cloned().collect();
-                let (sc, canonical) = scene::parse(&base_text, &what, &all, Some(&base_dir))?;
+                let (mut sc, canonical) = scene::parse(&base_text, &what, &all, Some(&base_dir))?;
                 // Hash the scene with its defaults filled in, so two ways of writing one run
-                // are one run.
+                // are one run; `solver.simd` left out, as the scene hash leaves it (every copy
+                // of the pair passes gives the same bits).
+                sc.solver.simd = runup_solver::Simd::Auto;
                 let full = toml::to_string(&sc).unwrap_or(canonical);
                 let mut h = Fnv64::new();
                 h.write(full.as_bytes());

@@ -18,7 +18,8 @@ pub struct Scenario {
     pub scene: PathBuf,
     /// The scene's canonical text (what `runup run` hashes).
     pub text: String,
-    /// FNV-1a hash of the canonical text: the `scene_hash` of its `summary.json`.
+    /// The scene hash of the canonical text ([`crate::scene::scene_hash`]): the `scene_hash` of
+    /// its `summary.json`.
     pub hash: u64,
 }
 

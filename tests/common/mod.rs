@@ -74,20 +74,33 @@ pub const MARTIN_MOYCE: [(f64, f64); 6] = [
     (4.034, 4.944),
 ];
 
-/// Which copy of the pair passes a run may take.
+/// Which copy of the pair passes a run may take (`solver.simd`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[allow(dead_code)]
 pub enum Cpu {
-    /// The best the CPU has (the f32 lanes' AVX-512 copy, else the x86-64-v3 copies).
+    /// The best the CPU has (`solver.simd = "auto"`: the f32 lanes' AVX-512 copy, else the
+    /// x86-64-v3 copies).
     Best,
-    /// No AVX-512 (`RUNUP_NO_AVX512=1`): the x86-64-v3 copies where the CPU has them.
+    /// No AVX-512 (`solver.simd = "avx2"`): the x86-64-v3 copies where the CPU has them.
     NoAvx512,
-    /// The baseline copies (`RUNUP_BASELINE_CPU=1`).
+    /// The baseline copies (`solver.simd = "portable"`).
     Baseline,
 }
 
-/// Runs `runup run SCENE --out OUT ARGS` through the binary with the pair passes' copies
-/// `cpu` allows, and returns the summary's final state hash and step count.
+impl Cpu {
+    /// The `solver.simd` value that asks for this copy.
+    pub fn simd(self) -> &'static str {
+        match self {
+            Cpu::Best => "auto",
+            Cpu::NoAvx512 => "avx2",
+            Cpu::Baseline => "portable",
+        }
+    }
+}
+
+/// Runs `runup run SCENE --out OUT ARGS --set solver.simd=…` through the binary with the
+/// pair passes' copies `cpu` allows, and returns the summary's final state hash and step
+/// count.
 pub fn run_on_cpu(
     scene: &std::path::Path,
     out: &std::path::Path,
@@ -96,17 +109,7 @@ pub fn run_on_cpu(
 ) -> (String, u64) {
     let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_runup"));
     cmd.arg("run").arg(scene).arg("--out").arg(out).args(args);
-    cmd.env_remove("RUNUP_BASELINE_CPU")
-        .env_remove("RUNUP_NO_AVX512");
-    match cpu {
-        Cpu::Best => {}
-        Cpu::NoAvx512 => {
-            cmd.env("RUNUP_NO_AVX512", "1");
-        }
-        Cpu::Baseline => {
-            cmd.env("RUNUP_BASELINE_CPU", "1");
-        }
-    }
+    cmd.arg("--set").arg(format!("solver.simd={}", cpu.simd()));
     let st = cmd.output().unwrap();
     assert!(
         st.status.success(),

@@ -65,6 +65,12 @@ pub struct SolverConfig {
     /// positions and the particle state still f64; no neighbour lists are kept). `f32` does
     /// not take XSPH, shifting or the tensile control.
     pub pair_precision: PairPrecision,
+    /// Which compiled copy of the pair passes runs ([`Simd`]): `"auto"` (default, the widest
+    /// the CPU runs), `"avx512"`, `"avx2"` or `"portable"`. Every copy gives the same bits,
+    /// so the key changes no result, and the scene hash leaves it out. Not serialized when
+    /// `"auto"`, so a scene written out reads as it did before the key existed.
+    #[serde(skip_serializing_if = "Simd::is_auto")]
+    pub simd: Simd,
     /// [min, max] of ρ/ρ0 a fluid particle may take: one outside it is removed and counted
     /// as lost, as DualSPHysics excludes particles outside [RhopOutMin, RhopOutMax]
     /// (700–1300 kg/m³ for water). Default [0.7, 1.3]: c_s = 10 V keeps the density within
@@ -91,6 +97,48 @@ pub enum Preset {
     /// Debroux, Prakash & Cleary (2001) as written: no density diffusion, μ = 10⁻³ Pa·s unless
     /// the scene gives `mu` or `alpha`.
     Debroux2001,
+}
+
+/// Scene key `solver.simd`: which compiled copy of the pair passes a solver runs. The
+/// copies do the same IEEE operations in the same order (no fused multiply–add, no
+/// approximate reciprocal), so every setting gives bitwise the same results; only the
+/// instructions, and so the speed, differ. Read when the solver is built: two solvers in
+/// one process may run different copies.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Simd {
+    /// The widest copy the CPU runs: the f32 lanes' AVX-512 copy on x86-64-v4, else the
+    /// x86-64-v3 (AVX2, FMA) copies, else the portable ones. The f64 passes have no AVX-512
+    /// copy: they run their x86-64-v3 one on x86-64-v4.
+    #[default]
+    Auto,
+    /// The f32 lanes' AVX-512 copy, as `auto` gives on x86-64-v4; refused (by
+    /// [`SolverConfig::validate`] and at construction) on a CPU without AVX-512 F, VL, BW
+    /// and DQ, so that a run asking for it never silently runs another copy.
+    Avx512,
+    /// At most the x86-64-v3 (AVX2, FMA) copies: no AVX-512, e.g. under valgrind, which has
+    /// none. A CPU without AVX2 runs the portable copies.
+    Avx2,
+    /// The portable (baseline x86-64) copies everywhere.
+    Portable,
+}
+
+impl Simd {
+    /// Whether this is `"auto"`, the default.
+    pub fn is_auto(&self) -> bool {
+        *self == Simd::Auto
+    }
+}
+
+impl EffectName for Simd {
+    fn name(&self) -> &'static str {
+        match self {
+            Simd::Auto => "auto",
+            Simd::Avx512 => "avx512",
+            Simd::Avx2 => "avx2",
+            Simd::Portable => "portable",
+        }
+    }
 }
 
 impl Preset {
@@ -199,6 +247,7 @@ impl Default for SolverConfig {
             settle: None,
             neighbour_lists: true,
             pair_precision: PairPrecision::F64,
+            simd: Simd::Auto,
             density_range: [0.7, 1.3],
         }
     }
@@ -542,6 +591,7 @@ impl SolverConfig {
                 }
             }
         }
+        crate::cpu::Isa::resolve(self.simd)?;
         let [lo, hi] = self.density_range;
         if !((0.0..1.0).contains(&lo) && hi > 1.0) {
             return Err(format!(

@@ -1,6 +1,7 @@
 //! Construction: setting up a solver on generated particles or a checkpoint, and the settling run.
 
 use crate::config::SolverConfig;
+use crate::cpu::Isa;
 use crate::derived::derive;
 use crate::effects::diffusion::{Fourtakas, Molteni};
 use crate::effects::viscosity::{Artificial, Cleary, Laminar};
@@ -33,14 +34,19 @@ const LANES_REACH: usize = 1;
 
 impl Solver {
     /// Sets up the solver on generated particles and evaluates the initial rates and dt.
+    ///
+    /// # Panics
+    ///
+    /// On a configuration [`SolverConfig::validate`] refuses for this CPU:
+    /// `solver.simd = "avx512"` where the CPU has no AVX-512 (one rank sets up otherwise).
     pub fn new(cfg: &SolverConfig, gen: Generated) -> Self {
-        Self::new_on(cfg, gen, Box::new(SingleRank)).expect("one rank always sets up")
+        Self::new_on(cfg, gen, Box::new(SingleRank)).unwrap_or_else(|e| panic!("{e}"))
     }
 
     /// As [`Solver::new`], as one rank of `comm` (collective: every rank calls it with the same
     /// scene). Each rank keeps the particles of its rectangle (see [`crate::subdomain`]). Refused
     /// with several ranks: the two-evaluation integrators (symplectic, predictor–corrector)
-    /// and more ranks than fluid particles.
+    /// and more ranks than fluid particles; and `solver.simd = "avx512"` on a CPU without it.
     pub fn new_on(cfg: &SolverConfig, gen: Generated, comm: Box<dyn Comm>) -> Result<Self, String> {
         let mut s = Self::build(cfg, gen, comm)?;
         let removed = s.remove_escaped();
@@ -131,6 +137,7 @@ impl Solver {
                 cfg.integrator
             ));
         }
+        let isa = Isa::resolve(cfg.simd)?;
         let derived = derive(cfg, &gen);
         let dim = gen.dimensions;
         let eos = Tait::new(gen.rho0, cfg.gamma, derived.sound_speed);
@@ -260,6 +267,7 @@ impl Solver {
             drho_solid: Vec::new(),
             lists: Vec::new(),
             lanes: (cfg.pair_precision == PairPrecision::F32).then(Box::default),
+            isa,
             saved: None,
             state: IntegratorState {
                 time: 0.0,

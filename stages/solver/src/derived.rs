@@ -110,6 +110,13 @@ pub fn effects_in_force(cfg: &SolverConfig, dimensions: u8, has_wavemaker: bool)
     v
 }
 
+/// The copy of the pair passes a solver of `cfg` runs on this CPU (`solver.simd`), in words,
+/// as `runup check` prints it; or why the setting is refused here (`"avx512"` on a CPU
+/// without AVX-512).
+pub fn pair_copy(cfg: &SolverConfig) -> Result<&'static str, String> {
+    Ok(crate::cpu::Isa::resolve(cfg.simd)?.name(cfg.pair_precision))
+}
+
 /// Density at a depth below the free surface for which the Tait pressure is hydrostatic.
 pub fn hydrostatic_density(cfg: &SolverConfig, rho0: f64, sound_speed: f64, depth: f64) -> f64 {
     let eos = Tait::new(rho0, cfg.gamma, sound_speed);

@@ -93,7 +93,8 @@ impl Solver {
         let direct = self.sub.ranks() == 1;
         macro_rules! go {
             ($k:expr) => {{
-                let inp = lanes::LaneIn::new($k, &self.grid, l, self.eos.rho0, self.model.r0);
+                let inp =
+                    lanes::LaneIn::new($k, &self.grid, l, self.eos.rho0, self.model.r0, self.isa);
                 let sph = self.cfg.boundary.model != BoundaryModel::Repulsive;
                 // One rank: each pair once (`continuity_sym`), into the slots; several:
                 // each pair from both sides, by place.
@@ -152,7 +153,8 @@ impl Solver {
         let direct = self.sub.ranks() == 1;
         macro_rules! go {
             ($k:expr) => {{
-                let inp = lanes::LaneIn::new($k, &self.grid, l, self.eos.rho0, self.model.r0);
+                let inp =
+                    lanes::LaneIn::new($k, &self.grid, l, self.eos.rho0, self.model.r0, self.isa);
                 // As in `continuity_lanes`: each fluid pair once on one rank.
                 macro_rules! sym {
                     ($v:expr, $out:expr) => {
@@ -225,6 +227,7 @@ impl Solver {
             solid: &self.packed_solid,
             r02: self.model.r0 * self.model.r0,
             clump: self.clump().unwrap_or_default(),
+            isa: self.isa,
         }
     }
 
@@ -253,6 +256,7 @@ impl Solver {
             solid: &self.packed_solid,
             r02: self.model.r0 * self.model.r0,
             clump: self.clump().unwrap_or_default(),
+            isa: self.isa,
         };
         let aux_mode = if self.clump().is_some() {
             AUX_CLUMP

@@ -13,6 +13,7 @@
 //! (1994) repulsive force, the paper's boundary model, acts closer than r0 so no fluid crosses
 //! a wall. Boundary particles with no fluid in the 27 cells around them do no work.
 
+use crate::cpu::Isa;
 use crate::effects::diffusion::Diffusion;
 use crate::effects::tensile::Tensile;
 use crate::effects::viscosity::Viscosity;
@@ -190,6 +191,9 @@ pub(crate) struct PassIn<'a, K> {
     pub r02: f64,
     /// δ+-SPH's anti-clumping R and W(dp) (read with [`AUX_CLUMP`] only).
     pub clump: [f64; 2],
+    /// The widest copy of the passes to run (the solver's `solver.simd`).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    pub isa: Isa,
 }
 
 impl<K: Kernel> PassIn<'_, K> {
@@ -363,8 +367,8 @@ pub(crate) fn continuity<K: Kernel, D: Diffusion, const SPH_SOLID: bool, const A
     lists: Option<&mut [ListChunk]>,
 ) -> u64 {
     #[cfg(target_arch = "x86_64")]
-    if crate::cpu::x86_v3() {
-        // SAFETY: the CPU has the features continuity_v3 is compiled for (checked above).
+    if inp.isa.v3() {
+        // SAFETY: the CPU has the features continuity_v3 is compiled for (`Isa::v3` checks).
         return unsafe {
             continuity_v3::<K, D, SPH_SOLID, AUX>(inp, diff, out_fluid, out_solid, aux, lists)
         };
@@ -518,8 +522,8 @@ pub(crate) fn momentum<
     out: &mut [Rates],
 ) {
     #[cfg(target_arch = "x86_64")]
-    if crate::cpu::x86_v3() {
-        // SAFETY: the CPU has the features momentum_v3 is compiled for (checked above).
+    if inp.isa.v3() {
+        // SAFETY: the CPU has the features momentum_v3 is compiled for (`Isa::v3` checks).
         return unsafe {
             momentum_v3::<K, V, T, SPH_SOLID, REPULSE>(inp, model, visc, tensile, lists, out)
         };

@@ -41,6 +41,12 @@ impl Solver {
             + self.own.heap_bytes()
     }
 
+    /// The copy of the pair passes this solver runs (`solver.simd` on this CPU), in words:
+    /// `"AVX-512 (x86-64-v4)"`, `"AVX2 (x86-64-v3)"` or `"portable (baseline)"`.
+    pub fn pair_copy(&self) -> &'static str {
+        self.isa.name(self.cfg.pair_precision)
+    }
+
     /// Accelerations from the last evaluation (what a checkpoint stores besides the particles).
     pub fn accelerations(&self) -> &SlotAcc {
         &self.acc

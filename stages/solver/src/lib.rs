@@ -33,9 +33,10 @@ mod rank;
 mod removal;
 mod slots;
 
-pub use config::{BoundaryConfig, Preset, SettleConfig, SolverConfig, ViscosityConfig};
+pub use config::{BoundaryConfig, Preset, SettleConfig, Simd, SolverConfig, ViscosityConfig};
 pub use derived::{
-    characteristic_velocity, derive, effects_in_force, hydrostatic_density, sound_speed, Derived,
+    characteristic_velocity, derive, effects_in_force, hydrostatic_density, pair_copy, sound_speed,
+    Derived,
 };
 pub use effects::damping;
 pub use effects::damping::{DampingConfig, DampingZone};
@@ -171,6 +172,9 @@ pub struct Solver {
     lists: Vec<ListChunk>,
     /// The packed fluid and boundary particles in f32 lanes (`pair_precision = "f32"`).
     lanes: Option<Box<(LaneSet, LaneSet)>>,
+    /// The widest copy of the pair passes this solver runs (`solver.simd`, resolved on this
+    /// CPU at construction).
+    isa: cpu::Isa,
     /// State at the start of a step (symplectic and predictor–corrector).
     saved: Option<Particles>,
     state: IntegratorState,

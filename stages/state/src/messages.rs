@@ -232,7 +232,8 @@ pub struct EnergyLedger {
 /// checkpoint writer, and read back by `runup resume`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Checkpoint {
-    /// FNV-1a hash of the scene text.
+    /// The scene hash: FNV-1a of the scene text, without `solver.simd` (the copy of the pair
+    /// passes, which changes no bit).
     pub scene_hash: u64,
     /// The scene text (after overrides): a checkpoint is self-contained.
     pub scene_text: String,

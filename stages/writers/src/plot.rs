@@ -463,9 +463,6 @@ mod tests {
             }],
         )
         .unwrap();
-        if let Ok(dir) = std::env::var("RUNUP_KEEP_PLOT") {
-            std::fs::copy(&path, std::path::Path::new(&dir).join("sine.png")).unwrap();
-        }
         let bytes = std::fs::read(&path).unwrap();
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "PNG signature");
         // IHDR: width and height, big-endian, at bytes 16..24.

@@ -17,7 +17,7 @@ pub(crate) struct MV(__m256, __m256);
 const _: () = assert!(L == 16, "the AVX2 lanes are two ymm registers");
 
 // SAFETY (every `unsafe` block below): these run only inside the `#[target_feature]`
-// functions at the end of this file, which run only where `x86_v3()` found AVX2.
+// functions at the end of this file, which run only where `Isa::v3` found AVX2.
 
 macro_rules! binop {
     ($tr:ident, $f:ident, $intr:ident) => {

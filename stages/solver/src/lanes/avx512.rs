@@ -18,7 +18,7 @@ pub(crate) struct MV(__mmask16);
 const _: () = assert!(L == 16, "the AVX-512 lanes are one zmm register");
 
 // SAFETY (every `unsafe` block below): these run only inside the `#[target_feature]`
-// functions at the end of this file, which run only where `x86_v4()` found AVX-512.
+// functions at the end of this file, which run only where `Isa::v4` found AVX-512.
 
 macro_rules! binop {
     ($tr:ident, $f:ident, $intr:ident) => {

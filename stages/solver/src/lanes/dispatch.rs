@@ -1,4 +1,5 @@
-//! The passes' entry points: each picks the AVX-512, AVX2 or portable copy at run time.
+//! The passes' entry points: each picks the AVX-512, AVX2 or portable copy at run time, the
+//! widest the CPU runs within the solver's `solver.simd` ([`LaneIn::isa`]).
 
 use super::*;
 
@@ -16,13 +17,13 @@ pub(crate) fn continuity_sym<K: GradV, D: DiffV, const SPH_SOLID: bool>(
     out.check(inp);
     let pairs = 'pass: {
         #[cfg(target_arch = "x86_64")]
-        if crate::cpu::x86_v4() {
-            // SAFETY: the CPU has AVX-512, AVX2 and FMA (checked by x86_v4).
+        if inp.isa.v4() {
+            // SAFETY: the CPU has AVX-512, AVX2 and FMA (`Isa::v4` checks).
             break 'pass unsafe { avx512::continuity_sym::<K, D, SPH_SOLID>(inp, diff, out) };
         }
         #[cfg(target_arch = "x86_64")]
-        if crate::cpu::x86_v3() {
-            // SAFETY: the CPU has AVX2 and FMA (checked by x86_v3).
+        if inp.isa.v3() {
+            // SAFETY: the CPU has AVX2 and FMA (`Isa::v3` checks).
             break 'pass unsafe { avx::continuity_sym::<K, D, SPH_SOLID>(inp, diff, out) };
         }
         portable::continuity_sym::<K, D, SPH_SOLID>(inp, diff, out)
@@ -44,14 +45,14 @@ pub(crate) fn momentum_sym<K: GradV, V: ViscV, const SPH_SOLID: bool, const REPU
     out.check(inp);
     'pass: {
         #[cfg(target_arch = "x86_64")]
-        if crate::cpu::x86_v4() {
-            // SAFETY: the CPU has AVX-512, AVX2 and FMA (checked by x86_v4).
+        if inp.isa.v4() {
+            // SAFETY: the CPU has AVX-512, AVX2 and FMA (`Isa::v4` checks).
             unsafe { avx512::momentum_sym::<K, V, SPH_SOLID, REPULSE>(inp, model, visc, out) };
             break 'pass;
         }
         #[cfg(target_arch = "x86_64")]
-        if crate::cpu::x86_v3() {
-            // SAFETY: the CPU has AVX2 and FMA (checked by x86_v3).
+        if inp.isa.v3() {
+            // SAFETY: the CPU has AVX2 and FMA (`Isa::v3` checks).
             unsafe { avx::momentum_sym::<K, V, SPH_SOLID, REPULSE>(inp, model, visc, out) };
             break 'pass;
         }
@@ -72,15 +73,15 @@ pub(crate) fn continuity<K: GradV, D: DiffV, O: Sink, S: SolidSink, const SPH_SO
     inp.fluid.check();
     inp.solid.check();
     #[cfg(target_arch = "x86_64")]
-    if crate::cpu::x86_v4() {
-        // SAFETY: the CPU has AVX-512, AVX2 and FMA (checked by x86_v4).
+    if inp.isa.v4() {
+        // SAFETY: the CPU has AVX-512, AVX2 and FMA (`Isa::v4` checks).
         return unsafe {
             avx512::continuity::<K, D, O, S, SPH_SOLID>(inp, diff, out_fluid, out_solid)
         };
     }
     #[cfg(target_arch = "x86_64")]
-    if crate::cpu::x86_v3() {
-        // SAFETY: the CPU has AVX2 and FMA (checked by x86_v3).
+    if inp.isa.v3() {
+        // SAFETY: the CPU has AVX2 and FMA (`Isa::v3` checks).
         return unsafe {
             avx::continuity::<K, D, O, S, SPH_SOLID>(inp, diff, out_fluid, out_solid)
         };
@@ -99,13 +100,13 @@ pub(crate) fn momentum<K: GradV, V: ViscV, O: Sink, const SPH_SOLID: bool, const
     inp.fluid.check();
     inp.solid.check();
     #[cfg(target_arch = "x86_64")]
-    if crate::cpu::x86_v4() {
-        // SAFETY: the CPU has AVX-512, AVX2 and FMA (checked by x86_v4).
+    if inp.isa.v4() {
+        // SAFETY: the CPU has AVX-512, AVX2 and FMA (`Isa::v4` checks).
         return unsafe { avx512::momentum::<K, V, O, SPH_SOLID, REPULSE>(inp, model, visc, out) };
     }
     #[cfg(target_arch = "x86_64")]
-    if crate::cpu::x86_v3() {
-        // SAFETY: the CPU has AVX2 and FMA (checked by x86_v3).
+    if inp.isa.v3() {
+        // SAFETY: the CPU has AVX2 and FMA (`Isa::v3` checks).
         return unsafe { avx::momentum::<K, V, O, SPH_SOLID, REPULSE>(inp, model, visc, out) };
     }
     portable::momentum::<K, V, O, SPH_SOLID, REPULSE>(inp, model, visc, out)

@@ -11,17 +11,21 @@ pub(crate) struct LaneIn<'a, K> {
     pub rho0: f64,
     /// r0² (boundary neighbours of the repulsive-only model are taken within r0 only).
     pub r02: f64,
+    /// The widest copy of the passes to run (the solver's `solver.simd`).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    pub isa: Isa,
 }
 
 impl<'a, K> LaneIn<'a, K> {
     /// The inputs: `lanes` holds the fluid and the boundary lanes; `r0` is the repulsion's
-    /// radius.
+    /// radius; `isa` the widest copy of the passes to run.
     pub fn new(
         kernel: K,
         grid: &'a CellGrid,
         lanes: &'a (LaneSet, LaneSet),
         rho0: f64,
         r0: f64,
+        isa: Isa,
     ) -> Self {
         Self {
             kernel,
@@ -30,6 +34,7 @@ impl<'a, K> LaneIn<'a, K> {
             solid: &lanes.1,
             rho0,
             r02: r0 * r0,
+            isa,
         }
     }
 }

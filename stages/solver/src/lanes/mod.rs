@@ -27,11 +27,12 @@
 //! The arithmetic is written once (`passes.rs` and `bodies.rs` here; each effect's lane maths
 //! beside its f64 form in `crate::effects`, as a macro `passes.rs` expands) and compiled
 //! three times: with AVX-512 intrinsics ([`avx512`], one `zmm` register a block, picked at run
-//! time on x86-64-v4 unless `RUNUP_NO_AVX512=1`), with AVX2 intrinsics ([`avx`], two `ymm`
-//! registers a block, on x86-64-v3) and with plain arrays ([`portable`], any CPU, or `RUNUP_BASELINE_CPU=1`). All
-//! do the same IEEE operations (add, subtract, multiply, divide, square root, compare; no
-//! fused multiply–add, no approximate reciprocal) on the same 16-lane blocks in the same
-//! order, so they give the same bits. Sixteen lanes, not eight, because the AVX-512 copy
+//! time on x86-64-v4 unless `solver.simd = "avx2"`), with AVX2 intrinsics ([`avx`], two `ymm`
+//! registers a block, on x86-64-v3) and with plain arrays ([`portable`], any CPU, or
+//! `solver.simd = "portable"`); the solver resolves its `solver.simd` at construction and
+//! hands it to each pass in [`LaneIn::isa`]. All do the same IEEE operations (add,
+//! subtract, multiply, divide, square root, compare; no fused multiply–add, no approximate
+//! reciprocal) on the same 16-lane blocks in the same order, so they give the same bits. Sixteen lanes, not eight, because the AVX-512 copy
 //! then scans and computes a block in one register: on `f32_paper` a step takes 0.068 s
 //! there against 0.094 s for eight-lane AVX2 blocks (1 thread), while the AVX2 copy of the
 //! sixteen-lane blocks is as fast as the eight-lane one was.
@@ -41,6 +42,7 @@
 //! model; XSPH, shifting and the tensile control need the f64 passes (refused by
 //! [`crate::SolverConfig::validate`]).
 
+use crate::cpu::Isa;
 use crate::effects::diffusion::{DeltaV, NoDiffV};
 use crate::effects::kernel::{CubicV, WendlandV};
 use crate::effects::viscosity::{ArtificialV, ClearyV, LaminarV};
