@@ -54,7 +54,7 @@ fn build(
 /// with the overrides `sets` (`--set`), prepared here. Refused when `scene` (`--scene`) is
 /// another scene, when another runup version wrote it (unless `force`), or when the stored
 /// scene with `sets` hashes differently here: `sets` may change only what the scene hash
-/// leaves out ([`scene::scene_hash`]: `solver.simd`, which copy of the pair passes runs).
+/// leaves out ([`runup_scene::scene_hash`]: `solver.simd`, which copy of the pair passes runs).
 pub fn scene_of(
     checkpoint: &Path,
     ck: &Checkpoint,

@@ -27,7 +27,7 @@ pub struct Summary {
     /// Scene name.
     pub scene: String,
     /// The scene hash of the scene text after overrides (FNV-1a, `solver.simd` left out:
-    /// [`crate::scene::scene_hash`]), hex.
+    /// [`runup_scene::scene_hash`]), hex.
     pub scene_hash: String,
     /// runup version.
     pub code_version: String,

@@ -18,7 +18,7 @@ pub struct Scenario {
     pub scene: PathBuf,
     /// The scene's canonical text (what `runup run` hashes).
     pub text: String,
-    /// The scene hash of the canonical text ([`crate::scene::scene_hash`]): the `scene_hash` of
+    /// The scene hash of the canonical text ([`runup_scene::scene_hash`]): the `scene_hash` of
     /// its `summary.json`.
     pub hash: u64,
 }
