@@ -7,8 +7,7 @@ use anyhow::{bail, Result};
 use runup_diagnostics::metrics;
 use runup_scene::Prepared;
 use runup_solver::Solver;
-use runup_state::Generated;
-use runup_state::{Kind, Vec3};
+use runup_state::{Generated, Kind, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// Martin & Moyce (1952), Fig. 3, n² = 2 (column height 2a), a = 2.25 in: surge front,

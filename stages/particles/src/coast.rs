@@ -5,9 +5,7 @@ use crate::lattice::{centred, nodes, Clearance};
 use crate::WavemakerConfig;
 use crate::{push_wall, stroke_normal, GenerateError, ParticlesConfig};
 use runup_dem::Dem;
-use runup_state::{Domain, Generated};
-use runup_state::{Kind, Particles, Vec3};
-use runup_state::{Motion, Wavemaker};
+use runup_state::{Domain, Generated, Kind, Motion, Particles, Vec3, Wavemaker};
 
 pub(crate) fn generate(
     cfg: &ParticlesConfig,

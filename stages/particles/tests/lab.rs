@@ -2,8 +2,7 @@
 //! that rounding used to drop.
 
 use runup_particles::{generate, ParticlesConfig};
-use runup_state::Generated;
-use runup_state::{Kind, Particles, Vec3};
+use runup_state::{Generated, Kind, Particles, Vec3};
 
 /// Generates `[particles]` TOML `text` with a support of 2.6 dp, density ρ0 everywhere.
 fn gen(text: &str) -> Result<Generated, String> {

@@ -3,8 +3,7 @@
 
 use runup_dem::Dem;
 use runup_particles::{flume, generate, Floor, ParticlesConfig};
-use runup_state::Generated;
-use runup_state::Kind;
+use runup_state::{Generated, Kind};
 
 /// A DEM 61 × 5 nodes 0.05 m apart (x from 0.025 to 3.025 m): flat at z = −0.2 m to the node
 /// at x = 1.025 m, then rising 1:8 (the shoreline at x = 2.625 m).

@@ -2,8 +2,7 @@
 //! sampling intervals shorter than the scene's steps, and a wave-maker paddle left dry.
 
 use super::config::Scene;
-use runup_state::Generated;
-use runup_state::Kind;
+use runup_state::{Generated, Kind};
 
 /// What a 2D coast (the flume along `particles.transect`) cannot place: a wave-maker, gauge or
 /// probe in map coordinates or aimed at the shoreline; they are given in the flume's frame (x the

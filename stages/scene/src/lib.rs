@@ -9,8 +9,7 @@
 use anyhow::{anyhow, bail, Context, Result};
 use runup_dem::Dem;
 use runup_solver::Derived;
-use runup_state::Fnv64;
-use runup_state::Generated;
+use runup_state::{Fnv64, Generated};
 use std::path::{Path, PathBuf};
 
 mod checks;

@@ -17,8 +17,7 @@ use crate::{IntegratorState, Profile, Settled, Solver};
 use rayon::prelude::*;
 use runup_sph::Tait;
 use runup_sph::{CubicSpline, WendlandC2};
-use runup_state::Generated;
-use runup_state::{DtLimit, EnergyLedger, Kind, Particles, Vec3};
+use runup_state::{DtLimit, EnergyLedger, Generated, Kind, Particles, Vec3};
 
 /// Cells per support radius of the neighbour grid for the f64 passes: cells of half the
 /// support, so a particle's candidates fill 58% of the volume that support-sized cells scan

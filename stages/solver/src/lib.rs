@@ -53,9 +53,7 @@ pub use subdomain::{Comm, ExchangeStats, SingleRank, ThreadComm};
 
 use forces::{Aux, ListChunk, PackedSet, PairModel, Rates};
 use lanes::LaneSet;
-use runup_state::Domain;
-use runup_state::Motion;
-use runup_state::{DtLimit, EnergyLedger, Particles, Vec3};
+use runup_state::{Domain, DtLimit, EnergyLedger, Motion, Particles, Vec3};
 use subdomain::Sub;
 
 use evaluate::{DiffusionImpl, KernelImpl, ViscosityImpl};

@@ -2,8 +2,7 @@
 //! velocity field keeps kinetic + internal (Tait) energy constant.
 
 use runup_solver::{EffectName, Integrator, Solver, SolverConfig, Tait};
-use runup_state::{Domain, Generated};
-use runup_state::{Kind, Particles, Vec3};
+use runup_state::{Domain, Generated, Kind, Particles, Vec3};
 
 /// 12³ particles, |v| ≈ 0.1 m/s, c_s = 10 m/s, inviscid, 1500 steps (≈ 2.9 s, ~40 acoustic
 /// crossings of the block). Bound: |ΔE|/E0 < 1%. The scheme is a leapfrog in (x, ρ) against

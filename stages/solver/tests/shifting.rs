@@ -3,8 +3,7 @@
 //! is not pulled apart across it.
 
 use runup_solver::{ShiftingConfig, ShiftingForm, Solver, SolverConfig, ThreadComm};
-use runup_state::{Domain, Generated};
-use runup_state::{Kind, Particles, Vec3};
+use runup_state::{Domain, Generated, Kind, Particles, Vec3};
 
 const NX: usize = 24;
 const NZ: usize = 10;

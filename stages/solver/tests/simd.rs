@@ -2,8 +2,7 @@
 //! one process, each on its own copy of the pair passes, and reach bitwise the same state.
 
 use runup_solver::{PairPrecision, Simd, Solver, SolverConfig};
-use runup_state::{Domain, Generated};
-use runup_state::{Kind, Particles, Vec3};
+use runup_state::{Domain, Generated, Kind, Particles, Vec3};
 
 /// A block of water on a floor of boundary particles: 8 × 4 × 8 fluid over a 14 × 8 floor,
 /// falling and spreading.

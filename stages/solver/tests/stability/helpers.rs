@@ -1,8 +1,7 @@
 //! Scene builders and measurements shared by the stability cases.
 
 use runup_solver::Solver;
-use runup_state::{Domain, Generated};
-use runup_state::{Kind, Particles, Vec3};
+use runup_state::{Domain, Generated, Kind, Particles, Vec3};
 
 /// The three boundary models, as the scene names them.
 pub const BOUNDARY_MODELS: [&str; 3] = ["dynamic_repulsive", "dynamic", "repulsive"];
