@@ -1,6 +1,7 @@
 //! Unit tests of the elevation-record piston.
 
 use super::*;
+use crate::wavemaker::tests::cfg;
 use crate::{build_motion, MotionKind, Paddle, WavemakerConfig};
 use runup_state::{Solitary, Vec3};
 
@@ -223,28 +224,6 @@ fn bad_records_name_file_and_line() {
     assert!(e.starts_with("rec.csv:3:") && e.contains("increas"), "{e}");
     // A record may start at a non-zero η (unlike a displacement series).
     assert!(parse_elevation("0 0.01\n1 0\n", "r", Transfer::Linear, 0.2, G).is_ok());
-}
-
-fn cfg(motion: MotionKind) -> WavemakerConfig {
-    WavemakerConfig {
-        start: Some([0.0, 0.0]),
-        end: Some([0.0, -1.0]),
-        frame: crate::LineFrame::Local,
-        aim: None,
-        top: 0.5,
-        motion,
-        v_max: None,
-        f: None,
-        stop_time: None,
-        series: None,
-        transfer: None,
-        height: None,
-        depth: None,
-        hinge_depth: None,
-        amplitude: None,
-        period: None,
-        water_behind: false,
-    }
 }
 
 /// The scene keys: `series` is required, `transfer` belongs to this motion only, the depth

@@ -11,7 +11,7 @@ mod series;
 mod validation;
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 
 pub use motion::build_motion;
 pub use series::{parse_series, read_series};

@@ -6,7 +6,9 @@ use runup_state::{Law, Motion, Vec3};
 use std::f64::consts::PI;
 use std::path::Path;
 
-fn cfg(motion: MotionKind) -> WavemakerConfig {
+/// A local paddle line along −y at x = 0 with `motion` and none of its keys (the record
+/// tests use it too).
+pub(crate) fn cfg(motion: MotionKind) -> WavemakerConfig {
     WavemakerConfig {
         start: Some([0.0, 0.0]),
         end: Some([0.0, -1.0]),
