@@ -1,20 +1,44 @@
 //! The diagnostics thread: snapshots into records, gauge, probe and load samples for the
-//! writer; checkpoints on to the checkpoint thread with the stage's sections attached.
+//! writer (a spill queue: never dropped, never waited for); checkpoints on to the checkpoint
+//! thread with the stage's sections attached.
 
 use super::messages::{FromDiagnostics, ToDiagnostics};
+use super::spill::{Halt, Spill, SpillStats};
 use crossbeam_channel::{Receiver, Sender};
 use runup_diagnostics::Stage;
 use runup_state::{Checkpoint, InundationMaps};
 use std::time::{Duration, Instant};
 
-/// Runs the stage on every message until the solver's channel closes; returns the time spent
-/// computing and the final inundation maps (also sent to the writer).
+/// The halt's reason when the writer falls `n` records behind.
+pub(super) fn records_behind(n: usize) -> String {
+    format!(
+        "the writer fell {n} records behind (a stalled disk, or a `--frames` reader that does \
+         not read), so the run stops here with a checkpoint rather than hold more in memory; \
+         free the writer and `runup resume`"
+    )
+}
+
+/// What the diagnostics thread hands back: its busy time, the final inundation maps (also
+/// sent to the writer) and how its record queue was used.
+pub(super) struct DiagnosticsDone {
+    pub busy: Duration,
+    pub maps: Option<InundationMaps>,
+    pub records: SpillStats,
+}
+
+/// Runs the stage on every message until the solver's channel closes.
 pub(super) fn run(
     mut stage: Stage,
     diag_rx: Receiver<ToDiagnostics>,
-    rec_tx: Sender<FromDiagnostics>,
+    mut rec_tx: Spill<FromDiagnostics>,
     diag_ck_tx: Sender<Checkpoint>,
-) -> (Duration, Option<InundationMaps>) {
+    halt: std::sync::Arc<Halt>,
+) -> DiagnosticsDone {
+    let done = |busy, maps, rec_tx: &Spill<FromDiagnostics>| DiagnosticsDone {
+        busy,
+        maps,
+        records: rec_tx.stats,
+    };
     let mut busy = Duration::ZERO;
     for msg in diag_rx {
         match msg {
@@ -30,22 +54,22 @@ pub(super) fn run(
                     .chain(out.probes.into_iter().map(FromDiagnostics::Probe))
                     .chain(out.loads.into_iter().map(FromDiagnostics::Load));
                 for item in items {
-                    if rec_tx.send(item).is_err() {
-                        return (busy, None); // the writer failed; its error is reported
+                    if rec_tx.send(item, &halt).is_err() {
+                        return done(busy, None, &rec_tx); // the writer failed; its error is reported
                     }
                 }
             }
             ToDiagnostics::Checkpoint(mut c) => {
                 c.sections.extend(stage.sections());
                 if diag_ck_tx.send(*c).is_err() {
-                    return (busy, None); // the checkpoint writer failed
+                    return done(busy, None, &rec_tx); // the checkpoint writer failed
                 }
             }
         }
     }
     let maps = stage.inundation_maps();
     if let Some(m) = &maps {
-        let _ = rec_tx.send(FromDiagnostics::Inundation(Box::new(m.clone())));
+        let _ = rec_tx.send(FromDiagnostics::Inundation(Box::new(m.clone())), &halt);
     }
-    (busy, maps)
+    done(busy, maps, &rec_tx)
 }

@@ -2,15 +2,17 @@
 //! under back-pressure.
 //!
 //! ```text
-//!  solver thread ──(Arc<Snapshot> | Checkpoint, bounded, blocking)──▶ diagnostics thread ──(records,
+//!  solver thread ──(Arc<Snapshot> | Checkpoint, spill queue)──▶ diagnostics thread ──(records, spill
 //!        │                                                            │  gauges, inundation)──▶ writer thread
 //!        │                                                            └──(Checkpoint + sections)──▶ checkpoint thread
 //!        └────────(Arc<Snapshot>, bounded, try_send: skipped when full)──────────────────────────▶ writer thread
 //! ```
 //! - The solver owns the particles. At each diagnostics instant it sends a snapshot that is
-//!   never dropped (the send blocks only if the diagnostics stage is `DIAG_QUEUE` snapshots
-//!   behind; the time spent waiting is reported). At each frame instant it offers a snapshot
-//!   to the writer with `try_send`: if the writer is behind, the frame is skipped and counted.
+//!   never dropped and never waited for: the snapshots and records travel through spill
+//!   queues (`spill.rs`) that hold what the next stage has not taken, up to a stated limit at
+//!   which the run stops with a checkpoint and an error. At each frame instant it offers a
+//!   snapshot to the writer with `try_send`: if the writer is behind, the frame is skipped and
+//!   counted.
 //! - The diagnostics thread turns snapshots into records, gauge and probe samples, the fixed
 //!   solids' pressure loads and inundation accumulators (each on its own schedule); the writer thread writes them to every sink (CSV,
 //!   MCAP, extras) and frames to the sinks that take frames. At the end the diagnostics thread
@@ -35,6 +37,7 @@ mod progress;
 mod signals;
 mod sinks;
 mod solver_thread;
+mod spill;
 mod summary;
 mod writer;
 
@@ -54,9 +57,11 @@ use runup_writers::CheckpointWriter;
 use std::sync::atomic::AtomicUsize;
 use std::sync::Arc;
 
-/// Snapshots the diagnostics stage may fall behind before the solver waits.
+/// Snapshots the diagnostics stage may fall behind before they count as spilled (held in
+/// memory; the solver never waits: up to [`solver_thread::SNAPSHOT_SPILL_BYTES`]).
 const DIAG_QUEUE: usize = 64;
-/// Records queued for the writer.
+/// Records queued for the writer before they count as spilled (up to
+/// [`RunOptions::record_spill`]).
 const RECORD_QUEUE: usize = 4096;
 
 /// Runs a prepared scene to the end (or `--until`) and writes `diagnostics.csv`, `run.mcap`
@@ -94,9 +99,16 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
 
     let (pool, threads) = thread_pool(opts.threads, "runup-solver")?;
 
-    let (diag_tx, diag_rx) = bounded::<ToDiagnostics>(DIAG_QUEUE);
-    let (rec_tx, rec_rx) = bounded::<FromDiagnostics>(RECORD_QUEUE);
-    let (frame_tx, frame_rx) = bounded::<Arc<Snapshot>>(opts.frame_queue.max(1));
+    let halt = Arc::new(spill::Halt::default());
+    let (diag_tx, diag_rx) =
+        spill::spill::<ToDiagnostics>(DIAG_QUEUE, usize::MAX, solver_thread::snapshots_behind);
+    let (rec_tx, rec_rx) = spill::spill::<FromDiagnostics>(
+        RECORD_QUEUE,
+        opts.record_spill,
+        diagnostics_thread::records_behind,
+    );
+    let frame_queue = opts.frame_queue.max(1);
+    let (frame_tx, frame_rx) = bounded::<Arc<Snapshot>>(frame_queue + 1);
     let (ck_tx, ck_rx) = bounded::<Checkpoint>(1);
     let progress = Arc::new(Progress::default());
     let cpu0 = cpu_time();
@@ -104,9 +116,10 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     // Checkpoints sent by the solver and not yet written (on their way or being written).
     let ck_pending = Arc::new(AtomicUsize::new(0));
     let diag_ck_tx = ck_tx.clone();
+    let diag_halt = Arc::clone(&halt);
     let diag_thread = std::thread::Builder::new()
         .name("runup-diagnostics".into())
-        .spawn(move || diagnostics_thread::run(stage, diag_rx, rec_tx, diag_ck_tx))?;
+        .spawn(move || diagnostics_thread::run(stage, diag_rx, rec_tx, diag_ck_tx, diag_halt))?;
     drop(ck_tx);
     let writer_thread = std::thread::Builder::new()
         .name("runup-writer".into())
@@ -141,25 +154,34 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         diag_dt,
         diag_tx,
         frame_tx,
+        frame_queue,
         ck_pending,
+        halt,
+        step_counter: opts.step_counter.take(),
     };
     let solver_thread = std::thread::Builder::new()
         .name("runup-stepper".into())
         .spawn(move || solver_thread::run(job))?;
 
     report_progress(&progress, stop, counts.fluid, opts.progress);
+    // Every thread is joined before any error is returned, so a run that stops with an error
+    // (a halt) has written its final checkpoint and its outputs.
     let outcome = solver_thread
         .join()
-        .map_err(|_| anyhow!("the solver thread panicked"))??;
-    let (diagnostics_busy, maps) = diag_thread
+        .map_err(|_| anyhow!("the solver thread panicked"));
+    let diag = diag_thread
         .join()
-        .map_err(|_| anyhow!("the diagnostics thread panicked"))?;
-    let (checkpoints, checkpoint_bytes, checkpoint_busy) = ck_thread
+        .map_err(|_| anyhow!("the diagnostics thread panicked"));
+    let ck = ck_thread
         .join()
-        .map_err(|_| anyhow!("the checkpoint thread panicked"))??;
+        .map_err(|_| anyhow!("the checkpoint thread panicked"));
     let written = writer_thread
         .join()
-        .map_err(|_| anyhow!("the writer thread panicked"))??;
+        .map_err(|_| anyhow!("the writer thread panicked"));
+    let outcome = outcome??;
+    let diag = diag?;
+    let (checkpoints, checkpoint_bytes, checkpoint_busy) = ck??;
+    let written = written??;
     summary::summarize(summary::Ends {
         out: &out,
         name: prepared.name,
@@ -172,8 +194,9 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         end,
         stop,
         outcome,
-        diagnostics_busy,
-        maps,
+        diagnostics_busy: diag.busy,
+        maps: diag.maps,
+        records_queue: diag.records,
         checkpoints,
         checkpoint_bytes,
         checkpoint_busy,

@@ -4,6 +4,8 @@ use runup_solver::Comm;
 use runup_state::Checkpoint;
 use runup_writers::OutputSink;
 use std::path::PathBuf;
+use std::sync::atomic::AtomicU64;
+use std::sync::Arc;
 
 /// How to run.
 pub struct RunOptions {
@@ -19,6 +21,10 @@ pub struct RunOptions {
     pub extra_sinks: Vec<Box<dyn OutputSink>>,
     /// Frames that may wait for the writer before new ones are skipped.
     pub frame_queue: usize,
+    /// Records (diagnostics rows, gauge, probe and load samples) that may wait for the writer
+    /// before the run stops with a checkpoint and an error (they are never dropped, and the
+    /// diagnostics thread never waits for the writer).
+    pub record_spill: usize,
     /// Continue from this checkpoint (of the same scene) instead of the initial state.
     pub resume: Option<Checkpoint>,
     /// Also write the log, as an MCAP stream closed chunk by chunk after every frame, here
@@ -34,6 +40,9 @@ pub struct RunOptions {
     /// Check after every step that each particle is owned by exactly one rank and that
     /// owned + lost is the count at the start (`--census`; one all-gather a step).
     pub census: bool,
+    /// A counter the solver thread sets to its step count after every step (a caller's own
+    /// progress display; the back-pressure tests watch it while a sink is stalled).
+    pub step_counter: Option<Arc<AtomicU64>>,
 }
 
 impl RunOptions {
@@ -46,12 +55,14 @@ impl RunOptions {
             progress: false,
             extra_sinks: Vec::new(),
             frame_queue: 2,
+            record_spill: 1_000_000,
             resume: None,
             frames_stream: None,
             comm: None,
             rebalance: 1.2,
             lock: None,
             census: false,
+            step_counter: None,
         }
     }
 }

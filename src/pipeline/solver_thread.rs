@@ -1,9 +1,12 @@
-//! The solver thread: steps the run, sends snapshots to the diagnostics thread (blocking) and
-//! frames to the writer (skipped when it is behind), and checkpoints without waiting for them.
+//! The solver thread: steps the run, hands snapshots to the diagnostics thread (a spill queue:
+//! never dropped, never waited for) and frames to the writer (skipped when it is behind), and
+//! checkpoints without waiting for them. It ends the run at the end time, `--until`, a signal
+//! or a [`Halt`] (then with its error, after the final checkpoint).
 
 use super::messages::ToDiagnostics;
 use super::progress::Progress;
 use super::signals::INTERRUPTED;
+use super::spill::{Halt, Spill, SpillStats};
 use crate::ranks::Lead;
 use crate::resume::build_solver;
 use anyhow::{anyhow, Result};
@@ -26,33 +29,30 @@ pub(super) struct SolverOutcome {
     pub neighbours: f64,
     pub skipped: u64,
     pub waits: Waits,
+    pub snapshots: SpillStats,
     pub wall: Duration,
     pub steps_run: u64,
 }
 
-/// Times the solver spent waiting on a full channel.
+/// The solver's hand-offs that take time: the checkpoints (gathering and copying the particle
+/// arrays, and the send). Snapshot and frame sends never wait.
 #[derive(Debug, Default, Clone, Copy)]
 pub(super) struct Waits {
     pub count: u64,
     pub time: Duration,
 }
 
-/// A blocking send from the solver thread (the only sender on each of its channels): if the
-/// channel has room it cannot block and is not timed (its time is the scheduler's, not a
-/// downstream stage's); if it is full, the wait for room is counted and timed.
-fn send<T>(
-    tx: &crossbeam_channel::Sender<T>,
-    item: T,
-    waits: &mut Waits,
-) -> Result<(), crossbeam_channel::SendError<T>> {
-    if !tx.is_full() {
-        return tx.send(item);
-    }
-    let w = Instant::now();
-    let r = tx.send(item);
-    waits.time += w.elapsed();
-    waits.count += 1;
-    r
+/// Snapshots held for the diagnostics stage at most, in bytes (at least `depth` snapshots).
+pub(super) const SNAPSHOT_SPILL_BYTES: usize = 1 << 30;
+
+/// The halt's reason when the diagnostics stage falls `n` snapshots behind.
+pub(super) fn snapshots_behind(n: usize) -> String {
+    format!(
+        "the diagnostics stage fell {n} snapshots ({} MiB at most) behind the solver, so the \
+         run stops here with a checkpoint rather than hold more in memory; sample less often \
+         (a longer `run.diagnostics_interval` or gauge/probe intervals) and `runup resume`",
+        SNAPSHOT_SPILL_BYTES >> 20
+    )
 }
 
 /// Whether the run has several ranks (their exchange counters are then logged).
@@ -78,9 +78,13 @@ pub(super) struct Job {
     pub end: f64,
     pub frame_dt: f64,
     pub diag_dt: f64,
-    pub diag_tx: Sender<ToDiagnostics>,
+    pub diag_tx: Spill<ToDiagnostics>,
+    /// Bounded at `frame_queue + 1`: the last place is kept for the run's last frame.
     pub frame_tx: Sender<Arc<Snapshot>>,
+    pub frame_queue: usize,
     pub ck_pending: Arc<AtomicUsize>,
+    pub halt: Arc<Halt>,
+    pub step_counter: Option<Arc<std::sync::atomic::AtomicU64>>,
 }
 
 /// Steps the run to its end, `--until` or a signal, feeding the downstream stages.
@@ -102,9 +106,12 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
         end,
         frame_dt,
         diag_dt,
-        diag_tx,
+        mut diag_tx,
         frame_tx,
+        frame_queue,
         ck_pending,
+        halt,
+        step_counter,
     } = job;
     /// Marks the run done for the progress reporter on every way out, errors included.
     struct Done(Arc<Progress>);
@@ -163,19 +170,31 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
                 drift: rates.drift,
             }
         };
+        let mut sized = false;
         loop {
             let t = solver.state().time;
-            let last = t >= stop || INTERRUPTED.load(Ordering::Relaxed);
+            let last = t >= stop || INTERRUPTED.load(Ordering::Relaxed) || halt.raised();
             let diag_due = t >= next_diag - 1e-12 || last;
             let frame_due = frame_dt > 0.0 && (t >= next_frame - 1e-12 || last);
             if diag_due || frame_due {
                 let snap = Arc::new(solver.snapshot());
                 if diag_due {
+                    if !sized {
+                        // The limit in snapshots, from the size of the first.
+                        let bytes: usize = snap
+                            .particles
+                            .columns()
+                            .iter()
+                            .map(|c| c.heap_bytes())
+                            .sum();
+                        diag_tx.set_limit(SNAPSHOT_SPILL_BYTES / bytes.max(1));
+                        sized = true;
+                    }
                     let msg = ToDiagnostics::Snapshot {
                         snap: Arc::clone(&snap),
                         last,
                     };
-                    if send(&diag_tx, msg, &mut waits).is_err() {
+                    if diag_tx.send(msg, &halt).is_err() {
                         break;
                     }
                     while next_diag <= t + 1e-12 {
@@ -183,13 +202,19 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
                     }
                 }
                 if frame_due {
-                    if last {
-                        let _ = send(&frame_tx, snap, &mut waits);
+                    // The channel has one place more than `frame_queue`, kept for the last
+                    // frame: the solver is its only sender, so that send cannot block.
+                    if !last && frame_tx.len() >= frame_queue {
+                        skipped += 1;
                     } else {
                         match frame_tx.try_send(snap) {
                             Ok(()) => {}
                             Err(TrySendError::Full(_)) => skipped += 1,
-                            Err(TrySendError::Disconnected(_)) => break,
+                            Err(TrySendError::Disconnected(_)) => {
+                                if !last {
+                                    break;
+                                }
+                            }
                         }
                     }
                     while next_frame <= t + 1e-12 {
@@ -198,10 +223,14 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
                 }
             }
             if last {
-                if ck_cfg.at_end {
+                // A halted run always leaves a checkpoint to resume from.
+                if ck_cfg.at_end || halt.raised() {
+                    let w = Instant::now();
                     ck_pending.fetch_add(1, Ordering::SeqCst);
                     let c = checkpoint(&mut solver, next_diag, next_frame);
-                    let _ = send(&diag_tx, ToDiagnostics::Checkpoint(Box::new(c)), &mut waits);
+                    let _ = diag_tx.send(ToDiagnostics::Checkpoint(Box::new(c)), &halt);
+                    waits.count += 1;
+                    waits.time += w.elapsed();
                 }
                 break;
             }
@@ -214,12 +243,13 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
                 if ck_pending.load(Ordering::SeqCst) > 0 {
                     deferred += 1;
                 } else {
+                    let w = Instant::now();
                     ck_pending.fetch_add(1, Ordering::SeqCst);
                     let c = checkpoint(&mut solver, next_diag, next_frame);
-                    if diag_tx
-                        .send(ToDiagnostics::Checkpoint(Box::new(c)))
-                        .is_err()
-                    {
+                    let sent = diag_tx.send(ToDiagnostics::Checkpoint(Box::new(c)), &halt);
+                    waits.count += 1;
+                    waits.time += w.elapsed();
+                    if sent.is_err() {
                         break;
                     }
                     while next_ck <= t + 1e-12 {
@@ -232,6 +262,9 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
             prog.time_us
                 .store((solver.state().time * 1e6) as u64, Ordering::Relaxed);
             prog.steps.store(solver.state().step, Ordering::Relaxed);
+            if let Some(c) = &step_counter {
+                c.store(solver.state().step, Ordering::Relaxed);
+            }
         }
         if exchange_stats_wanted(&solver) {
             tracing::info!("rank 0: {}", solver.solver().exchange_stats().summary());
@@ -243,6 +276,9 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
         solver.stop();
         if let Some(e) = solver.census_error() {
             return Err(anyhow!("{e}"));
+        }
+        if let Some(why) = halt.reason() {
+            return Err(anyhow!("{why}"));
         }
         let exchange = solver.solver().exchange_stats();
         let st = solver.state();
@@ -257,6 +293,7 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
             exchange,
             skipped,
             waits,
+            snapshots: diag_tx.stats,
             wall: t0.elapsed(),
             steps_run: st.step - start_step,
         })

@@ -2,6 +2,7 @@
 //! its threads handed back.
 
 use super::solver_thread::SolverOutcome;
+use super::spill::SpillStats;
 use super::writer::Written;
 use crate::process::cpu_time;
 use anyhow::Result;
@@ -68,11 +69,22 @@ pub struct Summary {
     pub frames_skipped: u64,
     /// Diagnostics rows written.
     pub diagnostics_rows: u64,
-    /// Seconds the solver waited on downstream stages (should be ~0): time in the sends that
-    /// found their channel full (a diagnostics snapshot or the final frame or checkpoint).
+    /// Seconds the solver spent handing work to other threads: the checkpoint hand-offs
+    /// (gathering and copying the particle arrays, and the send). Snapshot and frame sends
+    /// never wait.
     pub solver_wait_s: f64,
-    /// Sends that found their channel full and waited (should be 0).
+    /// Checkpoint hand-offs timed in `solver_wait_s`.
     pub solver_waits: u64,
+    /// Snapshots handed to the diagnostics stage while 64 or more were already queued (held
+    /// in memory, never dropped; should be 0).
+    pub snapshots_spilled: u64,
+    /// Most snapshots queued for the diagnostics stage at once.
+    pub snapshot_queue_peak: usize,
+    /// Records handed to the writer while 4096 or more were already queued (held in memory,
+    /// never dropped; a slow disk or `--frames` reader).
+    pub records_spilled: u64,
+    /// Most records queued for the writer at once.
+    pub record_queue_peak: usize,
     /// Seconds the writer thread spent writing.
     pub writer_busy_s: f64,
     /// Seconds the diagnostics thread spent computing records.
@@ -108,6 +120,7 @@ pub(super) struct Ends<'a> {
     pub outcome: SolverOutcome,
     pub diagnostics_busy: Duration,
     pub maps: Option<InundationMaps>,
+    pub records_queue: SpillStats,
     pub checkpoints: usize,
     pub checkpoint_bytes: u64,
     pub checkpoint_busy: Duration,
@@ -130,6 +143,7 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
         outcome,
         diagnostics_busy,
         maps,
+        records_queue,
         checkpoints,
         checkpoint_bytes,
         checkpoint_busy,
@@ -178,6 +192,10 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
         diagnostics_rows: written.records,
         solver_wait_s: outcome.waits.time.as_secs_f64(),
         solver_waits: outcome.waits.count,
+        snapshots_spilled: outcome.snapshots.spilled,
+        snapshot_queue_peak: outcome.snapshots.peak,
+        records_spilled: records_queue.spilled,
+        record_queue_peak: records_queue.peak,
         writer_busy_s: written.busy.as_secs_f64(),
         diagnostics_busy_s: diagnostics_busy.as_secs_f64(),
         final_state_hash: format!("{:016x}", outcome.hash),
