@@ -40,9 +40,9 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
 ///   particle counts add up; 2 blocks timed and wall_s is the fastest;
 /// - particle_steps_per_s = fluid · steps / wall_s, per core = that / threads (1e-9: the same
 ///   numbers, no particle is lost in still water);
-/// - interactions per step − the boundary particles' part = neighbours per particle · fluid
-///   within 1% (the solver's pair counter against its neighbour mean), and
-///   interactions_per_s = interactions per step · steps / wall_s;
+/// - neighbours per particle within 3% of the count the lattice geometry gives (not a value
+///   derived from the same pair counter), and interactions_per_s = interactions per step ·
+///   steps / wall_s;
 /// - each phase fraction is in [0, 1] and together they cover 90–100% of the measured wall
 ///   time (the profile brackets everything a step does; the loop around it adds ~µs);
 /// - CPU time is positive, RSS figures are ordered (baseline ≤ RSS ≤ peak) and bytes per
@@ -109,18 +109,33 @@ fn bench_json_is_self_consistent() {
     assert!(close(num(&r, "time_per_step_s"), wall / steps, 1e-9));
 
     let neighbours = num(&r, "neighbours_per_particle");
-    assert!(neighbours > 20.0, "neighbours {neighbours}");
     let per_step = num(&r, "interactions_per_step");
     let boundary = num(&r, "boundary_interactions_per_step");
     assert!(
         boundary > 0.0 && boundary < per_step,
         "boundary pairs {boundary}"
     );
+    // The neighbour mean against the geometry, not against the counter it is derived from:
+    // the case's fluid is a lattice block nz layers deep and 2nz × 2nz wide (fluid = 4 nz³),
+    // whose walls and floor continue the lattice, and 2h = 2.6 dp holds 80 other lattice
+    // points (|i|² ≤ 6); a particle in the top layer misses the 21 + 9 above it, one in the
+    // second layer the 9 two layers up: the mean is (50 + 71 + 80 (nz − 2)) / nz (75.125 for
+    // nz = 8; measured 75.33: the walls are not quite on the lattice).
+    let nz = (fluid / 4.0).cbrt().round();
+    assert_eq!(
+        4.0 * nz.powi(3),
+        fluid,
+        "fluid {fluid} is not a 2nz × 2nz × nz block"
+    );
+    let lattice = (50.0 + 71.0 + 80.0 * (nz - 2.0)) / nz;
     assert!(
-        close(per_step - boundary, neighbours * fluid, 0.01),
-        "fluid rows' interactions per step {} vs neighbours·fluid {}",
-        per_step - boundary,
-        neighbours * fluid
+        close(neighbours, lattice, 0.03),
+        "neighbours {neighbours} vs {lattice} on the lattice"
+    );
+    assert!(
+        per_step - boundary > 0.9 * lattice * fluid,
+        "fluid rows' interactions per step {}",
+        per_step - boundary
     );
     assert!(close(
         num(&r, "interactions_per_s"),

@@ -81,14 +81,35 @@ fn scene(dp: f64, depth: f64, fraction: f64, v_paddle: f64) -> Outcome {
     o
 }
 
-proptest! {
-    // 10 scenes, a fixed seed (the same scenes on every run: determinism, and CI time ~10 s).
-    #![proptest_config(Config {
-        cases: 10,
-        rng_seed: RngSeed::Fixed(7),
+/// 10 scenes from seed 7 (the same scenes on every run: determinism, and CI time ~10 s); the
+/// long mode draws fresh ones: `RUNUP_PROPTEST_CASES=200 RUNUP_PROPTEST_SEED=fresh` (a seed
+/// from the clock, printed so that `RUNUP_PROPTEST_SEED=<seed>` replays it).
+fn config() -> Config {
+    let var = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
+    let cases = var("RUNUP_PROPTEST_CASES").map_or(10, |v| {
+        v.parse()
+            .unwrap_or_else(|_| panic!("RUNUP_PROPTEST_CASES = {v:?}: give a number of scenes"))
+    });
+    let seed = match var("RUNUP_PROPTEST_SEED").as_deref() {
+        None => 7,
+        Some("fresh") => std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(1, |d| d.as_nanos() as u64),
+        Some(v) => v
+            .parse()
+            .unwrap_or_else(|_| panic!("RUNUP_PROPTEST_SEED = {v:?}: give a number, or \"fresh\"")),
+    };
+    eprintln!("random scenes: {cases} cases from seed {seed} (RUNUP_PROPTEST_SEED={seed} replays)");
+    Config {
+        cases,
+        rng_seed: RngSeed::Fixed(seed),
         failure_persistence: None,
         ..Config::default()
-    })]
+    }
+}
+
+proptest! {
+    #![proptest_config(config())]
 
     /// dp in [0.02, 0.04] m, depth in [6 dp, 0.3 m], the water over 25–100% of the tank, and
     /// half the scenes with a paddle of v_max in [0.05, 0.5] m/s (Mach ≤ 0.1 by the default
