@@ -436,3 +436,49 @@ fn checkpoint_that_does_not_fit_the_scene_is_an_error() {
         .to_string();
     assert!(err.contains("do not fit"), "{err}");
 }
+
+/// The first SIGTERM (as Ctrl-C's SIGINT) while the particles are being generated exits at
+/// once with status 128 + 15, having written nothing: there is nothing yet to stop cleanly.
+#[test]
+fn sigterm_during_generation_exits_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("big.toml");
+    // 1.9 million fluid particles: preparing them takes ~0.3 s here (the solver's set-up
+    // after it ~6 s), so the signal at 0.1 s finds the scene being prepared.
+    std::fs::write(
+        &scene,
+        r#"
+[run]
+end_time = 1.0
+[particles]
+setup = "tank"
+fluid_spacing = 0.008
+[particles.tank]
+size = [2.0, 1.0, 0.6]
+fluid = [ { min = [0.0, 0.0, 0.0], max = [2.0, 1.0, 0.5] } ]
+"#,
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let child = Command::new(env!("CARGO_BIN_EXE_runup"))
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (_, output) = common::sigterm_after(child, std::time::Duration::from_millis(100));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(143), "{stderr}");
+    assert!(
+        stderr.contains("interrupted while preparing the scene"),
+        "{stderr}"
+    );
+    for f in ["summary.json", "run.mcap", "diagnostics.csv"] {
+        assert!(!out.join(f).exists(), "{f} was written");
+    }
+}

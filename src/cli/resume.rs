@@ -57,8 +57,11 @@ pub fn main(args: ResumeArgs) -> Result<()> {
         rebalance,
         census,
     } = args;
-    let ck = runup_writers::read_checkpoint(&checkpoint)?;
-    let p = runup::resume::scene_of(&checkpoint, &ck, &scene, &sets, force)?;
+    let (ck, p) = pipeline::preparing(|| -> Result<_> {
+        let ck = runup_writers::read_checkpoint(&checkpoint)?;
+        let p = runup::resume::scene_of(&checkpoint, &ck, &scene, &sets, force)?;
+        Ok((ck, p))
+    })?;
     let (_mpi, comm) = ranks()?;
     let comm = match comm {
         Some(c) if c.rank() > 0 => {

@@ -58,7 +58,7 @@ pub fn main(args: RunArgs) -> Result<()> {
         rebalance,
         census,
     } = args;
-    let p = scene::prepare(&source(scene), &sets)?;
+    let p = pipeline::preparing(|| scene::prepare(&source(scene), &sets))?;
     let (_mpi, comm) = ranks()?;
     let comm = match comm {
         Some(c) if c.rank() > 0 => {

@@ -42,7 +42,7 @@ mod summary;
 mod writer;
 
 pub use options::RunOptions;
-pub use signals::{install_signal_handlers, interrupted};
+pub use signals::{install_signal_handlers, interrupted, preparing};
 pub use sinks::mcap_options;
 pub use summary::{Counts, Summary};
 

@@ -1,13 +1,29 @@
-//! SIGINT/SIGTERM: the first stops the run cleanly, a second exits at once.
+//! SIGINT/SIGTERM: the first stops the run cleanly, a second exits at once. While a scene is
+//! being prepared (the DEM read, the particles generated: nothing written yet) the first
+//! one exits at once.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 
 /// Set by SIGINT/SIGTERM: the solver finishes its step, writes the final outputs and a
 /// checkpoint, and the run ends with exit reason "interrupted".
 pub(super) static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
+/// Set while a scene is being prepared ([`preparing`]).
+static PREPARING: AtomicBool = AtomicBool::new(false);
+/// The last signal that arrived.
+static SIGNAL: AtomicI32 = AtomicI32::new(0);
+
 extern "C" fn on_signal(sig: libc::c_int) {
-    // Only an atomic swap, and _exit on the second signal: async-signal-safe.
+    // Only atomics, write(2) and _exit: async-signal-safe.
+    SIGNAL.store(sig, Ordering::SeqCst);
+    if PREPARING.load(Ordering::SeqCst) {
+        let msg = b"interrupted while preparing the scene (nothing was written)\n";
+        // SAFETY: write and _exit are async-signal-safe; the buffer is a static.
+        unsafe {
+            libc::write(2, msg.as_ptr().cast(), msg.len());
+            libc::_exit(128 + sig);
+        }
+    }
     if INTERRUPTED.swap(true, Ordering::SeqCst) {
         // SAFETY: _exit is async-signal-safe; the user asked twice.
         unsafe { libc::_exit(128 + sig) };
@@ -27,4 +43,25 @@ pub fn install_signal_handlers() {
         libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
         libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
     }
+}
+
+/// Runs `f` (the preparation of a scene: reading the DEM, generating the particles) so that
+/// the first SIGINT/SIGTERM exits at once (status 128 + the signal) instead of waiting for the
+/// run to start: nothing has been written that a clean stop would keep.
+pub fn preparing<T>(f: impl FnOnce() -> T) -> T {
+    /// Clears the flag on every way out, panics included.
+    struct Clear;
+    impl Drop for Clear {
+        fn drop(&mut self) {
+            PREPARING.store(false, Ordering::SeqCst);
+        }
+    }
+    PREPARING.store(true, Ordering::SeqCst);
+    let _clear = Clear;
+    // A signal that came before the flag was set is honoured now.
+    if INTERRUPTED.load(Ordering::SeqCst) {
+        eprintln!("interrupted while preparing the scene (nothing was written)");
+        std::process::exit(128 + SIGNAL.load(Ordering::SeqCst));
+    }
+    f()
 }

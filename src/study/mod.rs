@@ -161,7 +161,7 @@ fn execute(study: &Study, spec: &RunSpec, pb: &indicatif::ProgressBar, label: &s
     let sets: Vec<String> = (study.base_sets.iter().cloned())
         .chain(spec.settings.iter().map(|(k, v)| format!("{k}={v}")))
         .collect();
-    let mut prep = scene::prepare(&study.source, &sets)?;
+    let mut prep = crate::pipeline::preparing(|| scene::prepare(&study.source, &sets))?;
     let mut probe = study.reference.probe(&prep)?;
     probe.initialise(&mut prep.generated);
     let g = &prep.generated;
