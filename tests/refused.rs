@@ -147,3 +147,78 @@ fn repulsive_only_walls_on_a_coast_are_warned_about() {
     );
     assert!(!run(&[]).contains(warned));
 }
+
+/// `runup` on the built-in default scene with `args`: exit code and stderr.
+fn default_scene(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_runup"))
+        .args(args)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!stderr.contains("panicked"), "panic: {stderr}");
+    (out.status.code().unwrap_or(-1), stderr)
+}
+
+/// Scenes that would not fit in memory are refused before anything is generated, with the
+/// estimate and the keys that change it (they aborted with exit 134 once): a coast at 1/64 of
+/// its fluid spacing (3.6e9 fluid particles, ~4,500 GiB), a micrometre inundation grid
+/// (1.3e13 cells), and the default scene (34.7 MiB estimated) under `--max-memory 20M`.
+#[test]
+fn scenes_too_large_for_memory_are_refused_before_generation() {
+    let fine = default_scene(&[
+        "check",
+        "--set",
+        "particles.fluid_spacing=0.5",
+        "--set",
+        "particles.boundary_spacing=0.5",
+        "--max-memory",
+        "64G",
+    ]);
+    assert_eq!(fine.0, 1, "{}", fine.1);
+    assert!(fine.1.contains("needs about"), "{}", fine.1);
+    assert!(fine.1.contains("3.600e9 fluid"), "{}", fine.1);
+    assert!(fine.1.contains("`particles.fluid_spacing`"), "{}", fine.1);
+    assert!(fine.1.contains("(--max-memory)"), "{}", fine.1);
+    let cells = default_scene(&["check", "--set", "diagnostics.inundation.cell=1e-3"]);
+    assert_eq!(cells.0, 1, "{}", cells.1);
+    assert!(cells.1.contains("1.260e13 inundation cells"), "{}", cells.1);
+    let small = default_scene(&[
+        "run",
+        "--out",
+        "target/refused-max-memory",
+        "--max-memory",
+        "20M",
+    ]);
+    assert_eq!(small.0, 1, "{}", small.1);
+    assert!(
+        small.1.contains("more than 20.0 MiB (--max-memory)"),
+        "{}",
+        small.1
+    );
+    assert!(!std::path::Path::new("target/refused-max-memory/run.mcap").exists());
+}
+
+/// `runup check` states the estimate, and it is within a factor of 2 of the solver's arrays
+/// measured after the first evaluation (f64 path, mostly fluid: 1,339 B/particle measured).
+#[test]
+fn the_memory_estimate_is_within_a_factor_of_two_of_the_arrays() {
+    let (code, out, err) = check(&common::tank(
+        [1.0, 0.5, 0.6],
+        [[0.0, 0.0, 0.0], [1.0, 0.5, 0.5]],
+        0.025,
+        0.1,
+        "",
+    ));
+    assert_eq!(code, 0, "{err}");
+    let mib = |prefix: &str| -> f64 {
+        let line = out.lines().find(|l| l.starts_with(prefix)).unwrap();
+        let v = line.split(": ").nth(1).unwrap().split_whitespace().next();
+        v.unwrap().parse().unwrap()
+    };
+    let (estimate, arrays) = (mib("memory estimate"), mib("solver arrays"));
+    let ratio = estimate / arrays;
+    assert!(
+        (0.5..=2.0).contains(&ratio),
+        "estimate {estimate} MiB, arrays {arrays} MiB"
+    );
+}

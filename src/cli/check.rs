@@ -1,6 +1,6 @@
 //! `runup check`: validate a scene and print what a run of it would hold and cost.
 
-use super::shared::source;
+use super::shared::{memory_size, source};
 use anyhow::Result;
 use clap::Args;
 use runup::logs;
@@ -15,6 +15,10 @@ use std::path::PathBuf;
 pub struct CheckArgs {
     /// Scene file (TOML); the built-in default scene if omitted.
     pub scene: Option<PathBuf>,
+    /// Refuse, before generating, a scene estimated to need more memory than this (e.g. 8G,
+    /// 512M; default: the machine's memory).
+    #[arg(long, value_name = "SIZE", value_parser = memory_size)]
+    pub max_memory: Option<u64>,
     /// Override a scene key (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
@@ -41,12 +45,13 @@ pub fn main(args: CheckArgs) -> Result<()> {
     let CheckArgs {
         scene,
         sets,
+        max_memory,
         preview,
         ranks,
         calibrate,
         threads,
     } = args;
-    let p = scene::prepare(&source(scene), &sets)?;
+    let p = scene::prepare_within(&source(scene), &sets, max_memory)?;
     check(&p, ranks.is_empty());
     if !ranks.is_empty() {
         runup::census::print(&p, &ranks)?;
@@ -166,6 +171,17 @@ fn check(p: &Prepared, with_solver: bool) {
             mem as f64 / n as f64
         );
     }
+    let e = &p.memory;
+    println!(
+        "memory estimate (before generating; refused above --max-memory or the machine's): {} \
+         ({:.3e} fluid at ~{:.0} B, {:.3e} boundary at ~{:.0} B, {:.3e} inundation cells)",
+        scene::memory::human(e.bytes),
+        e.fluid,
+        e.per_fluid,
+        e.boundary,
+        e.per_boundary,
+        e.cells
+    );
     let (raw, packed) = logs::log_size_estimate(p);
     println!(
         "MCAP log estimate: {:.1} MB uncompressed, ~{:.1} MB with zstd ({} frames of {} B/point; \

@@ -1,6 +1,6 @@
 //! `runup run`: run a scene into an output folder, optionally streaming its frames.
 
-use super::shared::{finite_time, ranks, source};
+use super::shared::{finite_time, memory_size, ranks, source};
 use anyhow::{Context, Result};
 use clap::Args;
 use runup::pipeline::{self, RunOptions};
@@ -23,6 +23,10 @@ pub struct RunArgs {
     /// Solver threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// Refuse, before generating, a scene estimated to need more memory than this (e.g. 8G,
+    /// 512M; default: the machine's memory).
+    #[arg(long, value_name = "SIZE", value_parser = memory_size)]
+    pub max_memory: Option<u64>,
     /// Override a scene key, e.g. --set solver.cfl=0.2 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
@@ -53,12 +57,13 @@ pub fn main(args: RunArgs) -> Result<()> {
         until,
         threads,
         sets,
+        max_memory,
         overwrite,
         frames,
         rebalance,
         census,
     } = args;
-    let p = pipeline::preparing(|| scene::prepare(&source(scene), &sets))?;
+    let p = pipeline::preparing(|| scene::prepare_within(&source(scene), &sets, max_memory))?;
     let (_mpi, comm) = ranks()?;
     let comm = match comm {
         Some(c) if c.rank() > 0 => {

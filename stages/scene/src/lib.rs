@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 mod checks;
 mod config;
 mod diagnostics;
+pub mod memory;
 
 pub use config::{RunConfig, Scene};
 pub use diagnostics::diagnostics_stage;
@@ -63,6 +64,8 @@ pub struct Prepared {
     pub limits: runup_solver::limits::Limits,
     /// Warnings about the scene (`runup check` prints them, `runup run` logs them).
     pub warnings: Vec<String>,
+    /// The memory the scene was estimated to need before it was generated.
+    pub memory: memory::Estimate,
 }
 
 /// Parses `value` of a `--set key=value` as TOML (number, bool, array, quoted string), or as a
@@ -257,8 +260,19 @@ fn guessed_lonlat(grid: &runup_dem::MapGrid, cfg: &runup_dem::DemConfig) -> Opti
     })
 }
 
-/// Loads a scene (file or built-in), applies overrides, reads the DEM and generates particles.
+/// Loads a scene (file or built-in), applies overrides, reads the DEM and generates particles,
+/// refusing a scene estimated to need more than the machine's memory.
 pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
+    prepare_within(source, sets, None)
+}
+
+/// [`prepare`], refusing before generating a scene estimated ([`memory::estimate`]) to need
+/// more than `max_memory` bytes (`None`: the machine's memory).
+pub fn prepare_within(
+    source: &Source,
+    sets: &[String],
+    max_memory: Option<u64>,
+) -> Result<Prepared> {
     let (text, name, dir) = match source {
         Source::Builtin => (
             DEFAULT_SCENE.to_string(),
@@ -323,6 +337,14 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
         scene.particles.dimensions,
     )
     .map_err(|e| anyhow!("{name}: {e}"))?;
+    let estimate = memory::estimate(&scene, dem.as_ref());
+    let (limit, from) = match max_memory {
+        Some(m) => (Some(m), "--max-memory"),
+        None => (memory::machine_memory(), "this machine's memory"),
+    };
+    if let Some(limit) = limit {
+        memory::refuse_over(&estimate, limit, from).map_err(|e| anyhow!("{name}: {e}"))?;
+    }
     let generated = generate(&scene, dem.as_ref()).map_err(|e| match &crs_note {
         Some(n) => anyhow!("{name}: {e}\n(warning: {n})"),
         None => anyhow!("{name}: {e}"),
@@ -398,6 +420,7 @@ pub fn prepare(source: &Source, sets: &[String]) -> Result<Prepared> {
         generated,
         derived,
         scene,
+        memory: estimate,
     })
 }
 
