@@ -1,10 +1,13 @@
 //! `runup info`, `runup export` and the log size estimate of `runup check`: the binary's
 //! side of reading and sizing MCAP logs (the formats themselves live in `runup-writers`).
+//! Given a run's folder or its `run.mcap`, both read `run.mcap` and its resumed parts
+//! `run-from-STEP.mcap` as one log ([`runup_writers::read_run_log`]).
 
 use anyhow::{Context, Result};
 use runup_scene::Prepared;
 use runup_state::Kind;
-use std::path::PathBuf;
+use runup_writers::{LogInfo, PartInfo, RunLogInfo};
+use std::path::{Path, PathBuf};
 
 /// Compressed / uncompressed size of the default scene's MCAP log, measured on its 100 s run
 /// (10.48 MB of chunks from 22.44 MB; docs/outputs.md, "Output cost").
@@ -45,75 +48,179 @@ pub fn log_size_estimate(p: &Prepared) -> (u64, u64) {
     (raw, (raw as f64 * ZSTD_RATIO) as u64)
 }
 
-/// `runup info LOG`.
-pub fn info(file: &std::path::Path) -> Result<()> {
-    let bytes = std::fs::read(file).with_context(|| format!("cannot read {}", file.display()))?;
-    let i = runup_writers::log_info(&bytes, file)?;
-    let s = |ns: u64| ns as f64 * 1e-9;
-    println!(
-        "log: {} ({} bytes, {})",
-        file.display(),
-        i.file_bytes,
-        if i.complete {
-            "complete: summary and footer present"
+/// The files `runup info`/`export` read for `path`: the run's parts, or `path` alone.
+fn parts(path: &Path, alone: bool) -> Result<Vec<PathBuf>> {
+    if alone {
+        return Ok(vec![path.to_path_buf()]);
+    }
+    Ok(runup_writers::run_log_parts(path)?)
+}
+
+/// Seconds of a log time in ns.
+fn secs(ns: u64) -> f64 {
+    ns as f64 * 1e-9
+}
+
+/// How a log file ends, first thing said of it: damage before completeness.
+fn status(i: &LogInfo) -> String {
+    let end = if i.complete {
+        "summary and footer present"
+    } else {
+        "INCOMPLETE: no summary/footer (cut short?)"
+    };
+    if i.damage.is_empty() {
+        return if i.complete {
+            "complete: summary and footer present".into()
         } else {
-            "INCOMPLETE: no summary/footer (cut short?)"
+            end.into()
+        };
+    }
+    format!(
+        "DAMAGED: {} record{} could not be read and {} skipped, {} messages recovered, {} lost; {end}",
+        i.damage.len(),
+        if i.damage.len() == 1 { "" } else { "s" },
+        if i.damage.len() == 1 { "was" } else { "were" },
+        i.messages(),
+        i.messages_lost(),
+    )
+}
+
+/// The lines under a file's status: each damaged record, and where a cut log ends.
+fn troubles(i: &LogInfo, indent: &str) {
+    for d in &i.damage {
+        println!("{indent}damaged: {d}");
+    }
+    if let Some(why) = &i.stopped {
+        println!(
+            "{indent}read up to the last complete chunk; then: {why} ({} messages recovered)",
+            i.messages()
+        );
+    }
+}
+
+/// `runup info LOG|DIR`: one file, or a run's files read as one log (unless `alone`).
+pub fn info(file: &Path, alone: bool) -> Result<()> {
+    let parts = parts(file, alone)?;
+    let run = runup_writers::read_run_log(&parts, |_| Ok(()))?;
+    let one = run.parts.len() == 1;
+    if one {
+        let p = &run.parts[0];
+        println!(
+            "log: {} ({} bytes, {})",
+            p.path.display(),
+            p.info.file_bytes,
+            status(&p.info)
+        );
+        troubles(&p.info, "  ");
+    } else {
+        println!(
+            "run: {}, {} log files read as one log (each resumed part from its checkpoint on):",
+            file.display(),
+            run.parts.len()
+        );
+        for p in &run.parts {
+            part_line(p);
+            troubles(&p.info, "    ");
         }
-    );
-    if let Some(v) = i.metadata.get("code_version") {
+    }
+    if let Some(v) = run.parts[0].info.metadata.get("code_version") {
         println!(
             "written by: runup {v}, log format {}",
-            i.metadata.get("log_format").map_or("?", String::as_str)
+            run.parts[0]
+                .info
+                .metadata
+                .get("log_format")
+                .map_or("?", String::as_str)
         );
+    }
+    table(&run);
+    if run.parts.iter().any(|p| !p.info.whole()) {
+        println!("`runup export` recovers the frames read here");
+    }
+    Ok(())
+}
+
+/// One part of a run's log in `runup info`: its status and what was taken from it.
+fn part_line(p: &PartInfo) {
+    let name = p
+        .path
+        .file_name()
+        .map_or(p.path.display().to_string(), |n| {
+            n.to_string_lossy().into_owned()
+        });
+    let window = match p.window {
+        (None, None) => String::new(),
+        (Some(a), None) => format!(" after t = {:.3} s", secs(a)),
+        (None, Some(b)) => format!(" up to t = {:.3} s", secs(b)),
+        (Some(a), Some(b)) => format!(" after t = {:.3} s up to {:.3} s", secs(a), secs(b)),
+    };
+    println!(
+        "  {name} ({} bytes, {}): {} messages, {:.3} s to {:.3} s; {} taken{window}",
+        p.info.file_bytes,
+        status(&p.info),
+        p.info.messages(),
+        secs(p.info.time_range.0),
+        secs(p.info.time_range.1),
+        p.taken,
+    );
+}
+
+/// The time range, counts and the topic table of the messages taken.
+fn table(run: &RunLogInfo) {
+    let chunks: u64 = run.parts.iter().map(|p| p.info.chunks).sum();
+    let (c, u) = run.parts.iter().fold((0, 0), |(c, u), p| {
+        (c + p.info.chunk_bytes.0, u + p.info.chunk_bytes.1)
+    });
+    let mut compression: Vec<&str> = Vec::new();
+    for p in &run.parts {
+        for z in p.info.compression.split(',').filter(|z| !z.is_empty()) {
+            if !compression.contains(&z) {
+                compression.push(z);
+            }
+        }
     }
     println!(
         "time: {:.3} s to {:.3} s (simulated); {} messages in {} chunks ({}, {} B compressed, \
          {} B uncompressed)",
-        s(i.time_range.0),
-        s(i.time_range.1),
-        i.messages(),
-        i.chunks,
-        if i.compression.is_empty() {
-            "none"
+        secs(run.time_range.0),
+        secs(run.time_range.1),
+        run.messages(),
+        chunks,
+        if compression.is_empty() {
+            "none".to_string()
         } else {
-            &i.compression
+            compression.join(",")
         },
-        i.chunk_bytes.0,
-        i.chunk_bytes.1
+        c,
+        u
     );
     println!(
         "{:<14} {:<22} {:>9} {:>14} {:>10} {:>10}",
         "topic", "schema", "messages", "bytes", "first [s]", "last [s]"
     );
-    for t in &i.topics {
+    for t in &run.topics {
         println!(
             "{:<14} {:<22} {:>9} {:>14} {:>10.3} {:>10.3}",
             t.topic,
             t.schema,
             t.messages,
             t.bytes,
-            s(t.time_range.0),
-            s(t.time_range.1)
+            secs(t.time_range.0),
+            secs(t.time_range.1)
         );
     }
-    if let Some(why) = &i.stopped {
-        println!(
-            "read up to the last complete chunk; then: {why}. `runup export` recovers the frames \
-             read here"
-        );
-    }
-    Ok(())
 }
 
-/// `runup export LOG --vtu DIR --csv DIR`.
-pub fn export(file: &std::path::Path, vtu: Option<PathBuf>, csv: Option<PathBuf>) -> Result<()> {
+/// `runup export LOG|DIR --vtu DIR --csv DIR`: the frames of one file, or of a run's files
+/// read as one log (unless `alone`).
+pub fn export(file: &Path, vtu: Option<PathBuf>, csv: Option<PathBuf>, alone: bool) -> Result<()> {
     if vtu.is_none() && csv.is_none() {
         anyhow::bail!(
             "runup export {}: give --vtu DIR and/or --csv DIR",
             file.display()
         );
     }
-    let bytes = std::fs::read(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let parts = parts(file, alone)?;
     for d in vtu.iter().chain(csv.iter()) {
         std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
     }
@@ -129,31 +236,53 @@ pub fn export(file: &std::path::Path, vtu: Option<PathBuf>, csv: Option<PathBuf>
         }
         Ok(())
     };
-    let mut boundary = 0;
-    let end = runup_writers::read_frames(&bytes, file, runup_writers::TOPIC_BOUNDARY, |f| {
-        boundary += 1;
-        write(&f, "boundary")
-    })?;
-    let mut frames = 0usize;
-    let end = runup_writers::read_frames(&bytes, file, runup_writers::TOPIC_PARTICLES, |f| {
+    let (mut boundary, mut frames) = (0usize, 0usize);
+    let mut failed: Option<anyhow::Error> = None;
+    let mut export_one = |m: &runup_writers::LogMessage| -> Result<()> {
+        let particles = m.topic == runup_writers::TOPIC_PARTICLES;
+        if !particles && m.topic != runup_writers::TOPIC_BOUNDARY {
+            return Ok(());
+        }
+        let f = m.point_frame().map_err(anyhow::Error::msg)?;
+        if !particles {
+            boundary += 1;
+            return write(&f, "boundary");
+        }
         let name = runup_writers::vtu_name(frames);
-        let stem = name.trim_end_matches(".vtu");
-        write(&f, stem)?;
+        write(&f, name.trim_end_matches(".vtu"))?;
         if let Some(p) = pvd.as_mut() {
             p.add(f.time, &name)?;
         }
         frames += 1;
-        anyhow::Ok(())
-    })?
-    .or(end);
+        Ok(())
+    };
+    let read = runup_writers::read_run_log(&parts, |m| {
+        export_one(m).map_err(|e| {
+            let what = format!("{e:#}");
+            failed = Some(e);
+            runup_writers::ReadError {
+                path: file.to_path_buf(),
+                what,
+            }
+        })
+    });
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    let run = read?;
     println!(
-        "exported {frames} frames{} from {}{}",
+        "exported {frames} frames{} from {}{}{}",
         if boundary > 0 {
             " and the boundary"
         } else {
             ""
         },
         file.display(),
+        if run.parts.len() > 1 {
+            format!(" ({} log files read as one)", run.parts.len())
+        } else {
+            String::new()
+        },
         [
             vtu.as_ref()
                 .map(|d| format!(" to {} (VTU, particles.pvd)", d.display())),
@@ -163,11 +292,22 @@ pub fn export(file: &std::path::Path, vtu: Option<PathBuf>, csv: Option<PathBuf>
         .flatten()
         .collect::<String>()
     );
-    if let Some(why) = end {
-        eprintln!(
-            "warning: {} is cut short ({why}); exported every complete chunk",
-            file.display()
-        );
+    for p in &run.parts {
+        if !p.info.whole() {
+            let why = p.info.stopped.clone().unwrap_or_else(|| {
+                let d: Vec<String> = p.info.damage.iter().map(|d| d.to_string()).collect();
+                d.join("; ")
+            });
+            let how = if p.info.damage.is_empty() {
+                "cut short"
+            } else {
+                "damaged"
+            };
+            eprintln!(
+                "warning: {} is {how} ({why}); exported every readable chunk",
+                p.path.display()
+            );
+        }
     }
     Ok(())
 }

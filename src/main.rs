@@ -29,15 +29,25 @@ enum Command {
     /// Run a scene (the built-in default scene if none is given).
     Run(run::RunArgs),
     /// Print an MCAP log's topics, message counts, time range and sizes (also of a log cut
-    /// short by a crash, up to its last complete chunk).
+    /// short by a crash, up to its last complete chunk, or with a damaged chunk, which is
+    /// skipped and reported first). A run's folder or its `run.mcap` is read with its
+    /// resumed parts (`run-from-STEP.mcap`) as one log.
     Info {
-        /// MCAP log (`run.mcap`).
+        /// MCAP log (`run.mcap`), or a run's output folder.
         file: PathBuf,
+        /// Read this file alone, not with the run's resumed parts.
+        #[arg(long)]
+        alone: bool,
     },
-    /// Convert an MCAP log's particle frames to ParaView VTU files (+ .pvd index) or CSV.
+    /// Convert an MCAP log's particle frames to ParaView VTU files (+ .pvd index) or CSV; a
+    /// run's folder or its `run.mcap` is read with its resumed parts as one log.
     Export {
-        /// MCAP log (`run.mcap`); a log cut short is exported up to its last complete chunk.
+        /// MCAP log (`run.mcap`), or a run's output folder; a log cut short is exported up
+        /// to its last complete chunk, a damaged chunk is skipped.
         file: PathBuf,
+        /// Read this file alone, not with the run's resumed parts.
+        #[arg(long)]
+        alone: bool,
         /// Write `particles_NNNNNN.vtu`, `particles.pvd` and `boundary.vtu` here.
         #[arg(long, value_name = "DIR")]
         vtu: Option<PathBuf>,
@@ -115,8 +125,13 @@ fn main_inner(cli: Cli) -> Result<()> {
         Command::Study(args) => study::main(args)?,
         Command::Run(args) => run::main(args)?,
         Command::Resume(args) => resume::main(args)?,
-        Command::Info { file } => logs::info(&file)?,
-        Command::Export { file, vtu, csv } => logs::export(&file, vtu, csv)?,
+        Command::Info { file, alone } => logs::info(&file, alone)?,
+        Command::Export {
+            file,
+            vtu,
+            csv,
+            alone,
+        } => logs::export(&file, vtu, csv, alone)?,
         Command::Checkpoint {
             command: CheckpointCommand::Info { file },
         } => checkpoint_info(file)?,

@@ -1,29 +1,57 @@
-//! The checkpoint thread: compresses and writes the checkpoints the diagnostics thread forwards.
+//! The checkpoint thread: compresses and writes the checkpoints the diagnostics thread forwards,
+//! committing each (the rename) only once the writer has synced the outputs up to its step.
 
+use super::messages::CheckpointJob;
 use anyhow::Result;
 use crossbeam_channel::Receiver;
-use runup_state::Checkpoint;
 use runup_writers::CheckpointWriter;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// Writes every checkpoint that arrives, counting each off `ck_done` once written or failed;
-/// returns the checkpoints written, their bytes and the time spent.
+/// What the checkpoint thread did.
+#[derive(Default)]
+pub(super) struct CheckpointsWritten {
+    /// Checkpoints committed.
+    pub count: usize,
+    /// Their bytes.
+    pub bytes: u64,
+    /// Time spent compressing and writing (not waiting for the writer's sync).
+    pub busy: Duration,
+    /// Time spent waiting for the writer's sync before committing.
+    pub sync_wait: Duration,
+}
+
+/// Writes every checkpoint that arrives, counting each off `ck_done` once committed or failed.
+/// The temp file is written and synced while the writer syncs the log; the rename waits for
+/// the writer's answer, so a checkpoint on disk implies the log up to its step is.
 pub(super) fn run(
     mut ck_writer: CheckpointWriter,
-    ck_rx: Receiver<Checkpoint>,
+    ck_rx: Receiver<CheckpointJob>,
     ck_done: Arc<AtomicUsize>,
-) -> Result<(usize, u64, Duration)> {
-    let mut busy = Duration::ZERO;
+) -> Result<CheckpointsWritten> {
+    let (mut busy, mut sync_wait) = (Duration::ZERO, Duration::ZERO);
     // A failed write (disk full) is logged and the run goes on, trying again at the
     // next checkpoint; only a failure of the last one ends the run with an error.
     let mut failed = None;
-    for c in ck_rx {
+    for CheckpointJob {
+        checkpoint: c,
+        synced,
+    } in ck_rx
+    {
         let t = Instant::now();
-        let written = ck_writer.write(&c);
+        let mut waited = Duration::ZERO;
+        let written = ck_writer.write_gated(&c, || {
+            let w = Instant::now();
+            let answer = synced.recv().unwrap_or_else(|_| {
+                Err("the writer stopped before syncing the outputs up to it".into())
+            });
+            waited = w.elapsed();
+            answer.map_err(|e| format!("the outputs up to it were not synced: {e}"))
+        });
         ck_done.fetch_sub(1, Ordering::SeqCst);
-        busy += t.elapsed();
+        busy += t.elapsed() - waited;
+        sync_wait += waited;
         match written {
             Ok(path) => {
                 failed = None;
@@ -42,5 +70,10 @@ pub(super) fn run(
     if let Some((t, e)) = failed {
         anyhow::bail!("the last checkpoint (t = {t} s) could not be written: {e}");
     }
-    Ok((ck_writer.count(), ck_writer.bytes(), busy))
+    Ok(CheckpointsWritten {
+        count: ck_writer.count(),
+        bytes: ck_writer.bytes(),
+        busy,
+        sync_wait,
+    })
 }

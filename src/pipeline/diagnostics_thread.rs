@@ -1,10 +1,11 @@
 //! The diagnostics thread: snapshots into records, gauge, probe and load samples for the
-//! writer; checkpoints on to the checkpoint thread with the stage's sections attached.
+//! writer; checkpoints on to the checkpoint thread with the stage's sections attached, each
+//! behind a sync request to the writer that the checkpoint thread waits for before committing.
 
-use super::messages::{FromDiagnostics, ToDiagnostics};
-use crossbeam_channel::{Receiver, Sender};
+use super::messages::{CheckpointJob, FromDiagnostics, ToDiagnostics};
+use crossbeam_channel::{bounded, Receiver, Sender};
 use runup_diagnostics::Stage;
-use runup_state::{Checkpoint, InundationMaps};
+use runup_state::InundationMaps;
 use std::time::{Duration, Instant};
 
 /// Runs the stage on every message until the solver's channel closes; returns the time spent
@@ -13,7 +14,7 @@ pub(super) fn run(
     mut stage: Stage,
     diag_rx: Receiver<ToDiagnostics>,
     rec_tx: Sender<FromDiagnostics>,
-    diag_ck_tx: Sender<Checkpoint>,
+    diag_ck_tx: Sender<CheckpointJob>,
 ) -> (Duration, Option<InundationMaps>) {
     let mut busy = Duration::ZERO;
     for msg in diag_rx {
@@ -37,7 +38,19 @@ pub(super) fn run(
             }
             ToDiagnostics::Checkpoint(mut c) => {
                 c.sections.extend(stage.sections());
-                if diag_ck_tx.send(*c).is_err() {
+                // In order with the records: the writer syncs everything up to this step.
+                let (done, synced) = bounded(1);
+                if rec_tx
+                    .send(FromDiagnostics::Sync { step: c.step, done })
+                    .is_err()
+                {
+                    return (busy, None); // the writer failed; its error is reported
+                }
+                let job = CheckpointJob {
+                    checkpoint: *c,
+                    synced,
+                };
+                if diag_ck_tx.send(job).is_err() {
                     return (busy, None); // the checkpoint writer failed
                 }
             }

@@ -1,5 +1,6 @@
 //! What travels between the pipeline's threads.
 
+use crossbeam_channel::{Receiver, Sender};
 use runup_state::{
     Checkpoint, DiagnosticsRecord, GaugeSample, InundationMaps, LoadSample, ProbeSample, Snapshot,
 };
@@ -20,4 +21,18 @@ pub(super) enum FromDiagnostics {
     Probe(ProbeSample),
     Load(LoadSample),
     Inundation(Box<InundationMaps>),
+    /// A checkpoint at `step` waits to be committed: write the frames of steps up to it, sync
+    /// every sink (the log's chunk closed, files synced) and answer on `done`.
+    Sync {
+        step: u64,
+        done: Sender<Result<(), String>>,
+    },
+}
+
+/// What the diagnostics thread sends the checkpoint thread: a checkpoint with its sections,
+/// to be committed once the writer answers on `synced` that the outputs up to its step are on
+/// disk (a closed channel means the writer failed: the checkpoint is not committed).
+pub(super) struct CheckpointJob {
+    pub checkpoint: Checkpoint,
+    pub synced: Receiver<Result<(), String>>,
 }

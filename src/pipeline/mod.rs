@@ -18,17 +18,25 @@
 //!   `report.md`.
 //! - Checkpoints travel from the solver through the diagnostics thread, in order with the
 //!   snapshots, so the diagnostics stage attaches its accumulators as of the same step; it
-//!   forwards them to the checkpoint thread. The solver never waits for a checkpoint: while one
-//!   is still on its way or being written, the next is deferred.
+//!   forwards them to the checkpoint thread, and asks the writer (in order with the records)
+//!   to sync the outputs up to that step: the writer writes the frames already queued, closes
+//!   the MCAP chunk and syncs every file, and the checkpoint thread commits (renames) the
+//!   checkpoint only after the writer's answer. So a checkpoint on disk implies the log and
+//!   the CSVs up to its step are. The solver never waits for a checkpoint: while one is still
+//!   on its way, being written or waiting for the writer's sync, the next is deferred.
 //! - The `--frames` stream is detachable: if its reader goes away (broken pipe), streaming
 //!   stops with a warning and the run goes on. Every frame sink (MCAP, the stream, VTU) gets
 //!   the same frames: one skipped is skipped in all.
-//! - Shutdown: the solver drops its senders when done; each stage drains and ends; the first
-//!   error of any stage ends the run with that error.
+//! - Shutdown: the solver drops its senders when done; each stage drains and ends. The first
+//!   error of any stage (or a panic of its thread) ends the run: the stages downstream drain
+//!   and end, those upstream find their channel closed and end, the writer still finishes every
+//!   sink (the MCAP summary and footer, as far as the disk allows), and `summary.json` is
+//!   written with `exit_reason = "error: …"` before the error is returned.
 
 mod checkpoint_thread;
 mod diagnostics_restore;
 mod diagnostics_thread;
+mod ending;
 mod messages;
 mod options;
 mod progress;
@@ -44,12 +52,12 @@ pub use sinks::mcap_options;
 pub use summary::{Counts, Summary};
 
 use crate::process::{cpu_time, thread_pool};
-use anyhow::{anyhow, Context, Result};
+use anyhow::{Context, Result};
 use crossbeam_channel::bounded;
-use messages::{FromDiagnostics, ToDiagnostics};
+use messages::{CheckpointJob, FromDiagnostics, ToDiagnostics};
 use progress::{report_progress, Progress};
 use runup_scene::Prepared;
-use runup_state::{Checkpoint, Kind, Snapshot};
+use runup_state::{Kind, Snapshot};
 use runup_writers::CheckpointWriter;
 use std::sync::atomic::AtomicUsize;
 use std::sync::Arc;
@@ -97,7 +105,7 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
     let (diag_tx, diag_rx) = bounded::<ToDiagnostics>(DIAG_QUEUE);
     let (rec_tx, rec_rx) = bounded::<FromDiagnostics>(RECORD_QUEUE);
     let (frame_tx, frame_rx) = bounded::<Arc<Snapshot>>(opts.frame_queue.max(1));
-    let (ck_tx, ck_rx) = bounded::<Checkpoint>(1);
+    let (ck_tx, ck_rx) = bounded::<CheckpointJob>(1);
     let progress = Arc::new(Progress::default());
     let cpu0 = cpu_time();
 
@@ -148,18 +156,13 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         .spawn(move || solver_thread::run(job))?;
 
     report_progress(&progress, stop, counts.fluid, opts.progress);
-    let outcome = solver_thread
-        .join()
-        .map_err(|_| anyhow!("the solver thread panicked"))??;
-    let (diagnostics_busy, maps) = diag_thread
-        .join()
-        .map_err(|_| anyhow!("the diagnostics thread panicked"))?;
-    let (checkpoints, checkpoint_bytes, checkpoint_busy) = ck_thread
-        .join()
-        .map_err(|_| anyhow!("the checkpoint thread panicked"))??;
-    let written = writer_thread
-        .join()
-        .map_err(|_| anyhow!("the writer thread panicked"))??;
+    let handles = ending::Threads {
+        solver: solver_thread,
+        diagnostics: diag_thread,
+        checkpoints: ck_thread,
+        writer: writer_thread,
+    };
+    let ended = ending::join(handles, &progress);
     summary::summarize(summary::Ends {
         out: &out,
         name: prepared.name,
@@ -171,12 +174,6 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         mcap_path: &mcap_path,
         end,
         stop,
-        outcome,
-        diagnostics_busy,
-        maps,
-        checkpoints,
-        checkpoint_bytes,
-        checkpoint_busy,
-        written,
+        ended,
     })
 }

@@ -20,11 +20,15 @@ pub fn interrupted() -> bool {
 }
 
 /// Makes SIGINT (Ctrl-C) and SIGTERM stop the run cleanly instead of killing it; a second
-/// one exits at once (status 128 + the signal).
+/// one exits at once (status 128 + the signal). SIGXFSZ is ignored, so a write beyond a file
+/// size limit (`ulimit -f`, a batch system's) fails with an error the run ends on cleanly
+/// instead of killing the process.
 pub fn install_signal_handlers() {
-    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+    // SAFETY: the handler only stores to an atomic, which is async-signal-safe; ignoring
+    // SIGXFSZ turns the signal into the write's EFBIG error.
     unsafe {
         libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
         libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
     }
 }

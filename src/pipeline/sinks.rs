@@ -35,7 +35,8 @@ pub(super) fn open(
             "vtu".to_string(),
         ),
     };
-    let mcap_opts = mcap_options(prepared);
+    let mut mcap_opts = mcap_options(prepared);
+    mcap_opts.resumed_from = resume.as_ref().map(|c| (c.step, c.time));
     let mcap_path = out.join(mcap_name);
     let mut sinks: Vec<Box<dyn OutputSink>> = vec![
         Box::new(csv),
@@ -110,6 +111,7 @@ pub fn mcap_options(prepared: &Prepared) -> McapOptions {
         layout: o.layout(),
         terrain,
         piston,
+        resumed_from: None,
     }
 }
 

@@ -1,14 +1,11 @@
 //! `summary.json`: the particle counts at the start and what the run did, assembled from what
 //! its threads handed back.
 
-use super::solver_thread::SolverOutcome;
-use super::writer::Written;
+use super::ending::Ended;
 use crate::process::cpu_time;
 use anyhow::Result;
-use runup_state::InundationMaps;
 use serde::Serialize;
 use std::path::Path;
-use std::time::Duration;
 
 /// Particle counts at the start.
 #[derive(Debug, Clone, Serialize)]
@@ -77,7 +74,8 @@ pub struct Summary {
     pub writer_busy_s: f64,
     /// Seconds the diagnostics thread spent computing records.
     pub diagnostics_busy_s: f64,
-    /// FNV-1a hash of the bits of the final particle state, hex.
+    /// FNV-1a hash of the bits of the final particle state, hex; empty when the solver stage
+    /// failed (its state is not known).
     pub final_state_hash: String,
     /// Checkpoints written by this run.
     pub checkpoints_written: u64,
@@ -85,8 +83,14 @@ pub struct Summary {
     pub checkpoint_bytes: u64,
     /// Seconds the checkpoint thread spent compressing and writing.
     pub checkpoint_busy_s: f64,
-    /// Why the run ended: "completed" (scene end time), "until" (--until) or "interrupted"
-    /// (SIGINT/SIGTERM).
+    /// Syncs of the outputs at checkpoints (the log's chunk closed, files synced to disk).
+    pub log_syncs: u64,
+    /// Seconds the writer thread spent in those syncs (part of `writer_busy_s`).
+    pub log_sync_s: f64,
+    /// Seconds the checkpoint thread waited for them before committing its checkpoints.
+    pub checkpoint_sync_wait_s: f64,
+    /// Why the run ended: "completed" (scene end time), "until" (--until), "interrupted"
+    /// (SIGINT/SIGTERM) or "error: " and the error that ended it.
     pub exit_reason: String,
     /// The inundation numbers `report.md` states (max runup above still water, first
     /// arrival on land, wet area); null without inundation maps.
@@ -105,16 +109,12 @@ pub(super) struct Ends<'a> {
     pub mcap_path: &'a Path,
     pub end: f64,
     pub stop: f64,
-    pub outcome: SolverOutcome,
-    pub diagnostics_busy: Duration,
-    pub maps: Option<InundationMaps>,
-    pub checkpoints: usize,
-    pub checkpoint_bytes: u64,
-    pub checkpoint_busy: Duration,
-    pub written: Written,
+    pub ended: Ended,
 }
 
-/// Writes `report.md` and `summary.json` into the output folder and returns the summary.
+/// Writes `report.md` and `summary.json` into the output folder and returns the summary, on
+/// every way out: after an error (of a stage, or writing `report.md`) the summary names it in
+/// `exit_reason`, and that error is returned once the summary is written.
 pub(super) fn summarize(ends: Ends) -> Result<Summary> {
     let Ends {
         out,
@@ -127,18 +127,21 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
         mcap_path,
         end,
         stop,
+        ended,
+    } = ends;
+    let Ended {
         outcome,
+        state_known,
         diagnostics_busy,
         maps,
         checkpoints,
-        checkpoint_bytes,
-        checkpoint_busy,
         written,
-    } = ends;
+        mut error,
+    } = ended;
     let inundation = maps
         .as_ref()
         .map(|m| runup_writers::InundationStats::of(m, sea_level));
-    runup_writers::write_report(
+    let report = runup_writers::write_report(
         out,
         &runup_writers::ReportInput {
             scene: name.clone(),
@@ -146,7 +149,14 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
             fluid_initial: counts.fluid as u64,
             inundation: maps,
         },
-    )?;
+    );
+    if let Err(e) = report {
+        let e = anyhow::Error::new(e);
+        match &error {
+            None => error = Some(e),
+            Some(_) => tracing::warn!("{e:#}"),
+        }
+    }
     let wall = outcome.wall.as_secs_f64();
     let summary = Summary {
         scene: name,
@@ -180,20 +190,36 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
         solver_waits: outcome.waits.count,
         writer_busy_s: written.busy.as_secs_f64(),
         diagnostics_busy_s: diagnostics_busy.as_secs_f64(),
-        final_state_hash: format!("{:016x}", outcome.hash),
-        checkpoints_written: checkpoints as u64,
-        checkpoint_bytes,
-        checkpoint_busy_s: checkpoint_busy.as_secs_f64(),
-        exit_reason: if outcome.time >= end {
-            "completed"
-        } else if outcome.time >= stop {
-            "until"
+        final_state_hash: if state_known {
+            format!("{:016x}", outcome.hash)
         } else {
-            "interrupted"
-        }
-        .to_string(),
+            String::new()
+        },
+        checkpoints_written: checkpoints.count as u64,
+        checkpoint_bytes: checkpoints.bytes,
+        checkpoint_busy_s: checkpoints.busy.as_secs_f64(),
+        log_syncs: written.syncs,
+        log_sync_s: written.sync_time.as_secs_f64(),
+        checkpoint_sync_wait_s: checkpoints.sync_wait.as_secs_f64(),
+        exit_reason: match &error {
+            Some(e) => format!("error: {e:#}"),
+            None if outcome.time >= end => "completed".into(),
+            None if outcome.time >= stop => "until".into(),
+            None => "interrupted".into(),
+        },
         inundation,
     };
-    runup_writers::write_summary(out.join("summary.json"), &summary)?;
-    Ok(summary)
+    let written = runup_writers::write_summary(out.join("summary.json"), &summary);
+    match error {
+        Some(e) => {
+            if let Err(w) = written {
+                tracing::warn!("{:#}", anyhow::Error::new(w));
+            }
+            Err(e)
+        }
+        None => {
+            written?;
+            Ok(summary)
+        }
+    }
 }

@@ -236,6 +236,17 @@ pub fn read_checkpoint(path: &Path) -> Result<Checkpoint, CheckpointError> {
 /// Writes `bytes` to `path` atomically: temp file in the same folder, fsync, rename, fsync
 /// the folder. On a failure (disk full) the temp file is removed and `path` is untouched.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    write_atomic_gated(path, bytes, || Ok(()))
+}
+
+/// [`write_atomic`], with `gate` called once the temp file is complete and synced and before
+/// the rename: if it fails, the temp file is removed, `path` is untouched and the error is
+/// [`WriteError::NotCommitted`] with its message.
+pub fn write_atomic_gated(
+    path: &Path,
+    bytes: &[u8],
+    gate: impl FnOnce() -> Result<(), String>,
+) -> Result<(), WriteError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| WriteError::Io { path, source }
@@ -248,6 +259,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     if let Err(e) = staged {
         let _ = std::fs::remove_file(&tmp);
         return Err(io(&tmp)(e));
+    }
+    if let Err(reason) = gate() {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(WriteError::NotCommitted {
+            path: path.to_path_buf(),
+            reason,
+        });
     }
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
@@ -345,12 +363,23 @@ impl CheckpointWriter {
     /// Encodes and writes one checkpoint, then removes the oldest beyond `keep`. Returns the
     /// file's path.
     pub fn write(&mut self, c: &Checkpoint) -> Result<PathBuf, WriteError> {
+        self.write_gated(c, || Ok(()))
+    }
+
+    /// [`write`](Self::write), with `gate` called before the checkpoint is put in place
+    /// ([`write_atomic_gated`]): the pipeline waits there for the log to be synced up to the
+    /// checkpoint's step, so a checkpoint on disk implies the log up to it is.
+    pub fn write_gated(
+        &mut self,
+        c: &Checkpoint,
+        gate: impl FnOnce() -> Result<(), String>,
+    ) -> Result<PathBuf, WriteError> {
         let path = self.dir.join(format!("checkpoint-{:012}.runup", c.step));
         let bytes = encode_checkpoint(c, self.level).map_err(|source| WriteError::Io {
             path: path.clone(),
             source,
         })?;
-        write_atomic(&path, &bytes)?;
+        write_atomic_gated(&path, &bytes, gate)?;
         self.bytes += bytes.len() as u64;
         self.count += 1;
         self.written.push(path.clone());
@@ -509,5 +538,47 @@ mod tests {
         );
         let newest = newest_checkpoint(dir.path()).unwrap();
         assert_eq!(read_checkpoint(&newest).unwrap().step, 30);
+    }
+
+    /// A refused gate leaves the older checkpoints and no temp file; the gate sees the temp
+    /// file complete, and a gated write that passes counts like any other.
+    #[test]
+    fn a_refused_gate_commits_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut w = CheckpointWriter::new(dir.path(), 2, 3);
+        let mut c = sample();
+        c.step = 10;
+        w.write(&c).unwrap();
+        c.step = 20;
+        let tmp = dir.path().join("checkpoint-000000000020.tmp");
+        let err = w
+            .write_gated(&c, || {
+                assert!(
+                    read_checkpoint(&tmp).is_ok(),
+                    "the temp file is not complete"
+                );
+                Err("the log could not be synced".into())
+            })
+            .unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("not committed: the log could not be synced"),
+            "{err}"
+        );
+        assert!(!tmp.exists());
+        assert_eq!(
+            newest_checkpoint(dir.path()).unwrap(),
+            dir.path().join("checkpoint-000000000010.runup")
+        );
+        assert_eq!((w.count(), w.written.len()), (1, 1));
+        c.step = 30;
+        w.write_gated(&c, || Ok(())).unwrap();
+        assert_eq!(w.count(), 2);
+        assert_eq!(
+            read_checkpoint(&newest_checkpoint(dir.path()).unwrap())
+                .unwrap()
+                .step,
+            30
+        );
     }
 }

@@ -108,10 +108,15 @@ impl DiagnosticsCsv {
     }
 }
 
-/// Writes every record; `finish` flushes and syncs the file to disk, then closes it.
+/// Writes every record; `sync` syncs the file to disk; `finish` flushes and syncs it, then
+/// closes it.
 impl OutputSink for DiagnosticsCsv {
     fn record(&mut self, rec: &DiagnosticsRecord) -> Result<(), WriteError> {
         self.write(rec)
+    }
+
+    fn sync(&mut self) -> Result<(), WriteError> {
+        sync_open(self.out.as_ref(), &self.path)
     }
 
     fn finish(&mut self) -> Result<(), WriteError> {
@@ -146,6 +151,18 @@ pub(crate) fn rewrite_for_append(path: &Path, kept: &str) -> Result<BufWriter<Fi
         .open(path)
         .map_err(|e| WriteError::io(path, e))?;
     Ok(BufWriter::new(file))
+}
+
+/// Syncs the data of an open CSV to disk (its rows are flushed to the OS as written; nothing
+/// if already closed).
+pub(crate) fn sync_open(out: Option<&BufWriter<File>>, path: &Path) -> Result<(), WriteError> {
+    match out {
+        Some(out) => out
+            .get_ref()
+            .sync_data()
+            .map_err(|e| WriteError::io(path, e)),
+        None => Ok(()),
+    }
 }
 
 /// Flushes, syncs to disk and closes `out` (nothing if already closed).

@@ -65,6 +65,11 @@ impl CsvFile {
         self.rows
     }
 
+    /// Syncs what was written to disk (rows are already flushed to the OS as written).
+    pub(crate) fn sync(&mut self) -> Result<(), WriteError> {
+        crate::csv::sync_open(self.out.as_ref(), &self.path)
+    }
+
     /// Syncs and closes the file; idempotent.
     pub(crate) fn finish(&mut self) -> Result<(), WriteError> {
         crate::csv::close_synced(self.out.take(), &self.path)

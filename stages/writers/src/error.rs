@@ -44,6 +44,15 @@ pub enum WriteError {
         #[source]
         source: <foxglove::messages::PointCloud as foxglove::Encode>::Error,
     },
+    /// A file was written in full but not put in place, because what it must wait for (the
+    /// log's sync, for a checkpoint) failed; the temporary file was removed.
+    #[error("{} not committed: {reason}", path.display())]
+    NotCommitted {
+        /// The file that was not put in place.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
     /// A frame or record was written after the sink was finished.
     #[error("{} is already finished", path.display())]
     Finished {
@@ -68,6 +77,7 @@ impl WriteError {
             | Self::Mcap { path, .. }
             | Self::Json { path, .. }
             | Self::Protobuf { path, .. }
+            | Self::NotCommitted { path, .. }
             | Self::Finished { path } => path,
         }
     }

@@ -50,10 +50,14 @@ impl GaugesCsv {
     }
 }
 
-/// Writes every gauge sample; `finish` syncs and closes the file.
+/// Writes every gauge sample; `sync` syncs it to disk, `finish` syncs and closes it.
 impl OutputSink for GaugesCsv {
     fn gauges(&mut self, g: &GaugeSample) -> Result<(), WriteError> {
         self.write(g)
+    }
+
+    fn sync(&mut self) -> Result<(), WriteError> {
+        self.file.sync()
     }
 
     fn finish(&mut self) -> Result<(), WriteError> {

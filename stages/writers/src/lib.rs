@@ -14,7 +14,9 @@
 //!   compression, VTU output).
 //! - [`VtuSeries`], [`write_vtu`], [`PvdIndex`]: ParaView files (VTU per frame, PVD index);
 //!   [`write_csv`]: a frame as CSV.
-//! - [`log_info`], [`read_frames`]: read a log back, also one cut short by a crash.
+//! - [`log_info`], [`read_frames`]: read a log back, also one cut short by a crash or with a
+//!   damaged chunk; [`run_log_parts`], [`read_run_log`]: a run's log and its resumed parts
+//!   read as one.
 //! - [`write_summary`]: the run summary as pretty JSON, written atomically.
 //! - [`plot`]: PNG figures with an embedded font (headless, no system fonts).
 //! - [`GaugesCsv`]: the wave gauges' time series; [`InundationFiles`]: the inundation maps as
@@ -45,7 +47,7 @@ mod vtu;
 pub use crate::csv::DiagnosticsCsv;
 pub use checkpoint::{
     decode_checkpoint, encode_checkpoint, newest_checkpoint, read_checkpoint, write_atomic,
-    CheckpointConfig, CheckpointError, CheckpointWriter, FORMAT_VERSION, MAGIC,
+    write_atomic_gated, CheckpointConfig, CheckpointError, CheckpointWriter, FORMAT_VERSION, MAGIC,
 };
 pub use error::WriteError;
 pub use gauges_csv::{read_gauges_csv, GaugeSeries, GaugesCsv, GAUGES_HEADER};
@@ -56,10 +58,14 @@ pub use loads_csv::{
 pub use mcap_log::{
     sim_time_nanos, McapLog, McapOptions, McapStats, DIAGNOSTICS_SCHEMA_NAME, FRAME_ID,
     GAUGES_SCHEMA_NAME, INUNDATION_FIELDS, LOAD_SCHEMA_PREFIX, LOG_FORMAT_VERSION, METADATA_NAME,
-    POINT_STRIDE, PROBE_SCHEMA_PREFIX, TOPIC_BOUNDARY, TOPIC_DIAGNOSTICS, TOPIC_GAUGES,
-    TOPIC_INUNDATION, TOPIC_LOADS, TOPIC_PARTICLES, TOPIC_PROBES, TOPIC_TERRAIN, TOPIC_WAVEMAKER,
+    METADATA_RESUME_STEP, METADATA_RESUME_TIME, POINT_STRIDE, PROBE_SCHEMA_PREFIX, TOPIC_BOUNDARY,
+    TOPIC_DIAGNOSTICS, TOPIC_GAUGES, TOPIC_INUNDATION, TOPIC_LOADS, TOPIC_PARTICLES, TOPIC_PROBES,
+    TOPIC_TERRAIN, TOPIC_WAVEMAKER,
 };
-pub use mcap_read::{log_info, read_frames, LogInfo, ReadError, TopicInfo};
+pub use mcap_read::{
+    log_info, read_frames, read_run_log, run_log_parts, Damage, LogInfo, LogMessage, PartInfo,
+    ReadError, RunLogInfo, TopicInfo,
+};
 pub use output_config::OutputConfig;
 pub use points::{Column, PointField, PointFrame, PointLayout};
 pub use probes_csv::{probe_csv_name, probe_points_name, read_probe_csv, ProbeCsv};
@@ -118,6 +124,14 @@ pub trait OutputSink: Send {
     /// Writes the run's inundation maps (once, at the end).
     fn inundation(&mut self, maps: &InundationMaps) -> Result<(), WriteError> {
         let _ = maps;
+        Ok(())
+    }
+
+    /// Makes everything written so far durable: ends the MCAP log's open chunk, flushes
+    /// buffers to the OS and syncs files to disk. The pipeline calls it at every checkpoint,
+    /// before the checkpoint is committed. Defaults to doing nothing (sinks that write each
+    /// file whole, streams).
+    fn sync(&mut self) -> Result<(), WriteError> {
         Ok(())
     }
 

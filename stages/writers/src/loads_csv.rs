@@ -99,10 +99,14 @@ fn write_reference(dir: &Path, name: &str, r: &LoadsReference) -> Result<(), Wri
     crate::write_atomic(&dir.join(loads_ref_name(name)), text.as_bytes())
 }
 
-/// Writes its solid's samples; `finish` syncs and closes the file.
+/// Writes its solid's samples; `sync` syncs it to disk, `finish` syncs and closes it.
 impl OutputSink for LoadsCsv {
     fn load(&mut self, s: &LoadSample) -> Result<(), WriteError> {
         self.write(s)
+    }
+
+    fn sync(&mut self) -> Result<(), WriteError> {
+        self.file.sync()
     }
 
     fn finish(&mut self) -> Result<(), WriteError> {

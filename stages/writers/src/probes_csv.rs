@@ -107,10 +107,14 @@ fn write_points(
     crate::write_atomic(&dir.join(probe_points_name(name)), text.as_bytes())
 }
 
-/// Writes its probe's samples; `finish` syncs and closes the file.
+/// Writes its probe's samples; `sync` syncs it to disk, `finish` syncs and closes it.
 impl OutputSink for ProbeCsv {
     fn probe(&mut self, s: &ProbeSample) -> Result<(), WriteError> {
         self.write(s)
+    }
+
+    fn sync(&mut self) -> Result<(), WriteError> {
+        self.file.sync()
     }
 
     fn finish(&mut self) -> Result<(), WriteError> {

@@ -63,6 +63,12 @@ pub const INUNDATION_FIELDS: [&str; 5] =
 pub const FRAME_ID: &str = "world";
 /// Name of the metadata record holding the scene, the code version and the log format.
 pub const METADATA_NAME: &str = "runup";
+/// Key of the `runup` metadata record holding, in a resumed run's log (`run-from-STEP.mcap`),
+/// the step of the checkpoint it continues; the log holds only messages after that step.
+pub const METADATA_RESUME_STEP: &str = "resume_step";
+/// Key of the `runup` metadata record holding, in a resumed run's log, the simulated time of
+/// the checkpoint it continues \[s\] (shortest text that parses back to the same `f64`).
+pub const METADATA_RESUME_TIME: &str = "resume_time";
 /// Version of runup's log layout (topics, schemas, point fields), in the metadata record under
 /// `log_format`. The frame stream (`runup run --frames -`) is the same layout.
 pub const LOG_FORMAT_VERSION: &str = "1";
@@ -109,6 +115,9 @@ pub struct McapOptions {
     pub terrain: Option<TerrainMesh>,
     /// The wave-maker's box for `/wavemaker` (none: no such topic).
     pub piston: Option<PistonBox>,
+    /// For a resumed run: the step and simulated time \[s\] of the checkpoint it continues,
+    /// stored under [`METADATA_RESUME_STEP`] and [`METADATA_RESUME_TIME`].
+    pub resumed_from: Option<(u64, f64)>,
 }
 
 /// Counts of what an [`McapLog`] wrote.
@@ -147,13 +156,17 @@ pub struct McapStats {
 /// and see errors. If the log is dropped unfinished, the mcap writer still writes the summary
 /// and footer on drop, ignoring errors; if the process dies instead, the file holds every chunk
 /// completed before the death, which `runup info` and `runup export` read.
-/// [`flush`](Self::flush) closes the current chunk early. A stream log
+/// [`flush`](Self::flush) closes the current chunk early, and [`OutputSink::sync`] also syncs
+/// the file to disk (the pipeline does so at every checkpoint). A stream log
 /// ([`McapLog::stream`]) closes a chunk after every frame, so a reader sees each frame as soon
 /// as it is made.
 pub struct McapLog {
     path: PathBuf,
     /// `None` once finished through [`OutputSink::finish`].
     writer: Option<mcap::Writer<Out>>,
+    /// The file again (a second handle), to sync it while the writer owns the first; `None`
+    /// for a stream.
+    sync_file: Option<std::fs::File>,
     ch: Channels,
     layout: PointLayout,
     terrain: Option<TerrainMesh>,

@@ -25,7 +25,10 @@ impl McapLog {
     pub fn create(path: impl AsRef<Path>, opts: &McapOptions) -> Result<Self, WriteError> {
         let path = path.as_ref().to_path_buf();
         let file = File::create(&path).map_err(|e| WriteError::io(&path, e))?;
-        Self::open(path, Out::File(BufWriter::new(file)), false, opts)
+        let sync_file = file.try_clone().map_err(|e| WriteError::io(&path, e))?;
+        let mut log = Self::open(path, Out::File(BufWriter::new(file)), false, opts)?;
+        log.sync_file = Some(sync_file);
+        Ok(log)
     }
 
     /// Writes the log to a stream that cannot seek (stdout, a pipe, a socket): the same
@@ -60,14 +63,19 @@ impl McapLog {
         let mut writer = write_options.create(out).map_err(mcap_err)?;
         // Metadata first: a metadata record ends the open chunk, and schemas and channels go
         // into chunks, so written later it would leave a chunk without messages.
+        let mut metadata = BTreeMap::from([
+            ("scene".to_string(), opts.scene_text.clone()),
+            ("code_version".to_string(), opts.code_version.clone()),
+            ("log_format".to_string(), LOG_FORMAT_VERSION.to_string()),
+        ]);
+        if let Some((step, time)) = opts.resumed_from {
+            metadata.insert(METADATA_RESUME_STEP.to_string(), step.to_string());
+            metadata.insert(METADATA_RESUME_TIME.to_string(), time.to_string());
+        }
         writer
             .write_metadata(&Metadata {
                 name: METADATA_NAME.to_string(),
-                metadata: BTreeMap::from([
-                    ("scene".to_string(), opts.scene_text.clone()),
-                    ("code_version".to_string(), opts.code_version.clone()),
-                    ("log_format".to_string(), LOG_FORMAT_VERSION.to_string()),
-                ]),
+                metadata,
             })
             .map_err(mcap_err)?;
 
@@ -117,6 +125,7 @@ impl McapLog {
         Ok(Self {
             path,
             writer: Some(writer),
+            sync_file: None,
             ch: Channels {
                 particles,
                 boundary,
@@ -214,8 +223,9 @@ impl McapLog {
 }
 
 /// `frame` writes `/boundary` and `/terrain` with the first snapshot, then every snapshot to
-/// `/particles` and `/wavemaker`; `record` writes `/diagnostics`. `finish` is idempotent and
-/// leaves the counts in [`McapLog::stats`].
+/// `/particles` and `/wavemaker`; `record` writes `/diagnostics`. `sync` ends the open chunk
+/// and syncs the file, so a crash after it loses nothing written before. `finish` is
+/// idempotent and leaves the counts in [`McapLog::stats`].
 impl OutputSink for McapLog {
     fn frame(&mut self, snap: &Snapshot) -> Result<(), WriteError> {
         if !self.first_frame_written {
@@ -249,6 +259,15 @@ impl OutputSink for McapLog {
 
     fn inundation(&mut self, m: &InundationMaps) -> Result<(), WriteError> {
         self.write_inundation(m)
+    }
+
+    /// Ends the open chunk, flushes it to the OS and (for a file) syncs the file's data.
+    fn sync(&mut self) -> Result<(), WriteError> {
+        self.flush()?;
+        match &self.sync_file {
+            Some(f) => f.sync_data().map_err(|e| WriteError::io(&self.path, e)),
+            None => Ok(()),
+        }
     }
 
     fn finish(&mut self) -> Result<(), WriteError> {
