@@ -419,7 +419,8 @@ fn default_scene_resumes_bit_for_bit() {
 }
 
 /// A checkpoint whose particles do not fit the scene is an error (the run does not start and
-/// nothing hangs).
+/// nothing hangs); the resumed part's log is finished and `summary.json` names the error, with
+/// no final state.
 #[test]
 fn checkpoint_that_does_not_fit_the_scene_is_an_error() {
     let dir = tempfile::tempdir().unwrap();
@@ -429,10 +430,26 @@ fn checkpoint_that_does_not_fit_the_scene_is_an_error() {
     let mut ck = read_checkpoint(&newest_checkpoint(dir.path()).unwrap()).unwrap();
     ck.particles.retain(|i| i != 0); // drop a boundary particle
     ck.acc.remove(0);
+    let step = ck.step;
     let mut o = RunOptions::new(dir.path().join("r"));
     o.resume = Some(ck);
     let err = run(common::scene(&piston_scene()), o)
         .unwrap_err()
         .to_string();
     assert!(err.contains("do not fit"), "{err}");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("r").join("summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(summary["exit_reason"], format!("error: {err}"));
+    assert_eq!(summary["final_state_hash"], "");
+    let log = dir.path().join("r").join(format!("run-from-{step}.mcap"));
+    let info = runup_writers::log_info(&std::fs::read(&log).unwrap(), &log).unwrap();
+    // No step was taken: only the inundation maps of the checkpoint's accumulators.
+    let topics: Vec<_> = info
+        .topics
+        .iter()
+        .map(|t| (t.topic.as_str(), t.messages))
+        .collect();
+    assert!(info.whole() && topics == [("/inundation", 1)], "{info:?}");
 }

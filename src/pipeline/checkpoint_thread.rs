@@ -58,8 +58,9 @@ pub(super) fn run(
                 tracing::debug!("checkpoint {} at t = {} s", path.display(), c.time);
             }
             Err(e) => {
+                let e = anyhow::Error::new(e);
                 tracing::warn!(
-                    "checkpoint at t = {} s not written: {e}; the run goes on and tries \
+                    "checkpoint at t = {} s not written: {e:#}; the run goes on and tries \
                      again at the next checkpoint (the newest good one is kept)",
                     c.time
                 );
@@ -68,7 +69,7 @@ pub(super) fn run(
         }
     }
     if let Some((t, e)) = failed {
-        anyhow::bail!("the last checkpoint (t = {t} s) could not be written: {e}");
+        anyhow::bail!("the last checkpoint (t = {t} s) could not be written: {e:#}");
     }
     Ok(CheckpointsWritten {
         count: ck_writer.count(),

@@ -70,3 +70,19 @@ pub fn sigterm_after(
     let out = child.wait_with_output().unwrap();
     (t0.elapsed(), out)
 }
+
+/// A tank with a moving piston: a frame every 0.01 s, a diagnostics row every 0.004 s, a
+/// checkpoint every 0.04 s (10 kept), to 0.2 s; 2,112 fluid particles. A frame is ~55 kB, so
+/// the default 1 MiB chunks hold ~18 of them; a checkpoint is ~190 kB, the log ~600 kB.
+pub fn checkpointed_piston_tank() -> String {
+    tank(
+        [0.6, 0.05, 0.3],
+        [[0.05, 0.0, 0.0], [0.6, 0.05, 0.15]],
+        0.0125,
+        0.2,
+        "[solver.viscosity]\nalpha = 0.02\n\n[checkpoint]\ninterval = 0.04\nkeep = 10\n\n\
+         [wavemaker]\nstart = [0.03, 0.05]\nend = [0.03, 0.0]\nv_max = 0.5\nf = 3.0\n\
+         stop_time = 0.15\ntop = 0.1\n",
+    )
+    .replace("frame_interval = 0.0", "frame_interval = 0.01")
+}

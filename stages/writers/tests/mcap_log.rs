@@ -458,6 +458,39 @@ fn crashed_log_is_readable_up_to_its_last_complete_chunk() {
     );
 }
 
+/// `sync` (what the pipeline calls at a checkpoint) puts every message written so far in a
+/// closed chunk on disk, with the default 1 MiB chunks that would otherwise hold them all in
+/// memory; a resumed log's metadata names the checkpoint it continues.
+#[test]
+fn sync_puts_everything_written_on_disk() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run-from-30.mcap");
+    let mut opts = options(None);
+    opts.resumed_from = Some((30, 0.1 + 0.2));
+    let mut log = McapLog::create(&path, &opts).unwrap();
+    let sink: &mut dyn OutputSink = &mut log;
+    sink.frame(&snapshot(0)).unwrap();
+    sink.record(&record(1)).unwrap();
+    let info = |path: &Path| runup_writers::log_info(&std::fs::read(path).unwrap(), path).unwrap();
+    assert_eq!(
+        info(&path).messages(),
+        0,
+        "before the sync: all in the open chunk"
+    );
+    sink.sync().unwrap();
+    let synced = info(&path);
+    assert_eq!(synced.messages(), 3, "{synced:?}"); // boundary, particles, diagnostics
+    assert!(!synced.complete && synced.damage.is_empty());
+    assert_eq!(synced.metadata["resume_step"], "30");
+    assert_eq!(
+        synced.metadata["resume_time"].parse::<f64>().unwrap(),
+        0.1 + 0.2
+    );
+    sink.frame(&snapshot(1)).unwrap();
+    std::mem::forget(log); // a crash: what the sync put on disk stays
+    assert_eq!(info(&path).messages(), 3);
+}
+
 /// `/gauges` is JSON matching its schema (one object per gauge, dry as null); `/inundation` is
 /// a `foxglove.Grid` whose cells decode back to the maps' values.
 #[test]
