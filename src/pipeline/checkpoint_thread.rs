@@ -42,6 +42,9 @@ pub(super) fn run(
         let t = Instant::now();
         let mut waited = Duration::ZERO;
         let written = ck_writer.write_gated(&c, || {
+            // This cannot hang: a writer that stopped never answers, but the answer's sender
+            // goes with its sync request once the diagnostics thread, whose next send to the
+            // stopped writer fails, ends and the records channel with it.
             let w = Instant::now();
             let answer = synced.recv().unwrap_or_else(|_| {
                 Err("the writer stopped before syncing the outputs up to it".into())
