@@ -1,12 +1,13 @@
 //! The diagnostics thread: snapshots into records, gauge, probe and load samples for the
 //! writer (a spill queue: never dropped, never waited for); checkpoints on to the checkpoint
-//! thread with the stage's sections attached.
+//! thread with the stage's sections attached, each behind a sync request to the writer that
+//! the checkpoint thread waits for before committing.
 
-use super::messages::{FromDiagnostics, ToDiagnostics};
+use super::messages::{CheckpointJob, FromDiagnostics, ToDiagnostics};
 use super::spill::{Halt, Spill, SpillStats};
-use crossbeam_channel::{Receiver, Sender};
+use crossbeam_channel::{bounded, Receiver, Sender};
 use runup_diagnostics::Stage;
-use runup_state::{Checkpoint, InundationMaps};
+use runup_state::InundationMaps;
 use std::time::{Duration, Instant};
 
 /// The halt's reason when the writer falls `n` records behind.
@@ -31,7 +32,7 @@ pub(super) fn run(
     mut stage: Stage,
     diag_rx: Receiver<ToDiagnostics>,
     mut rec_tx: Spill<FromDiagnostics>,
-    diag_ck_tx: Sender<Checkpoint>,
+    diag_ck_tx: Sender<CheckpointJob>,
     halt: std::sync::Arc<Halt>,
 ) -> DiagnosticsDone {
     let done = |busy, maps, rec_tx: &Spill<FromDiagnostics>| DiagnosticsDone {
@@ -61,7 +62,20 @@ pub(super) fn run(
             }
             ToDiagnostics::Checkpoint(mut c) => {
                 c.sections.extend(stage.sections());
-                if diag_ck_tx.send(*c).is_err() {
+                // In order with the records: the writer syncs everything up to this step.
+                let (synced_tx, synced) = bounded(1);
+                let sync = FromDiagnostics::Sync {
+                    step: c.step,
+                    done: synced_tx,
+                };
+                if rec_tx.send(sync, &halt).is_err() {
+                    return done(busy, None, &rec_tx); // the writer failed; its error is reported
+                }
+                let job = CheckpointJob {
+                    checkpoint: *c,
+                    synced,
+                };
+                if diag_ck_tx.send(job).is_err() {
                     return done(busy, None, &rec_tx); // the checkpoint writer failed
                 }
             }
