@@ -72,14 +72,7 @@ pub fn read_grid(
         file: file.clone(),
         err,
     })?;
-    let text = || String::from_utf8_lossy(&bytes);
-    let mut grid = match format {
-        Format::Asc => MapGrid::from_dem(parse_esri_ascii(&text(), &file)?),
-        Format::Xyz | Format::Tt1 => parse_xyz(&text(), &file, nodata)?,
-        Format::Tt2 | Format::Tt3 => parse_geoclaw(&text(), &file)?,
-        Format::Hgt => parse_hgt(&bytes, &file)?,
-        Format::Tif => parse_geotiff(&bytes, &file)?,
-    };
+    let mut grid = parse_grid(&bytes, format, nodata, &file)?;
     drop(bytes);
     let prj = path.with_extension("prj");
     if let Ok(text) = std::fs::read_to_string(&prj) {
@@ -89,4 +82,24 @@ pub fn read_grid(
         grid.crs_text = Some(text.trim().to_string());
     }
     Ok(grid)
+}
+
+/// Parses the bytes of a DEM file in `format` (what [`read_grid`] does once the file is read;
+/// the `.prj` aside): text formats are decoded as UTF-8, invalid bytes replaced (and then
+/// reported as non-numeric tokens with their line). `source` names the file in errors (for
+/// `.hgt`, its name gives the tile's corner); `nodata` as in [`read_grid`].
+pub fn parse_grid(
+    bytes: &[u8],
+    format: Format,
+    nodata: Option<f64>,
+    source: &str,
+) -> Result<MapGrid, DemError> {
+    let text = || String::from_utf8_lossy(bytes);
+    Ok(match format {
+        Format::Asc => MapGrid::from_dem(parse_esri_ascii(&text(), source)?),
+        Format::Xyz | Format::Tt1 => parse_xyz(&text(), source, nodata)?,
+        Format::Tt2 | Format::Tt3 => parse_geoclaw(&text(), source)?,
+        Format::Hgt => parse_hgt(bytes, source)?,
+        Format::Tif => parse_geotiff(bytes, source)?,
+    })
 }
