@@ -250,7 +250,8 @@ pub fn to_local(
             }
             let s = spacing.unwrap_or(grid.dx.min(grid.dy));
             let (x0, x1, y0, y1) = grid.extent();
-            Ok(resample(&grid, (x0, x1), (y0, y1), s, None, |x, y| (x, y)))
+            let size = resampled_size(&grid, (x0, x1), (y0, y1), s, spacing.is_some(), file)?;
+            Ok(resample(&grid, size, (x0, y0), s, None, |x, y| (x, y)))
         }
         Crs::Geographic => {
             let (x0, x1, y0, y1) = grid.extent();
@@ -291,36 +292,86 @@ pub fn to_local(
                     what: "the grid is too small to project (fewer than 2 × 2 nodes)".into(),
                 });
             }
-            Ok(resample(&grid, (e0, e1), (n0, n1), s, Some(tm), |e, n| {
+            let size = resampled_size(&grid, (e0, e1), (n0, n1), s, spacing.is_some(), file)?;
+            Ok(resample(&grid, size, (e0, n0), s, Some(tm), |e, n| {
                 tm.inverse(e, n)
             }))
         }
     }
 }
 
-/// A regular grid of spacing `s` over `x`, `y` (in the plane the result is georeferenced in),
-/// with values interpolated in `grid` at `to_map` of each node.
-fn resample(
+/// Most nodes a DEM resampled to the default spacing may hold, as a multiple of the file's
+/// nodes (a grid near the pole in degrees, or with cells 64 times longer than wide, needs
+/// `dem.spacing`); small files may always make [`MIN_RESAMPLED`] nodes.
+const RESAMPLE_GROWTH: f64 = 64.0;
+/// Nodes a resampled DEM may hold whatever the file's size.
+const MIN_RESAMPLED: f64 = (1u64 << 20) as f64;
+/// Most nodes of any resampled DEM (2 GiB of elevations): past it, a coarser `dem.spacing` or
+/// a `dem.crop`.
+const MAX_RESAMPLED: f64 = (1u64 << 28) as f64;
+
+/// The `(columns, rows)` of nodes at spacing `s` over `x`, `y` (nodes at `x.0 + i·s` up to
+/// `x.1`, a tolerance keeping a node that lands on the far edge), refused before anything is
+/// allocated when they are more than the limits above allow; `explicit` says whether `s` is
+/// the scene's `dem.spacing` (else the default, from the file's cells).
+fn resampled_size(
     grid: &MapGrid,
     x: (f64, f64),
     y: (f64, f64),
     s: f64,
+    explicit: bool,
+    file: &str,
+) -> Result<(usize, usize), DemError> {
+    let count = |(a, b): (f64, f64)| ((b - a) / s + 1e-9).floor() + 1.0;
+    let (nc, nr) = (count(x), count(y));
+    let nodes = nc * nr;
+    let source = grid.ncols as f64 * grid.nrows as f64;
+    let limit = if explicit {
+        MAX_RESAMPLED
+    } else {
+        (RESAMPLE_GROWTH * source).clamp(MIN_RESAMPLED, MAX_RESAMPLED)
+    };
+    if nc >= 1.0 && nr >= 1.0 && nodes.is_finite() && nodes <= limit {
+        return Ok((nc as usize, nr as usize));
+    }
+    let why = if explicit {
+        format!("dem.spacing = {s} m")
+    } else {
+        format!(
+            "the default spacing, the smaller side of the file's {} × {} cells ({s} m)",
+            grid.dx, grid.dy
+        )
+    };
+    Err(DemError::Config {
+        file: file.into(),
+        key: "dem.spacing",
+        what: format!(
+            "resampling the {} × {} nodes of the file to {why} would make a grid of {nc:.0} ×              {nr:.0} nodes, more than the {limit:.0} allowed; set a coarser dem.spacing (or a              dem.crop)",
+            grid.ncols, grid.nrows
+        ),
+    })
+}
+
+/// A regular grid of `size` nodes at spacing `s` from `start` (in the plane the result is
+/// georeferenced in), with values interpolated in `grid` at `to_map` of each node.
+fn resample(
+    grid: &MapGrid,
+    (nc, nr): (usize, usize),
+    start: (f64, f64),
+    s: f64,
     projection: Option<TransverseMercator>,
     to_map: impl Fn(f64, f64) -> (f64, f64),
 ) -> Dem {
-    // Nodes at x.0 + i·s up to x.1 (a tolerance keeps a node that lands on the far edge).
-    let count = |(a, b): (f64, f64)| ((b - a) / s + 1e-9).floor() as usize + 1;
-    let (nc, nr) = (count(x), count(y));
     let mut z = Vec::with_capacity(nc * nr);
     for j in 0..nr {
         for i in 0..nc {
-            let (mx, my) = to_map(x.0 + i as f64 * s, y.0 + j as f64 * s);
+            let (mx, my) = to_map(start.0 + i as f64 * s, start.1 + j as f64 * s);
             z.push(grid.value_at(mx, my).unwrap_or(f64::NAN));
         }
     }
     let half = s / 2.0;
     Dem {
-        grid: Raster::from_corner(nc, nr, s, (x.0 - half, y.0 - half)),
+        grid: Raster::from_corner(nc, nr, s, (start.0 - half, start.1 - half)),
         z,
         projection,
     }
@@ -456,5 +507,43 @@ mod tests {
             m.starts_with("g.xyz: dem.crop:") && m.contains("no DEM node"),
             "{m}"
         );
+    }
+
+    /// Found by fuzzing (a 4 × 3 GeoTIFF whose ModelPixelScale was nearly 0 in x and 10 in y):
+    /// resampling to the smaller side made a grid whose node count overflowed (a panic, or
+    /// gigabytes from a file of a few hundred bytes). Such grids, and infinite extents, are refused by name
+    /// before anything is allocated; a few more nodes than the file's are still fine.
+    #[test]
+    fn resampling_refuses_runaway_grids_before_allocating() {
+        let grid = |dx: f64, dy: f64| MapGrid {
+            ncols: 2,
+            nrows: 2,
+            dx,
+            dy,
+            west: 0.0,
+            south: 0.0,
+            z: vec![1.0, 2.0, 3.0, 4.0],
+            crs: Some(Crs::Projected),
+            crs_text: None,
+        };
+        let c = cfg("path = \"t.tif\"").unwrap();
+        for (dx, dy) in [(1e7, 1e-3), (1e300, 1.0), (f64::MAX, 1.0)] {
+            let m = prepare(grid(dx, dy), &c).unwrap_err().to_string();
+            assert!(
+                m.starts_with("t.tif: dem.spacing: resampling the 2 × 2 nodes")
+                    && m.contains("set a coarser dem.spacing"),
+                "{m}"
+            );
+        }
+        let m = prepare(
+            grid(1.0, 1.0),
+            &cfg("path = \"t.tif\"\nspacing = 1e-5").unwrap(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(m.contains("dem.spacing = 0.00001 m"), "{m}");
+        // Cells 4 times longer than wide: 2 × 5 nodes.
+        let dem = prepare(grid(4.0, 1.0), &c).unwrap();
+        assert_eq!((dem.grid.ncols, dem.grid.nrows), (5, 2));
     }
 }
