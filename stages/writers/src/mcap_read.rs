@@ -7,6 +7,7 @@ use foxglove::messages::PointCloud;
 use foxglove::Decode;
 use mcap::read::Options;
 use mcap::records::Record;
+use mcap::sans_io::{LinearReaderOptions, MessageReadEvent, MessageReader};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -72,6 +73,54 @@ impl LogInfo {
     }
 }
 
+/// The longest record a chunk of a log of `file_len` bytes may unpack to: 64 times the file
+/// (runup's chunks compress about 2×), at least 64 MiB. A record's length is read before its
+/// bytes, so a damaged length must not decide an allocation.
+fn record_limit(file_len: usize) -> usize {
+    file_len.max(1 << 20).saturating_mul(64)
+}
+
+/// The messages of a log in file order, with their channels and schemas, as
+/// `mcap::MessageStream` with `IgnoreEndMagic | ValidateChunkCrcs` reads them, but with a
+/// bound on record lengths inside compressed chunks ([`record_limit`]), which that reader
+/// trusts (a damaged length of 2⁵⁷ bytes aborted `runup info` on an allocation).
+struct Messages<'a> {
+    reader: MessageReader,
+    rest: &'a [u8],
+}
+
+impl<'a> Messages<'a> {
+    fn new(bytes: &'a [u8]) -> Self {
+        let options = LinearReaderOptions::default()
+            .with_skip_end_magic(true)
+            .with_validate_chunk_crcs(true)
+            .with_record_length_limit(record_limit(bytes.len()));
+        Self {
+            reader: MessageReader::new_with_options(options),
+            rest: bytes,
+        }
+    }
+}
+
+impl Iterator for Messages<'_> {
+    type Item = mcap::McapResult<mcap::Message<'static>>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            match self.reader.next_event()? {
+                Ok(MessageReadEvent::ReadRequest(want)) => {
+                    let n = want.min(self.rest.len());
+                    self.reader.insert(n).copy_from_slice(&self.rest[..n]);
+                    self.reader.notify_read(n);
+                    self.rest = &self.rest[n..];
+                }
+                Ok(MessageReadEvent::Message(m)) => return Some(Ok(m)),
+                Err(e) => return Some(Err(e)),
+            }
+        }
+    }
+}
+
 fn start(bytes: &[u8], path: &Path) -> Result<(), ReadError> {
     if !bytes.starts_with(mcap::MAGIC) {
         return Err(ReadError {
@@ -125,15 +174,7 @@ pub fn log_info(bytes: &[u8], path: &Path) -> Result<LogInfo, ReadError> {
     info.compression = compressions.join(",");
 
     let mut topics: BTreeMap<String, TopicInfo> = BTreeMap::new();
-    let stream = mcap::MessageStream::new_with_options(
-        bytes,
-        Options::IgnoreEndMagic | Options::ValidateChunkCrcs,
-    )
-    .map_err(|e| ReadError {
-        path: path.to_path_buf(),
-        what: e.to_string(),
-    })?;
-    for m in stream {
+    for m in Messages::new(bytes) {
         let m = match m {
             Ok(m) => m,
             Err(e) => {
@@ -195,12 +236,7 @@ pub fn read_frames<E: std::fmt::Display>(
         path: path.to_path_buf(),
         what,
     };
-    let stream = mcap::MessageStream::new_with_options(
-        bytes,
-        Options::IgnoreEndMagic | Options::ValidateChunkCrcs,
-    )
-    .map_err(|e| err(e.to_string()))?;
-    for m in stream {
+    for m in Messages::new(bytes) {
         let m = match m {
             Ok(m) => m,
             Err(e) => return Ok(Some(e.to_string())),
@@ -225,4 +261,103 @@ pub fn read_frames<E: std::fmt::Display>(
         f(frame).map_err(|e| err(e.to_string()))?;
     }
     Ok(None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{McapLog, McapOptions, TOPIC_BOUNDARY, TOPIC_PARTICLES};
+    use runup_state::{DtLimit, Kind, Particles, Snapshot, Vec3};
+
+    fn snapshot(time: f64) -> Snapshot {
+        let mut particles = Particles::default();
+        for i in 0..30 {
+            let kind = [Kind::Fluid, Kind::Boundary, Kind::Piston][i % 3];
+            let v = Vec3::new(i as f64, 0.5, 0.0);
+            particles.push(kind, v, Vec3::zeros(), 1000.0, 1.0);
+        }
+        Snapshot {
+            step: 0,
+            time,
+            dt: 1e-3,
+            dt_limit: DtLimit::Cap,
+            lost: 0,
+            piston_displacement: 0.0,
+            piston_velocity: 0.0,
+            energy: Default::default(),
+            particles,
+        }
+    }
+
+    /// A log's messages are all read back, and one cut short is read up to where it ends.
+    #[test]
+    fn whole_and_cut_logs_read_back() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.mcap");
+        let opts = McapOptions {
+            chunk_size: Some(1024),
+            ..McapOptions::default()
+        };
+        let mut log = McapLog::create(&path, &opts).unwrap();
+        log.write_boundary(&snapshot(0.0)).unwrap();
+        for t in 0..5 {
+            log.write_frame(&snapshot(f64::from(t))).unwrap();
+        }
+        log.finish().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let info = log_info(&bytes, &path).unwrap();
+        assert!(info.complete && info.stopped.is_none(), "{info:?}");
+        assert_eq!(info.topic(TOPIC_PARTICLES).unwrap().messages, 5);
+        assert_eq!(info.topic(TOPIC_BOUNDARY).unwrap().messages, 1);
+        let mut frames = 0;
+        let end = read_frames(&bytes, &path, TOPIC_PARTICLES, |f| {
+            assert_eq!(f.len(), 20);
+            frames += 1;
+            Ok::<(), String>(())
+        });
+        assert_eq!((end.unwrap(), frames), (None, 5));
+        // Cut anywhere: what is read is a prefix of the messages, growing with the cut.
+        let read: Vec<u64> = (0..bytes.len())
+            .step_by(41)
+            .map(|n| log_info(&bytes[..n], &path).map_or(0, |i| i.messages()))
+            .collect();
+        assert!(read.windows(2).all(|w| w[0] <= w[1]), "{read:?}");
+        assert!(read.iter().any(|&n| n > 0 && n < 6), "{read:?}");
+    }
+
+    /// Found by fuzzing: a record inside a zstd chunk whose length field claims 2⁵⁷ bytes made
+    /// the mcap crate's stream reader allocate that much (an abort of `runup info` and `runup
+    /// export`, not an error). Now it is refused (over the limit), and reading stops there.
+    #[test]
+    fn a_huge_record_length_inside_a_chunk_is_refused() {
+        let mut records = vec![mcap::records::op::MESSAGE];
+        records.extend_from_slice(&(1u64 << 57).to_le_bytes());
+        records.extend_from_slice(&[0; 22]);
+        let compressed = zstd::bulk::compress(&records, 3).unwrap();
+        let mut chunk = Vec::new();
+        chunk.extend_from_slice(&0u64.to_le_bytes()); // message start time
+        chunk.extend_from_slice(&0u64.to_le_bytes()); // message end time
+        chunk.extend_from_slice(&(records.len() as u64).to_le_bytes());
+        chunk.extend_from_slice(&0u32.to_le_bytes()); // no CRC
+        chunk.extend_from_slice(&4u32.to_le_bytes());
+        chunk.extend_from_slice(b"zstd");
+        chunk.extend_from_slice(&(compressed.len() as u64).to_le_bytes());
+        chunk.extend_from_slice(&compressed);
+        let mut file = mcap::MAGIC.to_vec();
+        file.push(mcap::records::op::HEADER);
+        file.extend_from_slice(&8u64.to_le_bytes());
+        file.extend_from_slice(&[0; 8]); // empty profile and library
+        file.push(mcap::records::op::CHUNK);
+        file.extend_from_slice(&(chunk.len() as u64).to_le_bytes());
+        file.extend_from_slice(&chunk);
+        let path = Path::new("huge.mcap");
+        let info = log_info(&file, path).unwrap();
+        let why = info.stopped.unwrap();
+        assert!(
+            why.starts_with("messages end early") && why.contains("exceeds limit"),
+            "{why}"
+        );
+        let end = read_frames(&file, path, TOPIC_PARTICLES, |_| Ok::<(), String>(()));
+        assert!(end.unwrap().unwrap().contains("exceeds limit"));
+    }
 }
