@@ -81,33 +81,46 @@ fn record_limit(file_len: usize) -> usize {
 }
 
 /// The messages of a log in file order, with their channels and schemas, as
-/// `mcap::MessageStream` with `IgnoreEndMagic | ValidateChunkCrcs` reads them, but with a
-/// bound on record lengths inside compressed chunks ([`record_limit`]), which that reader
-/// trusts (a damaged length of 2⁵⁷ bytes aborted `runup info` on an allocation).
+/// `mcap::MessageStream` with `IgnoreEndMagic | ValidateChunkCrcs` reads them, with two
+/// guards against damage that reader (mcap 0.26) does not survive, both found by fuzzing:
+/// record lengths inside chunks are bounded ([`record_limit`]; a length of 2⁵⁷ bytes aborted
+/// `runup info` on an allocation), and reading stops before an uncompressed chunk whose
+/// records overrun it ([`overrun_chunk`]; the reader's count of the chunk's bytes underflows,
+/// and it takes the bytes after the chunk for its records). Errors are said as text.
 struct Messages<'a> {
     reader: MessageReader,
     rest: &'a [u8],
+    /// Why the bytes were cut before an overrun chunk, said once the reader has read the rest.
+    cut: Option<String>,
 }
 
 impl<'a> Messages<'a> {
     fn new(bytes: &'a [u8]) -> Self {
+        let (rest, cut) = match overrun_chunk(bytes) {
+            Some((at, why)) => (&bytes[..at], Some(why)),
+            None => (bytes, None),
+        };
         let options = LinearReaderOptions::default()
             .with_skip_end_magic(true)
             .with_validate_chunk_crcs(true)
             .with_record_length_limit(record_limit(bytes.len()));
         Self {
             reader: MessageReader::new_with_options(options),
-            rest: bytes,
+            rest,
+            cut,
         }
     }
 }
 
 impl Iterator for Messages<'_> {
-    type Item = mcap::McapResult<mcap::Message<'static>>;
+    type Item = Result<mcap::Message<'static>, String>;
 
     fn next(&mut self) -> Option<Self::Item> {
         loop {
-            match self.reader.next_event()? {
+            let Some(event) = self.reader.next_event() else {
+                return self.cut.take().map(Err);
+            };
+            match event {
                 Ok(MessageReadEvent::ReadRequest(want)) => {
                     let n = want.min(self.rest.len());
                     self.reader.insert(n).copy_from_slice(&self.rest[..n]);
@@ -115,10 +128,70 @@ impl Iterator for Messages<'_> {
                     self.rest = &self.rest[n..];
                 }
                 Ok(MessageReadEvent::Message(m)) => return Some(Ok(m)),
-                Err(e) => return Some(Err(e)),
+                Err(e) => return Some(Err(self.cut.take().unwrap_or_else(|| e.to_string()))),
             }
         }
     }
+}
+
+/// The little-endian u64 at `at` in `b`, if `b` holds it.
+fn u64_at(b: &[u8], at: usize) -> Option<u64> {
+    Some(u64::from_le_bytes(
+        b.get(at..at.checked_add(8)?)?.try_into().ok()?,
+    ))
+}
+
+/// The first uncompressed chunk whose records do not tile it exactly (one's length runs past
+/// the chunk's end): its offset in the file and what is wrong. Scans the file's records (an
+/// opcode byte and a u64 length each) and stops, finding none, where they are cut short.
+fn overrun_chunk(bytes: &[u8]) -> Option<(usize, String)> {
+    let mut at = mcap::MAGIC.len();
+    while at < bytes.len() {
+        let len = usize::try_from(u64_at(bytes, at + 1)?).ok()?;
+        let end = (at + 9).checked_add(len)?;
+        if bytes[at] == mcap::records::op::CHUNK {
+            // Start and end time, uncompressed size (u64 each), CRC (u32), compression (u32
+            // length + name), then the records (u64 length + bytes).
+            let body = &bytes[at + 9..end.min(bytes.len())];
+            let name_len = u32::from_le_bytes(body.get(28..32)?.try_into().ok()?) as usize;
+            let records_at = 32usize.checked_add(name_len)?;
+            let records_len = usize::try_from(u64_at(body, records_at)?).ok()?;
+            let records = body.get(records_at + 8..).unwrap_or_default();
+            if name_len == 0 && !tiles(records, records_len) {
+                return Some((
+                    at,
+                    format!(
+                        "the uncompressed chunk at byte {at} is damaged: a record in it runs                          past its {records_len} bytes"
+                    ),
+                ));
+            }
+        }
+        at = end;
+    }
+    None
+}
+
+/// Whether the records at the start of `records` (as much of the chunk as the file holds)
+/// end exactly at `len` bytes; a record cut short by the end of the file counts as fitting
+/// (the reader reports the file's end).
+fn tiles(records: &[u8], len: usize) -> bool {
+    let mut at = 0;
+    while at < len {
+        if at + 9 > len {
+            return false;
+        }
+        let Some(record) = u64_at(records, at + 1) else {
+            return true;
+        };
+        match usize::try_from(record)
+            .ok()
+            .and_then(|r| (at + 9).checked_add(r))
+        {
+            Some(end) if end <= len => at = end,
+            _ => return false,
+        }
+    }
+    true
 }
 
 fn start(bytes: &[u8], path: &Path) -> Result<(), ReadError> {
@@ -239,7 +312,7 @@ pub fn read_frames<E: std::fmt::Display>(
     for m in Messages::new(bytes) {
         let m = match m {
             Ok(m) => m,
-            Err(e) => return Ok(Some(e.to_string())),
+            Err(e) => return Ok(Some(e)),
         };
         if m.channel.topic != topic {
             continue;
@@ -359,5 +432,51 @@ mod tests {
         );
         let end = read_frames(&file, path, TOPIC_PARTICLES, |_| Ok::<(), String>(()));
         assert!(end.unwrap().unwrap().contains("exceeds limit"));
+    }
+
+    /// Found by fuzzing: in an uncompressed chunk, a record whose length runs past the chunk
+    /// made mcap 0.26's reader underflow its count of the chunk's bytes (a panic with overflow
+    /// checks; without, the count wraps and the bytes after the chunk are taken for its
+    /// records). Reading now
+    /// stops before that chunk, with the messages of the chunks before it and a clear reason.
+    #[test]
+    fn a_record_overrunning_an_uncompressed_chunk_stops_the_read_there() {
+        let mut out = std::io::Cursor::new(Vec::new());
+        let mut w = mcap::WriteOptions::new()
+            .compression(None)
+            .chunk_size(Some(1))
+            .calculate_chunk_crcs(false)
+            .create(&mut out)
+            .unwrap();
+        let channel = w.add_channel(0, "/raw", "raw", &BTreeMap::new()).unwrap();
+        for (i, data) in [b"first-payload", b"other-payload"].into_iter().enumerate() {
+            let header = mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: i as u32,
+                log_time: i as u64,
+                publish_time: i as u64,
+            };
+            w.write_to_known_channel(&header, data).unwrap();
+        }
+        w.finish().unwrap();
+        drop(w);
+        let mut file = out.into_inner();
+        let path = Path::new("overrun.mcap");
+        assert_eq!(log_info(&file, path).unwrap().messages(), 2);
+        // The second message's record: opcode, length, channel, sequence, two times, data.
+        let data = file
+            .windows(13)
+            .position(|w| w == b"other-payload")
+            .unwrap();
+        let record = data - (2 + 4 + 8 + 8) - 9;
+        assert_eq!(file[record], mcap::records::op::MESSAGE);
+        file[record + 1] = file[record + 1].wrapping_add(100);
+        let info = log_info(&file, path).unwrap();
+        assert_eq!(info.messages(), 1, "{info:?}");
+        let why = info.stopped.unwrap();
+        assert!(
+            why.contains("uncompressed chunk at byte") && why.contains("damaged"),
+            "{why}"
+        );
     }
 }
