@@ -148,7 +148,9 @@ fn decode_body(body: &[u8]) -> Option<Checkpoint> {
     let drho = r.get_n(n)?;
     let drift = r.get_n(n)?;
     let count = usize::try_from(r.get::<u64>()?).ok()?;
-    if count > body.len() {
+    // A section takes at least 16 bytes (its name's and its bytes' lengths): refuse counts the
+    // rest of the body cannot hold before reserving room for them.
+    if count > (body.len() - r.position()) / 16 {
         return None;
     }
     let mut sections = Vec::with_capacity(count);
@@ -484,6 +486,23 @@ mod tests {
         for n in 0..bytes.len() {
             assert!(decode_checkpoint(&bytes[..n], p).is_err());
         }
+    }
+
+    /// The section count is checked against the bytes left (16 a section at least) before
+    /// room is reserved for it: before, a tiny file whose body unpacks to 64 MiB of zeros
+    /// could reserve 48 bytes of sections for each of those bytes (3 GiB). As many empty sections
+    /// as the body holds still read back, one more is refused.
+    #[test]
+    fn section_counts_are_bounded_by_the_body() {
+        let mut c = sample();
+        c.sections = vec![(String::new(), Vec::new()); 1000];
+        let bytes = encode_checkpoint(&c, 3).unwrap();
+        assert_eq!(decode_checkpoint(&bytes, Path::new("x")).unwrap(), c);
+        let mut body = zstd::bulk::decompress(&bytes[HEADER..], 1 << 20).unwrap();
+        let at = body.len() - 1000 * 16 - 8;
+        assert_eq!(body[at..at + 8], 1000u64.to_le_bytes());
+        body[at..at + 8].copy_from_slice(&1001u64.to_le_bytes());
+        assert!(decode_body(&body).is_none());
     }
 
     #[test]
