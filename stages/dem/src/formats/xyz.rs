@@ -58,6 +58,20 @@ pub fn parse_xyz(text: &str, source: &str, nodata: Option<f64>) -> Result<MapGri
             what: format!("a grid of {nx} × {ny} nodes is too large"),
         });
     }
+    // Each node needs its point: a grid far larger than the points (e.g. scattered points, or
+    // a line of them, spanning nx × ny ≈ count² nodes) is refused before a node-sized buffer is
+    // made; a few holes, as in a truncated file, are still found and pointed at below.
+    if nx * ny > count.saturating_mul(4).max(16) {
+        return Err(DemError::Malformed {
+            file: source.into(),
+            line: last_line,
+            what: format!(
+                "the {count} points span a grid of {nx} × {ny} nodes, so most nodes have no \
+                 point; an XYZ DEM needs one point per node (a scattered point cloud must be \
+                 gridded first, e.g. with `gdal_grid`)"
+            ),
+        });
+    }
     // The line that filled each node, and its value.
     let mut slot = vec![EMPTY; nx * ny];
     let mut z = vec![f64::NAN; nx * ny];
@@ -319,6 +333,22 @@ mod tests {
             m.starts_with("bad.xyz:1:") && m.contains("no elevation data"),
             "{m}"
         );
+    }
+
+    /// Points that span a grid far larger than themselves (here a diagonal line of 60 000
+    /// points, 1 MB of text spanning 3.6 × 10⁹ nodes) are refused before the node-sized
+    /// buffers are made: before, such a file asked for 43 GB.
+    #[test]
+    fn points_spanning_a_far_larger_grid_are_refused_before_allocating() {
+        let diagonal: String = (0..60_000).map(|i| format!("{i} {i} 1\n")).collect();
+        let m = err(&diagonal);
+        assert!(
+            m.starts_with("bad.xyz:60000:") && m.contains("60000 × 60000 nodes"),
+            "{m}"
+        );
+        // A few holes are still pointed at (2 of 9 nodes).
+        let m = err("0 0 1\n1 0 1\n2 0 1\n0 1 1\n1 1 1\n2 1 1\n0 2 1\n");
+        assert!(m.contains("2 of the 3 × 3 nodes are missing"), "{m}");
     }
 
     #[test]
