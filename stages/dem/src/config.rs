@@ -346,7 +346,9 @@ fn resampled_size(
         file: file.into(),
         key: "dem.spacing",
         what: format!(
-            "resampling the {} × {} nodes of the file to {why} would make a grid of {nc:.0} ×              {nr:.0} nodes, more than the {limit:.0} allowed; set a coarser dem.spacing (or a              dem.crop)",
+            "resampling the {} × {} nodes of the file to {why} would make a grid of {nc:.0} × \
+             {nr:.0} nodes, more than the {limit:.0} allowed; set a coarser dem.spacing (or a \
+             dem.crop)",
             grid.ncols, grid.nrows
         ),
     })
@@ -535,6 +537,11 @@ mod tests {
                 "{m}"
             );
         }
+        let m = prepare(grid(1e7, 1e-3), &c).unwrap_err().to_string();
+        assert!(
+            m.contains("would make a grid of 10000000001 × 2 nodes, more than the 1048576"),
+            "{m}"
+        );
         let m = prepare(
             grid(1.0, 1.0),
             &cfg("path = \"t.tif\"\nspacing = 1e-5").unwrap(),

@@ -161,7 +161,8 @@ fn overrun_chunk(bytes: &[u8]) -> Option<(usize, String)> {
                 return Some((
                     at,
                     format!(
-                        "the uncompressed chunk at byte {at} is damaged: a record in it runs                          past its {records_len} bytes"
+                        "the uncompressed chunk at byte {at} is damaged: a record in it runs \
+                         past its {records_len} bytes"
                     ),
                 ));
             }
@@ -475,7 +476,8 @@ mod tests {
         assert_eq!(info.messages(), 1, "{info:?}");
         let why = info.stopped.unwrap();
         assert!(
-            why.contains("uncompressed chunk at byte") && why.contains("damaged"),
+            why.contains("uncompressed chunk at byte")
+                && why.contains("damaged: a record in it runs past its"),
             "{why}"
         );
     }
