@@ -107,8 +107,9 @@ pub fn log_info(bytes: &[u8], path: &Path) -> Result<LogInfo, ReadError> {
         match mcap::parse_record(opcode, body).map_err(|e| e.to_string())? {
             Record::Chunk { header, .. } => {
                 info.chunks += 1;
-                info.chunk_bytes.0 += header.compressed_size;
-                info.chunk_bytes.1 += header.uncompressed_size;
+                // The sizes are as the chunks claim them: a damaged one must not overflow.
+                info.chunk_bytes.0 = info.chunk_bytes.0.saturating_add(header.compressed_size);
+                info.chunk_bytes.1 = info.chunk_bytes.1.saturating_add(header.uncompressed_size);
                 if !compressions.contains(&header.compression) {
                     compressions.push(header.compression);
                 }
@@ -277,5 +278,31 @@ mod tests {
             .collect();
         assert!(read.windows(2).all(|w| w[0] <= w[1]), "{read:?}");
         assert!(read.iter().any(|&n| n > 0 && n < 6), "{read:?}");
+    }
+
+    /// Found by fuzzing: chunks whose claimed uncompressed sizes sum past 2⁶⁴ overflowed
+    /// `runup info`'s total (a panic with overflow checks, a wrapped total without); the
+    /// totals saturate.
+    #[test]
+    fn claimed_chunk_sizes_do_not_overflow_the_totals() {
+        let mut file = mcap::MAGIC.to_vec();
+        file.push(op::HEADER);
+        file.extend_from_slice(&8u64.to_le_bytes());
+        file.extend_from_slice(&[0; 8]);
+        for _ in 0..2 {
+            // Start and end time, uncompressed size, no CRC, no compression, no records.
+            let mut chunk = vec![0; 16];
+            chunk.extend_from_slice(&(u64::MAX - 1).to_le_bytes());
+            chunk.extend_from_slice(&[0; 16]);
+            file.push(op::CHUNK);
+            file.extend_from_slice(&(chunk.len() as u64).to_le_bytes());
+            file.extend_from_slice(&chunk);
+        }
+        let info = log_info(&file, Path::new("sizes.mcap")).unwrap();
+        assert_eq!(
+            (info.chunks, info.chunk_bytes),
+            (2, (0, u64::MAX)),
+            "{info:?}"
+        );
     }
 }
