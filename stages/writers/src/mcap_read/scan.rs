@@ -4,7 +4,7 @@
 //! short is read up to its last complete record.
 
 use super::{start, Damage, ReadError};
-use mcap::read::{parse_record, ChunkReader};
+use mcap::read::parse_record;
 use mcap::records::{op, Record};
 use std::collections::{BTreeMap, HashMap};
 use std::ops::ControlFlow;
@@ -106,6 +106,27 @@ impl Channels {
     }
 }
 
+/// The most bytes a chunk of a log of `file_len` bytes may claim uncompressed: 64 times the
+/// file (runup's chunks compress about 2×), at least 64 MiB. The claim is read before the
+/// bytes, so a damaged one must not decide an allocation (found by fuzzing: 2⁵⁷ bytes aborted
+/// `runup info`).
+fn chunk_limit(file_len: usize) -> u64 {
+    (file_len.max(1 << 20) as u64).saturating_mul(64)
+}
+
+/// The records the scan reads; any other (attachments, summary records) is skipped unparsed:
+/// `mcap::parse_record` panics on an attachment whose body ends before its CRC (found by
+/// fuzzing).
+const READ: [u8; 7] = [
+    op::SCHEMA,
+    op::CHANNEL,
+    op::MESSAGE,
+    op::CHUNK,
+    op::MESSAGE_INDEX,
+    op::METADATA,
+    op::FOOTER,
+];
+
 /// A record's name, for messages.
 fn record_name(opcode: u8) -> &'static str {
     match opcode {
@@ -178,6 +199,9 @@ pub(super) fn scan(
         if opcode != op::MESSAGE_INDEX {
             counting = None;
         }
+        if !READ.contains(&opcode) {
+            continue;
+        }
         let record = match parse_record(opcode, body) {
             Ok(r) => r,
             Err(e) => {
@@ -198,15 +222,23 @@ pub(super) fn scan(
             Record::Chunk { header, data } => {
                 let n = chunk_no;
                 chunk_no += 1;
-                let read: Result<Vec<Record>, _> =
-                    ChunkReader::new(header.clone(), &data).and_then(|r| r.collect());
+                let read: Result<Vec<Record>, String> =
+                    if header.uncompressed_size > chunk_limit(bytes.len()) {
+                        Err(format!(
+                            "claims {} bytes uncompressed, more than a log of {} bytes can hold",
+                            header.uncompressed_size,
+                            bytes.len()
+                        ))
+                    } else {
+                        chunk_records(&header, &data)
+                    };
                 let records = match read {
                     Ok(r) => r,
                     Err(e) => {
                         s.damage.push(Damage {
                             offset: at,
                             chunk: Some(n),
-                            what: e.to_string(),
+                            what: e,
                             messages: None,
                             times: None,
                         });
@@ -215,8 +247,9 @@ pub(super) fn scan(
                     }
                 };
                 s.chunks += 1;
-                s.chunk_bytes.0 += header.compressed_size;
-                s.chunk_bytes.1 += header.uncompressed_size;
+                // As the chunks claim them: damaged claims must not overflow the totals.
+                s.chunk_bytes.0 = s.chunk_bytes.0.saturating_add(header.compressed_size);
+                s.chunk_bytes.1 = s.chunk_bytes.1.saturating_add(header.uncompressed_size);
                 if !s.compressions.contains(&header.compression) {
                     s.compressions.push(header.compression.clone());
                 }
@@ -272,6 +305,57 @@ pub(super) fn scan(
         }
     }
     Ok(s)
+}
+
+/// The records of a chunk (those the scan reads, [`READ`]), its bytes unpacked (no compression
+/// or zstd; the size its header claims, checked before by [`chunk_limit`]) and their CRC
+/// checked. The mcap crate's chunk reader is not used: it trusts a record's length inside a
+/// chunk for an allocation (found by fuzzing: 2⁵⁷ bytes aborted `runup info`).
+fn chunk_records<'a>(
+    header: &mcap::records::ChunkHeader,
+    data: &[u8],
+) -> Result<Vec<Record<'a>>, String> {
+    let size = usize::try_from(header.uncompressed_size).map_err(|e| e.to_string())?;
+    let unpacked = match header.compression.as_str() {
+        "" => data.to_vec(),
+        "zstd" => zstd::bulk::decompress(data, size).map_err(|e| format!("zstd: {e}"))?,
+        other => return Err(format!("compression {other:?}: runup reads none or zstd")),
+    };
+    if unpacked.len() != size {
+        return Err(format!(
+            "{} bytes unpacked, its header claims {size}",
+            unpacked.len()
+        ));
+    }
+    if header.uncompressed_crc != 0 && crc32fast::hash(&unpacked) != header.uncompressed_crc {
+        return Err("its CRC does not match its bytes".into());
+    }
+    let mut records = Vec::new();
+    let mut at = 0;
+    while at < unpacked.len() {
+        let left = unpacked.len() - at;
+        if left < 9 {
+            return Err(format!(
+                "a record header cut short at byte {at} of the chunk"
+            ));
+        }
+        let opcode = unpacked[at];
+        let len = u64::from_le_bytes(unpacked[at + 1..at + 9].try_into().expect("8 bytes"));
+        if len > (left - 9) as u64 {
+            return Err(format!(
+                "a {} record at byte {at} of the chunk claims {len} bytes, {} remain",
+                record_name(opcode),
+                left - 9
+            ));
+        }
+        let body = &unpacked[at + 9..at + 9 + len as usize];
+        at += 9 + len as usize;
+        if READ.contains(&opcode) {
+            let r = parse_record(opcode, body).map_err(|e| e.to_string())?;
+            records.push(r.into_owned());
+        }
+    }
+    Ok(records)
 }
 
 /// What became of a record handed to [`deliver`].
