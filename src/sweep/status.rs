@@ -43,7 +43,7 @@ impl Status {
 pub struct RunSummary {
     /// Scene hash, hex.
     pub scene_hash: String,
-    /// "completed", "until" or "interrupted".
+    /// "completed", "until", "interrupted" or "error: MESSAGE".
     pub exit_reason: String,
     /// Simulated time reached \[s\].
     pub sim_time: f64,

@@ -112,9 +112,10 @@ pub fn csv(rows: &[Row]) -> String {
     for r in rows {
         let cells = [
             field(&r.scenario),
-            r.status.clone(),
+            field(&r.status),
             opt(&r.exit_code),
-            opt(&r.exit_reason),
+            // "error: MESSAGE" may hold commas.
+            field(&opt(&r.exit_reason)),
             opt(&r.sim_time),
             opt(&r.max_runup),
             opt(&r.runup_at.map(|a| a[0])),
@@ -163,7 +164,7 @@ pub fn markdown(rows: &[Row], title: &str) -> String {
             out,
             "| {} | {} | {} | {} | {} | {at} | {} | {} | {lost} | {} | {} |",
             r.scenario,
-            r.status,
+            r.status.replace('|', "\\|"),
             r.exit_code.map_or("—".into(), |c| c.to_string()),
             f(r.sim_time, 2),
             f(r.max_runup, 2),
