@@ -304,8 +304,9 @@ pub fn to_local(
 /// nodes (a grid near the pole in degrees, or with cells 64 times longer than wide, needs
 /// `dem.spacing`); small files may always make [`MIN_RESAMPLED`] nodes.
 const RESAMPLE_GROWTH: f64 = 64.0;
-/// Nodes a resampled DEM may hold whatever the file's size.
-const MIN_RESAMPLED: f64 = (1u64 << 20) as f64;
+/// Nodes a resampled DEM may hold whatever the file's size (a file of 12 nodes spread over
+/// 2²⁰ took a second to prepare, for nothing a real DEM needs).
+const MIN_RESAMPLED: f64 = (1u64 << 16) as f64;
 /// Most nodes of any resampled DEM (2 GiB of elevations): past it, a coarser `dem.spacing` or
 /// a `dem.crop`.
 const MAX_RESAMPLED: f64 = (1u64 << 28) as f64;
@@ -539,7 +540,7 @@ mod tests {
         }
         let m = prepare(grid(1e7, 1e-3), &c).unwrap_err().to_string();
         assert!(
-            m.contains("would make a grid of 10000000001 × 2 nodes, more than the 1048576"),
+            m.contains("would make a grid of 10000000001 × 2 nodes, more than the 65536"),
             "{m}"
         );
         let m = prepare(
