@@ -144,12 +144,16 @@ fn checkpoint_info(file: PathBuf) -> Result<()> {
         ck.dt_limit.as_str()
     );
     println!(
-        "particles: {} fluid, {} boundary, {} piston; {} lost so far",
+        "particles: {} fluid, {} boundary, {} piston; {} lost so far ({})",
         p.count(Kind::Fluid),
         p.count(Kind::Boundary),
         p.count(Kind::Piston),
-        ck.lost
+        ck.losses.total(),
+        ck.losses.by_reason()
     );
+    for l in &ck.losses.first {
+        println!("  {l}");
+    }
     println!("state hash: {:016x}", p.state_hash());
     println!(
         "{:.1} bytes per particle",

@@ -38,7 +38,7 @@ impl Lead {
         let census = census.then(|| {
             solver.broadcast(vec![CENSUS]);
             let (n, _) = solver.census().expect("rank 0 receives the census");
-            n + solver.state().lost
+            n + solver.state().losses.total()
         });
         Self {
             solver,
@@ -73,7 +73,7 @@ impl Lead {
         if let Some(total) = self.census {
             self.solver.broadcast(vec![CENSUS]);
             let (n, unique) = self.solver.census().expect("rank 0 receives the census");
-            let lost = self.solver.state().lost;
+            let lost = self.solver.state().losses.total();
             if (!unique || n + lost != total) && self.census_error.is_none() {
                 self.census_error = Some(format!(
                     "id census after step {}: {n} particles owned + {lost} lost, {total} at the \

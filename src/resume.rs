@@ -35,7 +35,7 @@ fn build(
                 step: c.step,
                 dt: c.dt,
                 dt_limit: c.dt_limit,
-                lost: c.lost,
+                losses: c.losses,
                 energy: c.energy,
             };
             let rates = SlotRates {
@@ -54,7 +54,8 @@ fn build(
 /// with the overrides `sets` (`--set`), prepared here. Refused when `scene` (`--scene`) is
 /// another scene, when another runup version wrote it (unless `force`), or when the stored
 /// scene with `sets` hashes differently here: `sets` may change only what the scene hash
-/// leaves out ([`runup_scene::scene_hash`]: `solver.simd`, which copy of the pair passes runs).
+/// leaves out ([`runup_scene::scene_hash`]: `solver.simd`, which copy of the pair passes runs,
+/// and `solver.max_lost_fraction`, the run's budget of lost particles).
 pub fn scene_of(
     checkpoint: &Path,
     ck: &Checkpoint,
@@ -101,7 +102,8 @@ pub fn scene_of(
             anyhow::bail!(
                 "{}: --set {} changes the checkpoint's scene; a resumed run continues the \
                  scene it was started with, so only a key the scene hash leaves out may be \
-                 set: solver.simd (which copy of the pair passes runs)",
+                 set: solver.simd (which copy of the pair passes runs) or \
+                 solver.max_lost_fraction (the budget of lost particles)",
                 checkpoint.display(),
                 sets.join(" --set ")
             );

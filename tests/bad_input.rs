@@ -1,6 +1,8 @@
 //! Bad input gives an error that names the file and line (or the key), a non-zero exit code,
 //! and no panic.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -465,6 +467,7 @@ fn resume_into_another_scenes_folder_is_refused() {
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        common::assert_losses(&common::summary_losses(out), 0, scene); // measured: 0
     };
     run("flume_beach.toml", &a);
     run("dam_break_wall.toml", &b);

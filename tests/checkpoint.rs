@@ -40,6 +40,11 @@ fn resume_continues_bit_for_bit_with_the_piston_moving_and_across_threads() {
     let mut o = RunOptions::new(&straight);
     o.threads = 1;
     let full = run(common::scene(&piston_scene()), o).unwrap();
+    common::assert_losses(
+        &full.losses,
+        0,
+        "resume_continues_bit_for_bit_with_the_piston_moving_and_across_threads",
+    ); // measured: 0
     assert!(
         full.checkpoints_written >= 4,
         "{} checkpoints",
@@ -71,6 +76,11 @@ fn resume_continues_bit_for_bit_with_the_piston_moving_and_across_threads() {
         o.threads = threads;
         o.resume = Some(ck.clone());
         let s = run(common::scene(&piston_scene()), o).unwrap();
+        common::assert_losses(
+            &s.losses,
+            0,
+            "resume_continues_bit_for_bit_with_the_piston_moving_and_across_threads",
+        ); // measured: 0
         assert_eq!(
             s.final_state_hash, full.final_state_hash,
             "{threads} threads"
@@ -95,15 +105,18 @@ fn until_then_resume_equals_the_straight_run() {
         RunOptions::new(dir.path().join("a")),
     )
     .unwrap();
+    common::assert_losses(&full.losses, 0, "until_then_resume_equals_the_straight_run"); // measured: 0
     let mut o = RunOptions::new(dir.path().join("b"));
     o.until = Some(0.1);
     let half = run(common::scene(&piston_scene()), o).unwrap();
+    common::assert_losses(&half.losses, 0, "until_then_resume_equals_the_straight_run"); // measured: 0
     assert_eq!(half.exit_reason, "until");
     let ck = read_checkpoint(&newest_checkpoint(&dir.path().join("b")).unwrap()).unwrap();
     assert_eq!(ck.step, half.steps);
     let mut o = RunOptions::new(dir.path().join("b"));
     o.resume = Some(ck);
     let rest = run(common::scene(&piston_scene()), o).unwrap();
+    common::assert_losses(&rest.losses, 0, "until_then_resume_equals_the_straight_run"); // measured: 0
     assert_eq!(rest.final_state_hash, full.final_state_hash);
     assert_eq!(rest.exit_reason, "completed");
 }
@@ -166,6 +179,10 @@ fn a_checkpoint_resumes_under_another_simd_setting() {
         serde_json::from_str(&std::fs::read_to_string(d(n).join("summary.json")).unwrap()).unwrap()
     };
     let (a, b) = (summary("a"), summary("b"));
+    for n in ["a", "b"] {
+        common::assert_losses(&common::summary_losses(&d(n)), 0, "simd resume");
+        // measured: 0
+    }
     assert_eq!(b["exit_reason"], "completed");
     assert_eq!(a["final_state_hash"], b["final_state_hash"]);
     assert_eq!(a["scene_hash"], b["scene_hash"]);
@@ -208,9 +225,10 @@ fn kill_minus_nine_leaves_a_resumable_checkpoint() {
     let want: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(reference.join("summary.json")).unwrap())
             .unwrap();
-    // Kill instants from a fixed pseudo-random sequence (reproducible): 0–1 s after the
-    // run's first checkpoint appears (counted from there, not from the start, so a loaded
-    // machine's slower set-up does not move the kills before any checkpoint).
+    common::assert_losses(&common::summary_losses(&reference), 0, "kill -9 reference"); // measured: 0
+                                                                                        // Kill instants from a fixed pseudo-random sequence (reproducible): 0–1 s after the
+                                                                                        // run's first checkpoint appears (counted from there, not from the start, so a loaded
+                                                                                        // machine's slower set-up does not move the kills before any checkpoint).
     let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
     let mut resumed = 0;
     for k in 0..3 {
@@ -311,6 +329,8 @@ fn sigterm_stops_cleanly_with_a_checkpoint() {
         serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json")).unwrap())
             .unwrap();
     assert_eq!(got["final_state_hash"], want["final_state_hash"]);
+    common::assert_losses(&common::summary_losses(&run_dir), 0, "sigterm, resumed");
+    // measured: 0
 }
 
 #[test]
@@ -412,6 +432,14 @@ fn default_scene_resumes_bit_for_bit() {
         v["final_state_hash"].as_str().unwrap().to_string()
     };
     assert_eq!(hash("a"), hash("b"));
+    for n in ["a", "b"] {
+        // measured: 0 (the default scene's first loss is at t = 23.5 s)
+        common::assert_losses(
+            &common::summary_losses(&dir.path().join(n)),
+            0,
+            "default 1 s",
+        );
+    }
     let t_ck = read_checkpoint(&ck).unwrap().time;
     let after_a = csv_rows_after(&dir.path().join("a"), t_ck);
     assert!(!after_a.is_empty());
@@ -425,7 +453,12 @@ fn checkpoint_that_does_not_fit_the_scene_is_an_error() {
     let dir = tempfile::tempdir().unwrap();
     let mut o = RunOptions::new(dir.path());
     o.until = Some(0.01);
-    run(common::scene(&piston_scene()), o).unwrap();
+    let ran = run(common::scene(&piston_scene()), o).unwrap();
+    common::assert_losses(
+        &ran.losses,
+        0,
+        "checkpoint_that_does_not_fit_the_scene_is_an_error",
+    ); // measured: 0
     let mut ck = read_checkpoint(&newest_checkpoint(dir.path()).unwrap()).unwrap();
     ck.particles.retain(|i| i != 0); // drop a boundary particle
     ck.acc.remove(0);

@@ -50,7 +50,12 @@ fn energy_budget_closes_and_the_report_quotes_it() {
     let mut o = RunOptions::new(dir.path());
     o.threads = 2;
     // The paper's model: the ledger has no term for density diffusion (docs/limitations.md).
-    run(common::paper_scene(&text), o).unwrap();
+    let ran = run(common::paper_scene(&text), o).unwrap();
+    common::assert_losses(
+        &ran.losses,
+        0,
+        "energy_budget_closes_and_the_report_quotes_it",
+    ); // measured: 0
     let d = dir.path();
     let work = column(d, "paddle_work");
     let diss = column(d, "dissipated");
@@ -117,7 +122,12 @@ fn gauges_read_still_water_level_within_a_fraction_of_dp() {
          { name = \"wall\", xy = [0.01, 0.05] } ]\n",
     );
     let dir = tempfile::tempdir().unwrap();
-    run(common::scene(&text), RunOptions::new(dir.path())).unwrap();
+    let ran = run(common::scene(&text), RunOptions::new(dir.path())).unwrap();
+    common::assert_losses(
+        &ran.losses,
+        0,
+        "gauges_read_still_water_level_within_a_fraction_of_dp",
+    ); // measured: 0
     let g = read_gauges_csv(&dir.path().join("gauges.csv")).unwrap();
     assert_eq!(g.len(), 2);
     for (name, rows) in &g {

@@ -61,6 +61,7 @@ fn dam_break_arrival_follows_the_ritter_front_and_dry_cells_stay_dry() {
         s.step(t_end);
     }
     inu.sample(&s.snapshot());
+    common::assert_losses(&s, 0, "dam break inundation"); // measured: 0
     let m = inu.maps();
     let c0 = 2.0 * (9.81 * h0).sqrt();
     let q = s.particles();
@@ -152,15 +153,18 @@ fn resumed_run_continues_the_inundation_maps() {
     );
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
-    run(common::scene(&text), RunOptions::new(&a)).unwrap();
+    let ran = run(common::scene(&text), RunOptions::new(&a)).unwrap();
+    common::assert_losses(&ran.losses, 0, "resumed_run_continues_the_inundation_maps"); // measured: 0
     let mut o = RunOptions::new(&b);
     o.until = Some(0.15);
-    run(common::scene(&text), o).unwrap();
+    let ran = run(common::scene(&text), o).unwrap();
+    common::assert_losses(&ran.losses, 0, "resumed_run_continues_the_inundation_maps"); // measured: 0
     let ck = read_checkpoint(&newest_checkpoint(&b).unwrap()).unwrap();
     assert!(ck.sections.iter().any(|(n, _)| n == "inundation"));
     let mut o = RunOptions::new(&b);
     o.resume = Some(ck);
-    run(common::scene(&text), o).unwrap();
+    let ran = run(common::scene(&text), o).unwrap();
+    common::assert_losses(&ran.losses, 0, "resumed_run_continues_the_inundation_maps"); // measured: 0
     for (stem, _, _) in INUNDATION_LAYERS {
         let read = |d: &std::path::Path| std::fs::read_to_string(d.join(format!("{stem}.asc")));
         let (x, y) = (read(&a).unwrap(), read(&b).unwrap());

@@ -28,16 +28,10 @@ struct Bore {
 }
 
 impl Bore {
-    /// Particle-loss budget 0.5% of the fluid (a breaking jet may throw a few particles over
-    /// the tank); density within 5% of ρ0.
+    /// Density within 5% of ρ0 (the loss budget, 0.5% of the fluid, is asserted by
+    /// [`flume`]).
     fn within_budget(&self) {
         assert!(self.density < 0.05, "density deviation {}", self.density);
-        assert!(
-            (self.lost as f64) <= 0.005 * self.fluid as f64,
-            "{} of {} particles lost",
-            self.lost,
-            self.fluid
-        );
     }
 }
 
@@ -100,7 +94,9 @@ fn flume(preset: &str, extra: &str, dp: f64, t_end: f64) -> Bore {
         reach,
         rise,
         density,
-        lost: s.state().lost,
+        // The budget: 0.5% of the fluid (a breaking jet may throw a few particles over the
+        // tank); measured: 0, with both presets.
+        lost: common::assert_losses(&s, fluid as u64 / 200, "lab flume"),
         fluid,
     };
     println!(

@@ -118,6 +118,11 @@ fn box_under_still_water_reads_its_buoyancy_in_2d() {
     o.threads = 2;
     let text = tank_2d(0.3, "[diagnostics]\nloads_interval = 0.015\n");
     let s = run(common::scene(&text), o).unwrap();
+    common::assert_losses(
+        &s.losses,
+        0,
+        "box_under_still_water_reads_its_buoyancy_in_2d",
+    ); // measured: 0
     assert_eq!(s.particles_lost, 0, "particle-loss budget: 0");
     let d = dir.path();
     let rows = read_loads_csv(&d.join("loads_box.csv")).unwrap();
@@ -219,6 +224,11 @@ fn box_under_still_water_reads_its_buoyancy_in_3d() {
          max = [0.16, 0.06, 0.12]\n\n[solver.viscosity]\nalpha = 0.1\n",
     );
     let s = run(common::scene(&text), o).unwrap();
+    common::assert_losses(
+        &s.losses,
+        0,
+        "box_under_still_water_reads_its_buoyancy_in_3d",
+    ); // measured: 0
     assert_eq!(s.particles_lost, 0, "particle-loss budget: 0");
     // The solid is unnamed: `solid0`.
     let rows = read_loads_csv(&dir.path().join("loads_solid0.csv")).unwrap();
@@ -251,6 +261,11 @@ fn resumed_loads_write_the_rows_of_the_uninterrupted_run() {
     let mut o = RunOptions::new(&straight);
     o.threads = 1;
     let full = run(common::scene(&text), o).unwrap();
+    common::assert_losses(
+        &full.losses,
+        0,
+        "resumed_loads_write_the_rows_of_the_uninterrupted_run",
+    ); // measured: 0
     assert_eq!(full.particles_lost, 0, "particle-loss budget: 0");
     let ck = std::fs::read_dir(&straight)
         .unwrap()
@@ -271,6 +286,11 @@ fn resumed_loads_write_the_rows_of_the_uninterrupted_run() {
     o.threads = 1;
     o.resume = Some(ck);
     let s = run(common::scene(&text), o).unwrap();
+    common::assert_losses(
+        &s.losses,
+        0,
+        "resumed_loads_write_the_rows_of_the_uninterrupted_run",
+    ); // measured: 0
     assert_eq!(s.particles_lost, 0);
     assert_eq!(s.final_state_hash, full.final_state_hash);
     let a = std::fs::read_to_string(straight.join("loads_box.csv")).unwrap();
@@ -297,6 +317,7 @@ fn no_solids_no_loads() {
     let mut o = RunOptions::new(dir.path());
     o.threads = 1;
     let s = run(common::scene(&text), o).unwrap();
+    common::assert_losses(&s.losses, 0, "no_solids_no_loads"); // measured: 0
     assert_eq!(s.particles_lost, 0, "particle-loss budget: 0");
     let names: Vec<String> = std::fs::read_dir(dir.path())
         .unwrap()

@@ -94,6 +94,11 @@ fn probes_on_the_block_read_the_measured_pressures() {
     let p = common::scene(&text);
     let fluid = p.generated.particles.count(runup_state::Kind::Fluid);
     let s = run(p, o).unwrap();
+    common::assert_losses(
+        &s.losses,
+        0,
+        "probes_on_the_block_read_the_measured_pressures",
+    ); // measured: 0
     println!(
         "dam_break_wall: {fluid} fluid, {} steps in {:.1} s wall, lost {}",
         s.steps,

@@ -56,6 +56,11 @@ fn messages(path: &Path) -> BTreeMap<String, Vec<(u64, Vec<u8>)>> {
 fn wavemaker_box_holds_the_piston_particles_in_every_frame() {
     let dir = tempfile::tempdir().unwrap();
     let s = run(common::scene(&piston_tank("")), RunOptions::new(dir.path())).unwrap();
+    common::assert_losses(
+        &s.losses,
+        0,
+        "wavemaker_box_holds_the_piston_particles_in_every_frame",
+    ); // measured: 0
     assert_eq!(s.frames_skipped, 0);
     let m = messages(&dir.path().join("run.mcap"));
     let (frames, boxes) = (&m["/particles"], &m["/wavemaker"]);
@@ -109,6 +114,7 @@ fn vtu_series_matches_the_mcap_and_the_export() {
         "[output]\nvtu_every = 3\nfields = [\"speed\", \"pressure\", \"density\", \"kind\"]\n",
     );
     let s = run(common::scene(&text), RunOptions::new(&out)).unwrap();
+    common::assert_losses(&s.losses, 0, "vtu_series_matches_the_mcap_and_the_export"); // measured: 0
     let frames = &messages(&out.join("run.mcap"))["/particles"];
     assert_eq!(frames.len() as u64, s.frames_written);
     // Every 3rd frame: 0, 3, 6, (9 if present).
@@ -218,6 +224,11 @@ fn info_and_export_read_a_log_cut_short_up_to_its_last_complete_chunk() {
     // Small chunks, so that a cut leaves several complete ones.
     let text = piston_tank("[output]\nchunk_size = 4096\n");
     let s = run(common::scene(&text), RunOptions::new(dir.path())).unwrap();
+    common::assert_losses(
+        &s.losses,
+        0,
+        "info_and_export_read_a_log_cut_short_up_to_its_last_complete_chunk",
+    ); // measured: 0
     let full_path = dir.path().join("run.mcap");
     let (ok, full, _) = runup(&["info".as_ref(), full_path.as_os_str()]);
     assert!(ok);

@@ -52,6 +52,8 @@ fn f32_rates_match_f64_rates() {
         s64.step(1.0);
         s32.step(1.0);
     }
+    common::assert_losses(&s64, 0, "f64 rates"); // measured: 0
+    common::assert_losses(&s32, 0, "f32 rates"); // measured: 0
     let (r64, r32) = (s64.slot_rates(), s32.slot_rates());
     let drho_scale = idx.iter().map(|&i| r64.drho[i].abs()).fold(0.0, f64::max);
     let worst_d = idx
@@ -110,7 +112,7 @@ fn f32_dam_break_front_matches_f64_and_martin_moyce() {
             let x = fluid(&s).iter().map(|&i| q.pos[i].x).fold(0.0, f64::max);
             fronts.push(x / a);
         }
-        assert_eq!(s.state().lost, 0, "{extra}: particles lost");
+        common::assert_losses(&s, 0, &format!("dam break {extra:?}")); // measured: 0
         fronts
     };
     let f64_front = run("");
@@ -172,6 +174,7 @@ fn f32_still_water_stays_still() {
             (top - top0) / dp
         );
         assert!(worst < 1e-4, "{extra:?}: KE {worst}");
+        common::assert_losses(&s, 0, &format!("still water {extra:?}")); // measured: 0
         assert!(
             (top - top0).abs() < 0.25 * dp,
             "{extra:?}: surface {top} vs {top0}"
@@ -196,6 +199,7 @@ fn f32_is_bitwise_the_same_on_one_and_two_threads() {
                 for _ in 0..40 {
                     s.step(1.0);
                 }
+                common::assert_losses(&s, 0, "f32 threads"); // measured: 0
                 s.particles().state_hash()
             })
         })
@@ -252,9 +256,11 @@ fn f32_resumed_run_equals_the_straight_run() {
     };
     let dir = tempfile::tempdir().unwrap();
     let full = run(scene(), RunOptions::new(dir.path().join("a"))).unwrap();
+    common::assert_losses(&full.losses, 0, "f32_resumed_run_equals_the_straight_run"); // measured: 0
     let mut o = RunOptions::new(dir.path().join("b"));
     o.until = Some(0.1);
     let half = run(scene(), o).unwrap();
+    common::assert_losses(&half.losses, 0, "f32_resumed_run_equals_the_straight_run"); // measured: 0
     assert_eq!(half.exit_reason, "until");
     let ck = runup_writers::read_checkpoint(
         &runup_writers::newest_checkpoint(&dir.path().join("b")).unwrap(),
@@ -263,6 +269,7 @@ fn f32_resumed_run_equals_the_straight_run() {
     let mut o = RunOptions::new(dir.path().join("b"));
     o.resume = Some(ck);
     let rest = run(scene(), o).unwrap();
+    common::assert_losses(&rest.losses, 0, "f32_resumed_run_equals_the_straight_run"); // measured: 0
     assert_eq!(rest.exit_reason, "completed");
     assert_eq!(rest.final_state_hash, full.final_state_hash);
 }
@@ -312,7 +319,8 @@ fn kept_boundary_packs_equal_packing_afresh_every_step() {
             )
             .unwrap();
         }
-        // The piston crossed at least one cell (h = 1.3 dp) and the walls took up pressure.
+        common::assert_losses(&straight, 0, &format!("{precision} restarts")); // measured: 0
+                                                                               // The piston crossed at least one cell (h = 1.3 dp) and the walls took up pressure.
         let moved = piston(&straight) - x0;
         assert!(moved > 0.013, "{precision}: the piston moved {moved} m");
         let p = straight.particles();

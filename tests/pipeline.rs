@@ -30,6 +30,7 @@ fn one_and_two_threads_give_the_same_state() {
         let mut o = RunOptions::new(dir.path().join(format!("t{threads}")));
         o.threads = threads;
         let s = run(common::scene(&small_dam_break(0.02)), o).unwrap();
+        common::assert_losses(&s.losses, 0, "one_and_two_threads_give_the_same_state"); // measured: 0
         assert!(s.steps > 100, "{} steps", s.steps);
         hashes.push((s.final_state_hash.clone(), s.steps));
     }
@@ -75,6 +76,7 @@ fn slow_sink_skips_frames_but_never_diagnostics() {
     }));
     // A frame every step-ish (1 ms of simulated time), 0.1 s: ~100 frames offered.
     let s = run(common::scene(&small_dam_break(0.001)), o).unwrap();
+    common::assert_losses(&s.losses, 0, "slow_sink_skips_frames_but_never_diagnostics"); // measured: 0
     println!(
         "written {} skipped {} rows {}",
         s.frames_written, s.frames_skipped, s.diagnostics_rows
@@ -102,6 +104,7 @@ fn run_writes_a_readable_mcap_and_summary() {
         RunOptions::new(dir.path()),
     )
     .unwrap();
+    common::assert_losses(&s.losses, 0, "run_writes_a_readable_mcap_and_summary"); // measured: 0
     let bytes = std::fs::read(dir.path().join("run.mcap")).unwrap();
     let summary = mcap::Summary::read(&bytes)
         .unwrap()

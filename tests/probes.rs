@@ -101,6 +101,11 @@ fn probes_read_hydrostatic_pressure_and_rest_in_still_water() {
         o,
     )
     .unwrap();
+    common::assert_losses(
+        &s.losses,
+        0,
+        "probes_read_hydrostatic_pressure_and_rest_in_still_water",
+    ); // measured: 0
     assert_eq!(s.particles_lost, 0, "particle-loss budget: 0");
     let d = dir.path();
     let read = |name: &str| read_probe_csv(&d.join(format!("probe_{name}.csv"))).unwrap();
@@ -209,6 +214,11 @@ fn resumed_probes_write_the_rows_of_the_uninterrupted_run() {
     let mut o = RunOptions::new(&straight);
     o.threads = 1;
     let full = run(common::scene(&text), o).unwrap();
+    common::assert_losses(
+        &full.losses,
+        0,
+        "resumed_probes_write_the_rows_of_the_uninterrupted_run",
+    ); // measured: 0
     assert_eq!(full.particles_lost, 0, "particle-loss budget: 0");
     let ck = std::fs::read_dir(&straight)
         .unwrap()
@@ -229,6 +239,11 @@ fn resumed_probes_write_the_rows_of_the_uninterrupted_run() {
     o.threads = 1;
     o.resume = Some(ck);
     let s = run(common::scene(&text), o).unwrap();
+    common::assert_losses(
+        &s.losses,
+        0,
+        "resumed_probes_write_the_rows_of_the_uninterrupted_run",
+    ); // measured: 0
     assert_eq!(s.particles_lost, 0);
     assert_eq!(s.final_state_hash, full.final_state_hash);
     for name in names {
@@ -267,6 +282,7 @@ fn gauges_and_probes_read_still_water_in_2d() {
     let mut o = RunOptions::new(dir.path());
     o.threads = 2;
     let s = run(common::scene(&text), o).unwrap();
+    common::assert_losses(&s.losses, 0, "gauges_and_probes_read_still_water_in_2d"); // measured: 0
     assert_eq!(s.particles_lost, 0, "particle-loss budget: 0");
     let g = read_gauges_csv(&dir.path().join("gauges.csv")).unwrap();
     let worst = g[0]

@@ -44,6 +44,8 @@ fn solitary_runup_on_a_plane_beach_at_d10() {
     };
     let (rd, law, lost) = (col("runup_rd"), col("law_rd"), col("lost"));
     println!("solitary runup at d/10: R/d = {rd:.4} (law {law:.4}), lost {lost}");
+    // The loss budget: 0 (measured 0); a study row's `lost` counts every loss, non-finite
+    // particles included.
     assert_eq!(lost, 0.0, "particles lost");
     assert!(rd.is_finite() && col("toe_height").is_finite());
     assert!((law - 0.4575).abs() < 5e-4, "law R/d {law}");

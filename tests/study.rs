@@ -249,6 +249,7 @@ fn dam_break_front_converges_with_resolution() {
             "{:?}",
             r.metrics
         );
+        // The loss budget: 0 (measured 0); `lost` counts every loss, non-finite included.
         assert_eq!(r.lost, 0);
     }
     let fit = o
@@ -344,6 +345,7 @@ fn solitary_runup_approaches_synolakis_law() {
             r.dp, r.metrics[1], r.metrics[2], r.metrics[0], r.wall_s
         );
         assert!(r.metrics.iter().all(|m| m.is_finite()), "{:?}", r.metrics);
+        // The loss budget: 0 (measured 0); `lost` counts every loss, non-finite included.
         assert_eq!(r.lost, 0, "dp = {}: particles lost", r.dp);
     }
     let err: Vec<f64> = o.rows.iter().map(|r| r.metrics[0]).collect();

@@ -127,7 +127,11 @@ pub(super) struct Block {
 
 /// Times `steps` steps of `solver`.
 pub(super) fn block(solver: &mut Solver, solid: usize, steps: u64) -> Block {
-    let (prof0, t_sim0, lost0) = (solver.profile(), solver.state().time, solver.state().lost);
+    let (prof0, t_sim0, lost0) = (
+        solver.profile(),
+        solver.state().time,
+        solver.state().losses.total(),
+    );
     let mut particle_steps = 0u64;
     let mut pairs = 0u64;
     let mut boundary_pairs = 0u64;
@@ -157,7 +161,7 @@ pub(super) fn block(solver: &mut Solver, solid: usize, steps: u64) -> Block {
             integration: prof.integration - prof0.integration,
         },
         sim_time: solver.state().time - t_sim0,
-        lost: solver.state().lost - lost0,
+        lost: solver.state().losses.total() - lost0,
     }
 }
 

@@ -29,6 +29,7 @@
 mod checkpoint_thread;
 mod diagnostics_restore;
 mod diagnostics_thread;
+mod losses;
 mod messages;
 mod options;
 mod progress;
@@ -38,6 +39,7 @@ mod solver_thread;
 mod summary;
 mod writer;
 
+pub use losses::LossesExceeded;
 pub use options::RunOptions;
 pub use signals::{install_signal_handlers, interrupted};
 pub use sinks::mcap_options;

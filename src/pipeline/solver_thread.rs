@@ -8,8 +8,8 @@ use crate::ranks::Lead;
 use crate::resume::build_solver;
 use anyhow::{anyhow, Result};
 use crossbeam_channel::{Sender, TrySendError};
-use runup_solver::{Comm, SingleRank};
-use runup_state::{Checkpoint, Kind, Snapshot};
+use runup_solver::{Comm, IntegratorState, SingleRank};
+use runup_state::{Checkpoint, Kind, Losses, Snapshot};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -20,7 +20,13 @@ pub(super) struct SolverOutcome {
     pub exchange: runup_solver::ExchangeStats,
     pub steps: u64,
     pub time: f64,
-    pub lost: u64,
+    pub losses: Losses,
+    /// Fluid particles at the start of the run (fluid now + lost, across resumes).
+    pub fluid_start: u64,
+    /// Whether the run stopped because its losses exceeded `solver.max_lost_fraction`.
+    pub over_budget: bool,
+    /// `solver.max_lost_fraction`.
+    pub max_lost_fraction: f64,
     pub fluid: usize,
     pub hash: u64,
     pub neighbours: f64,
@@ -114,6 +120,8 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
         }
     }
     let _done = Done(Arc::clone(&prog));
+    // The generation of the scene, resumed or not: the fluid at the start of the run.
+    let fluid_start = generated.particles.count(Kind::Fluid) as u64;
     pool.install(|| {
         let comm = comm.unwrap_or_else(|| Box::new(SingleRank));
         let (mut solver, (mut next_diag, mut next_frame)) =
@@ -151,7 +159,7 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
                 time: st.time,
                 dt: st.dt,
                 dt_limit: st.dt_limit,
-                lost: st.lost,
+                losses: st.losses.clone(),
                 next_diagnostics: next_diag,
                 next_frame,
                 initial_potential,
@@ -163,9 +171,14 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
                 drift: rates.drift,
             }
         };
+        let over_budget =
+            |st: &IntegratorState| solver_cfg.losses_exceed_budget(st.losses.total(), fluid_start);
+        let mut over;
         loop {
             let t = solver.state().time;
-            let last = t >= stop || INTERRUPTED.load(Ordering::Relaxed);
+            // Past `solver.max_lost_fraction` the run ends as at its end, with a checkpoint.
+            over = over_budget(solver.state());
+            let last = t >= stop || INTERRUPTED.load(Ordering::Relaxed) || over;
             let diag_due = t >= next_diag - 1e-12 || last;
             let frame_due = frame_dt > 0.0 && (t >= next_frame - 1e-12 || last);
             if diag_due || frame_due {
@@ -198,7 +211,7 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
                 }
             }
             if last {
-                if ck_cfg.at_end {
+                if ck_cfg.at_end || over {
                     ck_pending.fetch_add(1, Ordering::SeqCst);
                     let c = checkpoint(&mut solver, next_diag, next_frame);
                     let _ = send(&diag_tx, ToDiagnostics::Checkpoint(Box::new(c)), &mut waits);
@@ -249,7 +262,10 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
         Ok(SolverOutcome {
             steps: st.step,
             time: st.time,
-            lost: st.lost,
+            losses: st.losses.clone(),
+            fluid_start,
+            over_budget: over,
+            max_lost_fraction: solver_cfg.max_lost_fraction,
             fluid: particles.count(Kind::Fluid),
             hash: particles.state_hash(),
             neighbours: solver.solver().neighbours_mean(),

@@ -3,9 +3,10 @@
 
 use super::solver_thread::SolverOutcome;
 use super::writer::Written;
+use super::LossesExceeded;
 use crate::process::cpu_time;
 use anyhow::Result;
-use runup_state::InundationMaps;
+use runup_state::{InundationMaps, Losses};
 use serde::Serialize;
 use std::path::Path;
 use std::time::Duration;
@@ -35,8 +36,12 @@ pub struct Summary {
     pub particles: Counts,
     /// Fluid particles at the end.
     pub fluid_particles_final: usize,
-    /// Particles removed because they left the domain.
+    /// Fluid particles removed, for any reason (the sum of `losses`).
     pub particles_lost: u64,
+    /// Fluid particles removed by reason (`non_finite`, `left_domain`, `density`) and the
+    /// first few removed (`first`: id, reason, step, time, position, velocity, density,
+    /// whether during the settling run; a non-finite number is `null`).
+    pub losses: Losses,
     /// Steps taken.
     pub steps: u64,
     /// Simulated time reached \[s\].
@@ -85,8 +90,9 @@ pub struct Summary {
     pub checkpoint_bytes: u64,
     /// Seconds the checkpoint thread spent compressing and writing.
     pub checkpoint_busy_s: f64,
-    /// Why the run ended: "completed" (scene end time), "until" (--until) or "interrupted"
-    /// (SIGINT/SIGTERM).
+    /// Why the run ended: "completed" (scene end time), "until" (--until), "interrupted"
+    /// (SIGINT/SIGTERM) or "losses" (more lost than `solver.max_lost_fraction`: the run
+    /// returns [`LossesExceeded`]).
     pub exit_reason: String,
     /// The inundation numbers `report.md` states (max runup above still water, first
     /// arrival on land, wet area); null without inundation maps.
@@ -114,7 +120,8 @@ pub(super) struct Ends<'a> {
     pub written: Written,
 }
 
-/// Writes `report.md` and `summary.json` into the output folder and returns the summary.
+/// Writes `report.md` and `summary.json` into the output folder and returns the summary, or,
+/// for a run stopped by its losses, [`LossesExceeded`].
 pub(super) fn summarize(ends: Ends) -> Result<Summary> {
     let Ends {
         out,
@@ -154,7 +161,8 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
         code_version: env!("CARGO_PKG_VERSION").to_string(),
         particles: counts,
         fluid_particles_final: outcome.fluid,
-        particles_lost: outcome.lost,
+        particles_lost: outcome.losses.total(),
+        losses: outcome.losses.clone(),
         steps: outcome.steps,
         sim_time: outcome.time,
         wall_s: wall,
@@ -184,7 +192,9 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
         checkpoints_written: checkpoints as u64,
         checkpoint_bytes,
         checkpoint_busy_s: checkpoint_busy.as_secs_f64(),
-        exit_reason: if outcome.time >= end {
+        exit_reason: if outcome.over_budget {
+            "losses"
+        } else if outcome.time >= end {
             "completed"
         } else if outcome.time >= stop {
             "until"
@@ -195,5 +205,16 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
         inundation,
     };
     runup_writers::write_summary(out.join("summary.json"), &summary)?;
+    if outcome.over_budget {
+        return Err(LossesExceeded {
+            max_lost_fraction: outcome.max_lost_fraction,
+            fluid_start: outcome.fluid_start,
+            losses: outcome.losses,
+            step: outcome.steps,
+            time: outcome.time,
+            checkpoint: out.join(format!("checkpoint-{:012}.runup", outcome.steps)),
+        }
+        .into());
+    }
     Ok(summary)
 }

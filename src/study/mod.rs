@@ -202,7 +202,7 @@ fn execute(study: &Study, spec: &RunSpec, pb: &indicatif::ProgressBar, label: &s
         sim_time: st.time,
         wall_s: t0.elapsed().as_secs_f64(),
         cpu_s: cpu_time() - c0,
-        lost: st.lost,
+        lost: st.losses.total(),
         metrics: probe.metrics(),
         series: probe.series(),
     })

@@ -43,7 +43,8 @@ impl Status {
 pub struct RunSummary {
     /// Scene hash, hex.
     pub scene_hash: String,
-    /// "completed", "until" or "interrupted".
+    /// "completed", "until", "interrupted" or "losses" (stopped by
+    /// `solver.max_lost_fraction`).
     pub exit_reason: String,
     /// Simulated time reached \[s\].
     pub sim_time: f64,

@@ -3,7 +3,7 @@
 
 // The scene helpers the solver's tests share, for the tests here (each test file uses some).
 #[allow(unused_imports)]
-pub use runup_testkit::{paper_scene, scene, tank, MARTIN_MOYCE};
+pub use runup_testkit::{assert_losses, paper_scene, scene, summary_losses, tank, MARTIN_MOYCE};
 
 /// Which copy of the pair passes a run may take (`solver.simd`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -49,6 +49,12 @@ pub fn run_on_cpu(
     );
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    // Every scene run here loses nothing (measured: 0).
+    assert_losses(
+        &summary_losses(out),
+        0,
+        &format!("{} on {cpu:?}", scene.display()),
+    );
     (
         v["final_state_hash"].as_str().unwrap().to_string(),
         v["steps"].as_u64().unwrap(),

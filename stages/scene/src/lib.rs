@@ -49,7 +49,8 @@ pub struct Prepared {
     pub scene: Scene,
     /// The scene as TOML text (after overrides), stored in the MCAP metadata.
     pub text: String,
-    /// The scene hash: FNV-1a of `text` without `solver.simd` ([`scene_hash`]).
+    /// The scene hash: FNV-1a of `text` without `solver.simd` and `solver.max_lost_fraction`
+    /// ([`scene_hash`]).
     pub hash: u64,
     /// Name for messages.
     pub name: String,
@@ -75,15 +76,20 @@ fn parse_value(value: &str) -> toml::Value {
 }
 
 /// The scene hash of a canonical scene text (as [`parse`] returns it): FNV-1a of the text
-/// without `solver.simd`. That key picks which compiled copy of the pair passes runs, and
-/// every copy gives the same bits, so it is no part of what a scene computes: a run may
-/// resume, or a sweep scenario count as done, under another setting. A text without the key
-/// hashes as it is.
+/// without `solver.simd` and `solver.max_lost_fraction`. The first picks which compiled copy
+/// of the pair passes runs, and every copy gives the same bits; the second is how many
+/// particles a run may lose before it stops, which changes no bit of what it computes. So
+/// neither is part of what a scene computes: a run may resume (a run stopped for its losses,
+/// with a larger budget), or a sweep scenario count as done, under another setting. A text
+/// without either key hashes as it is.
 pub fn scene_hash(canonical: &str) -> u64 {
     let without = toml::from_str::<toml::Table>(canonical)
         .ok()
         .and_then(|mut t| {
-            t.get_mut("solver")?.as_table_mut()?.remove("simd")?;
+            let solver = t.get_mut("solver")?.as_table_mut()?;
+            let simd = solver.remove("simd");
+            let budget = solver.remove("max_lost_fraction");
+            (simd.is_some() || budget.is_some()).then_some(())?;
             toml::to_string(&t).ok()
         });
     Fnv64::of(without.as_deref().unwrap_or(canonical).as_bytes())

@@ -77,6 +77,15 @@ pub struct SolverConfig {
     /// ~1% and an impact within ~15%, so a particle beyond 30% is one squeezed between
     /// boundary particles, whose pressure would otherwise blow it out at thousands of m/s.
     pub density_range: [f64; 2],
+    /// The fluid particles a run may lose, for any reason, as a fraction of the fluid
+    /// particles at its start (across resumes: fluid now + lost). Past it the run writes a
+    /// checkpoint and stops with an error naming the first particles lost, where and why.
+    /// Default [`SolverConfig::MAX_LOST_FRACTION`] (1%); 0 stops at the first loss, 1 never
+    /// stops. The pipeline reads it, not the solver; it changes no result, so the scene hash
+    /// leaves it out (a stopped run may resume with a larger budget) and it is not
+    /// serialized at its default.
+    #[serde(skip_serializing_if = "SolverConfig::is_default_budget")]
+    pub max_lost_fraction: f64,
 }
 
 /// Scene key `solver.preset`: which keys a scene gets when it does not give them.
@@ -249,6 +258,7 @@ impl Default for SolverConfig {
             pair_precision: PairPrecision::F64,
             simd: Simd::Auto,
             density_range: [0.7, 1.3],
+            max_lost_fraction: Self::MAX_LOST_FRACTION,
         }
     }
 }
@@ -361,6 +371,19 @@ impl ViscosityConfig {
 }
 
 impl SolverConfig {
+    /// The default of `solver.max_lost_fraction`: a run may lose 1% of its fluid.
+    pub const MAX_LOST_FRACTION: f64 = 0.01;
+
+    /// Whether `f` is the default `solver.max_lost_fraction` (it is then not serialized).
+    fn is_default_budget(f: &f64) -> bool {
+        *f == Self::MAX_LOST_FRACTION
+    }
+
+    /// Whether `lost` of `start` fluid particles exceed `solver.max_lost_fraction`.
+    pub fn losses_exceed_budget(&self, lost: u64, start: u64) -> bool {
+        lost as f64 > self.max_lost_fraction * start as f64
+    }
+
     /// The smoothing length h = `h_over_dp` · dp for fluid spacing `dp` \[m\]: the one place
     /// it is derived.
     pub fn smoothing_length(&self, dp: f64) -> f64 {
@@ -597,7 +620,15 @@ impl SolverConfig {
             return Err(format!(
                 "solver.density_range = [{lo}, {hi}]: need 0 ≤ min < 1 < max (ρ/ρ0 bounds \
                  outside which a fluid particle is removed; default [0.7, 1.3], [0.0, inf] \
-                 keeps every particle)"
+                 keeps every particle of finite density)"
+            ));
+        }
+        let f = self.max_lost_fraction;
+        if !(0.0..=1.0).contains(&f) {
+            return Err(format!(
+                "solver.max_lost_fraction = {f}: allowed range is [0, 1] (the fraction of the \
+                 fluid particles a run may lose; default {})",
+                Self::MAX_LOST_FRACTION
             ));
         }
         let m = self.boundary.model;

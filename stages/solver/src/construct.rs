@@ -17,7 +17,7 @@ use crate::{IntegratorState, Profile, Settled, Solver};
 use rayon::prelude::*;
 use runup_sph::Tait;
 use runup_sph::{CubicSpline, WendlandC2};
-use runup_state::{DtLimit, EnergyLedger, Generated, Kind, Particles, Vec3};
+use runup_state::{DtLimit, EnergyLedger, Generated, Kind, Losses, Particles, Vec3};
 
 /// Cells per support radius of the neighbour grid for the f64 passes: cells of half the
 /// support, so a particle's candidates fill 58% of the volume that support-sized cells scan
@@ -48,8 +48,10 @@ impl Solver {
     /// and more ranks than fluid particles; and `solver.simd = "avx512"` on a CPU without it.
     pub fn new_on(cfg: &SolverConfig, gen: Generated, comm: Box<dyn Comm>) -> Result<Self, String> {
         let mut s = Self::build(cfg, gen, comm)?;
-        let removed = s.remove_escaped();
-        s.state.lost += removed;
+        // Every rank holds the whole scene here: each removes and records the same particles.
+        let removed = s.remove_escaped(0);
+        s.state.losses.add(removed.counts);
+        s.state.losses.record(removed.first);
         if s.sub.ranks() > 1 {
             s.localise()?;
         }
@@ -60,8 +62,8 @@ impl Solver {
             s.redistribute();
         }
         let (pp, vp) = s.evaluate(0.0, 0.0);
-        let sums = s.local_sums(0, (pp, vp), (0.0, 0.0));
-        let g = s.reduce(sums);
+        let sums = s.local_sums([0; 3], (pp, vp), (0.0, 0.0));
+        let (g, _) = s.reduce(sums, Vec::new());
         s.state.energy.paddle_power = g.paddle_power;
         s.state.energy.dissipation_rate = -g.visc_power;
         s.set_neighbours(&g);
@@ -106,7 +108,7 @@ impl Solver {
             rate,
             peak_speed: peak,
             final_speed: last,
-            lost: self.state.lost,
+            lost: self.state.losses.total(),
         });
         let e = &mut self.state.energy;
         e.paddle_work = 0.0;
@@ -273,7 +275,7 @@ impl Solver {
                 step: 0,
                 dt: 0.0,
                 dt_limit: DtLimit::Cfl,
-                lost: 0,
+                losses: Losses::default(),
                 energy: EnergyLedger::default(),
             },
             neighbours_mean: 0.0,
@@ -314,7 +316,8 @@ impl Solver {
         comm: Box<dyn Comm>,
     ) -> Result<Self, String> {
         let mut s = Self::build(cfg, gen, comm)?;
-        s.remove_escaped();
+        // The generation's fluid goes (the checkpoint's replaces it); only the boundary stays.
+        s.remove_escaped(0);
         let solid = s.p.kind.iter().take_while(|k| !k.is_fluid()).count();
         let n = particles.len();
         if n < solid

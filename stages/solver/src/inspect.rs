@@ -4,7 +4,7 @@ use crate::derived::Derived;
 use crate::memory::HeapBytes;
 use crate::slots::{SlotAcc, SlotRates};
 use crate::{IntegratorState, Profile, Solver};
-use runup_state::{Particles, Snapshot, Vec3};
+use runup_state::{Losses, Particles, Snapshot, Vec3};
 
 impl HeapBytes for SlotAcc {
     fn heap_bytes(&self) -> usize {
@@ -81,6 +81,12 @@ impl Solver {
         &self.state
     }
 
+    /// The fluid particles removed so far, by reason, and the first few (the same on every
+    /// rank).
+    pub fn losses(&self) -> &Losses {
+        &self.state.losses
+    }
+
     /// Time spent per phase over the steps taken so far (see [`Profile`]).
     pub fn profile(&self) -> Profile {
         self.profile
@@ -130,7 +136,7 @@ impl Solver {
             time: self.state.time,
             dt: self.state.dt,
             dt_limit: self.state.dt_limit,
-            lost: self.state.lost,
+            lost: self.state.losses.total(),
             piston_displacement: d,
             piston_velocity: v,
             energy: self.state.energy,

@@ -4,6 +4,7 @@ use crate::config::SolverConfig;
 use crate::effects::damping;
 use crate::effects::shifting::SunShift;
 use crate::effects::{Integrator, ShiftingForm};
+use crate::removal::Removed;
 use crate::{Solver, StepInfo};
 use rayon::prelude::*;
 use runup_state::{DtLimit, Particles, Vec3};
@@ -32,10 +33,10 @@ impl Solver {
             dt = (t_end - self.state.time).max(0.0);
             capped = true;
         }
-        let (lost, ledger) = match self.cfg.integrator {
+        let (removed, ledger) = match self.cfg.integrator {
             Integrator::Leapfrog => {
-                let (lost, pp, vp) = self.step_leapfrog(dt, capped, t_end);
-                (lost, Some((pp, vp)))
+                let (removed, pp, vp) = self.step_leapfrog(dt, capped, t_end);
+                (removed, Some((pp, vp)))
             }
             Integrator::Symplectic | Integrator::PredictorCorrector => {
                 (self.step_midpoint(dt, capped, t_end), None)
@@ -61,9 +62,10 @@ impl Solver {
             ke = (before, ke_of(&self.p, &self.own));
         }
         self.state.step += 1;
-        let sums = self.local_sums(lost, ledger.unwrap_or((0.0, 0.0)), ke);
-        let g = self.reduce(sums);
-        self.state.lost += g.lost;
+        let sums = self.local_sums(removed.counts, ledger.unwrap_or((0.0, 0.0)), ke);
+        let (g, first) = self.reduce(sums, removed.first);
+        self.state.losses.add(g.lost);
+        self.state.losses.record(first);
         if ledger.is_some() {
             self.ledger_trapezoid(dt, g.paddle_power, g.visc_power);
         }
@@ -84,7 +86,7 @@ impl Solver {
         StepInfo {
             dt,
             time: self.state.time,
-            lost: g.lost,
+            lost: g.lost.iter().sum(),
         }
     }
 
@@ -92,7 +94,12 @@ impl Solver {
     /// v½ = vⁿ + ½dt·aⁿ; xⁿ⁺¹ = xⁿ + dt·(v½ + δv); ρⁿ⁺¹ = ρⁿ + dt·Dρ(xⁿ⁺¹, v½);
     /// aⁿ⁺¹ = a(xⁿ⁺¹, ρⁿ⁺¹, v½ + ½dt·aⁿ); vⁿ⁺¹ = v½ + ½dt·aⁿ⁺¹ (δv: XSPH and shifting).
     /// The acoustic (ρ ↔ v) coupling is then a leapfrog too, stable up to the CFL limit.
-    pub(crate) fn step_leapfrog(&mut self, dt: f64, capped: bool, t_end: f64) -> (u64, f64, f64) {
+    pub(crate) fn step_leapfrog(
+        &mut self,
+        dt: f64,
+        capped: bool,
+        t_end: f64,
+    ) -> (Removed, f64, f64) {
         let half = 0.5 * dt;
         self.drop_halo();
         let (acc, drift) = (&self.acc, &self.drift);
@@ -118,10 +125,10 @@ impl Solver {
             .reduce(|| false, |a, b| a || b);
         self.state.time = if capped { t_end } else { self.state.time + dt };
         self.move_piston(self.state.time);
-        let lost = if any_excluded {
-            self.remove_marked()
+        let removed = if any_excluded {
+            self.remove_marked(self.state.step + 1)
         } else {
-            0
+            Removed::default()
         };
         self.redistribute();
         let (pp, vp) = self.evaluate(dt, half);
@@ -136,7 +143,7 @@ impl Solver {
                     *v += acc[i] * half;
                 }
             });
-        (lost, pp, vp)
+        (removed, pp, vp)
     }
 
     /// The symplectic and predictor–corrector schemes (two evaluations per step): evaluate at
@@ -148,7 +155,7 @@ impl Solver {
     /// - predictor–corrector (SPHysics): ρⁿ⁺¹ = ρⁿ + dt·Dρ½.
     ///
     /// Boundary densities follow the same density rule (floored at ρ0).
-    pub(crate) fn step_midpoint(&mut self, dt: f64, capped: bool, t_end: f64) -> u64 {
+    pub(crate) fn step_midpoint(&mut self, dt: f64, capped: bool, t_end: f64) -> Removed {
         let half = 0.5 * dt;
         // Rates at the start of the step (a second evaluation per step: reusing the previous
         // midpoint's rates instead makes both schemes unstable to acoustic modes).
@@ -222,7 +229,7 @@ impl Solver {
             });
         self.state.time = if capped { t_end } else { self.state.time + dt };
         self.move_piston(self.state.time);
-        self.remove_escaped()
+        self.remove_escaped(self.state.step + 1)
     }
 
     pub(crate) fn ledger_trapezoid(&mut self, dt: f64, paddle_power: f64, visc_power: f64) {

@@ -53,7 +53,7 @@ pub use subdomain::{Comm, ExchangeStats, SingleRank, ThreadComm};
 
 use forces::{Aux, ListChunk, PackedSet, PairModel, Rates};
 use lanes::LaneSet;
-use runup_state::{Domain, DtLimit, EnergyLedger, Motion, Particles, Vec3};
+use runup_state::{Domain, DtLimit, EnergyLedger, Losses, Motion, Particles, Vec3};
 use subdomain::Sub;
 
 use evaluate::{DiffusionImpl, KernelImpl, ViscosityImpl};
@@ -85,7 +85,8 @@ pub struct Settled {
     pub peak_speed: f64,
     /// Largest fluid speed at its end, the speed the run starts with [m/s].
     pub final_speed: f64,
-    /// Fluid particles lost by its end (removed: out of the domain or `density_range`).
+    /// Fluid particles lost by its end, for any reason (removed: non-finite, out of the
+    /// domain or out of `density_range`).
     pub lost: u64,
 }
 
@@ -96,8 +97,8 @@ pub struct StepInfo {
     pub dt: f64,
     /// Time after the step \[s\].
     pub time: f64,
-    /// Fluid particles removed during this step (left the domain, became non-finite or left
-    /// `solver.density_range`).
+    /// Fluid particles removed during this step (became non-finite, left the domain or left
+    /// `solver.density_range`; by reason: [`Solver::losses`]).
     pub lost: u64,
 }
 
@@ -112,8 +113,8 @@ pub struct IntegratorState {
     pub dt: f64,
     /// Condition that limited it.
     pub dt_limit: DtLimit,
-    /// Particles removed so far.
-    pub lost: u64,
+    /// Fluid particles removed so far, by reason, and the first few.
+    pub losses: Losses,
     /// Paddle work and viscous dissipation integrated so far.
     pub energy: EnergyLedger,
 }

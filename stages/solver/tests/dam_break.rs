@@ -87,5 +87,5 @@ fn surge_front_matches_martin_moyce_and_energy_does_not_rise() {
         energy(&s)
     );
     assert!(rms < 0.15, "relative RMS front error {rms}");
-    assert_eq!(s.state().lost, 0);
+    common::assert_losses(&s, 0, "dam break"); // measured: 0
 }

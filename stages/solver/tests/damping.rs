@@ -112,6 +112,7 @@ strength = 20.0
         .map(|i| q.pos[i].x)
         .fold(f64::NEG_INFINITY, f64::max);
     assert!(front < 2.2, "front at {front}");
+    common::assert_losses(&s, 0, "damping zone"); // measured: 0
 }
 
 #[test]

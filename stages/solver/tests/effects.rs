@@ -51,7 +51,7 @@ fn dam_break_errors(dim: u8, dp: f64, width: f64, solver: &str) -> (Vec<f64>, Ve
         errors.push((front(&s, 1.0) / a - xn) / xn);
         q99.push(front(&s, 0.99) / a);
     }
-    assert_eq!(s.state().lost, 0, "{dim}D {solver}: particles lost");
+    common::assert_losses(&s, 0, &format!("{dim}D {solver} dam break")); // measured: 0
     println!(
         "{dim}D dp = a/{:.0}, {solver:?}: front errors {:?}",
         a / dp,
@@ -188,6 +188,7 @@ fn viscosity_models_decay_a_shear_wave_at_their_rate() {
             s.step(t_end);
         }
         let a1 = amplitude(&s);
+        common::assert_losses(&s, 0, &format!("shear wave {model}")); // measured: 0
         let fitted = -(a1 / a0).ln() * lz * lz / (pi * pi * t_end);
         println!(
             "{model}: A {a0:.4e} → {a1:.4e} m/s in {t_end} s; fitted ν = {fitted:.5} m²/s \
@@ -229,7 +230,7 @@ fn boundary_models_hold_still_water_and_diffusion_removes_pressure_noise() {
                 "{extra}: particle at {x:?} crossed a wall"
             );
         }
-        assert_eq!(s.state().lost, 0, "{extra}");
+        common::assert_losses(&s, 0, &format!("still water {extra}")); // measured: 0
         let vmax = f.iter().map(|&i| q.vel[i].norm()).fold(0.0, f64::max);
         let two_h = 2.6 * dp;
         let inner: Vec<usize> = f
@@ -352,6 +353,7 @@ fn xsph_smooths_transport_and_conserves_momentum() {
         let mut s = Solver::new(&cfg, make());
         let before = s.particles().clone();
         let dt = s.step(f64::INFINITY).dt;
+        common::assert_losses(&s, 0, "xsph block"); // measured: 0
         let after = s.particles();
         let n = before.len() as f64;
         let com = |q: &Particles| q.pos.iter().sum::<Vec3>() / n;
@@ -401,6 +403,7 @@ fn shifting_keeps_particles_regular() {
         while s.state().time < t {
             s.step(t);
         }
+        common::assert_losses(&s, 0, &format!("shifting dam break {extra:?}")); // measured: 0
         let q = s.particles();
         let f = fluid(&s);
         let mut nn = Vec::new();

@@ -3,6 +3,7 @@
 
 use runup_solver::{EffectName, Integrator, Solver, SolverConfig, Tait};
 use runup_state::{Domain, Generated, Kind, Particles, Vec3};
+use runup_testkit as common;
 
 /// 12³ particles, |v| ≈ 0.1 m/s, c_s = 10 m/s, inviscid, 1500 steps (≈ 2.9 s, ~40 acoustic
 /// crossings of the block). Bound: |ΔE|/E0 < 1%. The scheme is a leapfrog in (x, ρ) against
@@ -95,6 +96,7 @@ fn run(mut cfg: SolverConfig) -> f64 {
         s.step(f64::INFINITY);
     }
     let e1 = energy(&s);
+    common::assert_losses(&s, 0, "free block"); // measured: 0
     println!(
         "E0 = {e0:.6e} J, E = {e1:.6e} J, relative change {:.3e}",
         (e1 - e0) / e0

@@ -60,6 +60,7 @@ fn piston_follows_equation_7_and_stops() {
         }
     }
     assert!(checked_after_stop);
+    common::assert_losses(&s, 0, "piston motion"); // measured: 0
 }
 
 /// The solver's energy ledger closes the budget of a piston pushing water in a tank:
@@ -131,4 +132,5 @@ fn paddle_work_and_dissipation_close_the_energy_budget() {
         worst < 0.05,
         "budget residual {worst:.3e} of the paddle work"
     );
+    common::assert_losses(&s, 0, "piston energy budget"); // measured: 0
 }

@@ -10,16 +10,16 @@
 use runup_testkit as common;
 
 use runup_solver::{Comm, SingleRank, SlotRates, Solver, SolverConfig, ThreadComm};
-use runup_state::{Kind, Particles};
+use runup_state::{Generated, Kind, Losses, Particles, Vec3};
 
-/// What a run ended with: the whole run's particles and rates, the time, dt, lost count,
+/// What a run ended with: the whole run's particles and rates, the time, dt, losses,
 /// the energy ledger, and every rank's exchange counters.
 struct End {
     p: Particles,
     rates: SlotRates,
     time: f64,
     dt: f64,
-    lost: u64,
+    losses: Losses,
     paddle_work: f64,
     dissipation: f64,
     migrated: u64,
@@ -33,9 +33,21 @@ struct End {
 /// a rebalance whenever a rank owns more than `rebalance` × the mean; checks after every step
 /// that the owned ids across ranks are each fluid/boundary particle exactly once.
 fn run(text: &str, ranks: usize, steps: usize, rebalance: f64) -> End {
+    run_with(text, |_| {}, ranks, steps, rebalance)
+}
+
+/// As [`run`], with the generated particles changed by `tweak` first.
+fn run_with(
+    text: &str,
+    tweak: impl Fn(&mut Generated),
+    ranks: usize,
+    steps: usize,
+    rebalance: f64,
+) -> End {
     let prepared = common::scene(text);
     let cfg: SolverConfig = prepared.scene.solver.clone();
-    let gen = prepared.generated;
+    let mut gen = prepared.generated;
+    tweak(&mut gen);
     let comms: Vec<Box<dyn Comm>> = if ranks == 1 {
         vec![Box::new(SingleRank)]
     } else {
@@ -57,13 +69,14 @@ fn run(text: &str, ranks: usize, steps: usize, rebalance: f64) -> End {
                     let mut s = Solver::new_on(&cfg, gen, comm).expect("set up");
                     s.set_rebalance_threshold(rebalance);
                     let mut census_ok = true;
-                    let total = s.gather().map(|(p, _)| p.len());
+                    // Particles at the start: those gathered and those removed when built.
+                    let total = s.gather().map(|(p, _)| p.len() as u64 + s.losses().total());
                     for _ in 0..steps {
                         s.step(f64::INFINITY);
                         // Census: the gathered set has every id once, and with the particles
                         // lost accounts for all.
                         if let Some((n, unique)) = s.census() {
-                            census_ok &= unique && n + s.state().lost == total.unwrap() as u64;
+                            census_ok &= unique && n + s.losses().total() == total.unwrap();
                         }
                         if let Some((p, _)) = s.gather() {
                             let mut ids: Vec<(bool, u32)> = (0..p.len())
@@ -71,11 +84,13 @@ fn run(text: &str, ranks: usize, steps: usize, rebalance: f64) -> End {
                                 .collect();
                             let n = ids.len();
                             ids.dedup();
-                            census_ok &= ids.len() == n
-                                && n as u64 + s.state().lost == total.unwrap() as u64;
+                            census_ok &=
+                                ids.len() == n && n as u64 + s.losses().total() == total.unwrap();
                         }
                     }
                     let st = s.state().clone();
+                    // Every rank holds the run's losses, the first lost included.
+                    assert_eq!(st.losses, s.losses().clone());
                     let x = s.exchange_stats();
                     (s.gather(), st, x, census_ok)
                 })
@@ -98,7 +113,7 @@ fn run(text: &str, ranks: usize, steps: usize, rebalance: f64) -> End {
         rates,
         time: st.time,
         dt: st.dt,
-        lost: st.lost,
+        losses: st.losses,
         paddle_work: st.energy.paddle_work,
         dissipation: st.energy.viscous_dissipation,
         migrated,
@@ -140,7 +155,7 @@ fn assert_same(one: &End, many: &End, what: &str) {
     );
     assert_eq!(one.time.to_bits(), many.time.to_bits(), "{what}: time");
     assert_eq!(one.dt.to_bits(), many.dt.to_bits(), "{what}: next dt");
-    assert_eq!(one.lost, many.lost, "{what}: lost");
+    assert_eq!(one.losses, many.losses, "{what}: losses and the first lost");
     let rel = |a: f64, b: f64| (a - b).abs() / a.abs().max(b.abs()).max(1e-300);
     assert!(
         rel(one.paddle_work, many.paddle_work) < 1e-12 || one.paddle_work == many.paddle_work,
@@ -177,10 +192,12 @@ fn dam_break_on_2_and_3_ranks_is_bitwise_one_process() {
     let steps = 300;
     let one = run(&text, 1, steps, 1.2);
     assert!(one.p.count(Kind::Fluid) > 1000);
+    common::assert_losses(&one.losses, 0, "3D dam break"); // measured: 0
     for (ranks, rebalance) in [(2, 1.2), (3, 1.2), (3, 0.0)] {
         let many = run(&text, ranks, steps, rebalance);
         let what = format!("{ranks} ranks, rebalance at {rebalance}");
         assert_same(&one, &many, &what);
+        common::assert_losses(&many.losses, 0, &what); // measured: 0
         assert!(many.halo > 0, "{what}: no halo was exchanged");
         if rebalance == 0.0 {
             assert!(
@@ -216,6 +233,7 @@ fn piston_flume_with_effects_on_4_ranks_is_bitwise_one_process() {
     let many = run(&text, 4, steps, 0.0);
     assert_same(&one, &many, "2D flume, 4 ranks");
     assert!(one.paddle_work > 0.0, "the paddle did work");
+    common::assert_losses(&one.losses, 0, "2D flume"); // measured: 0
 }
 
 /// The built-in default coast (DEM terrain, open-water paddle, 4,320 fluid and ~93,000
@@ -228,6 +246,7 @@ fn default_coast_on_2_ranks_is_bitwise_one_process() {
     let one = run(&text, 1, steps, 1.2);
     let many = run(&text, 2, steps, 1.2);
     assert_same(&one, &many, "default coast, 2 ranks");
+    common::assert_losses(&one.losses, 0, "default coast, 25 steps"); // measured: 0
 }
 
 /// A checkpoint of a one-process run, restored on 3 ranks, continues as the one-process run
@@ -253,6 +272,7 @@ fn restart_on_another_number_of_ranks_continues_bitwise() {
     for _ in 0..20 {
         a.step(f64::INFINITY);
     }
+    common::assert_losses(&a, 0, "restart, one process"); // measured: 0
     let want = a.particles().state_hash();
     let handles: Vec<_> = ThreadComm::group(3)
         .into_iter()
@@ -314,7 +334,8 @@ fn f32_pairs_on_several_ranks_agree_with_one_process() {
     for (ranks, rebalance) in [(2, 1.2), (3, 0.0)] {
         let many = run(&text, ranks, 300, rebalance);
         assert_eq!(one.p.id, many.p.id);
-        assert_eq!(one.lost, many.lost);
+        assert_eq!(one.losses, many.losses);
+        common::assert_losses(&many.losses, 0, "f32 pairs, ranks"); // measured: 0
         assert!(many.halo > 0, "no halo was exchanged");
         let worst = one
             .p
@@ -333,5 +354,54 @@ fn f32_pairs_on_several_ranks_agree_with_one_process() {
             worst < 1e-5 * dp,
             "{ranks} ranks: positions differ by {worst} m"
         );
+    }
+}
+
+/// Losses on several ranks are the one process's: counted by reason in the step's
+/// all-gather and the first lost recorded in the same order, whatever the ranks. The 3D dam
+/// break above with its domain cut 2 cm above the walls, at z = 0.32 m, and the water over
+/// x < 0.05 m launched up at 4 m/s (it leaves through the top within 300 steps), one particle starting at 1.5 ρ0 and
+/// one with a NaN velocity (both removed when the solver is built, on every rank alike): 1
+/// process, 2 ranks, and 3 ranks rebalancing at every step.
+#[test]
+fn losses_and_the_first_lost_on_several_ranks_are_one_process_s() {
+    let text = common::tank(
+        [0.6, 0.1, 0.3],
+        [[0.0, 0.0, 0.0], [0.15, 0.1, 0.2]],
+        0.0125,
+        1.0,
+        "[solver.viscosity]\nalpha = 0.02\n",
+    );
+    let tweak = |g: &mut Generated| {
+        g.domain.max.z = 0.32;
+        let p = &mut g.particles;
+        let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i].is_fluid()).collect();
+        for &i in &fluid {
+            if p.pos[i].x < 0.05 {
+                p.vel[i] = Vec3::new(0.0, 0.0, 4.0);
+            }
+        }
+        p.rho[fluid[10]] = 1500.0;
+        p.vel[fluid[20]].y = f64::NAN;
+    };
+    let steps = 300;
+    let one = run_with(&text, tweak, 1, steps, 1.2);
+    let l = &one.losses;
+    println!(
+        "ranks losses: {} ({}); first: {:?}",
+        l.total(),
+        l.by_reason(),
+        l.first
+            .iter()
+            .map(|p| (p.id, p.reason, p.step))
+            .collect::<Vec<_>>()
+    );
+    assert_eq!((l.non_finite, l.density), (1, 1));
+    assert!(l.left_domain > 8, "{} left the domain", l.left_domain);
+    assert_eq!(l.first.len(), Losses::FIRST);
+    assert_eq!((l.first[0].step, l.first[1].step), (0, 0));
+    for (ranks, rebalance) in [(2, 1.2), (3, 0.0)] {
+        let many = run_with(&text, tweak, ranks, steps, rebalance);
+        assert_same(&one, &many, &format!("losses on {ranks} ranks"));
     }
 }

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use runup_scene::{prepare, Prepared, Source};
 use runup_solver::Solver;
 use runup_state::Kind;
+use runup_testkit as common;
 
 fn reference() -> Option<PathBuf> {
     let dir = std::env::var_os("RUNUP_REFERENCE_DATA");
@@ -68,9 +69,9 @@ fn okushiri_monai_runs_without_losing_fluid_through_the_terrain() {
     println!(
         "t = {:.2} s: {n} of {n0} fluid particles, {below} below the terrain, {} lost",
         solver.state().time,
-        solver.state().lost
+        solver.losses().total()
     );
-    assert_eq!(solver.state().lost, 0, "fluid left the domain");
+    common::assert_losses(&solver, 0, "okushiri coast, 2 s"); // measured: 0
     assert_eq!(n, n0);
     assert_eq!(below, 0, "fluid went through the terrain");
 }
@@ -102,7 +103,8 @@ fn kahului_scene_generates_an_ocean_and_runs_coarse() {
     }
     let (below, n) = below_terrain(&p, &solver, 0.0);
     println!("kahului 8 m, t = 1 s: {n} of {n0} fluid, {below} below the terrain");
-    assert_eq!((solver.state().lost, n, below), (0, n0, 0));
+    common::assert_losses(&solver, 0, "kahului 8 m, 1 s"); // measured: 0
+    assert_eq!((n, below), (n0, 0));
 }
 
 #[test]

@@ -4,6 +4,7 @@
 
 use runup_solver::{ShiftingConfig, ShiftingForm, Solver, SolverConfig, ThreadComm};
 use runup_state::{Domain, Generated, Kind, Particles, Vec3};
+use runup_testkit as common;
 
 const NX: usize = 24;
 const NZ: usize = 10;
@@ -203,6 +204,7 @@ fn sun_shifting_on_two_ranks_is_bitwise_one_process() {
             for _ in 0..steps {
                 s.step(f64::INFINITY);
             }
+            common::assert_losses(&s, 0, "sun shifting, ranks"); // measured: 0
             s.gather().map(|(p, _)| p)
         })
     };

@@ -3,6 +3,7 @@
 
 use runup_solver::{PairPrecision, Simd, Solver, SolverConfig};
 use runup_state::{Domain, Generated, Kind, Particles, Vec3};
+use runup_testkit as common;
 
 /// A block of water on a floor of boundary particles: 8 × 4 × 8 fluid over a 14 × 8 floor,
 /// falling and spreading.
@@ -88,6 +89,9 @@ fn solvers_with_different_simd_settings_step_side_by_side_to_the_same_bits() {
             "the block moved"
         );
         assert!(solvers[0].state().time > 0.0);
+        for s in &solvers {
+            common::assert_losses(s, 0, "simd block"); // measured: 0
+        }
     }
 }
 

@@ -122,5 +122,5 @@ fn solitary_wave_gauge_peak_matches_the_analytic_amplitude() {
         "peak {a_meas} vs A = {amp}"
     );
     assert!((t_peak / (0.4 / c) - 1.0).abs() < 0.1, "peak at {t_peak} s");
-    assert_eq!(s.state().lost, 0);
+    common::assert_losses(&s, 0, "solitary wave"); // measured: 0
 }

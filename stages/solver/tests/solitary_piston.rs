@@ -66,7 +66,7 @@ fn flume(damping: bool) -> (Vec<(f64, f64, f64)>, f64) {
             next += 0.01;
         }
     }
-    assert_eq!(s.state().lost, 0);
+    common::assert_losses(&s, 0, &format!("solitary piston, damping {damping}")); // measured: 0
     (rec, dp)
 }
 

@@ -101,7 +101,7 @@ fn still_water_stays_still_and_hydrostatic() {
             st.id[i]
         );
     }
-    assert_eq!(s.state().lost, 0);
+    common::assert_losses(&s, 0, "still water"); // measured: 0
     assert!(
         vmax < 0.01 * scale,
         "max |v| = {vmax} ≥ 1% of sqrt(gH) = {}",

@@ -92,7 +92,7 @@ fn flume(damping: bool, t_end: f64) -> Run {
         s.state().step,
         clock.elapsed().as_secs_f64()
     );
-    assert_eq!(s.state().lost, 0, "particles lost");
+    common::assert_losses(&s, 0, &format!("wave record, damping {damping}")); // measured: 0
     run
 }
 

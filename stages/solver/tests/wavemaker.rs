@@ -92,6 +92,7 @@ fn series_piston_follows_its_file() {
         steps > 50 && after > 10,
         "{steps} steps, {after} after the file's end"
     );
+    common::assert_losses(&s, 0, "series piston"); // measured: 0
 }
 
 /// A flap hinged on the tank floor: every paddle particle keeps its distance from the hinge
@@ -135,6 +136,7 @@ fn flap_particles_turn_about_the_hinge() {
     assert!(worst < 1e-12, "angle error {worst:e} rad");
     // The reported displacement is the top's: arm (0.1 + 0.2 m) × sin θ_max at the peak.
     assert!(top_moved > 0.29 * 0.1f64.sin() && top_moved <= 0.3 * 0.1f64.sin() + 1e-12);
+    common::assert_losses(&s, 0, "flap"); // measured: 0
 }
 
 /// Goring's piston in a tank scene: depth defaults to the water at the paddle, and the paddle
@@ -169,6 +171,7 @@ fn solitary_piston_in_a_scene() {
         }
     }
     assert!(m.displacement(0.3) > 0.0);
+    common::assert_losses(&s, 0, "law piston"); // measured: 0
 }
 
 /// An elevation record next to the scene: the path is anchored at the scene's folder, the depth
@@ -226,6 +229,7 @@ fn elevation_piston_in_a_scene() {
         }
     }
     assert!(m.displacement(0.3) > 0.0);
+    common::assert_losses(&s, 0, "law piston"); // measured: 0
 }
 
 fn check_error(extra: &str) -> String {
@@ -347,4 +351,5 @@ fn settling_holds_the_paddle_and_starts_the_clock_at_zero() {
         assert!((q.pos[i].x - b.x - m.displacement(info.dt)).abs() <= 1e-14);
         assert_eq!(q.vel[i].x, m.velocity(info.dt));
     }
+    common::assert_losses(&s, 0, "settled paddle"); // measured: 0
 }

@@ -5,6 +5,7 @@
 
 pub mod codec;
 mod hash;
+mod losses;
 mod messages;
 mod motion;
 mod particles;
@@ -12,6 +13,7 @@ mod raster;
 mod scene;
 
 pub use hash::Fnv64;
+pub use losses::{LossReason, Losses, LostParticle};
 pub use messages::{
     Checkpoint, DiagnosticsRecord, DtLimit, EnergyLedger, GaugeReading, GaugeSample,
     InundationMaps, LoadSample, ProbeSample, Snapshot,

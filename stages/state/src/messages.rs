@@ -1,6 +1,6 @@
 //! Messages that flow between the pipeline stages.
 
-use crate::{Particles, Raster};
+use crate::{Losses, Particles, Raster};
 use serde::{Deserialize, Serialize};
 
 /// Which stability condition limited the time step.
@@ -53,7 +53,7 @@ pub struct Snapshot {
     pub dt: f64,
     /// Condition that limited `dt`.
     pub dt_limit: DtLimit,
-    /// Particles that have left the domain so far (removed).
+    /// Fluid particles removed so far, for any reason ([`Losses::total`]).
     pub lost: u64,
     /// Wave-maker displacement along its normal \[m\].
     pub piston_displacement: f64,
@@ -94,7 +94,8 @@ pub struct DiagnosticsRecord {
     pub fluid_particles: u64,
     /// Boundary (terrain, wall and piston) particles.
     pub boundary_particles: u64,
-    /// Particles removed because they left the domain, so far.
+    /// Fluid particles removed so far, for any reason (left the domain, left the density
+    /// range or became non-finite).
     pub lost_particles: u64,
     /// Wave-maker displacement \[m\].
     pub piston_displacement: f64,
@@ -237,8 +238,8 @@ pub struct Checkpoint {
     pub dt: f64,
     /// Condition that limited it.
     pub dt_limit: DtLimit,
-    /// Particles removed so far.
-    pub lost: u64,
+    /// Fluid particles removed so far, by reason, and the first few.
+    pub losses: Losses,
     /// Next diagnostics instant \[s\].
     pub next_diagnostics: f64,
     /// Next frame instant \[s\].

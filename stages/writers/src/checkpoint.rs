@@ -1,6 +1,6 @@
 //! Checkpoint files: versioned, checksummed, zstd-compressed, written atomically.
 //!
-//! Layout (format version 2), all integers little-endian:
+//! Layout (format version 3), all integers little-endian:
 //!
 //! | bytes | field |
 //! |---|---|
@@ -11,21 +11,25 @@
 //! | rest | zstd frame of the body |
 //!
 //! Body: scene hash (u64); scene text and code version (u64 length + UTF-8 bytes each); step
-//! (u64); time, dt (f64); dt limit (u8); particles lost (u64); next diagnostics and next frame
+//! (u64); time, dt (f64); dt limit (u8); the losses: fluid particles removed as non-finite,
+//! out of the domain, out of the density range (u64 each), the number of first removals kept
+//! (u64, at most 8) and each (id u32, reason u8, step u64, settling u8, then time, position,
+//! velocity, density as f64); next diagnostics and next frame
 //! instants, initial potential energy (f64); the energy ledger: paddle work, viscous
 //! dissipation, paddle power, dissipation rate, damping loss (f64 each); particle count n (u64); then the
 //! arrays as blocks: id (u32 × n), kind (u8 × n), position (f64 × 3n, xyz interleaved),
 //! velocity (f64 × 3n), density, pressure, mass (f64 × n each), acceleration (f64 × 3n),
 //! density rate (f64 × n), extra drift velocity (f64 × 3n);
 //! then the number of named sections (u64) and each section's name and bytes (u64 length +
-//! bytes each). Version 1 (no ledger, no sections) is refused with a clear error.
+//! bytes each). Versions 1 (no ledger, no sections) and 2 (one count of particles lost, not
+//! split by reason) are refused with a clear error.
 //!
 //! Writing goes to `NAME.tmp` in the same folder, is fsynced, renamed over `NAME`, and the
 //! folder is fsynced, so a crash at any instant leaves every earlier checkpoint intact.
 
 use crate::WriteError;
 use runup_state::codec::{Decoder, Encoder};
-use runup_state::{Checkpoint, DtLimit, EnergyLedger, Fnv64, Particles};
+use runup_state::{Checkpoint, DtLimit, EnergyLedger, Fnv64, Losses, Particles};
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -33,7 +37,7 @@ use std::path::{Path, PathBuf};
 /// First bytes of every checkpoint file.
 pub const MAGIC: &[u8; 8] = b"RUNUPCKP";
 /// The format version this code writes and reads.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 const HEADER: usize = 8 + 4 + 8 + 8;
 
 /// Why a checkpoint could not be read.
@@ -78,7 +82,7 @@ pub fn encode_checkpoint(c: &Checkpoint, level: i32) -> Result<Vec<u8>, std::io:
     b.put(c.time);
     b.put(c.dt);
     b.put(c.dt_limit.code());
-    b.put(c.lost);
+    c.losses.put(&mut b);
     b.put(c.next_diagnostics);
     b.put(c.next_frame);
     b.put(c.initial_potential);
@@ -124,7 +128,7 @@ fn decode_body(body: &[u8]) -> Option<Checkpoint> {
     let time = r.get()?;
     let dt = r.get()?;
     let dt_limit = DtLimit::from_code(r.get()?)?;
-    let lost = r.get()?;
+    let losses = Losses::get(&mut r)?;
     let next_diagnostics = r.get()?;
     let next_frame = r.get()?;
     let initial_potential = r.get()?;
@@ -168,7 +172,7 @@ fn decode_body(body: &[u8]) -> Option<Checkpoint> {
         time,
         dt,
         dt_limit,
-        lost,
+        losses,
         next_diagnostics,
         next_frame,
         initial_potential,
@@ -428,7 +432,21 @@ mod tests {
             time: 0.123,
             dt: 1e-4,
             dt_limit: DtLimit::Force,
-            lost: 3,
+            losses: Losses {
+                non_finite: 1,
+                left_domain: 2,
+                density: 0,
+                first: vec![runup_state::LostParticle {
+                    id: 9,
+                    reason: runup_state::LossReason::NonFinite,
+                    step: 12,
+                    time: 0.01,
+                    settling: false,
+                    position: [1.0, 2.0, 3.0],
+                    velocity: [f64::NAN, 0.0, -0.0],
+                    density: 1000.0,
+                }],
+            },
             next_diagnostics: 0.13,
             next_frame: 0.2,
             initial_potential: -12.5,
@@ -479,6 +497,9 @@ mod tests {
         let mut version = bytes.clone();
         version[8] = 9;
         assert!(msg(&version).contains("format version 9"));
+        // Version 2 (one count of losses, not split by reason) is refused by name.
+        version[8] = 2;
+        assert!(msg(&version).contains("format version 2, this runup reads version 3"));
         assert!(msg(&bytes[..5]).contains("not a runup checkpoint"));
         // Every truncation is an error, never a panic.
         for n in 0..bytes.len() {

@@ -1,13 +1,15 @@
 //! A step's per-rank maxima and sums combined over ranks.
 
 use crate::Solver;
+use runup_state::LostParticle;
 
 /// A step's per-rank maxima and sums, combined over ranks (see [`Solver::reduce`]).
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct StepSums {
     pub(crate) vmax2: f64,
     pub(crate) amax2: f64,
-    pub(crate) lost: u64,
+    /// Fluid particles removed, by reason (the order of `LossReason::ALL`).
+    pub(crate) lost: [u64; 3],
     pub(crate) paddle_power: f64,
     pub(crate) visc_power: f64,
     pub(crate) ke_before: f64,
@@ -19,7 +21,12 @@ pub(crate) struct StepSums {
 
 impl Solver {
     /// This rank's maxima and sums of a step.
-    pub(crate) fn local_sums(&self, lost: u64, ledger: (f64, f64), ke: (f64, f64)) -> StepSums {
+    pub(crate) fn local_sums(
+        &self,
+        lost: [u64; 3],
+        ledger: (f64, f64),
+        ke: (f64, f64),
+    ) -> StepSums {
         let (vmax2, amax2) = self.local_maxima();
         StepSums {
             vmax2,
@@ -42,16 +49,25 @@ impl Solver {
     }
 
     /// Combines the ranks' step sums in rank order (maxima exactly; floating sums agree with
-    /// one process to rounding). One rank: the sums as they are. Also decides, on every rank
-    /// alike, whether the rectangles are rebalanced at the next redistribution.
-    pub(crate) fn reduce(&mut self, s: StepSums) -> StepSums {
+    /// one process to rounding), and the particles each rank removed and recorded (`first`,
+    /// in its slot order) into the run's, by id: the one-process slot order, so every rank
+    /// and any number of ranks record the same first losses. One rank: the sums and records
+    /// as they are. Also decides, on every rank alike, whether the rectangles are rebalanced
+    /// at the next redistribution.
+    pub(crate) fn reduce(
+        &mut self,
+        s: StepSums,
+        first: Vec<LostParticle>,
+    ) -> (StepSums, Vec<LostParticle>) {
         if self.sub.ranks() == 1 {
-            return s;
+            return (s, first);
         }
         let v = [
             s.vmax2,
             s.amax2,
-            s.lost as f64,
+            s.lost[0] as f64,
+            s.lost[1] as f64,
+            s.lost[2] as f64,
             s.paddle_power,
             s.visc_power,
             s.ke_before,
@@ -60,40 +76,44 @@ impl Solver {
             s.fluid as f64,
             s.solid as f64,
         ];
-        let all = self.sub.gather_f64(&v);
+        let (all, mut first) = self.sub.gather_sums(&v, &first);
+        // Fluid ids are unique: the order is total.
+        first.sort_unstable_by_key(|p| p.id);
         let mut g = StepSums {
             vmax2: all[0][0],
             amax2: all[0][1],
-            lost: all[0][2] as u64,
-            paddle_power: all[0][3],
-            visc_power: all[0][4],
-            ke_before: all[0][5],
-            ke_after: all[0][6],
-            pairs: all[0][7] as u64,
-            fluid: all[0][8] as u64,
-            solid: all[0][9] as u64,
+            lost: [all[0][2] as u64, all[0][3] as u64, all[0][4] as u64],
+            paddle_power: all[0][5],
+            visc_power: all[0][6],
+            ke_before: all[0][7],
+            ke_after: all[0][8],
+            pairs: all[0][9] as u64,
+            fluid: all[0][10] as u64,
+            solid: all[0][11] as u64,
         };
         for r in &all[1..] {
             g.vmax2 = g.vmax2.max(r[0]);
             g.amax2 = g.amax2.max(r[1]);
-            g.lost += r[2] as u64;
-            g.paddle_power += r[3];
-            g.visc_power += r[4];
-            g.ke_before += r[5];
-            g.ke_after += r[6];
-            g.pairs += r[7] as u64;
-            g.fluid += r[8] as u64;
-            g.solid += r[9] as u64;
+            for (l, x) in g.lost.iter_mut().zip(&r[2..5]) {
+                *l += *x as u64;
+            }
+            g.paddle_power += r[5];
+            g.visc_power += r[6];
+            g.ke_before += r[7];
+            g.ke_after += r[8];
+            g.pairs += r[9] as u64;
+            g.fluid += r[10] as u64;
+            g.solid += r[11] as u64;
         }
         let w = self.sub.solid_weight;
-        let counts: Vec<f64> = all.iter().map(|r| r[8] + w * r[9]).collect();
+        let counts: Vec<f64> = all.iter().map(|r| r[10] + w * r[11]).collect();
         let mean = counts.iter().sum::<f64>() / counts.len() as f64;
         let max = counts.iter().copied().fold(0.0, f64::max);
         self.sub.rebalance_due =
             mean > 0.0 && (max > self.sub.rebalance_at * mean || self.sub.rebalance_at < 1.0);
         self.sub.stats.steps += 1;
         (self.sub.stats.owned_fluid, self.sub.stats.owned_solid) = (s.fluid, s.solid);
-        g
+        (g, first)
     }
 
     /// Mean neighbours per fluid particle over all ranks.

@@ -15,7 +15,8 @@
 //! 4. the continuity pass; **refresh** (exchange 2): the halo copies take their owners' new
 //!    density and predicted velocity (and, with δ+-SPH's shifting, ∇C, whose neighbour sum
 //!    is its surface normal); the momentum pass; the second kick;
-//! 5. one all-gather of the step's maxima and sums (dt, lost particles, energy ledger).
+//! 5. one all-gather of the step's maxima and sums (dt, lost particles by reason and the
+//!    first of them, energy ledger).
 //!
 //! Every rank keeps its particles in the single-process slot order (boundary and piston
 //! before fluid, each by id), halo copies interleaved in that order. The cell grid is the
@@ -31,7 +32,7 @@
 
 use crate::slots::SlotAcc;
 use runup_state::codec::{Codec, Decoder};
-use runup_state::{Kind, Particles, Vec3};
+use runup_state::{Kind, LostParticle, Particles, Vec3};
 
 /// What the ranks of a run exchange: one collective, a personalised all-to-all of bytes.
 /// Every rank calls it in the same sequence (the solver's steps are collective).
@@ -377,23 +378,37 @@ impl Sub {
         r
     }
 
-    /// Every rank's values, by rank (an all-gather of f64s).
-    pub fn gather_f64(&mut self, v: &[f64]) -> Vec<Vec<f64>> {
+    /// Every rank's values `v` (the same number on each), by rank, and the removed particles
+    /// every rank recorded (`first`), in rank order: one all-gather. Nothing more is sent for
+    /// a rank that removed none.
+    pub fn gather_sums(
+        &mut self,
+        v: &[f64],
+        first: &[LostParticle],
+    ) -> (Vec<Vec<f64>>, Vec<LostParticle>) {
         if self.ranks() == 1 {
-            return vec![v.to_vec()];
+            return (vec![v.to_vec()], first.to_vec());
         }
         let mut w = Wire::default();
-        for x in v {
-            w.put(*x);
+        w.put_all(v);
+        for p in first {
+            p.put(&mut w);
         }
         let n = self.ranks();
-        self.exchange(vec![w.0; n])
+        let mut lost = Vec::new();
+        let sums = self
+            .exchange(vec![w.0; n])
             .iter()
             .map(|b| {
                 let mut r = Read::new(b);
-                (0..v.len()).map(|_| r.next()).collect()
+                let row = (0..v.len()).map(|_| r.next()).collect();
+                while !r.done() {
+                    lost.push(LostParticle::get(&mut r.0).expect("exchanged record damaged"));
+                }
+                row
             })
-            .collect()
+            .collect();
+        (sums, lost)
     }
 }
 

@@ -168,10 +168,10 @@ fn still_water_on_a_lab_coast_stays_inside_its_walls() {
         "still lab coast: {n0} fluid, t = {:.3} s, max KE/(MgH) = {ke:.2e}, fastest {speed:.2e} \
          sqrt(gH), outside the walls {outside}, below the bed {below}, lost {} ({:.1} s)",
         s.state().time,
-        s.state().lost,
+        s.losses().total(),
         t0.elapsed().as_secs_f64()
     );
-    assert_eq!(s.state().lost, 0, "particles lost");
+    crate::common::assert_losses(&s, 0, "still lab coast"); // measured: 0
     assert_eq!(outside, 0, "fluid at the walls' first layer");
     assert_eq!(below, 0, "fluid below the bed");
     assert!(ke < 1e-2, "KE {ke:.3e} of MgH");
@@ -223,10 +223,10 @@ fn still_water_on_a_coast_transect_2d() {
         "still coast transect 2D: {n0} fluid, t = {:.3} s, max KE/(MgH) = {ke:.2e}, fastest \
          {speed:.2e} sqrt(gH), outside {outside}, below the bed {below}, lost {} ({:.1} s)",
         s.state().time,
-        s.state().lost,
+        s.losses().total(),
         t0.elapsed().as_secs_f64()
     );
-    assert_eq!(s.state().lost, 0, "particles lost");
+    crate::common::assert_losses(&s, 0, "still coast transect 2D"); // measured: 0
     assert_eq!(outside, 0, "fluid beyond the flume's walls");
     assert_eq!(below, 0, "fluid below the bed");
     assert!(ke < 7e-3, "KE {ke:.3e} of MgH");

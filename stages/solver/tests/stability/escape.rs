@@ -1,18 +1,34 @@
-//! Case 7: escape — particles driven out of the domain are removed and counted; the run
-//! continues.
+//! Case 7: escape — particles driven out of the domain are removed and counted by reason; the
+//! run continues.
 
 use crate::helpers;
 use runup_solver::Solver;
-use runup_state::Vec3;
+use runup_state::{LossReason, Vec3};
+
+/// The losses each case may have (model, precision, lost), the dense particle included: a
+/// few above the measured (2026-12-24: 87 with the dynamic models, f64 and f32 alike: 86 of
+/// the 100 launched and the dense one; 101 with repulsive-only walls, all of them, the most
+/// there can be).
+const BUDGET: [(&str, &str, u64); 6] = [
+    ("dynamic_repulsive", "f64", 90),
+    ("dynamic_repulsive", "f32", 90),
+    ("dynamic", "f64", 90),
+    ("dynamic", "f32", 90),
+    ("repulsive", "f64", 101),
+    ("repulsive", "f32", 101),
+];
 
 /// With each boundary model, in f64 and in f32 pairs (whose leapfrog checks for exclusion in
 /// its kick-drift pass): a 2D tank 1 m long with 0.2 m of water (dp = 0.02 m, 500 particles) whose domain ends
 /// 0.1 m above the 0.5 m walls (`particles.headroom`); the water over 0.4 < x < 0.6 is
 /// launched upward at 5 m/s (it could climb 1.27 m), and one particle starts at 1.5 ρ0,
 /// beyond `solver.density_range`. Bounds:
-/// - the dense particle is excluded when the solver starts (lost = 1 before the first step);
-/// - the jet leaves through the top: at least half of the launched particles are lost
-///   (measured: see the output line; the jet's base is held back by the water around it);
+/// - the dense particle is excluded when the solver starts, counted as out of the density
+///   range and recorded first (step 0), before the first step;
+/// - the jet leaves through the top: at least half of the launched particles are lost, and at
+///   most the budget below, for each model and precision (measured: see the output line and
+///   `BUDGET`; the jet's base is held back by the water around it); every loss but the dense
+///   particle's is one that left the domain, none is non-finite;
 /// - every particle is accounted for: fluid left + lost = initial, and the losses reported
 ///   step by step add up to the total;
 /// - none is left outside the domain, the run reaches its end time, the water left has no
@@ -55,11 +71,18 @@ fn run(model: &str, precision: &str) {
     }
     g.particles.rho[fl[0]] = 1500.0;
     let domain = g.domain;
+    let dense = g.particles.id[fl[0]];
     let mut s = Solver::new(&p.scene.solver, p.generated);
+    let l = s.losses();
     assert_eq!(
-        s.state().lost,
-        1,
+        (l.total(), l.density, l.first.len()),
+        (1, 1, 1),
         "{model} {precision}: the particle at 1.5 ρ0 was not excluded"
+    );
+    let f = l.first[0];
+    assert_eq!(
+        (f.id, f.reason, f.step, f.density),
+        (dense, LossReason::Density, 0, 1500.0)
     );
     let t_end = 0.6;
     let mut stepwise = 1;
@@ -88,7 +111,7 @@ fn run(model: &str, precision: &str) {
     }
     let q = s.particles();
     let left = helpers::fluid(q).len() as u64;
-    let lost = s.state().lost;
+    let lost = s.losses().total();
     let mass: f64 = helpers::fluid(q).iter().map(|&i| q.mass[i]).sum();
     let rise = after
         .iter()
@@ -119,6 +142,28 @@ fn run(model: &str, precision: &str) {
         "{model} {precision}: only {} of {jet} launched left",
         lost - 1
     );
+    // The budget: the measured losses of each case.
+    let budget = BUDGET
+        .iter()
+        .find(|b| (b.0, b.1) == (model, precision))
+        .expect("a budget for each case")
+        .2;
+    crate::common::assert_losses(&s, budget, &format!("escape {model} {precision}"));
+    let l = s.losses();
+    assert_eq!(
+        (l.density, l.left_domain),
+        (1, lost - 1),
+        "{model} {precision}: by reason"
+    );
+    assert!(
+        l.first[1..]
+            .iter()
+            .all(|f| f.reason == LossReason::LeftDomain
+                && f.step > 0
+                && f.position[2] > domain.max.z),
+        "{model} {precision}: the first lost after the start: {:?}",
+        l.first
+    );
     assert!(
         depth_out < 0.5,
         "{model} {precision}: a particle {depth_out} dp beyond a face"
@@ -127,4 +172,52 @@ fn run(model: &str, precision: &str) {
         rise < 0.01 * mass * 9.81 * depth,
         "{model} {precision}: energy rose {rise} J/m"
     );
+}
+
+/// A blow-up mid-run: NaN velocities put into every 10th fluid particle of a still 2D tank
+/// after 20 steps (through a restart, as a step that blew up leaves them). The next step
+/// removes them, counted as non-finite (their positions turn NaN in the drift), none as having
+/// left the domain or the density range, the first eight recorded by id with that step; and
+/// the tests' loss budget fails on them whatever the budget.
+#[test]
+fn a_blow_up_is_counted_as_non_finite() {
+    let p = helpers::tank(
+        2,
+        [0.5, 0.1, 0.3],
+        [[0.0, 0.0, 0.0], [0.5, 0.1, 0.1]],
+        0.02,
+        "[solver.viscosity]\nalpha = 0.02\n",
+    );
+    let gen = p.generated.clone();
+    let mut s = Solver::new(&p.scene.solver, p.generated);
+    for _ in 0..20 {
+        s.step(f64::INFINITY);
+    }
+    crate::common::assert_losses(&s, 0, "still tank, 20 steps"); // measured: 0
+    let (mut q, rates) = s.gather().unwrap();
+    let poisoned: Vec<u32> = helpers::fluid(&q)
+        .into_iter()
+        .step_by(10)
+        .map(|i| {
+            q.vel[i].z = f64::NAN;
+            q.id[i]
+        })
+        .collect();
+    assert!(poisoned.len() > 8, "{} poisoned", poisoned.len());
+    let state = s.state().clone();
+    let mut s = Solver::restore(&p.scene.solver, gen, q, rates, state).unwrap();
+    let info = s.step(f64::INFINITY);
+    let n = poisoned.len() as u64;
+    assert_eq!(info.lost, n);
+    let l = s.losses();
+    assert_eq!((l.non_finite, l.left_domain, l.density), (n, 0, 0));
+    assert_eq!(l.first.len(), 8);
+    for (f, &id) in l.first.iter().zip(&poisoned) {
+        assert_eq!((f.id, f.reason, f.step), (id, LossReason::NonFinite, 21));
+        assert!(f.velocity[2].is_nan() && f.position[2].is_nan(), "{f}");
+        assert!(f.position[0].is_finite() && f.density.is_finite(), "{f}");
+    }
+    let s = std::panic::AssertUnwindSafe(&s);
+    let caught = std::panic::catch_unwind(|| crate::common::assert_losses(*s, 1000, "blow-up"));
+    assert!(caught.is_err(), "the budget check let a blow-up through");
 }

@@ -64,7 +64,7 @@ pub fn run(model: &str, tn: f64, extra: &str) -> Impact {
         dt_min,
         out,
         depth,
-        lost: s.state().lost,
+        lost: crate::common::assert_losses(&s, 0, &format!("impact {model} {extra:?}")), // measured: 0
     };
     println!(
         "impact {model} {extra:?} to T = {tn}: {} steps, max (E − E0)/(MgH) = {:+.2e}, max \
@@ -103,7 +103,6 @@ fn dam_break_impact_against_a_wall_each_boundary_model() {
             "{model}: a particle {} dp beyond a wall's face",
             r.depth
         );
-        assert_eq!(r.lost, 0, "{model}: particles lost");
         if model != "repulsive" {
             assert_eq!(r.out, 0, "{model}: particles beyond a wall's face");
         }

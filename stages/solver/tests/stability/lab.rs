@@ -94,7 +94,11 @@ fn run(
         speed: helpers::max_speed(q) / (9.81 * hw).sqrt(),
         leaked,
         gap: largest_gap(q, &bed, dp, hw),
-        lost: s.state().lost,
+        lost: crate::common::assert_losses(
+            &s,
+            0,
+            &format!("still water on a {sampling} floor, {dim}D"),
+        ), // measured: 0
     };
     println!(
         "still water on a {sampling} floor profile, {dim}D, {n0} fluid, t = {:.2} s ({steps} steps): max \
@@ -154,7 +158,6 @@ fn still_water_on_a_slope_2d() {
             &extra,
         );
         let tag = format!("{model} / {preset} / {sampling}");
-        assert_eq!(r.lost, 0, "{tag}: particles lost");
         assert!(r.ke < ke_max, "{tag}: KE {:.3e} of MgH", r.ke);
         assert!(r.speed < v_max, "{tag}: fastest {:.3e} sqrt(gH)", r.speed);
         assert_eq!(r.leaked, 0, "{tag}: fluid inside the bed");
@@ -191,7 +194,6 @@ fn still_water_on_a_slope_3d() {
             extra,
         );
         let tag = format!("{tag} / {sampling}");
-        assert_eq!(r.lost, 0, "{tag}: particles lost");
         assert!(r.ke < ke_max, "{tag}: KE {:.3e} of MgH", r.ke);
         assert!(r.speed < v_max, "{tag}: fastest {:.3e} sqrt(gH)", r.speed);
         assert_eq!(r.leaked, 0, "{tag}: fluid inside the bed");

@@ -46,7 +46,7 @@ fn run(model: &str, t_end: f64) {
         dt_min_move = dt_min_move.min(s.state().dt);
         vmax_move = vmax_move.max(helpers::max_speed(q));
     });
-    let lost_stop = s.state().lost;
+    let lost_stop = s.losses().total();
     let total = |s: &Solver| {
         let (k, u) = helpers::mechanical(s.particles(), 9.81);
         k + u
@@ -79,7 +79,7 @@ fn run(model: &str, t_end: f64) {
          after the stop max (E − E_stop) = {:+.3e} J/m = {:+.2e} M g d; |ρ/ρ0−1| at the end {dens_end:.3}",
         s.state().step,
         dt_min_move / dt0,
-        s.state().lost,
+        s.losses().total(),
         rise,
         rise / (mass0 * 9.81 * depth)
     );
@@ -94,9 +94,22 @@ fn run(model: &str, t_end: f64) {
         "{model}: {behind} fluid particles passed the paddle (at most {allowed})"
     );
     assert_eq!(
-        fluid_now + s.state().lost,
+        fluid_now + s.losses().total(),
         n0 as u64,
         "{model}: particles unaccounted for"
+    );
+    // The loss budget, all out of the top of the domain, none non-finite: a few above the
+    // measured (2026-12-24, of 507: 373 by 14 s with the dynamic models, 291 of them by 10 s;
+    // 382 with repulsive-only walls, 312 by 10 s).
+    let budget = match model {
+        "repulsive" => 390,
+        _ => 380,
+    };
+    let lost = crate::common::assert_losses(&s, budget, &format!("paddle {model}"));
+    assert_eq!(
+        s.losses().left_domain,
+        lost,
+        "{model}: lost for another reason"
     );
     assert!(
         dt_min_move < 0.9 * dt0 && dt_min_move > 0.2 * dt0,

@@ -83,7 +83,7 @@ pub fn run(n: usize, t_end: f64, extra: &str, offset: Vec3) -> Patch {
     helpers::run_to(&mut s, t_end, |_| {});
     let q = s.particles();
     assert!(!helpers::any_nan(q), "{extra}: NaN");
-    assert_eq!(s.state().lost, 0, "{extra}: particles lost");
+    crate::common::assert_losses(&s, 0, &format!("rotating patch {extra}")); // measured: 0
     let nn: Vec<f64> = helpers::nearest(q, 1.5 * dp)
         .iter()
         .map(|d| d / dp)

@@ -42,6 +42,10 @@ fn compare(dim: u8, offset: Vec3, tn: f64, nudge: f64) -> ((f64, f64), (f64, f64
         g.domain.max += off;
         let mut s = Solver::new(&p.scene.solver, p.generated);
         helpers::run_to(&mut s, tn / (9.81 / hh).sqrt(), |_| {});
+        // The loss budget: 2 in 2D to T = 6 (measured 2, at the origin, the offset and the
+        // control alike: the splash of the impact over the wall), else 0 (measured 0).
+        let budget = if dim == 2 && tn > 2.0 { 2 } else { 0 };
+        crate::common::assert_losses(&s, budget, &format!("far from the origin, {dim}D T = {tn}"));
         let q = s.particles();
         let pos: HashMap<u32, Vec3> = helpers::fluid(q)
             .iter()

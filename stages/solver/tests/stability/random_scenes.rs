@@ -77,7 +77,8 @@ fn scene(dp: f64, depth: f64, fraction: f64, v_paddle: f64) -> Outcome {
         let work = s.state().energy.paddle_work;
         o.rise = o.rise.max((k + u - k0 - u0 - work) / (mass * 9.81 * depth));
     }
-    o.lost = s.state().lost;
+    // measured: 0 in all 10 scenes
+    o.lost = crate::common::assert_losses(&s, 0, &format!("random scene dp {dp}, depth {depth}"));
     o
 }
 
@@ -118,7 +119,6 @@ proptest! {
         prop_assert!(!o.nan);
         prop_assert!(o.depth < 1.0 / 3.0, "{} dp beyond a face", o.depth);
         prop_assert_eq!(o.behind, 0);
-        prop_assert_eq!(o.lost, 0);
         prop_assert!(o.rise < 5e-3, "energy rose by {} M g d", o.rise);
     }
 }

@@ -157,7 +157,7 @@ pub fn run(model: &str, t_end: f64, setup: Setup) -> Runup {
             .fold(r.runup, f64::max);
     });
     assert!(!helpers::any_nan(s.particles()), "{model}: NaN");
-    r.lost = s.state().lost;
+    r.lost = crate::common::assert_losses(&s, 0, &format!("runup {model}")); // measured: 0
     println!(
         "runup {model} to t = {t_end} s: {} steps, max upward speed {:.3} m/s ({:.2} sqrt(gd)), \
          at the paddle {:.3} m/s, \
@@ -260,11 +260,7 @@ fn check(model: &str, setup: Setup, front: bool) -> Runup {
         r.v_max
     );
     assert!(r.density < 0.05, "{model}: density deviation {}", r.density);
-    assert_eq!(
-        (r.below, r.lost),
-        (0, 0),
-        "{model}: below the beach or lost"
-    );
+    assert_eq!(r.below, 0, "{model}: below the beach");
     assert!(
         !front || r.advance > 10.0,
         "{model}: the front advanced {} dp",

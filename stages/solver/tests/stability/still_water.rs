@@ -96,7 +96,7 @@ fn run(dim: u8, lx: f64, ly: f64, hw: f64, dp: f64, steps: u64, extra: &str) -> 
             [Some(0.0), (dim == 3).then_some(0.0), Some(0.0)],
             [Some(lx), hi_y, None],
         ),
-        lost: s.state().lost,
+        lost: crate::common::assert_losses(&s, 0, &format!("still water {dim}D {extra:?}")), // measured: 0
         settled: s.settled(),
     };
     println!(

@@ -153,8 +153,8 @@ fn tensile_control_changes_nothing_without_tension() {
             for _ in 0..400 {
                 s.step(f64::INFINITY);
             }
+            crate::common::assert_losses(&s, 0, &format!("tensile {model} {extra:?}")); // measured: 0
             let q = s.particles();
-            assert!(!helpers::any_nan(q));
             let pmin = helpers::fluid(q)
                 .iter()
                 .filter(|&&i| q.pos[i].z < 0.3 - 2.6 * 0.015 && q.pos[i].z > 2.6 * 0.015)

@@ -140,7 +140,7 @@ model = "{model}"
         inside,
         stuck: stuck(s.particles()),
         drop: z0 - com(&s),
-        lost: s.state().lost,
+        lost: crate::common::assert_losses(&s, 0, &format!("terrain {model}")), // measured: 0
         density,
     }
 }
@@ -236,7 +236,6 @@ fn water_on_a_cliff_and_on_rough_terrain_stays_above_it() {
             assert_eq!(r.stuck, 0, "{case} {model}: particles stuck to the face");
             let drop = if case == "cliff" { 0.1 } else { 0.15 };
             assert!(r.drop > drop, "{case} {model}: dropped only {} m", r.drop);
-            assert_eq!(r.lost, 0, "{case} {model}: particles lost");
             assert!(
                 r.density < 0.2,
                 "{case} {model}: density deviation {}",
