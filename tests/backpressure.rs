@@ -110,7 +110,7 @@ fn a_stalled_writer_never_stops_the_solver_and_every_row_arrives() {
     );
     assert!(at >= 5_000, "released at step {at}");
     // Loss budget: none (measured 0), and the run reached its end.
-    assert_eq!(s.particles_lost, 0);
+    common::assert_losses(&common::summary_losses(dir.path()), 0, "stalled writer");
     assert_eq!(s.exit_reason, "completed");
     // Every row arrived, in order: one per step, from step 0 to the last.
     let rows = st.rows.lock().unwrap().clone();
@@ -157,7 +157,7 @@ fn past_the_spill_limit_the_run_stops_with_a_checkpoint_and_loses_no_row() {
     let ck = runup_writers::newest_checkpoint(dir.path()).expect("a checkpoint");
     let c = runup_writers::read_checkpoint(&ck).unwrap();
     assert_eq!(c.step, at);
-    // Loss budget: none (measured 0).
-    assert_eq!(c.lost, 0);
+    // Loss budget: none (measured 0), and no non-finite particle in the checkpoint.
+    common::assert_losses(&c.losses, 0, "halted by the spill limit");
     assert!(c.particles.vel.iter().flatten().all(|v| v.is_finite()));
 }

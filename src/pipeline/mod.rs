@@ -39,6 +39,7 @@ mod checkpoint_thread;
 mod diagnostics_restore;
 mod diagnostics_thread;
 mod ending;
+mod losses;
 mod messages;
 mod options;
 mod progress;
@@ -49,6 +50,7 @@ mod spill;
 mod summary;
 mod writer;
 
+pub use losses::LossesExceeded;
 pub use options::RunOptions;
 pub use signals::{install_signal_handlers, interrupted, preparing};
 pub use sinks::mcap_options;

@@ -2,8 +2,10 @@
 //! its threads handed back.
 
 use super::ending::Ended;
+use super::LossesExceeded;
 use crate::process::cpu_time;
 use anyhow::Result;
+use runup_state::Losses;
 use serde::Serialize;
 use std::path::Path;
 
@@ -32,8 +34,12 @@ pub struct Summary {
     pub particles: Counts,
     /// Fluid particles at the end.
     pub fluid_particles_final: usize,
-    /// Particles removed because they left the domain.
+    /// Fluid particles removed, for any reason (the sum of `losses`).
     pub particles_lost: u64,
+    /// Fluid particles removed by reason (`non_finite`, `left_domain`, `density`) and the
+    /// first few removed (`first`: id, reason, step, time, position, velocity, density,
+    /// whether during the settling run; a non-finite number is `null`).
+    pub losses: Losses,
     /// Steps taken.
     pub steps: u64,
     /// Simulated time reached \[s\].
@@ -101,7 +107,8 @@ pub struct Summary {
     /// Seconds the checkpoint thread waited for them before committing its checkpoints.
     pub checkpoint_sync_wait_s: f64,
     /// Why the run ended: "completed" (scene end time), "until" (--until), "interrupted"
-    /// (SIGINT/SIGTERM) or "error: " and the error that ended it.
+    /// (SIGINT/SIGTERM), "losses" (more lost than `solver.max_lost_fraction`: the run returns
+    /// [`LossesExceeded`]) or "error: " and the error that ended it.
     pub exit_reason: String,
     /// The inundation numbers `report.md` states (max runup above still water, first
     /// arrival on land, wet area); null without inundation maps.
@@ -125,7 +132,8 @@ pub(super) struct Ends<'a> {
 
 /// Writes `report.md` and `summary.json` into the output folder and returns the summary, on
 /// every way out: after an error (of a stage, or writing `report.md`) the summary names it in
-/// `exit_reason`, and that error is returned once the summary is written.
+/// `exit_reason`, and that error is returned once the summary is written; a run stopped by its
+/// losses returns [`LossesExceeded`].
 pub(super) fn summarize(ends: Ends) -> Result<Summary> {
     let Ends {
         out,
@@ -176,7 +184,8 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
         code_version: env!("CARGO_PKG_VERSION").to_string(),
         particles: counts,
         fluid_particles_final: outcome.fluid,
-        particles_lost: outcome.lost,
+        particles_lost: outcome.losses.total(),
+        losses: outcome.losses.clone(),
         steps: outcome.steps,
         sim_time: outcome.time,
         wall_s: wall,
@@ -219,6 +228,7 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
         checkpoint_sync_wait_s: checkpoints.sync_wait.as_secs_f64(),
         exit_reason: match &error {
             Some(e) => format!("error: {e:#}"),
+            None if outcome.over_budget => "losses".into(),
             None if outcome.time >= end => "completed".into(),
             None if outcome.time >= stop => "until".into(),
             None => "interrupted".into(),
@@ -235,6 +245,17 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
         }
         None => {
             written?;
+            if outcome.over_budget {
+                return Err(LossesExceeded {
+                    max_lost_fraction: outcome.max_lost_fraction,
+                    fluid_start: outcome.fluid_start,
+                    losses: outcome.losses,
+                    step: outcome.steps,
+                    time: outcome.time,
+                    checkpoint: out.join(format!("checkpoint-{:012}.runup", outcome.steps)),
+                }
+                .into());
+            }
             Ok(summary)
         }
     }

@@ -43,7 +43,8 @@ impl Status {
 pub struct RunSummary {
     /// Scene hash, hex.
     pub scene_hash: String,
-    /// "completed", "until", "interrupted" or "error: MESSAGE".
+    /// "completed", "until", "interrupted", "losses" (stopped by `solver.max_lost_fraction`)
+    /// or "error: MESSAGE".
     pub exit_reason: String,
     /// Simulated time reached \[s\].
     pub sim_time: f64,
