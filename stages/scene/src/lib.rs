@@ -453,17 +453,31 @@ mod hash_tests {
     use super::{parse, scene_hash, DEFAULT_SCENE};
     use runup_state::Fnv64;
 
-    /// `solver.simd`, by `--set` or in the text, leaves the scene hash as without it; any
-    /// other key changes it; a text without the key hashes as its bytes.
+    /// `solver.simd` and `solver.max_lost_fraction`, by `--set` or in the text, leave the scene
+    /// hash as without them; any other key changes it; a text without the keys hashes as its
+    /// bytes.
     #[test]
-    fn the_scene_hash_leaves_out_solver_simd_only() {
+    fn the_scene_hash_leaves_out_solver_simd_and_the_loss_budget_only() {
         let hash = |text: &str, sets: &[&str]| {
             let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
             scene_hash(&parse(text, "test", &sets, None).unwrap().1)
         };
-        let plain = parse(DEFAULT_SCENE, "test", &[], None).unwrap().1;
+        // The default scene states its loss budget: without it, the text hashes as its bytes.
+        let without: String = DEFAULT_SCENE
+            .lines()
+            .filter(|l| !l.starts_with("max_lost_fraction"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert_ne!(
+            without.len(),
+            DEFAULT_SCENE.len(),
+            "the default scene states a budget"
+        );
+        let plain = parse(&without, "test", &[], None).unwrap().1;
         assert_eq!(scene_hash(&plain), Fnv64::of(plain.as_bytes()));
         let base = hash(DEFAULT_SCENE, &[]);
+        assert_eq!(hash(&without, &[]), base);
+        assert_eq!(hash(DEFAULT_SCENE, &["solver.max_lost_fraction=0.5"]), base);
         for simd in ["auto", "avx2", "portable"] {
             assert_eq!(hash(DEFAULT_SCENE, &[&format!("solver.simd={simd}")]), base);
         }

@@ -180,7 +180,10 @@ fn checkpoint() -> Checkpoint {
         time: 0.125,
         dt: 1e-4,
         dt_limit: DtLimit::Force,
-        lost: 1,
+        losses: runup_state::Losses {
+            left_domain: 1,
+            ..Default::default()
+        },
         next_diagnostics: 0.13,
         next_frame: 0.2,
         initial_potential: -12.5,
