@@ -104,3 +104,43 @@ fn binary_readers_never_panic_on_damaged_files() {
         }
     }
 }
+
+/// Every input that once crashed a DEM fuzz target (`tools/fuzz/regressions/dem_*`, see
+/// docs/robustness.md) is an error or a grid, never a panic: among them a GeoTIFF whose LZW
+/// strip made tiff 0.9's decoder fail an `assert_eq!` (fixed by tiff 0.11), and one whose
+/// pixel scale made the resampled grid's node count overflow.
+#[test]
+fn the_fuzzers_regressions_read_without_a_panic() {
+    use runup_dem::{parse_grid, prepare, DemConfig, Format};
+    let root =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tools/fuzz/regressions");
+    let mut read = 0;
+    for (dir, format) in [
+        ("dem_asc", Format::Asc),
+        ("dem_xyz", Format::Xyz),
+        ("dem_geoclaw", Format::Tt3),
+        ("dem_geotiff", Format::Tif),
+    ] {
+        let Ok(entries) = std::fs::read_dir(root.join(dir)) else {
+            continue;
+        };
+        for entry in entries {
+            let path = entry.unwrap().path();
+            let bytes = std::fs::read(&path).unwrap();
+            let name = path.display().to_string();
+            if let Ok(grid) = parse_grid(&bytes, format, Some(-9999.0), &name) {
+                for crs in ["auto", "projected", "geographic"] {
+                    let cfg: DemConfig =
+                        toml::from_str(&format!("path = \"x\"\ncrs = \"{crs}\"")).unwrap();
+                    let _ = prepare(grid.clone(), &cfg);
+                }
+            }
+            read += 1;
+        }
+    }
+    assert!(
+        read >= 2,
+        "{read} regressions found under {}",
+        root.display()
+    );
+}
