@@ -23,6 +23,44 @@ pub mod resume;
 pub mod study;
 pub mod sweep;
 
+/// This build's version as every run records it (`--version`, the MCAP metadata, checkpoints,
+/// `summary.json`): the crate version and, after a `+`, the git revision it was built from
+/// (12 hex digits, `-dirty` with uncommitted changes to the code; `unknown` outside git).
+pub const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), "+", env!("RUNUP_GIT_REVISION"));
+
+/// An error and its causes, `: `-joined (as anyhow's `{:#}`), each cause once: a cause whose
+/// text the message before it already holds (an error type that prints its source in its
+/// own message too) is left out.
+pub fn error_text(e: &anyhow::Error) -> String {
+    causes_once(e.chain())
+}
+
+/// [`error_text`] of a plain error: it and its [`source`](std::error::Error::source)s.
+pub fn error_chain(e: &(dyn std::error::Error + 'static)) -> String {
+    causes_once(std::iter::successors(Some(e), |c| c.source()))
+}
+
+/// The causes `: `-joined, each once.
+fn causes_once<'a>(chain: impl Iterator<Item = &'a (dyn std::error::Error + 'static)>) -> String {
+    let mut text = String::new();
+    for cause in chain {
+        let c = cause.to_string();
+        if text.is_empty() {
+            text = c;
+        } else if !c.is_empty() && !text.contains(&c) {
+            text.push_str(": ");
+            text.push_str(&c);
+        }
+    }
+    text
+}
+
+/// The crate version part of a recorded [`VERSION`] (before the `+`): what decides whether a
+/// checkpoint resumes without `--force`.
+pub fn release_of(version: &str) -> &str {
+    version.split('+').next().unwrap_or(version)
+}
+
 /// Makes the allocator hand large freed blocks back to the system at once (glibc: a fixed
 /// 1 MiB mmap threshold instead of the dynamic one, which after the first large free serves
 /// later large blocks from the heap, where freed memory stays resident). The step's arrays

@@ -16,7 +16,7 @@ use std::process::ExitCode;
 #[derive(Parser)]
 #[command(
     name = "runup",
-    version,
+    version = runup::VERSION,
     about = "3D SPH simulator of tsunamis running up real coastlines"
 )]
 struct Cli {
@@ -106,14 +106,30 @@ fn main() -> ExitCode {
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
         )
         .with_writer(std::io::stderr)
+        .with_ansi(colour())
         .init();
     match main_inner(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        // An interrupted run (or sweep, study) stopped cleanly but did not finish: 128 + the
+        // signal, as a shell reports a process the signal ended, so `&&` chains and batch
+        // systems see it.
+        Ok(()) => match pipeline::interrupting_signal() {
+            Some(sig) => ExitCode::from(128 + sig as u8),
+            None => ExitCode::SUCCESS,
+        },
         Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+            eprintln!("error: {}", runup::error_text(&e));
+            match pipeline::interrupting_signal() {
+                Some(sig) => ExitCode::from(128 + sig as u8),
+                None => ExitCode::FAILURE,
+            }
         }
     }
+}
+
+/// Colour in the log only on a terminal, and never with `NO_COLOR` set (no-color.org).
+fn colour() -> bool {
+    use std::io::IsTerminal;
+    std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty())
 }
 
 /// Runs the subcommand.

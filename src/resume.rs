@@ -76,13 +76,22 @@ pub fn scene_of(
             );
         }
     }
-    let here = env!("CARGO_PKG_VERSION");
-    if ck.code_version != here && !force {
+    let here = crate::VERSION;
+    if crate::release_of(&ck.code_version) != crate::release_of(here) && !force {
         anyhow::bail!(
             "{}: written by runup {}, this is runup {here}; a different version may step \
              differently, so the run would not continue bit for bit. Pass --force to \
              resume anyway (safe when the checkpoint format version matches, which was \
              checked)",
+            checkpoint.display(),
+            ck.code_version
+        );
+    }
+    if ck.code_version != here {
+        tracing::warn!(
+            "{}: written by runup {}, this is runup {here} (another build of the same \
+             version): the resumed run continues bit for bit only if the stepping code is \
+             the same",
             checkpoint.display(),
             ck.code_version
         );

@@ -325,7 +325,7 @@ pub fn expand(sweep: &Sweep, dir: &Path) -> Result<Vec<Scenario>> {
 /// `runup sweep`'s arguments.
 #[derive(Debug, clap::Args)]
 pub struct SweepArgs {
-    /// Sweep file (TOML: \[sweep\] base, \[set\], \[grid\], \[\[scenario\]\]).
+    /// Sweep file (TOML: `[sweep]` base, `[set]`, `[grid]`, `[[scenario]]`).
     pub file: PathBuf,
     /// Scenarios run at the same time on this machine.
     #[arg(long, default_value_t = 1)]
@@ -340,9 +340,31 @@ pub struct SweepArgs {
     /// Write a Slurm job-array script running the scenarios here instead of running them.
     #[arg(long, value_name = "FILE", conflicts_with = "gather")]
     pub slurm: Option<PathBuf>,
+    /// With --slurm: each task's time limit (`#SBATCH --time`, Slurm's format, e.g. 12:00:00
+    /// or 2-00:00:00); a task checkpoints 120 s before it and is requeued to resume.
+    #[arg(long, value_name = "LIMIT", requires = "slurm", value_parser = slurm_time)]
+    pub time: Option<String>,
     /// Only gather the summary table from the scenarios' outputs (e.g. after a Slurm run).
     #[arg(long)]
     pub gather: bool,
+}
+
+/// `--time`: Slurm's time format (`MM`, `MM:SS`, `HH:MM:SS`, `D-HH`, `D-HH:MM`,
+/// `D-HH:MM:SS`): digits, `:` and one `-` after the days.
+fn slurm_time(s: &str) -> std::result::Result<String, String> {
+    let (days, clock) = match s.split_once('-') {
+        Some((d, c)) => (Some(d), c),
+        None => (None, s),
+    };
+    let digits = |t: &str| !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit());
+    let parts: Vec<&str> = clock.split(':').collect();
+    if days.is_none_or(digits) && parts.len() <= 3 && parts.iter().all(|p| digits(p)) {
+        Ok(s.to_string())
+    } else {
+        Err(format!(
+            "`{s}` is not a Slurm time limit: use MM, HH:MM:SS or D-HH:MM:SS (e.g. 12:00:00)"
+        ))
+    }
 }
 
 /// Runs `runup sweep`.
@@ -369,8 +391,11 @@ pub fn main(args: &SweepArgs) -> Result<()> {
             slurm::quote(&file.display().to_string()),
             slurm::quote(&dir.display().to_string())
         );
-        let threads = (args.threads > 0).then_some(args.threads);
-        let text = slurm::script(path, &sweep.name, &scenarios, &dir, threads, &exe, &gather);
+        let job = slurm::Job {
+            threads: (args.threads > 0).then_some(args.threads),
+            time: args.time.as_deref(),
+        };
+        let text = slurm::script(path, &sweep.name, &scenarios, &dir, &job, &exe, &gather);
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
         println!(
             "slurm script: {} (sbatch it; then gather with: {gather})",

@@ -282,8 +282,8 @@ fn kill_minus_nine_leaves_a_resumable_checkpoint() {
     assert_eq!(resumed, 3, "only {resumed} kills left a checkpoint");
 }
 
-/// SIGTERM (as Ctrl-C's SIGINT) finishes the step, writes outputs and a checkpoint, exits 0
-/// with exit reason "interrupted"; resuming that checkpoint reaches the uninterrupted state.
+/// SIGTERM (as Ctrl-C's SIGINT) finishes the step, writes outputs and a checkpoint, exits 143
+/// (128 + SIGTERM: the run did not finish) with exit reason "interrupted"; resuming that checkpoint reaches the uninterrupted state.
 #[test]
 fn sigterm_stops_cleanly_with_a_checkpoint() {
     let dir = tempfile::tempdir().unwrap();
@@ -311,7 +311,7 @@ fn sigterm_stops_cleanly_with_a_checkpoint() {
         libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
     }
     let status = child.wait_with_output().unwrap().status;
-    assert!(status.success(), "{status:?}");
+    assert_eq!(status.code(), Some(143), "{status:?}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json")).unwrap())
             .unwrap();
@@ -476,7 +476,10 @@ fn checkpoint_that_does_not_fit_the_scene_is_an_error() {
     .unwrap();
     assert_eq!(summary["exit_reason"], format!("error: {err}"));
     assert_eq!(summary["final_state_hash"], "");
-    let log = dir.path().join("r").join(format!("run-from-{step}.mcap"));
+    let log = dir
+        .path()
+        .join("r")
+        .join(format!("run-from-{step:012}.mcap"));
     let info = runup_writers::log_info(&std::fs::read(&log).unwrap(), &log).unwrap();
     // No step was taken: only the inundation maps of the checkpoint's accumulators.
     let topics: Vec<_> = info

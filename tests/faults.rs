@@ -190,7 +190,7 @@ fn checkpoints_that_cannot_be_written_leave_the_last_good_one() {
     }
     // The resumed part's log is finished: summary and footer.
     let step = read_checkpoint(&ck).unwrap().step;
-    let log = out.join(format!("run-from-{step}.mcap"));
+    let log = out.join(format!("run-from-{step:012}.mcap"));
     let info = log_info(&std::fs::read(&log).unwrap(), &log).unwrap();
     assert!(info.whole(), "{info:?}");
 }

@@ -190,7 +190,7 @@ fn frames_into_a_pipe_nobody_reads_wait_and_stop_on_sigterm() {
     let (took, out) = common::sigterm_after(start("a"), std::time::Duration::from_millis(1500));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(took.as_secs() < 5, "took {took:?}");
-    assert!(!out.status.success(), "{err}");
+    assert_eq!(out.status.code(), Some(143), "128 + SIGTERM: {err}");
     assert!(
         err.contains("waiting for a reader") && err.contains("interrupted"),
         "{err}"

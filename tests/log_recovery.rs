@@ -183,8 +183,8 @@ fn a_run_killed_twice_and_resumed_reads_as_one_log() {
         names,
         [
             "run.mcap".to_string(),
-            format!("run-from-{}.mcap", steps(&first)),
-            format!("run-from-{}.mcap", steps(&second)),
+            format!("run-from-{:012}.mcap", steps(&first)),
+            format!("run-from-{:012}.mcap", steps(&second)),
         ]
     );
     let reference = dir.path().join("ref");

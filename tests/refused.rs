@@ -49,22 +49,26 @@ fn h_below_the_spacing_is_refused() {
 }
 
 /// c_s too low for the scene's velocities: with V = 1.32 m/s given for water whose free-fall
-/// speed is 1.98 m/s, c_s = 13.2 m/s, Mach 0.15: a warning on stdout naming the keys to raise,
+/// speed is 1.98 m/s, c_s = 13.2 m/s, Mach 0.15: a warning on stderr naming the keys to raise,
 /// and the check succeeds; with V = 0.5 m/s (Mach 0.40 > 0.3) it is refused. The scene's
 /// own default (V = 1.98 m/s, Mach 0.1) gets no warning.
 #[test]
 fn a_sound_speed_too_low_for_the_scene_warns_then_is_refused() {
     let (code, out, err) = check(&scene(1.0, ""));
     assert_eq!(code, 0, "{err}");
-    assert!(!out.contains("warning"), "{out}");
-    let (code, out, err) = check(&scene(1.0, "[solver]\ncharacteristic_velocity = 1.32\n"));
-    println!("{out}");
-    assert_eq!(code, 0, "{err}");
     assert!(
-        out.contains("warning:")
-            && out.contains("Mach 0.150")
-            && out.contains("solver.sound_speed_factor"),
-        "{out}"
+        !err.contains("warning") && !out.contains("warning"),
+        "{err}"
+    );
+    let (code, out, err) = check(&scene(1.0, "[solver]\ncharacteristic_velocity = 1.32\n"));
+    println!("{err}");
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.contains("warning"), "a warning on stdout: {out}");
+    assert!(
+        err.contains("warning:")
+            && err.contains("Mach 0.150")
+            && err.contains("solver.sound_speed_factor"),
+        "{err}"
     );
     let (code, _, err) = check(&scene(1.0, "[solver]\ncharacteristic_velocity = 0.5\n"));
     println!("{err}");
@@ -119,7 +123,8 @@ fn repulsive_only_walls_on_a_coast_are_warned_about() {
         }
         let out = c.output().unwrap();
         assert!(out.status.success(), "{out:?}");
-        String::from_utf8_lossy(&out.stdout).to_string()
+        // Warnings go to stderr.
+        String::from_utf8_lossy(&out.stderr).to_string()
     };
     let warned = "repulsive\" on a DEM coast";
     let out = run(&["solver.boundary.model=\"repulsive\""]);

@@ -308,7 +308,7 @@ fn check_calibrate_projects_the_wall_time_from_timed_steps() {
     assert!(c.s_per_step > 0.0 && c.projected_idle_s > 0.0);
 }
 
-/// SIGTERM (as Ctrl-C's SIGINT) stops a study within a step: it exits non-zero saying it was
+/// SIGTERM (as Ctrl-C's SIGINT) stops a study within a step: it exits 143 saying it was
 /// interrupted and how to resume, well before the run would have ended (the runup study at
 /// d/40 takes minutes). A second signal would end it at once.
 #[test]
@@ -324,7 +324,7 @@ fn a_study_stops_on_sigterm() {
     let (took, out) = common::sigterm_after(child, std::time::Duration::from_secs(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(took.as_secs_f64() < 20.0, "took {took:?}");
-    assert!(!out.status.success(), "{err}");
+    assert_eq!(out.status.code(), Some(143), "128 + SIGTERM: {err}");
     assert!(
         err.contains("interrupted") && err.contains("resumes"),
         "{err}"

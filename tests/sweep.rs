@@ -265,7 +265,11 @@ fn an_interrupted_sweep_resumes_without_redoing_finished_runs() {
         libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
     }
     let code = child.wait().unwrap();
-    assert!(!code.success(), "an interrupted sweep exits non-zero");
+    assert_eq!(
+        code.code(),
+        Some(143),
+        "an interrupted sweep exits 128 + SIGTERM"
+    );
     assert_eq!(status(&dir, NAMES[0])["state"], "done");
     assert_eq!(status(&dir, NAMES[1])["state"], "interrupted");
     assert!(runup_writers::newest_checkpoint(&dir.join(NAMES[1]).join("out")).is_some());
@@ -369,6 +373,127 @@ fn the_slurm_script_is_valid_names_every_scene_and_runs_a_task() {
     assert_eq!(states, ["pending", "done", "pending", "pending"]);
     assert_eq!(rows[1]["exit_reason"], "completed");
     assert!(!rows[1]["inundated_area_m2"].is_empty());
+}
+
+/// The Slurm task's resume path, under a fake Slurm environment (`SLURM_*` variables and an
+/// `scontrol` on PATH that records its arguments): SIGUSR1 to the task's shell, as
+/// `--signal=B:USR1@120` sends before the time limit, makes the run checkpoint and the task
+/// exit 143 and requeue itself; run again, as Slurm runs a requeued task, it resumes from that
+/// checkpoint and ends bit for bit where a straight run of its scene ends.
+#[test]
+fn a_slurm_task_warned_of_its_time_limit_checkpoints_requeues_and_resumes() {
+    use std::os::unix::fs::PermissionsExt;
+    let tmp = tempfile::tempdir().unwrap();
+    let file = setup(tmp.path(), 3.0);
+    let dir = tmp.path().join("out");
+    let script = tmp.path().join("sweep.sbatch");
+    let (d, f) = (dir.to_str().unwrap(), file.to_str().unwrap());
+    let sc = script.to_str().unwrap();
+    let o = sweep(&[
+        f,
+        "--out",
+        d,
+        "--threads",
+        "1",
+        "--time",
+        "1:00:00",
+        "--slurm",
+        sc,
+    ]);
+    assert!(o.status.success());
+    let text = std::fs::read_to_string(&script).unwrap();
+    for line in [
+        "#SBATCH --time=1:00:00\n",
+        "#SBATCH --signal=B:USR1@120\n",
+        "#SBATCH --requeue\n",
+        "#SBATCH --open-mode=append\n",
+    ] {
+        assert!(text.contains(line), "{line} missing:\n{text}");
+    }
+    let bin = tmp.path().join("bin");
+    std::fs::create_dir(&bin).unwrap();
+    let fake = bin.join("scontrol");
+    let calls = tmp.path().join("scontrol.log");
+    std::fs::write(
+        &fake,
+        format!("#!/bin/sh\necho \"$@\" >> '{}'\n", calls.display()),
+    )
+    .unwrap();
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap());
+    let task = || {
+        let mut c = Command::new("bash");
+        c.arg(&script)
+            .env("PATH", &path)
+            .env("SLURM_ARRAY_TASK_ID", "0")
+            .env("SLURM_ARRAY_JOB_ID", "77")
+            .env("SLURM_JOB_ID", "78")
+            .env("SLURM_CPUS_PER_TASK", "1")
+            .env_remove("RUNUP");
+        c
+    };
+    let out = std::fs::canonicalize(&dir)
+        .unwrap()
+        .join(NAMES[0])
+        .join("out");
+    let child = task()
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while !out.join("run.mcap").exists() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "the task never started"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    // SAFETY: signalling our own child (the task's shell), as Slurm's B: signal does.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGUSR1);
+    }
+    let first = child.wait_with_output().unwrap();
+    let said = String::from_utf8_lossy(&first.stdout);
+    assert_eq!(first.status.code(), Some(143), "{said}");
+    assert!(said.contains("requeued"), "{said}");
+    assert_eq!(
+        std::fs::read_to_string(&calls).unwrap(),
+        "requeue 77_0\n",
+        "scontrol was not asked to requeue the task"
+    );
+    let summary = |dir: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+    };
+    assert_eq!(summary(&out)["exit_reason"], "interrupted");
+    let ck = runup_writers::newest_checkpoint(&out).expect("no checkpoint at the signal");
+    let second = task().output().unwrap();
+    let said = String::from_utf8_lossy(&second.stdout);
+    assert!(
+        second.status.success(),
+        "{said}{}",
+        String::from_utf8_lossy(&second.stderr)
+    );
+    assert!(
+        said.contains(&format!("resuming {}", ck.display())),
+        "{said}"
+    );
+    assert_eq!(std::fs::read_to_string(&calls).unwrap(), "requeue 77_0\n");
+    let straight = tmp.path().join("straight");
+    let scene = out.parent().unwrap().join("scene.toml");
+    let o = Command::new(EXE)
+        .args(["run", scene.to_str().unwrap(), "--threads", "1", "--out"])
+        .arg(&straight)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert_eq!(summary(&out)["exit_reason"], "completed");
+    assert_eq!(
+        summary(&out)["final_state_hash"],
+        summary(&straight)["final_state_hash"]
+    );
+    assert_eq!(summary(&out)["particles_lost"], 0);
 }
 
 /// Bad sweep files: a grid value that is not a list, and a scene key that does not exist,

@@ -95,7 +95,7 @@ fn check(p: &Prepared, with_solver: bool) {
     let d = p.derived;
     println!("scene: {}", p.name);
     for w in &p.warnings {
-        println!("warning: {w}");
+        eprintln!("warning: {w}");
     }
     if let Some(dem) = &p.dem {
         println!("dem: {}", dem.describe());

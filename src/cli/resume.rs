@@ -16,7 +16,7 @@ pub struct ResumeArgs {
     /// is `run-from-STEP.mcap`. Default: the checkpoint's folder.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Stop at this simulated time \[s\] (finite, ≥ 0).
+    /// Stop at this simulated time, in s (finite, ≥ 0).
     #[arg(long, value_parser = finite_time)]
     pub until: Option<f64>,
     /// Solver threads (0: all cores).

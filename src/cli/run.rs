@@ -17,7 +17,7 @@ pub struct RunArgs {
     /// Output folder.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
-    /// Stop at this simulated time \[s\] (finite, ≥ 0).
+    /// Stop at this simulated time, in s (finite, ≥ 0).
     #[arg(long, value_parser = finite_time)]
     pub until: Option<f64>,
     /// Solver threads (0: all cores).

@@ -52,7 +52,7 @@ mod writer;
 
 pub use losses::LossesExceeded;
 pub use options::RunOptions;
-pub use signals::{install_signal_handlers, interrupted, preparing};
+pub use signals::{install_signal_handlers, interrupted, interrupting_signal, preparing};
 pub use sinks::mcap_options;
 pub use summary::{Counts, Summary};
 

@@ -35,6 +35,12 @@ pub fn interrupted() -> bool {
     INTERRUPTED.load(Ordering::SeqCst)
 }
 
+/// The signal (SIGINT or SIGTERM) that stopped the run, once one has arrived: the process
+/// then exits with 128 + it after the clean stop.
+pub fn interrupting_signal() -> Option<i32> {
+    interrupted().then(|| SIGNAL.load(Ordering::SeqCst))
+}
+
 /// Makes SIGINT (Ctrl-C) and SIGTERM stop the run cleanly instead of killing it; a second
 /// one exits at once (status 128 + the signal). SIGXFSZ is ignored, so a write beyond a file
 /// size limit (`ulimit -f`, a batch system's) fails with an error the run ends on cleanly

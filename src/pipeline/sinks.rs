@@ -26,8 +26,8 @@ pub(super) fn open(
     let (csv, mcap_name, vtu_name) = match resume {
         Some(c) => (
             DiagnosticsCsv::resume(out.join("diagnostics.csv"), c.time)?,
-            format!("run-from-{}.mcap", c.step),
-            format!("vtu-from-{}", c.step),
+            format!("run-from-{:012}.mcap", c.step),
+            format!("vtu-from-{:012}", c.step),
         ),
         None => (
             DiagnosticsCsv::create(out.join("diagnostics.csv"))?,
@@ -104,7 +104,7 @@ pub fn mcap_options(prepared: &Prepared) -> McapOptions {
         .and_then(|w| PistonBox::from_particles(&g.particles, w.normal));
     McapOptions {
         scene_text: prepared.text.clone(),
-        code_version: env!("CARGO_PKG_VERSION").to_string(),
+        code_version: crate::VERSION.to_string(),
         chunk_size: Some(o.chunk_size),
         level: o.level,
         compression_threads: o.compression_threads,

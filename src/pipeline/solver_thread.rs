@@ -161,7 +161,7 @@ pub(super) fn run(job: Job) -> Result<SolverOutcome> {
             Checkpoint {
                 scene_hash,
                 scene_text: scene_text.clone(),
-                code_version: env!("CARGO_PKG_VERSION").to_string(),
+                code_version: crate::VERSION.to_string(),
                 step: st.step,
                 time: st.time,
                 dt: st.dt,

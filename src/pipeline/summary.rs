@@ -181,7 +181,7 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
     let summary = Summary {
         scene: name,
         scene_hash: format!("{:016x}", hash),
-        code_version: env!("CARGO_PKG_VERSION").to_string(),
+        code_version: crate::VERSION.to_string(),
         particles: counts,
         fluid_particles_final: outcome.fluid,
         particles_lost: outcome.losses.total(),
@@ -227,7 +227,7 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
         log_sync_s: written.sync_time.as_secs_f64(),
         checkpoint_sync_wait_s: checkpoints.sync_wait.as_secs_f64(),
         exit_reason: match &error {
-            Some(e) => format!("error: {e:#}"),
+            Some(e) => format!("error: {}", crate::error_text(e)),
             None if outcome.over_budget => "losses".into(),
             None if outcome.time >= end => "completed".into(),
             None if outcome.time >= stop => "until".into(),

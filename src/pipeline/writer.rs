@@ -193,14 +193,7 @@ fn take(
     Ok(())
 }
 
-/// An error and its causes, `: `-joined (as anyhow's `{:#}`).
+/// An error and its causes, `: `-joined, each once ([`crate::error_chain`]).
 fn chain(e: &WriteError) -> String {
-    let mut text = e.to_string();
-    let mut cause = std::error::Error::source(e);
-    while let Some(c) = cause {
-        text.push_str(": ");
-        text.push_str(&c.to_string());
-        cause = c.source();
-    }
-    text
+    crate::error_chain(e)
 }

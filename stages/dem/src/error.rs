@@ -12,8 +12,8 @@ pub enum DemError {
     Io {
         /// File name.
         file: String,
-        /// The underlying error.
-        #[source]
+        /// The underlying error (in the message already, so not also a `source`: a chain
+        /// printer would say it twice).
         err: std::io::Error,
     },
 
