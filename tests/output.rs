@@ -1,6 +1,7 @@
 //! The run's outputs as other tools see them: the wave-maker box against the piston particles,
-//! VTU files against the MCAP, `runup export` against the live VTU output, and `runup info` /
-//! `runup export` on a log cut short.
+//! VTU files against the MCAP (read by our own reader, `common::vtu`, and, where `RUNUP_PYTHON`
+//! was set at build time, by Python's `meshio`; that test is ignored otherwise), `runup export`
+//! against the live VTU output, and `runup info` / `runup export` on a log cut short.
 
 mod common;
 
@@ -120,41 +121,55 @@ fn vtu_series_matches_the_mcap_and_the_export() {
     // Every 3rd frame: 0, 3, 6, (9 if present).
     let live: Vec<usize> = (0..frames.len()).step_by(3).collect();
     let pvd = std::fs::read_to_string(out.join("vtu/particles.pvd")).unwrap();
-    assert_eq!(pvd.matches("<DataSet").count(), live.len(), "{pvd}");
+    let collection = common::vtu::parse_xml(&pvd);
+    let datasets = &collection.child("Collection").children;
+    assert_eq!(datasets.len(), live.len(), "{pvd}");
     for (k, &f) in live.iter().enumerate() {
+        let file = format!("particles_{k:06}.vtu");
+        assert_eq!(datasets[k].attr("file"), Some(file.as_str()));
+        let t: f64 = datasets[k].attr("timestep").unwrap().parse().unwrap();
+        assert!(
+            (t * 1e9 - frames[f].0 as f64).abs() < 1.0,
+            "{t} s, {} ns",
+            frames[f].0
+        );
         let path = out.join(format!("vtu/particles_{k:06}.vtu"));
-        let vtk = vtkio::Vtk::import(&path).unwrap();
-        let vtkio::model::DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
-            panic!("not an unstructured grid");
-        };
-        let vtkio::model::Piece::Inline(piece) = &pieces[0] else {
-            panic!("piece not inline");
-        };
-        let pts: Vec<f32> = piece.points.clone().into_vec::<f32>().unwrap();
+        let vtu = common::vtu::read_vtu(&path);
+        let pts = vtu.array("Points", "").f32s();
         let cloud = PointCloud::decode(&frames[f].1[..]).unwrap();
         let want = points(&cloud);
-        assert_eq!(pts.len(), 3 * want.len());
+        let n = want.len();
+        assert_eq!((vtu.points, vtu.cells), (n, n));
+        assert_eq!(pts.len(), 3 * n);
         for (i, (p, _)) in want.iter().enumerate() {
             assert_eq!(&pts[3 * i..3 * i + 3], p);
         }
-        let density = piece
-            .data
-            .point
-            .iter()
-            .find_map(|a| match a {
-                vtkio::model::Attribute::DataArray(d) if d.name == "density" => {
-                    Some(d.data.clone().into_vec::<f32>().unwrap())
-                }
-                _ => None,
-            })
-            .expect("a density array");
+        // The arrays, names and types vtkio wrote: the fields as point data, vertex cells.
+        assert_eq!(
+            vtu.point_data(),
+            [
+                ("speed", "Float32"),
+                ("pressure", "Float32"),
+                ("density", "Float32"),
+                ("kind", "UInt8")
+            ]
+        );
+        assert_eq!(vtu.scalars.as_deref(), Some("speed"));
+        assert_eq!(vtu.array("Points", "").components, 3);
+        let ids: Vec<u64> = (0..n as u64).collect();
+        assert_eq!(vtu.array("Cells", "connectivity").u64s(), ids);
+        let ends: Vec<u64> = (1..=n as u64).collect();
+        assert_eq!(vtu.array("Cells", "offsets").u64s(), ends);
+        assert_eq!(vtu.array("Cells", "types").bytes, vec![1u8; n]);
+        let density = vtu.array("PointData", "density").f32s();
+        let kind = &vtu.array("PointData", "kind").bytes;
         for (i, p) in cloud.data.chunks(25).enumerate() {
             assert_eq!(
                 density[i],
                 f32::from_le_bytes(p[20..24].try_into().unwrap())
             );
+            assert_eq!(kind[i], p[24]);
         }
-        assert!(pvd.contains(&format!("file=\"particles_{k:06}.vtu\"")));
     }
 
     // `runup export` writes every frame; the ones the run wrote live are the same bytes.
@@ -195,6 +210,174 @@ fn vtu_series_matches_the_mcap_and_the_export() {
         assert_eq!(&v[..3], p);
         assert_eq!(v[6], f32::from(*kind));
     }
+}
+
+/// Reads the `.pvd` collections and `.vtu` files named on its command line with `meshio`
+/// (each `.pvd` parsed with ElementTree, every file it lists read) and prints, per file, the
+/// points' and point data's dtype and bytes (hex) and the cells, as JSON.
+const MESHIO_READER: &str = r#"
+import json, sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+import meshio
+import numpy as np
+
+out = {}
+for arg in sys.argv[1:]:
+    p = Path(arg)
+    if p.suffix == ".pvd":
+        files = [p.parent / d.get("file") for d in ET.parse(p).getroot().iter("DataSet")]
+    else:
+        files = [p]
+    for f in files:
+        m = meshio.read(f)
+        out[f.name] = {
+            "points": [m.points.dtype.str, np.ascontiguousarray(m.points).tobytes().hex()],
+            "cells": [[c.type, np.asarray(c.data).reshape(-1).astype(np.int64).tolist()]
+                      for c in m.cells],
+            "point_data": {k: [v.dtype.str, np.ascontiguousarray(v).tobytes().hex()]
+                           for k, v in m.point_data.items()},
+        }
+json.dump(out, sys.stdout)
+"#;
+
+/// The bytes of a hex string.
+fn unhex(s: &str) -> Vec<u8> {
+    (0..s.len())
+        .step_by(2)
+        .map(|i| u8::from_str_radix(&s[i..i + 2], 16).unwrap())
+        .collect()
+}
+
+#[test]
+#[cfg_attr(
+    not(runup_python),
+    ignore = "runs Python: build and run with RUNUP_PYTHON naming one with meshio \
+              (.ci/run makes it)"
+)]
+fn meshio_reads_every_vtu_and_pvd_as_our_reader_does() {
+    let py = std::env::var("RUNUP_PYTHON")
+        .expect("RUNUP_PYTHON not set: this test reads the VTU files with Python's meshio");
+    let has_meshio = Command::new(&py)
+        .args(["-c", "import meshio, numpy"])
+        .status()
+        .is_ok_and(|s| s.success());
+    assert!(has_meshio, "RUNUP_PYTHON={py} lacks meshio");
+
+    // A run's series with every field (Float32, UInt8 and UInt32 point data).
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let text = piston_tank(
+        "[output]\nvtu_every = 2\nfields = [\"speed\", \"velocity\", \"pressure\", \"density\", \
+         \"kind\", \"id\"]\n",
+    );
+    let s = run(common::scene(&text), RunOptions::new(&out)).unwrap();
+    common::assert_losses(
+        &s.losses,
+        0,
+        "meshio_reads_every_vtu_and_pvd_as_our_reader_does",
+    ); // measured: 0
+       // And a frame whose names need escaping, with a NaN, −0 and extreme integers, listed by a
+       // collection whose file name needs escaping too.
+    let odd = runup_writers::PointFrame {
+        time: 1.5,
+        points: vec![[f32::NAN, -0.0, 1e-40], [1.0, 2.0, 3.0]],
+        columns: vec![
+            (
+                "p<&>\"'".into(),
+                runup_writers::Column::F32(vec![-1.5, f32::INFINITY]),
+            ),
+            ("k & k".into(), runup_writers::Column::U8(vec![0, 255])),
+            ("id".into(), runup_writers::Column::U32(vec![0, u32::MAX])),
+        ],
+    };
+    let odd_dir = dir.path().join("odd");
+    std::fs::create_dir_all(&odd_dir).unwrap();
+    runup_writers::write_vtu(&odd, &odd_dir.join("a&b <c>.vtu")).unwrap();
+    let mut pvd = runup_writers::PvdIndex::new(odd_dir.join("odd.pvd"));
+    pvd.add(odd.time, "a&b <c>.vtu").unwrap();
+
+    let vtu_dir = out.join("vtu");
+    let reader = Command::new(&py)
+        .arg("-c")
+        .arg(MESHIO_READER)
+        .arg(vtu_dir.join("particles.pvd"))
+        .arg(vtu_dir.join("boundary.vtu"))
+        .arg(odd_dir.join("odd.pvd"))
+        .output()
+        .unwrap();
+    assert!(
+        reader.status.success(),
+        "{}",
+        String::from_utf8_lossy(&reader.stderr)
+    );
+    let seen: serde_json::Value = serde_json::from_slice(&reader.stdout).unwrap();
+    let seen = seen.as_object().unwrap();
+    let frames = messages(&out.join("run.mcap"))["/particles"].len();
+    let live = frames.div_ceil(2);
+    assert_eq!(seen.len(), live + 2, "{:?}", seen.keys());
+
+    let mut files: Vec<std::path::PathBuf> = (0..live)
+        .map(|k| vtu_dir.join(format!("particles_{k:06}.vtu")))
+        .collect();
+    files.push(vtu_dir.join("boundary.vtu"));
+    files.push(odd_dir.join("a&b <c>.vtu"));
+    for path in &files {
+        let name = path.file_name().unwrap().to_str().unwrap();
+        let m = &seen[name];
+        let ours = common::vtu::read_vtu(path);
+        assert!(ours.points > 0, "{name}");
+        assert_eq!(m["points"][0], "<f4", "{name}");
+        assert_eq!(
+            unhex(m["points"][1].as_str().unwrap()),
+            ours.array("Points", "").bytes,
+            "{name}: points"
+        );
+        let ids: Vec<u64> = (0..ours.points as u64).collect();
+        assert_eq!(m["cells"], serde_json::json!([["vertex", ids]]), "{name}");
+        let data = m["point_data"].as_object().unwrap();
+        let ours_data = ours.point_data();
+        assert_eq!(data.len(), ours_data.len(), "{name}: {data:?}");
+        for (field, ty) in ours_data {
+            let dtype = match ty {
+                "Float32" => "<f4",
+                "UInt8" => "|u1",
+                "UInt32" => "<u4",
+                t => panic!("{t}"),
+            };
+            let d = &data[field];
+            assert_eq!(d[0], dtype, "{name}: {field}");
+            assert_eq!(
+                unhex(d[1].as_str().unwrap()),
+                ours.array("PointData", field).bytes,
+                "{name}: {field}"
+            );
+        }
+    }
+    // Our reader read the odd frame's values back, names unescaped.
+    let ours = common::vtu::read_vtu(&odd_dir.join("a&b <c>.vtu"));
+    let want_pts: Vec<u32> = odd.points.iter().flatten().map(|x| x.to_bits()).collect();
+    let got_pts: Vec<u32> = ours
+        .array("Points", "")
+        .f32s()
+        .iter()
+        .map(|x| x.to_bits())
+        .collect();
+    assert_eq!(got_pts, want_pts);
+    assert_eq!(
+        ours.point_data(),
+        [("p<&>\"'", "Float32"), ("k & k", "UInt8"), ("id", "UInt32")]
+    );
+    assert_eq!(
+        ours.array("PointData", "p<&>\"'").f32s(),
+        [-1.5, f32::INFINITY]
+    );
+    assert_eq!(ours.array("PointData", "k & k").bytes, [0, 255]);
+    assert_eq!(
+        ours.array("PointData", "id").bytes,
+        [0u8, 0, 0, 0, 255, 255, 255, 255]
+    );
+    assert_eq!(ours.scalars.as_deref(), Some("p<&>\"'"));
 }
 
 fn runup(args: &[&std::ffi::OsStr]) -> (bool, String, String) {

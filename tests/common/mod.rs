@@ -1,6 +1,8 @@
 //! Helpers shared by the end-to-end tests.
 #![allow(dead_code)]
 
+pub mod vtu;
+
 // The scene helpers the solver's tests share, for the tests here (each test file uses some).
 #[allow(unused_imports)]
 pub use runup_testkit::{assert_losses, paper_scene, scene, summary_losses, tank, MARTIN_MOYCE};
