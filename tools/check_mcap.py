@@ -15,7 +15,9 @@ Usage: check_mcap.py RUN_DIR
 - validates every /diagnostics message against the JSON Schema stored in the log
   (`jsonschema`, draft 2020-12), after checking the schema itself;
 - if RUN_DIR/vtu/particles.pvd exists, reads every VTU it lists with `meshio` and checks the
-  point count and the positions and density against the /particles message of that time;
+  point count and the positions and density against the /particles message of that time, and
+  RUN_DIR/vtu/boundary.vtu against the /boundary message; every array of point data, the
+  cells (one vertex per point) and the .pvd (ElementTree) must read;
 - compares the /diagnostics messages with RUN_DIR/diagnostics.csv row by row and the message
   counts with RUN_DIR/summary.json.
 Exits non-zero with a message on the first mismatch.
@@ -80,6 +82,7 @@ def main():
     piston = summary["particles"]["piston"]
     fluid_at = {}  # log_time -> fluid_particles, from /diagnostics
     clouds = {}  # log_time -> PointCloud of /particles
+    boundary = None  # PointCloud of /boundary
     scene_counts = {"/terrain": 0, "/wavemaker": 0}
     rows = list(csv.DictReader(open(run / "diagnostics.csv")))
     counts = {}
@@ -114,6 +117,8 @@ def main():
                     fail(f"{channel.topic}: kinds {kinds}, expected a subset of {want_kinds}")
                 if channel.topic == "/particles":
                     clouds[message.log_time] = decoded
+                else:
+                    boundary = decoded
             elif channel.topic in ("/terrain", "/wavemaker"):
                 update = SceneUpdate.FromString(message.data)
                 scene_counts[channel.topic] += 1
@@ -179,20 +184,26 @@ def main():
     if pvd.exists():
         import meshio
         by_time = {round(t * 1e-9, 9): c for t, c in clouds.items()}
-        for ds in ET.parse(pvd).getroot().iter("DataSet"):
-            mesh = meshio.read(pvd.parent / ds.get("file"))
-            t = round(float(ds.get("timestep")), 9)
-            if t not in by_time:
-                fail(f"{ds.get('file')}: no /particles message at t = {t}")
-            cols = cloud_columns(by_time[t])
+        listed = [(ds.get("file"), by_time.get(round(float(ds.get("timestep")), 9)))
+                  for ds in ET.parse(pvd).getroot().iter("DataSet")]
+        if not listed:
+            fail(f"{pvd} lists no files")
+        for file, cloud in listed + [("boundary.vtu", boundary)]:
+            if cloud is None:
+                fail(f"{file}: no /particles or /boundary message for it")
+            mesh = meshio.read(pvd.parent / file)
+            cols = cloud_columns(cloud)
             if len(mesh.points) != len(cols):
-                fail(f"{ds.get('file')}: meshio reads {len(mesh.points)} points, MCAP has {len(cols)}")
+                fail(f"{file}: meshio reads {len(mesh.points)} points, MCAP has {len(cols)}")
             xyz = np.stack([cols["x"], cols["y"], cols["z"]], axis=1)
             if not np.array_equal(mesh.points, xyz) or not np.array_equal(mesh.point_data["density"].reshape(-1), cols["density"]):
-                fail(f"{ds.get('file')}: positions or density differ from the MCAP")
+                fail(f"{file}: positions or density differ from the MCAP")
+            for name in cols.dtype.names:
+                if name not in ("x", "y", "z") and not np.array_equal(mesh.point_data[name].reshape(-1), cols[name]):
+                    fail(f"{file}: point data {name} differs from the MCAP")
+            if [(c.type, len(c.data)) for c in mesh.cells] != [("vertex", len(cols))]:
+                fail(f"{file}: cells {[(c.type, len(c.data)) for c in mesh.cells]}, expected one vertex per point")
             vtus += 1
-        if vtus == 0:
-            fail(f"{pvd} lists no files")
     gauge_csv = run / "gauges.csv"
     if gauge_csv.exists():
         grows = list(csv.DictReader(open(gauge_csv)))

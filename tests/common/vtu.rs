@@ -54,8 +54,8 @@ struct Parser<'a> {
     i: usize,
 }
 
-impl Parser<'_> {
-    fn rest(&self) -> &str {
+impl<'a> Parser<'a> {
+    fn rest(&self) -> &'a str {
         &self.s[self.i..]
     }
 
@@ -200,7 +200,7 @@ pub fn base64_decode(s: &str) -> Vec<u8> {
             pad <= 2 && (pad == 0 || k + 1 == b.len() / 4),
             "bad padding"
         );
-        let v = q[..4 - pad].iter().fold(0u32, |v, &c| v << 6 | val(c)) << (6 * pad);
+        let v = q[..4 - pad].iter().fold(0u32, |v, &c| (v << 6) | val(c)) << (6 * pad);
         out.extend_from_slice(&v.to_be_bytes()[1..4 - pad]);
     }
     out

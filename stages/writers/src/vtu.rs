@@ -39,7 +39,10 @@ pub fn write_vtu(frame: &PointFrame, path: &Path) -> Result<(), WriteError> {
 /// The VTU document of `frame`.
 fn vtu_bytes(frame: &PointFrame) -> Vec<u8> {
     let n = frame.len();
-    let mut out = Vec::with_capacity(600 + n * 56 + 4 * n * frame.columns.len() * 4 / 3);
+    // Points (12 B), connectivity and offsets (8 B each), types (1 B), 4 B per column, as
+    // base64, plus the markup.
+    let raw_len = n * (29 + 4 * frame.columns.len());
+    let mut out = Vec::with_capacity(1024 + 128 * frame.columns.len() + raw_len / 3 * 4);
     let mut s = String::new();
     let _ = write!(
         s,
@@ -130,11 +133,11 @@ fn data_array(out: &mut Vec<u8>, indent: &str, attrs: &str, raw: &[u8]) {
 /// Appends the standard base64 (RFC 4648 section 4, `=` padded) of `bytes` to `out`.
 fn base64_into(out: &mut Vec<u8>, bytes: &[u8]) {
     const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let sym = |v: u32, shift: u32| ALPHABET[(v >> shift & 63) as usize];
+    let sym = |v: u32, shift: u32| ALPHABET[((v >> shift) & 63) as usize];
     out.reserve(bytes.len().div_ceil(3) * 4);
     let mut chunks = bytes.chunks_exact(3);
     for c in &mut chunks {
-        let v = u32::from(c[0]) << 16 | u32::from(c[1]) << 8 | u32::from(c[2]);
+        let v = (u32::from(c[0]) << 16) | (u32::from(c[1]) << 8) | u32::from(c[2]);
         out.extend_from_slice(&[sym(v, 18), sym(v, 12), sym(v, 6), sym(v, 0)]);
     }
     match *chunks.remainder() {
@@ -143,7 +146,7 @@ fn base64_into(out: &mut Vec<u8>, bytes: &[u8]) {
             out.extend_from_slice(&[sym(v, 18), sym(v, 12), b'=', b'=']);
         }
         [a, b] => {
-            let v = u32::from(a) << 16 | u32::from(b) << 8;
+            let v = (u32::from(a) << 16) | (u32::from(b) << 8);
             out.extend_from_slice(&[sym(v, 18), sym(v, 12), sym(v, 6), b'=']);
         }
         _ => {}
