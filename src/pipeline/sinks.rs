@@ -82,7 +82,8 @@ pub(super) fn open(
             None => LoadsCsv::create(out, &s.name, &r)?,
         }));
     }
-    sinks.push(Box::new(InundationFiles::new(out)));
+    let georef = prepared.dem.as_ref().map(|d| d.georef());
+    sinks.push(Box::new(InundationFiles::new(out).with_georef(georef)));
     sinks.append(&mut opts.extra_sinks);
     Ok((sinks, mcap_path))
 }

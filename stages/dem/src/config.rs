@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
-use crate::{read_grid, Crs, Dem, DemError, Format, MapGrid, TransverseMercator};
+use crate::{read_grid, Crs, Dem, DemError, Format, Lattice, MapCrs, MapGrid, TransverseMercator};
 use runup_state::Raster;
 
 /// Scene section `[dem]`: which terrain to load and how to read its values.
@@ -242,16 +242,26 @@ pub fn to_local(
     centre: Option<[f64; 2]>,
     file: &str,
 ) -> Result<Dem, DemError> {
+    let mut map_crs = MapCrs::of_file(
+        crs,
+        grid.crs,
+        grid.crs_text.as_deref(),
+        grid.epsg,
+        grid.units,
+    );
     match crs {
         Crs::Projected => {
             let square = (grid.dx - grid.dy).abs() <= 1e-9 * grid.dx.max(grid.dy);
-            if spacing.is_none() && square {
-                return Ok(grid.into_dem_exact());
-            }
-            let s = spacing.unwrap_or(grid.dx.min(grid.dy));
-            let (x0, x1, y0, y1) = grid.extent();
-            let size = resampled_size(&grid, (x0, x1), (y0, y1), s, spacing.is_some(), file)?;
-            Ok(resample(&grid, size, (x0, y0), s, None, |x, y| (x, y)))
+            let mut dem = if spacing.is_none() && square {
+                grid.into_dem_exact()
+            } else {
+                let s = spacing.unwrap_or(grid.dx.min(grid.dy));
+                let (x0, x1, y0, y1) = grid.extent();
+                let size = resampled_size(&grid, (x0, x1), (y0, y1), s, spacing.is_some(), file)?;
+                resample(&grid, size, (x0, y0), s, None, |x, y| (x, y))
+            };
+            dem.crs = map_crs;
+            Ok(dem)
         }
         Crs::Geographic => {
             let (x0, x1, y0, y1) = grid.extent();
@@ -293,9 +303,15 @@ pub fn to_local(
                 });
             }
             let size = resampled_size(&grid, (e0, e1), (n0, n1), s, spacing.is_some(), file)?;
-            Ok(resample(&grid, size, (e0, n0), s, Some(tm), |e, n| {
-                tm.inverse(e, n)
-            }))
+            map_crs.lattice = Some(Lattice {
+                west: grid.west,
+                south: grid.south,
+                step: grid.dx.min(grid.dy),
+                spacing: s,
+            });
+            let mut dem = resample(&grid, size, (e0, n0), s, Some(tm), |e, n| tm.inverse(e, n));
+            dem.crs = map_crs;
+            Ok(dem)
         }
     }
 }
@@ -377,6 +393,7 @@ fn resample(
         grid: Raster::from_corner(nc, nr, s, (start.0 - half, start.1 - half)),
         z,
         projection,
+        crs: MapCrs::default(),
     }
 }
 
@@ -455,6 +472,8 @@ mod tests {
                 .collect(),
             crs: None,
             crs_text: None,
+            epsg: None,
+            units: crate::Units::METRES,
         }
     }
 
@@ -528,6 +547,8 @@ mod tests {
             z: vec![1.0, 2.0, 3.0, 4.0],
             crs: Some(Crs::Projected),
             crs_text: None,
+            epsg: None,
+            units: crate::Units::METRES,
         };
         let c = cfg("path = \"t.tif\"").unwrap();
         for (dx, dy) in [(1e7, 1e-3), (1e300, 1.0), (f64::MAX, 1.0)] {

@@ -1,7 +1,7 @@
 //! The terrain height field and its queries.
 
 use crate::axis::{bracket, index_range};
-use crate::TransverseMercator;
+use crate::{Georef, MapCrs, TransverseMercator};
 use runup_state::Raster;
 
 /// Terrain height field in a local metric frame. Nodes are cell centres.
@@ -23,6 +23,9 @@ pub struct Dem {
     /// the grid's `origin` is in (map coordinates are then lon/lat through it). `None` for
     /// projected DEMs, whose map coordinates are `origin + local`.
     pub projection: Option<TransverseMercator>,
+    /// The map coordinate system the DEM came in (its file's `.prj`, EPSG code, units), to
+    /// write results back in it; [`MapCrs::default`] for a DEM made in code.
+    pub crs: MapCrs,
 }
 
 impl Dem {
@@ -101,6 +104,7 @@ impl Dem {
             grid,
             z,
             projection: None,
+            crs: MapCrs::default(),
         }
     }
 
@@ -119,11 +123,29 @@ impl Dem {
                 self.grid.origin.0, self.grid.origin.1
             ),
         };
+        let u = self.crs.units;
+        let units = if u == crate::Units::METRES {
+            String::new()
+        } else {
+            format!(
+                "; the file's coordinates in {}, elevations in {}, converted to metres",
+                crate::units::describe(u.linear),
+                crate::units::describe(u.vertical)
+            )
+        };
         format!(
             "{} × {} nodes at {:.3} m; local x ∈ [{x0:.1}, {x1:.1}] m, y ∈ [{y0:.1}, {y1:.1}] m; \
-             z ∈ [{z0:.2}, {z1:.2}] m; {frame}",
+             z ∈ [{z0:.2}, {z1:.2}] m; {frame}{units}",
             self.grid.ncols, self.grid.nrows, self.grid.cell
         )
+    }
+
+    /// What it takes to write grids of the local frame back in the DEM's map coordinates.
+    pub fn georef(&self) -> Georef {
+        Georef {
+            crs: self.crs.clone(),
+            projection: self.projection,
+        }
     }
 
     /// Local `(x, y)` \[m\] of a point in the DEM's map coordinates (lon/lat degrees for
@@ -165,6 +187,7 @@ impl Dem {
             grid: Raster::from_corner(cols.len(), rows.len(), g.cell, origin),
             z,
             projection: self.projection,
+            crs: self.crs.clone(),
         })
     }
 }

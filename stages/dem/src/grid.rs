@@ -1,7 +1,7 @@
 //! A grid as a file holds it: nodes in the file's own map coordinates, before any projection.
 
 use crate::axis::{bracket, index_range};
-use crate::{Dem, DemError};
+use crate::{Dem, DemError, Units};
 use runup_state::Raster;
 
 /// What the map coordinates of a [`MapGrid`] are.
@@ -41,9 +41,32 @@ pub struct MapGrid {
     pub crs: Option<Crs>,
     /// The coordinate system's description as the file (or its `.prj`) gave it, if any.
     pub crs_text: Option<String>,
+    /// EPSG code of the horizontal coordinate system, when the file (GeoKeys) or its `.prj`
+    /// names one.
+    pub epsg: Option<u16>,
+    /// The units the file's coordinates and elevations were in; the grid itself is already in
+    /// metres (see [`MapGrid::scale_units`]).
+    pub units: Units,
 }
 
 impl MapGrid {
+    /// Converts a grid read in `units` to metres: projected coordinates (origin and spacing,
+    /// unless the grid is geographic) times `units.linear`, elevations times `units.vertical`;
+    /// [`MapGrid::units`] records `units`.
+    pub fn scale_units(&mut self, units: Units) {
+        if self.crs != Some(Crs::Geographic) && units.linear != 1.0 {
+            let f = units.linear;
+            (self.west, self.south, self.dx, self.dy) =
+                (self.west * f, self.south * f, self.dx * f, self.dy * f);
+        }
+        if units.vertical != 1.0 {
+            for z in &mut self.z {
+                *z *= units.vertical;
+            }
+        }
+        self.units = units;
+    }
+
     /// Value of node `(col, row)`; NaN where NODATA.
     ///
     /// # Panics
@@ -144,6 +167,7 @@ impl MapGrid {
             grid: Raster::from_corner(self.ncols, self.nrows, self.dx, origin),
             z: self.z,
             projection: None,
+            crs: crate::MapCrs::default(),
         }
     }
 
@@ -161,6 +185,8 @@ impl MapGrid {
             z: dem.z,
             crs: None,
             crs_text: None,
+            epsg: None,
+            units: Units::METRES,
         }
     }
 
@@ -195,6 +221,8 @@ mod tests {
             z: (0..12).map(f64::from).collect(),
             crs: None,
             crs_text: None,
+            epsg: None,
+            units: Units::METRES,
         }
     }
 

@@ -27,10 +27,13 @@ mod config;
 mod dem;
 mod error;
 mod formats;
+mod georef;
 mod grid;
 mod parse;
 mod projection;
+mod units;
 mod write;
+mod write_tiff;
 
 pub use config::{
     apply, load, prepare, to_local, CropConfig, CrsChoice, DemConfig, Elevation, Frame,
@@ -38,9 +41,13 @@ pub use config::{
 pub use dem::Dem;
 pub use error::DemError;
 pub use formats::{
-    crs_of_prj, parse_geoclaw, parse_geotiff, parse_grid, parse_hgt, parse_xyz, read_grid, Format,
+    crs_of_prj, parse_geoclaw, parse_geotiff, parse_grid, parse_hgt, parse_xyz, prj_info,
+    read_grid, Format, PrjInfo,
 };
+pub use georef::{Georef, Lattice, MapCrs, MapRaster, WGS84_WKT};
 pub use grid::{Crs, MapGrid};
 pub use parse::{parse_esri_ascii, read_esri_ascii};
 pub use projection::{TransverseMercator, WGS84_A, WGS84_F};
-pub use write::write_esri_ascii;
+pub use units::{epsg_length_unit, Units, FOOT, US_SURVEY_FOOT};
+pub use write::{write_ascii_raster, write_esri_ascii, NODATA};
+pub use write_tiff::write_geotiff;

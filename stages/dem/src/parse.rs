@@ -34,6 +34,7 @@ pub fn parse_esri_ascii(text: &str, source: &str) -> Result<Dem, DemError> {
         grid: Raster::from_corner(grid.ncols, grid.nrows, grid.cell, grid.origin),
         z,
         projection: None,
+        crs: crate::MapCrs::default(),
     })
 }
 

@@ -3,10 +3,10 @@
 use std::fmt::Write as _;
 use std::io::{self, Write};
 
-use crate::Dem;
+use crate::{Dem, MapRaster};
 
-/// The NODATA_value written for NaN nodes.
-const NODATA: f64 = -9999.0;
+/// The NODATA value written for NaN nodes and cells (ESRI ASCII grids and GeoTIFFs).
+pub const NODATA: f64 = -9999.0;
 
 /// Writes `dem` as an ESRI ASCII grid, in map coordinates.
 ///
@@ -19,18 +19,36 @@ const NODATA: f64 = -9999.0;
 pub fn write_esri_ascii(dem: &Dem, out: &mut impl Write) -> io::Result<()> {
     let g = &dem.grid;
     let (cx, cy) = g.corner();
-    let (xll, yll) = (g.origin.0 + cx, g.origin.1 + cy);
-    writeln!(out, "ncols {}", g.ncols)?;
-    writeln!(out, "nrows {}", g.nrows)?;
+    let corner = (g.origin.0 + cx, g.origin.1 + cy);
+    write_grid(g.ncols, g.nrows, g.cell, corner, &dem.z, out)
+}
+
+/// Writes `raster` as an ESRI ASCII grid in its map coordinates, as [`write_esri_ascii`] does
+/// (`xllcorner`/`yllcorner` its corner, `cellsize` its cell, values to 0.001, NaN as -9999).
+pub fn write_ascii_raster(raster: &MapRaster, out: &mut impl Write) -> io::Result<()> {
+    let r = raster;
+    write_grid(r.ncols, r.nrows, r.cell, r.corner, &r.values, out)
+}
+
+fn write_grid(
+    ncols: usize,
+    nrows: usize,
+    cell: f64,
+    (xll, yll): (f64, f64),
+    z: &[f64],
+    out: &mut impl Write,
+) -> io::Result<()> {
+    writeln!(out, "ncols {ncols}")?;
+    writeln!(out, "nrows {nrows}")?;
     writeln!(out, "xllcorner {xll}")?;
     writeln!(out, "yllcorner {yll}")?;
-    writeln!(out, "cellsize {}", g.cell)?;
+    writeln!(out, "cellsize {cell}")?;
     writeln!(out, "NODATA_value {NODATA}")?;
-    if g.ncols == 0 {
+    if ncols == 0 {
         return Ok(());
     }
     let mut line = String::new();
-    for row in dem.z.chunks(g.ncols).rev() {
+    for row in z.chunks(ncols).rev() {
         line.clear();
         for (i, &z) in row.iter().enumerate() {
             if i > 0 {

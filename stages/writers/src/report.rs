@@ -1,9 +1,10 @@
-//! End-of-run products: the inundation grids (ESRI ASCII in the DEM's map coordinates, PNG
-//! maps), the paper's figures as PNGs and `report.md` with the run's key numbers.
+//! End-of-run products: the inundation grids (ESRI ASCII, GeoTIFF and `.prj` in the DEM's map
+//! coordinates, PNG maps), the paper's figures as PNGs and `report.md` with the run's key numbers.
 
 use crate::gauges_csv::read_gauges_csv;
 use crate::plot::{heat_map, line_chart, HeatGrid, Series};
 use crate::{OutputSink, WriteError};
+use runup_dem::Georef;
 use runup_state::InundationMaps;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -30,32 +31,54 @@ fn layer(m: &InundationMaps, k: usize) -> &[f64] {
     }
 }
 
-/// Writes the inundation maps into `dir`: for each of [`INUNDATION_LAYERS`] an ESRI ASCII grid
-/// `STEM.asc` in the DEM's map coordinates (NODATA −9999 where not land or never wet; values to
-/// 0.001) and a PNG map `STEM.png` of [`MAP_SIZE`]. Returns the files written.
-pub fn write_inundation_files(dir: &Path, m: &InundationMaps) -> Result<Vec<PathBuf>, WriteError> {
+/// Writes the inundation maps into `dir`, for each of [`INUNDATION_LAYERS`]:
+///
+/// - `STEM.asc`, an ESRI ASCII grid, and `STEM.tif`, a float32 GeoTIFF
+///   ([`runup_dem::write_geotiff`]: GeoKeys, NODATA), both in the DEM's own map coordinates
+///   ([`runup_dem::Georef::map_raster`]: the same cells for a projected DEM, in the file's
+///   linear unit; for a lon/lat DEM a lon/lat grid on the file's node lattice, back-projected
+///   from the local frame); NODATA −9999 where not land or never wet; ASCII values to 0.001;
+/// - `STEM.prj`, the coordinate system's WKT ([`runup_dem::MapCrs::prj_text`]: the DEM's own
+///   `.prj`, or WGS84 for a lon/lat DEM that named none), when there is one;
+/// - `STEM.png`, a map of [`MAP_SIZE`] in the local frame.
+///
+/// `georef` is the DEM's ([`runup_dem::Dem::georef`]); `None` (a tank floor, a 2D flume)
+/// writes the local frame with no coordinate system. Returns the files written.
+pub fn write_inundation_files(
+    dir: &Path,
+    m: &InundationMaps,
+    georef: Option<&Georef>,
+) -> Result<Vec<PathBuf>, WriteError> {
     let mut files = Vec::new();
     let g = &m.grid;
     let corner = (
         g.origin.0 + g.x0 - g.cell / 2.0,
         g.origin.1 + g.y0 - g.cell / 2.0,
     );
+    let none = Georef::default();
+    let georef = georef.unwrap_or(&none);
+    let prj = georef.crs.prj_text();
     for (k, (stem, title, unit)) in INUNDATION_LAYERS.iter().enumerate() {
         let values = layer(m, k);
-        let dem = runup_dem::Dem {
-            grid: m.grid,
-            z: values.to_vec(),
-            // Written in the metric frame: origin + local (for a lon/lat DEM, the transverse
-            // Mercator frame about its centre, not lon/lat).
-            projection: None,
-        };
+        let raster = georef.map_raster(&m.grid, values);
         let asc = dir.join(format!("{stem}.asc"));
         let mut text = Vec::new();
-        runup_dem::write_esri_ascii(&dem, &mut text).map_err(|e| WriteError::io(&asc, e))?;
+        runup_dem::write_ascii_raster(&raster, &mut text).map_err(|e| WriteError::io(&asc, e))?;
         crate::write_atomic(&asc, &text)?;
         files.push(asc);
+        if let Some(prj) = &prj {
+            let path = dir.join(format!("{stem}.prj"));
+            crate::write_atomic(&path, format!("{}\n", prj.trim()).as_bytes())?;
+            files.push(path);
+        }
+        let tif = dir.join(format!("{stem}.tif"));
+        let mut bytes = std::io::Cursor::new(Vec::new());
+        runup_dem::write_geotiff(&raster, &georef.crs, &mut bytes)
+            .map_err(|e| WriteError::io(&tif, e))?;
+        crate::write_atomic(&tif, bytes.get_ref())?;
+        files.push(tif);
         let png = dir.join(format!("{stem}.png"));
-        let raster = HeatGrid {
+        let heat = HeatGrid {
             ncols: g.ncols,
             nrows: g.nrows,
             cell: g.cell,
@@ -69,7 +92,7 @@ pub fn write_inundation_files(dir: &Path, m: &InundationMaps) -> Result<Vec<Path
             &format!("{title} (t ≤ {:.1} s)", m.sim_time),
             ("easting [m]", "northing [m]"),
             unit,
-            &raster,
+            &heat,
         )?;
         files.push(png);
     }
@@ -80,23 +103,32 @@ pub fn write_inundation_files(dir: &Path, m: &InundationMaps) -> Result<Vec<Path
 #[derive(Debug)]
 pub struct InundationFiles {
     dir: PathBuf,
+    georef: Option<Georef>,
     /// Files written.
     pub files: Vec<PathBuf>,
 }
 
 impl InundationFiles {
-    /// Files go into `dir`.
+    /// Files go into `dir`, in the local frame with no coordinate system until
+    /// [`InundationFiles::with_georef`].
     pub fn new(dir: impl Into<PathBuf>) -> Self {
         Self {
             dir: dir.into(),
+            georef: None,
             files: Vec::new(),
         }
+    }
+
+    /// Writes the maps in the DEM's map coordinates (`georef` from [`runup_dem::Dem::georef`]).
+    pub fn with_georef(mut self, georef: Option<Georef>) -> Self {
+        self.georef = georef;
+        self
     }
 }
 
 impl OutputSink for InundationFiles {
     fn inundation(&mut self, maps: &InundationMaps) -> Result<(), WriteError> {
-        self.files = write_inundation_files(&self.dir, maps)?;
+        self.files = write_inundation_files(&self.dir, maps, self.georef.as_ref())?;
         Ok(())
     }
 
@@ -400,7 +432,10 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteErr
             }
             let _ = writeln!(w);
             for (stem, title, _) in INUNDATION_LAYERS {
-                let _ = writeln!(w, "![{title}]({stem}.png) ([grid]({stem}.asc))\n");
+                let _ = writeln!(
+                    w,
+                    "![{title}]({stem}.png) ([grid]({stem}.asc), [GeoTIFF]({stem}.tif))\n"
+                );
             }
         }
     }

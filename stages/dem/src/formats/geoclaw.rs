@@ -156,6 +156,8 @@ pub fn parse_geoclaw(text: &str, source: &str) -> Result<MapGrid, DemError> {
         z,
         crs: None,
         crs_text: None,
+        epsg: None,
+        units: crate::Units::METRES,
     })
 }
 

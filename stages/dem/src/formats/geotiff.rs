@@ -1,17 +1,21 @@
 //! Single-band GeoTIFF elevation grids, read with the `tiff` crate.
 //!
 //! Samples of type int16, int32, float32 or float64 (uint8/uint16 too), north row first. The
-//! georeference comes from ModelPixelScale (33550) and ModelTiepoint (33922); the GeoKey
-//! directory (34735) says whether the model is geographic (GTModelTypeGeoKey = 2) or projected
-//! (1) and whether a tiepoint names a pixel's corner (PixelIsArea, the default) or its centre
-//! (PixelIsPoint). GDAL's NoData tag (42113, text) marks missing values.
+//! georeference comes from ModelPixelScale (33550) and ModelTiepoint (33922), or from a
+//! ModelTransformation (34264) without rotation (one with rotation or shear terms is refused);
+//! the GeoKey directory (34735, see `geokeys.rs`) says whether the model is geographic
+//! (GTModelTypeGeoKey = 2) or projected (1), whether a tiepoint names a pixel's corner
+//! (PixelIsArea, the default) or its centre (PixelIsPoint), the EPSG code, and the linear
+//! (ProjLinearUnitsGeoKey) and vertical (VerticalUnitsGeoKey) units, which are converted to
+//! metres. GDAL's NoData tag (42113, text) marks missing values.
 
 use std::io::Cursor;
 
 use tiff::decoder::{Decoder, DecodingResult, Limits};
 use tiff::tags::Tag;
 
-use crate::{Crs, DemError, MapGrid};
+use super::geokeys::geo_info;
+use crate::{DemError, MapGrid, Units};
 
 /// Parses the bytes of a GeoTIFF; `source` names the file in errors.
 pub fn parse_geotiff(bytes: &[u8], source: &str) -> Result<MapGrid, DemError> {
@@ -55,8 +59,34 @@ pub fn parse_geotiff(bytes: &[u8], source: &str) -> Result<MapGrid, DemError> {
             .into_f64_vec()
             .map_err(tiff_err)
     };
-    let scale = f64_tag(&mut dec, Tag::ModelPixelScaleTag, "ModelPixelScale")?;
-    let tie = f64_tag(&mut dec, Tag::ModelTiepointTag, "ModelTiepoint")?;
+    let opt_f64 = |dec: &mut Decoder<Cursor<&[u8]>>, tag: Tag| -> Result<_, DemError> {
+        match dec.find_tag(tag).map_err(tiff_err)? {
+            Some(v) => Ok(Some(v.into_f64_vec().map_err(tiff_err)?)),
+            None => Ok(None),
+        }
+    };
+    let transformation = opt_f64(&mut dec, Tag::ModelTransformationTag)?;
+    if let Some(m) = &transformation {
+        // x = m0·i + m1·j + m3, y = m4·i + m5·j + m7 (pixel corner (i, j)).
+        if m.len() < 8 || m[1] != 0.0 || m[4] != 0.0 {
+            return Err(invalid(format!(
+                "ModelTransformation (tag 34264) {:?} rotates or shears the grid; runup reads \
+                 north-up grids only: resample it north up (e.g. `gdalwarp -t_srs` the file's \
+                 own CRS)",
+                &m[..m.len().min(8)]
+            )));
+        }
+    }
+    let (scale, tie) = match (opt_f64(&mut dec, Tag::ModelPixelScaleTag)?, transformation) {
+        (None, Some(m)) => (vec![m[0], -m[5]], vec![0.0, 0.0, 0.0, m[3], m[7], 0.0]),
+        (scale, _) => (
+            match scale {
+                Some(s) => s,
+                None => f64_tag(&mut dec, Tag::ModelPixelScaleTag, "ModelPixelScale")?,
+            },
+            f64_tag(&mut dec, Tag::ModelTiepointTag, "ModelTiepoint")?,
+        ),
+    };
     if scale.len() < 2 || tie.len() < 6 || !(scale[0] > 0.0 && scale[1] > 0.0) {
         return Err(invalid(format!(
             "ModelPixelScale {scale:?} / ModelTiepoint {tie:?} do not give a positive pixel \
@@ -67,18 +97,9 @@ pub fn parse_geotiff(bytes: &[u8], source: &str) -> Result<MapGrid, DemError> {
         Some(v) => v.into_u16_vec().map_err(tiff_err)?,
         None => Vec::new(),
     };
-    let geokey = |id: u16| {
-        keys.get(4..)?
-            .chunks_exact(4)
-            .find(|k| k[0] == id && k[1] == 0)
-            .map(|k| k[3])
-    };
-    let crs = match geokey(1024) {
-        Some(1) => Some(Crs::Projected),
-        Some(2) => Some(Crs::Geographic),
-        _ => None,
-    };
-    let pixel_is_point = geokey(1025) == Some(2);
+    let doubles = opt_f64(&mut dec, Tag::GeoDoubleParamsTag)?.unwrap_or_default();
+    let geo = geo_info(&keys, &doubles).map_err(invalid)?;
+    let (crs, pixel_is_point) = (geo.crs, geo.pixel_is_point);
     let nodata: Option<f64> = match dec.find_tag(Tag::GdalNodata).map_err(tiff_err)? {
         Some(v) => {
             let s = v.into_string().map_err(tiff_err)?;
@@ -129,7 +150,7 @@ pub fn parse_geotiff(bytes: &[u8], source: &str) -> Result<MapGrid, DemError> {
     let shift = if pixel_is_point { 0.0 } else { 0.5 };
     let west = tie[3] + (shift - tie[0]) * sx;
     let north = tie[4] - (shift - tie[1]) * sy;
-    let grid = MapGrid {
+    let mut grid = MapGrid {
         ncols: w,
         nrows: h,
         dx: sx,
@@ -139,7 +160,10 @@ pub fn parse_geotiff(bytes: &[u8], source: &str) -> Result<MapGrid, DemError> {
         z,
         crs,
         crs_text: None,
+        epsg: geo.epsg,
+        units: Units::METRES,
     };
+    grid.scale_units(geo.units);
     grid.require_data(source)?;
     Ok(grid)
 }

@@ -51,6 +51,8 @@ pub fn parse_hgt(bytes: &[u8], name: &str) -> Result<MapGrid, DemError> {
         z,
         crs: Some(Crs::Geographic),
         crs_text: Some("SRTM (WGS84 geographic)".into()),
+        epsg: Some(4326),
+        units: crate::Units::METRES,
     };
     grid.require_data(name)?;
     Ok(grid)

@@ -1,22 +1,24 @@
 //! DEM file formats and picking one by name.
 
 mod geoclaw;
+mod geokeys;
 mod geotiff;
 mod hgt;
 mod prj;
+mod wkt;
 mod xyz;
 
 pub use geoclaw::parse_geoclaw;
 pub use geotiff::parse_geotiff;
 pub use hgt::parse_hgt;
-pub use prj::crs_of_prj;
+pub use prj::{crs_of_prj, prj_info, PrjInfo};
 pub use xyz::parse_xyz;
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::{parse_esri_ascii, DemError, MapGrid};
+use crate::{parse_esri_ascii, DemError, MapGrid, Units};
 
 /// A DEM file format (scene key `dem.format`; by default told from the file's extension).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -58,7 +60,13 @@ impl Format {
 
 /// Reads the grid at `path` in `format` (or the one its extension names) in its own map
 /// coordinates. `nodata` overrides the file's NODATA value for text point formats (XYZ, tt1).
-/// A `.prj` next to the file, if present, sets [`MapGrid::crs`] and [`MapGrid::crs_text`].
+///
+/// A `.prj` next to the file, if present, sets [`MapGrid::crs`], [`MapGrid::crs_text`] and
+/// [`MapGrid::epsg`] and, where the file itself stated no units (a GeoTIFF states its own),
+/// its units ([`prj_info`]): projected coordinates in feet or US survey feet are converted to
+/// metres, elevations in a vertical system's unit too, and [`MapGrid::units`] keeps the factors.
+/// A `.prj` runup cannot honour (geocentric, rotated pole, unknown WKT keyword, unknown unit)
+/// is refused, naming the `.prj` and the keyword.
 pub fn read_grid(
     path: &Path,
     format: Option<Format>,
@@ -76,8 +84,16 @@ pub fn read_grid(
     drop(bytes);
     let prj = path.with_extension("prj");
     if let Ok(text) = std::fs::read_to_string(&prj) {
-        if let Some(crs) = crs_of_prj(&text) {
+        let info = prj_info(&text).map_err(|what| DemError::Invalid {
+            file: prj.display().to_string(),
+            what,
+        })?;
+        if let Some(crs) = info.crs.or_else(|| crs_of_prj(&text)) {
             grid.crs = Some(crs);
+        }
+        grid.epsg = info.epsg.or(grid.epsg);
+        if grid.units == Units::METRES {
+            grid.scale_units(info.units);
         }
         grid.crs_text = Some(text.trim().to_string());
     }

@@ -139,6 +139,8 @@ pub fn parse_xyz(text: &str, source: &str, nodata: Option<f64>) -> Result<MapGri
         z,
         crs: None,
         crs_text: None,
+        epsg: None,
+        units: crate::Units::METRES,
     })
 }
 
