@@ -23,11 +23,13 @@ const USER_DEFINED: u16 = 32767;
 /// - GTModelTypeGeoKey 2 (geographic) or 1 (projected) and GTRasterTypeGeoKey 1 (PixelIsArea);
 /// - geographic: GeographicTypeGeoKey = the EPSG code (4326 when the DEM named no system:
 ///   runup's projection assumes WGS84) and GeogAngularUnitsGeoKey 9102 (degree);
-/// - projected: ProjectedCSTypeGeoKey = the EPSG code, and ProjLinearUnitsGeoKey (9001 metre,
-///   9002 foot, 9003 US survey foot, or 32767 with ProjLinearUnitSizeGeoKey);
-/// - a system known only from a WKT `.prj` (no EPSG code): the code keys say 32767
-///   (user-defined) and GTCitationGeoKey holds `ESRI PE String = <WKT>`, which GDAL reads as the
-///   system's definition (runup cannot turn WKT into GeoKey parameters itself);
+/// - projected with an EPSG code: ProjectedCSTypeGeoKey = the code, and ProjLinearUnitsGeoKey
+///   (9001 metre, 9002 foot, 9003 US survey foot, or 32767 with ProjLinearUnitSizeGeoKey);
+/// - a system known only from a WKT `.prj` (no EPSG code): GTModelTypeGeoKey 32767
+///   (user-defined) and PCSCitationGeoKey = `ESRI PE String = <WKT>`, which GDAL (and ArcGIS)
+///   read as the system's definition; runup does not turn WKT into GeoKey projection
+///   parameters itself, so other readers may see only the citation. A key-value `.prj`
+///   without a code (other than WGS84 UTM) is written beside the grids but not into the GeoTIFF;
 /// - no system at all (a DEM made in code, or a projected file without `.prj`): only the raster
 ///   type, so GIS tools report no coordinate system rather than a wrong one.
 pub fn write_geotiff(
@@ -90,48 +92,43 @@ struct GeoKeys {
 impl GeoKeys {
     fn of(crs: &MapCrs) -> GeoKeys {
         let mut k = GeoKeys::default();
-        // A WKT `.prj` without an EPSG code defines the system through the citation.
-        let wkt = crs
-            .prj
-            .as_deref()
-            .filter(|p| p.trim_start().ends_with(']') && crs.epsg.is_none());
-        match crs.kind {
-            Some(Crs::Geographic) => {
-                k.short(1024, 2);
-                k.short(1025, 1);
-                let code = match (crs.epsg, &crs.prj) {
-                    (Some(c), _) => c,
-                    (None, None) => 4326,
-                    (None, Some(_)) => USER_DEFINED,
-                };
-                if let (USER_DEFINED, Some(w)) = (code, wkt) {
-                    k.citation(w);
+        // A WKT `.prj` without an EPSG code travels as GDAL's "ESRI PE String" citation under
+        // a user-defined model type (GDAL reads at most 2400 bytes of it).
+        let wkt = crs.prj.as_deref().map(str::trim).filter(|p| {
+            p.ends_with(']') && crs.epsg.is_none() && p.len() < 2300 && crs.kind.is_some()
+        });
+        if let Some(w) = wkt {
+            k.short(1024, USER_DEFINED);
+            k.short(1025, 1);
+            k.citation(3073, w);
+        } else {
+            match crs.kind {
+                Some(Crs::Geographic) => {
+                    k.short(1024, 2);
+                    k.short(1025, 1);
+                    k.short(2048, crs.epsg.unwrap_or(4326));
+                    k.short(2054, 9102);
                 }
-                k.short(2048, code);
-                k.short(2054, 9102);
-            }
-            Some(Crs::Projected) if crs.epsg.is_some() || wkt.is_some() => {
-                k.short(1024, 1);
-                k.short(1025, 1);
-                if let Some(w) = wkt {
-                    k.citation(w);
-                }
-                k.short(3072, crs.epsg.unwrap_or(USER_DEFINED));
-                let f = crs.units.linear;
-                match [(1.0, 9001), (FOOT, 9002), (US_SURVEY_FOOT, 9003)]
-                    .iter()
-                    .find(|(u, _)| (f / u - 1.0).abs() < 1e-9)
-                {
-                    Some(&(_, code)) => k.short(3076, code),
-                    None => {
-                        k.short(3076, USER_DEFINED);
-                        k.keys
-                            .push([3077, GEO_DOUBLE_PARAMS, 1, k.doubles.len() as u16]);
-                        k.doubles.push(f);
+                Some(Crs::Projected) if crs.epsg.is_some() => {
+                    k.short(1024, 1);
+                    k.short(1025, 1);
+                    k.short(3072, crs.epsg.unwrap_or(USER_DEFINED));
+                    let f = crs.units.linear;
+                    match [(1.0, 9001), (FOOT, 9002), (US_SURVEY_FOOT, 9003)]
+                        .iter()
+                        .find(|(u, _)| (f / u - 1.0).abs() < 1e-9)
+                    {
+                        Some(&(_, code)) => k.short(3076, code),
+                        None => {
+                            k.short(3076, USER_DEFINED);
+                            k.keys
+                                .push([3077, GEO_DOUBLE_PARAMS, 1, k.doubles.len() as u16]);
+                            k.doubles.push(f);
+                        }
                     }
                 }
+                _ => k.short(1025, 1),
             }
-            _ => k.short(1025, 1),
         }
         k.keys.sort_by_key(|e| e[0]);
         k
@@ -141,8 +138,9 @@ impl GeoKeys {
         self.keys.push([id, 0, 1, value]);
     }
 
-    /// GTCitationGeoKey = `ESRI PE String = <wkt>` in GeoAsciiParams (`|`-terminated).
-    fn citation(&mut self, wkt: &str) {
+    /// Citation key `id` (PCSCitationGeoKey, 3073) = `ESRI PE String = <wkt>` in
+    /// GeoAsciiParams (`|`-terminated).
+    fn citation(&mut self, id: u16, wkt: &str) {
         let text: String = format!("ESRI PE String = {}", wkt.trim())
             .chars()
             .map(|c| {
@@ -155,7 +153,7 @@ impl GeoKeys {
             .collect();
         let offset = self.ascii.len() as u16;
         self.keys
-            .push([1026, GEO_ASCII_PARAMS, text.len() as u16 + 1, offset]);
+            .push([id, GEO_ASCII_PARAMS, text.len() as u16 + 1, offset]);
         self.ascii.push_str(&text);
         self.ascii.push('|');
     }
