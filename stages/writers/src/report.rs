@@ -511,3 +511,69 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteErr
     crate::write_atomic(&path, r.as_bytes())?;
     Ok(path)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use runup_dem::{Crs, MapCrs, Units};
+    use runup_state::Raster;
+
+    fn maps() -> InundationMaps {
+        let grid = Raster::from_corner(3, 2, 10.0, (500_000.0, 6_000_000.0));
+        let depth = vec![0.5, f64::NAN, 1.25, 2.0, 0.0, 3.5];
+        InundationMaps {
+            sim_time: 10.0,
+            grid,
+            ground: vec![1.0; 6],
+            land: vec![true; 6],
+            max_depth: depth.clone(),
+            max_speed: depth.clone(),
+            arrival: depth.clone(),
+            time_wet: depth,
+            runup: None,
+            penetration: None,
+        }
+    }
+
+    /// Each layer is written as `.asc`, `.prj` (the DEM's text) and `.tif`, and the GeoTIFF
+    /// reads back (runup's reader) on the same cells in the DEM's CRS, values to float32
+    /// (exact for these), NODATA as NaN.
+    #[test]
+    fn layers_are_written_as_ascii_prj_and_geotiff_in_the_dems_crs() {
+        let dir = tempfile::tempdir().unwrap();
+        let georef = Georef {
+            crs: MapCrs {
+                kind: Some(Crs::Projected),
+                prj: Some(
+                    "Projection UTM\nZone 56\nDatum WGS84\nUnits METERS\nYshift 10000000".into(),
+                ),
+                epsg: Some(32756),
+                units: Units::METRES,
+                lattice: None,
+            },
+            projection: None,
+        };
+        let files = write_inundation_files(dir.path(), &maps(), Some(&georef)).unwrap();
+        assert_eq!(files.len(), 4 * INUNDATION_LAYERS.len());
+        let stem = dir.path().join("inundation_max_depth");
+        let prj = std::fs::read_to_string(stem.with_extension("prj")).unwrap();
+        assert_eq!(
+            prj,
+            "Projection UTM\nZone 56\nDatum WGS84\nUnits METERS\nYshift 10000000\n"
+        );
+        let asc = std::fs::read_to_string(stem.with_extension("asc")).unwrap();
+        assert!(asc.starts_with("ncols 3\nnrows 2\nxllcorner 500000\nyllcorner 6000000\n"));
+        let g = runup_dem::read_grid(&stem.with_extension("tif"), None, None).unwrap();
+        assert_eq!((g.ncols, g.nrows, g.dx), (3, 2, 10.0));
+        assert_eq!((g.west, g.south), (500_005.0, 6_000_005.0));
+        assert_eq!((g.crs, g.epsg), (Some(Crs::Projected), Some(32756)));
+        assert_eq!((g.node(0, 0), g.node(2, 1)), (0.5, 3.5));
+        assert!(g.node(1, 0).is_nan());
+        // No DEM (a tank): the local frame, no `.prj`, a GeoTIFF without a coordinate system.
+        let dir = tempfile::tempdir().unwrap();
+        let files = write_inundation_files(dir.path(), &maps(), None).unwrap();
+        assert_eq!(files.len(), 3 * INUNDATION_LAYERS.len());
+        let g = runup_dem::read_grid(&dir.path().join("inundation_arrival.tif"), None, None);
+        assert_eq!(g.unwrap().crs, None);
+    }
+}

@@ -62,9 +62,10 @@ impl Format {
 /// coordinates. `nodata` overrides the file's NODATA value for text point formats (XYZ, tt1).
 ///
 /// A `.prj` next to the file, if present, sets [`MapGrid::crs`], [`MapGrid::crs_text`] and
-/// [`MapGrid::epsg`] and, where the file itself stated no units (a GeoTIFF states its own),
-/// its units ([`prj_info`]): projected coordinates in feet or US survey feet are converted to
-/// metres, elevations in a vertical system's unit too, and [`MapGrid::units`] keeps the factors.
+/// [`MapGrid::epsg`] (unless the file named one) and, where the file itself stated no units (a
+/// GeoTIFF states its own), its units ([`prj_info`]): projected coordinates in feet or US
+/// survey feet are converted to metres, elevations in a vertical system's unit too, and
+/// [`MapGrid::units`] keeps the factors.
 /// A `.prj` runup cannot honour (geocentric, rotated pole, unknown WKT keyword, unknown unit)
 /// is refused, naming the `.prj` and the keyword.
 pub fn read_grid(
@@ -91,7 +92,7 @@ pub fn read_grid(
         if let Some(crs) = info.crs.or_else(|| crs_of_prj(&text)) {
             grid.crs = Some(crs);
         }
-        grid.epsg = info.epsg.or(grid.epsg);
+        grid.epsg = grid.epsg.or(info.epsg);
         if grid.units == Units::METRES {
             grid.scale_units(info.units);
         }
