@@ -209,8 +209,10 @@ fn lonlat_dem_is_written_back_on_its_own_lattice() {
     let raster = dem.georef().map_raster(&dem.grid, &dem.z);
     // On the file's lattice: cells of the file's step, centres on its nodes.
     assert!((raster.cell - step).abs() < 1e-15);
-    let off = ((raster.corner.0 + step / 2.0 - west) / step).fract().abs();
-    assert!(off < 1e-6 || off > 1.0 - 1e-6, "{off}");
+    for (corner, first) in [(raster.corner.0, west), (raster.corner.1, south)] {
+        let k = (corner + step / 2.0 - first) / step;
+        assert!((k - k.round()).abs() < 1e-6, "{k}");
+    }
     let (asc, tif) = write_all(dir.path(), "arrival", &raster, &dem);
     let slope = 2000.0 / 82_000.0_f64.min(111_000.0) + 1000.0 / 111_000.0;
     let tol = slope * dem.grid.cell / 2f64.sqrt() + 1e-3;

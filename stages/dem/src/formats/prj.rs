@@ -108,7 +108,7 @@ fn unit_of(node: &Node, names: &[&str]) -> Result<Option<(String, f64)>, String>
 fn epsg_of(node: &Node) -> Option<u16> {
     let id = node.child(&["AUTHORITY", "ID"])?;
     let code = id.num(1)?;
-    (id.text(0)?.eq_ignore_ascii_case("EPSG") && code >= 1.0 && code < 32767.0)
+    (id.text(0)?.eq_ignore_ascii_case("EPSG") && (1.0..32767.0).contains(&code))
         .then_some(code as u16)
 }
 
