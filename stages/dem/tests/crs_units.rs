@@ -62,6 +62,13 @@ fn prj_in_us_survey_feet_and_vertical_feet_are_scaled_to_metres() {
             vertical: FOOT
         }
     );
+    // `runup check`'s line says so.
+    let cfg: runup_dem::DemConfig = toml::from_str("path = \"t.asc\"").unwrap();
+    let line = runup_dem::prepare(g, &cfg).unwrap().describe();
+    assert!(
+        line.contains("coordinates in 0.3048006096012192 m (US survey foot), elevations in 0.3048 m (foot), converted to metres"),
+        "{line}"
+    );
     // The key-value form says US survey feet with `Units FEET`.
     let g = read_grid(
         &asc_with_prj(
