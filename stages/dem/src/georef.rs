@@ -110,8 +110,9 @@ impl MapCrs {
 impl Georef {
     /// `values` on the local-frame `grid` as a raster in the DEM's map coordinates.
     ///
-    /// Projected (or unknown) systems: the same cells, the corner at the grid's `origin` plus
-    /// its local corner, coordinates and cell size divided back into the file's linear unit.
+    /// Projected (or unknown) systems, and geographic ones without a projection: the same
+    /// cells, the corner at the grid's `origin` plus its local corner, coordinates and cell
+    /// size divided back into the file's linear unit.
     /// Geographic DEMs: a lon/lat grid on the file's own node lattice (its west/south node,
     /// spacing the smaller of its two node spacings times the grid's cell over the DEM's
     /// metric spacing: the file's own lattice when the grid has the DEM's cells), covering the
@@ -119,7 +120,7 @@ impl Georef {
     /// (nearest cell, so NODATA edges and arrival times are not blended), NaN outside.
     pub fn map_raster(&self, grid: &Raster, values: &[f64]) -> MapRaster {
         let (cx, cy) = grid.corner();
-        let (tm, Some(Crs::Geographic)) = (self.projection, self.crs.kind) else {
+        let (Some(tm), Some(Crs::Geographic)) = (self.projection, self.crs.kind) else {
             let f = self.crs.units.linear;
             let corner = (grid.origin.0 + cx, grid.origin.1 + cy);
             return MapRaster {
@@ -134,7 +135,8 @@ impl Georef {
                 values: values.to_vec(),
             };
         };
-        let tm = tm.unwrap_or_else(|| TransverseMercator::new(0.0, 0.0));
+        // Without the file's lattice (a Georef made by hand): cells of the grid's size in
+        // degrees of latitude, on a lattice from (0°, 0°).
         let lattice = self.crs.lattice.unwrap_or(Lattice {
             west: 0.0,
             south: 0.0,
