@@ -8,6 +8,13 @@
 //! regular grid of nodes, row-major from the south row, in a local frame whose origin is the
 //! grid's lower-left corner. [`write_esri_ascii`] writes a [`Dem`] back in map coordinates.
 //!
+//! Units and coordinate systems: a `.prj` ([`prj_info`]) or the GeoKeys give the kind, the EPSG
+//! code and the units; feet are converted to metres ([`Units`]) and systems runup cannot use
+//! (geocentric, rotated) are refused by name. The [`Dem`] keeps its [`MapCrs`]: grids of the
+//! local frame go back to the DEM's own system through [`Georef::map_raster`] (lon/lat DEMs
+//! are back-projected onto the file's lattice) and are written with [`write_ascii_raster`],
+//! [`MapCrs::prj_text`] and [`write_geotiff`].
+//!
 //! ```
 //! use runup_dem::{parse_esri_ascii, Dem};
 //!
