@@ -262,7 +262,7 @@ pub enum DemError {
     /// The format cannot be told from the file name.
     #[error(
         "{file}: cannot tell the DEM format from the file name; set `dem.format` to one of \
-         asc, xyz, tt1, tt2, tt3, hgt, tif"
+         asc, xyz, tt1, tt2, tt3, hgt, tif (or gdal, in a runup built with `--features gdal`)"
     )]
     UnknownFormat {
         /// File name.

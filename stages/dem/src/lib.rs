@@ -1,12 +1,13 @@
 //! DEM ingest for runup: terrain height fields in a local metric frame.
 //!
 //! The stage reads a DEM file ([`read_grid`]: ESRI ASCII + `.prj`, XYZ point grids, GeoClaw
-//! topotypes 1–3, SRTM `.hgt`, GeoTIFF; see [`Format`]; [`parse_grid`] from bytes) into a
-//! [`MapGrid`] in the file's own coordinates, applies the scene's `[dem]` section
-//! ([`DemConfig`], [`load`]: crop, projection of geographic grids to a local metric frame,
-//! resampling, sign and offset) and hands the rest of the pipeline a [`Dem`]: elevations on a
-//! regular grid of nodes, row-major from the south row, in a local frame whose origin is the
-//! grid's lower-left corner. [`write_esri_ascii`] writes a [`Dem`] back in map coordinates.
+//! topotypes 1–3, SRTM `.hgt`, GeoTIFF, and with the `gdal` feature any raster GDAL reads; see
+//! [`Format`]; [`parse_grid`] from bytes) into a [`MapGrid`] in the file's own coordinates,
+//! applies the scene's `[dem]` section ([`DemConfig`], [`load`]: crop, projection of geographic
+//! grids to a local metric frame, resampling, sign and offset) and hands the rest of the
+//! pipeline a [`Dem`]: elevations on a regular grid of nodes, row-major from the south row, in a
+//! local frame whose origin is the grid's lower-left corner. [`write_esri_ascii`] writes a
+//! [`Dem`] back in map coordinates.
 //!
 //! ```
 //! use runup_dem::{parse_esri_ascii, Dem};
@@ -38,7 +39,8 @@ pub use config::{
 pub use dem::Dem;
 pub use error::DemError;
 pub use formats::{
-    crs_of_prj, parse_geoclaw, parse_geotiff, parse_grid, parse_hgt, parse_xyz, read_grid, Format,
+    crs_of_prj, parse_gdal, parse_geoclaw, parse_geotiff, parse_grid, parse_hgt, parse_xyz,
+    read_gdal, read_grid, Format,
 };
 pub use grid::{Crs, MapGrid};
 pub use parse::{parse_esri_ascii, read_esri_ascii};

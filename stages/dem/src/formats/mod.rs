@@ -1,11 +1,13 @@
 //! DEM file formats and picking one by name.
 
+mod gdal;
 mod geoclaw;
 mod geotiff;
 mod hgt;
 mod prj;
 mod xyz;
 
+pub use self::gdal::{parse_gdal, read_gdal};
 pub use geoclaw::parse_geoclaw;
 pub use geotiff::parse_geotiff;
 pub use hgt::parse_hgt;
@@ -37,6 +39,10 @@ pub enum Format {
     /// GeoTIFF, `.tif` / `.tiff`.
     #[serde(alias = "tiff", alias = "geotiff")]
     Tif,
+    /// Any raster GDAL reads (band 1), through the system's GDAL: needs runup built with
+    /// `--features gdal`; without it this value is refused. With the feature, also the format
+    /// of a file whose extension names none of the others.
+    Gdal,
 }
 
 impl Format {
@@ -58,7 +64,8 @@ impl Format {
 
 /// Reads the grid at `path` in `format` (or the one its extension names) in its own map
 /// coordinates. `nodata` overrides the file's NODATA value for text point formats (XYZ, tt1).
-/// A `.prj` next to the file, if present, sets [`MapGrid::crs`] and [`MapGrid::crs_text`].
+/// A `.prj` next to the file, if present, sets [`MapGrid::crs`] and [`MapGrid::crs_text`]
+/// ([`Format::Gdal`]: GDAL reads the file's sidecars itself, see [`read_gdal`]).
 pub fn read_grid(
     path: &Path,
     format: Option<Format>,
@@ -67,7 +74,11 @@ pub fn read_grid(
     let file = path.display().to_string();
     let format = format
         .or_else(|| Format::of_path(path))
+        .or(cfg!(feature = "gdal").then_some(Format::Gdal))
         .ok_or_else(|| DemError::UnknownFormat { file: file.clone() })?;
+    if format == Format::Gdal {
+        return read_gdal(path); // GDAL reads the file's sidecars (.prj, .aux.xml) itself
+    }
     let bytes = std::fs::read(path).map_err(|err| DemError::Io {
         file: file.clone(),
         err,
@@ -101,5 +112,6 @@ pub fn parse_grid(
         Format::Tt2 | Format::Tt3 => parse_geoclaw(&text(), source)?,
         Format::Hgt => parse_hgt(bytes, source)?,
         Format::Tif => parse_geotiff(bytes, source)?,
+        Format::Gdal => parse_gdal(bytes, source)?,
     })
 }
