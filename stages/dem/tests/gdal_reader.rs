@@ -159,6 +159,50 @@ mod with_gdal {
         not(runup_gdal),
         ignore = "needs gdal_translate at build time (apt-get install gdal-bin)"
     )]
+    fn scale_offset_feet_and_south_up_rows_are_applied() {
+        let dir = tempfile::tempdir().unwrap();
+        let asc = dir.path().join("g.asc");
+        std::fs::write(&asc, LONLAT).unwrap();
+        let tif = dir.path().join("g.tif");
+        let args = ["-a_srs", "EPSG:4326", "-a_scale", "2", "-a_offset", "100"];
+        translate(&args, &asc, &tif);
+        // Scale and offset apply to the stored values; NoData is a stored value.
+        let g = gdal(&tif);
+        assert_eq!(g.node(2, 0), 87.0); // -6.5 · 2 + 100
+        assert_eq!(g.node(0, 1), 103.0); // 1.5 · 2 + 100
+        assert!(g.node(1, 1).is_nan());
+
+        // The same rows south-up (a positive pixel height: the file's first row is the
+        // south), with the band's values in feet.
+        let vrt = dir.path().join("south_up.vrt");
+        translate(&["-of", "VRT"], &tif, &vrt);
+        let text = std::fs::read_to_string(&vrt).unwrap();
+        let (a, rest) = text.split_once("<GeoTransform>").unwrap();
+        let (_, b) = rest.split_once("</GeoTransform>").unwrap();
+        let b = b.replacen("<Offset>", "<UnitType>ft</UnitType><Offset>", 1);
+        let text = format!("{a}<GeoTransform>139.0, 0.5, 0, 42.0, 0, 0.5</GeoTransform>{b}");
+        std::fs::write(&vrt, text).unwrap();
+        let s = gdal(&vrt);
+        assert_eq!((s.ncols, s.nrows, s.dx, s.dy), (3, 2, 0.5, 0.5));
+        assert_eq!((s.west, s.south), (139.25, 42.25));
+        assert!(
+            (s.node(0, 0) - 103.0 * 0.3048).abs() < 1e-12,
+            "{}",
+            s.node(0, 0)
+        );
+        assert!(
+            (s.node(2, 1) - 87.0 * 0.3048).abs() < 1e-12,
+            "{}",
+            s.node(2, 1)
+        );
+        assert!(s.node(1, 0).is_nan());
+    }
+
+    #[test]
+    #[cfg_attr(
+        not(runup_gdal),
+        ignore = "needs gdal_translate at build time (apt-get install gdal-bin)"
+    )]
     fn rotated_unknown_crs_and_unreadable_files_are_refused() {
         let dir = tempfile::tempdir().unwrap();
         let asc = dir.path().join("g.asc");

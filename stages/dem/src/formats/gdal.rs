@@ -76,6 +76,7 @@ fn refused(file: &str) -> DemError {
 mod imp {
     use std::path::Path;
 
+    use ::gdal::errors::GdalError;
     use ::gdal::raster::{GdalDataType, RasterBand};
     use ::gdal::spatial_ref::SpatialRef;
     use ::gdal::{Dataset, DatasetOptions, GdalOpenFlags};
@@ -96,8 +97,12 @@ mod imp {
             ..Default::default()
         };
         let ds = Dataset::open_ex(path, options).map_err(|e| {
+            let why = match e {
+                GdalError::NullPointer { msg, .. } if !msg.is_empty() => msg,
+                e => e.to_string(),
+            };
             invalid(format!(
-                "GDAL cannot open it as a raster ({e}); check the path (`dem.path`) and that \
+                "GDAL cannot open it as a raster ({why}); check the path (`dem.path`) and that \
                  `gdalinfo` reads the file"
             ))
         })?;
@@ -173,6 +178,10 @@ mod imp {
     /// coordinates (1 for geographic ones, which stay in degrees).
     fn crs_of(srs: &SpatialRef, source: &str) -> Result<(Crs, f64), DemError> {
         let name = srs.name().unwrap_or_else(|| "unnamed".into());
+        let name = match srs.authority() {
+            Ok(a) => format!("`{name}` ({a})"),
+            Err(_) => format!("`{name}`"),
+        };
         let invalid = |what: String| DemError::Invalid {
             file: source.into(),
             what,
@@ -181,7 +190,7 @@ mod imp {
             let deg = srs.angular_units().to_degrees();
             if (deg - 1.0).abs() > 1e-9 {
                 return Err(invalid(format!(
-                    "the geographic CRS `{name}` has an angular unit of {deg}° (not degrees); \
+                    "the geographic CRS {name} has an angular unit of {deg}° (not degrees); \
                      reproject it to degrees (`gdalwarp -t_srs EPSG:4326`)"
                 )));
             }
@@ -190,16 +199,16 @@ mod imp {
             let unit = srs.linear_units();
             if !(unit.is_finite() && unit > 0.0) {
                 return Err(invalid(format!(
-                    "the CRS `{name}` has no usable linear unit ({unit} m per unit); assign \
-                     one in metres (`gdal_translate -a_srs`) or set dem.crs"
+                    "the CRS {name} has no usable linear unit ({unit} m per unit); \
+                     reproject it (`gdalwarp -t_srs`) to a CRS in metres"
                 )));
             }
             Ok((Crs::Projected, unit))
         } else {
             Err(invalid(format!(
-                "the CRS `{name}` is neither geographic (lon/lat) nor projected, so runup \
-                 cannot place the grid; reproject it (`gdalwarp -t_srs EPSG:4326`, or a UTM \
-                 zone) or strip it (`gdal_translate -a_srs None`) and set dem.crs"
+                "the CRS {name} is neither geographic (lon/lat) nor projected (it may be \
+                 geocentric or vertical only), so runup cannot place the grid; reproject it \
+                 to lon/lat or a projected system (`gdalwarp -t_srs EPSG:4326`, or a UTM zone)"
             )))
         }
     }
@@ -216,7 +225,7 @@ mod imp {
             file: source.into(),
             what,
         };
-        let read_err = |e: ::gdal::errors::GdalError| {
+        let read_err = |e: GdalError| {
             invalid(format!(
                 "GDAL cannot read band 1 ({e}); the file may be truncated or damaged: \
                  re-export it"
