@@ -142,12 +142,11 @@ fn main_inner(cli: Cli) -> Result<()> {
 /// `runup checkpoint info`: a checkpoint's header and particle counts, its checksum verified.
 fn checkpoint_info(file: PathBuf) -> Result<()> {
     let bytes = std::fs::metadata(&file).map(|m| m.len()).unwrap_or(0);
-    let ck = runup_writers::read_checkpoint(&file)?;
+    let (ck, version) = runup_writers::read_versioned(&file)?;
     let p = &ck.particles;
     println!(
-        "checkpoint: {} ({bytes} bytes, format {}, checksum ok)",
-        file.display(),
-        runup_writers::FORMAT_VERSION
+        "checkpoint: {} ({bytes} bytes, format {version}, checksum ok)",
+        file.display()
     );
     println!("written by: runup {}", ck.code_version);
     println!("scene hash: {:016x}", ck.scene_hash);

@@ -1,14 +1,19 @@
 //! Checkpoint files: versioned, checksummed, zstd-compressed, written atomically.
 //!
-//! Layout (format version 3), all integers little-endian:
+//! Layout (format version 4), all integers little-endian:
 //!
 //! | bytes | field |
 //! |---|---|
 //! | 8 | magic `RUNUPCKP` |
 //! | 4 | format version (u32) |
 //! | 8 | length of the uncompressed body (u64) |
-//! | 8 | FNV-1a 64 checksum of the uncompressed body (u64) |
+//! | 4 | CRC-32 (IEEE, as zlib and PNG; `crc32fast`) of the uncompressed body (u32) |
 //! | rest | zstd frame of the body |
+//!
+//! Version 3 has the same body and an 8-byte FNV-1a 64 checksum (u64) in place of the CRC:
+//! it is still read, its checksum verified. FNV-1a goes a byte at a time: on the 79 MB body of
+//! the paper's scene it took 290 ms against the CRC's 8 ms (the `checksum_timing` test), which
+//! is why version 4 changed it.
 //!
 //! Body: scene hash (u64); scene text and code version (u64 length + UTF-8 bytes each); step
 //! (u64); time, dt (f64); dt limit (u8); the losses: fluid particles removed as non-finite,
@@ -36,9 +41,14 @@ use std::path::{Path, PathBuf};
 
 /// First bytes of every checkpoint file.
 pub const MAGIC: &[u8; 8] = b"RUNUPCKP";
-/// The format version this code writes and reads.
-pub const FORMAT_VERSION: u32 = 3;
-const HEADER: usize = 8 + 4 + 8 + 8;
+/// The format version this code writes.
+pub const FORMAT_VERSION: u32 = 4;
+/// The oldest format version this code still reads (version 3: an FNV-1a 64 checksum).
+pub const OLDEST_READ_VERSION: u32 = 3;
+/// Header bytes of version 4: magic, version, body length, CRC-32.
+const HEADER: usize = 8 + 4 + 8 + 4;
+/// Header bytes of version 3: magic, version, body length, FNV-1a 64.
+const HEADER_V3: usize = 8 + 4 + 8 + 8;
 
 /// Why a checkpoint could not be read.
 #[derive(Debug, thiserror::Error)]
@@ -55,7 +65,7 @@ pub enum CheckpointError {
     #[error("{0}: not a runup checkpoint (wrong magic bytes); pass a file written by `runup run`")]
     Magic(PathBuf),
     /// Written by another format version.
-    #[error("{path}: checkpoint format version {found}, this runup reads version {FORMAT_VERSION}; resume it with the runup version that wrote it")]
+    #[error("{path}: checkpoint format version {found}, this runup reads versions {OLDEST_READ_VERSION} to {FORMAT_VERSION}; resume it with the runup version that wrote it")]
     Version {
         /// The file.
         path: PathBuf,
@@ -72,8 +82,22 @@ pub enum CheckpointError {
     },
 }
 
-/// Serialises a checkpoint to the bytes of a file (header + compressed body).
+/// Serialises a checkpoint to the bytes of a file (header + compressed body), in format
+/// version [`FORMAT_VERSION`].
 pub fn encode_checkpoint(c: &Checkpoint, level: i32) -> Result<Vec<u8>, std::io::Error> {
+    let body = encode_body(c);
+    let mut out = Encoder(Vec::with_capacity(HEADER + body.len() / 2));
+    out.bytes(MAGIC);
+    out.put(FORMAT_VERSION);
+    out.put(body.len() as u64);
+    out.put(crc32fast::hash(&body));
+    // Single-threaded zstd: compression runs on the checkpoint thread, not the solver's cores.
+    out.bytes(&zstd::bulk::compress(&body, level)?);
+    Ok(out.into_bytes())
+}
+
+/// The uncompressed body of a checkpoint (the same in versions 3 and 4).
+fn encode_body(c: &Checkpoint) -> Vec<u8> {
     let mut b = Encoder::new();
     b.put(c.scene_hash);
     b.str(&c.scene_text);
@@ -108,15 +132,7 @@ pub fn encode_checkpoint(c: &Checkpoint, level: i32) -> Result<Vec<u8>, std::io:
         b.put(bytes.len() as u64);
         b.bytes(bytes);
     }
-    let body = b.into_bytes();
-    let mut out = Encoder(Vec::with_capacity(HEADER + body.len() / 2));
-    out.bytes(MAGIC);
-    out.put(FORMAT_VERSION);
-    out.put(body.len() as u64);
-    out.put(Fnv64::of(&body));
-    // Single-threaded zstd: compression runs on the checkpoint thread, not the solver's cores.
-    out.bytes(&zstd::bulk::compress(&body, level)?);
-    Ok(out.into_bytes())
+    b.into_bytes()
 }
 
 fn decode_body(body: &[u8]) -> Option<Checkpoint> {
@@ -189,6 +205,11 @@ fn decode_body(body: &[u8]) -> Option<Checkpoint> {
 
 /// Parses the bytes of a checkpoint file, verifying magic, version, length and checksum.
 pub fn decode_checkpoint(bytes: &[u8], path: &Path) -> Result<Checkpoint, CheckpointError> {
+    decode_versioned(bytes, path).map(|(c, _)| c)
+}
+
+/// [`decode_checkpoint`], also returning the file's format version.
+pub fn decode_versioned(bytes: &[u8], path: &Path) -> Result<(Checkpoint, u32), CheckpointError> {
     let corrupt = |what: String| CheckpointError::Corrupt {
         path: path.to_path_buf(),
         what,
@@ -196,27 +217,44 @@ pub fn decode_checkpoint(bytes: &[u8], path: &Path) -> Result<Checkpoint, Checkp
     if bytes.len() < 8 || &bytes[..8] != MAGIC {
         return Err(CheckpointError::Magic(path.to_path_buf()));
     }
-    if bytes.len() < HEADER {
+    let version = match bytes.get(8..12) {
+        Some(v) => u32::from_le_bytes(v.try_into().expect("4 bytes")),
+        None => {
+            return Err(corrupt(format!(
+                "only {} bytes, shorter than the header",
+                bytes.len()
+            )))
+        }
+    };
+    let header_len = match version {
+        FORMAT_VERSION => HEADER,
+        3 => HEADER_V3,
+        found => {
+            return Err(CheckpointError::Version {
+                path: path.to_path_buf(),
+                found,
+            })
+        }
+    };
+    if bytes.len() < header_len {
         return Err(corrupt(format!(
             "only {} bytes, shorter than the header",
             bytes.len()
         )));
     }
-    let mut header = Decoder::new(&bytes[8..HEADER]);
-    let version: u32 = header.get().expect("4 bytes");
-    if version != FORMAT_VERSION {
-        return Err(CheckpointError::Version {
-            path: path.to_path_buf(),
-            found: version,
-        });
-    }
+    let mut header = Decoder::new(&bytes[12..header_len]);
     let len: u64 = header.get().expect("8 bytes");
-    let sum: u64 = header.get().expect("8 bytes");
+    // Version 4's CRC-32 or version 3's FNV-1a 64, widened to compare.
+    let sum: u64 = if version == 3 {
+        header.get().expect("8 bytes")
+    } else {
+        u64::from(header.get::<u32>().expect("4 bytes"))
+    };
     let len = usize::try_from(len).map_err(|_| corrupt("impossible body length".into()))?;
     if len > 64 * bytes.len().max(1 << 20) {
         return Err(corrupt(format!("header claims a {len}-byte body")));
     }
-    let body = zstd::bulk::decompress(&bytes[HEADER..], len)
+    let body = zstd::bulk::decompress(&bytes[header_len..], len)
         .map_err(|e| corrupt(format!("compressed body does not decode: {e}; truncated?")))?;
     if body.len() != len {
         return Err(corrupt(format!(
@@ -224,19 +262,32 @@ pub fn decode_checkpoint(bytes: &[u8], path: &Path) -> Result<Checkpoint, Checkp
             body.len()
         )));
     }
-    if Fnv64::of(&body) != sum {
-        return Err(corrupt("checksum mismatch".into()));
+    let (found, name) = if version == 3 {
+        (Fnv64::of(&body), "FNV-1a 64")
+    } else {
+        (u64::from(crc32fast::hash(&body)), "CRC-32")
+    };
+    if found != sum {
+        return Err(corrupt(format!(
+            "{name} checksum mismatch: the body gives {found:x}, the header says {sum:x}"
+        )));
     }
-    decode_body(&body).ok_or_else(|| corrupt("body layout does not parse".into()))
+    let c = decode_body(&body).ok_or_else(|| corrupt("body layout does not parse".into()))?;
+    Ok((c, version))
 }
 
 /// Reads and verifies a checkpoint file.
 pub fn read_checkpoint(path: &Path) -> Result<Checkpoint, CheckpointError> {
+    read_versioned(path).map(|(c, _)| c)
+}
+
+/// [`read_checkpoint`], also returning the file's format version (3 or 4).
+pub fn read_versioned(path: &Path) -> Result<(Checkpoint, u32), CheckpointError> {
     let bytes = std::fs::read(path).map_err(|source| CheckpointError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    decode_checkpoint(&bytes, path)
+    decode_versioned(&bytes, path)
 }
 
 /// Writes `bytes` to `path` atomically: temp file in the same folder, fsync, rename, fsync
@@ -530,12 +581,152 @@ mod tests {
         assert!(msg(&version).contains("format version 9"));
         // Version 2 (one count of losses, not split by reason) is refused by name.
         version[8] = 2;
-        assert!(msg(&version).contains("format version 2, this runup reads version 3"));
+        assert!(
+            msg(&version).contains("format version 2, this runup reads versions 3 to 4"),
+            "{}",
+            msg(&version)
+        );
         assert!(msg(&bytes[..5]).contains("not a runup checkpoint"));
         // Every truncation is an error, never a panic.
         for n in 0..bytes.len() {
             assert!(decode_checkpoint(&bytes[..n], p).is_err());
         }
+    }
+
+    /// The body with one byte flipped and compressed again, behind the original header: zstd
+    /// decodes it, so only the checksum can tell. `header` is the file's header (28 bytes for
+    /// version 3, 24 for version 4).
+    fn flip_body_byte(file: &[u8], header: usize) -> Vec<u8> {
+        let len = u64::from_le_bytes(file[12..20].try_into().unwrap()) as usize;
+        let mut body = zstd::bulk::decompress(&file[header..], len).unwrap();
+        let at = body.len() / 2;
+        body[at] ^= 0x01;
+        let mut out = file[..header].to_vec();
+        out.extend_from_slice(&zstd::bulk::compress(&body, 3).unwrap());
+        out
+    }
+
+    /// A version 4 file whose body differs from its CRC-32 by one bit (in the body, or in the
+    /// header's CRC) is refused as damaged, naming the checksum.
+    #[test]
+    fn a_flipped_byte_fails_the_crc() {
+        let bytes = encode_checkpoint(&sample(), 3).unwrap();
+        assert_eq!(bytes[8..12], 4u32.to_le_bytes());
+        assert_eq!(
+            bytes[20..24],
+            crc32fast::hash(&encode_body(&sample())).to_le_bytes()
+        );
+        let p = Path::new("ck.runup");
+        let msg = |b: &[u8]| decode_checkpoint(b, p).unwrap_err().to_string();
+        let m = msg(&flip_body_byte(&bytes, HEADER));
+        assert!(
+            m.contains("damaged (CRC-32 checksum mismatch"),
+            "a flipped body byte: {m}"
+        );
+        for i in 20..24 {
+            let mut crc = bytes.clone();
+            crc[i] ^= 0x80;
+            let m = msg(&crc);
+            assert!(
+                m.contains("CRC-32 checksum mismatch"),
+                "header byte {i}: {m}"
+            );
+        }
+    }
+
+    /// A version 3 file, as the runup before version 4 wrote it (`sample()` at zstd level 19,
+    /// committed as written by that code), still reads, with its FNV-1a 64 checksum verified.
+    /// The file holds `sample()` as it was then: a change to `sample()` needs the old one
+    /// kept for this test.
+    #[test]
+    fn version_3_still_reads() {
+        let v3: &[u8] = include_bytes!("../tests/data/checkpoint-v3.runup");
+        assert_eq!(v3[8..12], 3u32.to_le_bytes());
+        let p = Path::new("v3.runup");
+        let (c, version) = decode_versioned(v3, p).unwrap();
+        assert_eq!(version, 3);
+        assert_eq!(c, sample());
+        assert_eq!(c.particles.state_hash(), sample().particles.state_hash());
+        let m = decode_checkpoint(&flip_body_byte(v3, HEADER_V3), p)
+            .unwrap_err()
+            .to_string();
+        assert!(m.contains("damaged (FNV-1a 64 checksum mismatch"), "{m}");
+        for n in 0..v3.len() {
+            assert!(decode_checkpoint(&v3[..n], p).is_err());
+        }
+        // The same checkpoint written now is version 4.
+        let v4 = encode_checkpoint(&sample(), 19).unwrap();
+        assert_eq!(decode_versioned(&v4, p).unwrap(), (sample(), 4));
+    }
+
+    /// A timing, not a test (`cargo test --release -p runup-writers --lib -- --ignored
+    /// --nocapture checksum_timing`): the checksums, the body's encoding and zstd on a body
+    /// the size of the paper's scene (146,959 fluid and 445,800 boundary and piston particles).
+    #[test]
+    #[ignore]
+    fn checksum_timing() {
+        use std::time::Instant;
+        let n = 146_959 + 445_800;
+        let mut c = sample();
+        let mut p = Particles::default();
+        for i in 0..n {
+            let x = i as f64 * 1e-3;
+            let kind = if i < 146_959 {
+                Kind::Fluid
+            } else {
+                Kind::Boundary
+            };
+            p.push(
+                kind,
+                Vec3::new(x.sin(), x.cos(), x),
+                Vec3::new(0.1 * x.cos(), 0.0, -0.2),
+                1000.0 + x.sin(),
+                0.5,
+            );
+        }
+        c.particles = p;
+        c.acc = (0..n).map(|i| Vec3::new(i as f64, 0.5, -9.81)).collect();
+        c.drho = (0..n).map(|i| (i as f64).sqrt()).collect();
+        c.drift = vec![Vec3::zeros(); n];
+        let best = |f: &mut dyn FnMut()| {
+            (0..5)
+                .map(|_| {
+                    let t = Instant::now();
+                    f();
+                    t.elapsed().as_secs_f64() * 1e3
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let body = encode_body(&c);
+        let mut sink = 0u64;
+        let fnv = best(&mut || sink ^= Fnv64::of(&body));
+        let crc = best(&mut || sink ^= u64::from(crc32fast::hash(&body)));
+        let enc = best(&mut || sink ^= encode_body(&c).len() as u64);
+        let file = encode_checkpoint(&c, 3).unwrap();
+        let whole = best(&mut || sink ^= encode_checkpoint(&c, 3).unwrap().len() as u64);
+        let read = best(&mut || sink ^= decode_checkpoint(&file, Path::new("x")).unwrap().step);
+        // Version 3 as the code before wrote it: the FNV-1a 64 in place of the CRC.
+        let v3 = |body: &[u8]| {
+            let mut out = file[..12].to_vec();
+            out[8..12].copy_from_slice(&3u32.to_le_bytes());
+            out.extend_from_slice(&(body.len() as u64).to_le_bytes());
+            out.extend_from_slice(&Fnv64::of(body).to_le_bytes());
+            out.extend_from_slice(&zstd::bulk::compress(body, 3).unwrap());
+            out
+        };
+        let file3 = v3(&body);
+        let whole3 = best(&mut || sink ^= v3(&encode_body(&c)).len() as u64);
+        let read3 = best(&mut || sink ^= decode_checkpoint(&file3, Path::new("x")).unwrap().step);
+        println!(
+            "{n} particles, body {} bytes ({:.1} MB), file {} bytes at level 3 ({sink:x})",
+            body.len(),
+            body.len() as f64 / 1e6,
+            file.len()
+        );
+        println!("best of 5, ms: FNV-1a 64 {fnv:.1}, CRC-32 {crc:.1}, body encoding {enc:.1}");
+        println!(
+            "best of 5, ms: write v3 {whole3:.1}, v4 {whole:.1}; read v3 {read3:.1}, v4 {read:.1}"
+        );
     }
 
     /// The section count is checked against the bytes left (16 a section at least) before

@@ -153,20 +153,22 @@ fn hgt(data: &[u8]) {
     let _ = runup_dem::parse_hgt(&[0, 0], &name);
 }
 
-/// A checkpoint file holding `body`: magic, format version, length, FNV-1a checksum and the
-/// zstd frame (level 1), as `runup_writers::encode_checkpoint` lays it out.
+/// A checkpoint file holding `body`: magic, format version (4), length, CRC-32 and the zstd
+/// frame (level 1), as `runup_writers::encode_checkpoint` lays it out.
 pub fn checkpoint_file(body: &[u8]) -> Vec<u8> {
     let mut out = runup_writers::MAGIC.to_vec();
     out.extend_from_slice(&runup_writers::FORMAT_VERSION.to_le_bytes());
     out.extend_from_slice(&(body.len() as u64).to_le_bytes());
-    out.extend_from_slice(&runup_state::Fnv64::of(body).to_le_bytes());
+    out.extend_from_slice(&crc32fast::hash(body).to_le_bytes());
     out.extend_from_slice(&zstd::bulk::compress(body, 1).expect("zstd compresses any bytes"));
     out
 }
 
 /// The body of a checkpoint file written by `runup_writers::encode_checkpoint` (the seeds of
-/// [`Target::CheckpointBody`]).
+/// [`Target::CheckpointBody`]); version 3 files (an 8-byte checksum) too.
 pub fn checkpoint_body(file: &[u8]) -> Vec<u8> {
+    let version = u32::from_le_bytes(file[8..12].try_into().expect("4 bytes"));
+    let header = if version == 3 { 28 } else { 24 };
     let len = u64::from_le_bytes(file[12..20].try_into().expect("8 bytes"));
-    zstd::bulk::decompress(&file[28..], len as usize).expect("a valid checkpoint")
+    zstd::bulk::decompress(&file[header..], len as usize).expect("a valid checkpoint")
 }
