@@ -184,7 +184,7 @@ fn execute(study: &Study, spec: &RunSpec, pb: &indicatif::ProgressBar, label: &s
             }
             solver.step(t);
             let st = solver.state();
-            if st.step % 16 == 0 {
+            if st.step.is_multiple_of(16) {
                 pb.set_position((1000.0 * st.time / end.max(1e-300)) as u64);
                 pb.set_message(format!("{label}: t = {:.4} / {end:.4} s", st.time));
             }
