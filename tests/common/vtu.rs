@@ -182,7 +182,7 @@ fn unescape(s: &str) -> String {
 /// Decodes standard, padded base64; panics on anything else.
 pub fn base64_decode(s: &str) -> Vec<u8> {
     let b = s.as_bytes();
-    assert!(b.len() % 4 == 0, "base64 of {} chars", b.len());
+    assert!(b.len().is_multiple_of(4), "base64 of {} chars", b.len());
     let val = |c: u8| -> u32 {
         match c {
             b'A'..=b'Z' => u32::from(c - b'A'),
