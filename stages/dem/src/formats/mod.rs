@@ -81,12 +81,23 @@ pub fn read_grid(
     nodata: Option<f64>,
 ) -> Result<MapGrid, DemError> {
     let file = path.display().to_string();
-    let format = format
-        .or_else(|| Format::of_path(path))
+    let named = format.or_else(|| Format::of_path(path));
+    let format = named
         .or(cfg!(feature = "gdal").then_some(Format::Gdal))
         .ok_or_else(|| DemError::UnknownFormat { file: file.clone() })?;
     if format == Format::Gdal {
-        return read_gdal(path); // GDAL reads the file's sidecars (.prj, .aux.xml) itself
+        // GDAL reads the file's sidecars (.prj, .aux.xml) itself.
+        return read_gdal(path).map_err(|e| match (named, e) {
+            // Tried only because nothing named a format: say which key would.
+            (None, DemError::Invalid { file, what }) => DemError::Invalid {
+                file,
+                what: format!(
+                    "{what}; its extension names no format runup reads: set `dem.format` to \
+                     one of asc, xyz, tt1, tt2, tt3, hgt, tif or gdal"
+                ),
+            },
+            (_, e) => e,
+        });
     }
     let bytes = std::fs::read(path).map_err(|err| DemError::Io {
         file: file.clone(),
