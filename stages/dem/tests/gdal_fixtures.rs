@@ -3,6 +3,8 @@
 //! and must read back to the grid the ESRI reader gives. Ignored when `gdal_translate` did not
 //! run at build time (`cfg(runup_gdal)`, see `build.rs`); CI installs it.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -17,20 +19,7 @@ fn need_gdal() {
     assert!(ok, "gdal_translate not found (apt-get install gdal-bin)");
 }
 
-fn translate(args: &[&str], src: &Path, dst: &Path) {
-    let out = Command::new("gdal_translate")
-        .arg("-q")
-        .args(args)
-        .arg(src)
-        .arg(dst)
-        .output()
-        .expect("gdal_translate runs");
-    assert!(
-        out.status.success(),
-        "gdal_translate {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
+use common::translate;
 
 /// The grid of an ESRI ASCII file, as the ESRI reader sees it (map coordinates).
 fn asc_grid(path: &Path) -> MapGrid {

@@ -6,26 +6,15 @@
 //! here checks that `format = "gdal"` is refused with how to build it in.
 
 #[cfg(feature = "gdal")]
+mod common;
+
+#[cfg(feature = "gdal")]
 mod with_gdal {
     use std::path::Path;
-    use std::process::Command;
 
     use runup_dem::{load, parse_grid, read_grid, Crs, DemConfig, Format, MapGrid};
 
-    fn translate(args: &[&str], src: &Path, dst: &Path) {
-        let out = Command::new("gdal_translate")
-            .arg("-q")
-            .args(args)
-            .arg(src)
-            .arg(dst)
-            .output()
-            .expect("gdal_translate runs (apt-get install gdal-bin)");
-        assert!(
-            out.status.success(),
-            "gdal_translate {args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    }
+    use super::common::translate;
 
     fn gdal(path: &Path) -> MapGrid {
         read_grid(path, Some(Format::Gdal), None).unwrap_or_else(|e| panic!("{e}"))
