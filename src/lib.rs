@@ -19,6 +19,7 @@ pub mod pipeline;
 pub mod preview;
 pub mod process;
 pub mod ranks;
+pub mod render;
 pub mod resume;
 pub mod study;
 pub mod sweep;

@@ -1,5 +1,5 @@
 //! The `runup` command line: `runup run [SCENE]`, `runup check SCENE`, `runup resume`,
-//! `runup checkpoint info`, `runup info LOG`, `runup export LOG`, `runup bench`, `runup sweep`,
+//! `runup checkpoint info`, `runup info LOG`, `runup export LOG`, `runup render LOG`, `runup bench`, `runup sweep`,
 //! `runup study STUDY`.
 
 mod cli;
@@ -55,6 +55,9 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         csv: Option<PathBuf>,
     },
+    /// PNG snapshots of the fluid over the shaded terrain at chosen times and views (like the
+    /// paper's Fig. 2 and 3), from a run's log alone; adds a strip to the run's report.md.
+    Render(runup::render::RenderArgs),
     /// Continue a run from a checkpoint (it carries its scene); outputs continue in --out.
     Resume(resume::ResumeArgs),
     /// Inspect checkpoints.
@@ -141,6 +144,7 @@ fn main_inner(cli: Cli) -> Result<()> {
         Command::Study(args) => study::main(args)?,
         Command::Run(args) => run::main(args)?,
         Command::Resume(args) => resume::main(args)?,
+        Command::Render(args) => runup::render::main(args)?,
         Command::Info { file, alone } => logs::info(&file, alone)?,
         Command::Export {
             file,

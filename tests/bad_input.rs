@@ -111,7 +111,20 @@ fn diagnostics_keys_and_gauges_off_the_dem_are_named() {
             "[diagnostics]\ngauges = [ { name = \"a b\", xy = [5.0, 5.0] } ]\n",
             vec!["diagnostics.gauges[0].name"],
         ),
+        (
+            "[diagnostics]\nreference = \"missing.csv\"\n",
+            vec!["diagnostics.reference", "missing.csv", "No such file"],
+        ),
+        (
+            "[diagnostics]\nreference = \"ref.csv\"\n",
+            vec!["ref.csv:3", "wave_speed", "fast"],
+        ),
     ] {
+        std::fs::write(
+            dir.path().join("ref.csv"),
+            "# a reference\ntime,wave_speed\n5,fast\n",
+        )
+        .unwrap();
         std::fs::write(&scene, format!("{COAST}\n{extra}")).unwrap();
         let (code, err) = runup_check(&scene);
         assert_ne!(code, 0);

@@ -192,6 +192,11 @@ pub fn run(prepared: Prepared, mut opts: RunOptions) -> Result<Summary> {
         mcap_path: &mcap_path,
         end,
         stop,
+        reference: scene.diagnostics.reference.as_ref().and_then(|p| {
+            runup_writers::Reference::read(p)
+                .map_err(|e| tracing::warn!("{e}; the report has no reference values"))
+                .ok()
+        }),
         ended,
     })
 }

@@ -113,6 +113,10 @@ pub struct Summary {
     /// The inundation numbers `report.md` states (max runup above still water, first
     /// arrival on land, wet area); null without inundation maps.
     pub inundation: Option<runup_writers::InundationStats>,
+    /// The RMS of the relative differences from the scene's reference values
+    /// (`[diagnostics] reference`) at the reference times the run reached; null without a
+    /// reference or when it reached none. `report.md` tabulates them point by point.
+    pub reference_rms_relative: Option<f64>,
 }
 
 /// What the run's threads handed back and the run's facts [`summarize`] needs besides.
@@ -127,6 +131,7 @@ pub(super) struct Ends<'a> {
     pub mcap_path: &'a Path,
     pub end: f64,
     pub stop: f64,
+    pub reference: Option<runup_writers::Reference>,
     pub ended: Ended,
 }
 
@@ -146,6 +151,7 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
         mcap_path,
         end,
         stop,
+        reference,
         ended,
     } = ends;
     let Ended {
@@ -168,8 +174,14 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
             sea_level,
             fluid_initial: counts.fluid as u64,
             inundation: maps,
+            reference: reference.clone(),
         },
     );
+    let reference_rms_relative = reference.as_ref().and_then(|r| {
+        runup_writers::compare_reference(out, r)
+            .ok()
+            .and_then(|c| runup_writers::reference::rms_relative(&c))
+    });
     if let Err(e) = report {
         let e = anyhow::Error::new(e);
         match &error {
@@ -234,6 +246,7 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
             None => "interrupted".into(),
         },
         inundation,
+        reference_rms_relative,
     };
     let written = runup_writers::write_summary(out.join("summary.json"), &summary);
     match error {

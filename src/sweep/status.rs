@@ -57,6 +57,9 @@ pub struct RunSummary {
     /// Inundation numbers (None without maps).
     #[serde(default)]
     pub inundation: Option<runup_writers::InundationStats>,
+    /// RMS relative difference from the scene's reference values (None without one).
+    #[serde(default)]
+    pub reference_rms_relative: Option<f64>,
 }
 
 /// Particle counts of a summary.

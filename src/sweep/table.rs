@@ -10,7 +10,7 @@ use std::path::Path;
 /// The CSV's header. Empty cells: not known (no run, or no inundation maps).
 pub const HEADER: &str = "scenario,status,exit_code,exit_reason,sim_time_s,max_runup_m,\
 runup_x_m,runup_y_m,first_arrival_s,inundated_area_m2,wet_cells,particles_lost,fluid_initial,\
-wall_s,runs,resumes,settings";
+wall_s,runs,resumes,reference_error,settings";
 
 /// One scenario's row.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -45,6 +45,8 @@ pub struct Row {
     pub wall: Option<f64>,
     /// Processes started for it by the sweep, and how many of them resumed.
     pub runs: (u32, u32),
+    /// RMS relative difference from the scene's reference values (`[diagnostics] reference`).
+    pub reference_error: Option<f64>,
     /// The scenario's settings.
     pub settings: String,
 }
@@ -79,6 +81,7 @@ pub fn row(s: &Scenario) -> Row {
         r.sim_time = Some(x.sim_time);
         r.lost = Some(x.particles_lost);
         r.fluid = Some(x.particles.fluid);
+        r.reference_error = x.reference_rms_relative;
         if status.is_none() {
             r.wall = Some(x.wall_s);
         }
@@ -128,6 +131,7 @@ pub fn csv(rows: &[Row]) -> String {
             opt(&r.wall),
             r.runs.0.to_string(),
             r.runs.1.to_string(),
+            opt(&r.reference_error),
             field(&r.settings),
         ];
         let _ = writeln!(out, "{}", cells.join(","));
@@ -149,8 +153,8 @@ pub fn markdown(rows: &[Row], title: &str) -> String {
     let f = |v: Option<f64>, d: usize| v.map_or("—".to_string(), |x| format!("{x:.d$}"));
     let mut out = format!(
         "# Sweep {title}\n\n| scenario | status | exit | t [s] | max runup [m] | at (x, y) [m] | \
-         first arrival [s] | inundated area [m²] | lost | wall [s] | settings |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n"
+         first arrival [s] | inundated area [m²] | lost | wall [s] | vs reference | settings |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     for r in rows {
         let lost = match (r.lost, r.fluid) {
@@ -162,7 +166,7 @@ pub fn markdown(rows: &[Row], title: &str) -> String {
             .map_or("—".into(), |a| format!("({:.1}, {:.1})", a[0], a[1]));
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {at} | {} | {} | {lost} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {at} | {} | {} | {lost} | {} | {} | {} |",
             r.scenario,
             r.status.replace('|', "\\|"),
             r.exit_code.map_or("—".into(), |c| c.to_string()),
@@ -171,6 +175,8 @@ pub fn markdown(rows: &[Row], title: &str) -> String {
             f(r.first_arrival, 2),
             r.area.map_or("—".into(), sig4),
             f(r.wall, 1),
+            r.reference_error
+                .map_or("—".into(), |e| format!("{:.0}%", 100.0 * e)),
             r.settings.replace('|', "\\|"),
         );
     }

@@ -50,6 +50,11 @@ pub struct DiagnosticsConfig {
     /// The inundation grid (`[diagnostics.inundation]`).
     #[serde(default)]
     pub inundation: InundationConfig,
+    /// A CSV file of reference values (`time,<diagnostics.csv column>,…`) drawn over
+    /// `energy.png`/`wave_speed.png` and compared in `report.md` and `summary.json`; relative
+    /// to the scene file (`builtin:NAME` for one built into the binary). Default none.
+    #[serde(default)]
+    pub reference: Option<std::path::PathBuf>,
 }
 
 /// Coordinates a gauge's position is given in.

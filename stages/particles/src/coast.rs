@@ -138,6 +138,8 @@ pub(crate) fn generate(
                 .fold(f64::INFINITY, f64::min)
                 .min(sea)
                 - bs;
+            // A paddle with a draft stops that far below the water, leaving a gap under it.
+            let bottom = w.draft.map_or(bottom, |d| bottom.max(sea - d));
             for q in &along {
                 for l in 0..((support / bs - 1e-9).ceil().max(1.0) as usize) {
                     let back = normal * (-(l as f64) * bs);

@@ -159,6 +159,11 @@ pub struct WavemakerConfig {
     /// water surface \[m\]. Default 100 m.
     #[serde(default = "default_piston_top")]
     pub top: f64,
+    /// How far the piston reaches below the still water \[m\]: a paddle that leaves a gap
+    /// under it. Default: through the seabed (a full-depth piston). Not for a flap, whose lower
+    /// edge is its hinge.
+    #[serde(default)]
+    pub draft: Option<f64>,
     /// The motion law: `"sinusoidal"` (eq. 7, the default), `"series"`, `"solitary"`, `"flap"`
     /// or `"elevation"` (see [`runup_state::Motion`]). Each uses only its own keys below.
     #[serde(default)]
@@ -433,6 +438,16 @@ impl WavemakerConfig {
             }
         }
         positive("wavemaker.top", self.top)?;
+        if let Some(d) = self.draft {
+            positive("wavemaker.draft", d)?;
+            if self.motion == MotionKind::Flap {
+                return Err(
+                    "wavemaker.draft applies to a piston, not motion = \"flap\" (its \
+                            lower edge is the hinge: set wavemaker.hinge_depth)"
+                        .into(),
+                );
+            }
+        }
         crate::wavemaker::validate(self)
     }
 

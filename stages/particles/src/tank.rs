@@ -163,6 +163,8 @@ pub(crate) fn generate(
                 .floor()
                 .max(0.0)
                 * bs;
+            // A paddle with a draft stops that far below the water, leaving a gap under it.
+            let low = w.draft.map_or(low, |d| low.max(water_top - d));
             let a = if two_d { Vec3::new(a.x, 0.0, 0.0) } else { a };
             let along = if two_d {
                 vec![0.0]
@@ -340,6 +342,7 @@ mod tests {
             frame: crate::LineFrame::Local,
             aim: None,
             top: 0.1,
+            draft: None,
             motion: MotionKind::Sinusoidal,
             v_max: Some(1.0),
             f: Some(1.0),

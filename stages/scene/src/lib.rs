@@ -157,7 +157,11 @@ fn anchor_paths(table: &mut toml::Table, base: Option<&Path>) {
             }
         }
     }
-    for (section, key) in [("dem", "path"), ("wavemaker", "series")] {
+    for (section, key) in [
+        ("dem", "path"),
+        ("wavemaker", "series"),
+        ("diagnostics", "reference"),
+    ] {
         let Some(path) = table
             .get_mut(section)
             .and_then(|d| d.as_table_mut())
@@ -172,7 +176,7 @@ fn anchor_paths(table: &mut toml::Table, base: Option<&Path>) {
             continue;
         }
         let anchored = match (base, section) {
-            (None, "dem") => format!("{BUILTIN_PREFIX}{p}"),
+            (None, "dem" | "diagnostics") => format!("{BUILTIN_PREFIX}{p}"),
             (base, _) => {
                 let joined = base.unwrap_or(Path::new(".")).join(&p);
                 let abs = std::fs::canonicalize(&joined)
@@ -225,6 +229,11 @@ pub fn parse(
         scene.checkpoint.validate(),
         scene.output.validate(),
         scene.diagnostics.validate(scene.dem.is_some()),
+        scene
+            .diagnostics
+            .reference
+            .as_ref()
+            .map_or(Ok(()), |r| runup_writers::Reference::read(r).map(|_| ())),
     ];
     for c in checks {
         c.map_err(|e| anyhow!("{name}: {e}"))?;

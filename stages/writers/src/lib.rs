@@ -39,6 +39,8 @@ mod output_config;
 pub mod plot;
 mod points;
 mod probes_csv;
+pub mod reference;
+pub mod render;
 mod report;
 mod scenery;
 mod summary;
@@ -70,9 +72,10 @@ pub use mcap_read::{
 pub use output_config::OutputConfig;
 pub use points::{Column, PointField, PointFrame, PointLayout};
 pub use probes_csv::{probe_csv_name, probe_points_name, read_probe_csv, ProbeCsv};
+pub use reference::Reference;
 pub use report::{
-    write_inundation_files, write_report, InundationFiles, InundationStats, ReportInput,
-    CHART_SIZE, INUNDATION_LAYERS, MAP_SIZE,
+    compare_reference, write_inundation_files, write_report, InundationFiles, InundationStats,
+    ReportInput, CHART_SIZE, INUNDATION_LAYERS, MAP_SIZE,
 };
 pub use scenery::{PistonBox, TerrainMesh};
 pub use summary::write_summary;

@@ -65,11 +65,25 @@ pub struct Series {
 /// legend. Non-finite points are skipped. Ranges are fitted to the data with a 5% margin.
 pub fn line_chart(
     path: &Path,
+    size: (u32, u32),
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<(), WriteError> {
+    line_chart_marked(path, size, title, x_label, y_label, series, &[])
+}
+
+/// [`line_chart`] with `marks` drawn as rings over the lines: each `(k, points)` in the colour
+/// of `series[k]` (reference values over the simulated curves). Ranges fit both.
+pub fn line_chart_marked(
+    path: &Path,
     (width, height): (u32, u32),
     title: &str,
     x_label: &str,
     y_label: &str,
     series: &[Series],
+    marks: &[(usize, Series)],
 ) -> Result<(), WriteError> {
     register_fonts();
     let err = |e: String| WriteError::Io {
@@ -79,6 +93,7 @@ pub fn line_chart(
     let finite = || {
         series
             .iter()
+            .chain(marks.iter().map(|(_, s)| s))
             .flat_map(|s| s.points.iter())
             .filter(|(x, y)| x.is_finite() && y.is_finite())
     };
@@ -132,6 +147,18 @@ pub fn line_chart(
             .map_err(|e| err(e.to_string()))?
             .label(s.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+    }
+    for (k, s) in marks {
+        let color = Palette99::pick(*k).to_rgba();
+        let pts = s
+            .points
+            .iter()
+            .filter(|(x, y)| x.is_finite() && y.is_finite());
+        chart
+            .draw_series(pts.map(|&p| Circle::new(p, 6, color.stroke_width(3))))
+            .map_err(|e| err(e.to_string()))?
+            .label(s.label.clone())
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, color.stroke_width(2)));
     }
     chart
         .configure_series_labels()

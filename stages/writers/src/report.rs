@@ -2,7 +2,8 @@
 //! coordinates, PNG maps), the paper's figures as PNGs and `report.md` with the run's key numbers.
 
 use crate::gauges_csv::read_gauges_csv;
-use crate::plot::{heat_map, line_chart, HeatGrid, Series};
+use crate::plot::{heat_map, line_chart, line_chart_marked, HeatGrid, Series};
+use crate::reference::{Comparison, Reference};
 use crate::{OutputSink, WriteError};
 use runup_dem::Georef;
 use runup_state::InundationMaps;
@@ -191,6 +192,15 @@ pub struct ReportInput {
     pub fluid_initial: u64,
     /// The inundation maps, if computed.
     pub inundation: Option<InundationMaps>,
+    /// The scene's reference values (`[diagnostics] reference`), drawn over the energy and
+    /// wave-speed figures and compared in a table.
+    pub reference: Option<Reference>,
+}
+
+/// Compares the run in `dir` (its `diagnostics.csv`) with `reference`, point by point.
+pub fn compare_reference(dir: &Path, reference: &Reference) -> Result<Vec<Comparison>, WriteError> {
+    let d = Table::read(&dir.join("diagnostics.csv"))?;
+    Ok(reference.compare(|c| d.series("", "sim_time", c, 1.0).points))
 }
 
 /// Columns of `diagnostics.csv` by header name.
@@ -290,7 +300,29 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteErr
     .find(|&(s, _)| top >= s)
     .map_or((1.0, "J"), |(s, u)| (1.0 / s, u));
     let energy_label = format!("energy [{unit}]");
-    line_chart(
+    // The reference's points of `columns`, each in the colour of its curve.
+    let marks = |columns: &[(&str, &str)], scale: f64| -> Vec<(usize, Series)> {
+        let Some(r) = &input.reference else {
+            return Vec::new();
+        };
+        columns
+            .iter()
+            .enumerate()
+            .filter(|(_, (c, _))| !r.points(c).is_empty())
+            .map(|(k, (c, label))| {
+                let points = r.points(c).iter().map(|p| (p.time, p.value * scale));
+                let label = format!("reference: {label}");
+                (
+                    k,
+                    Series {
+                        label,
+                        points: points.collect(),
+                    },
+                )
+            })
+            .collect()
+    };
+    line_chart_marked(
         &dir.join("energy.png"),
         CHART_SIZE,
         "Fluid energy (Fig. 4)",
@@ -301,14 +333,23 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteErr
             d.series("potential", "sim_time", "potential_energy", mj),
             d.series("total", "sim_time", "total_energy", mj),
         ],
+        &marks(
+            &[
+                ("kinetic_energy", "kinetic"),
+                ("potential_energy", "potential"),
+                ("total_energy", "total"),
+            ],
+            mj,
+        ),
     )?;
-    line_chart(
+    line_chart_marked(
         &dir.join("wave_speed.png"),
         CHART_SIZE,
         "Average wave speed sqrt(2 KE / M) (Fig. 5)",
         "time [s]",
         "speed [m/s]",
         &[d.series("wave speed", "sim_time", "wave_speed", 1.0)],
+        &marks(&[("wave_speed", "wave speed")], 1.0),
     )?;
     line_chart(
         &dir.join("energy_budget.png"),
@@ -507,6 +548,10 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteErr
         "![Energy (Fig. 4)](energy.png)\n\n![Wave speed (Fig. 5)](wave_speed.png)\n\n\
          ![Energy budget](energy_budget.png)"
     );
+    if let Some(reference) = &input.reference {
+        let cmp = reference.compare(|c| d.series("", "sim_time", c, 1.0).points);
+        let _ = write!(w, "\n{}", crate::reference::markdown(reference, &cmp));
+    }
     let path = dir.join("report.md");
     crate::write_atomic(&path, r.as_bytes())?;
     Ok(path)

@@ -15,6 +15,7 @@ pub(crate) fn cfg(motion: MotionKind) -> WavemakerConfig {
         frame: crate::LineFrame::Local,
         aim: None,
         top: 0.5,
+        draft: None,
         motion,
         v_max: None,
         f: None,
