@@ -3,7 +3,7 @@
 //! values Debroux, Prakash & Cleary (2001) state for Fig. 4 and 5 (their text, section
 //! "Results and Discussion"): the kinetic energy peaks at ≈ 3.2·10¹³ J at ≈ 5 s, the potential
 //! energy at ≈ 4·10¹³ J at ≈ 10 s, the average wave speed sqrt(2 KE / M) peaks at ≈ 15 m/s
-//! at 5 s. How the paddle was calibrated: docs/accuracy.md ("The paddle, calibrated").
+//! at 5 s. How the paddle was calibrated: docs/paper.md ("The paddle, calibrated").
 
 mod common;
 

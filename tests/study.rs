@@ -305,6 +305,12 @@ fn check_calibrate_projects_the_wall_time_from_timed_steps() {
     );
     assert_eq!(c.projected_steps, (1.0 / c.mean_dt).ceil());
     assert!((c.projected_wall_s - c.projected_steps * c.s_per_step).abs() < 1e-9);
+    let (c_s, v) = (p.derived.sound_speed, p.derived.velocity);
+    assert_eq!(
+        c.projected_steps_flowing,
+        (c.projected_steps * (c_s + 2.0 * v) / c_s).ceil()
+    );
+    assert!(o.contains("once it moves at 2 V"), "{o}");
     assert!(c.s_per_step > 0.0 && c.projected_idle_s > 0.0);
 }
 

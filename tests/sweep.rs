@@ -556,7 +556,7 @@ fn the_example_sweep_expands_into_its_eight_scenarios() {
     names.sort();
     assert_eq!(names.len(), 8, "{names:?}");
     assert!(
-        names.contains(&"onshore_sea_level=5_v_max=120".to_string()),
+        names.contains(&"onshore_sea_level=5_v_max=60".to_string()),
         "{names:?}"
     );
     let turned = names.iter().find(|n| n.starts_with("turned-20_")).unwrap();
@@ -564,7 +564,7 @@ fn the_example_sweep_expands_into_its_eight_scenarios() {
     let scene: toml::Table = toml::from_str(&text).unwrap();
     let w = scene["wavemaker"].as_table().unwrap();
     assert_eq!(w["start"].as_array().unwrap()[0].as_float(), Some(795.2));
-    assert_eq!(scene["run"]["end_time"].as_float(), Some(30.0));
+    assert_eq!(scene["run"]["end_time"].as_float(), Some(60.0));
     assert!(std::fs::read_to_string(&script)
         .unwrap()
         .contains("#SBATCH --array=0-7\n"));

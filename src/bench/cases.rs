@@ -83,7 +83,7 @@ pub const CASES: &[Case] = &[
     },
     Case {
         name: "coast",
-        about: "the built-in default scene (synthetic coast, piston), as written: ~4.3e3 fluid",
+        about: "the built-in default scene (synthetic coast, piston), as written: ~3.9e4 fluid",
         scene: || scene::DEFAULT_SCENE.to_string(),
         sets: &["dem.path=builtin:coast_default.asc"],
     },

@@ -65,8 +65,8 @@ pub fn main(args: CheckArgs) -> Result<()> {
         println!(
             "projected wall time to {} s: ≈ {} — a projection, not a measurement: {} \
              timed steps of this scene (after 1 warm-up) took {:.3} s/step on {} \
-             thread(s), × {:.0} steps at their mean dt {:.3e} s (setup {:.2} s; dt \
-             shrinks as the flow speeds up, and output is not counted)",
+             thread(s), × {:.0} steps at their mean dt {:.3e} s (setup {:.2} s; output is \
+             not counted)",
             p.scene.run.end_time,
             study::human(c.projected_wall_s),
             c.steps,
@@ -75,6 +75,13 @@ pub fn main(args: CheckArgs) -> Result<()> {
             c.projected_steps,
             c.mean_dt,
             c.setup_s
+        );
+        println!(
+            "  the steps timed are the start's, with the fluid at rest: once it moves at \
+             2 V (as the paper scene's does) dt shrinks to {:.3e} s, {:.0} steps, ≈ {}",
+            c.mean_dt * c.projected_steps / c.projected_steps_flowing,
+            c.projected_steps_flowing,
+            study::human(c.projected_wall_flowing_s)
         );
         println!(
             "  from CPU time ({:.3} CPU s/step): ≈ {} if the {} thread(s) had their \

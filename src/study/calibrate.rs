@@ -25,6 +25,12 @@ pub struct Calibration {
     pub projected_steps: f64,
     /// projected_steps × s_per_step \[s\].
     pub projected_wall_s: f64,
+    /// Steps to the end time once the fluid moves: the acoustic dt bound cfl·h/(c_s + |v|max)
+    /// with |v|max = 2 V instead of the timed steps' (a fluid at rest), V the scene's
+    /// characteristic velocity. The paper scene's flow reaches 1.6–2.1 V (docs/paper.md).
+    pub projected_steps_flowing: f64,
+    /// projected_steps_flowing × s_per_step \[s\].
+    pub projected_wall_flowing_s: f64,
     /// projected_steps × cpu_s_per_step / threads \[s\]: the wall time if the threads had
     /// their cores to themselves.
     pub projected_idle_s: f64,
@@ -37,6 +43,7 @@ pub fn calibrate(p: &Prepared, steps: u64, threads: usize) -> Result<Calibration
     let steps = steps.max(1);
     let end = p.scene.run.end_time;
     let cfg = p.scene.solver.clone();
+    let (c_s, v) = (p.derived.sound_speed, p.derived.velocity);
     let gen = p.generated.clone();
     Ok(pool.install(|| {
         let t0 = Instant::now();
@@ -56,6 +63,9 @@ pub fn calibrate(p: &Prepared, steps: u64, threads: usize) -> Result<Calibration
         } else {
             f64::NAN
         };
+        // The timed steps' fluid is (nearly) at rest: once it moves at 2 V the acoustic bound
+        // is c_s / (c_s + 2 V) of theirs (where the force or viscous bound does not rule).
+        let flowing = (projected_steps * (c_s + 2.0 * v) / c_s).ceil();
         Calibration {
             threads,
             setup_s,
@@ -65,6 +75,8 @@ pub fn calibrate(p: &Prepared, steps: u64, threads: usize) -> Result<Calibration
             mean_dt,
             projected_steps,
             projected_wall_s: projected_steps * s_per_step,
+            projected_steps_flowing: flowing,
+            projected_wall_flowing_s: flowing * s_per_step,
             projected_idle_s: projected_steps * cpu / steps as f64 / threads as f64,
         }
     }))

@@ -236,8 +236,8 @@ fn piston_flume_with_effects_on_4_ranks_is_bitwise_one_process() {
     common::assert_losses(&one.losses, 0, "2D flume"); // measured: 0
 }
 
-/// The built-in default coast (DEM terrain, open-water paddle, 4,320 fluid and ~93,000
-/// boundary particles) on 2 ranks.
+/// The built-in default coast (DEM terrain, open-water paddle, 39,434 fluid and ~270,000
+/// boundary and piston particles, f32 pairs) on 2 ranks.
 #[test]
 fn default_coast_on_2_ranks_is_bitwise_one_process() {
     let prepared = runup_scene::prepare(&runup_scene::Source::Builtin, &[]).unwrap();
