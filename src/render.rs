@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 pub struct RenderArgs {
     /// MCAP log (`run.mcap`), or a run's output folder.
     pub file: PathBuf,
-    /// Simulated times [s], comma-separated; each takes the frame nearest to it.
+    /// Simulated times in seconds, comma-separated; each takes the frame nearest to it.
     #[arg(long, value_delimiter = ',', required = true)]
     pub at: Vec<f64>,
     /// Views, comma-separated: front (from the sea, looking north), back (looking south), top,
@@ -29,7 +29,7 @@ pub struct RenderArgs {
     /// Image size, WIDTHxHEIGHT pixels.
     #[arg(long, default_value = "1200x800")]
     pub size: String,
-    /// Speed at the top of the colour scale [m/s] (default: the 99th percentile over the
+    /// Speed at the top of the colour scale in m/s (default: the 99th percentile over the
     /// frames drawn).
     #[arg(long)]
     pub speed_max: Option<f64>,

@@ -32,7 +32,9 @@ fn preview_puts_wave_maker_fluid_and_land_where_they_are() {
         // the walls (a support deep, outside the DEM's extent), so its first column is there.
         let (x0, x1, y0, y1) = dem.extent();
         let edge = (q.x - x0).min(x1 - q.x).min(q.y - y0).min(y1 - q.y);
-        if (q.y - w.start[1]).abs() < 100.0 || t > -20.0 || edge < 50.0 {
+        // Nor on the paddle's stroke (drawn from its line to where it stops, 280 m on).
+        let stroke = q.y - w.start[1];
+        if (-100.0..400.0).contains(&stroke) || t > -20.0 || edge < 50.0 {
             continue;
         }
         let [r, g, b] = v.rgb_at(v.pixel_of(q.x, q.y));

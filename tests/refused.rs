@@ -109,9 +109,9 @@ fn a_density_range_that_excludes_still_water_is_refused() {
     );
 }
 
-/// Repulsive-only walls on a DEM coast (the built-in default scene: fluid 32 m, boundary
-/// 25 m) are warned about, naming each of the three settings the thin runup needs and the
-/// default model; with all three set (boundary 16 m, r0 48 m, a settling run) there is no
+/// Repulsive-only walls on a DEM coast (the built-in default scene: fluid 20 m, boundary
+/// 15.4 m) are warned about, naming each of the three settings the thin runup needs and the
+/// default model; with all three set (boundary 10 m, r0 30 m, a settling run) there is no
 /// warning, nor with the default boundary model.
 #[test]
 fn repulsive_only_walls_on_a_coast_are_warned_about() {
@@ -131,16 +131,16 @@ fn repulsive_only_walls_on_a_coast_are_warned_about() {
     println!("{out}");
     assert!(
         out.contains("warning: solver.boundary.model = \"repulsive\" on a DEM coast")
-            && out.contains("particles.boundary_spacing = 25")
-            && out.contains("particles.repulsion_radius = 24")
+            && out.contains("particles.boundary_spacing = 15.4")
+            && out.contains("particles.repulsion_radius = 15")
             && out.contains("no [solver.settle]")
             && out.contains("dynamic_repulsive"),
         "{out}"
     );
     let set_up = [
         "solver.boundary.model=\"repulsive\"",
-        "particles.boundary_spacing=16.0",
-        "particles.repulsion_radius=48.0",
+        "particles.boundary_spacing=10.0",
+        "particles.repulsion_radius=30.0",
         "solver.settle.time=20.0",
     ];
     let out = run(&set_up);

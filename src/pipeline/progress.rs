@@ -13,7 +13,6 @@ pub(super) struct Progress {
 
 /// Shows progress until the solver is done: a bar on a terminal, else a log line every 10 s.
 pub(super) fn report_progress(p: &Progress, end: f64, fluid: usize, bar: bool) {
-    let t0 = Instant::now();
     let pb = bar.then(|| {
         let pb = indicatif::ProgressBar::new((end * 1000.0).ceil() as u64);
         pb.set_style(
@@ -23,11 +22,15 @@ pub(super) fn report_progress(p: &Progress, end: f64, fluid: usize, bar: bool) {
         pb
     });
     let mut last_log = Instant::now();
+    // The rate counts the steps taken since the first look (a resumed run starts at its
+    // checkpoint's step count).
+    let mut first: Option<(u64, Instant)> = None;
     while !p.done.load(Ordering::Relaxed) {
         std::thread::sleep(Duration::from_millis(200));
         let t = p.time_us.load(Ordering::Relaxed) as f64 * 1e-6;
         let steps = p.steps.load(Ordering::Relaxed);
-        let rate = steps as f64 / t0.elapsed().as_secs_f64().max(1e-9);
+        let (s0, t1) = *first.get_or_insert((steps, Instant::now()));
+        let rate = steps.saturating_sub(s0) as f64 / t1.elapsed().as_secs_f64().max(1e-9);
         if let Some(pb) = &pb {
             pb.set_position((t * 1000.0) as u64);
             pb.set_message(format!(

@@ -471,21 +471,15 @@ mod hash_tests {
             let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
             scene_hash(&parse(text, "test", &sets, None).unwrap().1)
         };
-        // The default scene states its loss budget: without it, the text hashes as its bytes.
-        let without: String = DEFAULT_SCENE
-            .lines()
-            .filter(|l| !l.starts_with("max_lost_fraction"))
-            .map(|l| format!("{l}\n"))
-            .collect();
-        assert_ne!(
-            without.len(),
-            DEFAULT_SCENE.len(),
-            "the default scene states a budget"
-        );
-        let plain = parse(&without, "test", &[], None).unwrap().1;
+        // The default scene states no loss budget: its text hashes as its bytes, and as the
+        // same text stating one.
+        let with_budget =
+            DEFAULT_SCENE.replace("[solver]\n", "[solver]\nmax_lost_fraction = 0.05\n");
+        assert_ne!(with_budget, DEFAULT_SCENE, "a budget was added");
+        let plain = parse(DEFAULT_SCENE, "test", &[], None).unwrap().1;
         assert_eq!(scene_hash(&plain), Fnv64::of(plain.as_bytes()));
         let base = hash(DEFAULT_SCENE, &[]);
-        assert_eq!(hash(&without, &[]), base);
+        assert_eq!(hash(&with_budget, &[]), base);
         assert_eq!(hash(DEFAULT_SCENE, &["solver.max_lost_fraction=0.5"]), base);
         for simd in ["auto", "avx2", "portable"] {
             assert_eq!(hash(DEFAULT_SCENE, &[&format!("solver.simd={simd}")]), base);

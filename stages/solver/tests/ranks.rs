@@ -237,10 +237,15 @@ fn piston_flume_with_effects_on_4_ranks_is_bitwise_one_process() {
 }
 
 /// The built-in default coast (DEM terrain, open-water paddle, 39,434 fluid and ~270,000
-/// boundary and piston particles, f32 pairs) on 2 ranks.
+/// boundary and piston particles) on 2 ranks, with the f64 pair passes (the scene asks for
+/// f32, which several ranks reproduce to rounding only: the test below).
 #[test]
 fn default_coast_on_2_ranks_is_bitwise_one_process() {
-    let prepared = runup_scene::prepare(&runup_scene::Source::Builtin, &[]).unwrap();
+    let prepared = runup_scene::prepare(
+        &runup_scene::Source::Builtin,
+        &["solver.pair_precision=f64".to_string()],
+    )
+    .unwrap();
     let text = prepared.text.clone();
     let steps = 25;
     let one = run(&text, 1, steps, 1.2);

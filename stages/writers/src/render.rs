@@ -5,7 +5,7 @@
 //! The projection is orthographic: the camera looks along `azimuth` (degrees clockwise from
 //! north) tilted `elevation` degrees below the horizon (90: straight down, north up). The
 //! terrain's triangles are lit by a fixed sun in the north-west; each fluid particle is a
-//! disc of its spacing, coloured by speed, hidden where terrain is in front of it.
+//! disc 1.4 spacings wide, coloured by speed, hidden where terrain is in front of it.
 
 use crate::plot::{register_fonts, FONT};
 use crate::WriteError;
@@ -85,11 +85,11 @@ pub struct Snapshot<'a> {
     pub points: &'a [[f32; 3]],
     /// Boundary particles drawn as grey discs (a tank, which has no terrain mesh).
     pub boundary: &'a [[f32; 3]],
-    /// Speed per point [m/s] (colour), or empty for one colour.
+    /// Speed per point in m/s (colour), or empty for one colour.
     pub speed: &'a [f32],
-    /// Disc diameter [m] (the fluid spacing).
+    /// The fluid spacing in m (a disc is 1.4 of it wide).
     pub spacing: f64,
-    /// Speed at the top of the colour scale [m/s].
+    /// Speed at the top of the colour scale in m/s.
     pub speed_max: f64,
     /// Title line.
     pub title: String,
@@ -144,7 +144,7 @@ pub struct Projector {
 }
 
 impl Projector {
-    /// Fits the view of `surface` and `points` into `size` pixels, [`TITLE_PX`] kept at the
+    /// Fits the view of `surface` and `points` into `size` pixels, a strip kept at the
     /// top for the title.
     pub fn fit(view: &View, surface: &Surface, points: &[[f32; 3]], size: (u32, u32)) -> Self {
         let basis = view.basis();
@@ -226,7 +226,8 @@ pub fn render(
             }
         });
     }
-    let r_px = (0.5 * snap.spacing * proj.scale).max(1.2);
+    // Discs a little wider than the spacing, so that a layer of particles reads as water.
+    let r_px = (0.7 * snap.spacing * proj.scale).max(1.2);
     let vmax = snap.speed_max.max(1e-9);
     let discs = snap.points.iter().enumerate().map(|(k, p)| {
         let s = snap.speed.get(k).map_or(0.0, |&v| f64::from(v) / vmax);
