@@ -141,6 +141,40 @@ fn a_rendered_frame_has_water_where_the_particles_are() {
     assert!(!report.contains("render_front"));
 }
 
+/// A tank has no terrain mesh: its boundary particles stand in, drawn under the fluid, so
+/// the water shows through the walls from any side (before, the walls hid it all).
+#[test]
+fn a_tanks_water_shows_through_its_walls() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("tank.toml");
+    std::fs::write(
+        &scene,
+        "[run]\nend_time = 0.1\ndiagnostics_interval = 0.05\nframe_interval = 0.05\n\
+         [particles]\nsetup = \"tank\"\nfluid_spacing = 0.025\n\
+         [particles.tank]\nsize = [1.0, 0.2, 0.4]\n\
+         fluid = [ { min = [0.0, 0.0, 0.0], max = [0.4, 0.2, 0.3] } ]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let out = out.to_str().unwrap();
+    runup(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out,
+        "--threads",
+        "1",
+    ]);
+    runup(&[
+        "render", out, "--at", "0.1", "--view", "30:20", "--size", "600x400",
+    ]);
+    let png = std::path::Path::new(out).join("render_camera_0000.10s.png");
+    let img = image::open(png).unwrap().to_rgb8();
+    let water = img.pixels().filter(|p| is_water(p)).count();
+    let total = img.pixels().count();
+    assert!(water > total / 20, "{water} water pixels of {total}");
+}
+
 /// Refusals name the option and the fix.
 #[test]
 fn render_refuses_bad_views_and_sizes() {

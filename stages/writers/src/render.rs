@@ -5,7 +5,8 @@
 //! The projection is orthographic: the camera looks along `azimuth` (degrees clockwise from
 //! north) tilted `elevation` degrees below the horizon (90: straight down, north up). The
 //! terrain's triangles are lit by a fixed sun in the north-west; each fluid particle is a
-//! disc 1.4 spacings wide, coloured by speed, hidden where terrain is in front of it.
+//! disc 1.4 spacings wide, coloured by speed, hidden where terrain is in front of it; boundary
+//! particles (a tank's walls, the paddle) are drawn under the fluid.
 
 use crate::plot::{register_fonts, FONT};
 use crate::WriteError;
@@ -233,8 +234,11 @@ pub fn render(
         let s = snap.speed.get(k).map_or(0.0, |&v| f64::from(v) / vmax);
         (p, water(s))
     });
-    let grey = snap.boundary.iter().map(|p| (p, [0.62, 0.6, 0.56]));
-    for (p, col) in grey.chain(discs) {
+    // Boundary and paddle discs are depth-tested among themselves and against the terrain,
+    // but drawn under the fluid: a tank's walls and the paddle do not hide the water.
+    let grey = snap.boundary.iter().map(|p| (p, [0.62, 0.6, 0.56], true));
+    let mut grey_depth = vec![f64::INFINITY; w * h];
+    for (p, col, is_grey) in grey.chain(discs.map(|(p, c)| (p, c, false))) {
         let (x, y, z) = proj.project(p.map(f64::from));
         let (xa, xb) = ((x - r_px).floor().max(0.0), (x + r_px).ceil());
         let (ya, yb) = ((y - r_px).floor().max(0.0), (y + r_px).ceil());
@@ -248,8 +252,17 @@ pub fn render(
                 // A sphere's front: nearer at its centre; lit from the upper left.
                 let zz = z - snap.spacing * 0.5 * (1.0 - d2).sqrt();
                 let i = py * w + px;
-                if zz < depth[i] {
-                    depth[i] = zz;
+                let front = if is_grey {
+                    zz < depth[i] && zz < grey_depth[i]
+                } else {
+                    zz < depth[i]
+                };
+                if front {
+                    if is_grey {
+                        grey_depth[i] = zz;
+                    } else {
+                        depth[i] = zz;
+                    }
                     let shade = 0.75 + 0.25 * (1.0 - d2).sqrt() - 0.1 * (dx + dy).max(0.0);
                     rgb[i] = col.map(|c| (c * shade).min(1.0));
                 }
