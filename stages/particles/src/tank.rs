@@ -312,6 +312,10 @@ mod tests {
     use runup_state::Kind;
 
     fn scene(water_behind: bool) -> runup_state::Particles {
+        scene_with(water_behind, None)
+    }
+
+    fn scene_with(water_behind: bool, draft: Option<f64>) -> runup_state::Particles {
         let cfg = ParticlesConfig {
             fluid_spacing: 0.05,
             boundary_spacing: None,
@@ -342,7 +346,7 @@ mod tests {
             frame: crate::LineFrame::Local,
             aim: None,
             top: 0.1,
-            draft: None,
+            draft,
             motion: MotionKind::Sinusoidal,
             v_max: Some(1.0),
             f: Some(1.0),
@@ -360,6 +364,23 @@ mod tests {
         generate(&cfg, Some((&w, &m)), None, &|_| 1000.0, 0.13)
             .unwrap()
             .particles
+    }
+
+    /// A piston with a draft reaches only that far below the water top (0.3 m): its lowest
+    /// particles lie half a spacing (0.025 m) above 0.3 − 0.1; without one, half a spacing
+    /// above the floor.
+    #[test]
+    fn a_draft_leaves_a_gap_under_the_piston() {
+        let lowest = |p: &runup_state::Particles| {
+            (0..p.len())
+                .filter(|&i| p.kind[i] == Kind::Piston)
+                .map(|i| p.pos[i].z)
+                .fold(f64::INFINITY, f64::min)
+        };
+        let full = lowest(&scene_with(true, None));
+        let gap = lowest(&scene_with(true, Some(0.1)));
+        assert!((full - 0.025).abs() < 1e-9, "full depth starts at {full}");
+        assert!((gap - 0.225).abs() < 1e-9, "a 0.1 m draft starts at {gap}");
     }
 
     /// Without `water_behind` the piston's back side is dry within its span only; with it,

@@ -24,6 +24,9 @@ pub const COLUMNS: [&str; 4] = [
     "wave_speed",
 ];
 
+/// The largest reference file read (a table of values, not a data set).
+const MAX_BYTES: u64 = 16 << 20;
+
 /// Prefix of a reference built into the binary (as `builtin:` DEMs).
 pub const BUILTIN_PREFIX: &str = "builtin:";
 
@@ -88,9 +91,22 @@ impl Reference {
                         names.join(", ")
                     )
                 })?,
-            None => std::fs::read_to_string(path).map_err(|e| {
-                format!("diagnostics.reference: cannot read {source}: {e} (give a CSV file, relative to the scene file)")
-            })?,
+            None => {
+                let cannot = |e: String| {
+                    format!(
+                        "diagnostics.reference: cannot read {source}: {e} (give a CSV file, \
+                         relative to the scene file)"
+                    )
+                };
+                let meta = std::fs::metadata(path).map_err(|e| cannot(e.to_string()))?;
+                if !meta.is_file() || meta.len() > MAX_BYTES {
+                    return Err(cannot(format!(
+                        "not a regular file of at most {} MiB",
+                        MAX_BYTES >> 20
+                    )));
+                }
+                std::fs::read_to_string(path).map_err(|e| cannot(e.to_string()))?
+            }
         };
         Self::parse(&text, &source)
     }
@@ -268,6 +284,8 @@ mod tests {
         assert!(e.contains("f.csv:2") && e.contains("wave_speed"), "{e}");
         let e = Reference::parse("time,wave_speed\n1,2,3\n", "f.csv").unwrap_err();
         assert!(e.contains("3 cells"), "{e}");
+        let e = Reference::read(Path::new("/dev/null")).unwrap_err();
+        assert!(e.contains("not a regular file"), "{e}");
         let e = Reference::read(Path::new("builtin:nope.csv")).unwrap_err();
         assert!(e.contains("records/debroux2001_fig4_5.csv"), "{e}");
     }

@@ -339,6 +339,22 @@ fn keys_are_checked_per_motion() {
         ..fl
     };
     assert!(e(fl).starts_with("wavemaker.period = -1"));
+    // A draft is a piston's: refused for a flap, and must be positive.
+    let flap = WavemakerConfig {
+        amplitude: Some(0.1),
+        period: Some(1.0),
+        draft: Some(0.1),
+        ..cfg(MotionKind::Flap)
+    };
+    let err = flap.validate().unwrap_err();
+    assert!(err.contains("wavemaker.draft applies to a piston") && err.contains("hinge_depth"));
+    let piston = WavemakerConfig {
+        v_max: Some(1.0),
+        f: Some(1.0),
+        draft: Some(-1.0),
+        ..cfg(MotionKind::Sinusoidal)
+    };
+    assert!(piston.validate().unwrap_err().contains("wavemaker.draft"));
     // Too high for the depth at the paddle.
     let sol = WavemakerConfig {
         height: Some(0.9),
