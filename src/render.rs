@@ -57,6 +57,10 @@ fn spacing(points: &[[f32; 3]]) -> f64 {
     d.get(d.len() / 2).copied().unwrap_or(1.0)
 }
 
+/// One frame to draw: time, fluid positions, their speeds, and the grey (paddle, stand-in
+/// boundary) positions.
+type Part = (f64, Vec<[f32; 3]>, Vec<f32>, Vec<[f32; 3]>);
+
 /// Runs `runup render`.
 pub fn main(a: RenderArgs) -> Result<()> {
     let views: Vec<View> = a
@@ -135,14 +139,22 @@ pub fn main(a: RenderArgs) -> Result<()> {
         }
         (fluid, v, piston)
     };
-    let speed = |f: &PointFrame| split(f).1;
+    // Each frame split once: (time, fluid, speeds, paddle and stand-in boundary).
+    let parts: Vec<Part> = frames
+        .iter()
+        .map(|f| {
+            let (fluid, v, mut grey) = split(f);
+            grey.extend_from_slice(&stand_in);
+            (f.time, fluid, v, grey)
+        })
+        .collect();
     let speed_max = a.speed_max.unwrap_or_else(|| {
-        let mut all: Vec<f32> = frames.iter().flat_map(speed).collect();
+        let mut all: Vec<f32> = parts.iter().flat_map(|p| p.2.iter().copied()).collect();
         all.sort_by(f32::total_cmp);
         all.get(all.len() * 99 / 100)
             .map_or(1.0, |&v| f64::from(v).max(1e-3))
     });
-    let dp = spacing(&split(&frames[0]).0);
+    let dp = spacing(&parts[0].1);
     let out = match &a.out {
         Some(d) => d.clone(),
         None if a.file.is_dir() => a.file.clone(),
@@ -151,26 +163,24 @@ pub fn main(a: RenderArgs) -> Result<()> {
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut written = Vec::new();
     for view in &views {
-        for f in &frames {
-            let name = format!("render_{}_{:07.2}s.png", view.name, f.time);
-            let (fluid, v, mut grey) = split(f);
-            grey.extend_from_slice(&stand_in);
+        for (time, fluid, v, grey) in &parts {
+            let name = format!("render_{}_{:07.2}s.png", view.name, time);
             let snap = Snapshot {
                 surface: &surface,
-                points: &fluid,
-                boundary: &grey,
-                speed: &v,
+                points: fluid,
+                boundary: grey,
+                speed: v,
                 spacing: dp,
                 speed_max,
                 title: format!(
                     "t = {:.1} s · {} view · {} fluid particles",
-                    f.time,
+                    time,
                     view.name,
                     fluid.len()
                 ),
             };
             render(&out.join(&name), view, &snap, size)?;
-            written.push((name, f.time, view.name));
+            written.push((name, *time, view.name));
         }
     }
     for (name, t, _) in &written {

@@ -174,14 +174,10 @@ pub(super) fn summarize(ends: Ends) -> Result<Summary> {
             sea_level,
             fluid_initial: counts.fluid as u64,
             inundation: maps,
-            reference: reference.clone(),
+            reference,
         },
     );
-    let reference_rms_relative = reference.as_ref().and_then(|r| {
-        runup_writers::compare_reference(out, r)
-            .ok()
-            .and_then(|c| runup_writers::reference::rms_relative(&c))
-    });
+    let reference_rms_relative = report.as_ref().ok().and_then(|r| r.reference_rms_relative);
     if let Err(e) = report {
         let e = anyhow::Error::new(e);
         match &error {

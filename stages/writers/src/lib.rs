@@ -74,8 +74,8 @@ pub use points::{Column, PointField, PointFrame, PointLayout};
 pub use probes_csv::{probe_csv_name, probe_points_name, read_probe_csv, ProbeCsv};
 pub use reference::Reference;
 pub use report::{
-    compare_reference, write_inundation_files, write_report, InundationFiles, InundationStats,
-    ReportInput, CHART_SIZE, INUNDATION_LAYERS, MAP_SIZE,
+    write_inundation_files, write_report, InundationFiles, InundationStats, ReportInput,
+    WrittenReport, CHART_SIZE, INUNDATION_LAYERS, MAP_SIZE,
 };
 pub use scenery::{PistonBox, TerrainMesh};
 pub use summary::write_summary;

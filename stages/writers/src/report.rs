@@ -3,7 +3,7 @@
 
 use crate::gauges_csv::read_gauges_csv;
 use crate::plot::{heat_map, line_chart, line_chart_marked, HeatGrid, Series};
-use crate::reference::{Comparison, Reference};
+use crate::reference::Reference;
 use crate::{OutputSink, WriteError};
 use runup_dem::Georef;
 use runup_state::InundationMaps;
@@ -197,10 +197,14 @@ pub struct ReportInput {
     pub reference: Option<Reference>,
 }
 
-/// Compares the run in `dir` (its `diagnostics.csv`) with `reference`, point by point.
-pub fn compare_reference(dir: &Path, reference: &Reference) -> Result<Vec<Comparison>, WriteError> {
-    let d = Table::read(&dir.join("diagnostics.csv"))?;
-    Ok(reference.compare(|c| d.series("", "sim_time", c, 1.0).points))
+/// What [`write_report`] wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WrittenReport {
+    /// The path of `report.md`.
+    pub path: PathBuf,
+    /// The RMS relative difference from the scene's reference values at the times the run
+    /// reached (None without a reference, or when it reached none).
+    pub reference_rms_relative: Option<f64>,
 }
 
 /// Columns of `diagnostics.csv` by header name.
@@ -275,8 +279,8 @@ fn gauge_arrival(rows: &[[f64; 5]]) -> Option<f64> {
 /// `energy_budget.png`, `gauges.png` when there are gauges) of [`CHART_SIZE`] from the output
 /// folder's `diagnostics.csv` and `gauges.csv` (whole runs, resumed parts included), and
 /// `report.md` linking them and the inundation maps with the key numbers. Returns the path of
-/// `report.md`.
-pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteError> {
+/// `report.md` and the reference's RMS difference.
+pub fn write_report(dir: &Path, input: &ReportInput) -> Result<WrittenReport, WriteError> {
     let d = Table::read(&dir.join("diagnostics.csv"))?;
     // The SI prefix that keeps the energies' tick labels short.
     let top = [
@@ -548,13 +552,18 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, WriteErr
         "![Energy (Fig. 4)](energy.png)\n\n![Wave speed (Fig. 5)](wave_speed.png)\n\n\
          ![Energy budget](energy_budget.png)"
     );
+    let mut reference_rms_relative = None;
     if let Some(reference) = &input.reference {
         let cmp = reference.compare(|c| d.series("", "sim_time", c, 1.0).points);
+        reference_rms_relative = crate::reference::rms_relative(&cmp);
         let _ = write!(w, "\n{}", crate::reference::markdown(reference, &cmp));
     }
     let path = dir.join("report.md");
     crate::write_atomic(&path, r.as_bytes())?;
-    Ok(path)
+    Ok(WrittenReport {
+        path,
+        reference_rms_relative,
+    })
 }
 
 #[cfg(test)]
