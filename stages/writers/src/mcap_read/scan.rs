@@ -67,6 +67,9 @@ impl Channels {
     /// messages after a damaged first chunk (where ours define their channels) still resolve.
     fn from_summary(bytes: &[u8]) -> Self {
         let mut c = Self::default();
+        if !summary_is_plain(bytes) {
+            return c;
+        }
         if let Ok(Some(s)) = mcap::Summary::read(bytes) {
             for (id, ch) in s.channels {
                 c.channels.insert(
@@ -104,6 +107,52 @@ impl Channels {
             _ => {}
         }
     }
+}
+
+/// Whether the summary section the footer points at holds only summary records (schemas,
+/// channels, indexes, statistics, offsets), each inside the file, up to the footer: only then
+/// is it handed to `mcap::Summary::read`, which reads whatever the footer points at and panics
+/// on an attachment whose body ends before its CRC, or decompresses the chunks of a data
+/// section it was pointed into (found by fuzzing).
+fn summary_is_plain(bytes: &[u8]) -> bool {
+    let magic = mcap::MAGIC.len();
+    // The footer: opcode, length, summary start, summary offset start, CRC; then the magic.
+    let footer_len = 1 + 8 + 20;
+    let Some(footer_at) = bytes.len().checked_sub(footer_len + magic) else {
+        return false;
+    };
+    if footer_at < magic || bytes[footer_at] != op::FOOTER || !bytes.ends_with(mcap::MAGIC) {
+        return false;
+    }
+    let start = u64::from_le_bytes(bytes[footer_at + 9..footer_at + 17].try_into().expect("8"));
+    let Ok(mut pos) = usize::try_from(start) else {
+        return false;
+    };
+    if pos < magic || pos > footer_at {
+        return false;
+    }
+    while pos < footer_at {
+        if footer_at - pos < 9 {
+            return false;
+        }
+        let opcode = bytes[pos];
+        let len = u64::from_le_bytes(bytes[pos + 1..pos + 9].try_into().expect("8 bytes"));
+        let summary_record = matches!(
+            opcode,
+            op::SCHEMA
+                | op::CHANNEL
+                | op::CHUNK_INDEX
+                | op::ATTACHMENT_INDEX
+                | op::METADATA_INDEX
+                | op::STATISTICS
+                | op::SUMMARY_OFFSET
+        );
+        if !summary_record || len > (footer_at - pos - 9) as u64 {
+            return false;
+        }
+        pos += 9 + len as usize;
+    }
+    pos == footer_at
 }
 
 /// The most bytes a chunk of a log of `file_len` bytes may claim uncompressed: 64 times the
