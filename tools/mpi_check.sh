@@ -30,9 +30,12 @@ echo "-- dam break: 3 ranks rebalancing at every step"
 "${MPIRUN[@]}" -np 3 "$BIN" "${DB[@]}" --census --rebalance 0 --out "$OUT/db3" >/dev/null
 compare "$OUT/db1" "$OUT/db3" 3
 
-echo "-- the default coast: 1 process vs 2 ranks, to t = 1 s"
-"$BIN" run --overwrite --until 1 --threads 1 --out "$OUT/coast1" >/dev/null
-"${MPIRUN[@]}" -np 2 "$BIN" run --overwrite --census --until 1 --threads 1 --out "$OUT/coast2" >/dev/null
+echo "-- the default coast (f64 pairs): 1 process vs 2 ranks, to t = 1 s"
+# The scene asks for the f32 pair passes, which several ranks reproduce to rounding only
+# (docs/scaling.md); the bitwise comparison runs the f64 ones.
+COAST=(run --overwrite --until 1 --threads 1 --set solver.pair_precision=f64)
+"$BIN" "${COAST[@]}" --out "$OUT/coast1" >/dev/null
+"${MPIRUN[@]}" -np 2 "$BIN" "${COAST[@]}" --census --out "$OUT/coast2" >/dev/null
 compare "$OUT/coast1" "$OUT/coast2" 2
 
 echo "-- kill -9 one rank mid-run, then resume the last checkpoint on 2 ranks"
