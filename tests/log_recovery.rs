@@ -275,6 +275,27 @@ fn info_reports_a_damaged_chunk_first() {
     // The chunks after the damaged one are read: the last frame is there.
     assert_eq!(instants(&bad, true).last(), instants(&log, true).last());
 
+    // The first chunk, where the log defines its schemas and channels, damaged: the
+    // messages after it still resolve their topics from the summary.
+    let (at, len) = chunks[0];
+    let mut first_bad = bytes.clone();
+    first_bad[at + 9 + len / 2] ^= 0x01;
+    let bad = dir.path().join("first.mcap");
+    std::fs::write(&bad, &first_bad).unwrap();
+    let got = instants(&bad, true);
+    let want = instants(&log, true);
+    assert!(
+        !got.is_empty() && got.len() < want.len(),
+        "{} of {}",
+        got.len(),
+        want.len()
+    );
+    assert!(
+        got.iter().all(|m| want.contains(m)),
+        "a message read wrongly"
+    );
+    assert_eq!(got.last(), want.last());
+
     // Cut in the middle of its last chunk: said first, with what was recovered.
     let (at, len) = *chunks.last().unwrap();
     let cut = dir.path().join("cut.mcap");
