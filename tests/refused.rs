@@ -204,26 +204,30 @@ fn scenes_too_large_for_memory_are_refused_before_generation() {
 }
 
 /// `runup check` states the estimate, and it is within a factor of 2 of the solver's arrays
-/// measured after the first evaluation (f64 path, mostly fluid: 1,339 B/particle measured).
+/// measured after the first evaluation on the f64 path (mostly fluid: 1,339 B/particle
+/// measured), and within 1–3× of them on the f32 path (the default preset's), whose estimate
+/// is of the resident memory: 360 B against 166 B of arrays per particle measured.
 #[test]
 fn the_memory_estimate_is_within_a_factor_of_two_of_the_arrays() {
-    let (code, out, err) = check(&common::tank(
-        [1.0, 0.5, 0.6],
-        [[0.0, 0.0, 0.0], [1.0, 0.5, 0.5]],
-        0.025,
-        0.1,
-        "",
-    ));
-    assert_eq!(code, 0, "{err}");
-    let mib = |prefix: &str| -> f64 {
-        let line = out.lines().find(|l| l.starts_with(prefix)).unwrap();
-        let v = line.split(": ").nth(1).unwrap().split_whitespace().next();
-        v.unwrap().parse().unwrap()
-    };
-    let (estimate, arrays) = (mib("memory estimate"), mib("solver arrays"));
-    let ratio = estimate / arrays;
-    assert!(
-        (0.5..=2.0).contains(&ratio),
-        "estimate {estimate} MiB, arrays {arrays} MiB"
-    );
+    for (precision, bounds) in [("f64", 0.5..=2.0), ("f32", 1.0..=3.0)] {
+        let (code, out, err) = check(&common::tank(
+            [1.0, 0.5, 0.6],
+            [[0.0, 0.0, 0.0], [1.0, 0.5, 0.5]],
+            0.025,
+            0.1,
+            &format!("[solver]\npair_precision = \"{precision}\""),
+        ));
+        assert_eq!(code, 0, "{err}");
+        let mib = |prefix: &str| -> f64 {
+            let line = out.lines().find(|l| l.starts_with(prefix)).unwrap();
+            let v = line.split(": ").nth(1).unwrap().split_whitespace().next();
+            v.unwrap().parse().unwrap()
+        };
+        let (estimate, arrays) = (mib("memory estimate"), mib("solver arrays"));
+        let ratio = estimate / arrays;
+        assert!(
+            bounds.contains(&ratio),
+            "{precision}: estimate {estimate} MiB, arrays {arrays} MiB"
+        );
+    }
 }

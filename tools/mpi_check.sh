@@ -20,8 +20,10 @@ fi
 MPIRUN=(mpirun --oversubscribe)
 compare() { python3 tools/compare_runs.py "$@"; }
 
-echo "-- dam break: 1 process vs 2 ranks, to t = 0.1 s"
-DB=(run --overwrite configs/dam_break.toml --until 0.1 --threads 1)
+echo "-- dam break (f64 pairs): 1 process vs 2 ranks, to t = 0.1 s"
+# The bitwise comparisons run the f64 pair passes: the f32 ones (the default preset's) agree
+# across ranks to f32 rounding only (docs/scaling.md).
+DB=(run --overwrite configs/dam_break.toml --until 0.1 --threads 1 --set solver.pair_precision=f64)
 "$BIN" "${DB[@]}" --out "$OUT/db1" >/dev/null
 "${MPIRUN[@]}" -np 2 "$BIN" "${DB[@]}" --census --out "$OUT/db2" >/dev/null
 compare "$OUT/db1" "$OUT/db2" 2

@@ -61,7 +61,9 @@ pub struct SolverConfig {
     /// the neighbours again in the momentum pass, for about 900 bytes less per fluid
     /// particle (see docs/performance.md).
     pub neighbour_lists: bool,
-    /// The arithmetic of the pair passes: `f64` (default) or `f32` (sixteen pairs at a time,
+    /// The arithmetic of the pair passes: `f64` (the default with preset `debroux2001`, or
+    /// where the scene names XSPH, shifting or the tensile control) or `f32` (the default
+    /// preset's otherwise: sixteen pairs at a time,
     /// positions and the particle state still f64; no neighbour lists are kept). `f32` does
     /// not take XSPH, shifting or the tensile control.
     pub pair_precision: PairPrecision,
@@ -97,7 +99,9 @@ pub enum Preset {
     /// `solver.viscosity.alpha = 0.02` unless `mu` or `alpha` is given, and, unless the scene
     /// names `solver.boundary.model` (or tunes the repulsion, or turns density diffusion
     /// off), the extrapolated free-slip walls of Adami et al. (2012)
-    /// (`model = "adami"`, `solver.viscosity.boundary_factor = 0` unless given). Measured
+    /// (`model = "adami"`, `solver.viscosity.boundary_factor = 0` unless given), and the f32
+    /// pair passes (`solver.pair_precision = "f32"`) unless the scene names XSPH, shifting
+    /// or the tensile control. Measured
     /// (docs/scene-reference.md, Scene defaults): without the first two, still water against a slope rings to
     /// 40× the kinetic energy and a breaking bore develops −198 kPa pressures and stalls;
     /// with the paper's walls a solitary wave's runup on 1:3 reaches a tenth of the law.
@@ -153,6 +157,27 @@ impl EffectName for Simd {
 impl Preset {
     /// The `alpha` the default preset gives a scene that names no viscosity.
     pub const DEFAULT_ALPHA: f64 = 0.02;
+
+    /// What in a scene's `[solver]` table keeps the default preset on the f64 pair passes:
+    /// an effect they lack (XSPH, shifting, the tensile control), or the repulsive-only walls
+    /// (under a violent paddle the f32 passes blow up against them: docs/limitations.md);
+    /// `None` when there is none.
+    pub fn f64_fallback(solver: &toml::Table) -> Option<&'static str> {
+        let repulsive = solver
+            .get("boundary")
+            .and_then(|b| b.get("model"))
+            .and_then(|m| m.as_str())
+            == Some("repulsive");
+        [
+            ("xsph", "[solver.xsph]"),
+            ("shifting", "[solver.shifting]"),
+            ("tensile_control", "[solver.tensile_control]"),
+        ]
+        .into_iter()
+        .find(|(key, _)| solver.contains_key(*key))
+        .map(|(_, section)| section)
+        .or(repulsive.then_some("solver.boundary.model = \"repulsive\""))
+    }
 
     /// Fills the preset's keys into a scene's `[solver]` table where it gives none; returns
     /// the keys filled (dotted paths), for the record. Refuses an unknown preset by name.
@@ -226,6 +251,14 @@ impl Preset {
                 v.insert("boundary_factor".into(), toml::Value::Float(0.0));
                 filled.push("solver.viscosity.boundary_factor = 0");
             }
+        }
+        // The f32 pair passes, as accurate as the f64 ones in every study (docs/accuracy.md,
+        // Pair precision) and faster in less memory, unless the scene names an effect they
+        // lack or the repulsive-only walls: then the f64 passes, which `check` says
+        // ([`Preset::f64_fallback`]).
+        if !solver.contains_key("pair_precision") && Self::f64_fallback(solver).is_none() {
+            solver.insert("pair_precision".into(), toml::Value::String("f32".into()));
+            filled.push("solver.pair_precision = \"f32\"");
         }
         Ok(filled)
     }
@@ -662,7 +695,8 @@ mod tests {
     #[test]
     fn the_default_preset_fills_the_walls_only_where_the_scene_is_silent() {
         let (keys, t) = filled("");
-        assert_eq!(keys.len(), 4, "{keys:?}");
+        assert_eq!(keys.len(), 5, "{keys:?}");
+        assert_eq!(t["pair_precision"].as_str(), Some("f32"));
         assert_eq!(t["boundary"]["model"].as_str(), Some("adami"));
         assert_eq!(t["viscosity"]["boundary_factor"].as_float(), Some(0.0));
         for named in [
@@ -681,5 +715,29 @@ mod tests {
         assert!(keys.contains(&"solver.boundary.model = \"adami\""));
         assert_eq!(t["viscosity"]["boundary_factor"].as_float(), Some(0.5));
         assert!(filled("preset = \"debroux2001\"").0.is_empty());
+    }
+
+    /// The f32 pair passes by default; the f64 ones where the scene names an effect the
+    /// f32 passes lack, or asks for them.
+    #[test]
+    fn the_default_preset_takes_the_f32_pairs_unless_an_effect_needs_f64() {
+        for (text, want) in [
+            ("", Some("f32")),
+            ("[xsph]\nepsilon = 0.5", None),
+            ("[shifting]", None),
+            ("[tensile_control]", None),
+            ("[boundary]\nmodel = \"repulsive\"", None),
+            ("[boundary]\nmodel = \"dynamic\"", Some("f32")),
+            ("pair_precision = \"f64\"", Some("f64")),
+        ] {
+            let (_, t) = filled(text);
+            assert_eq!(
+                t.get("pair_precision").and_then(|v| v.as_str()),
+                want,
+                "{text}"
+            );
+        }
+        let (_, t) = filled("[shifting]");
+        assert_eq!(Preset::f64_fallback(&t), Some("[solver.shifting]"));
     }
 }

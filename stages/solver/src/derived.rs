@@ -2,7 +2,7 @@
 
 use crate::config::SolverConfig;
 use crate::effects::EffectName;
-use crate::effects::{DiffusionModel, PairPrecision};
+use crate::effects::{BoundaryModel, DiffusionModel, PairPrecision};
 use runup_sph::Tait;
 use runup_state::Generated;
 
@@ -96,6 +96,26 @@ pub fn effects_in_force(cfg: &SolverConfig, dimensions: u8, has_wavemaker: bool)
     }
     if cfg.pair_precision == PairPrecision::F32 {
         v.push("pair arithmetic in f32".into());
+    } else if let Some(why) = [
+        ("XSPH has no f32 form", cfg.xsph.is_some()),
+        ("shifting has no f32 form", cfg.shifting.is_some()),
+        (
+            "the tensile control has no f32 form",
+            cfg.tensile_control.is_some(),
+        ),
+        (
+            "the f32 passes blow up against repulsive-only walls under a violent paddle",
+            cfg.boundary.model == BoundaryModel::Repulsive,
+        ),
+    ]
+    .into_iter()
+    .find_map(|(why, on)| on.then_some(why))
+    {
+        // The default preset's fallback (Preset::f64_fallback), or the scene's own f64.
+        v.push(format!(
+            "pair arithmetic in f64 ({why}: the f32 passes are 1.1-2.1x faster in half the \
+             memory, docs/performance.md)"
+        ));
     }
     if let Some(st) = &cfg.settle {
         v.push(format!(

@@ -9,7 +9,7 @@
 
 use runup_testkit as common;
 
-use runup_solver::{Comm, SingleRank, SlotRates, Solver, SolverConfig, ThreadComm};
+use runup_solver::{Comm, PairPrecision, SingleRank, SlotRates, Solver, SolverConfig, ThreadComm};
 use runup_state::{Generated, Kind, Losses, Particles, Vec3};
 
 /// What a run ended with: the whole run's particles and rates, the time, dt, losses,
@@ -29,6 +29,17 @@ struct End {
     census_ok: bool,
 }
 
+/// The scene's solver settings with the f64 pair passes, unless its text names
+/// `pair_precision`: the default preset's f32 passes agree across ranks to f32 rounding only
+/// (the f32 test below), and the bitwise checks are of the f64 ones.
+fn bitwise_pairs(text: &str, cfg: &SolverConfig) -> SolverConfig {
+    let mut cfg = cfg.clone();
+    if !text.contains("pair_precision") {
+        cfg.pair_precision = PairPrecision::F64;
+    }
+    cfg
+}
+
 /// Runs `steps` steps of the prepared scene on `ranks` threads (1 rayon thread each), with
 /// a rebalance whenever a rank owns more than `rebalance` × the mean; checks after every step
 /// that the owned ids across ranks are each fluid/boundary particle exactly once.
@@ -45,7 +56,7 @@ fn run_with(
     rebalance: f64,
 ) -> End {
     let prepared = common::scene(text);
-    let cfg: SolverConfig = prepared.scene.solver.clone();
+    let cfg = bitwise_pairs(text, &prepared.scene.solver);
     let mut gen = prepared.generated;
     tweak(&mut gen);
     let comms: Vec<Box<dyn Comm>> = if ranks == 1 {
@@ -266,7 +277,7 @@ fn restart_on_another_number_of_ranks_continues_bitwise() {
         "",
     );
     let prepared = common::scene(&text);
-    let cfg = prepared.scene.solver.clone();
+    let cfg = bitwise_pairs(&text, &prepared.scene.solver);
     let gen = prepared.generated;
     let mut a = Solver::new(&cfg, gen.clone());
     for _ in 0..20 {

@@ -37,11 +37,12 @@ fn flume(damping: bool, t_end: f64) -> Run {
         let b = text.find("[diagnostics]").unwrap();
         text.replace_range(a..b, "");
     }
-    // The paper's walls (see the test's note on the reflection).
+    // The paper's walls and the f64 pair passes (see the test's note on the reflection).
     text = text.replace(
         "[diagnostics]",
         "[solver.boundary]\nmodel = \"dynamic_repulsive\"\n[diagnostics]",
     );
+    text = format!("{text}\n[solver]\npair_precision = \"f64\"\n");
     let p = common::scene(&text);
     assert_eq!(p.scene.solver.damping.len(), usize::from(damping));
     let dp = p.generated.fluid_spacing;
@@ -194,7 +195,9 @@ fn linear_k() -> f64 {
 /// (`dynamic_repulsive`): with the scene's default extrapolated walls the incident waves are
 /// the same (89.4% of H, 46.5% at 1.5 m) but the pair reads R = 0.100 off the bare wall and
 /// 0.096 with the zone: at d/10 the wave that returns from the far end (5.7 m further) is lost
-/// in the flume's own decay, and the pair no longer sees the zone's work.
+/// in the flume's own decay, and the pair no longer sees the zone's work. So do the f32 pair
+/// passes (the default preset's, 2026-12-25): incident 89.7% of H and 45.9% at 1.5 m as
+/// here, but R = 0.097 off the bare wall and 0.104 with the zone; the run asks for f64.
 ///
 /// Cost (2 cores shared with other builds, load ≈ 11): 147 s and 171 s for the two runs of
 /// 30,596 steps each.

@@ -144,8 +144,11 @@ fn tensile_control_changes_nothing_without_tension() {
                 [0.6, 0.1, 0.5],
                 [[0.0, 0.0, 0.0], [0.6, 0.1, 0.3]],
                 0.015,
+                // The f64 pair passes in both runs: the control has no f32 form, so the
+                // default preset would give the run without it the f32 ones.
                 &format!(
-                    "[solver.viscosity]\nalpha = 0.02\n[solver.boundary]\nmodel = \"{model}\"\n\
+                    "[solver]\npair_precision = \"f64\"\n\
+                     [solver.viscosity]\nalpha = 0.02\n[solver.boundary]\nmodel = \"{model}\"\n\
                      {extra}"
                 ),
             );
