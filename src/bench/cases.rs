@@ -16,6 +16,10 @@ pub struct Case {
     pub sets: &'static [&'static str],
 }
 
+/// The paper's stated values, which the coast scenes name relative to their file: the copy
+/// built into the binary (a case's text has no folder to be relative to).
+const REFERENCE: &str = "diagnostics.reference=builtin:records/debroux2001_fig4_5.csv";
+
 /// SPHERIC benchmark 2's tank and column (Kleefsman et al. 2005, without the obstacle):
 /// tank 3.22 × 1.0 × 1.0 m, water 1.228 × 1.0 × 0.55 m; dp = 18.8 mm gives ≈ 10⁵ fluid.
 fn dam_break(h_over_dp: f64) -> String {
@@ -85,7 +89,7 @@ pub const CASES: &[Case] = &[
         name: "coast",
         about: "the built-in default scene (synthetic coast, piston), as written: ~3.9e4 fluid",
         scene: || scene::DEFAULT_SCENE.to_string(),
-        sets: &["dem.path=builtin:coast_default.asc"],
+        sets: &["dem.path=builtin:coast_default.asc", REFERENCE],
     },
     Case {
         name: "paper",
@@ -93,6 +97,7 @@ pub const CASES: &[Case] = &[
         scene: || include_str!("../../configs/debroux2001.toml").to_string(),
         sets: &[
             "dem.path=builtin:coast_default.asc",
+            REFERENCE,
             "solver.pair_precision=f64",
         ],
     },
@@ -202,6 +207,7 @@ pub const CASES: &[Case] = &[
         scene: || include_str!("../../configs/debroux2001.toml").to_string(),
         sets: &[
             "dem.path=builtin:coast_default.asc",
+            REFERENCE,
             "solver.pair_precision=f32",
         ],
     },
