@@ -211,31 +211,39 @@ fn f32_is_bitwise_the_same_on_one_and_two_threads() {
 /// (`solver.simd = "avx2"`) and the portable copy (`solver.simd = "portable"`) give bitwise
 /// the same state: the same IEEE operations on the same 16-lane blocks in the same order. On a
 /// CPU without AVX-512 (or AVX2) the runs that would take it take the next copy down, and
-/// the test holds.
+/// the test holds. Both with the default walls and with the `adami` walls (whose
+/// extrapolated densities the lanes compute too).
 #[test]
 fn f32_avx512_avx_and_portable_copies_give_the_same_bits() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("scene.toml");
     let a = 0.1;
-    let text = common::tank(
-        [4.0 * a, 0.5 * a, 2.5 * a],
-        [[0.0, 0.0, 0.0], [a, 0.5 * a, 2.0 * a]],
-        a / 8.0,
-        0.05,
-        "[solver]\npair_precision = \"f32\"\n[solver.density_diffusion]\nmodel = \"fourtakas\"\n\
-         [solver.viscosity]\nalpha = 0.02\n",
-    );
-    std::fs::write(&scene, text).unwrap();
-    let mut hashes = Vec::new();
-    use common::Cpu;
-    for cpu in [Cpu::Best, Cpu::NoAvx512, Cpu::Baseline] {
-        let out = dir.path().join(format!("{cpu:?}"));
-        let (hash, steps) = common::run_on_cpu(&scene, &out, &["--threads", "1"], cpu);
-        assert!(steps > 50, "{steps} steps");
-        hashes.push(hash);
+    for (tag, walls) in [
+        ("dbc", ""),
+        ("adami", "[solver.boundary]\nmodel = \"adami\"\n"),
+    ] {
+        let scene = dir.path().join(format!("{tag}.toml"));
+        let text = common::tank(
+            [4.0 * a, 0.5 * a, 2.5 * a],
+            [[0.0, 0.0, 0.0], [a, 0.5 * a, 2.0 * a]],
+            a / 8.0,
+            0.05,
+            &format!(
+                "[solver]\npair_precision = \"f32\"\n[solver.density_diffusion]\n\
+                 model = \"fourtakas\"\n[solver.viscosity]\nalpha = 0.02\n{walls}"
+            ),
+        );
+        std::fs::write(&scene, text).unwrap();
+        let mut hashes = Vec::new();
+        use common::Cpu;
+        for cpu in [Cpu::Best, Cpu::NoAvx512, Cpu::Baseline] {
+            let out = dir.path().join(format!("{tag}-{cpu:?}"));
+            let (hash, steps) = common::run_on_cpu(&scene, &out, &["--threads", "1"], cpu);
+            assert!(steps > 50, "{tag}: {steps} steps");
+            hashes.push(hash);
+        }
+        assert_eq!(hashes[0], hashes[1], "{tag}: AVX-512 and AVX2 copies");
+        assert_eq!(hashes[0], hashes[2], "{tag}: AVX-512 and portable copies");
     }
-    assert_eq!(hashes[0], hashes[1], "AVX-512 and AVX2 copies");
-    assert_eq!(hashes[0], hashes[2], "AVX-512 and portable copies");
 }
 
 /// A run with f32 pairs stopped with `--until` and resumed from its checkpoint ends in the

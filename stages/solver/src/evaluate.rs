@@ -15,6 +15,7 @@ use crate::forces::{
 use crate::integrate::drifts;
 use crate::lanes;
 use crate::Solver;
+use rayon::prelude::*;
 use runup_sph::{CubicSpline, Kernel, WendlandC2};
 use runup_state::Vec3;
 
@@ -71,6 +72,41 @@ impl Solver {
         };
         let (grid, eos, g) = (&self.grid, self.eos, self.cfg.gravity);
         with_kernel!(self.kernel, k => adami::wall_densities(k, grid, eos, g, wall, &fluid))
+    }
+
+    /// The extrapolated wall's densities by boundary place ([`adami`]) on the f32 lanes, from
+    /// the fluid lanes' new densities, with the paddle's acceleration in the head.
+    fn wall_densities_lanes(&self) -> Vec<f64> {
+        let l = self.lanes.as_deref().expect("lanes_direct");
+        let acc = self.piston_accelerations();
+        let (order, slots, g) = (&self.grid.solid.order, &self.piston_slots, self.cfg.gravity);
+        let head = |s: usize| {
+            let i = order[s] as usize;
+            let a = slots.binary_search(&i).map_or(Vec3::zeros(), |k| acc[k]);
+            [(-a.x) as f32, (-a.y) as f32, (-g - a.z) as f32]
+        };
+        let mut sums = vec![[0.0; 2]; order.len()];
+        macro_rules! go {
+            ($k:expr) => {{
+                let inp =
+                    lanes::LaneIn::new($k, &self.grid, l, self.eos.rho0, self.model.r0, self.isa);
+                lanes::walls(&inp, head, &mut sums)
+            }};
+        }
+        match self.kernel {
+            KernelImpl::Cubic(k) => go!(CubicV::of(&k)),
+            KernelImpl::Wendland(k) => go!(WendlandV::of(&k)),
+        }
+        let eos = self.eos;
+        sums.par_iter()
+            .map(|&[num, den]| {
+                if den > 0.0 {
+                    eos.density((num / den).max(0.0))
+                } else {
+                    eos.rho0
+                }
+            })
+            .collect()
     }
 
     /// Whether XSPH or shifting drift the particles (else `drift` is empty).
@@ -376,22 +412,10 @@ impl Solver {
         let rho0 = eos.rho0;
         if direct {
             let sph_solid = self.sph_solid();
-            // The extrapolated wall reads the fluid's new densities, ρ + dt·Dρ/Dt.
-            let walls = self.adami().then(|| {
-                let (p, d, order) = (&self.p, &self.drho, &self.grid.fluid.order);
-                self.wall_densities(
-                    |k| {
-                        let i = order[k] as usize;
-                        let r = p.rho[i] + dt * d[i];
-                        (p.pos[i], r, eos.pressure(r))
-                    },
-                    true,
-                )
-            });
-            // The same new densities and predicted velocities as below, into the lanes.
+            let pressure = move |r| eos.pressure(r);
+            // The new densities and predicted velocities into the lanes.
             let l = self.lanes.as_deref_mut().expect("lanes_direct");
             let (grid, p, acc) = (&self.grid, &self.p, &self.acc);
-            let pressure = move |r| eos.pressure(r);
             l.0.advance_fluid(
                 &grid.fluid.order,
                 p,
@@ -402,8 +426,11 @@ impl Solver {
                 pressure,
                 rho0,
             );
-            if let Some(rho) = walls {
-                let p = &mut self.p;
+            if self.adami() {
+                // The extrapolated wall reads the fluid's new densities from the lanes.
+                let rho = self.wall_densities_lanes();
+                let l = self.lanes.as_deref_mut().expect("lanes_direct");
+                let (grid, p) = (&self.grid, &mut self.p);
                 l.1.set_solid(
                     &grid.solid.order,
                     self.recv.solid_mut(),
@@ -415,7 +442,8 @@ impl Solver {
             } else if sph_solid {
                 // The boundary Dρ/Dt into the slots, and the new boundary densities into the
                 // lanes and the slots, in one pass (the momentum pass reads only the lanes).
-                let p = &mut self.p;
+                let l = self.lanes.as_deref_mut().expect("lanes_direct");
+                let (grid, p) = (&self.grid, &mut self.p);
                 l.1.finish_solid(
                     &grid.solid.order,
                     self.recv.solid_mut(),

@@ -11,6 +11,8 @@ pub(crate) struct CubicV {
     pub(crate) inv_h: f32,
     /// σ/h².
     pub(crate) s: f32,
+    /// σ (W's scale).
+    pub(crate) sigma: f32,
     pub(crate) support2: f32,
 }
 
@@ -21,6 +23,7 @@ impl CubicV {
             h: (1.0 / inv_h) as f32,
             inv_h: inv_h as f32,
             s: (sigma * inv_h * inv_h) as f32,
+            sigma: sigma as f32,
             support2: (4.0 / (inv_h * inv_h)) as f32,
         }
     }
@@ -32,6 +35,8 @@ pub(crate) struct WendlandV {
     pub(crate) inv_h: f32,
     /// −5σ/h².
     pub(crate) s: f32,
+    /// σ (W's scale).
+    pub(crate) sigma: f32,
     pub(crate) support2: f32,
 }
 
@@ -41,6 +46,7 @@ impl WendlandV {
         Self {
             inv_h: inv_h as f32,
             s: (-5.0 * sigma * inv_h * inv_h) as f32,
+            sigma: sigma as f32,
             support2: (4.0 / (inv_h * inv_h)) as f32,
         }
     }
@@ -56,6 +62,8 @@ macro_rules! kernel_lanes {
             /// F(r) from r and 1/r: lanes at or past the support give 0; at r = 0 the inner branch
             /// is taken, whatever 1/r is.
             fn gradv(&self, r: FV, inv_r: FV) -> FV;
+            /// W(r) on lanes: lanes at or past the support give 0.
+            fn wv(&self, r: FV) -> FV;
             /// (2h)².
             fn support2(&self) -> f32;
         }
@@ -73,6 +81,18 @@ macro_rules! kernel_lanes {
                 q.lt(FV::splat(1.0)).select(inner, outer)
             }
             #[inline(always)]
+            fn wv(&self, r: FV) -> FV {
+                let q = r * FV::splat(self.inv_h);
+                let sigma = FV::splat(self.sigma);
+                let inner =
+                    sigma * (FV::splat(1.0) - FV::splat(1.5) * q * q + FV::splat(0.75) * q * q * q);
+                let t = FV::splat(2.0) - q;
+                let outer = q
+                    .lt(FV::splat(2.0))
+                    .select(FV::splat(0.25) * sigma * t * t * t, FV::zero());
+                q.lt(FV::splat(1.0)).select(inner, outer)
+            }
+            #[inline(always)]
             fn support2(&self) -> f32 {
                 self.support2
             }
@@ -85,6 +105,14 @@ macro_rules! kernel_lanes {
                 let t = FV::splat(1.0) - FV::splat(0.5) * q;
                 q.lt(FV::splat(2.0))
                     .select(FV::splat(self.s) * t * t * t, FV::zero())
+            }
+            #[inline(always)]
+            fn wv(&self, r: FV) -> FV {
+                let q = r * FV::splat(self.inv_h);
+                let t = FV::splat(1.0) - FV::splat(0.5) * q;
+                let w =
+                    FV::splat(self.sigma) * t * t * t * t * (FV::splat(2.0) * q + FV::splat(1.0));
+                q.lt(FV::splat(2.0)).select(w, FV::zero())
             }
             #[inline(always)]
             fn support2(&self) -> f32 {

@@ -415,6 +415,12 @@ impl CellGrid {
         self.is_fluid = fluid;
     }
 
+    /// The linear cell index of particle slot `slot` at the last build.
+    #[inline(always)]
+    pub fn cell_of_slot(&self, slot: usize) -> usize {
+        self.cell_of[slot] as usize
+    }
+
     /// How many times [`CellGrid::build`] sorted the boundary list.
     pub fn solid_sorts(&self) -> u64 {
         self.solid_sorts

@@ -381,5 +381,61 @@ macro_rules! simd_entry_points {
         ) {
             momentum_sym_body!(inp, model, visc, out)
         }
+
+        /// The extrapolated wall's sums (see [`super::walls`]).
+        ///
+        /// # Safety
+        #[doc = $cpu]
+        #[target_feature(enable = $features)]
+        pub(crate) unsafe fn walls<K: GradV, H: Fn(usize) -> [f32; 3] + Sync>(
+            inp: &LaneIn<'_, K>,
+            head: H,
+            out: &mut [[f64; 2]],
+        ) {
+            walls_body!(inp, head, out)
+        }
     };
+}
+
+/// The body of `walls` (one per lane type): for each boundary place, over its fluid
+/// neighbours b, Σ (p_b + ρ_b (g − a_w)·r_wb) W_wb and Σ W_wb (Adami et al. 2012, eq. 27),
+/// from the fluid lanes' densities and P/ρ²; both zero where no fluid is near.
+macro_rules! walls_body {
+    ($inp:ident, $head:ident, $out:ident) => {{
+        let (inp, head, out) = ($inp, $head, $out);
+        let k = inp.kernel;
+        let (grid, fluid, solid) = (inp.grid, inp.fluid, inp.solid);
+        let side = grid.cell_size();
+        let sx = side[0] as f32;
+        let support2 = k.support2();
+        let rho0 = FV::splat(inp.rho0 as f32);
+        out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+            let mut w = Rows::default();
+            for (kk, o) in out.iter_mut().enumerate() {
+                let s = c * CHUNK + kk;
+                // The grid's cell (one rank keeps no cell per boundary place in the lanes).
+                let cell = grid.cell_of_slot(grid.solid.order[s] as usize);
+                w.fill(grid, &grid.fluid, cell, side);
+                *o = [0.0, 0.0];
+                if w.n == 0 {
+                    continue;
+                }
+                let a = A::of(solid, s);
+                let hd = head(s);
+                let hv = [FV::splat(hd[0]), FV::splat(hd[1]), FV::splat(hd[2])];
+                let (mut num, mut den) = (FV::zero(), FV::zero());
+                scan(&w, fluid, &a, support2, sx, |blk| {
+                    let b = B::of(fluid, blk.j);
+                    let r = blk.r2.max(FV::splat(R2_MIN)).sqrt();
+                    let wk = blk.m.select(k.wv(r), FV::zero());
+                    let rho = rho0 + b.dr;
+                    let p = b.pr * rho * rho;
+                    let hr = hv[0] * blk.r[0] + hv[1] * blk.r[1] + hv[2] * blk.r[2];
+                    num = num + (p + rho * hr) * wk;
+                    den = den + wk;
+                });
+                *o = [num.sum(), den.sum()];
+            }
+        });
+    }};
 }

@@ -111,3 +111,26 @@ pub(crate) fn momentum<K: GradV, V: ViscV, O: Sink, const SPH_SOLID: bool, const
     }
     portable::momentum::<K, V, O, SPH_SOLID, REPULSE>(inp, model, visc, out)
 }
+
+/// The extrapolated wall's sums by boundary place into `out` (see `walls_body`): `head(s)`
+/// is g − a of place `s` (the piston's acceleration; zero for fixed walls).
+pub(crate) fn walls<K: GradV, H: Fn(usize) -> [f32; 3] + Sync>(
+    inp: &LaneIn<'_, K>,
+    head: H,
+    out: &mut [[f64; 2]],
+) {
+    inp.fluid.check();
+    inp.solid.check();
+    assert_eq!(out.len(), inp.solid.n, "boundary lanes out of step");
+    #[cfg(target_arch = "x86_64")]
+    if inp.isa.v4() {
+        // SAFETY: the CPU has AVX-512, AVX2 and FMA (`Isa::v4` checks).
+        return unsafe { avx512::walls(inp, head, out) };
+    }
+    #[cfg(target_arch = "x86_64")]
+    if inp.isa.v3() {
+        // SAFETY: the CPU has AVX2 and FMA (`Isa::v3` checks).
+        return unsafe { avx::walls(inp, head, out) };
+    }
+    portable::walls(inp, head, out)
+}

@@ -175,3 +175,12 @@ pub(crate) fn momentum_sym<K: GradV, V: ViscV, const SPH_SOLID: bool, const REPU
 ) {
     momentum_sym_body!(inp, model, visc, out)
 }
+
+/// The extrapolated wall's sums (see [`super::walls`]).
+pub(crate) fn walls<K: GradV, H: Fn(usize) -> [f32; 3] + Sync>(
+    inp: &LaneIn<'_, K>,
+    head: H,
+    out: &mut [[f64; 2]],
+) {
+    walls_body!(inp, head, out)
+}
