@@ -146,8 +146,11 @@ fn past_the_spill_limit_the_run_stops_with_a_checkpoint_and_loses_no_row() {
     assert!(msg.contains("runup resume"), "{msg}");
     let (at, timed_out) = st.released_at.lock().unwrap().unwrap();
     assert!(!timed_out);
-    // It stopped right after the limit: one row a step, 300 queued behind the first.
-    assert!((300..=302).contains(&at), "halted at step {at}");
+    // It stopped soon after the limit: one row a step, 300 queued behind the first. The
+    // solver sees the halt once the diagnostics thread has turned snapshot 300 into a record,
+    // and runs ahead of that thread by the snapshots in flight: 0–2 on an idle machine, 5
+    // seen with the whole suite running, bounded here by the snapshot queue's depth (64).
+    assert!((300..=364).contains(&at), "halted at step {at}");
     // Every row up to the halt arrived (none dropped), in the CSV too.
     let rows = st.rows.lock().unwrap().clone();
     assert_eq!(rows, (0..=at).collect::<Vec<_>>());
