@@ -258,7 +258,16 @@ fn an_interrupted_sweep_resumes_without_redoing_finished_runs() {
         );
         std::thread::sleep(Duration::from_millis(10));
     }
-    // Let the second scenario get going, then stop the sweep as Slurm or Ctrl-C would.
+    // Let the second scenario get going (past its preparation: its outputs are open), then
+    // stop the sweep as Slurm or Ctrl-C would.
+    let second = dir.join(NAMES[1]).join("out/diagnostics.csv");
+    while !second.exists() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "second scenario never started"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
     std::thread::sleep(Duration::from_millis(300));
     // SAFETY: signalling our own child.
     unsafe {

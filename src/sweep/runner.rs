@@ -125,13 +125,18 @@ fn spawn(
     Ok((child, what))
 }
 
-fn finish(s: &Scenario, mut r: Running, code: Option<i32>) -> Result<Status> {
+/// Records how a child ended; `stopping`: the sweep sent it SIGTERM.
+fn finish(s: &Scenario, mut r: Running, code: Option<i32>, stopping: bool) -> Result<Status> {
     r.status.wall_s += r.started.elapsed().as_secs_f64();
     r.status.exit_code = code;
     let summary = RunSummary::read(&s.out());
     r.status.state = if is_done(s) && code == Some(0) {
         "done"
     } else if summary.is_some_and(|x| x.exit_reason == "interrupted") {
+        "interrupted"
+    } else if stopping && code == Some(128 + libc::SIGTERM) {
+        // Stopped by the sweep while preparing its scene: nothing written, so the next
+        // sweep runs it afresh.
         "interrupted"
     } else {
         "failed"
@@ -203,7 +208,7 @@ pub fn run_local(scenarios: &[Scenario], dir: &Path, opts: &LocalOptions) -> Res
             if let Some(code) = running[k].child.try_wait()? {
                 let r = running.swap_remove(k);
                 let s = &scenarios[r.index];
-                let st = finish(s, r, code.code())?;
+                let st = finish(s, r, code.code(), stopping)?;
                 tracing::info!("{}: {} ({code}, {:.1} s)", s.name, st.state, st.wall_s);
                 if st.state == "failed" {
                     failed.push(format!(
