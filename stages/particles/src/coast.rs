@@ -80,7 +80,7 @@ pub(crate) fn generate(
     // seabed stack of the edge node beside it up to sea level + walls.height: the fluid at the
     // wall has a full support and the bed-wall corner is closed. The first layer is (dp + bs)/2
     // from the fluid lattice's first column (dp/2 inside the edge), beyond the default r0.
-    let layers = wall_layers(support, bs);
+    let layers = cfg.wall_layers(support);
     if cfg.walls.enabled {
         let top = sea + cfg.walls.height;
         let (ex, ey) = (
@@ -141,7 +141,7 @@ pub(crate) fn generate(
             // A paddle with a draft stops that far below the water, leaving a gap under it.
             let bottom = w.draft.map_or(bottom, |d| bottom.max(sea - d));
             for q in &along {
-                for l in 0..((support / bs - 1e-9).ceil().max(1.0) as usize) {
+                for l in 0..cfg.wall_layers(support) {
                     let back = normal * (-(l as f64) * bs);
                     for z in nodes(bottom, sea + w.top, bs) {
                         let b = Vec3::new(q.x, q.y, z) + back;
@@ -242,11 +242,6 @@ pub(crate) fn generate(
             }),
         report,
     })
-}
-
-/// Wall layers a kernel support `support` thick at spacing `bs` (as a tank's).
-pub(crate) fn wall_layers(support: f64, bs: f64) -> usize {
-    (support / bs - 1e-9).ceil().max(1.0) as usize
 }
 
 /// The edge nodes `v` of one axis (from `lo` to `hi`) with `layers` wall layers beyond each end

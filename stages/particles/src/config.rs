@@ -26,6 +26,12 @@ pub struct ParticlesConfig {
     /// counted as lost \[m\]. Default: 4× the water depth.
     #[serde(default)]
     pub headroom: Option<f64>,
+    /// Layers of boundary particles in a tank's floor and walls, a coast's walls and the
+    /// piston. Default: a kernel support deep, ceil(2h / boundary spacing). Fewer are thin
+    /// walls: less memory, and a fluid particle within 2h of them has a truncated support
+    /// (docs/accuracy.md, Thin walls). In [1, 8].
+    #[serde(default)]
+    pub wall_layers: Option<u32>,
     /// The set-up: `"coast"` (ocean on the scene's DEM) or `"tank"` (needs `[particles.tank]`).
     pub setup: Setup,
     /// Still-water level of the ocean on a coast [m, same datum as the DEM]. Default 0.
@@ -54,6 +60,11 @@ pub struct ParticlesConfig {
     /// (see [`crate::flume`]).
     #[serde(default)]
     pub transect: Option<crate::TransectConfig>,
+}
+
+/// Layers of spacing `bs` a kernel support `support` deep (at least 1).
+pub(crate) fn full_layers(support: f64, bs: f64) -> usize {
+    (support / bs - 1e-9).ceil().max(1.0) as usize
 }
 
 fn default_dimensions() -> u8 {
@@ -274,8 +285,43 @@ impl ParticlesConfig {
             .unwrap_or_else(|| 0.75 * self.fluid_spacing.max(self.boundary_spacing()))
     }
 
+    /// Boundary layers in force for a kernel support `support` = 2h \[m\]
+    /// ([`ParticlesConfig::wall_layers`]).
+    pub fn wall_layers(&self, support: f64) -> usize {
+        self.wall_layers.map_or_else(
+            || full_layers(support, self.boundary_spacing()),
+            |n| n as usize,
+        )
+    }
+
+    /// A warning when `wall_layers` leaves fluid near a wall without a full kernel support:
+    /// with n layers (the deepest (n − ½)·bs beyond the face), fluid closer to the face than
+    /// 2h − (n + ½)·bs misses the next layer.
+    pub fn thin_walls_warning(&self, support: f64) -> Option<String> {
+        let bs = self.boundary_spacing();
+        let n = self.wall_layers(support);
+        let within = support - (n as f64 + 0.5) * bs;
+        (n < full_layers(support, bs) && within > 0.0).then(|| {
+            format!(
+                "particles.wall_layers = {n}: thin walls: fluid closer than {within:.4} m \
+                 ({:.2} boundary spacings) to a wall face has a truncated kernel support \
+                 (2h = {support:.4} m; {} layers give a full one; docs/accuracy.md, Thin walls)",
+                within / bs,
+                full_layers(support, bs)
+            )
+        })
+    }
+
     /// Checks ranges; the message names the key and the allowed range.
     pub fn validate(&self) -> Result<(), String> {
+        if let Some(n) = self.wall_layers {
+            if !(1..=8).contains(&n) {
+                return Err(format!(
+                    "particles.wall_layers = {n}: allowed range is [1, 8] (leave it out for a \
+                     kernel support's worth)"
+                ));
+            }
+        }
         positive("particles.fluid_spacing", self.fluid_spacing)?;
         positive("particles.rho0", self.rho0)?;
         let bs = self.boundary_spacing();

@@ -70,7 +70,7 @@ pub fn generate(
     if let Some(f) = flume(cfg, dem)? {
         return generate(&f, wavemaker, None, hydrostatic, support);
     }
-    match (cfg.setup, &cfg.tank) {
+    let mut g = match (cfg.setup, &cfg.tank) {
         (Setup::Coast, _) => {
             let dem = dem.ok_or(GenerateError::MissingDem)?;
             coast::generate(cfg, w, m, dem, hydrostatic, support)
@@ -79,7 +79,9 @@ pub fn generate(
         (Setup::Tank, None) => Err(GenerateError::NoFluid(
             "particles.setup = \"tank\" needs a [particles.tank] section".into(),
         )),
-    }
+    }?;
+    g.report.warnings.extend(cfg.thin_walls_warning(support));
+    Ok(g)
 }
 
 /// Where the paddle of `w` stands: a point of its line at the still-water level, its stroke

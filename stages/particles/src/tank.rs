@@ -24,7 +24,7 @@ pub(crate) fn generate(
     // Floor and four walls, open at the top: a cell-centred lattice continuing outside the
     // tank's faces, `layers` deep, so a fluid particle at a wall has a full kernel support and
     // (when the spacings are equal) the boundary lattice continues the fluid's.
-    let layers = (support / bs - 1e-9).ceil().max(1.0) as i64;
+    let layers = cfg.wall_layers(support) as i64;
     let axis = |len: f64| -> Vec<f64> {
         let n = (len / bs).round().max(1.0) as i64;
         let step = len / n as f64;
@@ -306,22 +306,22 @@ fn warn_lattice_fit(i: usize, b: &crate::FluidBox, dp: f64, two_d: bool, out: &m
 #[cfg(test)]
 mod tests {
     use crate::{
-        generate, FluidBox, MotionKind, ParticlesConfig, Setup, TankConfig, WallsConfig,
-        WavemakerConfig,
+        FluidBox, MotionKind, ParticlesConfig, Setup, TankConfig, WallsConfig, WavemakerConfig,
     };
-    use runup_state::Kind;
+    use runup_state::{Generated, Kind};
 
     fn scene(water_behind: bool) -> runup_state::Particles {
-        scene_with(water_behind, None)
+        scene_with(water_behind, None, None).particles
     }
 
-    fn scene_with(water_behind: bool, draft: Option<f64>) -> runup_state::Particles {
+    fn scene_with(water_behind: bool, draft: Option<f64>, layers: Option<u32>) -> Generated {
         let cfg = ParticlesConfig {
             fluid_spacing: 0.05,
             boundary_spacing: None,
             rho0: 1000.0,
             repulsion_radius: None,
             headroom: None,
+            wall_layers: layers,
             setup: Setup::Tank,
             sea_level: 0.0,
             ocean_seed: None,
@@ -361,9 +361,41 @@ mod tests {
             water_behind,
         };
         let m = crate::motion(&cfg, &w, None, 9.81).unwrap();
-        generate(&cfg, Some((&w, &m)), None, &|_| 1000.0, 0.13)
-            .unwrap()
-            .particles
+        crate::generate(&cfg, Some((&w, &m)), None, &|_| 1000.0, 0.13).unwrap()
+    }
+
+    /// `particles.wall_layers`: the floor, walls and piston are that many layers deep (the
+    /// deepest floor layer at (n − ½)·bs below it), and fewer than a support's worth
+    /// (2h = 0.13 m at bs = 0.05 m: 3) is warned of as thin walls.
+    #[test]
+    fn wall_layers_set_the_walls_depth() {
+        let deepest = |g: &Generated, kind: Kind| {
+            let p = &g.particles;
+            (0..p.len())
+                .filter(|&i| p.kind[i] == kind)
+                .map(|i| p.pos[i].z.min(p.pos[i].x.min(1.0 - p.pos[i].x)))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let mut counts = Vec::new();
+        for (layers, want) in [(None, 3), (Some(3), 3), (Some(2), 2), (Some(1), 1)] {
+            let g = scene_with(true, None, layers);
+            let z = deepest(&g, Kind::Boundary);
+            let expect = -(want as f64 - 0.5) * 0.05;
+            assert!(
+                (z - expect).abs() < 1e-9,
+                "{layers:?}: deepest {z}, want {expect}"
+            );
+            let pistons = g.particles.count(Kind::Piston);
+            let thin = g.report.warnings.iter().any(|w| w.contains("thin walls"));
+            assert_eq!(thin, want < 3, "{layers:?}: {:?}", g.report.warnings);
+            counts.push((g.particles.count(Kind::Boundary), pistons));
+        }
+        assert_eq!(counts[0], counts[1]);
+        assert!(
+            counts[1].0 > counts[2].0 && counts[2].0 > counts[3].0,
+            "{counts:?}"
+        );
+        assert_eq!(counts[1].1, 3 * counts[3].1, "piston sheets");
     }
 
     /// A piston with a draft reaches only that far below the water top (0.3 m): its lowest
@@ -377,8 +409,8 @@ mod tests {
                 .map(|i| p.pos[i].z)
                 .fold(f64::INFINITY, f64::min)
         };
-        let full = lowest(&scene_with(true, None));
-        let gap = lowest(&scene_with(true, Some(0.1)));
+        let full = lowest(&scene_with(true, None, None).particles);
+        let gap = lowest(&scene_with(true, Some(0.1), None).particles);
         assert!((full - 0.025).abs() < 1e-9, "full depth starts at {full}");
         assert!((gap - 0.225).abs() < 1e-9, "a 0.1 m draft starts at {gap}");
     }

@@ -50,6 +50,8 @@ pub fn estimate(scene: &Scene, dem: Option<&Dem>) -> Estimate {
     let bs = pc.boundary_spacing();
     let h = scene.solver.smoothing_length(dp);
     let layers = (2.0 * h / bs).ceil().max(1.0);
+    // A tank's floor and walls (`particles.wall_layers`).
+    let walls = pc.wall_layers(2.0 * h) as f64;
     let flat = pc.dimensions == 2;
     let (mut fluid, mut boundary, mut area) = (0.0, 0.0, 0.0);
     match (pc.setup, &pc.tank, dem) {
@@ -64,9 +66,9 @@ pub fn estimate(scene: &Scene, dem: Option<&Dem>) -> Estimate {
                 };
             }
             boundary = if flat {
-                (sx + 2.0 * sz) / bs * layers
+                (sx + 2.0 * sz) / bs * walls
             } else {
-                (sx * sy + 2.0 * (sx + sy) * sz) / (bs * bs) * layers
+                (sx * sy + 2.0 * (sx + sy) * sz) / (bs * bs) * walls
             };
             area = if flat { sx * dp } else { sx * sy };
         }

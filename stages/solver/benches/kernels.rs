@@ -115,6 +115,7 @@ fn dam_break() -> (SolverConfig, runup_state::Generated) {
         rho0: 1000.0,
         repulsion_radius: None,
         headroom: None,
+        wall_layers: None,
         setup: Setup::Tank,
         sea_level: 0.0,
         tank: Some(TankConfig {

@@ -89,3 +89,58 @@ fn surge_front_matches_martin_moyce_and_energy_does_not_rise() {
     assert!(rms < 0.15, "relative RMS front error {rms}");
     common::assert_losses(&s, 0, "dam break"); // measured: 0
 }
+
+/// `particles.wall_layers = 2` at h = 1.3 dp (the default preset's walls): the third layer
+/// of the full-support walls lies 2.5 dp below the face, within 2h = 2.6 dp only of fluid
+/// closer than 0.1 dp to the face, so two layers give the same flow with a third fewer wall
+/// particles. The surge above at each of Martin & Moyce's times: fronts within 0.005 a of the
+/// full walls' (measured 2026-12-25 on the full-width column: 4.5e-5 m, 0.007 dp, apart at
+/// 0.3 s).
+#[test]
+fn two_wall_layers_give_the_full_walls_flow_at_h_1_3() {
+    let a = 0.1;
+    let dp = a / 16.0;
+    let text = common::tank(
+        [6.0 * a, 4.0 * dp, 3.0 * a],
+        [[0.0, 0.0, 0.0], [a, 4.0 * dp, 2.0 * a]],
+        dp,
+        10.0,
+        "",
+    );
+    let scale = (2.0 * 9.81 / a).sqrt();
+    let run = |layers: &str| {
+        let text = text.replace(
+            &format!("fluid_spacing = {dp}\n"),
+            &format!("fluid_spacing = {dp}\n{layers}"),
+        );
+        let p = common::scene(&text);
+        let walls = p.generated.particles.count(Kind::Boundary);
+        let mut s = Solver::new(&p.scene.solver, p.generated);
+        let fronts: Vec<f64> = MARTIN_MOYCE
+            .iter()
+            .map(|&(tn, _)| {
+                while s.state().time < tn / scale {
+                    s.step(tn / scale);
+                }
+                let q = s.particles();
+                (0..q.len())
+                    .filter(|&i| q.kind[i] == Kind::Fluid)
+                    .map(|i| q.pos[i].x)
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        common::assert_losses(&s, 0, "wall layers"); // measured: 0
+        (walls, fronts)
+    };
+    let (full_walls, full) = run("");
+    let (thin_walls, thin) = run("wall_layers = 2\n");
+    println!("walls {full_walls} → {thin_walls}; fronts [m] {full:.4?} → {thin:.4?}");
+    assert!(
+        (thin_walls as f64) < 0.7 * full_walls as f64,
+        "{thin_walls} of {full_walls}"
+    );
+    for (f, t) in full.iter().zip(&thin) {
+        assert!(f.is_finite() && t.is_finite());
+        assert!((f - t).abs() < 0.005 * a, "fronts {f} and {t} m");
+    }
+}
