@@ -36,7 +36,7 @@ use crate::WriteError;
 use runup_state::codec::{Decoder, Encoder};
 use runup_state::{Checkpoint, DtLimit, EnergyLedger, Fnv64, Losses, Particles};
 use std::fs::File;
-use std::io::Write;
+use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 /// First bytes of every checkpoint file.
@@ -83,21 +83,53 @@ pub enum CheckpointError {
 }
 
 /// Serialises a checkpoint to the bytes of a file (header + compressed body), in format
-/// version [`FORMAT_VERSION`].
+/// version [`FORMAT_VERSION`] (as [`write_checkpoint`] writes a file).
 pub fn encode_checkpoint(c: &Checkpoint, level: i32) -> Result<Vec<u8>, std::io::Error> {
-    let body = encode_body(c);
-    let mut out = Encoder(Vec::with_capacity(HEADER + body.len() / 2));
-    out.bytes(MAGIC);
-    out.put(FORMAT_VERSION);
-    out.put(body.len() as u64);
-    out.put(crc32fast::hash(&body));
-    // Single-threaded zstd: compression runs on the checkpoint thread, not the solver's cores.
-    out.bytes(&zstd::bulk::compress(&body, level)?);
-    Ok(out.into_bytes())
+    let mut out = std::io::Cursor::new(Vec::new());
+    write_checkpoint(&mut out, c, level)?;
+    Ok(out.into_inner())
 }
 
-/// The uncompressed body of a checkpoint (the same in versions 3 and 4).
-fn encode_body(c: &Checkpoint) -> Vec<u8> {
+/// Writes a checkpoint file's bytes to `w` from its start, streaming: the body goes to the
+/// compressor a piece at a time (one array at most), never whole, so a checkpoint costs its
+/// compressor's buffers beyond the copy of the state it is made from. The header's length
+/// and CRC are written last, over its placeholder. Returns the bytes written.
+pub fn write_checkpoint<W: Write + Seek>(
+    w: &mut W,
+    c: &Checkpoint,
+    level: i32,
+) -> std::io::Result<u64> {
+    let header = |len: u64, crc: u32| {
+        let mut h = Encoder::new();
+        h.bytes(MAGIC);
+        h.put(FORMAT_VERSION);
+        h.put(len);
+        h.put(crc);
+        h.into_bytes()
+    };
+    w.write_all(&header(0, 0))?;
+    let (mut crc, mut len) = (crc32fast::Hasher::new(), 0u64);
+    // Single-threaded zstd: compression runs on the checkpoint thread, not the solver's cores.
+    let mut z = zstd::stream::write::Encoder::new(std::io::BufWriter::new(&mut *w), level)?;
+    encode_body(c, &mut |piece| {
+        crc.update(piece);
+        len += piece.len() as u64;
+        z.write_all(piece)
+    })?;
+    z.finish()?.flush()?;
+    let end = w.stream_position()?;
+    w.seek(SeekFrom::Start(0))?;
+    w.write_all(&header(len, crc.finalize()))?;
+    w.seek(SeekFrom::Start(end))?;
+    Ok(end)
+}
+
+/// The uncompressed body of a checkpoint (the same in versions 3 and 4), to `emit` in
+/// pieces: the scalars, then each array, then each section.
+fn encode_body(
+    c: &Checkpoint,
+    emit: &mut dyn FnMut(&[u8]) -> std::io::Result<()>,
+) -> std::io::Result<()> {
     let mut b = Encoder::new();
     b.put(c.scene_hash);
     b.str(&c.scene_text);
@@ -120,19 +152,44 @@ fn encode_body(c: &Checkpoint) -> Vec<u8> {
     ]);
     let p = &c.particles;
     b.put(p.len() as u64);
+    /// Hands what `b` holds to `emit` and empties it.
+    fn flush(
+        b: &mut Encoder,
+        emit: &mut dyn FnMut(&[u8]) -> std::io::Result<()>,
+    ) -> std::io::Result<()> {
+        emit(&std::mem::take(b).into_bytes())
+    }
+    flush(&mut b, emit)?;
     for column in p.columns() {
         column.encode(&mut b);
+        flush(&mut b, emit)?;
     }
     b.put_all(&c.acc);
+    flush(&mut b, emit)?;
     b.put_all(&c.drho);
+    flush(&mut b, emit)?;
     b.put_all(&c.drift);
+    flush(&mut b, emit)?;
     b.put(c.sections.len() as u64);
     for (name, bytes) in &c.sections {
         b.str(name);
         b.put(bytes.len() as u64);
-        b.bytes(bytes);
+        flush(&mut b, emit)?;
+        emit(bytes)?;
     }
-    b.into_bytes()
+    flush(&mut b, emit)
+}
+
+/// The whole uncompressed body in one buffer (for tests; the writer streams it).
+#[cfg(test)]
+fn body_bytes(c: &Checkpoint) -> Vec<u8> {
+    let mut v = Vec::new();
+    encode_body(c, &mut |piece| {
+        v.extend_from_slice(piece);
+        Ok(())
+    })
+    .expect("in memory");
+    v
 }
 
 fn decode_body(body: &[u8]) -> Option<Checkpoint> {
@@ -304,19 +361,37 @@ pub fn write_atomic_gated(
     bytes: &[u8],
     gate: impl FnOnce() -> Result<(), String>,
 ) -> Result<(), WriteError> {
+    stage_atomic(
+        path,
+        |f| f.write_all(bytes).map(|()| bytes.len() as u64),
+        gate,
+    )
+    .map(|_| ())
+}
+
+/// [`write_atomic_gated`] with the temp file's bytes from `write` (which returns how many
+/// it wrote); returns that count.
+fn stage_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut File) -> std::io::Result<u64>,
+    gate: impl FnOnce() -> Result<(), String>,
+) -> Result<u64, WriteError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| WriteError::Io { path, source }
     };
     let tmp = path.with_extension("tmp");
     let staged = File::create(&tmp).and_then(|mut f| {
-        f.write_all(bytes)?;
-        f.sync_all()
+        let n = write(&mut f)?;
+        f.sync_all().map(|()| n)
     });
-    if let Err(e) = staged {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io(&tmp)(e));
-    }
+    let n = match staged {
+        Ok(n) => n,
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(io(&tmp)(e));
+        }
+    };
     if let Err(reason) = gate() {
         let _ = std::fs::remove_file(&tmp);
         return Err(WriteError::NotCommitted {
@@ -335,7 +410,7 @@ pub fn write_atomic_gated(
     File::open(dir)
         .and_then(|d| d.sync_all())
         .map_err(io(dir))?;
-    Ok(())
+    Ok(n)
 }
 
 /// Scene section `[checkpoint]`: when to write checkpoints and how many to keep.
@@ -432,12 +507,9 @@ impl CheckpointWriter {
         gate: impl FnOnce() -> Result<(), String>,
     ) -> Result<PathBuf, WriteError> {
         let path = self.dir.join(format!("checkpoint-{:012}.runup", c.step));
-        let bytes = encode_checkpoint(c, self.level).map_err(|source| WriteError::Io {
-            path: path.clone(),
-            source,
-        })?;
-        write_atomic_gated(&path, &bytes, gate)?;
-        self.bytes += bytes.len() as u64;
+        let level = self.level;
+        let bytes = stage_atomic(&path, |f| write_checkpoint(f, c, level), gate)?;
+        self.bytes += bytes;
         self.count += 1;
         self.written.push(path.clone());
         while self.written.len() > self.keep {

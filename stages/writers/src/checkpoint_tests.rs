@@ -137,7 +137,7 @@ fn a_flipped_byte_fails_the_crc() {
     assert_eq!(bytes[8..12], 4u32.to_le_bytes());
     assert_eq!(
         bytes[20..24],
-        crc32fast::hash(&encode_body(&sample())).to_le_bytes()
+        crc32fast::hash(&body_bytes(&sample())).to_le_bytes()
     );
     let p = Path::new("ck.runup");
     let msg = |b: &[u8]| decode_checkpoint(b, p).unwrap_err().to_string();
@@ -220,11 +220,11 @@ fn checksum_timing() {
             })
             .fold(f64::INFINITY, f64::min)
     };
-    let body = encode_body(&c);
+    let body = body_bytes(&c);
     let mut sink = 0u64;
     let fnv = best(&mut || sink ^= Fnv64::of(&body));
     let crc = best(&mut || sink ^= u64::from(crc32fast::hash(&body)));
-    let enc = best(&mut || sink ^= encode_body(&c).len() as u64);
+    let enc = best(&mut || sink ^= body_bytes(&c).len() as u64);
     let file = encode_checkpoint(&c, 3).unwrap();
     let whole = best(&mut || sink ^= encode_checkpoint(&c, 3).unwrap().len() as u64);
     let read = best(&mut || sink ^= decode_checkpoint(&file, Path::new("x")).unwrap().step);
@@ -238,7 +238,7 @@ fn checksum_timing() {
         out
     };
     let file3 = v3(&body);
-    let whole3 = best(&mut || sink ^= v3(&encode_body(&c)).len() as u64);
+    let whole3 = best(&mut || sink ^= v3(&body_bytes(&c)).len() as u64);
     let read3 = best(&mut || sink ^= decode_checkpoint(&file3, Path::new("x")).unwrap().step);
     println!(
         "{n} particles, body {} bytes ({:.1} MB), file {} bytes at level 3 ({sink:x})",

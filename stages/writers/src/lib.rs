@@ -49,8 +49,8 @@ mod vtu;
 pub use crate::csv::DiagnosticsCsv;
 pub use checkpoint::{
     decode_checkpoint, decode_versioned, encode_checkpoint, newest_checkpoint, read_checkpoint,
-    read_versioned, write_atomic, write_atomic_gated, CheckpointConfig, CheckpointError,
-    CheckpointWriter, FORMAT_VERSION, MAGIC, OLDEST_READ_VERSION,
+    read_versioned, write_atomic, write_atomic_gated, write_checkpoint, CheckpointConfig,
+    CheckpointError, CheckpointWriter, FORMAT_VERSION, MAGIC, OLDEST_READ_VERSION,
 };
 pub use error::WriteError;
 pub use gauges_csv::{read_gauges_csv, GaugeSeries, GaugesCsv, GAUGES_HEADER};
