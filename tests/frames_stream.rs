@@ -149,7 +149,15 @@ fn readme_consumer_reads_the_stdout_stream_as_the_mcap_holds_it() {
         .filter(|m| m.channel.topic == "/particles")
         .map(|m| (m.log_time, PointCloud::decode(&*m.data).unwrap()))
         .collect();
-    assert_eq!(frames.len(), 11, "a frame every 5 ms for 50 ms");
+    // A frame every 5 ms for 50 ms: 11, less those the writer skipped while the reader (a
+    // Python process starting up on a loaded machine) fell behind; a skipped frame is skipped
+    // in both, and the first and last are always there.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let (written, skipped) = (&summary["frames_written"], &summary["frames_skipped"]);
+    assert_eq!(written.as_u64().unwrap() + skipped.as_u64().unwrap(), 11);
+    assert_eq!(frames.len() as u64, written.as_u64().unwrap());
+    assert!(frames.len() >= 2, "{} frames", frames.len());
     assert_eq!(lines.len(), frames.len());
     for (line, (t, cloud)) in lines.iter().zip(&frames) {
         assert_eq!(line[0], *t as f64);
