@@ -7,6 +7,22 @@ use runup_state::Kind;
 
 use common::MARTIN_MOYCE;
 
+/// The column's width a \[m\] and the spacing, a/16.
+const A: f64 = 0.1;
+const DP: f64 = A / 16.0;
+
+/// The surge's scene: the column a × 4 dp × 2a in a tank 6a × 4 dp × 3a, to 10 s, with
+/// `extra` appended.
+fn surge(extra: &str) -> String {
+    common::tank(
+        [6.0 * A, 4.0 * DP, 3.0 * A],
+        [[0.0, 0.0, 0.0], [A, 4.0 * DP, 2.0 * A]],
+        DP,
+        10.0,
+        extra,
+    )
+}
+
 /// A 3D slab (4 dp wide between side walls), a = 0.1 m, dp = a/16, in a tank 6a long.
 ///
 /// Bounds, and why:
@@ -21,15 +37,8 @@ use common::MARTIN_MOYCE;
 ///   ~(ΔP/ρ c_s)² smaller than that scale, so no energy may be injected.
 #[test]
 fn surge_front_matches_martin_moyce_and_energy_does_not_rise() {
-    let a = 0.1;
-    let dp = a / 16.0;
-    let text = common::tank(
-        [6.0 * a, 4.0 * dp, 3.0 * a],
-        [[0.0, 0.0, 0.0], [a, 4.0 * dp, 2.0 * a]],
-        dp,
-        10.0,
-        "[solver.viscosity]\nalpha = 0.02\n",
-    );
+    let a = A;
+    let text = surge("[solver.viscosity]\nalpha = 0.02\n");
     let p = common::scene(&text);
     let cfg = p.scene.solver.clone();
     let mut s = Solver::new(&cfg, p.generated);
@@ -98,15 +107,8 @@ fn surge_front_matches_martin_moyce_and_energy_does_not_rise() {
 /// 0.3 s).
 #[test]
 fn two_wall_layers_give_the_full_walls_flow_at_h_1_3() {
-    let a = 0.1;
-    let dp = a / 16.0;
-    let text = common::tank(
-        [6.0 * a, 4.0 * dp, 3.0 * a],
-        [[0.0, 0.0, 0.0], [a, 4.0 * dp, 2.0 * a]],
-        dp,
-        10.0,
-        "",
-    );
+    let (a, dp) = (A, DP);
+    let text = surge("");
     let scale = (2.0 * 9.81 / a).sqrt();
     let run = |layers: &str| {
         let text = text.replace(
