@@ -28,8 +28,8 @@ pub struct ParticlesConfig {
     pub headroom: Option<f64>,
     /// Layers of boundary particles in a tank's floor and walls, a coast's walls and the
     /// piston. Default: a kernel support deep, ceil(2h / boundary spacing). Fewer are thin
-    /// walls: less memory, and a fluid particle within 2h of them has a truncated support
-    /// (docs/accuracy.md, Thin walls). In [1, 8].
+    /// walls: less memory, and fluid closer to a wall face than 2h − (n + ½)·bs has a
+    /// truncated support (docs/accuracy.md, Thin walls). In [1, 8].
     #[serde(default)]
     pub wall_layers: Option<u32>,
     /// The set-up: `"coast"` (ocean on the scene's DEM) or `"tank"` (needs `[particles.tank]`).
