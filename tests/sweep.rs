@@ -258,17 +258,18 @@ fn an_interrupted_sweep_resumes_without_redoing_finished_runs() {
         );
         std::thread::sleep(Duration::from_millis(10));
     }
-    // Let the second scenario get going (past its preparation: its outputs are open), then
-    // stop the sweep as Slurm or Ctrl-C would.
+    // Let the second scenario get going (stepping: its diagnostics.csv, flushed a row at a
+    // time, has a row past t = 0), then stop the sweep at once as Slurm or Ctrl-C would. (A
+    // fixed sleep signalled it while it was still preparing, or after it had finished, as the
+    // machine's load varied: its whole run takes about a second.)
     let second = dir.join(NAMES[1]).join("out/diagnostics.csv");
-    while !second.exists() {
+    while std::fs::read_to_string(&second).map_or(0, |t| t.lines().count()) < 3 {
         assert!(
             t0.elapsed() < Duration::from_secs(120),
-            "second scenario never started"
+            "second scenario never started stepping"
         );
-        std::thread::sleep(Duration::from_millis(10));
+        std::thread::sleep(Duration::from_millis(2));
     }
-    std::thread::sleep(Duration::from_millis(300));
     // SAFETY: signalling our own child.
     unsafe {
         libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
