@@ -130,7 +130,8 @@ fn finish(s: &Scenario, mut r: Running, code: Option<i32>, stopping: bool) -> Re
     r.status.wall_s += r.started.elapsed().as_secs_f64();
     r.status.exit_code = code;
     let summary = RunSummary::read(&s.out());
-    r.status.state = if is_done(s) && code == Some(0) {
+    // A run that completed as the sweep's SIGTERM came exits 143 with its outputs whole.
+    r.status.state = if is_done(s) && (code == Some(0) || stopping) {
         "done"
     } else if summary.is_some_and(|x| x.exit_reason == "interrupted") {
         "interrupted"
