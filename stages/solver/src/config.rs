@@ -62,8 +62,8 @@ pub struct SolverConfig {
     /// particle (see docs/performance.md).
     pub neighbour_lists: bool,
     /// The arithmetic of the pair passes: `f64` (the default with preset `debroux2001`, or
-    /// where the scene names XSPH, shifting or the tensile control) or `f32` (the default
-    /// preset's otherwise: sixteen pairs at a time,
+    /// where the scene names XSPH, shifting, the tensile control or the repulsive-only walls)
+    /// or `f32` (the default preset's otherwise: sixteen pairs at a time,
     /// positions and the particle state still f64; no neighbour lists are kept). `f32` does
     /// not take XSPH, shifting or the tensile control.
     pub pair_precision: PairPrecision,
@@ -100,8 +100,8 @@ pub enum Preset {
     /// names `solver.boundary.model` (or tunes the repulsion, or turns density diffusion
     /// off), the extrapolated free-slip walls of Adami et al. (2012)
     /// (`model = "adami"`, `solver.viscosity.boundary_factor = 0` unless given), and the f32
-    /// pair passes (`solver.pair_precision = "f32"`) unless the scene names XSPH, shifting
-    /// or the tensile control. Measured
+    /// pair passes (`solver.pair_precision = "f32"`) unless the scene names XSPH, shifting,
+    /// the tensile control or `boundary.model = "repulsive"` ([`Preset::f64_fallback`]). Measured
     /// (docs/scene-reference.md, Scene defaults): without the first two, still water against a slope rings to
     /// 40× the kinetic energy and a breaking bore develops −198 kPa pressures and stalls;
     /// with the paper's walls a solitary wave's runup on 1:3 reaches a tenth of the law.
