@@ -49,7 +49,8 @@ fn energy_budget_closes_and_the_report_quotes_it() {
     let dir = tempfile::tempdir().unwrap();
     let mut o = RunOptions::new(dir.path());
     o.threads = 2;
-    // The paper's model: the ledger has no term for density diffusion (docs/limitations.md).
+    // The paper's model: the default preset's extrapolated walls exchange energy with the fluid
+    // that the ledger does not hold (docs/limitations.md).
     let ran = run(common::paper_scene(&text), o).unwrap();
     common::assert_losses(
         &ran.losses,

@@ -2,7 +2,8 @@
 //!
 //! - [`Diagnostics`]: scalar records — the fluid's kinetic, potential and total energy, the
 //!   average wave speed sqrt(2·KE/M) (the paper's Fig. 4 and 5), the health of the run, and the
-//!   energy budget (paddle work, viscous dissipation, internal energy and the residual).
+//!   energy budget (paddle work, dissipation by viscosity and density diffusion, internal energy
+//!   and the residual).
 //! - [`Gauges`]: free-surface elevation and depth-averaged velocity at named points.
 //! - [`Probes`]: pressure and velocity at points (SPH interpolation over the fluid,
 //!   [`probes::pressure_at`], [`probes::pressures_at`], [`FluidIndex`]) and free-surface

@@ -376,7 +376,8 @@ impl Solver {
     /// Builds the cell lists, advances density by `dt` with the continuity equation at the
     /// current positions and velocities, then evaluates accelerations with velocities
     /// predicted `half_dt` ahead (for the viscous term). Returns the paddle power and the
-    /// viscous power (≤ 0) of this evaluation \[W\].
+    /// dissipative power of this evaluation \[W\]: viscous (≤ 0) plus density diffusion's
+    /// ([`Rates::diff_power`]).
     pub(crate) fn evaluate(&mut self, dt: f64, half_dt: f64) -> (f64, f64) {
         let t0 = std::time::Instant::now();
         self.pack();
@@ -389,7 +390,7 @@ impl Solver {
             // The lanes write the slots (`Slots`) and the powers by slab.
             self.powers.clear();
             let slabs = self.recv.plan(&self.grid);
-            self.powers.resize(slabs, [0.0; 2]);
+            self.powers.resize(slabs, [0.0; 3]);
         } else {
             self.rates.resize(nf, Rates::default());
         }

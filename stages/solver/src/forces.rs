@@ -71,6 +71,9 @@ pub(crate) struct Rates {
     /// Viscous power per unit mass of a (≤ 0): ½Σ_fluid a_visc,ab·v_ab + Σ_solid a_visc,ab·v_ab
     /// (the ½ because a fluid pair is visited from both sides).
     pub visc_power: f64,
+    /// Power per unit mass of a that density diffusion moves into (> 0) or out of a's
+    /// internal energy: (P_a/ρ_a²) Σ_fluid D_ab, D_ab the diffusion term of Dρ_a/dt.
+    pub diff_power: f64,
 }
 
 /// Sums for XSPH and shifting, computed by the continuity pass when either is enabled.
@@ -225,7 +228,7 @@ macro_rules! continuity_body {
             let cell = grid.coords(ap);
             grid.window_into(&grid.fluid, cell, wf);
             grid.window_into(&grid.solid, cell, ws);
-            let mut drho = 0.0;
+            let (mut drho, mut diffused) = (0.0, 0.0);
             let mut ax = Aux::default();
             let mut n = 0u32;
             for_each_in(wf, &fluid.pos, ap, s, support2, |j, r_ab, r2| {
@@ -234,7 +237,9 @@ macro_rules! continuity_body {
                 let f = k.grad_factor(r);
                 drho += b.mass * (a.vel - b.vel).dot(&r_ab) * f;
                 if D::ON {
-                    drho += diff.term(a, b, &r_ab, r2, f);
+                    let t = diff.term(a, b, &r_ab, r2, f);
+                    drho += t;
+                    diffused += t;
                 }
                 if AUX != AUX_NONE {
                     let vol = b.mass / b.rho;
@@ -287,6 +292,7 @@ macro_rules! continuity_body {
                 l.end_particle();
             }
             o.drho = drho;
+            o.diff_power = a.p_over_rho2 * diffused;
             o.neighbours = n;
             ax
         };

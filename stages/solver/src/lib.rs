@@ -160,9 +160,9 @@ pub struct Solver {
     /// The pair passes' rates by packed fluid place (the f64 passes, and the f32 lanes on
     /// several ranks; on one rank the lanes write the slots and `powers`).
     rates: Vec<Rates>,
-    /// (boundary power, viscous power) by slab ([`lanes::Slabs`]), from the f32 lanes on
-    /// one rank.
-    powers: Vec<[f64; 2]>,
+    /// (boundary power, viscous power, density diffusion's power) by slab
+    /// ([`lanes::Slabs`]), from the f32 lanes on one rank.
+    powers: Vec<[f64; 3]>,
     /// The f32 lanes' second halves of the pairs by place, on one rank.
     recv: lanes::Recv,
     aux: Vec<Aux>,

@@ -306,8 +306,8 @@ impl Solver {
     }
 
     /// The rates and the new densities and pressures back into the slots from the packed f64
-    /// state; the pair counts and the powers. Returns the paddle power and the viscous power
-    /// (≤ 0) \[W\].
+    /// state; the pair counts and the powers. Returns the paddle power and the dissipative
+    /// power (viscous and density diffusion's, as [`Solver::evaluate`]) \[W\].
     pub(crate) fn write_back(&mut self, dt: f64, solid_pairs: u64) -> (f64, f64) {
         let eos = self.eos;
         let mut pairs = 0u64;
@@ -345,7 +345,7 @@ impl Solver {
                 pairs += u64::from(r.neighbours);
                 owned += 1;
                 paddle_power += mass * r.boundary_power;
-                visc_power += mass * r.visc_power;
+                visc_power += mass * (r.visc_power + r.diff_power);
             }
         }
         if self.sph_solid() {
@@ -415,7 +415,7 @@ impl Solver {
         let (mut paddle_power, mut visc_power) = (0.0, 0.0);
         for w in &self.powers {
             paddle_power += w[0];
-            visc_power += w[1];
+            visc_power += w[1] + w[2];
         }
         // The boundary densities went into the slots with their lanes (`finish_solid`).
         self.count_pairs(fluid_pairs, order.len() as u64, solid_pairs);

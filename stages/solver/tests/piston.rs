@@ -64,13 +64,43 @@ fn piston_follows_equation_7_and_stops() {
 }
 
 /// The solver's energy ledger closes the budget of a piston pushing water in a tank:
-/// E(t) − E(0) = paddle work − viscous dissipation, with E the fluid's kinetic + potential +
-/// Tait internal energy plus the internal energy of the dynamic boundary particles. With the
-/// paper's model: the ledger has no term for density diffusion's flux, which the default
-/// preset adds (on this tank the residual is then 8.5% of the paddle work;
-/// docs/limitations.md).
+/// E(t) − E(0) = paddle work − dissipation, with E the fluid's kinetic + potential + Tait
+/// internal energy plus the internal energy of the dynamic boundary particles, and the
+/// dissipation viscous plus what density diffusion moves out of the internal energy.
+/// With the paper's model (f64 pairs), and with Fourtakas' diffusion on the default f32 lanes
+/// and on the f64 pairs. Measured worst residual / paddle work: the paper's model 2.6%
+/// (0.075 J of 2.87 J); Fourtakas δ = 0.1 0.79% (8.5% before the ledger had a diffusion
+/// term). The remainder is
+/// energy the budget does not hold: the repulsive force's potential and the dynamic boundary's
+/// density floor (ρ ≥ ρ0), which removes energy at every wall contact; it grows after the
+/// paddle stops. Bound 5% for both.
 #[test]
 fn paddle_work_and_dissipation_close_the_energy_budget() {
+    let paper = budget_residual(&["solver.preset=debroux2001"]);
+    let fourtakas = budget_residual(&[
+        "solver.density_diffusion.model=fourtakas",
+        "solver.boundary.model=dynamic_repulsive",
+    ]);
+    let fourtakas_f64 = budget_residual(&[
+        "solver.density_diffusion.model=fourtakas",
+        "solver.boundary.model=dynamic_repulsive",
+        "solver.pair_precision=f64",
+    ]);
+    for (name, worst) in [
+        ("paper", paper),
+        ("fourtakas", fourtakas),
+        ("fourtakas, f64 pairs", fourtakas_f64),
+    ] {
+        assert!(
+            worst < 0.05,
+            "{name}: budget residual {worst:.3e} of the paddle work"
+        );
+    }
+}
+
+/// Runs the piston tank with the `--set` overrides `sets`; returns the worst budget
+/// residual over the run, as a fraction of the paddle work.
+fn budget_residual(sets: &[&str]) -> f64 {
     let text = common::tank(
         [1.0, 0.1, 0.4],
         [[0.1, 0.0, 0.0], [1.0, 0.1, 0.2]],
@@ -78,7 +108,15 @@ fn paddle_work_and_dissipation_close_the_energy_budget() {
         1.0,
         "[wavemaker]\nstart = [0.05, 0.1]\nend = [0.05, 0.0]\nv_max = 0.4\nf = 2.5\nstop_time = 0.4\ntop = 0.1\n",
     );
-    let p = common::paper_scene(&text);
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let p = runup_scene::prepare(
+        &runup_scene::Source::Text {
+            text,
+            name: "piston tank".into(),
+        },
+        &sets,
+    )
+    .expect("the piston tank is valid");
     let cfg = p.scene.solver.clone();
     let g = cfg.gravity;
     let mut s = Solver::new(&cfg, p.generated);
@@ -107,7 +145,7 @@ fn paddle_work_and_dissipation_close_the_energy_budget() {
         worst = worst.max(residual.abs());
         if s.state().step.is_multiple_of(200) {
             println!(
-                "t={:.3} dE_fluid={:.4e} dE_solid={:.4e} W={:.4e} D={:.4e} residual={:.3e}",
+                "{sets:?} t={:.3} dE_fluid={:.4e} dE_solid={:.4e} W={:.4e} D={:.4e} residual={:.3e}",
                 s.state().time,
                 f - f0,
                 b - s0,
@@ -120,17 +158,11 @@ fn paddle_work_and_dissipation_close_the_energy_budget() {
     let led = s.state().energy;
     let worst = worst / led.paddle_work;
     println!(
-        "worst residual / paddle work = {worst:.3e}; W = {:.4e} J, D = {:.4e} J",
+        "{sets:?}: worst residual / paddle work = {worst:.6e}; W = {:.9e} J, D = {:.9e} J",
         led.paddle_work, led.viscous_dissipation
     );
-    // Measured: 2.4% (0.068 J of 2.87 J). The remainder is energy the budget does not hold:
-    // the repulsive force's potential and the dynamic boundary's density floor (ρ ≥ ρ0),
-    // which removes energy at every wall contact; it grows after the paddle stops. Bound 5%.
     assert!(led.paddle_work > 0.0, "the piston pushes the water");
     assert!(led.viscous_dissipation > 0.0);
-    assert!(
-        worst < 0.05,
-        "budget residual {worst:.3e} of the paddle work"
-    );
     common::assert_losses(&s, 0, "piston energy budget"); // measured: 0
+    worst
 }

@@ -203,18 +203,19 @@ pub struct InundationMaps {
 }
 
 /// Work and dissipation integrated by the solver, so a run's energy budget can be closed:
-/// initial + paddle work − viscous dissipation ≈ current mechanical + internal energy.
+/// initial + paddle work − dissipation ≈ current mechanical + internal energy.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct EnergyLedger {
     /// Work done on the fluid by moving boundary particles (the wave-maker) so far \[J\]:
     /// ∫ Σ F_boundary→fluid · v_boundary dt (trapezoidal in time).
     pub paddle_work: f64,
-    /// Energy dissipated by viscosity so far \[J\]: ∫ −Σ m_a a_visc,a · v_a dt over fluid pairs
-    /// and relative velocity at the boundary.
+    /// Energy dissipated by viscosity and density diffusion so far \[J\]: ∫ −Σ m_a a_visc,a ·
+    /// v_a dt over fluid pairs and relative velocity at the boundary, plus ∫ −Σ m_a (P_a/ρ_a²)
+    /// D_a dt, D_a the diffusion term of Dρ_a/dt (the internal energy its flux moves out).
     pub viscous_dissipation: f64,
     /// Paddle power at the last evaluation \[W\].
     pub paddle_power: f64,
-    /// Viscous dissipation rate at the last evaluation \[W\].
+    /// Dissipation rate (viscosity and density diffusion) at the last evaluation \[W\].
     pub dissipation_rate: f64,
     /// Kinetic energy removed by damping zones so far \[J\].
     pub damping_loss: f64,

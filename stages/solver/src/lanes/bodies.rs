@@ -25,7 +25,7 @@ macro_rules! continuity_body {
                     ws.fill(grid, &grid.solid, cell, side);
                     let a = A::of(fluid, s);
                     let av = AV::of(&a, rho0);
-                    let mut drho = FV::zero();
+                    let (mut drho, mut diffused) = (FV::zero(), FV::zero());
                     let mut n = 0u32;
                     scan(&wf, fluid, &a, support2, sx, |blk| {
                         let b = B::of(fluid, blk.j);
@@ -33,7 +33,9 @@ macro_rules! continuity_body {
                         let (_, vdotr) = dv_dot(&av, &b, &blk.r);
                         drho = drho + b.m * vdotr * f;
                         if D::ON {
-                            drho = drho + diff.termv(&av, &b, &blk.r, blk.r2, f);
+                            let t = diff.termv(&av, &b, &blk.r, blk.r2, f);
+                            drho = drho + t;
+                            diffused = diffused + t;
                         }
                         n += blk.m.count();
                     });
@@ -46,8 +48,13 @@ macro_rules! continuity_body {
                         }
                         n += blk.m.count();
                     });
+                    let diff_power = if D::ON {
+                        f64::from(a.pr) * diffused.sum()
+                    } else {
+                        0.0
+                    };
                     // SAFETY: each fluid place s is in one chunk, visited once.
-                    unsafe { out_fluid.continuity(s, drho.sum(), n) };
+                    unsafe { out_fluid.continuity(s, drho.sum(), n, diff_power) };
                     pairs += u64::from(n);
                 }
                 pairs
@@ -171,6 +178,8 @@ macro_rules! continuity_sym_body {
         slabs.run(|slab| {
             let (mut wf, mut ws) = (Rows::default(), Rows::default());
             let (mut fluid_pairs, mut solid_pairs) = (0u64, 0u64);
+            // Density diffusion's power: V_a Σ to_a (ψ_a − ψ_b) over a's half, ψ = P/ρ.
+            let mut diff_power = 0.0f64;
             slabs.for_each_cell(grid, &grid.fluid, slab, |cell, lo, hi| {
                 for s in lo..hi {
                     wf.fill(grid, &grid.fluid, cell, side);
@@ -179,7 +188,8 @@ macro_rules! continuity_sym_body {
                     let av = AV::of(&a, rho0);
                     let ma = FV::splat(a.m);
                     let ma_rho = FV::splat(a.m / (rho0 + a.dr));
-                    let mut drho = FV::zero();
+                    let psi_a = av.pr * av.rho;
+                    let (mut drho, mut dpow) = (FV::zero(), FV::zero());
                     let (mut nf, mut ns) = (0u32, 0u32);
                     scan_half(&wf, fluid, &a, (s, axis), support2, sx, |blk| {
                         let b = B::of(fluid, blk.j);
@@ -192,6 +202,8 @@ macro_rules! continuity_sym_body {
                             let (to_a, g) = diff.splitv(&av, &b, &blk.r, blk.r2, f);
                             drho = drho + to_a;
                             to_b = to_b + ma_rho * g;
+                            let psi_b = b.pr * (FV::splat(rho0) + b.dr);
+                            dpow = dpow + to_a * (psi_a - psi_b);
                         }
                         let n = blk.n.min(L);
                         // SAFETY: the block's places in the row are in this slab's
@@ -214,12 +226,17 @@ macro_rules! continuity_sym_body {
                     });
                     // SAFETY: each fluid place is in one slab, visited once.
                     unsafe { out.own_drho(s, drho.sum()) };
+                    if D::ON {
+                        diff_power += f64::from(a.m / (rho0 + a.dr)) * dpow.sum();
+                    }
                     fluid_pairs += 2 * u64::from(nf) + u64::from(ns);
                     if SPH_SOLID {
                         solid_pairs += u64::from(ns);
                     }
                 }
             });
+            // SAFETY: one slab, one entry.
+            unsafe { out.powers.at(slab)[2] = diff_power };
             // Integers: the order of the adds does not matter.
             counts.0.fetch_add(fluid_pairs, Relaxed);
             counts.1.fetch_add(solid_pairs, Relaxed);
@@ -299,8 +316,8 @@ macro_rules! momentum_sym_body {
                     powers[1] += m * vpow.sum();
                 }
             });
-            // SAFETY: one slab, one entry.
-            unsafe { *out.powers.at(slab) = powers };
+            // SAFETY: one slab, one entry (its diffusion power stays the continuity pass's).
+            unsafe { out.powers.at(slab)[..2].copy_from_slice(&powers) };
         });
     }};
 }

@@ -4,11 +4,12 @@ use super::*;
 
 /// Where the lane passes put a fluid particle's rates (by its place in the packed order).
 pub(crate) trait Sink: Sync {
-    /// Dρ/Dt of place `s` and its neighbour count.
+    /// Dρ/Dt of place `s`, its neighbour count and its density diffusion's power per unit
+    /// mass ([`Rates::diff_power`]).
     ///
     /// # Safety
     /// Called at most once per place and pass.
-    unsafe fn continuity(&self, s: usize, drho: f64, neighbours: u32);
+    unsafe fn continuity(&self, s: usize, drho: f64, neighbours: u32, diff_power: f64);
     /// The acceleration of place `s` and its powers per unit mass (boundary, viscous).
     ///
     /// # Safety
@@ -38,11 +39,12 @@ impl SolidSink for Scatter<'_, f64> {
 /// Rates by place, as the packed f64 sets use them.
 impl Sink for Scatter<'_, Rates> {
     #[inline(always)]
-    unsafe fn continuity(&self, s: usize, drho: f64, neighbours: u32) {
+    unsafe fn continuity(&self, s: usize, drho: f64, neighbours: u32, diff_power: f64) {
         // SAFETY: place s once (the contract).
         let o = unsafe { self.at(s) };
         o.drho = drho;
         o.neighbours = neighbours;
+        o.diff_power = diff_power;
     }
     #[inline(always)]
     unsafe fn momentum(&self, s: usize, acc: Vec3, boundary_power: f64, visc_power: f64) {
@@ -132,8 +134,8 @@ pub(crate) struct Slots<'a> {
     pub head: usize,
     /// The masses by slot.
     pub mass: &'a [f64],
-    /// (boundary power, viscous power) by slab.
-    pub powers: Scatter<'a, [f64; 2]>,
+    /// (boundary power, viscous power, density diffusion's power) by slab.
+    pub powers: Scatter<'a, [f64; 3]>,
     /// [`Recv`]'s arrays.
     pub(super) recv: [Scatter<'a, f32>; 3],
     pub(super) recv_solid: Scatter<'a, f32>,
@@ -150,7 +152,7 @@ impl<'a> Slots<'a> {
         drho: &'a mut [f64],
         acc: &'a mut SlotAcc,
         mass: &'a [f64],
-        powers: &'a mut [[f64; 2]],
+        powers: &'a mut [[f64; 3]],
         (recv, momentum): (&'a mut Recv, bool),
     ) -> Self {
         let (head, acc) = acc.tail_mut();
