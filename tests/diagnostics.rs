@@ -25,12 +25,13 @@ fn column(dir: &Path, name: &str) -> Vec<f64> {
 
 /// The piston tank of stages/solver/tests/piston.rs (paddle 0.4 m/s for 0.4 s, 0.6 s run), with a gauge.
 ///
-/// Energy budget: |E(0) + W − D − E(t)| stays below 5% of the paddle work at every
-/// diagnostics row, E = KE + PE + Tait internal energy of fluid and boundary (measured: 2.6%,
-/// as the solver's own test in stages/solver/tests/piston.rs measures 2.4% at every step). The remainder is
-/// what the budget does not hold: the repulsive boundary force's potential and the dynamic
-/// boundary's density floor. The paddle work is the only source, so a budget without it
-/// would miss by 100%.
+/// Energy budget, with the defaults a user gets (Fourtakas diffusion, extrapolated walls):
+/// |E(0) + W − D − E(t)| stays below 5% of the paddle work at every diagnostics row, E = KE +
+/// PE + Tait internal energy of the fluid (extrapolated walls hold none), D the viscous
+/// dissipation plus what the diffusion and the walls take out (the solver's own test,
+/// stages/solver/tests/piston.rs, measures 1.8% at every step; 11.7% before the ledger
+/// counted the diffusion and the walls). The paddle work is the only source, so a budget
+/// without it would miss by 100%.
 ///
 /// Report: energy.png, wave_speed.png, energy_budget.png and gauges.png are PNGs of
 /// CHART_SIZE (IHDR), the four inundation maps (over the tank floor) of MAP_SIZE, and
@@ -49,9 +50,7 @@ fn energy_budget_closes_and_the_report_quotes_it() {
     let dir = tempfile::tempdir().unwrap();
     let mut o = RunOptions::new(dir.path());
     o.threads = 2;
-    // The paper's model: the default preset's extrapolated walls exchange energy with the fluid
-    // that the ledger does not hold (docs/limitations.md).
-    let ran = run(common::paper_scene(&text), o).unwrap();
+    let ran = run(common::scene(&text), o).unwrap();
     common::assert_losses(
         &ran.losses,
         0,
@@ -93,7 +92,7 @@ fn energy_budget_closes_and_the_report_quotes_it() {
     let report = std::fs::read_to_string(d.join("report.md")).unwrap();
     for needle in [
         format!("Paddle work: {w_end:.4e} J"),
-        format!("Dissipated by viscosity: {:.4e} J", diss.last().unwrap()),
+        format!("extrapolated walls): {:.4e} J", diss.last().unwrap()),
         format!("{:.4e} J at the end", res.last().unwrap()),
         "| mid |".to_string(),
         "(energy.png)".to_string(),

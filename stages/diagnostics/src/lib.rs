@@ -71,6 +71,10 @@ pub struct Diagnostics {
     eos: Tait,
     initial_potential: f64,
     initial_energy: Option<f64>,
+    /// Whether the boundary particles' internal energy counts (dynamic walls hold what the
+    /// fluid's pressure does on them; extrapolated walls hold nothing, and the solver's ledger
+    /// counts that work as leaving the fluid).
+    walls_hold_energy: bool,
 }
 
 /// Fluid energy sums of one particle set.
@@ -105,7 +109,13 @@ pub fn energies(p: &Particles, gravity: f64) -> Energies {
 /// Σ m e(ρ) over all particles (fluid and boundary) \[J\]: the elastic energy of the Tait
 /// equation of state, which the pressure terms exchange with kinetic energy.
 pub fn internal_energy(p: &Particles, eos: &Tait) -> f64 {
+    internal_energy_of(p, eos, |_| true)
+}
+
+/// Σ m e(ρ) over the particles whose kind passes `keep` \[J\].
+pub fn internal_energy_of(p: &Particles, eos: &Tait, keep: impl Fn(Kind) -> bool) -> f64 {
     (0..p.len())
+        .filter(|&i| keep(p.kind[i]))
         .map(|i| p.mass[i] * eos.internal_energy(p.rho[i]))
         .sum()
 }
@@ -120,7 +130,15 @@ impl Diagnostics {
             eos,
             initial_potential: energies(initial, gravity).potential_abs,
             initial_energy: None,
+            walls_hold_energy: true,
         }
+    }
+
+    /// With `false`, the budget leaves the boundary particles' internal energy out (walls
+    /// whose density is extrapolated, `boundary.model = "adami"`); `true` by default.
+    pub fn walls_hold_energy(mut self, hold: bool) -> Self {
+        self.walls_hold_energy = hold;
+        self
     }
 
     /// Restores a calculator whose PE zero is already known (e.g. from a checkpoint).
@@ -131,6 +149,7 @@ impl Diagnostics {
             eos,
             initial_potential,
             initial_energy: None,
+            walls_hold_energy: true,
         }
     }
 
@@ -155,7 +174,8 @@ impl Diagnostics {
     pub fn record(&mut self, s: &Snapshot) -> DiagnosticsRecord {
         let p = &s.particles;
         let e = energies(p, self.gravity);
-        let internal = internal_energy(p, &self.eos);
+        let walls = self.walls_hold_energy;
+        let internal = internal_energy_of(p, &self.eos, |k| walls || k == Kind::Fluid);
         let now = e.kinetic + e.potential_abs + internal;
         let led = s.energy;
         let net = led.paddle_work - led.viscous_dissipation - led.damping_loss;

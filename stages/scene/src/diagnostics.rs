@@ -22,7 +22,8 @@ pub fn diagnostics_stage(
     let diagnostics = match initial_potential {
         Some(e0) => Diagnostics::with_initial_potential(g, eos, e0),
         None => Diagnostics::new(p0, g, eos),
-    };
+    }
+    .walls_hold_energy(scene.solver.boundary.model != runup_solver::BoundaryModel::Adami);
     let initial_potential = diagnostics.initial_potential();
     let intervals = scene.intervals();
     let dp = prepared.generated.fluid_spacing;

@@ -263,6 +263,7 @@ impl Solver {
             sun_drift: Vec::new(),
             rates: Vec::new(),
             powers: Vec::new(),
+            wall_power: 0.0,
             recv: lanes::Recv::default(),
             aux: Vec::new(),
             drho_solid: Vec::new(),

@@ -14,6 +14,7 @@ use crate::forces::{
 };
 use crate::integrate::drifts;
 use crate::lanes;
+use crate::slots;
 use crate::Solver;
 use rayon::prelude::*;
 use runup_sph::{CubicSpline, Kernel, WendlandC2};
@@ -411,6 +412,7 @@ impl Solver {
             (0, self.continuity())
         };
         let rho0 = eos.rho0;
+        self.wall_power = 0.0;
         if direct {
             let sph_solid = self.sph_solid();
             let pressure = move |r| eos.pressure(r);
@@ -430,6 +432,11 @@ impl Solver {
             if self.adami() {
                 // The extrapolated wall reads the fluid's new densities from the lanes.
                 let rho = self.wall_densities_lanes();
+                let (order, mass) = (&self.grid.solid.order, &self.p.mass);
+                self.wall_power = slots::wall_exchange(self.recv.solid_mut(), |s| {
+                    let i = order[s] as usize;
+                    Some((mass[i], eos.pressure(rho[s]) / (rho[s] * rho[s])))
+                });
                 let l = self.lanes.as_deref_mut().expect("lanes_direct");
                 let (grid, p) = (&self.grid, &mut self.p);
                 l.1.set_solid(

@@ -160,6 +160,9 @@ pub struct Solver {
     /// The pair passes' rates by packed fluid place (the f64 passes, and the f32 lanes on
     /// several ranks; on one rank the lanes write the slots and `powers`).
     rates: Vec<Rates>,
+    /// The power the fluid delivers into extrapolated walls at this evaluation
+    /// ([`slots::wall_exchange`]; zero with other walls) \[W\].
+    wall_power: f64,
     /// (boundary power, viscous power, density diffusion's power) by slab
     /// ([`lanes::Slabs`]), from the f32 lanes on one rank.
     powers: Vec<[f64; 3]>,

@@ -252,6 +252,7 @@ impl Solver {
     /// The new densities (and pressures) and the predicted velocities into the packed f64
     /// state after the continuity pass, then the momentum pass.
     pub(crate) fn advance_packed(&mut self, dt: f64, half_dt: f64) {
+        self.wall_power = 0.0;
         let eos = self.eos;
         // New density (and pressure) and predicted velocity into the packed state. Boundary
         // density never falls below ρ0 (no suction holding fluid to walls).
@@ -274,6 +275,16 @@ impl Solver {
             self.refresh_halo();
             let f = &self.packed_fluid;
             let rho = self.wall_densities(|k| packed_state(f, k), true);
+            let (order, own, solid) = (&self.grid.solid.order, &self.own, &self.packed_solid);
+            self.wall_power = wall_exchange(&self.drho_solid, |s| {
+                let i = order[s] as usize;
+                own[i].then(|| {
+                    (
+                        solid.state[s].mass,
+                        eos.pressure(rho[s]) / (rho[s] * rho[s]),
+                    )
+                })
+            });
             self.packed_solid
                 .state
                 .par_iter_mut()
@@ -369,7 +380,7 @@ impl Solver {
             self.update_drift();
         }
         self.count_pairs(pairs, owned, solid_pairs);
-        (paddle_power, visc_power)
+        (paddle_power, visc_power - self.wall_power)
     }
 
     /// Keeps the evaluation's pair counts: fluid pairs of the `owned` fluid particles, and
@@ -419,8 +430,38 @@ impl Solver {
         }
         // The boundary densities went into the slots with their lanes (`finish_solid`).
         self.count_pairs(fluid_pairs, order.len() as u64, solid_pairs);
-        (paddle_power, visc_power)
+        (paddle_power, visc_power - self.wall_power)
     }
+}
+
+/// The power the fluid's pressure work delivers into extrapolated walls \[W\]: Σ_b m_b
+/// (P_b/ρ_b²) D_b over the boundary places whose `wall(s)` gives (m_b, P_b/ρ_b²), with D_b
+/// the continuity equation's Dρ_b/Dt (`drho`, by place) that a dynamic wall would take into
+/// its internal energy. An extrapolated wall holds no energy, so this leaves the fluid. Summed
+/// in chunks of fixed size, then the chunks in order (deterministic); places with D_b = 0
+/// (no fluid near) are skipped.
+pub(crate) fn wall_exchange<T: Copy + Into<f64> + Send + Sync>(
+    drho: &[T],
+    wall: impl Fn(usize) -> Option<(f64, f64)> + Sync,
+) -> f64 {
+    const CHUNK: usize = 4096;
+    let sums: Vec<f64> = drho
+        .par_chunks(CHUNK)
+        .enumerate()
+        .map(|(c, d)| {
+            let mut sum = 0.0;
+            for (k, &d) in d.iter().enumerate() {
+                let d: f64 = d.into();
+                if d != 0.0 {
+                    if let Some((m, pr)) = wall(c * CHUNK + k) {
+                        sum += m * pr * d;
+                    }
+                }
+            }
+            sum
+        })
+        .collect();
+    sums.iter().sum()
 }
 
 #[cfg(test)]

@@ -65,12 +65,14 @@ fn piston_follows_equation_7_and_stops() {
 
 /// The solver's energy ledger closes the budget of a piston pushing water in a tank:
 /// E(t) − E(0) = paddle work − dissipation, with E the fluid's kinetic + potential + Tait
-/// internal energy plus the internal energy of the dynamic boundary particles, and the
-/// dissipation viscous plus what density diffusion moves out of the internal energy.
-/// With the paper's model (f64 pairs), and with Fourtakas' diffusion on the default f32 lanes
-/// and on the f64 pairs. Measured worst residual / paddle work: the paper's model 2.6%
-/// (0.075 J of 2.87 J); Fourtakas δ = 0.1 0.79% (8.5% before the ledger had a diffusion
-/// term). The remainder is
+/// internal energy plus the internal energy of the dynamic boundary particles (extrapolated
+/// walls hold none), and the dissipation viscous plus what density diffusion moves out of the
+/// internal energy plus the fluid's pressure work on extrapolated walls. With the paper's
+/// model (f64 pairs), the default preset (Fourtakas, extrapolated walls, f32 lanes and f64), and
+/// Fourtakas' diffusion with dynamic walls on the f32 lanes and on the f64 pairs. Measured
+/// worst residual / paddle work: the paper's model 2.6% (0.075 J of 2.87 J); the default
+/// preset 1.8% (11.7% before the ledger counted the walls' work, and the diffusion); Fourtakas
+/// with `dynamic_repulsive` walls 0.79% (8.5% before the ledger counted the diffusion). The remainder is
 /// energy the budget does not hold: the repulsive force's potential and the dynamic boundary's
 /// density floor (ρ ≥ ρ0), which removes energy at every wall contact; it grows after the
 /// paddle stops. Bound 5% for both.
@@ -81,6 +83,8 @@ fn paddle_work_and_dissipation_close_the_energy_budget() {
         "solver.density_diffusion.model=fourtakas",
         "solver.boundary.model=dynamic_repulsive",
     ]);
+    let default = budget_residual(&[]);
+    let default_f64 = budget_residual(&["solver.pair_precision=f64"]);
     let fourtakas_f64 = budget_residual(&[
         "solver.density_diffusion.model=fourtakas",
         "solver.boundary.model=dynamic_repulsive",
@@ -88,6 +92,8 @@ fn paddle_work_and_dissipation_close_the_energy_budget() {
     ]);
     for (name, worst) in [
         ("paper", paper),
+        ("default preset (extrapolated walls)", default),
+        ("default preset, f64 pairs", default_f64),
         ("fourtakas", fourtakas),
         ("fourtakas, f64 pairs", fourtakas_f64),
     ] {
@@ -122,6 +128,8 @@ fn budget_residual(sets: &[&str]) -> f64 {
     let mut s = Solver::new(&cfg, p.generated);
     let d = s.derived();
     let eos = runup_solver::Tait::new(1000.0, cfg.gamma, d.sound_speed);
+    // Extrapolated walls hold no energy: the ledger counts the fluid's work on them.
+    let walls_hold = cfg.boundary.model != runup_solver::BoundaryModel::Adami;
     let energy = |s: &Solver| {
         let q = s.particles();
         let (mut fluid, mut solid) = (0.0, 0.0);
@@ -129,7 +137,7 @@ fn budget_residual(sets: &[&str]) -> f64 {
             let e = q.mass[i] * eos.internal_energy(q.rho[i]);
             if q.kind[i] == Kind::Fluid {
                 fluid += q.mass[i] * (0.5 * q.vel[i].norm_squared() + g * q.pos[i].z) + e;
-            } else {
+            } else if walls_hold {
                 solid += e;
             }
         }

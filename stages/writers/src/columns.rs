@@ -85,7 +85,7 @@ pub(crate) const COLUMNS: [Column; N_COLUMNS] = [
     col(
         "internal_energy",
         Number,
-        "Tait internal energy of fluid and boundary [J]",
+        "Tait internal energy of fluid and boundary (the fluid only with extrapolated walls) [J]",
     ),
     col(
         "paddle_work",
@@ -95,9 +95,13 @@ pub(crate) const COLUMNS: [Column; N_COLUMNS] = [
     col(
         "dissipated",
         Number,
-        "Energy dissipated by viscosity so far [J]",
+        "Energy dissipated so far by viscosity, density diffusion, damping zones and extrapolated walls [J]",
     ),
-    col("dissipation_rate", Number, "Viscous dissipation rate [W]"),
+    col(
+        "dissipation_rate",
+        Number,
+        "Dissipation rate (viscosity, density diffusion, extrapolated walls) [W]",
+    ),
     col(
         "budget_residual",
         Number,

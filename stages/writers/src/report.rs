@@ -526,7 +526,8 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<WrittenReport, Wr
     );
     let _ = writeln!(
         w,
-        "- Dissipated by viscosity: {:.4e} J (rate at the end {:.4e} W)",
+        "- Dissipated (viscosity, density diffusion, damping, extrapolated walls): {:.4e} J \
+         (rate at the end {:.4e} W)",
         dis,
         last("dissipation_rate")
     );
