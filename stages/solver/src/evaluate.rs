@@ -378,7 +378,8 @@ impl Solver {
     /// current positions and velocities, then evaluates accelerations with velocities
     /// predicted `half_dt` ahead (for the viscous term). Returns the paddle power and the
     /// dissipative power of this evaluation \[W\]: viscous (≤ 0) plus density diffusion's
-    /// ([`Rates::diff_power`]).
+    /// ([`Rates::diff_power`]) less what the fluid delivers into extrapolated walls
+    /// ([`slots::wall_exchange`]).
     pub(crate) fn evaluate(&mut self, dt: f64, half_dt: f64) -> (f64, f64) {
         let t0 = std::time::Instant::now();
         self.pack();

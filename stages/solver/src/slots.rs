@@ -318,7 +318,7 @@ impl Solver {
 
     /// The rates and the new densities and pressures back into the slots from the packed f64
     /// state; the pair counts and the powers. Returns the paddle power and the dissipative
-    /// power (viscous and density diffusion's, as [`Solver::evaluate`]) \[W\].
+    /// power (as [`Solver::evaluate`] returns it) \[W\].
     pub(crate) fn write_back(&mut self, dt: f64, solid_pairs: u64) -> (f64, f64) {
         let eos = self.eos;
         let mut pairs = 0u64;
