@@ -15,8 +15,9 @@ const SETS: [&str; 5] = [
 ];
 
 /// Peak RSS per particle (fluid and boundary), the fixed ~20 MiB of code, stacks and zstd
-/// contexts included: measured 350 B (102 MiB for 306,122 particles, 2026-12-25; 584 B
-/// before the checkpoints shared the snapshots' particles and stopped copying zero rates).
+/// contexts included: measured 341 B (99.6 MiB for 306,122 particles, 2026-12-25; 350 B
+/// while the MCAP writer kept the walls' cloud buffers; 584 B before the checkpoints shared
+/// the snapshots' particles and stopped copying zero rates).
 const BUDGET: f64 = 420.0;
 
 #[test]

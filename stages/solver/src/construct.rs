@@ -186,16 +186,19 @@ impl Solver {
         let n = p.len();
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by_key(|&i| p.kind[i].is_fluid());
-        // Collected from the order (exact capacities: pushing would leave up to 2× each).
-        p = Particles {
-            id: order.iter().map(|&i| p.id[i]).collect(),
-            kind: order.iter().map(|&i| p.kind[i]).collect(),
-            pos: order.iter().map(|&i| p.pos[i]).collect(),
-            vel: order.iter().map(|&i| p.vel[i]).collect(),
-            rho: order.iter().map(|&i| p.rho[i]).collect(),
-            pressure: vec![0.0; n],
-            mass: order.iter().map(|&i| p.mass[i]).collect(),
-        };
+        // Collected from the order (exact capacities: pushing would leave up to 2× each), one
+        // array at a time, so that the particles are held once and one array twice.
+        fn reorder<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
+            *v = order.iter().map(|&i| v[i]).collect();
+        }
+        reorder(&mut p.id, &order);
+        reorder(&mut p.kind, &order);
+        reorder(&mut p.pos, &order);
+        reorder(&mut p.vel, &order);
+        reorder(&mut p.rho, &order);
+        reorder(&mut p.mass, &order);
+        p.pressure = Vec::new();
+        p.pressure = vec![0.0; n];
         for i in 0..n {
             p.pressure[i] = eos.pressure(p.rho[i]);
         }

@@ -231,6 +231,11 @@ impl OutputSink for McapLog {
         if !self.first_frame_written {
             self.write_terrain(snap.time)?;
             self.write_boundary(snap)?;
+            // The terrain and the walls are written once and are often much larger than a
+            // frame: their buffers go, and the frames size them again (13 MiB of a coast
+            // scene's ~110 MiB peak was kept here).
+            self.points = BytesMut::new();
+            self.encoded = Vec::new();
             self.first_frame_written = true;
         }
         self.write_frame(snap)?;
