@@ -438,30 +438,21 @@ impl Solver {
 /// (P_b/ρ_b²) D_b over the boundary places whose `wall(s)` gives (m_b, P_b/ρ_b²), with D_b
 /// the continuity equation's Dρ_b/Dt (`drho`, by place) that a dynamic wall would take into
 /// its internal energy. An extrapolated wall holds no energy, so this leaves the fluid. Summed
-/// in chunks of fixed size, then the chunks in order (deterministic); places with D_b = 0
-/// (no fluid near) are skipped.
-pub(crate) fn wall_exchange<T: Copy + Into<f64> + Send + Sync>(
+/// in place order (deterministic); places with D_b = 0 (no fluid near: most) are skipped.
+pub(crate) fn wall_exchange<T: Copy + Into<f64>>(
     drho: &[T],
-    wall: impl Fn(usize) -> Option<(f64, f64)> + Sync,
+    wall: impl Fn(usize) -> Option<(f64, f64)>,
 ) -> f64 {
-    const CHUNK: usize = 4096;
-    let sums: Vec<f64> = drho
-        .par_chunks(CHUNK)
-        .enumerate()
-        .map(|(c, d)| {
-            let mut sum = 0.0;
-            for (k, &d) in d.iter().enumerate() {
-                let d: f64 = d.into();
-                if d != 0.0 {
-                    if let Some((m, pr)) = wall(c * CHUNK + k) {
-                        sum += m * pr * d;
-                    }
-                }
+    let mut sum = 0.0;
+    for (s, &d) in drho.iter().enumerate() {
+        let d: f64 = d.into();
+        if d != 0.0 {
+            if let Some((m, pr)) = wall(s) {
+                sum += m * pr * d;
             }
-            sum
-        })
-        .collect();
-    sums.iter().sum()
+        }
+    }
+    sum
 }
 
 #[cfg(test)]
