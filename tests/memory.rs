@@ -1,6 +1,7 @@
 //! The whole process's peak resident memory per particle (issue #31): DualSPHysics' 3D dam
 //! break as shipped (`configs/dam_break_dsph.toml`, docs/performance.md "Against
-//! DualSPHysics"), run as a user runs it, with frames and checkpoints on the way, one thread.
+//! DualSPHysics"), run as a user runs it, with frames and checkpoints on the way, one thread;
+//! and the peak `runup check` expects for it.
 
 use std::process::Command;
 
@@ -60,6 +61,29 @@ fn peak_memory_per_particle_stays_in_budget() {
     assert!(
         per <= BUDGET,
         "peak RSS {:.1} MiB = {per:.0} B per particle, over the budget of {BUDGET} B",
+        peak / (1u64 << 20) as f64
+    );
+    // `runup check` states what the run will reach: measured 101.6 MiB expected against 99.6
+    // MiB (+2%); bound ±15% (the fixed ~20 MiB of code and stacks moves by a few MiB between
+    // machines and builds).
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_runup"));
+    cmd.args(["check", scene]);
+    for set in SETS {
+        cmd.args(["--set", set]);
+    }
+    let check = cmd.output().unwrap();
+    let text = String::from_utf8_lossy(&check.stdout);
+    assert!(check.status.success(), "runup check failed: {text}");
+    let expected: f64 = text
+        .lines()
+        .find_map(|l| l.strip_prefix("expected peak RSS of `runup run`: "))
+        .and_then(|l| l.split(" MiB").next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no expected peak RSS in: {text}"));
+    let ratio = peak / (1u64 << 20) as f64 / expected;
+    assert!(
+        (ratio - 1.0).abs() <= 0.15,
+        "peak RSS {:.1} MiB against the {expected} MiB `runup check` expects ({ratio:.3})",
         peak / (1u64 << 20) as f64
     );
 }

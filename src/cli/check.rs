@@ -94,6 +94,35 @@ pub fn main(args: CheckArgs) -> Result<()> {
     Ok(())
 }
 
+/// A run's resident memory besides its arrays \[MiB\]: code (~11 MiB touched), stacks, zstd
+/// contexts and the log's chunk buffer; measured as the rest of the peak on the built-in scene
+/// and DualSPHysics' dam break (18–21 MiB, 2026-12-25).
+const FIXED_RSS_MIB: f64 = 20.0;
+
+/// Bytes of one particle in a snapshot (id, kind, position, velocity, ρ, P, m).
+const SNAPSHOT_BYTES: usize = std::mem::size_of::<u32>()
+    + std::mem::size_of::<Kind>()
+    + 2 * std::mem::size_of::<runup_state::Vec3>()
+    + 3 * std::mem::size_of::<f64>();
+
+/// The peak resident memory a run of `p` is expected to reach \[bytes\], from the solver's
+/// arrays as built (`solver_bytes`): they, plus a snapshot of every particle and a
+/// checkpoint's rates (accelerations of the fluid, Dρ/Dt of all) in flight at once, plus
+/// (with frames) the walls' point cloud packed and encoded for the log once, plus
+/// [`FIXED_RSS_MIB`]. `tests/memory.rs` holds a run to it.
+fn expected_peak_rss(p: &Prepared, solver_bytes: usize) -> f64 {
+    let g = &p.generated.particles;
+    let (n, fluid) = (g.len() as f64, g.count(Kind::Fluid) as f64);
+    let walls = g.count(Kind::Boundary) as f64;
+    let rates = fluid * 24.0 + n * 8.0;
+    let cloud = if logs::frame_count(p) > 0 {
+        2.0 * walls * f64::from(p.scene.output.layout().stride())
+    } else {
+        0.0
+    };
+    solver_bytes as f64 + n * SNAPSHOT_BYTES as f64 + rates + cloud + FIXED_RSS_MIB * 1048576.0
+}
+
 /// Prints what a prepared scene holds; `with_solver`: also builds the solver (first dt,
 /// neighbours, memory).
 fn check(p: &Prepared, with_solver: bool) {
@@ -176,6 +205,15 @@ fn check(p: &Prepared, with_solver: bool) {
              process's resident memory per particle: `runup bench`)",
             mem as f64 / 1048576.0,
             mem as f64 / n as f64
+        );
+        let peak = expected_peak_rss(p, mem);
+        println!(
+            "expected peak RSS of `runup run`: {:.1} MiB ({:.0} B/particle): the solver arrays, a \
+             snapshot and a checkpoint's rates in flight, the walls' cloud for the log, and \
+             {FIXED_RSS_MIB} MiB of code, stacks and buffers (measured at 1 thread: within 3% on \
+             the built-in scene and configs/dam_break_dsph.toml, ~4 MiB over on small tanks)",
+            peak / 1048576.0,
+            peak / n as f64
         );
     }
     let e = &p.memory;
