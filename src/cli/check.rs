@@ -114,7 +114,8 @@ fn expected_peak_rss(p: &Prepared, solver_bytes: usize) -> f64 {
     let g = &p.generated.particles;
     let (n, fluid) = (g.len() as f64, g.count(Kind::Fluid) as f64);
     let walls = g.count(Kind::Boundary) as f64;
-    let rates = fluid * 24.0 + n * 8.0;
+    let rates = fluid * std::mem::size_of::<runup_state::Vec3>() as f64
+        + n * std::mem::size_of::<f64>() as f64;
     let cloud = if logs::frame_count(p) > 0 {
         2.0 * walls * f64::from(p.scene.output.layout().stride())
     } else {
