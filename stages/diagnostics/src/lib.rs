@@ -2,8 +2,8 @@
 //!
 //! - [`Diagnostics`]: scalar records — the fluid's kinetic, potential and total energy, the
 //!   average wave speed sqrt(2·KE/M) (the paper's Fig. 4 and 5), the health of the run, and the
-//!   energy budget (paddle work, dissipation by viscosity and density diffusion, internal energy
-//!   and the residual).
+//!   energy budget (paddle work, dissipation by viscosity, density diffusion, damping and
+//!   extrapolated walls, internal energy and the residual).
 //! - [`Gauges`]: free-surface elevation and depth-averaged velocity at named points.
 //! - [`Probes`]: pressure and velocity at points (SPH interpolation over the fluid,
 //!   [`probes::pressure_at`], [`probes::pressures_at`], [`FluidIndex`]) and free-surface
@@ -106,14 +106,9 @@ pub fn energies(p: &Particles, gravity: f64) -> Energies {
     e
 }
 
-/// Σ m e(ρ) over all particles (fluid and boundary) \[J\]: the elastic energy of the Tait
+/// Σ m e(ρ) over the particles whose kind passes `keep` \[J\]: the elastic energy of the Tait
 /// equation of state, which the pressure terms exchange with kinetic energy.
-pub fn internal_energy(p: &Particles, eos: &Tait) -> f64 {
-    internal_energy_of(p, eos, |_| true)
-}
-
-/// Σ m e(ρ) over the particles whose kind passes `keep` \[J\].
-pub fn internal_energy_of(p: &Particles, eos: &Tait, keep: impl Fn(Kind) -> bool) -> f64 {
+pub fn internal_energy(p: &Particles, eos: &Tait, keep: impl Fn(Kind) -> bool) -> f64 {
     (0..p.len())
         .filter(|&i| keep(p.kind[i]))
         .map(|i| p.mass[i] * eos.internal_energy(p.rho[i]))
@@ -175,7 +170,7 @@ impl Diagnostics {
         let p = &s.particles;
         let e = energies(p, self.gravity);
         let walls = self.walls_hold_energy;
-        let internal = internal_energy_of(p, &self.eos, |k| walls || k == Kind::Fluid);
+        let internal = internal_energy(p, &self.eos, |k| walls || k == Kind::Fluid);
         let now = e.kinetic + e.potential_abs + internal;
         let led = s.energy;
         let net = led.paddle_work - led.viscous_dissipation - led.damping_loss;

@@ -232,8 +232,8 @@ impl OutputSink for McapLog {
             self.write_terrain(snap.time)?;
             self.write_boundary(snap)?;
             // The terrain and the walls are written once and are often much larger than a
-            // frame: their buffers go, and the frames size them again (13 MiB of a coast
-            // scene's ~110 MiB peak was kept here).
+            // frame: their buffers go, and the frames size them again (the built-in scene
+            // kept 15 MB here for the whole run).
             self.points = BytesMut::new();
             self.encoded = Vec::new();
             self.first_frame_written = true;
