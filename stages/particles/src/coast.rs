@@ -203,7 +203,8 @@ pub(crate) fn generate(
         return Err(GenerateError::NoFluid(format!(
             "no DEM cell connected to the ocean seed lies below particles.sea_level = {sea} m \
              on the wave-maker's stroke side deeper than r0 = {r0} m; check sea_level, \
-             particles.ocean_seed and the DEM's elevation sign"
+             particles.ocean_seed and the DEM's elevation sign",
+            r0 = (r0 * 1e6).round() / 1e6
         )));
     }
     if cfg.walls.enabled {

@@ -237,14 +237,16 @@ pub(crate) fn generate(
                  beside walls, floor or solids; the fluid lattice is offset from the boundary's: \
                  give the box corners on multiples of fluid_spacing and boundary_spacing = \
                  fluid_spacing, or a tank size that is a multiple of it",
-                100.0 * dropped as f64 / open.max(1) as f64
+                100.0 * dropped as f64 / open.max(1) as f64,
+                r0 = (r0 * 1e6).round() / 1e6,
             ));
         }
     }
     if p.count(Kind::Fluid) == 0 {
         return Err(GenerateError::NoFluid(format!(
             "the fluid boxes hold no lattice node at spacing {dp} m farther than r0 = {r0} m \
-             from the walls; make the boxes larger or the spacing smaller"
+             from the walls; make the boxes larger or the spacing smaller",
+            r0 = (r0 * 1e6).round() / 1e6
         )));
     }
     let headroom = cfg.headroom.unwrap_or(lz.max(water_top));
