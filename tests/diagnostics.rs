@@ -70,6 +70,29 @@ fn energy_budget_closes_and_the_report_quotes_it() {
     assert!(w_end > 0.0 && *diss.last().unwrap() > 0.0);
     assert_eq!(res[0], 0.0, "the budget starts from the first row");
     assert!(worst < 0.05 * w_end, "residual {worst} J of {w_end} J");
+    // The kinetic energy about each 2h cell's mean velocity is part of the kinetic energy
+    // (KE = the cells' mean flow's + it), and once the paddle pushes at speed (t ≥ 0.2 s,
+    // past the start's transient, where the lattice settles: up to 34%) the wave it makes
+    // holds most of the energy: the particle scale's share measured 5.7–15.4% after 0.2 s, a
+    // tank four particles wide.
+    let t = column(d, "sim_time");
+    let ke = column(d, "kinetic_energy");
+    let fluct = column(d, "fluctuating_kinetic_energy");
+    for (k, f) in ke.iter().zip(&fluct) {
+        assert!(
+            f.is_finite() && *f >= 0.0 && *f <= k * (1.0 + 1e-12),
+            "{f} of {k} J"
+        );
+    }
+    let noisy = (0..t.len())
+        .filter(|&i| t[i] >= 0.2)
+        .map(|i| fluct[i] / ke[i])
+        .fold(0.0, f64::max);
+    println!(
+        "particle-scale KE after 0.2 s: at most {:.2}% of KE",
+        100.0 * noisy
+    );
+    assert!(noisy < 0.2, "particle-scale KE {:.1}% of KE", 100.0 * noisy);
     // The gauge sees the wave: its elevation leaves still water (0.2 m) by more than dp/2.
     let g = read_gauges_csv(&d.join("gauges.csv")).unwrap();
     assert_eq!(g[0].0, "mid");
@@ -94,6 +117,7 @@ fn energy_budget_closes_and_the_report_quotes_it() {
         format!("Paddle work: {w_end:.4e} J"),
         format!("extrapolated walls): {:.4e} J", diss.last().unwrap()),
         format!("{:.4e} J at the end", res.last().unwrap()),
+        format!("at the end: {:.4e} J", fluct.last().unwrap()),
         "| mid |".to_string(),
         "(energy.png)".to_string(),
         "(inundation_arrival.png)".to_string(),

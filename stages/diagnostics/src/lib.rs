@@ -38,7 +38,8 @@ pub use stage::{
 };
 
 use runup_sph::Tait;
-use runup_state::{DiagnosticsRecord, Kind, Particles, Snapshot};
+use runup_state::{DiagnosticsRecord, Kind, Particles, Snapshot, Vec3};
+use std::collections::HashMap;
 
 /// Errors of the diagnostics stage (set-up and checkpoint sections).
 #[derive(Debug, thiserror::Error)]
@@ -71,6 +72,8 @@ pub struct Diagnostics {
     eos: Tait,
     initial_potential: f64,
     initial_energy: Option<f64>,
+    /// The side of the cells of [`fluctuating_kinetic_energy`] \[m\] (the scene's 2h).
+    cell: f64,
     /// Whether the boundary particles' internal energy counts (dynamic walls hold what the
     /// fluid's pressure does on them; extrapolated walls hold nothing, and the solver's ledger
     /// counts that work as leaving the fluid).
@@ -106,6 +109,40 @@ pub fn energies(p: &Particles, gravity: f64) -> Energies {
     e
 }
 
+/// Σ ½ m |v − v̄_c|² over the fluid \[J\], v̄_c the mass-weighted mean velocity of the fluid in
+/// the particle's cell (cubes of side `cell` \[m\] on the origin's lattice): the kinetic energy
+/// at scales below `cell`. With `cell` = 2h (a kernel's support) it is what a flow that the
+/// particles resolve does not hold: particle disorder and noise. A cell of one particle adds
+/// nothing. Sums in particle order (bitwise reproducible).
+pub fn fluctuating_kinetic_energy(p: &Particles, cell: f64) -> f64 {
+    let mut index: HashMap<[i64; 3], u32> = HashMap::new();
+    let mut sums: Vec<(f64, Vec3)> = Vec::new();
+    let mut of = Vec::with_capacity(p.len());
+    for i in 0..p.len() {
+        if p.kind[i] != Kind::Fluid {
+            continue;
+        }
+        let x = p.pos[i] / cell;
+        let key = [x.x.floor() as i64, x.y.floor() as i64, x.z.floor() as i64];
+        let c = *index.entry(key).or_insert_with(|| {
+            sums.push((0.0, Vec3::zeros()));
+            (sums.len() - 1) as u32
+        });
+        let s = &mut sums[c as usize];
+        s.0 += p.mass[i];
+        s.1 += p.mass[i] * p.vel[i];
+        of.push(c);
+    }
+    (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid)
+        .zip(of)
+        .map(|(i, c)| {
+            let (m, q) = sums[c as usize];
+            0.5 * p.mass[i] * (p.vel[i] - q / m).norm_squared()
+        })
+        .sum()
+}
+
 /// Σ m e(ρ) over the particles whose kind passes `keep` \[J\]: the elastic energy of the Tait
 /// equation of state, which the pressure terms exchange with kinetic energy.
 pub fn internal_energy(p: &Particles, eos: &Tait, keep: impl Fn(Kind) -> bool) -> f64 {
@@ -117,16 +154,10 @@ pub fn internal_energy(p: &Particles, eos: &Tait, keep: impl Fn(Kind) -> bool) -
 
 impl Diagnostics {
     /// Starts from the initial particles (their potential energy is the zero of PE); `eos`
-    /// is the solver's equation of state (for the internal energy).
-    pub fn new(initial: &Particles, gravity: f64, eos: Tait) -> Self {
-        Self {
-            gravity,
-            rho0: eos.rho0,
-            eos,
-            initial_potential: energies(initial, gravity).potential_abs,
-            initial_energy: None,
-            walls_hold_energy: true,
-        }
+    /// is the solver's equation of state (for the internal energy), `h` its smoothing length
+    /// (the fluctuating kinetic energy's cells are 2h).
+    pub fn new(initial: &Particles, gravity: f64, eos: Tait, h: f64) -> Self {
+        Self::with_initial_potential(gravity, eos, h, energies(initial, gravity).potential_abs)
     }
 
     /// With `false`, the budget leaves the boundary particles' internal energy out (walls
@@ -137,13 +168,14 @@ impl Diagnostics {
     }
 
     /// Restores a calculator whose PE zero is already known (e.g. from a checkpoint).
-    pub fn with_initial_potential(gravity: f64, eos: Tait, initial_potential: f64) -> Self {
+    pub fn with_initial_potential(gravity: f64, eos: Tait, h: f64, initial_potential: f64) -> Self {
         Self {
             gravity,
             rho0: eos.rho0,
             eos,
             initial_potential,
             initial_energy: None,
+            cell: 2.0 * h,
             walls_hold_energy: true,
         }
     }
@@ -219,6 +251,7 @@ impl Diagnostics {
             dissipated: led.viscous_dissipation + led.damping_loss,
             dissipation_rate: led.dissipation_rate,
             budget_residual: (e0 + net - now).abs(),
+            fluctuating_kinetic_energy: fluctuating_kinetic_energy(p, self.cell),
         }
     }
 }
@@ -226,7 +259,49 @@ impl Diagnostics {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use runup_state::{DtLimit, Vec3};
+    use runup_state::DtLimit;
+
+    #[test]
+    fn fluctuating_kinetic_energy_is_the_energy_about_each_cells_mean() {
+        // A 4 × 4 × 4 lattice (spacing 0.25) in one cell of side 1 and its copy in the next
+        // cell east, moving at U = (3, 0, 0) plus ±u = (0, 0, ±2) alternating by particle; a
+        // boundary particle's velocity is not counted.
+        let mut p = Particles::default();
+        for n in 0..128 {
+            let (i, j, k) = (n % 8, (n / 8) % 4, n / 32);
+            let x = Vec3::new(
+                0.125 + 0.25 * i as f64,
+                0.125 + 0.25 * j as f64,
+                0.125 + 0.25 * k as f64,
+            );
+            let w = if (i + j + k) % 2 == 0 { 2.0 } else { -2.0 };
+            p.push(Kind::Fluid, x, Vec3::new(3.0, 0.0, w), 1000.0, 0.5);
+        }
+        p.push(
+            Kind::Boundary,
+            Vec3::zeros(),
+            Vec3::new(9.0, 0.0, 0.0),
+            1000.0,
+            5.0,
+        );
+        // Σ ½ m |u|² = 128 · ½ · 0.5 · 4.
+        assert_eq!(fluctuating_kinetic_energy(&p, 1.0), 128.0);
+        // One cell for all: the same; cells of one particle: nothing.
+        assert_eq!(fluctuating_kinetic_energy(&p, 4.0), 128.0);
+        assert_eq!(fluctuating_kinetic_energy(&p, 0.2), 0.0);
+        // A uniform flow holds none at any cell size.
+        for v in &mut p.vel {
+            v.z = 0.0;
+        }
+        assert_eq!(fluctuating_kinetic_energy(&p, 1.0), 0.0);
+        // A linear shear v = (0, 0, γ x), γ = 2, holds ½ m γ² var(x) a particle, var(x) over
+        // a cell's four columns (±0.125, ±0.375 from its centre) = 0.078125.
+        for (v, x) in p.vel.iter_mut().zip(&p.pos) {
+            v.z = 2.0 * x.x;
+        }
+        let e = fluctuating_kinetic_energy(&p, 1.0);
+        assert!((e - 0.5 * 128.0 * 0.5 * 4.0 * 0.078125).abs() < 1e-9, "{e}");
+    }
 
     #[test]
     fn energies_and_wave_speed() {
@@ -253,7 +328,7 @@ mod tests {
             5.0,
         );
         let eos = Tait::new(1000.0, 7.0, 10.0);
-        let mut d = Diagnostics::new(&p, 10.0, eos);
+        let mut d = Diagnostics::new(&p, 10.0, eos, 0.5);
         assert_eq!(d.initial_potential(), 2.0 * 10.0 * 1.0 + 2.0 * 10.0 * 3.0);
         p.vel[0] = Vec3::new(3.0, 4.0, 0.0); // |v| = 5
         p.pos[1].z = 2.0;
@@ -280,6 +355,8 @@ mod tests {
             (r.fluid_particles, r.boundary_particles, r.lost_particles),
             (2, 1, 1)
         );
+        // Each fluid particle alone in its 2h = 1 m cell: nothing at the particle scale.
+        assert_eq!(r.fluctuating_kinetic_energy, 0.0);
         // Internal energy of the one compressed particle (ρ = 1010), fluid or boundary alike.
         assert_eq!(r.internal_energy, 2.0 * eos.internal_energy(1010.0));
         // The first snapshot fixes the budget's start: its residual is zero.

@@ -334,7 +334,7 @@ mod tests {
 
     fn stage() -> Stage {
         let eos = Tait::new(1000.0, 7.0, 10.0);
-        let d = Diagnostics::new(&snap(0.0).particles, 9.81, eos);
+        let d = Diagnostics::new(&snap(0.0).particles, 9.81, eos, 0.1);
         let g = GaugeConfig {
             name: "g".into(),
             xy: [1.0, 0.5],

@@ -19,15 +19,15 @@ pub fn diagnostics_stage(
     let p0 = &prepared.generated.particles;
     let (g, rho0) = (scene.solver.gravity, prepared.generated.rho0);
     let eos = runup_solver::Tait::new(rho0, scene.solver.gamma, prepared.derived.sound_speed);
+    let h = prepared.derived.h;
     let diagnostics = match initial_potential {
-        Some(e0) => Diagnostics::with_initial_potential(g, eos, e0),
-        None => Diagnostics::new(p0, g, eos),
+        Some(e0) => Diagnostics::with_initial_potential(g, eos, h, e0),
+        None => Diagnostics::new(p0, g, eos, h),
     }
     .walls_hold_energy(scene.solver.boundary.model != runup_solver::BoundaryModel::Adami);
     let initial_potential = diagnostics.initial_potential();
     let intervals = scene.intervals();
     let dp = prepared.generated.fluid_spacing;
-    let h = prepared.derived.h;
     let dims = prepared.generated.dimensions;
     // A tank's bed: its floor profile (z = 0 unless `particles.tank.floor` raises it).
     let bed = runup_particles::Floor::new(

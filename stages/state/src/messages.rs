@@ -114,6 +114,10 @@ pub struct DiagnosticsRecord {
     /// E = kinetic + absolute potential + internal energy (energy carried off by lost particles
     /// is not tracked and shows up here).
     pub budget_residual: f64,
+    /// Fluid kinetic energy of the velocities relative to the mean velocity of their cell
+    /// (cubes of side 2h): Σ ½ m |v − v̄_cell|², the part of `kinetic_energy` at the particle
+    /// scale (disorder, noise) that no wave resolved by the particles holds \[J\].
+    pub fluctuating_kinetic_energy: f64,
 }
 
 /// One sample of the scene's wave gauges, all at the same instant.

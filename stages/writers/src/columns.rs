@@ -38,7 +38,7 @@ const fn col(name: &'static str, ty: ColumnType, description: &'static str) -> C
 use ColumnType::{DtLimit as Limit, Integer, Number};
 
 /// Number of fields of a [`DiagnosticsRecord`].
-pub(crate) const N_COLUMNS: usize = 21;
+pub(crate) const N_COLUMNS: usize = 22;
 
 /// The record's fields in declaration order.
 pub(crate) const COLUMNS: [Column; N_COLUMNS] = [
@@ -107,6 +107,11 @@ pub(crate) const COLUMNS: [Column; N_COLUMNS] = [
         Number,
         "|E(0) + paddle work - dissipated - E(t)| with E = KE + PE + internal [J]",
     ),
+    col(
+        "fluctuating_kinetic_energy",
+        Number,
+        "Fluid kinetic energy relative to the mean velocity of each 2h cell (particle-scale noise) [J]",
+    ),
 ];
 
 /// Every value `dt_limit` can take, as written.
@@ -158,6 +163,7 @@ pub(crate) fn cells(rec: &DiagnosticsRecord) -> [Cell; N_COLUMNS] {
         dissipated,
         dissipation_rate,
         budget_residual,
+        fluctuating_kinetic_energy,
     } = *rec;
     use Cell::{Float, Int, Name};
     [
@@ -182,6 +188,7 @@ pub(crate) fn cells(rec: &DiagnosticsRecord) -> [Cell; N_COLUMNS] {
         Float(dissipated),
         Float(dissipation_rate),
         Float(budget_residual),
+        Float(fluctuating_kinetic_energy),
     ]
 }
 
@@ -211,6 +218,7 @@ pub(crate) fn sample_record(i: u64) -> DiagnosticsRecord {
         dissipated: 0.5e9 * t,
         dissipation_rate: 1e8,
         budget_residual: 1e-3 * t,
+        fluctuating_kinetic_energy: 0.25 * t,
     }
 }
 

@@ -48,7 +48,19 @@ impl DiagnosticsCsv {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Self::create(&path),
             Err(e) => return Err(WriteError::io(&path, e)),
         };
-        let (kept, rows) = rows_up_to(&text, COLUMNS.len(), time);
+        let (kept, rows) = match older_header(&text) {
+            // An older build's file, with fewer columns: its rows get the new ones empty.
+            Some(n) => {
+                let (kept, rows) = rows_up_to(&text, n, time);
+                let pad = ",".repeat(COLUMNS.len() - n);
+                let mut lines = kept.lines();
+                lines.next();
+                let header = COLUMNS.map(|c| c.name).join(",");
+                let body: String = lines.map(|l| format!("{l}{pad}\n")).collect();
+                (format!("{header}\n{body}"), rows)
+            }
+            None => rows_up_to(&text, COLUMNS.len(), time),
+        };
         let out = rewrite_for_append(&path, &kept)?;
         Ok(Self {
             path,
@@ -122,6 +134,14 @@ impl OutputSink for DiagnosticsCsv {
     fn finish(&mut self) -> Result<(), WriteError> {
         close_synced(self.out.take(), &self.path)
     }
+}
+
+/// The number of columns of `text`'s header when it is a shorter prefix of [`COLUMNS`] (a file
+/// an older build wrote, before columns were added at the end).
+fn older_header(text: &str) -> Option<usize> {
+    let header: Vec<&str> = text.lines().next()?.split(',').collect();
+    let names = COLUMNS.map(|c| c.name);
+    (header.len() < names.len() && names[..header.len()] == header[..]).then_some(header.len())
 }
 
 /// The header line of a CSV `text` and its complete rows (`columns` fields) whose first field,
@@ -213,7 +233,7 @@ mod tests {
             "sim_time,step,dt,dt_limit,kinetic_energy,potential_energy,total_energy,wave_speed,\
              max_speed,density_dev_max,density_dev_mean,fluid_particles,boundary_particles,\
              lost_particles,piston_displacement,piston_velocity,internal_energy,paddle_work,\
-             dissipated,dissipation_rate,budget_residual"
+             dissipated,dissipation_rate,budget_residual,fluctuating_kinetic_energy"
         );
         for (line, r) in lines[1..].iter().zip(&records) {
             let f: Vec<&str> = line.split(',').collect();
@@ -240,6 +260,7 @@ mod tests {
                 dissipated: parse_f64(f[18]),
                 dissipation_rate: parse_f64(f[19]),
                 budget_residual: parse_f64(f[20]),
+                fluctuating_kinetic_energy: parse_f64(f[21]),
             };
             assert_eq!(&back, r);
             // -0.0 == 0.0, so compare bits too.
@@ -289,5 +310,39 @@ mod tests {
         assert_eq!(err.path(), path);
         assert!(err.to_string().contains("no/such/dir/d.csv"), "{err}");
         assert!(matches!(err, WriteError::Io { .. }));
+    }
+
+    #[test]
+    fn resume_of_an_older_builds_file_keeps_its_rows_under_the_new_header() {
+        // A file with the first 21 columns (before `fluctuating_kinetic_energy`), three rows
+        // at t = 0.1, 0.2, 0.3; resumed at 0.2.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("d.csv");
+        let old = COLUMNS.len() - 1;
+        let header = COLUMNS[..old].iter().map(|c| c.name).collect::<Vec<_>>();
+        let mut text = header.join(",") + "\n";
+        for i in 1..=3 {
+            let cells = cells(&sample_record(i));
+            let row: Vec<String> = cells[..old].iter().map(|c| c.to_string()).collect();
+            text += &(row.join(",") + "\n");
+        }
+        std::fs::write(&path, text).unwrap();
+        let mut csv = DiagnosticsCsv::resume(&path, 0.2 + 1e-12).unwrap();
+        assert_eq!(csv.rows(), 2);
+        csv.write(&sample_record(3)).unwrap();
+        csv.finish().unwrap();
+        let back = std::fs::read_to_string(&path).unwrap();
+        let lines: Vec<&str> = back.lines().collect();
+        assert_eq!(lines[0], COLUMNS.map(|c| c.name).join(","));
+        assert_eq!(lines.len(), 4, "{back}");
+        for l in &lines[1..] {
+            assert_eq!(l.split(',').count(), N_COLUMNS, "{l}");
+        }
+        assert!(
+            lines[1].ends_with(','),
+            "the old row's new column is empty: {}",
+            lines[1]
+        );
+        assert!(lines[3].ends_with(&sample_record(3).fluctuating_kinetic_energy.to_string()));
     }
 }

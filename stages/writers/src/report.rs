@@ -336,6 +336,12 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<WrittenReport, Wr
             d.series("kinetic", "sim_time", "kinetic_energy", mj),
             d.series("potential", "sim_time", "potential_energy", mj),
             d.series("total", "sim_time", "total_energy", mj),
+            d.series(
+                "kinetic, particle scale (< 2h)",
+                "sim_time",
+                "fluctuating_kinetic_energy",
+                mj,
+            ),
         ],
         &marks(
             &[
@@ -523,6 +529,14 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<WrittenReport, Wr
         last("kinetic_energy"),
         last("potential_energy"),
         last("internal_energy")
+    );
+    let ke = last("kinetic_energy");
+    let _ = writeln!(
+        w,
+        "- Kinetic energy at the particle scale (velocities about each 2h cell's mean: \
+         disorder, not waves) at the end: {:.4e} J, {:.1} % of the kinetic energy",
+        last("fluctuating_kinetic_energy"),
+        100.0 * last("fluctuating_kinetic_energy") / ke
     );
     let _ = writeln!(
         w,

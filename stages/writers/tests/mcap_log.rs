@@ -75,6 +75,7 @@ fn record(i: u64) -> DiagnosticsRecord {
         dissipated: 0.5 * i as f64,
         dissipation_rate: 0.25,
         budget_residual: 1e-3,
+        fluctuating_kinetic_energy: 0.1,
     }
 }
 
@@ -303,7 +304,7 @@ fn diagnostics_are_json_matching_their_schema() {
     for (i, m) in topics["/diagnostics"].iter().enumerate() {
         let value: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
         let obj = value.as_object().unwrap();
-        assert_eq!(obj.len(), 21);
+        assert_eq!(obj.len(), 22);
         let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
         let mut props: Vec<&str> = properties.keys().map(String::as_str).collect();
         let mut req = required.clone();
