@@ -118,6 +118,7 @@ fn energy_budget_closes_and_the_report_quotes_it() {
         format!("extrapolated walls): {:.4e} J", diss.last().unwrap()),
         format!("{:.4e} J at the end", res.last().unwrap()),
         format!("at the end: {:.4e} J", fluct.last().unwrap()),
+        "m/s of the resolved flow".to_string(),
         "| mid |".to_string(),
         "(energy.png)".to_string(),
         "(inundation_arrival.png)".to_string(),

@@ -254,6 +254,26 @@ impl Table {
     }
 }
 
+/// The average wave speed of the flow the particles resolve, sqrt(2 (KE − particle-scale KE)
+/// / M) = wave_speed · sqrt(1 − fluctuating / KE), by row (NaN where a column is missing).
+fn resolved_wave_speed(d: &Table) -> Series {
+    let (ke, fluct) = (d.col("kinetic_energy"), d.col("fluctuating_kinetic_energy"));
+    let mut s = d.series(
+        "resolved flow (less the particle scale)",
+        "sim_time",
+        "wave_speed",
+        1.0,
+    );
+    for ((p, k), f) in s.points.iter_mut().zip(ke).zip(fluct) {
+        p.1 *= if k > 0.0 {
+            (1.0 - f / k).max(0.0).sqrt()
+        } else {
+            1.0
+        };
+    }
+    s
+}
+
 /// A gauge's first arrival: the first time |η − η₀| reaches 10 % of its largest departure
 /// from η₀ (η₀ its first reading; for a gauge dry at first, the first time it is wet).
 fn gauge_arrival(rows: &[[f64; 5]]) -> Option<f64> {
@@ -358,7 +378,10 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<WrittenReport, Wr
         "Average wave speed sqrt(2 KE / M) (Fig. 5)",
         "time [s]",
         "speed [m/s]",
-        &[d.series("wave speed", "sim_time", "wave_speed", 1.0)],
+        &[
+            d.series("wave speed", "sim_time", "wave_speed", 1.0),
+            resolved_wave_speed(&d),
+        ],
         &marks(&[("wave_speed", "wave speed")], 1.0),
     )?;
     line_chart(
@@ -534,9 +557,15 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<WrittenReport, Wr
     let _ = writeln!(
         w,
         "- Kinetic energy at the particle scale (velocities about each 2h cell's mean: \
-         disorder, not waves) at the end: {:.4e} J, {:.1} % of the kinetic energy",
+         disorder, not waves) at the end: {:.4e} J, {:.1} % of the kinetic energy; average \
+         wave speed {:.3} m/s, {:.3} m/s of the resolved flow",
         last("fluctuating_kinetic_energy"),
-        100.0 * last("fluctuating_kinetic_energy") / ke
+        100.0 * last("fluctuating_kinetic_energy") / ke,
+        last("wave_speed"),
+        resolved_wave_speed(&d)
+            .points
+            .last()
+            .map_or(f64::NAN, |p| p.1)
     );
     let _ = writeln!(
         w,
