@@ -16,8 +16,9 @@ const SETS: [&str; 5] = [
 ];
 
 /// Peak RSS per particle (fluid and boundary), the fixed ~20 MiB of code, stacks and zstd
-/// contexts included: measured 341 B (99.6 MiB for 306,122 particles, 2026-12-25; 350 B
-/// while the MCAP writer kept the walls' cloud buffers; 584 B before the checkpoints shared
+/// contexts included: measured 336 B (98.0–98.3 MiB for 306,122 particles, 2026-12-25; 347 B
+/// while the log's clouds were packed apart and copied into the message, 350 B while the MCAP
+/// writer kept the walls' cloud buffers; 584 B before the checkpoints shared
 /// the snapshots' particles and stopped copying zero rates).
 const BUDGET: f64 = 420.0;
 
@@ -63,8 +64,8 @@ fn peak_memory_per_particle_stays_in_budget() {
         "peak RSS {:.1} MiB = {per:.0} B per particle, over the budget of {BUDGET} B",
         peak / (1u64 << 20) as f64
     );
-    // `runup check` states what the run will reach: measured 101.6 MiB expected against 99.6
-    // MiB (+2%); bound ±15% (the fixed ~20 MiB of code and stacks moves by a few MiB between
+    // `runup check` states what the run will reach: measured 97.3 MiB expected against
+    // 98.0–98.3 MiB (−1%); bound ±15% (the fixed ~20 MiB of code and stacks moves by a few MiB between
     // machines and builds).
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_runup"));
     cmd.args(["check", scene]);

@@ -108,7 +108,7 @@ const SNAPSHOT_BYTES: usize = std::mem::size_of::<u32>()
 /// The peak resident memory a run of `p` is expected to reach \[bytes\], from the solver's
 /// arrays as built (`solver_bytes`): they, plus a snapshot of every particle and a
 /// checkpoint's rates (accelerations of the fluid, Dρ/Dt of all) in flight at once, plus
-/// (with frames) the walls' point cloud packed and encoded for the log once, plus
+/// (with frames) the walls' point cloud encoded for the log once, plus
 /// [`FIXED_RSS_MIB`]. `tests/memory.rs` holds a run to it.
 fn expected_peak_rss(p: &Prepared, solver_bytes: usize) -> f64 {
     let g = &p.generated.particles;
@@ -117,7 +117,7 @@ fn expected_peak_rss(p: &Prepared, solver_bytes: usize) -> f64 {
     let rates = fluid * std::mem::size_of::<runup_state::Vec3>() as f64
         + n * std::mem::size_of::<f64>() as f64;
     let cloud = if logs::frame_count(p) > 0 {
-        2.0 * walls * f64::from(p.scene.output.layout().stride())
+        walls * f64::from(p.scene.output.layout().stride())
     } else {
         0.0
     };

@@ -1,7 +1,7 @@
 //! Which per-point fields go out, how they are packed into a `foxglove.PointCloud`, and how a
 //! packed cloud is read back into columns (for VTU, CSV and `runup export`).
 
-use foxglove::bytes::{BufMut, BytesMut};
+use foxglove::bytes::BufMut;
 use foxglove::messages::packed_element_field::NumericType;
 use foxglove::messages::{PackedElementField, PointCloud};
 use runup_state::{Kind, Snapshot};
@@ -135,7 +135,7 @@ impl PointLayout {
     }
 
     /// Appends the particles of `snap` whose kind passes `keep` to `out`; returns how many.
-    pub fn pack(&self, snap: &Snapshot, keep: impl Fn(Kind) -> bool, out: &mut BytesMut) -> usize {
+    pub fn pack(&self, snap: &Snapshot, keep: impl Fn(Kind) -> bool, out: &mut Vec<u8>) -> usize {
         let p = &snap.particles;
         let n = p.kind.iter().filter(|&&k| keep(k)).count();
         out.reserve(n * self.stride as usize);
@@ -362,13 +362,13 @@ mod tests {
             particles: particles.into(),
         };
         let layout = PointLayout::new(&PointField::ALL);
-        let mut buf = BytesMut::new();
+        let mut buf = Vec::new();
         let n = layout.pack(&snap, |k| k != Kind::Boundary, &mut buf);
         assert_eq!(n, 3);
         let cloud = PointCloud {
             point_stride: layout.stride(),
             fields: layout.packed_fields(),
-            data: buf.freeze(),
+            data: buf.into(),
             ..Default::default()
         };
         let f = PointFrame::from_cloud(&cloud, 0.5).unwrap();

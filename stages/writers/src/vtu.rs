@@ -21,7 +21,6 @@
 
 use crate::points::{Column, PointFrame, PointLayout};
 use crate::{write_atomic, OutputSink, WriteError};
-use foxglove::bytes::BytesMut;
 use foxglove::messages::PointCloud;
 use runup_state::{Kind, Snapshot};
 use std::fmt::Write as _;
@@ -284,12 +283,12 @@ impl VtuSeries {
     }
 
     fn frame_of(&self, snap: &Snapshot, keep: impl Fn(Kind) -> bool) -> PointFrame {
-        let mut buf = BytesMut::new();
+        let mut buf = Vec::new();
         self.layout.pack(snap, keep, &mut buf);
         let cloud = PointCloud {
             point_stride: self.layout.stride(),
             fields: self.layout.packed_fields(),
-            data: buf.freeze(),
+            data: buf.into(),
             ..Default::default()
         };
         // The time the MCAP log stores (whole ns), so `runup export` writes the same files.

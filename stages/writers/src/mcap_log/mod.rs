@@ -21,7 +21,6 @@ use crate::scenery::{PistonBox, TerrainMesh};
 #[cfg(doc)]
 use crate::OutputSink;
 use channel::{Channel, Channels, Out};
-use foxglove::bytes::BytesMut;
 use foxglove::messages::PointCloud;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -182,11 +181,9 @@ pub struct McapLog {
     probes: BTreeMap<String, Channel>,
     /// The solids' loads channels by name, each registered with its first sample.
     loads: BTreeMap<String, Channel>,
-    /// Message template: fields, frame and pose set once; timestamp and data per frame.
+    /// Message template: fields, frame and pose set once, the timestamp per frame; its `data`
+    /// stays empty (the points are packed straight into `encoded`).
     cloud: PointCloud,
-    /// Packed points, reused across frames (its allocation is reclaimed once `cloud.data`, the
-    /// frozen view of it, is dropped).
-    points: BytesMut,
     /// Encoded message, reused across messages.
     encoded: Vec<u8>,
     stats: McapStats,

@@ -134,21 +134,14 @@ impl McapLog {
         snap: &Snapshot,
         keep: impl Fn(Kind) -> bool,
     ) -> Result<(), WriteError> {
-        // Reclaims the previous frame's allocation (its `Bytes` view was dropped below).
-        let n = self.layout.pack(snap, keep, &mut self.points);
-        debug_assert_eq!(self.points.len(), n * self.layout.stride() as usize);
-
         let ns = sim_time_nanos(snap.time);
         self.cloud.timestamp = Some(timestamp(ns));
-        self.cloud.data = self.points.split().freeze();
-        self.encoded.clear();
-        let encoded = self.cloud.encode(&mut self.encoded);
-        // Drop the view so the next `reserve` can take the buffer back.
-        self.cloud.data = Bytes::new();
-        encoded.map_err(|source| WriteError::Protobuf {
-            path: self.path.clone(),
-            source,
-        })?;
+        encode_cloud(&self.cloud, &self.layout, snap, keep, &mut self.encoded).map_err(
+            |source| WriteError::Protobuf {
+                path: self.path.clone(),
+                source,
+            },
+        )?;
         let header = channel.next_header(snap.time);
         self.write_message(&header)
     }
@@ -167,6 +160,45 @@ impl McapLog {
                 source,
             })
     }
+}
+
+/// Encodes `cloud` (its `data` empty) into `out` (cleared first) with the points of `snap`
+/// whose kind passes `keep`, packed by `layout`, as its data: every other field first, then
+/// the points as field 6, the last (prost writes fields in tag order, so the bytes are those of
+/// encoding the whole message), packed straight into the message: no second copy of a frame,
+/// nor of the walls' cloud, however large. Returns the number of points.
+fn encode_cloud(
+    cloud: &PointCloud,
+    layout: &PointLayout,
+    snap: &Snapshot,
+    keep: impl Fn(Kind) -> bool,
+    out: &mut Vec<u8>,
+) -> Result<usize, <PointCloud as Encode>::Error> {
+    debug_assert!(cloud.data.is_empty());
+    out.clear();
+    cloud.encode(out)?;
+    let p = &snap.particles;
+    let n = (0..p.len()).filter(|&i| keep(p.kind[i])).count();
+    let len = n * layout.stride() as usize;
+    if len > 0 {
+        out.reserve(len + 11);
+        out.push(CLOUD_DATA_KEY);
+        push_varint(out, len as u64);
+        layout.pack(snap, keep, out);
+    }
+    Ok(n)
+}
+
+/// The key of `foxglove.PointCloud.data`: field 6, wire type 2 (length-delimited).
+const CLOUD_DATA_KEY: u8 = (6 << 3) | 2;
+
+/// Appends `v` as a protobuf varint.
+fn push_varint(out: &mut Vec<u8>, mut v: u64) {
+    while v >= 0x80 {
+        out.push((v as u8) | 0x80);
+        v >>= 7;
+    }
+    out.push(v as u8);
 }
 
 /// A timestamp of `ns` nanoseconds after time zero (saturating past year 2106).
@@ -214,5 +246,52 @@ pub(super) fn cloud_template(layout: &PointLayout) -> PointCloud {
         point_stride: layout.stride(),
         fields: layout.packed_fields(),
         data: Bytes::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::points::PointField;
+    use runup_state::{DtLimit, Particles, Vec3};
+
+    /// The points packed into the message give the bytes of encoding the whole message,
+    /// for no point, one, and enough that the length takes a varint of three bytes.
+    #[test]
+    fn encoded_cloud_is_the_whole_messages_encoding() {
+        let layout = PointLayout::new(&PointField::ALL);
+        for n in [0usize, 1, 1000] {
+            let mut particles = Particles::default();
+            for i in 0..n + 2 {
+                let kind = if i < 2 { Kind::Boundary } else { Kind::Fluid };
+                let x = Vec3::new(0.25 * i as f64, -1.5, 3.0);
+                particles.push(kind, x, Vec3::new(1.0, -2.0, i as f64), 1000.5, 2.0);
+            }
+            let snap = Snapshot {
+                step: 3,
+                time: 1.25,
+                dt: 1e-3,
+                dt_limit: DtLimit::Cfl,
+                lost: 0,
+                piston_displacement: 0.0,
+                piston_velocity: 0.0,
+                energy: Default::default(),
+                particles: particles.into(),
+            };
+            let mut cloud = cloud_template(&layout);
+            cloud.timestamp = Some(timestamp(sim_time_nanos(snap.time)));
+            let mut ours = vec![7u8; 3]; // cleared first
+            let fluid = |k: Kind| k == Kind::Fluid;
+            assert_eq!(
+                encode_cloud(&cloud, &layout, &snap, fluid, &mut ours).unwrap(),
+                n
+            );
+            let mut data = Vec::new();
+            layout.pack(&snap, fluid, &mut data);
+            cloud.data = data.into();
+            let mut whole = Vec::new();
+            cloud.encode(&mut whole).unwrap();
+            assert_eq!(ours, whole, "{n} points");
+        }
     }
 }

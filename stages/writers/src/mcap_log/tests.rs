@@ -27,17 +27,15 @@ fn snapshot(n: usize, time: f64) -> Snapshot {
 }
 
 #[test]
-fn frames_reuse_the_point_and_message_buffers() {
+fn frames_reuse_the_message_buffer() {
     let dir = tempfile::tempdir().unwrap();
     let mut log = McapLog::create(dir.path().join("r.mcap"), &McapOptions::default()).unwrap();
     // Times 1..=5 s encode to the same message length (a timestamp of 0 s would be 2 bytes
     // shorter, and the message buffer would then grow once).
     log.write_frame(&snapshot(3000, 1.0)).unwrap();
-    let points = log.points.as_ptr();
     let encoded = (log.encoded.as_ptr(), log.encoded.capacity());
     for i in 2..=5 {
         log.write_frame(&snapshot(3000, f64::from(i))).unwrap();
-        assert_eq!(log.points.as_ptr(), points, "point buffer reallocated");
         assert_eq!((log.encoded.as_ptr(), log.encoded.capacity()), encoded);
     }
     // A smaller frame fits in the same buffer too.

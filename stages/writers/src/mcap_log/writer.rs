@@ -6,7 +6,6 @@ use super::scene::cloud_template;
 use super::schemas::diagnostics_json_schema;
 use super::*;
 use crate::{OutputSink, WriteError};
-use foxglove::bytes::BytesMut;
 use foxglove::messages::{PointCloud, SceneUpdate};
 use foxglove::Encode;
 use mcap::records::{MessageHeader, Metadata};
@@ -143,7 +142,6 @@ impl McapLog {
             probes: BTreeMap::new(),
             loads: BTreeMap::new(),
             inundation: None,
-            points: BytesMut::new(),
             encoded: Vec::new(),
             stats: McapStats::default(),
         })
@@ -232,9 +230,8 @@ impl OutputSink for McapLog {
             self.write_terrain(snap.time)?;
             self.write_boundary(snap)?;
             // The terrain and the walls are written once and are often much larger than a
-            // frame: their buffers go, and the frames size them again (the built-in scene
-            // kept 15 MB here for the whole run).
-            self.points = BytesMut::new();
+            // frame: their buffer goes, and the frames size it again (the built-in scene kept
+            // 15 MB here for the whole run).
             self.encoded = Vec::new();
             self.first_frame_written = true;
         }
