@@ -115,29 +115,25 @@ pub fn energies(p: &Particles, gravity: f64) -> Energies {
 /// particles resolve does not hold: particle disorder and noise. A cell of one particle adds
 /// nothing. Sums in particle order (bitwise reproducible).
 pub fn fluctuating_kinetic_energy(p: &Particles, cell: f64) -> f64 {
-    let mut index: HashMap<[i64; 3], u32> = HashMap::new();
-    let mut sums: Vec<(f64, Vec3)> = Vec::new();
-    let mut of = Vec::with_capacity(p.len());
-    for i in 0..p.len() {
-        if p.kind[i] != Kind::Fluid {
-            continue;
-        }
+    let key = |i: usize| {
         let x = p.pos[i] / cell;
-        let key = [x.x.floor() as i64, x.y.floor() as i64, x.z.floor() as i64];
-        let c = *index.entry(key).or_insert_with(|| {
+        [x.x.floor() as i64, x.y.floor() as i64, x.z.floor() as i64]
+    };
+    let fluid = || (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid);
+    // Per cell (a few dozen particles each): its place in `sums`, its mass and momentum.
+    let mut index: HashMap<[i64; 3], usize> = HashMap::new();
+    let mut sums: Vec<(f64, Vec3)> = Vec::new();
+    for i in fluid() {
+        let c = *index.entry(key(i)).or_insert_with(|| {
             sums.push((0.0, Vec3::zeros()));
-            (sums.len() - 1) as u32
+            sums.len() - 1
         });
-        let s = &mut sums[c as usize];
-        s.0 += p.mass[i];
-        s.1 += p.mass[i] * p.vel[i];
-        of.push(c);
+        sums[c].0 += p.mass[i];
+        sums[c].1 += p.mass[i] * p.vel[i];
     }
-    (0..p.len())
-        .filter(|&i| p.kind[i] == Kind::Fluid)
-        .zip(of)
-        .map(|(i, c)| {
-            let (m, q) = sums[c as usize];
+    fluid()
+        .map(|i| {
+            let (m, q) = sums[index[&key(i)]];
             0.5 * p.mass[i] * (p.vel[i] - q / m).norm_squared()
         })
         .sum()
