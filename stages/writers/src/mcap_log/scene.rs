@@ -167,7 +167,7 @@ impl McapLog {
 /// the points as field 6, the last (prost writes fields in tag order, so the bytes are those of
 /// encoding the whole message), packed straight into the message: no second copy of a frame,
 /// nor of the walls' cloud, however large. Returns the number of points.
-fn encode_cloud(
+pub(super) fn encode_cloud(
     cloud: &PointCloud,
     layout: &PointLayout,
     snap: &Snapshot,
@@ -246,52 +246,5 @@ pub(super) fn cloud_template(layout: &PointLayout) -> PointCloud {
         point_stride: layout.stride(),
         fields: layout.packed_fields(),
         data: Bytes::new(),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::points::PointField;
-    use runup_state::{DtLimit, Particles, Vec3};
-
-    /// The points packed into the message give the bytes of encoding the whole message,
-    /// for no point, one, and enough that the length takes a varint of three bytes.
-    #[test]
-    fn encoded_cloud_is_the_whole_messages_encoding() {
-        let layout = PointLayout::new(&PointField::ALL);
-        for n in [0usize, 1, 1000] {
-            let mut particles = Particles::default();
-            for i in 0..n + 2 {
-                let kind = if i < 2 { Kind::Boundary } else { Kind::Fluid };
-                let x = Vec3::new(0.25 * i as f64, -1.5, 3.0);
-                particles.push(kind, x, Vec3::new(1.0, -2.0, i as f64), 1000.5, 2.0);
-            }
-            let snap = Snapshot {
-                step: 3,
-                time: 1.25,
-                dt: 1e-3,
-                dt_limit: DtLimit::Cfl,
-                lost: 0,
-                piston_displacement: 0.0,
-                piston_velocity: 0.0,
-                energy: Default::default(),
-                particles: particles.into(),
-            };
-            let mut cloud = cloud_template(&layout);
-            cloud.timestamp = Some(timestamp(sim_time_nanos(snap.time)));
-            let mut ours = vec![7u8; 3]; // cleared first
-            let fluid = |k: Kind| k == Kind::Fluid;
-            assert_eq!(
-                encode_cloud(&cloud, &layout, &snap, fluid, &mut ours).unwrap(),
-                n
-            );
-            let mut data = Vec::new();
-            layout.pack(&snap, fluid, &mut data);
-            cloud.data = data.into();
-            let mut whole = Vec::new();
-            cloud.encode(&mut whole).unwrap();
-            assert_eq!(ours, whole, "{n} points");
-        }
     }
 }

@@ -1,9 +1,11 @@
 //! Tests of the MCAP log's buffers, timestamps and diagnostics schema.
 
-use super::scene::timestamp;
+use super::scene::{cloud_template, encode_cloud, timestamp};
 use super::schemas::diagnostics_json_schema;
 use super::*;
 use crate::columns::{ColumnType, COLUMNS};
+use crate::points::{PointField, PointLayout};
+use foxglove::Encode;
 use runup_state::{DtLimit, Kind, Particles, Snapshot, Vec3};
 
 fn snapshot(n: usize, time: f64) -> Snapshot {
@@ -42,6 +44,30 @@ fn frames_reuse_the_message_buffer() {
     log.write_frame(&snapshot(30, 6.0)).unwrap();
     assert_eq!(log.encoded.as_ptr(), encoded.0);
     assert_eq!(log.finish().unwrap().frames, 6);
+}
+
+/// The points packed into the message give the bytes of encoding the whole message, for no
+/// point, one, and enough (1000) that the length takes a varint of three bytes.
+#[test]
+fn encoded_cloud_is_the_whole_messages_encoding() {
+    let layout = PointLayout::new(&PointField::ALL);
+    for (n, fluid) in [(0, 0), (1, 1), (3000, 1000)] {
+        let snap = snapshot(n, 1.25);
+        let mut cloud = cloud_template(&layout);
+        cloud.timestamp = Some(timestamp(sim_time_nanos(snap.time)));
+        let mut ours = vec![7u8; 3]; // cleared first
+        let keep = |k: Kind| k == Kind::Fluid;
+        assert_eq!(
+            encode_cloud(&cloud, &layout, &snap, keep, &mut ours).unwrap(),
+            fluid
+        );
+        let mut data = Vec::new();
+        layout.pack(&snap, keep, &mut data);
+        cloud.data = data.into();
+        let mut whole = Vec::new();
+        cloud.encode(&mut whole).unwrap();
+        assert_eq!(ours, whole, "{n} particles");
+    }
 }
 
 #[test]
